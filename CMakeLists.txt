@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(multirig VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(MULTIRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MULTIRIG_TESTS "Build the tests" ON)
+option(MULTIRIG_BENCH "Build the benchmarks" ON)
+
+find_package(OpenEXR 3.1 REQUIRED CONFIG)
+find_package(Imath REQUIRED CONFIG)
+find_package(TBB REQUIRED CONFIG)
+find_package(CLI11 REQUIRED CONFIG)
+find_package(nlohmann_json 3.10 REQUIRED CONFIG)
+find_package(PNG REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings (and sanitizers) for the project's own code only.
+add_library(multirig_warnings INTERFACE)
+target_compile_options(multirig_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+if(MULTIRIG_SANITIZE)
+    target_compile_options(multirig_warnings INTERFACE -fsanitize=address,undefined
+                           -fno-sanitize-recover=all -fno-omit-frame-pointer)
+    target_link_options(multirig_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# One file per concept; the list is globbed so that adding a concept is adding its file.
+file(GLOB MULTIRIG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+add_library(multirig STATIC ${MULTIRIG_SOURCES})
+add_library(multirig::multirig ALIAS multirig)
+target_include_directories(multirig PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_compile_definitions(multirig PUBLIC MULTIRIG_VERSION="${PROJECT_VERSION}"
+                           MULTIRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(multirig
+    PUBLIC OpenEXR::OpenEXR Imath::Imath TBB::tbb nlohmann_json::nlohmann_json
+    PRIVATE PNG::PNG Threads::Threads multirig_warnings)
+
+file(GLOB MULTIRIG_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
+add_executable(multirig_cli ${MULTIRIG_CLI_SOURCES})
+set_target_properties(multirig_cli PROPERTIES OUTPUT_NAME multirig)
+target_link_libraries(multirig_cli PRIVATE multirig CLI11::CLI11 multirig_warnings)
+
+if(MULTIRIG_TESTS)
+    enable_testing()
+    add_subdirectory(tests)
+endif()
+if(MULTIRIG_BENCH)
+    find_package(benchmark REQUIRED CONFIG)
+    add_subdirectory(bench)
+endif()

@@ -1,0 +1,54 @@
+// multirig: the command-line tool. Thin: parses arguments and calls the library.
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "multirig/error.h"
+
+namespace multirig::cli {
+namespace {
+std::vector<std::pair<std::string, CommandSetup>>& registry() {
+    static std::vector<std::pair<std::string, CommandSetup>> r;
+    return r;
+}
+}  // namespace
+
+CommandRegistration::CommandRegistration(const char* name, CommandSetup setup) {
+    registry().emplace_back(name, setup);
+}
+
+void warn(const std::string& text) { std::cerr << "multirig: warning: " << text << "\n"; }
+
+}  // namespace multirig::cli
+
+int main(int argc, char** argv) {
+    using namespace multirig;
+    CLI::App app{"multirig: seamless stereo compositing of deep images from several camera rigs",
+                 "multirig"};
+    app.set_version_flag("--version", std::string(MULTIRIG_VERSION));
+    app.require_subcommand(1);
+    auto commands = cli::registry();
+    std::sort(commands.begin(), commands.end());
+    for (auto& [name, setup] : commands) setup(app);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::Success& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        app.exit(e);
+        return 2;
+    } catch (const Error& e) {
+        std::cerr << "multirig: " << e.what() << "\n";
+        return 2;
+    } catch (const std::bad_alloc&) {
+        std::cerr << "multirig: out of memory\n";
+        return 2;
+    } catch (const std::exception& e) {
+        std::cerr << "multirig: " << e.what() << "\n";
+        return 2;
+    }
+    return 0;
+}

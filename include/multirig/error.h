@@ -1,0 +1,31 @@
+// Errors that reach the user: a bad file, a bad config value, inconsistent rigs.
+//
+// The library never exits and never prints; it throws multirig::Error, whose message is
+// "<where>: <what is wrong>" (where = a file name or a JSON path such as "rigs[1].interaxial").
+// The CLI catches it, prints "multirig: <message>" on one line and exits with code 2.
+// Internal invariants use assert(); they are bugs, not user errors.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace multirig {
+
+class Error : public std::runtime_error {
+public:
+    Error(std::string where, std::string what)
+        : std::runtime_error(where.empty() ? what : where + ": " + what),
+          where_(std::move(where)),
+          what_(std::move(what)) {}
+
+    /// The file name or config path the error is about (may be empty).
+    const std::string& where() const { return where_; }
+    /// What is wrong, without the location.
+    const std::string& problem() const { return what_; }
+
+private:
+    std::string where_;
+    std::string what_;
+};
+
+}  // namespace multirig

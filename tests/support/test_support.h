@@ -1,0 +1,46 @@
+// Helpers shared by the tests: temporary folders, the shipped data, running the CLI.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace multirig::test {
+
+/// ../shared/data of the project (real files from outside the project; never copied in).
+std::filesystem::path shared_data();
+
+/// A fresh empty folder, removed when the object goes away.
+class TempDir {
+public:
+    TempDir();
+    ~TempDir();
+    TempDir(const TempDir&) = delete;
+    TempDir& operator=(const TempDir&) = delete;
+    const std::filesystem::path& path() const { return path_; }
+    std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+private:
+    std::filesystem::path path_;
+};
+
+struct RunResult {
+    int exit_code = -1;
+    std::string out;  ///< stdout
+    std::string err;  ///< stderr
+};
+
+/// Runs the built `multirig` CLI with the given argument string (shell-quoted by the caller),
+/// with a timeout in seconds (the run is killed and exit_code is 124 past it).
+RunResult run_cli(const std::string& args, int timeout_seconds = 60);
+
+/// Runs any shell command the same way (for oiiotool and the like).
+RunResult run_shell(const std::string& command, int timeout_seconds = 60);
+
+/// True when `program` is on PATH.
+bool have_program(const std::string& program);
+
+/// Files in a folder (names only), sorted.
+std::vector<std::string> list_dir(const std::filesystem::path& dir);
+
+}  // namespace multirig::test
