@@ -14,7 +14,7 @@ namespace multirig {
 class Error : public std::runtime_error {
 public:
     Error(std::string where, std::string what)
-        : std::runtime_error(where.empty() ? what : where + ": " + what),
+        : std::runtime_error(message(where, what)),
           where_(std::move(where)),
           what_(std::move(what)) {}
 
@@ -24,6 +24,10 @@ public:
     const std::string& problem() const { return what_; }
 
 private:
+    static std::string message(std::string where, const std::string& what) {
+        if (!where.empty() && where.back() == ':') where.pop_back();  // a file's root object
+        return where.empty() ? what : where + ": " + what;
+    }
     std::string where_;
     std::string what_;
 };
