@@ -104,12 +104,12 @@ TEST(DeepExrReader, RegionEqualsSamePixelsOfWholeRead) {
 TEST(DeepExrReader, RegionOutsideDataWindowIsEmpty) {
     DeepExrReader r(weta("Balls.exr"));  // data window [131, 895) x [170, 576)
     DeepRows all = r.read_all();
-    const Bounds region{100, 450, 400, 600};  // sticks out left and below
+    const Bounds region{500, 500, 1000, 600};  // sticks out right and below
     DeepRows part = r.read(region);
     uint64_t inside = 0;
     for (int y = region.y0; y < region.y1; ++y)
         for (int x = region.x0; x < region.x1; ++x) {
-            if (x < 131 || y >= 576) {
+            if (x >= 895 || y >= 576) {
                 EXPECT_EQ(part.sample_count(x, y), 0u) << x << "," << y;
             } else {
                 ASSERT_EQ(part.sample_count(x, y), all.sample_count(x, y));
