@@ -56,12 +56,12 @@ std::vector<std::array<double, 2>> cast_ray_polyline(const BlendGeometry& g, Eye
     bool switched = false;
     for (int j = 0; j < points; ++j) {
         double t = j == points - 1 ? 1.0 : double(j) / (points - 1);
-        if (hard && !switched && t >= 0.5) {
-            double zm = g.switch_depth();
+        double zm = g.switch_depth();
+        if (hard && !switched && g.z_at(t) >= zm) {
             out.push_back({g.rig(0).ray_x(g.camera(), e, s, zm), zm});
             out.push_back({g.rig(1).ray_x(g.camera(), e, s, zm), zm});
             switched = true;
-            if (t == 0.5) continue;
+            if (g.z_at(t) == zm) continue;
         }
         out.push_back({g.x_at(e, s, t), g.z_at(t)});
     }

@@ -199,15 +199,17 @@ double BlendGeometry::t_at(double z) const {
 
 double BlendGeometry::G_at(double t) const {
     if (spec_.shape == RayShape::Hard) {
-        const Rig& r = t < 0.5 ? near_ : far_;
-        return r.interaxial / 2 - r.hit_px * z_at(t) / (2 * camera_.focal_px);
+        // Decided on z, as delta and composite_parallax do, so that x_at and delta agree at t = 1/2.
+        double z = z_at(t);
+        const Rig& r = z < zmid_ ? near_ : far_;
+        return r.interaxial / 2 - r.hit_px * z / (2 * camera_.focal_px);
     }
     return bernstein(gc_, t);
 }
 
 double BlendGeometry::dG_dt(double t) const {
     if (spec_.shape == RayShape::Hard) {
-        const Rig& r = t < 0.5 ? near_ : far_;
+        const Rig& r = z_at(t) < zmid_ ? near_ : far_;
         return -r.hit_px * (zb_ - za_) / (2 * camera_.focal_px);
     }
     return bernstein_dt(gc_, t);
@@ -224,9 +226,8 @@ std::array<double, 4> BlendGeometry::sub_curve_z(double t0, double t1) const {
 std::array<double, 4> BlendGeometry::sub_curve_x(Eye e, double s, double t0, double t1) const {
     if (spec_.shape == RayShape::Hard) {
         double x0 = x_at(e, s, t0), x1 = x_at(e, s, t1);
-        if (t0 < 0.5 && 0.5 <= t1) {
-            double zm = z_at(0.5);
-            return {x0, near_.ray_x(camera_, e, s, zm), far_.ray_x(camera_, e, s, zm), x1};
+        if (z_at(t0) < zmid_ && zmid_ <= z_at(t1)) {
+            return {x0, near_.ray_x(camera_, e, s, zmid_), far_.ray_x(camera_, e, s, zmid_), x1};
         }
         return {x0, x0, x1, x1};
     }
@@ -302,16 +303,20 @@ double BlendGeometry::delta_slope(int side, Eye e, double z) const {
     return DeltaEval{*this, side, double(sign(e))}.slope(branch_of(spec_.shape, z, za_, zb_, zmid_), z);
 }
 
+// floor(s + delta) evaluated as floor(s) + floor(frac(s) + delta): the fractional part of s is
+// exact, so rays one pixel apart get columns exactly one apart. Evaluating s + delta directly
+// rounds differently on either side of a power of two (1.9999999999999998 + 1 rounds to 3), which
+// would leave a column with no ray at some depths and break column_of/ray_of agreement.
 int BlendGeometry::column_of(int side, Eye e, double s, double z) const {
-    return int(std::floor(s + delta(side, e, z)));
+    double whole = std::floor(s);
+    return int(whole) + int(std::floor((s - whole) + delta(side, e, z)));
 }
 
 int BlendGeometry::ray_of(int side, Eye e, int c, double z) const {
-    double d = delta(side, e, z);
-    int i = int(std::ceil(c - 0.5 - d));
-    if (int(std::floor((i + 0.5) + d)) == c) return i;
-    if (int(std::floor((i - 1 + 0.5) + d)) == c) return i - 1;
-    if (int(std::floor((i + 1 + 0.5) + d)) == c) return i + 1;
+    // Ray i = c - k has column i + floor(0.5 + delta) = c exactly, with k = floor(0.5 + delta).
+    int i = c - int(std::floor(0.5 + delta(side, e, z)));
+    if (column_of(side, e, i + 0.5, z) == c) return i;
+    assert(false && "column_of and ray_of disagree");
     return kNoRay;
 }
 
@@ -342,6 +347,12 @@ void BlendGeometry::crossings(int side, Eye e, double offset, double z0, double 
         Branch br = branch_of(spec_.shape, 0.5 * (a + b), za_, zb_, zmid_);
         double va = offset + de.value(br, a), vb = offset + de.value(br, b);
         // floor(v) changes at each integer n in (min, max].
+        // A jump of the column at the hard switch is a change of column_of too.
+        if (k + 2 < cuts.size() && spec_.shape == RayShape::Hard && b == zmid_) {
+            double left = std::floor(offset + de.value(kNear, b));
+            double right = std::floor(offset + de.value(kFar, b));
+            if (left != right) out.push_back(b);
+        }
         if (va == vb) continue;
         double vlo = std::min(va, vb), vhi = std::max(va, vb);
         bool rising = vb > va;
@@ -367,12 +378,6 @@ void BlendGeometry::crossings(int side, Eye e, double offset, double z0, double 
         if (!rising) std::reverse(piece.begin(), piece.end());
         for (double z : piece)
             if (z > z0 && z < z1) out.push_back(z);
-        // A jump of the column at the hard switch is a change of column_of too.
-        if (k + 1 < cuts.size() - 1 && spec_.shape == RayShape::Hard && b == zmid_) {
-            double left = std::floor(offset + de.value(kNear, b));
-            double right = std::floor(offset + de.value(kFar, b));
-            if (left != right) out.push_back(b);
-        }
     }
     std::sort(out.begin(), out.end());
     // Piece ends shared by two pieces may be found twice.
@@ -384,13 +389,15 @@ void BlendGeometry::crossings(int side, Eye e, double offset, double z0, double 
 
 void BlendGeometry::column_crossings(int side, Eye e, double s, double z0, double z1,
                                      std::vector<double>& out) const {
-    crossings(side, e, s, z0, z1, out);
+    // The same fractional part as column_of, so that the crossings are where it changes.
+    crossings(side, e, s - std::floor(s), z0, z1, out);
 }
 
 void BlendGeometry::ray_crossings(int side, Eye e, int c, double z0, double z1,
                                   std::vector<double>& out) const {
-    // c - 0.5 - delta is an integer exactly when (c + 0.5) + delta is.
-    crossings(side, e, c + 0.5, z0, z1, out);
+    // ray_of(c) = c - floor(0.5 + delta) changes where 0.5 + delta crosses an integer: the same
+    // depths for every c.
+    crossings(side, e, 0.5, z0, z1, out);
 }
 
 double BlendGeometry::weight(int side, double z) const {

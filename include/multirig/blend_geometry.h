@@ -59,13 +59,13 @@ public:
     /// steps; |z_at(t_at(z)) - z| <= 1e-9 * zb.
     double t_at(double z) const;
 
-    /// X(t) of the curve of ray s of eye e (z is z_at(t)). Hard: rig m's ray for t < 1/2, rig
-    /// m+1's from t = 1/2.
+    /// X(t) of the curve of ray s of eye e (z is z_at(t)). Hard: rig m's ray while
+    /// z_at(t) < switch_depth(), rig m+1's from there.
     double x_at(Eye e, double s, double t) const;
     /// Values whose convex hull contains X (resp. z) of the sub-curve t in [t0, t1] (t0 < t1):
     /// the de Casteljau control values of the sub-curve for linear and bezier (end values are
-    /// exact: [0] = X(t0), [3] = X(t1)); hard, where X jumps at t = 1/2: X(t0), X(1/2-), X(1/2),
-    /// X(t1) (the jump's values repeat the ends when 1/2 is not inside).
+    /// exact: [0] = X(t0), [3] = X(t1)); hard, where X jumps at the switch: X(t0), the near and the
+    /// far ray's X at the switch, X(t1) (the ends repeated when the switch is not in the range).
     std::array<double, 4> sub_curve_x(Eye e, double s, double t0, double t1) const;
     std::array<double, 4> sub_curve_z(double t0, double t1) const;
 
@@ -77,11 +77,14 @@ public:
     double delta_slope(int side, Eye e, double z) const;
 
     /// The deep-pixel column that ray s takes in rig `side`'s camera e at depth z:
-    /// floor(s + delta(side, e, z)). May be outside [0, W) (the caller drops it: frame edge).
+    /// floor(s + delta(side, e, z)), evaluated as floor(s) + floor((s - floor(s)) + delta) so
+    /// that rays a whole number of pixels apart get columns exactly as far apart (no column is
+    /// skipped by rounding). May be outside [0, W) (the caller drops it: frame edge).
     int column_of(int side, Eye e, double s, double z) const;
-    /// The ray i (s = i + 0.5) that takes column c of rig `side` at depth z: the i with
-    /// column_of(side, e, i + 0.5, z) == c, exactly (candidate ceil(c - 0.5 - delta), then
-    /// checked with column_of and adjusted by +-1). kNoRay if none. May be outside [0, W).
+    /// The ray i (s = i + 0.5) that takes column c of rig `side` at depth z: the unique i with
+    /// column_of(side, e, i + 0.5, z) == c, exactly: i = c - floor(0.5 + delta) (the same as
+    /// ceil(c - 0.5 - delta) in exact arithmetic). kNoRay never happens (kept for the contract;
+    /// asserted). May be outside [0, W): the caller drops it.
     int ray_of(int side, Eye e, int c, double z) const;
 
     /// Depths in the open range (z0, z1) where column_of(side, e, s, .) changes, ascending:
@@ -94,6 +97,7 @@ public:
                           std::vector<double>& out) const;
     /// Depths in (z0, z1) where ray_of(side, e, c, .) changes (c - 0.5 - delta crosses an
     /// integer; hard: plus the switch), ascending; the splat engine cuts volume samples there.
+    /// These depths do not depend on c (they are column_crossings of any s = i + 0.5).
     void ray_crossings(int side, Eye e, int c, double z0, double z1,
                        std::vector<double>& out) const;
 
