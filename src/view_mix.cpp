@@ -1,0 +1,90 @@
+#include "multirig/view_mix.h"
+
+#include <algorithm>
+#include <cassert>
+
+namespace multirig {
+
+IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySamples& out) {
+    assert(out.colours == hits.colours);
+    const int nc = hits.colours;
+    IntervalTotals tot;
+    tot.colour.assign(size_t(nc), 0.0);
+    if (mode == AlphaMode::Paper) {
+        for (size_t i = 0; i < hits.size(); ++i) {
+            RaySample s = hits.samples[i];
+            const double w = s.weight;
+            s.alpha = float(w * s.alpha);
+            const size_t o = out.push(s);
+            const float* c = hits.colour_of(i);
+            float* oc = out.colour_of(o);
+            const double t = 1.0 - tot.alpha;
+            for (int k = 0; k < nc; ++k) {
+                oc[k] = float(w * c[k]);
+                tot.colour[size_t(k)] += t * oc[k];
+            }
+            tot.alpha += t * s.alpha;
+        }
+        return tot;
+    }
+    double T[2] = {1.0, 1.0};
+    for (size_t i = 0; i < hits.size(); ++i) {
+        const RaySample& h = hits.samples[i];
+        assert(h.side == 0 || h.side == 1);
+        const double a = std::clamp(double(h.alpha), 0.0, 1.0);
+        const double f = double(h.weight) * T[h.side];
+        T[h.side] *= 1.0 - a;
+        const double room = 1.0 - tot.alpha;
+        if (f == 0.0 || room <= 0.0) continue;
+        double dA = f * a;
+        double scale = f;
+        if (dA > room) {  // clamp: the interval's alpha never exceeds 1
+            scale *= room / dA;
+            dA = room;
+        }
+        RaySample s = h;
+        s.alpha = float(std::min(1.0, dA / room));
+        const size_t o = out.push(s);
+        const float* c = hits.colour_of(i);
+        float* oc = out.colour_of(o);
+        for (int k = 0; k < nc; ++k) {
+            const double dC = scale * c[k];
+            tot.colour[size_t(k)] += dC;
+            oc[k] = float(dC / room);
+        }
+        tot.alpha += dA;
+    }
+    return tot;
+}
+
+void OverAccumulator::reset(int colours) {
+    colour.assign(size_t(colours), 0.0);
+    alpha = 0.0;
+    first_z = 0.0f;
+    has_first = false;
+    taken = 0;
+}
+
+bool OverAccumulator::add(const RaySample& s, const float* c) {
+    if (opaque()) return false;
+    const double t = 1.0 - alpha;
+    for (size_t k = 0; k < colour.size(); ++k) colour[k] += t * c[k];
+    alpha += t * s.alpha;
+    if (!has_first && s.alpha != 0.0f) {
+        has_first = true;
+        first_z = s.z;
+    }
+    ++taken;
+    return true;
+}
+
+size_t OverAccumulator::add_all(const RaySamples& samples) {
+    size_t n = 0;
+    for (size_t i = 0; i < samples.size(); ++i) {
+        if (!add(samples.samples[i], samples.colour_of(i))) break;
+        ++n;
+    }
+    return n;
+}
+
+}  // namespace multirig
