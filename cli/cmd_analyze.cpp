@@ -1,0 +1,56 @@
+// multirig analyze SHOT.json [--json] [--svg FILE]
+#include <fstream>
+#include <iostream>
+
+#include "command.h"
+#include "multirig/analysis_report.h"
+#include "multirig/error.h"
+#include "multirig/frame_job.h"
+#include "multirig/output_file.h"
+
+namespace multirig::cli {
+namespace {
+
+struct AnalyzeArgs {
+    std::string shot, svg;
+    bool json = false;
+    bool allow_inconsistent = false;
+};
+
+void run(const AnalyzeArgs& a) {
+    Shot shot = load_shot_with_camera(a.shot, 0);
+    Camera cam = *shot.camera;
+    std::vector<Rig> rigs;
+    for (const auto& r : shot.rigs) rigs.push_back(r.rig);
+    // Inconsistent blends are reported, not refused: showing them is what analyze is for.
+    for (const auto& w : validate_blends(cam, rigs, shot.blends, true, a.shot + ":")) warn(w);
+    ShotAnalysis an = analyze_shot(cam, rigs, shot.blends);
+    if (a.json)
+        std::cout << analysis_json(an).dump(2) << "\n";
+    else
+        std::cout << analysis_text(an);
+    if (!a.svg.empty()) {
+        OutputFile out(a.svg);
+        {
+            std::ofstream f(out.temp_path());
+            f << analysis_svg(an);
+            if (!f) throw Error(a.svg, "cannot write");
+        }
+        out.commit();
+    }
+}
+
+void setup(CLI::App& app) {
+    auto args = std::make_shared<AnalyzeArgs>();
+    CLI::App* cmd = app.add_subcommand("analyze", "Parallax of the composite in each blend");
+    cmd->add_option("shot", args->shot, "Shot file (JSON)")->required();
+    cmd->add_flag("--json", args->json, "JSON instead of a table");
+    cmd->add_option("--svg", args->svg, "Write an SVG plot and a top view of cast rays");
+    cmd->callback([args] { run(*args); });
+}
+
+}  // namespace
+
+MULTIRIG_REGISTER_COMMAND(analyze, setup);
+
+}  // namespace multirig::cli

@@ -1,0 +1,321 @@
+#include "multirig/frame_job.h"
+
+#include <ImfHeader.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfFloatAttribute.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+
+#include "multirig/compositor.h"
+#include "multirig/deep_merge.h"
+#include "multirig/error.h"
+#include "multirig/exr_writer.h"
+#include "multirig/frame_pattern.h"
+#include "multirig/parallel_rows.h"
+#include "multirig/png_writer.h"
+
+namespace multirig {
+namespace fs = std::filesystem;
+
+namespace {
+
+// All passes of one rig eye, opened for the frame.
+struct EyeSource {
+    std::vector<std::unique_ptr<DeepExrReader>> passes;
+};
+
+std::unique_ptr<DeepExrReader> open_input(const std::string& path, const std::string& view,
+                                          size_t max_memory) {
+    if (!fs::exists(path)) throw Error(path, "missing input (no such file)");
+    ReadOptions ro;
+    ro.view = view;
+    ro.max_memory = max_memory;
+    return std::make_unique<DeepExrReader>(path, ro);
+}
+
+// Distance along the pixel's ray -> planar depth (DESIGN.md 2), at the pixel centre.
+void radial_to_planar(DeepRows& rows, const Camera& cam) {
+    int zc = rows.z_channel(), zbc = rows.zback_channel();
+    const Bounds& r = rows.region;
+    for (int y = r.y0; y < r.y1; ++y) {
+        double dy = y + 0.5 - cam.cy;
+        for (int x = r.x0; x < r.x1; ++x) {
+            double dx = x + 0.5 - cam.cx;
+            double k = cam.focal_px / std::sqrt(cam.focal_px * cam.focal_px + dx * dx + dy * dy);
+            size_t p = rows.pixel_index(x, y);
+            for (uint64_t s = rows.offsets[p]; s < rows.offsets[p + 1]; ++s) {
+                rows.channels[size_t(zc)].values[s] = float(rows.channels[size_t(zc)].values[s] * k);
+                if (zbc >= 0)
+                    rows.channels[size_t(zbc)].values[s] =
+                        float(rows.channels[size_t(zbc)].values[s] * k);
+            }
+        }
+    }
+}
+
+ExrAttributes output_attributes(const Shot& shot, const Camera& cam, const Imf::Header* pass_on,
+                                const std::string& eye) {
+    ExrAttributes a;
+    a.pass_on = pass_on;
+    a.strings["multirig:version"] = MULTIRIG_VERSION;
+    a.strings["multirig:shot"] = shot.file;
+    if (!eye.empty()) a.strings["multirig:eye"] = eye;
+    a.numbers["multirig:focal_px"] = cam.focal_px;
+    for (size_t k = 0; k < shot.rigs.size(); ++k) {
+        const Rig& rig = shot.rigs[k].rig;
+        std::string p = "multirig:rig" + std::to_string(k) + ".";
+        a.strings[p + "name"] = rig.name;
+        a.numbers[p + "interaxial"] = rig.interaxial;
+        a.numbers[p + "hit_px"] = rig.hit_px;
+    }
+    for (size_t m = 0; m < shot.blends.size(); ++m) {
+        const BlendSpec& b = shot.blends[m];
+        std::string p = "multirig:blend" + std::to_string(m) + ".";
+        a.numbers[p + "start"] = b.start;
+        a.numbers[p + "end"] = b.end;
+        a.strings[p + "shape"] = to_string(b.shape);
+        a.numbers[p + "ratio"] = b.ratio;
+        a.numbers[p + "tension"] = b.tension;
+        a.strings[p + "alpha"] = to_string(b.alpha);
+        a.strings[p + "weights"] = to_string(b.weights);
+    }
+    return a;
+}
+
+// Output folders are made as needed (as a Write node with "create directories" does).
+std::string prepare_output(const std::string& path) {
+    fs::path parent = fs::path(path).parent_path();
+    std::error_code ec;
+    if (!parent.empty()) fs::create_directories(parent, ec);
+    if (ec) throw Error(parent.string(), "cannot create output folder: " + ec.message());
+    return path;
+}
+
+std::string with_suffix(const std::string& path, const std::string& suffix) {
+    fs::path p(path);
+    return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
+}
+
+// Anaglyph (red from the left eye, green and blue from the right) and side-by-side previews.
+struct Previews {
+    std::unique_ptr<PngWriter> sbs, anaglyph;
+    std::vector<float> row[4];
+
+    void write(const std::array<Compositor::EyeRows, 2>& eyes, int W) {
+        const FlatImage& L = eyes[0].flat;
+        const FlatImage& R = eyes[1].flat;
+        int rc = L.find("R"), gc = L.find("G"), bc = L.find("B"), ac = L.find("A");
+        auto ch = [&](const FlatImage& img, int c, int x, int y, float fallback) {
+            return c < 0 ? fallback : img.at(c, x, y);
+        };
+        for (auto& r : row) r.assign(size_t(2 * W), 0.0f);
+        for (int y = L.data_window.y0; y < L.data_window.y1; ++y) {
+            for (int x = 0; x < W; ++x) {
+                for (int e = 0; e < 2; ++e) {
+                    const FlatImage& img = e == 0 ? L : R;
+                    float r = ch(img, rc, x, y, 0);
+                    size_t o = size_t(e * W + x);
+                    row[0][o] = r;
+                    row[1][o] = ch(img, gc, x, y, r);
+                    row[2][o] = ch(img, bc, x, y, r);
+                    row[3][o] = ch(img, ac, x, y, 1);
+                }
+            }
+            if (sbs) sbs->write_row(row[0].data(), row[1].data(), row[2].data(), row[3].data());
+            if (anaglyph) {
+                // Premultiplied colour over black is the colour itself; alpha 1 after that.
+                std::vector<float> ones(size_t(W), 1.0f);
+                anaglyph->write_row(row[0].data(), row[1].data() + W, row[2].data() + W,
+                                    ones.data());
+            }
+        }
+    }
+};
+
+}  // namespace
+
+Camera shot_camera(const Shot& shot, int frame) {
+    if (shot.camera) return *shot.camera;
+    const EyeInputs& in = shot.rigs.at(0).eyes[0];
+    std::string path = expand_frame(in.passes.at(0), frame);
+    auto reader = open_input(path, in.view, size_t(1) << 20);
+    Camera cam;
+    Bounds dw = reader->display_window();
+    cam.width = dw.width();
+    cam.height = dw.height();
+    auto* f = reader->header().findTypedAttribute<Imf::DoubleAttribute>("multirig:focal_px");
+    auto* ff = reader->header().findTypedAttribute<Imf::FloatAttribute>("multirig:focal_px");
+    if (f)
+        cam.focal_px = f->value();
+    else if (ff)
+        cam.focal_px = ff->value();
+    else
+        throw Error(shot.file + ": camera",
+                    "missing, and " + path + " has no multirig:focal_px attribute to take it from");
+    cam.cx = cam.width / 2.0;
+    cam.cy = cam.height / 2.0;
+    return cam;
+}
+
+Shot load_shot_with_camera(const std::string& file, int frame) {
+    Shot shot = load_shot(file);
+    if (shot.camera) return shot;
+    Camera cam = shot_camera(shot, frame);
+    shot = load_shot(file, cam);
+    shot.camera = cam;
+    return shot;
+}
+
+FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& options) {
+    auto t_start = std::chrono::steady_clock::now();
+    FrameResult result;
+    result.frame = frame;
+    const Camera cam = shot_camera(shot, frame);
+    const int W = cam.width, H = cam.height;
+    const Bounds display{0, 0, W, H};
+
+    // Open every input of the frame first: a missing or damaged file fails before any output.
+    std::vector<std::array<EyeSource, 2>> sources(shot.rigs.size());
+    for (size_t k = 0; k < shot.rigs.size(); ++k) {
+        for (int e = 0; e < 2; ++e) {
+            const EyeInputs& in = shot.rigs[k].eyes[e];
+            for (const auto& pattern : in.passes) {
+                std::string path = expand_frame(pattern, frame);
+                auto reader = open_input(path, in.view, options.max_memory);
+                if (reader->display_window() != display)
+                    throw Error(path, "display window " + reader->display_window().to_string() +
+                                          " differs from the shot camera's " + std::to_string(W) +
+                                          "x" + std::to_string(H) + " (every rig must render the "
+                                          "same resolution and framing)");
+                sources[k][size_t(e)].passes.push_back(std::move(reader));
+            }
+        }
+    }
+
+    CompositorOptions co;
+    co.engine = options.engine.value_or(shot.engine);
+    co.quadtree_depth = options.quadtree_depth;
+    co.allow_inconsistent = options.allow_inconsistent;
+    co.deep_output = shot.output.deep;
+    co.parallax_channel = shot.output.parallax;
+    co.threads = options.threads;
+    std::vector<Rig> rigs;
+    for (const auto& r : shot.rigs) rigs.push_back(r.rig);
+    Compositor compositor(cam, rigs, shot.blends, co, shot.file + ":");
+    result.warnings = compositor.warnings();
+
+    // Output channels from the inputs' channel lists (no samples needed).
+    std::vector<DeepRows> shapes(shot.rigs.size() * 2);
+    std::vector<std::array<const DeepRows*, 2>> shape_ptrs(shot.rigs.size());
+    for (size_t k = 0; k < shot.rigs.size(); ++k) {
+        for (int e = 0; e < 2; ++e) {
+            DeepRows& s = shapes[k * 2 + size_t(e)];
+            for (const auto& pass : sources[k][size_t(e)].passes)
+                for (const auto& spec : pass->channels())
+                    if (s.find(spec.name) < 0) s.channels.push_back(DeepChannel{spec, {}, {}});
+            shape_ptrs[k][size_t(e)] = &s;
+        }
+    }
+    const std::vector<ChannelSpec> channels = compositor.output_channels(shape_ptrs);
+    const std::vector<ChannelSpec> deep_channels = compositor.deep_output_channels(shape_ptrs);
+    for (const auto& w : compositor.channel_warnings(shape_ptrs)) result.warnings.push_back(w);
+    const Imf::Header* pass_on = &sources[0][0].passes[0]->header();
+
+    // Writers (temporary names; renamed together at the end).
+    std::array<std::unique_ptr<FlatExrWriter>, 2> flat;
+    std::array<std::unique_ptr<DeepExrWriter>, 2> deep;
+    std::unique_ptr<MultiViewExrWriter> stereo;
+    Previews previews;
+    const std::string* flat_names[2] = {&shot.output.left, &shot.output.right};
+    for (int e = 0; e < 2; ++e) {
+        if (flat_names[e]->empty()) continue;
+        std::string path = prepare_output(expand_frame(*flat_names[e], frame));
+        result.written.push_back(path);
+        flat[size_t(e)] = std::make_unique<FlatExrWriter>(
+            path, display, display, channels,
+            output_attributes(shot, cam, pass_on, to_string(eye_at(e))));
+        if (shot.output.deep) {
+            result.written.push_back(with_suffix(path, ".deep"));
+            deep[size_t(e)] = std::make_unique<DeepExrWriter>(
+                with_suffix(path, ".deep"), display, display, deep_channels,
+                output_attributes(shot, cam, pass_on, to_string(eye_at(e))), true);
+        }
+    }
+    if (!shot.output.stereo.empty()) {
+        result.written.push_back(prepare_output(expand_frame(shot.output.stereo, frame)));
+        stereo = std::make_unique<MultiViewExrWriter>(result.written.back(),
+                                                      display, display, channels,
+                                                      output_attributes(shot, cam, pass_on, ""));
+    }
+    if (!shot.output.preview.empty()) {
+        std::string prefix = prepare_output(expand_frame(shot.output.preview, frame));
+        result.written.push_back(prefix + ".sbs.png");
+        result.written.push_back(prefix + ".anaglyph.png");
+        previews.sbs = std::make_unique<PngWriter>(prefix + ".sbs.png", 2 * W, H, false);
+        previews.anaglyph = std::make_unique<PngWriter>(prefix + ".anaglyph.png", W, H, false);
+    }
+
+    // Stream blocks of rows: read -> merge passes -> composite -> write -> free.
+    const int block = std::max(1, options.block_rows);
+    for (int y0 = 0; y0 < H; y0 += block) {
+        int y1 = std::min(H, y0 + block);
+        Bounds region{0, y0, W, y1};
+        std::vector<std::array<DeepRows, 2>> rows(shot.rigs.size());
+        std::vector<std::array<const DeepRows*, 2>> inputs(shot.rigs.size());
+        size_t block_bytes = 0;
+        for (size_t k = 0; k < shot.rigs.size(); ++k) {
+            for (int e = 0; e < 2; ++e) {
+                auto& passes = sources[k][size_t(e)].passes;
+                std::vector<DeepRows> read;
+                for (auto& p : passes) read.push_back(p->read(region, &result.read));
+                DeepRows merged;
+                if (read.size() == 1) {
+                    merged = std::move(read[0]);
+                } else {
+                    std::vector<const DeepRows*> ptrs;
+                    for (const auto& r : read) ptrs.push_back(&r);
+                    merged = merge_passes(ptrs);
+                }
+                if (shot.depth == DepthKind::Radial) radial_to_planar(merged, cam);
+                block_bytes += merged.memory_bytes();
+                if (block_bytes > options.max_memory)
+                    throw Error(passes[0]->path(),
+                                "rows " + std::to_string(y0) + "-" + std::to_string(y1 - 1) +
+                                    " of all inputs need " + format_bytes(block_bytes) +
+                                    ", more than the --max-memory cap of " +
+                                    format_bytes(options.max_memory));
+                rows[k][size_t(e)] = std::move(merged);
+                inputs[k][size_t(e)] = &rows[k][size_t(e)];
+            }
+        }
+        std::array<Compositor::EyeRows, 2> out;
+        CompositeStats stats;
+        compositor.composite_rows(inputs, y0, y1, out, stats);
+        result.stats.add(stats);
+        for (int e = 0; e < 2; ++e) {
+            if (flat[size_t(e)]) flat[size_t(e)]->write_rows(out[size_t(e)].flat);
+            if (deep[size_t(e)] && out[size_t(e)].deep) deep[size_t(e)]->write_rows(*out[size_t(e)].deep);
+        }
+        if (stereo) stereo->write_rows(out[0].flat, out[1].flat);
+        if (previews.sbs) previews.write(out, W);
+        if (options.progress) options.progress(y1, H);
+    }
+
+    // Every output is complete: rename them into place.
+    for (int e = 0; e < 2; ++e) {
+        if (flat[size_t(e)]) flat[size_t(e)]->finish();
+        if (deep[size_t(e)]) deep[size_t(e)]->finish();
+    }
+    if (stereo) stereo->finish();
+    if (previews.sbs) previews.sbs->finish();
+    if (previews.anaglyph) previews.anaglyph->finish();
+    result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    return result;
+}
+
+}  // namespace multirig
