@@ -413,6 +413,18 @@ void fill_offsets(uint64_t rig_hash, Eye eye, int x, int y, const RenderOptions&
 
 }  // namespace
 
+Camera scale_camera(const Camera& camera, int width, int height) {
+    assert(width >= 1 && height >= 1 && camera.width >= 1 && camera.height >= 1);
+    Camera c = camera;
+    double sx = double(width) / camera.width, sy = double(height) / camera.height;
+    c.width = width;
+    c.height = height;
+    c.focal_px = camera.focal_px * sx;
+    c.cx = camera.cx * sx;
+    c.cy = camera.cy * sy;
+    return c;
+}
+
 std::vector<ChannelSpec> deep_render_channels(const Scene& scene) {
     std::vector<ChannelSpec> c = {{"R", SampleType::Half},
                                   {"G", SampleType::Half},

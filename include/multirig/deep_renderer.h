@@ -53,6 +53,11 @@ struct RenderOptions {
     int threads = 0;      ///< for parallel_rows: 0 = all cores, 1 = inline
 };
 
+/// The camera at another resolution with the same framing: f and cx scaled by width/W, cy by
+/// height/H (so with the same aspect ratio every scene point lands at the same relative image
+/// position; with another aspect the vertical field of view changes). width, height >= 1.
+Camera scale_camera(const Camera& camera, int width, int height);
+
 /// The channel list render_deep produces for `scene`.
 std::vector<ChannelSpec> deep_render_channels(const Scene& scene);
 
