@@ -91,12 +91,12 @@ void run(const RenderArgs& args) {
             throw Error(json_path(rigs_where, "rigs[" + std::to_string(k) + "].name"),
                         "'" + n + "' cannot be used in a file name");
     }
-    Camera cam = rigs.camera;
     if (!args.size.empty()) {
         int w, h;
         parse_size(args.size, w, h);
-        cam = scale_camera(cam, w, h);
+        rigs = scale_rig_set(rigs, w, h);
     }
+    const Camera cam = rigs.camera;
     if (args.out.empty()) throw Error("-o", "missing output folder");
     std::filesystem::path dir(args.out);
     std::error_code ec;

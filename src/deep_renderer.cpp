@@ -425,6 +425,14 @@ Camera scale_camera(const Camera& camera, int width, int height) {
     return c;
 }
 
+RigSet scale_rig_set(const RigSet& rigs, int width, int height) {
+    RigSet out = rigs;
+    out.camera = scale_camera(rigs.camera, width, height);
+    double sx = double(width) / rigs.camera.width;
+    for (auto& r : out.rigs) r.hit_px *= sx;
+    return out;
+}
+
 std::vector<ChannelSpec> deep_render_channels(const Scene& scene) {
     std::vector<ChannelSpec> c = {{"R", SampleType::Half},
                                   {"G", SampleType::Half},

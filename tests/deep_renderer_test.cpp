@@ -289,14 +289,14 @@ void expect_tidy(const DeepRows& rows, const std::string& what) {
 
 // Sample statistics of the built-in scenes at 128x54 (framing kept by scale_camera), spp 8.
 // Ranges around what was measured (castle: 0.11 of pixels with >= 2 samples, 0.27-0.30 empty
-// (sky); lines: every pixel 1 sample, 0.02 with 2 at the backdrop's edge; fog: 0.29 with >= 2; fog: ~all pixels above the ground's near part carry a
-// volume sample), wide enough not to depend on jitter details but each failing if a feature
+// (sky); lines: every pixel 1 sample, 0.02 with 2 at the backdrop's edge; fog: 0.29 with >= 2,
+// ~all pixels above the ground's near part carry a volume sample), wide enough not to depend on jitter details but each failing if a feature
 // (semi-transparency, sky, fog) disappeared.
 TEST(DeepRenderer, BuiltinScenesSampleStatisticsAndTidiness) {
     for (const auto& b : builtin_scenes()) {
         Scene scene = builtin_scene(b.name);
-        RigSet rigs = builtin_rigs(b.name);
-        Camera cam = scale_camera(rigs.camera, 128, 54);
+        RigSet rigs = scale_rig_set(builtin_rigs(b.name), 128, 54);
+        Camera cam = rigs.camera;
         for (const Rig& rig : rigs.rigs)
             for (int e = 0; e < 2; ++e) {
                 DeepRows rows = render_deep(scene, cam, rig, eye_at(e), {0, 0, 128, 54},
@@ -351,11 +351,29 @@ TEST(DeepRenderer, BuiltinScenesSampleStatisticsAndTidiness) {
     }
 }
 
+// Scaling keeps the framing (a point lands at the same fraction of the width) and the
+// convergence distance; hand values: f 1800 -> 112.5 at width 128, HIT 36 -> 2.25 px.
+TEST(DeepRenderer, ScaledRigSetKeepsFramingAndConvergence) {
+    RigSet full = builtin_rigs("castle");
+    RigSet small = scale_rig_set(full, 128, 54);
+    EXPECT_DOUBLE_EQ(small.camera.focal_px, 112.5);
+    EXPECT_DOUBLE_EQ(small.camera.cx, 64);
+    EXPECT_DOUBLE_EQ(small.camera.cy, 27);
+    EXPECT_DOUBLE_EQ(small.rigs[0].hit_px, 2.25);
+    for (size_t k = 0; k < 2; ++k) {
+        EXPECT_NEAR(small.rigs[k].convergence(small.camera), full.rigs[k].convergence(full.camera),
+                    1e-9);
+        double a = full.rigs[k].project(full.camera, Eye::Right, 3, 40) / 2048;
+        double b = small.rigs[k].project(small.camera, Eye::Right, 3, 40) / 128;
+        EXPECT_NEAR(a, b, 1e-12);
+    }
+}
+
 // Output is independent of the thread count and of the block of rows rendered.
 TEST(DeepRenderer, DeterministicAcrossThreadsAndRowBlocks) {
     Scene scene = builtin_scene("fog");
-    RigSet rigs = builtin_rigs("fog");
-    Camera cam = scale_camera(rigs.camera, 96, 40);
+    RigSet rigs = scale_rig_set(builtin_rigs("fog"), 96, 40);
+    Camera cam = rigs.camera;
     RenderOptions one;
     one.threads = 1;
     one.seed = 5;
@@ -389,8 +407,8 @@ TEST(DeepRenderer, DeterministicAcrossThreadsAndRowBlocks) {
 TEST(TracePath, StraightPolylineEqualsTheRenderedRay) {
     for (const char* name : {"castle", "fog"}) {
         Scene scene = builtin_scene(name);
-        RigSet rigs = builtin_rigs(name);
-        Camera cam = scale_camera(rigs.camera, 64, 27);
+        RigSet rigs = scale_rig_set(builtin_rigs(name), 64, 27);
+        Camera cam = rigs.camera;
         const Rig& rig = rigs.rigs[1];
         DeepRows rows = render_deep(scene, cam, rig, Eye::Left, {0, 0, 64, 27}, centres());
         int compared = 0;

@@ -42,6 +42,7 @@
 #include "multirig/bounds.h"
 #include "multirig/camera.h"
 #include "multirig/deep_rows.h"
+#include "multirig/rig_config.h"
 #include "multirig/scene.h"
 
 namespace multirig {
@@ -57,6 +58,9 @@ struct RenderOptions {
 /// height/H (so with the same aspect ratio every scene point lands at the same relative image
 /// position; with another aspect the vertical field of view changes). width, height >= 1.
 Camera scale_camera(const Camera& camera, int width, int height);
+/// The rig set at another resolution: camera as scale_camera, and every rig's HIT (pixels)
+/// scaled by width/W, so that convergence distances and parallax in units of image width stay.
+RigSet scale_rig_set(const RigSet& rigs, int width, int height);
 
 /// The channel list render_deep produces for `scene`.
 std::vector<ChannelSpec> deep_render_channels(const Scene& scene);
