@@ -82,8 +82,9 @@ void run(const RenderArgs& args) {
     else if (builtin)
         rigs = builtin_rigs(args.scene);
     else
-        throw Error("--rigs", "required when --scene is a file (built-in scenes: castle, lines, "
-                              "fog)");
+        throw Error("--rigs",
+                    "required when --scene is a file (built-in scenes: castle, lines, "
+                    "fog)");
     std::string rigs_where = args.rigs.empty() ? "--rigs" : args.rigs + ":";
     for (size_t k = 0; k < rigs.rigs.size(); ++k) {
         const std::string& n = rigs.rigs[k].name;
@@ -102,8 +103,8 @@ void run(const RenderArgs& args) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec || !std::filesystem::is_directory(dir))
-        throw Error(args.out, "cannot create the output folder" +
-                                  (ec ? ": " + ec.message() : std::string()));
+        throw Error(args.out,
+                    "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
 
     set_global_threads(args.threads);
     RenderOptions opt;
@@ -119,15 +120,15 @@ void run(const RenderArgs& args) {
             auto t0 = std::chrono::steady_clock::now();
             Eye eye = eye_at(f);
             std::filesystem::path path =
-                dir / (args.multiview ? rig.name + ".exr"
-                                      : rig.name + "." + to_string(eye) + ".exr");
+                dir /
+                (args.multiview ? rig.name + ".exr" : rig.name + "." + to_string(eye) + ".exr");
             ExrAttributes attr =
                 attributes(scene_label, cam, rig, args, args.multiview ? nullptr : to_string(eye));
             std::unique_ptr<DeepExrWriter> writer;
             if (args.multiview)
                 writer = std::make_unique<DeepExrWriter>(
-                    path.string(), frame,
-                    std::vector<ExrView>{{"left", frame}, {"right", frame}}, channels, attr, true);
+                    path.string(), frame, std::vector<ExrView>{{"left", frame}, {"right", frame}},
+                    channels, attr, true);
             else
                 writer = std::make_unique<DeepExrWriter>(path.string(), frame, frame, channels,
                                                          attr, true);
@@ -150,8 +151,8 @@ void run(const RenderArgs& args) {
             double secs =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             std::fprintf(stderr, "multirig: wrote %s (%dx%d, %llu samples, %.1f s)\n",
-                         path.string().c_str(), cam.width, cam.height,
-                         (unsigned long long)samples, secs);
+                         path.string().c_str(), cam.width, cam.height, (unsigned long long)samples,
+                         secs);
         }
     }
 }
@@ -160,7 +161,8 @@ void setup(CLI::App& app) {
     auto args = std::make_shared<RenderArgs>();
     auto* cmd = app.add_subcommand(
         "render", "Render deep EXR images of a procedural scene from every camera of every rig");
-    cmd->add_option("--scene", args->scene, "Built-in scene (castle, lines, fog) or a scene JSON file")
+    cmd->add_option("--scene", args->scene,
+                    "Built-in scene (castle, lines, fog) or a scene JSON file")
         ->required();
     cmd->add_option("--rigs", args->rigs,
                     "Rigs JSON file (camera + rigs); default: the built-in scene's rigs");

@@ -323,17 +323,15 @@ void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& 
         return a < b;
     });
     // Contributions grouped by element (stable keeps ray order inside an element).
-    std::stable_sort(s.contribs.begin(), s.contribs.end(),
-                     [](const Contribution& a, const Contribution& b) {
-                         return a.element < b.element;
-                     });
+    std::stable_sort(
+        s.contribs.begin(), s.contribs.end(),
+        [](const Contribution& a, const Contribution& b) { return a.element < b.element; });
     s.transmittance.assign(size_t(nrays), 1.0f);
     double A = 0;
     const double inv_n = 1.0 / nrays;
     for (int e : s.order) {
-        auto it = std::lower_bound(
-            s.contribs.begin(), s.contribs.end(), e,
-            [](const Contribution& c, int el) { return c.element < el; });
+        auto it = std::lower_bound(s.contribs.begin(), s.contribs.end(), e,
+                                   [](const Contribution& c, int el) { return c.element < el; });
         double dA = 0;
         Imath::V3d dC(0.0);
         for (; it != s.contribs.end() && it->element == e; ++it) {
@@ -350,8 +348,7 @@ void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& 
         double a = std::clamp(dA / rest, 0.0, 1.0);
         Imath::V3d c = dC / rest;
         const Element& el = s.elements[size_t(e)];
-        out.push_back({el.z, el.zback, float(a), float(c.x), float(c.y), float(c.z),
-                       el.object});
+        out.push_back({el.z, el.zback, float(a), float(c.x), float(c.y), float(c.z), el.object});
         A += dA;
     }
 }

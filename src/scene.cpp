@@ -17,7 +17,8 @@ double distance_sq_to_segment(const Imath::V2d& p, const LineSegment& s) {
 
 Imath::V3f Texture::at(double u, double v) const {
     switch (kind) {
-        case Kind::Solid: return color;
+        case Kind::Solid:
+            return color;
         case Kind::Checker: {
             long long k = (long long)std::floor(u / size) + (long long)std::floor(v / size);
             return (k & 1) ? color2 : color;

@@ -82,7 +82,8 @@ Texture parse_texture(const json& t, const std::string& where) {
         two_colours(t, tex, where);
         tex.size = positive(t, "size", where);
         std::string axis = json_string_or(t, "axis", "u", where);
-        if (axis != "u" && axis != "v") throw Error(json_path(where, "axis"), "must be \"u\" or \"v\"");
+        if (axis != "u" && axis != "v")
+            throw Error(json_path(where, "axis"), "must be \"u\" or \"v\"");
         tex.stripes_along_v = axis == "v";
     } else if (type == "lines") {
         json_check_keys(t, {"type", "color", "line_color", "width", "segments"}, where);
@@ -118,18 +119,17 @@ SceneObject parse_object(const json& o, const std::string& where) {
     std::string type = json_string(o, "type", where);
     obj.name = json_string_or(o, "name", "", where);
     if (type == "plane") {
-        json_check_keys(o, {"type", "name", "point", "normal", "u_axis", "texture", "color",
-                            "opacity"},
-                        where);
+        json_check_keys(
+            o, {"type", "name", "point", "normal", "u_axis", "texture", "color", "opacity"}, where);
         obj.kind = SceneObject::Kind::Plane;
         obj.point = vec3_key(o, "point", where);
         obj.normal = vec3_key(o, "normal", where);
         Imath::V3d hint(0.0);
         if (o.contains("u_axis")) hint = vec3_key(o, "u_axis", where);
         if (!make_plane_axes(obj.normal, hint, obj.u_axis, obj.v_axis))
-            throw Error(json_path(where, o.contains("u_axis") ? "u_axis" : "normal"),
-                        o.contains("u_axis") ? "must not be parallel to the normal"
-                                             : "must not be zero");
+            throw Error(
+                json_path(where, o.contains("u_axis") ? "u_axis" : "normal"),
+                o.contains("u_axis") ? "must not be parallel to the normal" : "must not be zero");
         if (o.contains("texture") == o.contains("color"))
             throw Error(where, "give exactly one of texture or color");
         if (o.contains("texture"))
@@ -147,7 +147,8 @@ SceneObject parse_object(const json& o, const std::string& where) {
     } else if (type == "box" || type == "volume") {
         bool volume = type == "volume";
         if (volume)
-            json_check_keys(o, {"type", "name", "min", "max", "z0", "z1", "density", "color"}, where);
+            json_check_keys(o, {"type", "name", "min", "max", "z0", "z1", "density", "color"},
+                            where);
         else
             json_check_keys(o, {"type", "name", "min", "max", "color", "opacity"}, where);
         obj.kind = volume ? SceneObject::Kind::Volume : SceneObject::Kind::Box;

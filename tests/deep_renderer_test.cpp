@@ -161,7 +161,8 @@ TEST(DeepRenderer, VolumeSlabSampleHasExtinctionAlphaAndThickness) {
 // a wall at 35 inside a second render ends the volume there.
 TEST(DeepRenderer, SurfaceInsideVolumeSplitsItAndOpaqueSurfaceEndsIt) {
     const double d = 0.03;
-    Scene s = scene_of(R"({"type": "volume", "z0": 20, "z1": 40, "density": 0.03, "color": [0, 0, 1]},
+    Scene s =
+        scene_of(R"({"type": "volume", "z0": 20, "z1": 40, "density": 0.03, "color": [0, 0, 1]},
         {"type": "plane", "point": [0, 0, 30], "normal": [0, 0, -1], "color": [1, 0, 0], "opacity": 0.5},
         {"type": "plane", "point": [0, 0, 50], "normal": [0, 0, -1], "color": [0, 1, 0]})");
     DeepRows rows = render_deep(s, kCam, kFg, Eye::Left, kFrame, RenderOptions{});
@@ -183,7 +184,8 @@ TEST(DeepRenderer, SurfaceInsideVolumeSplitsItAndOpaqueSurfaceEndsIt) {
     EXPECT_NEAR(A, 1.0, 1e-6);
     EXPECT_NEAR(G, (1 - a10) * (1 - a10) * 0.5, 1e-5);  // the green wall behind everything
 
-    Scene s2 = scene_of(R"({"type": "volume", "z0": 20, "z1": 40, "density": 0.03, "color": [1, 1, 1]},
+    Scene s2 =
+        scene_of(R"({"type": "volume", "z0": 20, "z1": 40, "density": 0.03, "color": [1, 1, 1]},
         {"type": "plane", "point": [0, 0, 35], "normal": [0, 0, -1], "color": [0, 1, 0]})");
     DeepRows r2 = render_deep(s2, kCam, kFg, Eye::Left, kFrame, RenderOptions{});
     Px q = pixel(r2, 100, 50);
@@ -196,7 +198,8 @@ TEST(DeepRenderer, SurfaceInsideVolumeSplitsItAndOpaqueSurfaceEndsIt) {
 // A semi-transparent sphere (opacity 0.4) in front of an opaque box: 2 samples, sorted, with
 // A = 0.4 and then 1 (the box fills all that the sphere lets through); flatten = 0.4*cs + 0.6*cb.
 TEST(DeepRenderer, SemiTransparentSphereInFrontOfBoxGivesTwoSortedSamples) {
-    Scene s = scene_of(R"({"type": "box", "min": [-5, -5, 20], "max": [5, 5, 22], "color": [0, 0, 1]},
+    Scene s =
+        scene_of(R"({"type": "box", "min": [-5, -5, 20], "max": [5, 5, 22], "color": [0, 0, 1]},
         {"type": "sphere", "center": [0, 0, 10], "radius": 1, "color": [1, 0, 0], "opacity": 0.4})");
     DeepRows rows = render_deep(s, kCam, kFg, Eye::Left, kFrame, RenderOptions{});
     EXPECT_EQ(deep_render_channels(s).size(), 5u);  // no volumes: no ZBack
@@ -204,7 +207,7 @@ TEST(DeepRenderer, SemiTransparentSphereInFrontOfBoxGivesTwoSortedSamples) {
     Px p = pixel(rows, cx, 40);
     ASSERT_EQ(p.n, 2);
     EXPECT_LT(p.get("Z", 0), p.get("Z", 1));
-    EXPECT_NEAR(p.get("Z", 0), 9.0, 0.01);   // front of the sphere, near its centre line
+    EXPECT_NEAR(p.get("Z", 0), 9.0, 0.01);  // front of the sphere, near its centre line
     EXPECT_FLOAT_EQ(p.get("Z", 1), 20.0f);
     EXPECT_NEAR(p.get("A", 0), 0.4, 1e-6);
     EXPECT_NEAR(p.get("R", 0), 0.4, 1e-6);
@@ -225,16 +228,17 @@ TEST(DeepRenderer, EdgePixelsCarryCoverageInteriorPixelsAlphaOne) {
     double X = kFg.ray_x(kCam, eye, 100.7, 10);
     ASSERT_GT(X, kFg.camera_x(eye));
     char box[200];
-    std::snprintf(box, sizeof box,
-                  R"({"type": "box", "min": [-50, -10, 10], "max": [%.12f, 10, 11], "color": [1, 1, 1]})",
-                  X);
+    std::snprintf(
+        box, sizeof box,
+        R"({"type": "box", "min": [-50, -10, 10], "max": [%.12f, 10, 11], "color": [1, 1, 1]})", X);
     RenderOptions opt;
     opt.spp = 8;
     opt.threads = 1;
     for (bool backdrop : {false, true}) {
-        Scene s = scene_of(std::string(box) + (backdrop ? R"(, {"type": "plane", "point": [0, 0, 40],
+        Scene s =
+            scene_of(std::string(box) + (backdrop ? R"(, {"type": "plane", "point": [0, 0, 40],
                            "normal": [0, 0, -1], "color": [0, 1, 0]})"
-                                           : ""));
+                                                  : ""));
         DeepRows rows = render_deep(s, kCam, kFg, eye, kFrame, opt);
         double sum = 0;
         for (int y = 0; y < 50; ++y) {
@@ -264,14 +268,16 @@ TEST(DeepRenderer, EdgePixelsCarryCoverageInteriorPixelsAlphaOne) {
 void expect_tidy(const DeepRows& rows, const std::string& what) {
     int zi = rows.z_channel(), zbi = rows.zback_channel(), ai = rows.alpha_channel();
     auto zb = [&](uint64_t s) {
-        return zbi >= 0 ? rows.channels[size_t(zbi)].values[s] : rows.channels[size_t(zi)].values[s];
+        return zbi >= 0 ? rows.channels[size_t(zbi)].values[s]
+                        : rows.channels[size_t(zi)].values[s];
     };
     size_t bad = 0;
     for (int y = rows.region.y0; y < rows.region.y1; ++y)
         for (int x = rows.region.x0; x < rows.region.x1; ++x) {
             uint64_t f = rows.first_sample(x, y), n = rows.sample_count(x, y);
             for (uint64_t k = f; k < f + n; ++k) {
-                float z = rows.channels[size_t(zi)].values[k], a = rows.channels[size_t(ai)].values[k];
+                float z = rows.channels[size_t(zi)].values[k],
+                      a = rows.channels[size_t(ai)].values[k];
                 bad += !(zb(k) >= z) || !(a >= 0 && a <= 1);
                 for (int c : rows.colour_channels()) {
                     float v = rows.channels[size_t(c)].values[k];
@@ -279,7 +285,7 @@ void expect_tidy(const DeepRows& rows, const std::string& what) {
                 }
                 for (uint64_t q = f; q < k; ++q) {
                     float zq = rows.channels[size_t(zi)].values[q];
-                    bad += zq > z || (zq == z && zb(q) > zb(k));  // sorted
+                    bad += zq > z || (zq == z && zb(q) > zb(k));    // sorted
                     bad += zb(q) > z && (zb(q) > zq || zb(k) > z);  // overlap with a volume
                 }
             }
@@ -290,8 +296,8 @@ void expect_tidy(const DeepRows& rows, const std::string& what) {
 // Sample statistics of the built-in scenes at 128x54 (framing kept by scale_camera), spp 8.
 // Ranges around what was measured (castle: 0.11 of pixels with >= 2 samples, 0.27-0.30 empty
 // (sky); lines: every pixel 1 sample, 0.02 with 2 at the backdrop's edge; fog: 0.29 with >= 2,
-// ~all pixels above the ground's near part carry a volume sample), wide enough not to depend on jitter details but each failing if a feature
-// (semi-transparency, sky, fog) disappeared.
+// ~all pixels above the ground's near part carry a volume sample), wide enough not to depend on
+// jitter details but each failing if a feature (semi-transparency, sky, fog) disappeared.
 TEST(DeepRenderer, BuiltinScenesSampleStatisticsAndTidiness) {
     for (const auto& b : builtin_scenes()) {
         Scene scene = builtin_scene(b.name);
@@ -299,9 +305,10 @@ TEST(DeepRenderer, BuiltinScenesSampleStatisticsAndTidiness) {
         Camera cam = rigs.camera;
         for (const Rig& rig : rigs.rigs)
             for (int e = 0; e < 2; ++e) {
-                DeepRows rows = render_deep(scene, cam, rig, eye_at(e), {0, 0, 128, 54},
-                                            RenderOptions{});
-                std::string what = std::string(b.name) + " " + rig.name + " " + to_string(eye_at(e));
+                DeepRows rows =
+                    render_deep(scene, cam, rig, eye_at(e), {0, 0, 128, 54}, RenderOptions{});
+                std::string what =
+                    std::string(b.name) + " " + rig.name + " " + to_string(eye_at(e));
                 expect_tidy(rows, what);
                 double n = double(rows.region.area());
                 size_t multi = 0, empty = 0, with_volume = 0;
@@ -383,7 +390,8 @@ TEST(DeepRenderer, DeterministicAcrossThreadsAndRowBlocks) {
     DeepRows b = render_deep(scene, cam, rigs.rigs[1], Eye::Right, {0, 0, 96, 40}, two);
     DeepRows block = render_deep(scene, cam, rigs.rigs[1], Eye::Right, {10, 13, 60, 29}, two);
     ASSERT_EQ(a.offsets, b.offsets);
-    for (size_t c = 0; c < a.channels.size(); ++c) EXPECT_EQ(a.channels[c].values, b.channels[c].values);
+    for (size_t c = 0; c < a.channels.size(); ++c)
+        EXPECT_EQ(a.channels[c].values, b.channels[c].values);
     for (int y = 13; y < 29; ++y)
         for (int x = 10; x < 60; ++x) {
             ASSERT_EQ(a.sample_count(x, y), block.sample_count(x, y));

@@ -1,15 +1,15 @@
 // `multirig render` end to end: real files, checked with OpenEXR's own API, `multirig inspect`
 // and (when installed) oiiotool.
+#include <OpenEXR/ImfAttribute.h>
+#include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfDeepFrameBuffer.h>
 #include <OpenEXR/ImfDeepScanLineInputFile.h>
+#include <OpenEXR/ImfDeepScanLineInputPart.h>
+#include <OpenEXR/ImfDoubleAttribute.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfMultiPartInputFile.h>
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
-#include <OpenEXR/ImfAttribute.h>
-#include <OpenEXR/ImfDeepScanLineInputPart.h>
-#include <OpenEXR/ImfDoubleAttribute.h>
-#include <OpenEXR/ImfChannelList.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -90,8 +90,8 @@ TEST(RenderCli, CastleWritesFourDeepFilesWithConsistentTotals) {
                 auto st = test::run_shell("oiiotool --stats " + q(path));
                 ASSERT_EQ(st.exit_code, 0) << st.err;
                 std::smatch m;
-                ASSERT_TRUE(std::regex_search(st.out, m,
-                                              std::regex("Total deep samples in all pixels: (\\d+)")))
+                ASSERT_TRUE(std::regex_search(
+                    st.out, m, std::regex("Total deep samples in all pixels: (\\d+)")))
                     << st.out;
                 EXPECT_EQ(std::stoull(m[1].str()), total) << path;
             }
@@ -189,7 +189,8 @@ TEST(RenderCli, BadInputExitsTwoWithJsonPathAndLeavesNoOutput) {
         {"render --scene " + q(dir / "good.json") + " --rigs " + q(dir / "bad.rigs.json") + o,
          (dir / "bad.rigs.json").string() + ": rigs[0].interaxial: must be > 0"},
         {"render --scene castle --rigs " + q(dir / "slash.rigs.json") + o,
-         (dir / "slash.rigs.json").string() + ": rigs[0].name: 'a/b' cannot be used in a file name"},
+         (dir / "slash.rigs.json").string() +
+             ": rigs[0].name: 'a/b' cannot be used in a file name"},
         {"render --scene " + q(dir / "good.json") + o, "--rigs: required when --scene is a file"},
         {"render --scene " + q(dir / "missing.json") + o,
          (dir / "missing.json").string() + ": cannot open file"},

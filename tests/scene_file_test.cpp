@@ -73,28 +73,39 @@ TEST(SceneFile, ParsesEveryObjectAndTextureType) {
 }
 
 TEST(SceneFile, ErrorsNameTheJsonPath) {
-    const std::string sphere0 = R"({"type": "sphere", "center": [0, 0, 5], "radius": 1, "color": [1, 1, 1]})";
+    const std::string sphere0 =
+        R"({"type": "sphere", "center": [0, 0, 5], "radius": 1, "color": [1, 1, 1]})";
     auto with = [&](const std::string& obj) {
         return "{\"objects\": [" + sphere0 + ", " + sphere0 + ", " + obj + "]}";
     };
-    EXPECT_EQ(error_of(with(R"({"type": "sphere", "center": [0, 0, 5], "radius": -1, "color": [1, 1, 1]})")),
+    EXPECT_EQ(error_of(with(
+                  R"({"type": "sphere", "center": [0, 0, 5], "radius": -1, "color": [1, 1, 1]})")),
               "s.json: objects[2].radius: must be > 0");
-    EXPECT_EQ(error_of(with(R"({"type": "sphere", "center": [0, 0], "radius": 1, "color": [1, 1, 1]})")),
-              "s.json: objects[2].center: must be an array of 3 numbers");
-    EXPECT_EQ(error_of(with(R"({"type": "sphere", "center": [0, 0, 1], "radius": 1, "color": [1, 1, 1], "opacity": 2})")),
-              "s.json: objects[2].opacity: must be in [0, 1]");
-    EXPECT_EQ(error_of(with(R"({"type": "sphere", "center": [0, 0, 1], "radius": 1, "colour": [1, 1, 1]})")),
+    EXPECT_EQ(
+        error_of(with(R"({"type": "sphere", "center": [0, 0], "radius": 1, "color": [1, 1, 1]})")),
+        "s.json: objects[2].center: must be an array of 3 numbers");
+    EXPECT_EQ(
+        error_of(with(
+            R"({"type": "sphere", "center": [0, 0, 1], "radius": 1, "color": [1, 1, 1], "opacity": 2})")),
+        "s.json: objects[2].opacity: must be in [0, 1]");
+    EXPECT_EQ(error_of(with(
+                  R"({"type": "sphere", "center": [0, 0, 1], "radius": 1, "colour": [1, 1, 1]})")),
               "s.json: objects[2].colour: unknown key");
     EXPECT_EQ(error_of(with(R"({"type": "cone"})")),
               "s.json: objects[2].type: unknown object type 'cone' (plane, sphere, box, volume)");
-    EXPECT_EQ(error_of(with(R"({"type": "box", "min": [0, 0, 0], "max": [1, 0, 1], "color": [1, 1, 1]})")),
+    EXPECT_EQ(error_of(with(
+                  R"({"type": "box", "min": [0, 0, 0], "max": [1, 0, 1], "color": [1, 1, 1]})")),
               "s.json: objects[2].max: must be > min in every component");
-    EXPECT_EQ(error_of(with(R"({"type": "volume", "z0": 5, "z1": 4, "density": 1, "color": [1, 1, 1]})")),
-              "s.json: objects[2].z1: must be > z0");
-    EXPECT_EQ(error_of(with(R"({"type": "volume", "z0": 1, "z1": 4, "density": -1, "color": [1, 1, 1]})")),
+    EXPECT_EQ(
+        error_of(with(R"({"type": "volume", "z0": 5, "z1": 4, "density": 1, "color": [1, 1, 1]})")),
+        "s.json: objects[2].z1: must be > z0");
+    EXPECT_EQ(error_of(with(
+                  R"({"type": "volume", "z0": 1, "z1": 4, "density": -1, "color": [1, 1, 1]})")),
               "s.json: objects[2].density: must be >= 0");
-    EXPECT_EQ(error_of(with(R"({"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 0], "color": [1, 1, 1]})")),
-              "s.json: objects[2].normal: must not be zero");
+    EXPECT_EQ(
+        error_of(with(
+            R"({"type": "plane", "point": [0, 0, 0], "normal": [0, 0, 0], "color": [1, 1, 1]})")),
+        "s.json: objects[2].normal: must not be zero");
     EXPECT_EQ(error_of(with(R"({"type": "plane", "point": [0, 0, 0], "normal": [0, 1, 0]})")),
               "s.json: objects[2]: give exactly one of texture or color");
     EXPECT_EQ(error_of(with(R"({"type": "plane", "point": [0, 0, 0], "normal": [0, 1, 0],
@@ -104,7 +115,8 @@ TEST(SceneFile, ErrorsNameTheJsonPath) {
                                "texture": {"type": "lines", "color": [1, 1, 1], "line_color": [0, 0, 0],
                                            "width": 0.1, "segments": [[0, 0, 1, 1], [0, 0, 1]]}})")),
               "s.json: objects[2].texture.segments[1]: must be [u0, v0, u1, v1]");
-    EXPECT_EQ(error_of(with(R"({"type": "sphere", "center": [0, 0, 1], "radius": 1, "color": [1, -1, 1]})")),
+    EXPECT_EQ(error_of(with(
+                  R"({"type": "sphere", "center": [0, 0, 1], "radius": 1, "color": [1, -1, 1]})")),
               "s.json: objects[2].color: colour components must be >= 0");
     EXPECT_EQ(error_of(R"({"objects": {}})"), "s.json: objects: must be an array");
     EXPECT_EQ(error_of(R"({"things": []})"), "s.json: things: unknown key");
@@ -164,7 +176,8 @@ TEST(BuiltinScenes, EmbeddedTextMatchesScenesFolderAndBlendIsConsistent) {
     Scene fog = builtin_scene("fog");
     bool straddles = false;
     for (const auto& o : fog.objects)
-        straddles = straddles || (o.is_volume() && o.min.z < kBuiltinBlendZa && o.max.z > kBuiltinBlendZb);
+        straddles =
+            straddles || (o.is_volume() && o.min.z < kBuiltinBlendZa && o.max.z > kBuiltinBlendZb);
     EXPECT_TRUE(straddles);
 }
 

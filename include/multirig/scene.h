@@ -28,9 +28,9 @@ struct LineSegment {
 struct Texture {
     enum class Kind { Solid, Checker, Stripes, Lines };
     Kind kind = Kind::Solid;
-    Imath::V3f color{0.5f};   ///< solid colour; checker/stripes first colour; lines base colour
-    Imath::V3f color2{0.f};   ///< checker/stripes second colour; lines: the lines' colour
-    double size = 1;          ///< checker square / stripe width, plane units
+    Imath::V3f color{0.5f};  ///< solid colour; checker/stripes first colour; lines base colour
+    Imath::V3f color2{0.f};  ///< checker/stripes second colour; lines: the lines' colour
+    double size = 1;         ///< checker square / stripe width, plane units
     bool stripes_along_v = false;  ///< stripes: false = bands change with u, true = with v
     double line_width = 0.1;       ///< lines: full width, plane units
     std::vector<LineSegment> segments;
@@ -42,9 +42,9 @@ struct Texture {
 struct SceneObject {
     enum class Kind { Plane, Sphere, Box, Volume };
     Kind kind = Kind::Sphere;
-    std::string name;       ///< optional, for messages
-    Imath::V3f color{0.5f}; ///< sphere, box, volume
-    float opacity = 1;      ///< plane, sphere, box
+    std::string name;        ///< optional, for messages
+    Imath::V3f color{0.5f};  ///< sphere, box, volume
+    float opacity = 1;       ///< plane, sphere, box
     // Plane
     Imath::V3d point{0.0}, normal{0, 1, 0}, u_axis{1, 0, 0}, v_axis{0, 0, 1};
     Texture texture;
