@@ -131,13 +131,22 @@ public:
         const Bounds& b = block.data_window;
         check_block(part, b);
         Imf::FrameBuffer fb;
-        const size_t ys = sizeof(float) * size_t(b.width());
-        for (const auto& c : channels_) {
+        // OpenEXR 3.1 does not narrow float to half on write: half channels are converted here.
+        std::vector<std::vector<Imath::half>> halves(channels_.size());
+        for (size_t k = 0; k < channels_.size(); ++k) {
+            const auto& c = channels_[k];
             int i = block.find(c.name);
             if (i < 0) throw Error(path_, "row block has no channel " + c.name);
             const auto& v = block.channels[size_t(i)].values;
             if (v.size() != b.area()) throw Error(path_, "channel " + c.name + " has the wrong size");
-            fb.insert(c.name, Imf::Slice(Imf::FLOAT, slice_base(v.data(), b.x0, b.y0, 4, ys), 4, ys));
+            if (c.type == SampleType::Half) {
+                halves[k].assign(v.begin(), v.end());
+                const size_t ys = sizeof(Imath::half) * size_t(b.width());
+                fb.insert(c.name, Imf::Slice(Imf::HALF, slice_base(halves[k].data(), b.x0, b.y0, 2, ys), 2, ys));
+            } else {
+                const size_t ys = sizeof(float) * size_t(b.width());
+                fb.insert(c.name, Imf::Slice(Imf::FLOAT, slice_base(v.data(), b.x0, b.y0, 4, ys), 4, ys));
+            }
         }
         try {
             Imf::OutputPart p(*file_, int(part));

@@ -68,7 +68,12 @@ inline OracleImage random_oracle(Imath::Box2i display, Imath::Box2i data,
     uint64_t total = 0;
     for (auto c : img.counts) total += c;
     img.values.assign(img.channels.size(), std::vector<float>(total));
-    const int iz = img.channel("Z"), izb = img.channel("ZBack"), ia = img.channel("A");
+    // Roles by the name after the last '.', so that "right.Z" is a depth too (multi-view).
+    auto role = [&](size_t c) {
+        const std::string& n = img.channels[c].first;
+        auto dot = n.rfind('.');
+        return dot == std::string::npos ? n : n.substr(dot + 1);
+    };
     uint64_t s = 0;
     for (size_t p = 0; p < n; ++p) {
         float z = 1.0f + float(rng() % 64);
@@ -77,9 +82,10 @@ inline OracleImage random_oracle(Imath::Box2i display, Imath::Box2i data,
             float a = float(rng() % 257) / 256.0f;
             for (size_t c = 0; c < img.channels.size(); ++c) {
                 float v;
-                if (int(c) == iz) v = z;
-                else if (int(c) == izb) v = z + float(rng() % 3) * 0.25f;  // some volume samples
-                else if (int(c) == ia) v = a;
+                const std::string r = role(c);
+                if (r == "Z") v = z;
+                else if (r == "ZBack") v = z + float(rng() % 3) * 0.25f;  // some volume samples
+                else if (r == "A") v = a;
                 else if (img.channels[c].second == Imf::UINT) v = float(rng() % 1000);
                 else v = a * float(rng() % 257) / 256.0f;
                 if (img.channels[c].second == Imf::HALF) v = float(Imath::half(v));
