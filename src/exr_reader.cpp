@@ -67,7 +67,9 @@ void rethrow_exr_error(const std::string& path, const std::string& doing) {
     } catch (const std::bad_alloc&) {
         throw Error(path, doing + ": out of memory (damaged file?)");
     } catch (const std::exception& e) {
-        throw Error(path, doing + ": " + one_line(e.what(), path));
+        std::string msg = one_line(e.what(), path);
+        if (msg.find("Early end of file") != std::string::npos) msg = "the file is truncated (" + msg + ")";
+        throw Error(path, doing + ": " + msg);
     } catch (...) {
         throw Error(path, doing + ": unknown error");
     }
