@@ -32,7 +32,9 @@ struct DeepStatistics {
     uint64_t total_samples = 0;
     double mean_per_pixel = 0;  ///< over the data window's area
     uint32_t max_per_pixel = 0;
-    std::map<uint32_t, uint64_t> histogram;  ///< samples in a pixel -> pixels
+    /// samples in a pixel -> pixels (samples kept by the reader: NaN-Z samples are not counted here,
+    /// but are in total_samples and nan_z)
+    std::map<uint32_t, uint64_t> histogram;
     bool has_depth = false;
     double depth_min = 0, depth_max = 0;  ///< over Z (and ZBack) of finite samples
     uint64_t point_samples = 0;           ///< ZBack absent or == Z
