@@ -96,7 +96,8 @@ struct Rgba {
 /// of a volume along the path, cut at the surface hits inside it; alpha from its z extent as for
 /// straight rays (1 - exp(-density * dz)). With 2 points from a camera centre and
 /// infinite_tail, this is exactly the ray render_deep casts (spp 1).
-/// A polyline with fewer than 2 points has no samples.
+/// Samples are ordered by planar depth, so z must not decrease along the polyline (DESIGN 3's
+/// curved rays satisfy it). A polyline with fewer than 2 points has no samples.
 std::vector<PathSample> trace_path(const Scene& scene, std::span<const Imath::V3d> polyline,
                                    bool infinite_tail = false);
 
