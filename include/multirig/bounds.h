@@ -30,8 +30,17 @@ struct Bounds {
         return {std::min(x0, o.x0), std::min(y0, o.y0), std::max(x1, o.x1), std::max(y1, o.y1)};
     }
     std::string to_string() const {
-        return "[" + std::to_string(x0) + "," + std::to_string(x1) + ")x[" + std::to_string(y0) +
-               "," + std::to_string(y1) + ")";
+        // Built with += (GCC 12 warns falsely about -Wrestrict on a chain of operator+).
+        std::string s = "[";
+        s += std::to_string(x0);
+        s += ",";
+        s += std::to_string(x1);
+        s += ")x[";
+        s += std::to_string(y0);
+        s += ",";
+        s += std::to_string(y1);
+        s += ")";
+        return s;
     }
 };
 
