@@ -67,7 +67,9 @@ void flatten_block(ViewInputs& vi, const FlattenArgs& a, int y0, int y1, FlatIma
     for (const auto& r : rows) ptrs.push_back(&r);
     DeepRows merged;
     try {
-        merged = merge_passes(ptrs, a.threads);
+        // The concatenation (OpenEXR's merge); flatten_into makes each pixel tidy on the fly,
+        // which equals flattening merge_passes()'s tidy image (flatten_test) at a third the cost.
+        merged = concatenate_passes(ptrs, a.threads);
     } catch (const Error& e) {
         // merge_passes names passes by index; the user knows them by file name.
         const std::string& w = e.where();

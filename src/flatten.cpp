@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cassert>
 
+#include "multirig/deep_merge.h"
 #include "multirig/deep_sample_rules.h"
 #include "multirig/error.h"
 #include "multirig/parallel_rows.h"
@@ -33,6 +34,12 @@ FlatImage flatten(const DeepRows& rows, Bounds display_window, FlattenStats* sta
     FlatImage out = make_flat_image(display_window, rows.region, flat_channel_specs(rows));
     flatten_into(rows, out, stats, threads);
     return out;
+}
+
+FlatImage flatten_passes(std::span<const DeepRows* const> passes, Bounds display_window,
+                         FlattenStats* stats, int threads) {
+    // OpenEXR's merge is the concatenation; flatten makes each pixel tidy as it goes.
+    return flatten(concatenate_passes(passes, threads), display_window, stats, threads);
 }
 
 void flatten_into(const DeepRows& rows, FlatImage& out, FlattenStats* stats, int threads) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <random>
 
+#include "multirig/deep_merge.h"
 #include "multirig/deep_sample_rules.h"
 
 namespace multirig {
@@ -124,6 +125,20 @@ TEST(Flatten, UntidyEqualsTidyAndThreadCountIrrelevant) {
     FlatImage f2 = flatten(two, two.region);
     EXPECT_NEAR(f2.at(f2.find("R"), 0, 0), 0.45, 1e-6);
     EXPECT_NEAR(f2.at(f2.find("A"), 0, 0), 0.75, 1e-6);
+}
+
+TEST(Flatten, PassesEqualsFlattenOfMergedPasses) {
+    // Two passes with overlapping volumes and coincident points in different pixels.
+    DeepRows p1 = make_row({{{1, 3, 0.5f, 0.3f}, {5, 5, 0.4f, 0.2f}}, {{2, 2, 0.5f, 0.5f}}, {}});
+    DeepRows p2 = make_row({{{2, 4, 0.6f, 0.1f}}, {{2, 2, 0.5f, 0.1f}}, {{1, 1, 1.0f, 0.9f}}});
+    const DeepRows* passes[] = {&p1, &p2};
+    FlatImage a = flatten_passes(passes, p1.region);
+    FlatImage b = flatten(merge_passes(passes), p1.region);
+    for (size_t c = 0; c < a.channels.size(); ++c)
+        for (size_t i = 0; i < a.channels[c].values.size(); ++i)
+            EXPECT_NEAR(a.channels[c].values[i], b.channels[c].values[i], 1e-6) << c << " " << i;
+    // pixel 1: coincident points merged: A = 0.75, R = 0.75 * (0.5 + 0.1) = 0.45
+    EXPECT_NEAR(a.at(a.find("R"), 1, 0), 0.45, 1e-6);
 }
 
 TEST(Flatten, IntoLargerImageWritesOnlyItsRows) {

@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "multirig/bounds.h"
@@ -59,6 +60,12 @@ std::vector<ChannelSpec> flat_channel_specs(const DeepRows& rows);
 /// Parallel over rows; the result does not depend on the thread count (threads <= 0: all).
 FlatImage flatten(const DeepRows& rows, Bounds display_window, FlattenStats* stats = nullptr,
                   int threads = 0);
+
+/// Flattens several passes as if merged: equal to flatten(merge_passes(passes), ...) (the tidy
+/// step happens per pixel on the fly, so no tidy deep image is built). Channel/region rules and
+/// Errors are merge_passes's.
+FlatImage flatten_passes(std::span<const DeepRows* const> passes, Bounds display_window,
+                         FlattenStats* stats = nullptr, int threads = 0);
 
 /// Flattens into a caller's image (e.g. the rows of a larger frame): writes the pixels of
 /// rows.region ∩ out.data_window, leaving the others alone. Each output channel is matched by

@@ -1,0 +1,173 @@
+// Read + merge + flatten of the three shipped Weta passes (Balls, Leaves, Trunks), side by side
+// with OpenEXR's Imf::CompositeDeepScanLine on the same files, in the same binary.
+//
+// CompositeDeepScanLine (OpenEXR 3.1) cannot composite sources whose data windows differ, so the
+// passes are first rewritten over their union data window (same samples, same half channels,
+// ZIPS) into a temporary folder; both contenders read those files. multirig is also run on the
+// original files. Prints "ratio multirig / CompositeDeepScanLine" at the end.
+//
+//   build/bench/flatten_bench [--benchmark_min_time=2] [--threads=N]
+#include <ImfCompositeDeepScanLine.h>
+#include <ImfDeepScanLineInputFile.h>
+#include <ImfFrameBuffer.h>
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+
+#include "multirig/deep_merge.h"
+#include "multirig/exr_reader.h"
+#include "multirig/exr_writer.h"
+#include "multirig/flatten.h"
+#include "multirig/parallel_rows.h"
+
+namespace {
+
+using namespace multirig;
+namespace fs = std::filesystem;
+
+std::vector<std::string> g_original, g_padded;
+std::map<std::string, double> g_seconds_per_iter;
+
+struct Timer {
+    std::string name;
+    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+    int64_t n = 0;
+    ~Timer() {
+        double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (n > 0) g_seconds_per_iter[name] = s / double(n);
+    }
+};
+
+void run_multirig(benchmark::State& state, const std::vector<std::string>& paths,
+                  const std::string& name) {
+    Timer t{name};
+    uint64_t samples = 0;
+    for (auto _ : state) {
+        std::vector<DeepRows> rows;
+        for (const auto& p : paths) rows.push_back(read_deep_exr(p));
+        std::vector<const DeepRows*> ptrs;
+        for (const auto& r : rows) ptrs.push_back(&r);
+        FlattenStats st;
+        // merge (concatenate) + flatten with per-pixel tidy == flatten(merge_passes(...))
+        FlatImage img = flatten_passes(ptrs, Bounds{0, 0, 1024, 576}, &st);
+        benchmark::DoNotOptimize(img.channels[0].values.data());
+        samples = st.samples_read;
+        ++t.n;
+    }
+    state.counters["samples"] = double(samples);
+}
+
+void BM_MultirigPadded(benchmark::State& state) { run_multirig(state, g_padded, "multirig"); }
+void BM_MultirigOriginal(benchmark::State& state) {
+    run_multirig(state, g_original, "multirig_original");
+}
+
+// The two stages separately, to see where the time goes.
+void BM_ReadOnly(benchmark::State& state) {
+    for (auto _ : state)
+        for (const auto& p : g_padded) {
+            DeepRows r = read_deep_exr(p);
+            benchmark::DoNotOptimize(r.offsets.data());
+        }
+}
+void BM_MergeFlattenOnly(benchmark::State& state) {
+    std::vector<DeepRows> rows;
+    for (const auto& p : g_padded) rows.push_back(read_deep_exr(p));
+    std::vector<const DeepRows*> ptrs;
+    for (const auto& r : rows) ptrs.push_back(&r);
+    for (auto _ : state) {
+        FlatImage img = flatten_passes(ptrs, Bounds{0, 0, 1024, 576});
+        benchmark::DoNotOptimize(img.channels[0].values.data());
+    }
+}
+void BM_MergeTidyFlatten(benchmark::State& state) {
+    std::vector<DeepRows> rows;
+    for (const auto& p : g_padded) rows.push_back(read_deep_exr(p));
+    std::vector<const DeepRows*> ptrs;
+    for (const auto& r : rows) ptrs.push_back(&r);
+    for (auto _ : state) {
+        DeepRows m = merge_passes(ptrs);  // materialises the tidy deep image first
+        FlatImage img = flatten(m, Bounds{0, 0, 1024, 576});
+        benchmark::DoNotOptimize(img.channels[0].values.data());
+    }
+}
+
+void BM_CompositeDeepScanLine(benchmark::State& state) {
+    Timer t{"CompositeDeepScanLine"};
+    for (auto _ : state) {
+        std::vector<std::unique_ptr<Imf::DeepScanLineInputFile>> files;
+        Imf::CompositeDeepScanLine comp;
+        for (const auto& p : g_padded) {
+            files.push_back(std::make_unique<Imf::DeepScanLineInputFile>(p.c_str()));
+            comp.addSource(files.back().get());
+        }
+        const Imath::Box2i dw = comp.dataWindow();
+        const size_t w = size_t(dw.max.x - dw.min.x + 1), h = size_t(dw.max.y - dw.min.y + 1);
+        std::vector<std::vector<float>> planes(4, std::vector<float>(w * h));
+        Imf::FrameBuffer fb;
+        const char* names[] = {"R", "G", "B", "A"};
+        for (int c = 0; c < 4; ++c) {
+            char* base = reinterpret_cast<char*>(planes[size_t(c)].data()) -
+                         (ptrdiff_t(dw.min.x) + ptrdiff_t(dw.min.y) * ptrdiff_t(w)) *
+                             ptrdiff_t(sizeof(float));
+            fb.insert(names[c], Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * w));
+        }
+        comp.setFrameBuffer(fb);
+        comp.readPixels(dw.min.y, dw.max.y);
+        benchmark::DoNotOptimize(planes[0].data());
+        ++t.n;
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    int threads = 0;
+    std::vector<char*> args;
+    for (int i = 0; i < argc; ++i) {
+        if (std::strncmp(argv[i], "--threads=", 10) == 0)
+            threads = std::atoi(argv[i] + 10);
+        else
+            args.push_back(argv[i]);
+    }
+    int n = int(args.size());
+    benchmark::Initialize(&n, args.data());
+    set_global_threads(threads);  // oneTBB and OpenEXR's pool alike
+
+    const fs::path data = fs::path(MULTIRIG_SHARED_DATA) / "openexr-images/LowResLeftView";
+    const fs::path tmp = fs::temp_directory_path() / ("multirig-flatten-bench-" + std::to_string(getpid()));
+    fs::create_directories(tmp);
+    Bounds u;
+    for (const char* f : {"Balls.exr", "Leaves.exr", "Trunks.exr"}) {
+        g_original.push_back((data / f).string());
+        u = u.unite(DeepExrReader(g_original.back()).data_window());
+    }
+    for (size_t k = 0; k < g_original.size(); ++k) {
+        DeepExrReader in(g_original[k]);
+        g_padded.push_back((tmp / ("padded" + std::to_string(k) + ".exr")).string());
+        write_deep_exr(g_padded.back(), in.read(u), in.display_window());
+    }
+
+    benchmark::RegisterBenchmark("read+merge+flatten/multirig", BM_MultirigPadded)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("read+composite/CompositeDeepScanLine", BM_CompositeDeepScanLine)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("read+merge+flatten/multirig_original_files", BM_MultirigOriginal)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("stage/read_only/multirig", BM_ReadOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("stage/merge+flatten/multirig", BM_MergeFlattenOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("stage/merge_passes(tidy)+flatten/multirig", BM_MergeTidyFlatten)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+
+    std::cout << "threads: " << global_threads() << "\n";
+    if (g_seconds_per_iter.count("multirig") && g_seconds_per_iter.count("CompositeDeepScanLine"))
+        std::cout << "ratio multirig / CompositeDeepScanLine (same padded files): "
+                  << g_seconds_per_iter["multirig"] / g_seconds_per_iter["CompositeDeepScanLine"]
+                  << "\n";
+    fs::remove_all(tmp);
+    return 0;
+}
