@@ -242,7 +242,7 @@ TEST_P(FlattenOracle, MatchesCompositeDeepScanLineAndOiiotool) {
     auto o = test::run_shell(cmd);
     ASSERT_EQ(o.exit_code, 0) << cmd << "\n" << o.err;
     const Flat oiio = read_flat(oiio_out);
-    d = compare(cli, oiio, 1e-3, 1e-3);
+    d = compare(cli, oiio, 1e-3, 1e-3, &coincident);
     report(label + " multirig flatten vs oiiotool --flatten", d);
     EXPECT_EQ(d.over_tolerance, 0u);
 }
@@ -289,8 +289,12 @@ TEST(FlattenCli, BadInputsFailCleanly) {
     }
     auto r = test::run_cli("flatten '" + data("Balls.exr") + "' -o '" + (tmp / "x.tif").string() + "'");
     EXPECT_EQ(r.exit_code, 2);
-    r = test::run_cli("flatten '" + data("Balls.exr") + "' --view left -o '" + out + "'");
-    EXPECT_EQ(r.exit_code, 2) << r.err;  // the file has no views
+    // The Weta passes are single-part with view "left": right is not there, all needs both.
+    r = test::run_cli("flatten '" + data("Balls.exr") + "' --view right -o '" + out + "'");
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("right"), std::string::npos) << r.err;
+    r = test::run_cli("flatten '" + data("Balls.exr") + "' --view all -o '" + out + "'");
+    EXPECT_EQ(r.exit_code, 2) << r.err;
     r = test::run_cli("flatten '" + data("composited.exr") + "' -o '" + out + "'");
     EXPECT_EQ(r.exit_code, 2) << r.err;  // flat, not deep
     EXPECT_NE(r.err.find("composited.exr"), std::string::npos) << r.err;
