@@ -14,6 +14,7 @@
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
+#include <ImfInputPart.h>
 #include <ImfMultiPartInputFile.h>
 #include <ImfStringAttribute.h>
 #include <gtest/gtest.h>
@@ -299,6 +300,53 @@ TEST(FlattenCli, BadInputsFailCleanly) {
     EXPECT_EQ(r.exit_code, 2) << r.err;  // flat, not deep
     EXPECT_NE(r.err.find("composited.exr"), std::string::npos) << r.err;
     EXPECT_TRUE(test::list_dir(tmp.path()).empty());
+}
+
+TEST(FlattenCli, MultiViewInputGivesMultiViewOutput) {
+    // A two-view deep file (left = Balls, right = Leaves, written as parts with `view`):
+    // flattening it to .exr gives parts left and right equal to flattening each file alone.
+    test::TempDir tmp;
+    const DeepRows balls = read_deep_exr(data("Balls.exr")), leaves = read_deep_exr(data("Leaves.exr"));
+    const std::string mv = (tmp / "mv.exr").string();
+    write_deep_exr_views(mv, balls, leaves, Bounds{0, 0, 1024, 576});
+    const std::string out = (tmp / "flat.exr").string();
+    auto r = test::run_cli("flatten '" + mv + "' -o '" + out + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    Imf::MultiPartInputFile in(out.c_str());
+    ASSERT_EQ(in.parts(), 2);
+    std::map<std::string, Flat> views;
+    for (int part = 0; part < 2; ++part) {
+        const Imf::Header& h = in.header(part);
+        ASSERT_TRUE(h.hasView());
+        Imf::InputPart ip(in, part);
+        Flat f;
+        const Imath::Box2i dw = h.dataWindow();
+        f.window = to_bounds(dw);
+        const size_t w = size_t(f.window.width());
+        Imf::FrameBuffer fb;
+        for (const char* c : kRGBA) {
+            auto& v = f.ch[c];
+            v.assign(f.window.area(), 0.0f);
+            char* base = reinterpret_cast<char*>(v.data()) -
+                         (ptrdiff_t(dw.min.x) + ptrdiff_t(dw.min.y) * ptrdiff_t(w)) * ptrdiff_t(sizeof(float));
+            fb.insert(c, Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * w));
+        }
+        ip.setFrameBuffer(fb);
+        ip.readPixels(dw.min.y, dw.max.y);
+        views[h.view()] = std::move(f);
+    }
+    ASSERT_EQ(views.count("left"), 1u);
+    ASSERT_EQ(views.count("right"), 1u);
+    for (auto [view, file] : {std::pair{"left", "Balls.exr"}, std::pair{"right", "Leaves.exr"}}) {
+        auto one = test::run_cli("flatten '" + data(file) + "' -o '" + (tmp / "one.exr").string() + "'");
+        ASSERT_EQ(one.exit_code, 0) << one.err;
+        Diff d = compare(views[view], read_flat((tmp / "one.exr").string()), 0, 0);
+        EXPECT_EQ(d.over_tolerance, 0u) << view;  // the same half values
+    }
+    // --view right of the same input: one view, a plain flat file equal to Leaves alone.
+    r = test::run_cli("flatten '" + mv + "' --view right -o '" + (tmp / "r.exr").string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(compare(read_flat((tmp / "r.exr").string()), views["right"], 0, 0).over_tolerance, 0u);
 }
 
 TEST(FlattenCli, PngPreviewAndSmallBlocksAgree) {
