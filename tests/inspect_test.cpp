@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
-#include <regex>
 
 #include "exr_test_files.h"
 #include "multirig/error.h"
@@ -61,14 +60,17 @@ TEST(Inspect, TotalsEqualOiiotoolStatsRunNow) {
         test::RunResult r = test::run_shell("oiiotool --stats '" + weta(f) + "'", 30);
         ASSERT_EQ(r.exit_code, 0) << r.err;
         // oiiotool 2.x prints "    Total deep samples in all pixels: 162877".
-        std::smatch m;
-        ASSERT_TRUE(std::regex_search(r.out, m, std::regex("Total deep samples in all pixels: ([0-9]+)"))) << r.out;
-        uint64_t oiio = std::stoull(m[1]);
+        // (Plain string search, not <regex>: GCC 12 warns inside std::regex under the sanitizers.)
+        auto number_after = [&](const std::string& label) -> uint64_t {
+            auto at = r.out.find(label);
+            EXPECT_NE(at, std::string::npos) << label << " not in: " << r.out;
+            return at == std::string::npos ? 0 : std::stoull(r.out.substr(at + label.size()));
+        };
+        uint64_t oiio = number_after("Total deep samples in all pixels: ");
         Inspection ins = inspect_exr(weta(f));
         ASSERT_TRUE(ins.parts[0].deep_stats);
         EXPECT_EQ(ins.parts[0].deep_stats->total_samples, oiio) << f;
-        ASSERT_TRUE(std::regex_search(r.out, m, std::regex("Max deep samples in any pixel : ([0-9]+)")));
-        EXPECT_EQ(ins.parts[0].deep_stats->max_per_pixel, std::stoul(m[1]));
+        EXPECT_EQ(ins.parts[0].deep_stats->max_per_pixel, number_after("Max deep samples in any pixel : "));
     }
 }
 
