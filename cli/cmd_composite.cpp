@@ -13,7 +13,7 @@
 #include "multirig/frame_pattern.h"
 #include "multirig/output_file.h"
 #include "multirig/parallel_rows.h"
-#include "size_option.h"
+#include "multirig/exr_inspect.h"
 
 namespace multirig::cli {
 namespace {
@@ -58,7 +58,7 @@ void run(const CompositeArgs& a) {
     if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
     o.threads = a.threads;
     o.allow_inconsistent = a.allow_inconsistent;
-    o.max_memory = parse_size(a.max_memory, "--max-memory");
+    o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
     o.quadtree_depth = a.quadtree_depth;
     if (o.quadtree_depth < 1 || o.quadtree_depth > 16)
         throw Error("--quadtree-depth", "must be in [1, 16]");
