@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "command.h"
-#include "size_option.h"
+#include "multirig/exr_inspect.h"
 #include "multirig/deep_merge.h"
 #include "multirig/error.h"
 #include "multirig/exr_reader.h"
@@ -98,7 +98,7 @@ std::vector<ChannelSpec> output_channels(const ViewInputs& vi) {
 
 void run(const FlattenArgs& a) {
     set_global_threads(a.threads);
-    const size_t max_memory = parse_size(a.max_memory, "--max-memory");
+    const size_t max_memory = parse_byte_size(a.max_memory, "--max-memory");
     if (a.block_rows < 1) throw Error("--block-rows", "must be at least 1");
     std::string ext = std::filesystem::path(a.output).extension().string();
     for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
