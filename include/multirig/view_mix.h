@@ -21,7 +21,7 @@ struct RaySample {
     float z = 0.0f, zback = 0.0f;
     float alpha = 0.0f;
     int16_t side = -1;   ///< 0 near, 1 far rig of the blend; -1 outside a blend
-    float weight = 1.0f;
+    double weight = 1.0;  // double: w and 1 - w must sum to 1 (identity property)
     int32_t rig = -1;    ///< index of the source rig, -1 when none
     uint64_t sample = 0; ///< sample index in that rig-eye's DeepRows
 };
