@@ -99,15 +99,19 @@ struct RayWork {
     RaySamples blend_hits, equivalents;
 };
 
-// The samples of pixel (i, y) of `rows` in the depth range [lo, hi), composited onto acc.
+// The samples of pixel (i, y) of `rows` in the depth range [lo, hi), composited onto acc in
+// (Z, ZBack) order of the clipped pieces: clipping a volume's front to lo can move it behind a
+// point sample at lo, which then comes first (OpenEXR: a point at a volume's front goes first).
 void add_segment(const DeepRows& rows, const ChannelMap& map, int rig, int i, int y, double lo,
-                 double hi, OverAccumulator& acc, RaySamples* deep, RaySamples& tmp) {
+                 double hi, OverAccumulator& acc, RaySamples* deep, RaySamples& tmp,
+                 std::vector<uint32_t>& order) {
     if (acc.opaque() || !rows.region.contains(i, y)) return;
     const size_t p = rows.pixel_index(i, y);
     const float* Z = rows.channels[size_t(map.z)].values.data();
     const float* ZB = map.zback >= 0 ? rows.channels[size_t(map.zback)].values.data() : nullptr;
     const float* A = rows.channels[size_t(map.alpha)].values.data();
     tmp.reset(int(acc.colour.size()));
+    bool clipped_front = false;
     for (uint64_t k = rows.offsets[p]; k < rows.offsets[p + 1]; ++k) {
         const double z = Z[k];
         if (z >= hi) break;  // sorted by Z
@@ -121,21 +125,29 @@ void add_segment(const DeepRows& rows, const ChannelMap& map, int rig, int i, in
             if (!(z0 < z1)) continue;
             s.z = float(z0);
             s.zback = float(z1);
+            clipped_front |= z0 > z;
             if (z0 > z || z1 < zb) piece = piece_of(A[k], (z1 - z0) / (zb - z));
         } else {
             if (!(z >= lo)) continue;
             s.z = s.zback = float(z);
         }
         s.alpha = piece.alpha;
-        tmp.samples.clear();
-        tmp.colour.clear();
-        tmp.push(s);
-        float* c = tmp.colour_of(0);
+        float* c = tmp.colour_of(tmp.push(s));
         for (auto [ic, oc] : map.colour)
             c[oc] = rows.channels[size_t(ic)].values[k] * piece.colour_scale;
-        if (!acc.add(s, c)) return;
+    }
+    order.resize(tmp.size());
+    std::iota(order.begin(), order.end(), 0u);
+    if (clipped_front)
+        std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+            const RaySample &sa = tmp.samples[a], &sb = tmp.samples[b];
+            return sa.z != sb.z ? sa.z < sb.z : sa.zback < sb.zback;
+        });
+    for (uint32_t q : order) {
+        const float* c = tmp.colour_of(q);
+        if (!acc.add(tmp.samples[q], c)) return;
         if (deep) {
-            const size_t o = deep->push(s);
+            const size_t o = deep->push(tmp.samples[q]);
             std::copy(c, c + deep->colours, deep->colour_of(o));
         }
     }
@@ -256,6 +268,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
         w.blend_alpha.assign(size_t(W), 0.0);
         if (options_.deep_output) w.deep.resize(size_t(W));
         RaySamples tmp;
+        std::vector<uint32_t> seg_order;
         for (int ei = 0; ei < 2; ++ei) {
             const Eye eye = eye_at(ei);
             auto t0 = std::chrono::steady_clock::now();
@@ -270,7 +283,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
             const double front_end = nb ? blends_[0].start : kInf;
             for (int i = 0; i < W; ++i)
                 add_segment(*inputs[0][size_t(ei)], L.maps[0][size_t(ei)], 0, i, y, -kInf,
-                            front_end, w.acc[size_t(i)], deep_of(i), tmp);
+                            front_end, w.acc[size_t(i)], deep_of(i), tmp, seg_order);
             for (size_t m = 0; m < nb; ++m) {
                 const BlendGeometry& g = geometries_[m];
                 uint64_t active_count = 0;
@@ -335,7 +348,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
                 const double seg_end = m + 1 < nb ? blends_[m + 1].start : kInf;
                 for (int i = 0; i < W; ++i)
                     add_segment(*inputs[m + 1][size_t(ei)], L.maps[m + 1][size_t(ei)], int(m + 1),
-                                i, y, blends_[m].end, seg_end, w.acc[size_t(i)], deep_of(i), tmp);
+                                i, y, blends_[m].end, seg_end, w.acc[size_t(i)], deep_of(i), tmp, seg_order);
             }
             // Flat output.
             FlatImage& flat = out[size_t(ei)].flat;

@@ -63,7 +63,9 @@ std::unique_ptr<Engine> make_engine(EngineKind kind, const EngineOptions& option
 namespace multirig {
 
 void ray_path(const BlendGeometry& g, int side, Eye e, double s, RayPath& path) {
-    const auto [lo, hi] = g.side_range(side);
+    // The whole interval for both sides, also for the hard shape (not side_range): a hit of
+    // weight 0 still attenuates its rig's transmittance in mix mode (DESIGN.md 3.2, 3.3).
+    const double lo = g.za(), hi = g.zb();
     path.bounds.clear();
     path.columns.clear();
     if (!(lo < hi)) return;

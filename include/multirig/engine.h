@@ -87,7 +87,9 @@ std::unique_ptr<Engine> make_march_engine();      // engine_march.cpp
 
 // ---- shared pieces of every engine's decision (all go through BlendGeometry) ----------------
 
-/// The path of ray s of eye e through rig `side`'s columns, inside side_range(side) = [lo, hi):
+/// The path of ray s of eye e through rig `side`'s columns, inside the blend [lo, hi) = [za, zb)
+/// (for both sides and every shape: in mix mode a hit of weight 0 still attenuates its rig's
+/// transmittance, so the hard shape's side_range is not used):
 /// bounds = lo, the column crossings in (lo, hi) ascending, hi; segment j = [bounds[j],
 /// bounds[j+1]) lies in column columns[j] (column_of at the segment's midpoint, which the
 /// crossing contract makes the column of the whole open segment). Columns may be outside [0, W).
