@@ -70,6 +70,14 @@ void ray_path(const BlendGeometry& g, int side, Eye e, double s, RayPath& path) 
     path.columns.clear();
     if (!(lo < hi)) return;
     g.column_crossings(side, e, s, lo, hi, path.bounds);
+    // Hard shape: the column jumps at switch_depth() on both sides; make sure the bound is there
+    // (blend's column_crossings of 0e26b60 omits it for side 0; harmless once it is returned).
+    if (g.spec().shape == RayShape::Hard) {
+        const double zs = g.switch_depth();
+        auto it = std::lower_bound(path.bounds.begin(), path.bounds.end(), zs);
+        if (zs > lo && zs < hi && (it == path.bounds.end() || *it != zs))
+            path.bounds.insert(it, zs);
+    }
     path.bounds.insert(path.bounds.begin(), lo);
     path.bounds.push_back(hi);
     for (size_t j = 0; j + 1 < path.bounds.size(); ++j)
