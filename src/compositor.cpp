@@ -7,6 +7,7 @@
 #include <limits>
 #include <numeric>
 
+#include "multirig/deep_sample_rules.h"
 #include "multirig/error.h"
 #include "multirig/parallel_rows.h"
 #include "multirig/rig_config.h"
@@ -19,18 +20,14 @@ namespace {
 using Inputs = std::vector<std::array<const DeepRows*, 2>>;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// OpenEXR's split rule, 1 - (1-a)^x for the fraction x of a volume sample.
-// TODO(lead): replace by split_alpha/split_colour_scale of deep_sample_rules.h when it lands.
+// OpenEXR's split rule (deep_sample_rules.h) for the fraction x of a volume sample's thickness;
+// the whole sample (x >= 1) keeps its values exactly.
 struct Piece {
     float alpha, colour_scale;
 };
 Piece piece_of(float a, double x) {
     if (x >= 1.0) return {a, 1.0f};
-    const double ac = std::clamp(double(a), 0.0, 1.0);
-    if (ac >= 1.0) return {1.0f, 1.0f};
-    if (ac <= 0.0) return {0.0f, float(x)};
-    const double ap = -std::expm1(x * std::log1p(-ac));
-    return {float(ap), float(ap / ac)};
+    return {split_alpha(a, x), split_colour_scale(a, x)};
 }
 
 std::string input_name(const std::vector<Rig>& rigs, size_t k, int eye) {
