@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstdint>
 
 namespace multirig {
 
@@ -28,6 +29,12 @@ IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySam
         return tot;
     }
     double T[2] = {1.0, 1.0};
+    // Contributions of hits with the same depth range (both rigs' samples of one surface at one
+    // depth, coincident input samples) go into one equivalent sample, relative to the interval's
+    // alpha before the group: exact for "over", and keeps the deep output free of coincident
+    // samples (tidy).
+    size_t group = SIZE_MAX;  // index in `out` of the current group's sample
+    double group_room = 0.0;
     for (size_t i = 0; i < hits.size(); ++i) {
         const RaySample& h = hits.samples[i];
         assert(h.side == 0 || h.side == 1);
@@ -42,15 +49,22 @@ IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySam
             scale *= room / dA;
             dA = room;
         }
-        RaySample s = h;
-        s.alpha = float(std::min(1.0, dA / room));
-        const size_t o = out.push(s);
+        const bool joins = group != SIZE_MAX && out.samples[group].z == h.z &&
+                           out.samples[group].zback == h.zback;
+        if (!joins) {
+            RaySample s = h;
+            s.alpha = 0.0f;
+            group = out.push(s);
+            group_room = room;
+        }
+        RaySample& s = out.samples[group];
+        s.alpha = float(std::min(1.0, double(s.alpha) + dA / group_room));
         const float* c = hits.colour_of(i);
-        float* oc = out.colour_of(o);
+        float* oc = out.colour_of(group);
         for (int k = 0; k < nc; ++k) {
             const double dC = scale * c[k];
             tot.colour[size_t(k)] += dC;
-            oc[k] = float(dC / room);
+            oc[k] = float(double(oc[k]) + dC / group_room);
         }
         tot.alpha += dA;
     }

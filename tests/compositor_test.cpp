@@ -4,6 +4,7 @@
 #include <random>
 
 #include "multirig/compositor.h"
+#include "multirig/deep_sample_rules.h"
 #include "multirig/error.h"
 #include "support/synthetic_deep.h"
 
@@ -303,6 +304,35 @@ TEST(Compositor, DeepOutputFlattensToFlatOutput) {
                         ASSERT_NEAR(f.at(f.find(ch), x, y), C, 1e-5) << seed;
                         ASSERT_NEAR(f.at(f.find("A"), x, y), A, 1e-5) << seed;
                     }
+        }
+    }
+}
+
+// Mix mode merges the contributions of hits with the same depth range into one equivalent sample,
+// so tidy inputs seen identically by both rigs give tidy deep output (checked with
+// deep_sample_rules' is_tidy), which still flattens to the flat output.
+TEST(Compositor, MixDeepOutputOfTidyInputsIsTidy) {
+    for (uint64_t seed = 30; seed < 36; ++seed) {
+        std::mt19937_64 rng(seed);
+        test::SyntheticScene sc = test::random_scene(rng, 0, 2, 2);
+        sc.rigs[1] = sc.rigs[0];
+        const std::array<DeepRows, 2> rows = {test::random_scene_rows(rng, sc, 0, 2, false, 4),
+                                              test::random_scene_rows(rng, sc, 0, 2, false, 4)};
+        ASSERT_TRUE(is_tidy(rows[0]) && is_tidy(rows[1]));
+        const Inputs in = {{&rows[0], &rows[1]}, {&rows[0], &rows[1]}};
+        CompositorOptions o;
+        o.deep_output = true;
+        const auto out = run(Compositor(sc.camera, sc.rigs, sc.blends, o), in, 0, 2);
+        for (int e = 0; e < 2; ++e) {
+            const DeepRows& d = *out[size_t(e)].deep;
+            EXPECT_TRUE(is_tidy(d)) << seed;
+            const FlatImage& f = out[size_t(e)].flat;
+            for (int x = 0; x < sc.camera.width; ++x) {
+                double C, A;
+                flatten_pixel(d, x, 1, "G", C, A);
+                ASSERT_NEAR(f.at(f.find("G"), x, 1), C, 1e-5);
+                ASSERT_NEAR(f.at(f.find("A"), x, 1), A, 1e-5);
+            }
         }
     }
 }

@@ -62,7 +62,9 @@ struct IntervalTotals {
 ///   dA = w*T_k*a, dC = w*T_k*c, then T_k *= 1 - a; dA is clamped so that the interval's alpha
 ///   never exceeds 1 (dC scaled alike). Each contribution becomes a tidy-equivalent sample
 ///   a_eq = dA / (1 - A_before), c_eq = dC / (1 - A_before), A_before = the interval's alpha so
-///   far. Contributions made when A_before is already 1 are dropped.
+///   far. Contributions made when A_before is already 1 are dropped. Consecutive hits with the
+///   same [z, zback) give one equivalent sample (their contributions summed over the alpha
+///   before the first of them), which is exact for "over" and avoids coincident samples.
 /// Returns the interval's totals (mix: the sums of dA and dC; paper: the over of the samples).
 IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySamples& out);
 
