@@ -85,6 +85,12 @@ void ray_path(const BlendGeometry& g, int side, Eye e, double s, RayPath& path) 
             g.column_of(side, e, s, 0.5 * (path.bounds[j] + path.bounds[j + 1])));
 }
 
+void shifted_path(const RayPath& ray0, int i, RayPath& path) {
+    path.bounds = ray0.bounds;
+    path.columns.resize(ray0.columns.size());
+    for (size_t j = 0; j < ray0.columns.size(); ++j) path.columns[j] = ray0.columns[j] + i;
+}
+
 bool takes_point(const BlendGeometry& g, int side, Eye e, double s, const RayPath& path, int c,
                  double z) {
     if (path.bounds.empty() || !(z >= path.bounds.front() && z < path.bounds.back())) return false;

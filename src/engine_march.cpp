@@ -27,6 +27,8 @@ void MarchEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
     assert(int(active.size()) == W);
     hits.resize(size_t(W));
     RayPath path;
+    RayPath ray0[2];  // the path of ray 0 per side: every ray's is a shift of it
+    for (int side = 0; side < 2; ++side) ray_path(g, side, in.eye, 0.5, ray0[side]);
     std::vector<ColumnRange> ranges;
     for (int i = 0; i < W; ++i) {
         auto& out = hits[size_t(i)];
@@ -40,7 +42,7 @@ void MarchEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
             const int zc = rows.z_channel(), zbc = rows.zback_channel();
             const float* Z = rows.channels[size_t(zc)].values.data();
             const float* ZB = zbc >= 0 ? rows.channels[size_t(zbc)].values.data() : nullptr;
-            ray_path(g, side, in.eye, s, path);
+            shifted_path(ray0[side], i, path);
             tests += path.crossings();
             ranges.clear();
             for (size_t j = 0; j < path.segments(); ++j) {

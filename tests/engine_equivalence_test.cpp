@@ -96,6 +96,26 @@ TEST(EngineEquivalence, HitListsEqualReference) {
     EXPECT_EQ(slices, 480u);
 }
 
+// Every ray's path is ray 0's shifted by i columns (what the march engine relies on).
+TEST(EngineEquivalence, ShiftedPathEqualsRayPath) {
+    for (uint64_t seed = 500; seed < 540; ++seed) {
+        std::mt19937_64 rng(seed);
+        const test::SyntheticScene sc = test::random_scene(rng, 0, 2, 2);
+        const BlendGeometry g(sc.camera, sc.rigs[0], sc.rigs[1], sc.blends[0]);
+        for (int e = 0; e < 2; ++e)
+            for (int side = 0; side < 2; ++side) {
+                RayPath ray0, want, got;
+                ray_path(g, side, eye_at(e), 0.5, ray0);
+                for (int i = 0; i < sc.camera.width; ++i) {
+                    ray_path(g, side, eye_at(e), i + 0.5, want);
+                    shifted_path(ray0, i, got);
+                    ASSERT_EQ(want.bounds, got.bounds) << seed << " " << i;
+                    ASSERT_EQ(want.columns, got.columns) << seed << " " << i;
+                }
+            }
+    }
+}
+
 TEST(EngineEquivalence, CompositesBitIdentical) {
     for (uint64_t seed = 1000; seed < 1040; ++seed) {
         const int rig_count = 2 + int(seed % 2);

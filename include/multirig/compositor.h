@@ -20,8 +20,10 @@
 // p_{m+1} between and behind; 0 when there is no visible sample). With deep_output also the cast
 // ray's composited samples as deep rows (weights applied, mix contributions as equivalent samples,
 // each pixel stably sorted by (Z, ZBack)), which flatten with plain "over" to the flat rows.
-// Overlapping volume pieces of the two rigs inside a blend are kept as separate samples (in
-// compositing order), so such pixels are sorted but not tidy in OpenEXR's sense.
+// Mix mode gives hits with the same depth range one equivalent sample, so tidy inputs give tidy
+// deep output except where volume pieces of the two rigs partly overlap inside a blend (fog seen
+// by both rigs): those stay separate samples in compositing order (sorted, not tidy; the
+// pipeline may pass them through make_tidy, which changes the flatten by OpenEXR's merge rule).
 //
 // Thread safety: a Compositor is immutable after construction; composite_rows may be called
 // concurrently. Rows are processed in parallel (parallel_rows); results do not depend on the

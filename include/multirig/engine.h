@@ -101,6 +101,12 @@ struct RayPath {
     size_t crossings() const { return bounds.size() < 2 ? 0 : bounds.size() - 2; }
 };
 void ray_path(const BlendGeometry& g, int side, Eye e, double s, RayPath& path);
+/// The path of ray i from the path of ray 0 (s = 0.5): column_of(side, e, i + 0.5, z) =
+/// i + column_of(side, e, 0.5, z) exactly and the crossings depend on frac(s) only
+/// (BlendGeometry), so every ray of every row walks the same boundary depths, shifted by i
+/// columns. Equal to ray_path(g, side, e, i + 0.5, path), at the cost of a copy; engines compute
+/// ray 0's path once per slice and side.
+void shifted_path(const RayPath& ray0, int i, RayPath& path);
 
 /// True when ray s takes the point sample at depth z of column c (DESIGN.md 3.2): z inside the
 /// side's range and column_of(side, e, s, z) == c.

@@ -1,7 +1,9 @@
 // The march engine (DESIGN.md 4.2; the paper's "non-quadtree implementation").
 //
-// For each ray and side it walks the curve column boundary by column boundary (ray_path: each
-// crossing is one explicit intersection test, counted in EngineStats::intersection_tests) and, in
+// For each ray and side it walks the curve column boundary by column boundary (each crossing is
+// one explicit intersection test, counted per ray in EngineStats::intersection_tests; the
+// crossing depths themselves are found once per slice and side, because every ray's path is ray
+// 0's shifted by whole columns, see shifted_path) and, in
 // each deep pixel the curve crosses, binary-searches the pixel's sorted depths for the point
 // samples inside the segment's closed depth range (then confirms each with takes_point, so that a
 // sample on a boundary goes where column_of says). Volume samples of a crossed pixel are those with
