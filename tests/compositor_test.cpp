@@ -53,15 +53,18 @@ Camera small_camera(int W, int H) {
 TEST(Compositor, IdenticalRigsGiveThePlainFlatten) {
     for (uint64_t seed = 1; seed <= 12; ++seed) {
         std::mt19937_64 rng(seed);
-        test::SyntheticScene sc = test::random_scene(rng, 0, 3, 2);
-        sc.rigs[1] = sc.rigs[0];
-        sc.rigs[1].name = "copy";
+        const int rig_count = 2 + int(seed % 2);  // one or two blends
+        test::SyntheticScene sc = test::random_scene(rng, 0, 3, rig_count);
+        for (int k = 1; k < rig_count; ++k) {
+            sc.rigs[size_t(k)] = sc.rigs[0];
+            sc.rigs[size_t(k)].name = "copy" + std::to_string(k);
+        }
         sc.blends[0].shape = seed % 3 == 0 ? RayShape::Linear
                                            : seed % 3 == 1 ? RayShape::Bezier : RayShape::Hard;
         const int W = sc.camera.width;
         const std::array<DeepRows, 2> rows = {test::random_scene_rows(rng, sc, 0, 3, false, 4),
                                               test::random_scene_rows(rng, sc, 0, 3, false, 4)};
-        const Inputs in = {{&rows[0], &rows[1]}, {&rows[0], &rows[1]}};
+        const Inputs in(size_t(rig_count), {&rows[0], &rows[1]});
         for (EngineKind k : kEngines) {
             CompositorOptions o;
             o.engine = k;
@@ -107,6 +110,51 @@ struct TwoRigs {
         blends = {b};
     }
 };
+
+// Id channels: kept in deep output (copied from each sample's source), dropped from flat output
+// with one warning. Z and parallax of the first visible sample in front of the blend: p_1(z).
+TEST(Compositor, IdsDeepOnlyAndFrontParallax) {
+    TwoRigs t(AlphaMode::Mix);
+    std::vector<ChannelSpec> specs = {{"R", SampleType::Half}, {"A", SampleType::Half},
+                                      {"Z", SampleType::Float}, {"id", SampleType::Uint}};
+    DeepRowsBuilder b({0, 0, 64, 1}, specs);
+    for (int x = 0; x < 64; ++x) {
+        size_t s = b.add_sample();
+        b.set(0, s, 0.25f);
+        b.set(1, s, 0.5f);
+        b.set(2, s, 12.0f);
+        b.set_id(3, s, uint32_t(1000 + x));
+        s = b.add_sample();
+        b.set(0, s, 0.5f);
+        b.set(1, s, 1.0f);
+        b.set(2, s, 40.0f);
+        b.set_id(3, s, 7u);
+        b.end_pixel();
+    }
+    DeepRows n = std::move(b).finish();
+    n.sorted = true;
+    const DeepRows f = surface(64, 0, 1, 40, "G");
+    const Inputs in = {{&n, &n}, {&f, &f}};
+    CompositorOptions o;
+    o.deep_output = true;
+    o.parallax_channel = true;
+    const Compositor comp(t.camera, t.rigs, t.blends, o);
+    EXPECT_EQ(comp.channel_warnings(in).size(), 1u);
+    const auto out = run(comp, in, 0, 1);
+    const FlatImage& img = out[0].flat;
+    EXPECT_EQ(img.find("id"), -1);
+    EXPECT_EQ(img.channels[size_t(img.find("R"))].spec.type, SampleType::Half);
+    EXPECT_EQ(img.channels[size_t(img.find("G"))].spec.type, SampleType::Float);
+    EXPECT_EQ(img.at(img.find("Z"), 20, 0), 12.0f);
+    EXPECT_NEAR(img.at(img.find("parallax"), 20, 0), t.rigs[0].parallax(t.camera, 12.0), 1e-4);
+    const DeepRows& d = *out[0].deep;
+    const int id = d.find("id");
+    ASSERT_GE(id, 0);
+    EXPECT_TRUE(d.channels[size_t(id)].is_uint());
+    ASSERT_GE(d.sample_count(20, 0), 2u);
+    EXPECT_EQ(d.channels[size_t(id)].ids[d.first_sample(20, 0)], 1020u);
+    EXPECT_EQ(d.channels[size_t(id)].ids[d.first_sample(20, 0) + 1], 7u);
+}
 
 TEST(Compositor, IdenticalRigsPaperModeDiffers) {
     TwoRigs t(AlphaMode::Paper);
