@@ -7,6 +7,7 @@
 #include <limits>
 #include <numeric>
 
+#include "multirig/deep_sample_rules.h"
 #include "multirig/error.h"
 #include "multirig/parallel_rows.h"
 #include "multirig/rig_config.h"
@@ -19,18 +20,14 @@ namespace {
 using Inputs = std::vector<std::array<const DeepRows*, 2>>;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// OpenEXR's split rule, 1 - (1-a)^x for the fraction x of a volume sample.
-// TODO(lead): replace by split_alpha/split_colour_scale of deep_sample_rules.h when it lands.
+// OpenEXR's split rule (deep_sample_rules.h) for the fraction x of a volume sample's thickness;
+// the whole sample (x >= 1) keeps its values exactly.
 struct Piece {
     float alpha, colour_scale;
 };
 Piece piece_of(float a, double x) {
     if (x >= 1.0) return {a, 1.0f};
-    const double ac = std::clamp(double(a), 0.0, 1.0);
-    if (ac >= 1.0) return {1.0f, 1.0f};
-    if (ac <= 0.0) return {0.0f, float(x)};
-    const double ap = -std::expm1(x * std::log1p(-ac));
-    return {float(ap), float(ap / ac)};
+    return {split_alpha(a, x), split_colour_scale(a, x)};
 }
 
 std::string input_name(const std::vector<Rig>& rigs, size_t k, int eye) {
@@ -99,15 +96,19 @@ struct RayWork {
     RaySamples blend_hits, equivalents;
 };
 
-// The samples of pixel (i, y) of `rows` in the depth range [lo, hi), composited onto acc.
+// The samples of pixel (i, y) of `rows` in the depth range [lo, hi), composited onto acc in
+// (Z, ZBack) order of the clipped pieces: clipping a volume's front to lo can move it behind a
+// point sample at lo, which then comes first (OpenEXR: a point at a volume's front goes first).
 void add_segment(const DeepRows& rows, const ChannelMap& map, int rig, int i, int y, double lo,
-                 double hi, OverAccumulator& acc, RaySamples* deep, RaySamples& tmp) {
+                 double hi, OverAccumulator& acc, RaySamples* deep, RaySamples& tmp,
+                 std::vector<uint32_t>& order) {
     if (acc.opaque() || !rows.region.contains(i, y)) return;
     const size_t p = rows.pixel_index(i, y);
     const float* Z = rows.channels[size_t(map.z)].values.data();
     const float* ZB = map.zback >= 0 ? rows.channels[size_t(map.zback)].values.data() : nullptr;
     const float* A = rows.channels[size_t(map.alpha)].values.data();
     tmp.reset(int(acc.colour.size()));
+    bool clipped_front = false;
     for (uint64_t k = rows.offsets[p]; k < rows.offsets[p + 1]; ++k) {
         const double z = Z[k];
         if (z >= hi) break;  // sorted by Z
@@ -121,21 +122,29 @@ void add_segment(const DeepRows& rows, const ChannelMap& map, int rig, int i, in
             if (!(z0 < z1)) continue;
             s.z = float(z0);
             s.zback = float(z1);
+            clipped_front |= z0 > z;
             if (z0 > z || z1 < zb) piece = piece_of(A[k], (z1 - z0) / (zb - z));
         } else {
             if (!(z >= lo)) continue;
             s.z = s.zback = float(z);
         }
         s.alpha = piece.alpha;
-        tmp.samples.clear();
-        tmp.colour.clear();
-        tmp.push(s);
-        float* c = tmp.colour_of(0);
+        float* c = tmp.colour_of(tmp.push(s));
         for (auto [ic, oc] : map.colour)
             c[oc] = rows.channels[size_t(ic)].values[k] * piece.colour_scale;
-        if (!acc.add(s, c)) return;
+    }
+    order.resize(tmp.size());
+    std::iota(order.begin(), order.end(), 0u);
+    if (clipped_front)
+        std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+            const RaySample &sa = tmp.samples[a], &sb = tmp.samples[b];
+            return sa.z != sb.z ? sa.z < sb.z : sa.zback < sb.zback;
+        });
+    for (uint32_t q : order) {
+        const float* c = tmp.colour_of(q);
+        if (!acc.add(tmp.samples[q], c)) return;
         if (deep) {
-            const size_t o = deep->push(s);
+            const size_t o = deep->push(tmp.samples[q]);
             std::copy(c, c + deep->colours, deep->colour_of(o));
         }
     }
@@ -256,6 +265,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
         w.blend_alpha.assign(size_t(W), 0.0);
         if (options_.deep_output) w.deep.resize(size_t(W));
         RaySamples tmp;
+        std::vector<uint32_t> seg_order;
         for (int ei = 0; ei < 2; ++ei) {
             const Eye eye = eye_at(ei);
             auto t0 = std::chrono::steady_clock::now();
@@ -270,7 +280,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
             const double front_end = nb ? blends_[0].start : kInf;
             for (int i = 0; i < W; ++i)
                 add_segment(*inputs[0][size_t(ei)], L.maps[0][size_t(ei)], 0, i, y, -kInf,
-                            front_end, w.acc[size_t(i)], deep_of(i), tmp);
+                            front_end, w.acc[size_t(i)], deep_of(i), tmp, seg_order);
             for (size_t m = 0; m < nb; ++m) {
                 const BlendGeometry& g = geometries_[m];
                 uint64_t active_count = 0;
@@ -309,7 +319,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
                         rs.zback = h.z1;
                         rs.alpha = piece.alpha;
                         rs.side = h.side;
-                        rs.weight = float(g.framed_weight(h.side, zr, other >= 0 && other < W));
+                        rs.weight = g.framed_weight(h.side, zr, other >= 0 && other < W);
                         rs.rig = int32_t(k);
                         rs.sample = h.sample;
                         const size_t o = w.blend_hits.push(rs);
@@ -335,7 +345,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
                 const double seg_end = m + 1 < nb ? blends_[m + 1].start : kInf;
                 for (int i = 0; i < W; ++i)
                     add_segment(*inputs[m + 1][size_t(ei)], L.maps[m + 1][size_t(ei)], int(m + 1),
-                                i, y, blends_[m].end, seg_end, w.acc[size_t(i)], deep_of(i), tmp);
+                                i, y, blends_[m].end, seg_end, w.acc[size_t(i)], deep_of(i), tmp, seg_order);
             }
             // Flat output.
             FlatImage& flat = out[size_t(ei)].flat;

@@ -63,16 +63,32 @@ std::unique_ptr<Engine> make_engine(EngineKind kind, const EngineOptions& option
 namespace multirig {
 
 void ray_path(const BlendGeometry& g, int side, Eye e, double s, RayPath& path) {
-    const auto [lo, hi] = g.side_range(side);
+    // The whole interval for both sides, also for the hard shape (not side_range): a hit of
+    // weight 0 still attenuates its rig's transmittance in mix mode (DESIGN.md 3.2, 3.3).
+    const double lo = g.za(), hi = g.zb();
     path.bounds.clear();
     path.columns.clear();
     if (!(lo < hi)) return;
     g.column_crossings(side, e, s, lo, hi, path.bounds);
+    // Hard shape: the column jumps at switch_depth() on both sides; make sure the bound is there
+    // (blend's column_crossings of 0e26b60 omits it for side 0; harmless once it is returned).
+    if (g.spec().shape == RayShape::Hard) {
+        const double zs = g.switch_depth();
+        auto it = std::lower_bound(path.bounds.begin(), path.bounds.end(), zs);
+        if (zs > lo && zs < hi && (it == path.bounds.end() || *it != zs))
+            path.bounds.insert(it, zs);
+    }
     path.bounds.insert(path.bounds.begin(), lo);
     path.bounds.push_back(hi);
     for (size_t j = 0; j + 1 < path.bounds.size(); ++j)
         path.columns.push_back(
             g.column_of(side, e, s, 0.5 * (path.bounds[j] + path.bounds[j + 1])));
+}
+
+void shifted_path(const RayPath& ray0, int i, RayPath& path) {
+    path.bounds = ray0.bounds;
+    path.columns.resize(ray0.columns.size());
+    for (size_t j = 0; j < ray0.columns.size(); ++j) path.columns[j] = ray0.columns[j] + i;
 }
 
 bool takes_point(const BlendGeometry& g, int side, Eye e, double s, const RayPath& path, int c,
