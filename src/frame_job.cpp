@@ -12,6 +12,7 @@
 
 #include "multirig/compositor.h"
 #include "multirig/deep_merge.h"
+#include "multirig/deep_sample_rules.h"
 #include "multirig/error.h"
 #include "multirig/exr_writer.h"
 #include "multirig/frame_pattern.h"
@@ -298,7 +299,12 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
         result.stats.add(stats);
         for (int e = 0; e < 2; ++e) {
             if (flat[size_t(e)]) flat[size_t(e)]->write_rows(out[size_t(e)].flat);
-            if (deep[size_t(e)] && out[size_t(e)].deep) deep[size_t(e)]->write_rows(*out[size_t(e)].deep);
+            // The cast ray's samples are sorted; where both rigs' volumes overlap inside a blend
+            // they are not yet tidy, and the file says TIDY, so make them so (OpenEXR's rules).
+            if (deep[size_t(e)] && out[size_t(e)].deep) {
+                const DeepRows& d = *out[size_t(e)].deep;
+                deep[size_t(e)]->write_rows(is_tidy(d) ? d : make_tidy(d, options.threads));
+            }
         }
         if (stereo) stereo->write_rows(out[0].flat, out[1].flat);
         if (previews.sbs) previews.write(out, W);
