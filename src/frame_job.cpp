@@ -303,7 +303,10 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
             // they are not yet tidy, and the file says TIDY, so make them so (OpenEXR's rules).
             if (deep[size_t(e)] && out[size_t(e)].deep) {
                 const DeepRows& d = *out[size_t(e)].deep;
-                deep[size_t(e)]->write_rows(is_tidy(d) ? d : make_tidy(d, options.threads));
+                if (is_tidy(d))
+                    deep[size_t(e)]->write_rows(d);
+                else
+                    deep[size_t(e)]->write_rows(make_tidy(d, options.threads));
             }
         }
         if (stereo) stereo->write_rows(out[0].flat, out[1].flat);
