@@ -197,6 +197,20 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
         }
     }
 
+    // An output must never replace one of the frame's inputs.
+    for (const std::string* name : {&shot.output.left, &shot.output.right, &shot.output.stereo}) {
+        if (name->empty()) continue;
+        std::string out = expand_frame(*name, frame);
+        for (const auto& rig : sources)
+            for (const auto& eye : rig)
+                for (const auto& pass : eye.passes) {
+                    std::error_code ec;
+                    if (fs::equivalent(out, pass->path(), ec))
+                        throw Error(shot.file + ": output",
+                                    out + " is also an input; refusing to overwrite it");
+                }
+    }
+
     CompositorOptions co;
     co.engine = options.engine.value_or(shot.engine);
     co.quadtree_depth = options.quadtree_depth;
