@@ -1,4 +1,5 @@
 #include "multirig/compositor.h"
+#include "multirig/flatten.h"
 
 #include <algorithm>
 #include <cassert>
@@ -353,7 +354,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
                 const OverAccumulator& acc = w.acc[size_t(i)];
                 for (int c = 0; c < nc; ++c) flat.at(c, i, y) = float(acc.colour[size_t(c)]);
                 flat.at(fa, i, y) = float(acc.alpha);
-                flat.at(fz, i, y) = acc.has_first ? acc.first_z : 0.0f;
+                flat.at(fz, i, y) = acc.has_first ? acc.first_z : kEmptyDepth;  // as flatten()
                 if (fp >= 0) {
                     double p = 0.0;
                     if (acc.has_first) {

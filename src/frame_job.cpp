@@ -29,13 +29,48 @@ struct EyeSource {
     std::vector<std::unique_ptr<DeepExrReader>> passes;
 };
 
+// `view` is the shot's ("" for files named under left/right); a multi-view file named there is
+// read at the eye's own view rather than silently at its first.
 std::unique_ptr<DeepExrReader> open_input(const std::string& path, const std::string& view,
-                                          size_t max_memory) {
+                                          const std::string& eye, size_t max_memory) {
     if (!fs::exists(path)) throw Error(path, "missing input (no such file)");
     ReadOptions ro;
     ro.view = view;
     ro.max_memory = max_memory;
-    return std::make_unique<DeepExrReader>(path, ro);
+    auto reader = std::make_unique<DeepExrReader>(path, ro);
+    if (view.empty() && !eye.empty() && !reader->views().empty() && reader->view() != eye) {
+        ro.view = eye;
+        reader = std::make_unique<DeepExrReader>(path, ro);
+    }
+    return reader;
+}
+
+// Every rig must share the camera's resolution, framing, focal length and square pixels
+// (DESIGN.md 2): a render that does not is refused, naming the file and both values.
+void check_input_camera(const DeepExrReader& reader, const Camera& cam) {
+    const std::string& path = reader.path();
+    Bounds dw = reader.display_window();
+    if (dw.x0 != 0 || dw.y0 != 0)
+        throw Error(path, "display window starts at (" + std::to_string(dw.x0) + ", " +
+                              std::to_string(dw.y0) + "); multirig needs it at (0, 0)");
+    if (dw.width() != cam.width || dw.height() != cam.height)
+        throw Error(path, "display window " + std::to_string(dw.width()) + "x" +
+                              std::to_string(dw.height()) + " differs from the shot camera's " +
+                              std::to_string(cam.width) + "x" + std::to_string(cam.height) +
+                              " (every rig must render the same resolution and framing)");
+    float aspect = reader.header().pixelAspectRatio();
+    if (std::abs(aspect - 1.0f) > 1e-6f)
+        throw Error(path, "pixel aspect ratio " + std::to_string(aspect) +
+                              "; multirig needs square pixels (1)");
+    double f = 0;
+    if (auto* d = reader.header().findTypedAttribute<Imf::DoubleAttribute>("multirig:focal_px"))
+        f = d->value();
+    else if (auto* fl = reader.header().findTypedAttribute<Imf::FloatAttribute>("multirig:focal_px"))
+        f = fl->value();
+    if (f > 0 && std::abs(f - cam.focal_px) > 1e-6 * cam.focal_px)
+        throw Error(path, "focal length " + std::to_string(f) + " px (multirig:focal_px) differs "
+                          "from the shot camera's " + std::to_string(cam.focal_px) +
+                          " px (every rig must share the focal length)");
 }
 
 // Distance along the pixel's ray -> planar depth (DESIGN.md 2), at the pixel centre.
@@ -143,7 +178,7 @@ Camera shot_camera(const Shot& shot, int frame) {
     if (shot.camera) return *shot.camera;
     const EyeInputs& in = shot.rigs.at(0).eyes[0];
     std::string path = expand_frame(in.passes.at(0), frame);
-    auto reader = open_input(path, in.view, size_t(1) << 20);
+    auto reader = open_input(path, in.view, "left", size_t(1) << 20);
     Camera cam;
     Bounds dw = reader->display_window();
     cam.width = dw.width();
@@ -185,22 +220,38 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
         for (int e = 0; e < 2; ++e) {
             const EyeInputs& in = shot.rigs[k].eyes[e];
             for (const auto& pattern : in.passes) {
-                std::string path = expand_frame(pattern, frame);
-                auto reader = open_input(path, in.view, options.max_memory);
-                if (reader->display_window() != display)
-                    throw Error(path, "display window " + reader->display_window().to_string() +
-                                          " differs from the shot camera's " + std::to_string(W) +
-                                          "x" + std::to_string(H) + " (every rig must render the "
-                                          "same resolution and framing)");
+                auto reader = open_input(expand_frame(pattern, frame), in.view,
+                                         to_string(eye_at(e)), options.max_memory);
+                check_input_camera(*reader, cam);
                 sources[k][size_t(e)].passes.push_back(std::move(reader));
             }
         }
     }
 
-    // An output must never replace one of the frame's inputs.
-    for (const std::string* name : {&shot.output.left, &shot.output.right, &shot.output.stereo}) {
-        if (name->empty()) continue;
-        std::string out = expand_frame(*name, frame);
+    // Every output name of the frame; none may be one of the frame's inputs.
+    const std::string* flat_names[2] = {&shot.output.left, &shot.output.right};
+    std::string flat_path[2], deep_path[2], stereo_path, sbs_path, anaglyph_path;
+    for (int e = 0; e < 2; ++e) {
+        if (flat_names[e]->empty()) continue;
+        flat_path[e] = expand_frame(*flat_names[e], frame);
+        result.written.push_back(flat_path[e]);
+        if (shot.output.deep) {
+            deep_path[e] = with_suffix(flat_path[e], ".deep");
+            result.written.push_back(deep_path[e]);
+        }
+    }
+    if (!shot.output.stereo.empty()) {
+        stereo_path = expand_frame(shot.output.stereo, frame);
+        result.written.push_back(stereo_path);
+    }
+    if (!shot.output.preview.empty()) {
+        std::string prefix = expand_frame(shot.output.preview, frame);
+        sbs_path = prefix + ".sbs.png";
+        anaglyph_path = prefix + ".anaglyph.png";
+        result.written.push_back(sbs_path);
+        result.written.push_back(anaglyph_path);
+    }
+    for (const auto& out : result.written)
         for (const auto& rig : sources)
             for (const auto& eye : rig)
                 for (const auto& pass : eye.passes) {
@@ -209,7 +260,6 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
                         throw Error(shot.file + ": output",
                                     out + " is also an input; refusing to overwrite it");
                 }
-    }
 
     CompositorOptions co;
     co.engine = options.engine.value_or(shot.engine);
@@ -238,40 +288,30 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
     const std::vector<ChannelSpec> channels = compositor.output_channels(shape_ptrs);
     const std::vector<ChannelSpec> deep_channels = compositor.deep_output_channels(shape_ptrs);
     for (const auto& w : compositor.channel_warnings(shape_ptrs)) result.warnings.push_back(w);
-    const Imf::Header* pass_on = &sources[0][0].passes[0]->header();
+    // Each eye passes on its own camera's attributes (rig 0's render of that eye).
+    auto pass_on = [&](int e) { return &sources[0][size_t(e)].passes[0]->header(); };
 
-    // Writers (temporary names; renamed together at the end).
+    // Writers (temporary names; renamed at the end).
     std::array<std::unique_ptr<FlatExrWriter>, 2> flat;
     std::array<std::unique_ptr<DeepExrWriter>, 2> deep;
     std::unique_ptr<MultiViewExrWriter> stereo;
     Previews previews;
-    const std::string* flat_names[2] = {&shot.output.left, &shot.output.right};
     for (int e = 0; e < 2; ++e) {
-        if (flat_names[e]->empty()) continue;
-        std::string path = prepare_output(expand_frame(*flat_names[e], frame));
-        result.written.push_back(path);
-        flat[size_t(e)] = std::make_unique<FlatExrWriter>(
-            path, display, display, channels,
-            output_attributes(shot, cam, pass_on, to_string(eye_at(e))));
-        if (shot.output.deep) {
-            result.written.push_back(with_suffix(path, ".deep"));
-            deep[size_t(e)] = std::make_unique<DeepExrWriter>(
-                with_suffix(path, ".deep"), display, display, deep_channels,
-                output_attributes(shot, cam, pass_on, to_string(eye_at(e))), true);
-        }
+        if (flat_path[e].empty()) continue;
+        ExrAttributes attrs = output_attributes(shot, cam, pass_on(e), to_string(eye_at(e)));
+        flat[size_t(e)] = std::make_unique<FlatExrWriter>(prepare_output(flat_path[e]), display,
+                                                          display, channels, attrs);
+        if (!deep_path[e].empty())
+            deep[size_t(e)] = std::make_unique<DeepExrWriter>(deep_path[e], display, display,
+                                                              deep_channels, attrs, true);
     }
-    if (!shot.output.stereo.empty()) {
-        result.written.push_back(prepare_output(expand_frame(shot.output.stereo, frame)));
-        stereo = std::make_unique<MultiViewExrWriter>(result.written.back(),
-                                                      display, display, channels,
-                                                      output_attributes(shot, cam, pass_on, ""));
-    }
-    if (!shot.output.preview.empty()) {
-        std::string prefix = prepare_output(expand_frame(shot.output.preview, frame));
-        result.written.push_back(prefix + ".sbs.png");
-        result.written.push_back(prefix + ".anaglyph.png");
-        previews.sbs = std::make_unique<PngWriter>(prefix + ".sbs.png", 2 * W, H, false);
-        previews.anaglyph = std::make_unique<PngWriter>(prefix + ".anaglyph.png", W, H, false);
+    if (!stereo_path.empty())
+        stereo = std::make_unique<MultiViewExrWriter>(prepare_output(stereo_path), display,
+                                                      display, channels,
+                                                      output_attributes(shot, cam, pass_on(0), ""));
+    if (!sbs_path.empty()) {
+        previews.sbs = std::make_unique<PngWriter>(prepare_output(sbs_path), 2 * W, H, false);
+        previews.anaglyph = std::make_unique<PngWriter>(anaglyph_path, W, H, false);
     }
 
     // Stream blocks of rows: read -> merge passes -> composite -> write -> free.
@@ -279,9 +319,24 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
     for (int y0 = 0; y0 < H; y0 += block) {
         int y1 = std::min(H, y0 + block);
         Bounds region{0, y0, W, y1};
+        // The cap is checked on the count tables, before any sample of the block is read.
+        uint64_t block_samples = 0;
+        size_t bytes_per_sample = 0;
+        for (auto& rig : sources)
+            for (auto& eye : rig)
+                for (auto& p : eye.passes) {
+                    block_samples += p->sample_count(region);
+                    bytes_per_sample = std::max(bytes_per_sample, p->channels().size() * 4);
+                }
+        const uint64_t block_bytes = block_samples * bytes_per_sample * 2;  // read + merged copy
+        if (block_bytes > options.max_memory)
+            throw Error(sources[0][0].passes[0]->path(),
+                        "rows " + std::to_string(y0) + "-" + std::to_string(y1 - 1) +
+                            " of all inputs need " + format_bytes(block_bytes) +
+                            ", more than the --max-memory cap of " +
+                            format_bytes(options.max_memory));
         std::vector<std::array<DeepRows, 2>> rows(shot.rigs.size());
         std::vector<std::array<const DeepRows*, 2>> inputs(shot.rigs.size());
-        size_t block_bytes = 0;
         for (size_t k = 0; k < shot.rigs.size(); ++k) {
             for (int e = 0; e < 2; ++e) {
                 auto& passes = sources[k][size_t(e)].passes;
@@ -289,20 +344,16 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
                 for (auto& p : passes) read.push_back(p->read(region, &result.read));
                 DeepRows merged;
                 if (read.size() == 1) {
-                    merged = std::move(read[0]);
+                    // One pass: sorted on read, but overlapping or coincident samples must
+                    // follow OpenEXR's rules (DESIGN 3.4) just as merged passes do.
+                    merged = is_tidy(read[0]) ? std::move(read[0])
+                                              : make_tidy(read[0], options.threads);
                 } else {
                     std::vector<const DeepRows*> ptrs;
                     for (const auto& r : read) ptrs.push_back(&r);
-                    merged = merge_passes(ptrs);
+                    merged = merge_passes(ptrs, options.threads);
                 }
                 if (shot.depth == DepthKind::Radial) radial_to_planar(merged, cam);
-                block_bytes += merged.memory_bytes();
-                if (block_bytes > options.max_memory)
-                    throw Error(passes[0]->path(),
-                                "rows " + std::to_string(y0) + "-" + std::to_string(y1 - 1) +
-                                    " of all inputs need " + format_bytes(block_bytes) +
-                                    ", more than the --max-memory cap of " +
-                                    format_bytes(options.max_memory));
                 rows[k][size_t(e)] = std::move(merged);
                 inputs[k][size_t(e)] = &rows[k][size_t(e)];
             }

@@ -12,19 +12,32 @@ IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySam
     IntervalTotals tot;
     tot.colour.assign(size_t(nc), 0.0);
     if (mode == AlphaMode::Paper) {
+        // Hits with the same depth range (both rigs' samples of one surface) are folded into one
+        // sample by "over" in hit order, so that the deep output (made tidy, where coincident
+        // samples merge by OpenEXR's rule, which is not "over") flattens like the flat output.
+        const size_t first_out = out.size();
         for (size_t i = 0; i < hits.size(); ++i) {
-            RaySample s = hits.samples[i];
-            const double w = s.weight;
-            s.alpha = float(w * s.alpha);
-            const size_t o = out.push(s);
+            const RaySample& h = hits.samples[i];
+            const double w = h.weight;
+            const float a = float(w * h.alpha);
             const float* c = hits.colour_of(i);
-            float* oc = out.colour_of(o);
             const double t = 1.0 - tot.alpha;
-            for (int k = 0; k < nc; ++k) {
-                oc[k] = float(w * c[k]);
-                tot.colour[size_t(k)] += t * oc[k];
+            for (int k = 0; k < nc; ++k) tot.colour[size_t(k)] += t * w * c[k];
+            tot.alpha += t * a;
+            const size_t last = out.size() - 1;
+            if (out.size() > first_out && out.samples[last].z == h.z &&
+                out.samples[last].zback == h.zback) {
+                float* oc = out.colour_of(last);
+                const float keep = 1.0f - out.samples[last].alpha;
+                for (int k = 0; k < nc; ++k) oc[k] += keep * float(w * c[k]);
+                out.samples[last].alpha += keep * a;
+                continue;
             }
-            tot.alpha += t * s.alpha;
+            RaySample s = h;
+            s.alpha = a;
+            const size_t o = out.push(s);
+            float* oc = out.colour_of(o);
+            for (int k = 0; k < nc; ++k) oc[k] = float(w * c[k]);
         }
         return tot;
     }
