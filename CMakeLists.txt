@@ -24,8 +24,11 @@ find_package(Threads REQUIRED)
 add_library(multirig_warnings INTERFACE)
 target_compile_options(multirig_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 if(MULTIRIG_SANITIZE)
+    # GCC 12 reports false -Wmaybe-uninitialized inside libstdc++ (std::regex, std::function)
+    # when instrumenting; the Release build keeps the warning.
     target_compile_options(multirig_warnings INTERFACE -fsanitize=address,undefined
-                           -fno-sanitize-recover=all -fno-omit-frame-pointer)
+                           -fno-sanitize-recover=all -fno-omit-frame-pointer
+                           -Wno-maybe-uninitialized)
     target_link_options(multirig_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
