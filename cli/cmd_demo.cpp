@@ -1,0 +1,62 @@
+// multirig demo [-o DIR] [--size WxH] [--spp N] [--seed S] [--threads N]
+// The project's result in one folder (demo.h): castle rendered by two rigs, composited with
+// bezier/mix and, for comparison, hard, linear and paper; ground truth, errors, previews.
+#include <cstdio>
+#include <memory>
+
+#include "command.h"
+#include "multirig/demo.h"
+#include "multirig/error.h"
+
+namespace multirig::cli {
+namespace {
+
+struct DemoArgs {
+    std::string out = "multirig-demo";
+    std::string size = "1024x429";
+    int spp = DemoOptions{}.spp;
+    uint64_t seed = 0;
+    int threads = 0;
+};
+
+void run(const DemoArgs& a) {
+    DemoOptions o;
+    o.dir = a.out;
+    parse_image_size(a.size, o.width, o.height, "--size");
+    o.spp = a.spp;
+    o.seed = a.seed;
+    o.threads = a.threads;
+    o.log = [](const std::string& line) { std::fprintf(stderr, "multirig: %s\n", line.c_str()); };
+    DemoResult r = run_demo(o);
+    std::printf("%-8s %-7s %-6s %12s %12s %9s\n", "variant", "shape", "alpha", "err left",
+                "err right", "seconds");
+    for (const auto& v : r.variants)
+        std::printf("%-8s %-7s %-6s %12.5f %12.5f %9.2f%s\n", v.name.c_str(), v.shape.c_str(),
+                    v.alpha.c_str(), v.error[0].mean_abs_rgba, v.error[1].mean_abs_rgba,
+                    v.seconds, v.reused ? " (reused)" : "");
+    std::printf("(mean absolute RGBA error against the curved-ray ground truth)\n");
+    std::printf("renders %.2f s%s, truth %.2f s%s, this run %.2f s; see %s/README.txt\n",
+                r.render_seconds, r.renders_reused ? " (reused)" : "", r.truth_seconds,
+                r.truth_reused ? " (reused)" : "", r.seconds, a.out.c_str());
+}
+
+void setup(CLI::App& app) {
+    auto args = std::make_shared<DemoArgs>();
+    CLI::App* cmd = app.add_subcommand(
+        "demo", "Render castle with two rigs, composite it (bezier/mix, hard, linear, paper), "
+                "compare with the curved-ray ground truth");
+    cmd->add_option("-o,--output", args->out, "Output folder (default multirig-demo)");
+    cmd->add_option("--size", args->size, "Image size WxH (default 1024x429)");
+    cmd->add_option("--spp", args->spp, "Rays per pixel of renders and truth (default 8)")
+        ->check(CLI::Range(1, 1024));
+    cmd->add_option("--seed", args->seed, "Jitter seed");
+    cmd->add_option("--threads", args->threads, "Threads (0: all cores)")
+        ->check(CLI::Range(0, 1024));
+    cmd->callback([args] { run(*args); });
+}
+
+}  // namespace
+
+MULTIRIG_REGISTER_COMMAND(demo, setup);
+
+}  // namespace multirig::cli
