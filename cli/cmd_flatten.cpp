@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "command.h"
-#include "size_option.h"
+#include "multirig/exr_inspect.h"
 #include "multirig/deep_merge.h"
 #include "multirig/error.h"
 #include "multirig/exr_reader.h"
@@ -67,7 +67,9 @@ void flatten_block(ViewInputs& vi, const FlattenArgs& a, int y0, int y1, FlatIma
     for (const auto& r : rows) ptrs.push_back(&r);
     DeepRows merged;
     try {
-        merged = merge_passes(ptrs, a.threads);
+        // The concatenation (OpenEXR's merge); flatten_into makes each pixel tidy on the fly,
+        // which equals flattening merge_passes()'s tidy image (flatten_test) at a third the cost.
+        merged = concatenate_passes(ptrs, a.threads);
     } catch (const Error& e) {
         // merge_passes names passes by index; the user knows them by file name.
         const std::string& w = e.where();
@@ -96,7 +98,7 @@ std::vector<ChannelSpec> output_channels(const ViewInputs& vi) {
 
 void run(const FlattenArgs& a) {
     set_global_threads(a.threads);
-    const size_t max_memory = parse_size(a.max_memory, "--max-memory");
+    const size_t max_memory = parse_byte_size(a.max_memory, "--max-memory");
     if (a.block_rows < 1) throw Error("--block-rows", "must be at least 1");
     std::string ext = std::filesystem::path(a.output).extension().string();
     for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
