@@ -2,6 +2,8 @@
 //   [--spp N] [--seed S] [--multiview] [--threads N]
 // Renders one deep scanline EXR per rig and eye, DIR/<rig>.<eye>.exr (or DIR/<rig>.exr with
 // views left/right with --multiview), with the camera and rig as multirig:* header attributes.
+// With --curved SHOT.json: the shot's curved-ray ground truth instead (curved_truth.h),
+// DIR/truth.left.exr and DIR/truth.right.exr.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +13,8 @@
 
 #include "command.h"
 #include "multirig/builtin_scenes.h"
+#include "multirig/curved_truth.h"
+#include "multirig/frame_job.h"
 #include "multirig/deep_renderer.h"
 #include "multirig/error.h"
 #include "multirig/exr_writer.h"
@@ -30,6 +34,7 @@ struct RenderArgs {
     uint64_t seed = 0;
     bool multiview = false;
     int threads = 0;
+    std::string curved;  // --curved SHOT.json: the shot's curved-ray ground truth instead
 };
 
 // Rows rendered and written per block: bounded memory whatever the image height.
@@ -65,6 +70,50 @@ ExrAttributes attributes(const std::string& scene, const Camera& cam, const Rig&
     return a;
 }
 
+// --curved SHOT.json: the ground truth of the shot (curved_truth.h), DIR/truth.<eye>.exr, flat
+// R G B A Z (float). The camera, rigs and blends are the shot's (its renders need not exist when
+// the shot has a camera); --spp and --seed should be the renders' so that edges match.
+void run_curved(const Scene& scene, const std::string& scene_label, const RenderArgs& args) {
+    if (!args.rigs.empty() || !args.size.empty())
+        throw Error("--curved", "the camera and rigs come from the shot: --rigs and --size do "
+                                "not apply");
+    Shot shot = load_shot_with_camera(args.curved, 0);
+    const Camera cam = *shot.camera;
+    std::vector<Rig> rigs;
+    for (const auto& r : shot.rigs) rigs.push_back(r.rig);
+    if (args.out.empty()) throw Error("-o", "missing output folder");
+    std::filesystem::path dir(args.out);
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec || !std::filesystem::is_directory(dir))
+        throw Error(args.out,
+                    "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+    set_global_threads(args.threads);
+    CurvedRenderOptions o;
+    o.spp = args.spp;
+    o.seed = args.seed;
+    o.threads = args.threads;
+    for (int e = 0; e < 2; ++e) {
+        auto t0 = std::chrono::steady_clock::now();
+        const Eye eye = eye_at(e);
+        FlatImage img = render_curved(scene, cam, rigs, shot.blends, eye,
+                                      {0, 0, cam.width, cam.height}, o);
+        ExrAttributes a;
+        a.strings["multirig:version"] = MULTIRIG_VERSION;
+        a.strings["multirig:scene"] = scene_label;
+        a.strings["multirig:shot"] = args.curved;
+        a.strings["multirig:eye"] = to_string(eye);
+        a.strings["multirig:truth"] = "curved rays of the shot cast against the scene";
+        a.numbers["multirig:focal_px"] = cam.focal_px;
+        a.numbers["multirig:spp"] = args.spp;
+        const std::string path = (dir / ("truth." + std::string(to_string(eye)) + ".exr")).string();
+        write_flat_exr(path, img, a);
+        std::fprintf(stderr, "multirig: wrote %s (%dx%d, %.1f s)\n", path.c_str(), cam.width,
+                     cam.height,
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+}
+
 void run(const RenderArgs& args) {
     // Everything is validated before the first file is opened, so bad input leaves nothing.
     Scene scene;
@@ -77,6 +126,7 @@ void run(const RenderArgs& args) {
         scene = load_scene(args.scene);
         scene_label = std::filesystem::path(args.scene).filename().string();
     }
+    if (!args.curved.empty()) return run_curved(scene, scene_label, args);
     if (!args.rigs.empty())
         rigs = load_rig_set(args.rigs);
     else if (builtin)
@@ -176,6 +226,9 @@ void setup(CLI::App& app) {
                   "One multi-part file per rig, DIR/<rig>.exr, with views left and right");
     cmd->add_option("--threads", args->threads, "Threads (default: all cores)")
         ->check(CLI::Range(0, 1024));
+    cmd->add_option("--curved", args->curved,
+                    "Instead of deep renders: the shot's curved-ray ground truth, "
+                    "DIR/truth.left.exr and DIR/truth.right.exr (flat R G B A Z)");
     cmd->callback([args]() { run(*args); });
 }
 

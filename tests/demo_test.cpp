@@ -1,0 +1,121 @@
+// `multirig demo`: writes every file its README.txt lists, `multirig composite DIR/shot.json`
+// reproduces the demo's main composite pixel for pixel (oracle: OpenEXR's own reader), a rerun
+// with nothing changed skips every stage, and the stats hold the errors against the truth.
+#include <OpenEXR/ImfArray.h>
+#include <OpenEXR/ImfRgbaFile.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+
+#include "support/test_support.h"
+
+namespace multirig {
+namespace {
+namespace fs = std::filesystem;
+using test::run_cli;
+using test::TempDir;
+
+struct Pixels {
+    int w = 0, h = 0;
+    std::vector<Imf::Rgba> px;
+};
+
+Pixels read_rgba(const fs::path& path) {
+    Imf::RgbaInputFile f(path.c_str());
+    const Imath::Box2i dw = f.dataWindow();
+    Pixels p;
+    p.w = dw.max.x - dw.min.x + 1;
+    p.h = dw.max.y - dw.min.y + 1;
+    p.px.resize(size_t(p.w) * size_t(p.h));
+    f.setFrameBuffer(p.px.data() - dw.min.x - dw.min.y * p.w, 1, size_t(p.w));
+    f.readPixels(dw.min.y, dw.max.y);
+    return p;
+}
+
+std::vector<std::string> readme_files(const fs::path& readme) {
+    std::ifstream f(readme);
+    std::vector<std::string> files;
+    const std::regex line("^  ([^ :]+): .+$");
+    std::smatch m;
+    for (std::string l; std::getline(f, l);)
+        if (std::regex_match(l, m, line)) files.push_back(m[1]);
+    return files;
+}
+
+TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
+    TempDir tmp;
+    const fs::path dir = tmp / "demo";
+    auto r = run_cli("demo -o '" + dir.string() + "' --size 128x54 --spp 2 --threads 2", 120);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("bezier"), std::string::npos) << r.out;
+
+    const auto files = readme_files(dir / "README.txt");
+    // 4 renders, 4 variants x 5 files, 4 truth files, stats, analyze x2, stamps, README.
+    EXPECT_EQ(files.size(), 4u + 20u + 4u + 5u);
+    for (const auto& f : files) EXPECT_TRUE(fs::is_regular_file(dir / f)) << f;
+    for (const char* f : {"shot.json", "shot-hard.json", "shot-linear.json", "shot-paper.json",
+                          "left.exr", "right.exr", "truth.left.exr", "analyze.svg",
+                          "renders/fg.left.exr", "renders/bg.right.exr"})
+        EXPECT_NE(std::find(files.begin(), files.end(), f), files.end()) << f;
+
+    // Stats: every variant has an error against the truth, mix better than paper.
+    std::ifstream sf(dir / "stats.json");
+    const auto stats = nlohmann::json::parse(sf);
+    ASSERT_EQ(stats["variants"].size(), 4u);
+    std::map<std::string, double> err;
+    for (const auto& v : stats["variants"])
+        err[v["name"]] = v["error_vs_truth"]["left"]["mean_abs_rgba"].get<double>();
+    EXPECT_GT(err["paper"], err["bezier"]);
+    EXPECT_GT(err["bezier"], 0.0);
+
+    // The shot reruns from anywhere and gives the same pixels.
+    fs::copy_file(dir / "left.exr", tmp / "left.orig.exr");
+    fs::copy_file(dir / "right.exr", tmp / "right.orig.exr");
+    fs::remove(dir / "left.exr");
+    fs::remove(dir / "right.exr");
+    r = run_cli("composite '" + (dir / "shot.json").string() + "' --threads 1", 120);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    for (const char* eye : {"left", "right"}) {
+        const Pixels a = read_rgba(tmp / (std::string(eye) + ".orig.exr"));
+        const Pixels b = read_rgba(dir / (std::string(eye) + ".exr"));
+        ASSERT_EQ(a.w, 128);
+        ASSERT_EQ(a.h, 54);
+        ASSERT_EQ(a.w, b.w);
+        ASSERT_EQ(a.h, b.h);
+        size_t diff = 0, lit = 0;
+        for (size_t k = 0; k < a.px.size(); ++k) {
+            diff += float(a.px[k].r) != float(b.px[k].r) || float(a.px[k].g) != float(b.px[k].g) ||
+                    float(a.px[k].b) != float(b.px[k].b) || float(a.px[k].a) != float(b.px[k].a);
+            lit += float(a.px[k].a) > 0;
+        }
+        EXPECT_EQ(diff, 0u) << eye;
+        EXPECT_GT(lit, a.px.size() / 2) << eye;  // the image is not empty
+    }
+
+    // A rerun with nothing changed skips every stage (and says so).
+    r = run_cli("demo -o '" + dir.string() + "' --size 128x54 --spp 2 --threads 2", 120);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.err.find("renders: unchanged, skipped"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("truth: unchanged, skipped"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("rendering"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("compositing"), std::string::npos) << r.err;
+    // Another spp is another render: not skipped.
+    r = run_cli("demo -o '" + dir.string() + "' --size 128x54 --spp 1 --threads 2", 120);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.err.find("rendering renders/fg.left.exr"), std::string::npos) << r.err;
+}
+
+TEST(Demo, BadSizeIsAClearError) {
+    TempDir tmp;
+    auto r = run_cli("demo -o '" + (tmp / "d").string() + "' --size 12x", 30);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("--size"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace multirig
