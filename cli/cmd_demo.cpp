@@ -34,7 +34,8 @@ void run(const DemoArgs& a) {
         std::printf("%-8s %-7s %-6s %12.5f %12.5f %9.2f%s\n", v.name.c_str(), v.shape.c_str(),
                     v.alpha.c_str(), v.error[0].mean_abs_rgba, v.error[1].mean_abs_rgba,
                     v.seconds, v.reused ? " (reused)" : "");
-    std::printf("(mean absolute RGBA error against the curved-ray ground truth)\n");
+    std::printf("(mean absolute RGBA error against the curved-ray ground truth of the main shot, "
+                "bezier rays: the seamless image every variant aims at)\n");
     std::printf("renders %.2f s%s, truth %.2f s%s, this run %.2f s; see %s/README.txt\n",
                 r.render_seconds, r.renders_reused ? " (reused)" : "", r.truth_seconds,
                 r.truth_reused ? " (reused)" : "", r.seconds, a.out.c_str());

@@ -284,7 +284,8 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
     line("truth.sbs.png", "side-by-side preview of the ground truth");
     line("truth.anaglyph.png", "anaglyph preview of the ground truth");
     line("stats.json",
-         "per variant: mean absolute RGBA error against the ground truth per eye, composite "
+         "per variant: mean absolute RGBA error per eye against the ground truth of the main "
+         "(bezier) shot, the seamless image every variant aims at; composite "
          "statistics (paper section 5 figures) and times");
     line("analyze.svg",
          "`multirig analyze shot.json --svg`: parallax p_c(z) of the composite beside the rigs' "
@@ -442,6 +443,7 @@ DemoResult run_demo(const DemoOptions& o) {
                         {"this_run", result.seconds}};
     stats["renders_reused"] = result.renders_reused;
     stats["truth_reused"] = result.truth_reused;
+    stats["truth"] = "curved rays of shot.json (bezier) cast against the scene: truth.*.exr";
     stats["variants"] = json::array();
     for (const auto& v : result.variants) {
         json vj = {{"name", v.name}, {"shot", v.shot},     {"shape", v.shape},

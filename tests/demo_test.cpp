@@ -97,6 +97,24 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
         EXPECT_GT(lit, a.px.size() / 2) << eye;  // the image is not empty
     }
 
+    // `multirig render --curved` on the demo's shot gives the demo's truth (same spp and seed).
+    r = run_cli("render --curved '" + (dir / "shot.json").string() + "' --scene castle --spp 2 -o '" +
+                (tmp / "curved").string() + "'", 120);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    for (const char* eye : {"left", "right"}) {
+        const Pixels a = read_rgba(dir / ("truth." + std::string(eye) + ".exr"));
+        const Pixels b = read_rgba(tmp / "curved" / ("truth." + std::string(eye) + ".exr"));
+        ASSERT_EQ(a.px.size(), b.px.size());
+        size_t diff = 0;
+        for (size_t k = 0; k < a.px.size(); ++k)
+            diff += float(a.px[k].r) != float(b.px[k].r) || float(a.px[k].a) != float(b.px[k].a);
+        EXPECT_EQ(diff, 0u) << eye;
+    }
+    r = run_cli("render --curved '" + (dir / "shot.json").string() +
+                "' --scene castle --size 10x10 -o '" + (tmp / "curved2").string() + "'", 30);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("--curved"), std::string::npos) << r.err;
+
     // A rerun with nothing changed skips every stage (and says so).
     r = run_cli("demo -o '" + dir.string() + "' --size 128x54 --spp 2 --threads 2", 120);
     ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -62,7 +62,11 @@ double measure(const Case& c, std::map<std::string, double>& figures) {
         const ImageError err = compare_rgba(truth, comp_img);
         // Where the error is: pixels whose first visible surface (truth Z) is in the blend.
         double in_blend = 0;
-        uint64_t n_in = 0;
+        uint64_t n_in = 0, holes = 0;
+        for (int y = 0; y < kH; ++y)
+            for (int x = 0; x < kW; ++x)
+                holes += truth.at(truth.find("A"), x, y) > 0.99f &&
+                         comp_img.at(comp_img.find("A"), x, y) < 0.9f;
         for (int y = 0; y < kH; ++y)
             for (int x = 0; x < kW; ++x) {
                 const double z = truth.at(truth.find("Z"), x, y);
@@ -77,10 +81,12 @@ double measure(const Case& c, std::map<std::string, double>& figures) {
                       to_string(c.alpha), to_string(eye_at(e)));
         std::printf(
             "%-28s mean |d| RGBA %.5f  alpha %.5f  max %.3f  pixels > 0.1: %.2f%%  share of the "
-            "error at pixels whose first surface is in the blend (%.0f%% of the pixels): %.0f%%\n",
+            "error at pixels whose first surface is in the blend (%.0f%% of the pixels): %.0f%%; holes "
+            "(truth A > 0.99, composite A < 0.9): %llu px\n",
             name, err.mean_abs_rgba, err.mean_abs_alpha, err.max_abs_rgba,
             100 * err.fraction_over_0_1, 100.0 * double(n_in) / double(err.pixels),
-            100.0 * in_blend / (4.0 * err.mean_abs_rgba * double(err.pixels)));
+            100.0 * in_blend / (4.0 * err.mean_abs_rgba * double(err.pixels)),
+            (unsigned long long)holes);
         figures[name] = err.mean_abs_rgba;
         sum += err.mean_abs_rgba;
     }
