@@ -1,13 +1,9 @@
 #!/usr/bin/env bash
-# Command one: install, build, run the main job on the built-in demo.
+# Command one: install what is missing, build, and run the main job on the built-in demo scene:
+# `castle` rendered from its two rigs and composited (bezier/mix, and hard, linear, paper to
+# compare), into demo-out/ (see demo-out/README.txt). A re-run with nothing changed is quick.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 scripts/build.sh build
-out=demo-out
-mkdir -p "$out"
-data=../shared/data/openexr-images/LowResLeftView
-for f in Balls Leaves Trunks; do build/multirig inspect "$data/$f.exr"; done
-build/multirig flatten "$data/Balls.exr" "$data/Leaves.exr" "$data/Trunks.exr" -o "$out/LowResLeftView.png"
-build/multirig flatten "$data/Balls.exr" "$data/Leaves.exr" "$data/Trunks.exr" -o "$out/LowResLeftView.exr"
-echo "multirig: demo written to $out/"
+build/multirig demo -o demo-out "$@"
