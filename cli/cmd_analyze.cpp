@@ -29,15 +29,7 @@ void run(const AnalyzeArgs& a) {
         std::cout << analysis_json(an).dump(2) << "\n";
     else
         std::cout << analysis_text(an);
-    if (!a.svg.empty()) {
-        OutputFile out(a.svg);
-        {
-            std::ofstream f(out.temp_path());
-            f << analysis_svg(an);
-            if (!f) throw Error(a.svg, "cannot write");
-        }
-        out.commit();
-    }
+    if (!a.svg.empty()) write_text_file(a.svg, analysis_svg(an));
 }
 
 void setup(CLI::App& app) {

@@ -90,15 +90,7 @@ void run(const CompositeArgs& a) {
         fj["seconds"] = r.seconds;
         stats.push_back(fj);
     }
-    if (!a.stats.empty()) {
-        OutputFile out(a.stats);
-        {
-            std::ofstream f(out.temp_path());
-            f << stats.dump(2) << "\n";
-            if (!f) throw Error(a.stats, "cannot write");
-        }
-        out.commit();
-    }
+    if (!a.stats.empty()) write_text_file(a.stats, stats.dump(2) + "\n");
 }
 
 void setup(CLI::App& app) {

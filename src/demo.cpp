@@ -61,16 +61,6 @@ double since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-void write_text(const fs::path& path, const std::string& text) {
-    OutputFile out(path);
-    {
-        std::ofstream f(out.temp_path(), std::ios::binary);
-        f << text;
-        if (!f) throw Error(path.string(), "cannot write");
-    }
-    out.commit();
-}
-
 bool all_exist(const fs::path& dir, const std::vector<std::string>& files) {
     for (const auto& f : files)
         if (!fs::exists(dir / f)) return false;
@@ -358,7 +348,7 @@ DemoResult run_demo(const DemoOptions& o) {
             if (o.log) o.log(std::string(v.shot) + ": unchanged, skipped");
         } else {
             stamps.erase(v.name);
-            write_text(shot_path, text);
+            write_text_file(shot_path, text);
             if (o.log) o.log(std::string("compositing ") + v.shot);
             Shot shot = load_shot(shot_path.string());
             FrameJobOptions fo;
@@ -425,8 +415,8 @@ DemoResult run_demo(const DemoOptions& o) {
         std::vector<Rig> rigs;
         for (const auto& r : shot.rigs) rigs.push_back(r.rig);
         ShotAnalysis an = analyze_shot(*shot.camera, rigs, shot.blends);
-        write_text(dir / "analyze.svg", analysis_svg(an));
-        write_text(dir / "analyze.txt", analysis_text(an));
+        write_text_file(dir / "analyze.svg", analysis_svg(an));
+        write_text_file(dir / "analyze.txt", analysis_text(an));
     }
 
     // 6. Statistics, README, stamps (last: an interrupted run redoes what is not stamped).
@@ -457,9 +447,9 @@ DemoResult run_demo(const DemoOptions& o) {
                 {"fraction_pixels_over_0_1", v.error[e].fraction_over_0_1}};
         stats["variants"].push_back(vj);
     }
-    write_text(dir / "stats.json", stats.dump(2) + "\n");
-    write_text(dir / "README.txt", readme_text(o, rs));
-    write_text(stamps_path, stamps.dump(2) + "\n");
+    write_text_file(dir / "stats.json", stats.dump(2) + "\n");
+    write_text_file(dir / "README.txt", readme_text(o, rs));
+    write_text_file(stamps_path, stamps.dump(2) + "\n");
 
     std::istringstream readme(readme_text(o, rs));
     for (std::string l; std::getline(readme, l);)

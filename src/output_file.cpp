@@ -1,5 +1,7 @@
 #include "multirig/output_file.h"
 
+#include <fstream>
+
 #include <unistd.h>
 
 #include <atomic>
@@ -38,6 +40,17 @@ void OutputFile::commit() {
     fs::rename(temp_, final_, ec);
     if (ec) throw Error(final_.string(), "cannot rename the finished output into place: " + ec.message());
     committed_ = true;
+}
+
+void write_text_file(const std::filesystem::path& path, const std::string& text) {
+    OutputFile out(path);
+    {
+        std::ofstream f(out.temp_path(), std::ios::binary);
+        f << text;
+        f.flush();
+        if (!f) throw Error(path.string(), "cannot write");
+    }
+    out.commit();
 }
 
 }  // namespace multirig

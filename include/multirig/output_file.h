@@ -8,6 +8,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 
 namespace multirig {
 
@@ -29,5 +30,8 @@ private:
     std::filesystem::path temp_;
     bool committed_ = false;
 };
+
+/// Writes a whole text file (JSON, SVG, README) under a temporary name and renames it into place.
+void write_text_file(const std::filesystem::path& path, const std::string& text);
 
 }  // namespace multirig
