@@ -1,4 +1,5 @@
 #include "multirig/curved_truth.h"
+#include "multirig/flatten.h"
 
 #include <algorithm>
 #include <cassert>
@@ -213,7 +214,7 @@ FlatImage render_curved(const Scene& scene, const Camera& camera, const std::vec
             img.at(1, i, j) = float(g / n);
             img.at(2, i, j) = float(b / n);
             img.at(3, i, j) = float(a / n);
-            img.at(4, i, j) = float(any ? z : 0.0);
+            img.at(4, i, j) = any ? float(z) : kEmptyDepth;  // as flatten() and the compositor
         }
     });
     return img;
