@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "multirig/engine_choice.h"
 #include "multirig/error.h"
 
 namespace multirig {
@@ -47,13 +48,13 @@ EngineKind parse_engine_kind(const std::string& name, const std::string& where) 
 
 std::unique_ptr<Engine> make_engine(EngineKind kind, const EngineOptions& options) {
     switch (kind) {
-        case EngineKind::Auto:
         case EngineKind::March: return make_march_engine();
         case EngineKind::Reference: return make_reference_engine();
+        case EngineKind::Auto:
         case EngineKind::Quadtree:
-        case EngineKind::Splat: break;
+        case EngineKind::Splat: return make_accelerated_engine(kind, options);  // engine_choice.h
     }
-    throw Error("engine", std::string(to_string(kind)) + ": not built yet");
+    throw Error("engine", "unknown engine kind");
 }
 
 }  // namespace multirig

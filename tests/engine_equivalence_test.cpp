@@ -19,8 +19,8 @@ namespace {
 
 const std::vector<EngineKind> kEngines = {
     EngineKind::March,
-    // EngineKind::Quadtree,  // when engine_quadtree.cpp lands
-    // EngineKind::Splat,     // when engine_splat.cpp lands
+    EngineKind::Quadtree,
+    EngineKind::Splat, EngineKind::Auto,
 };
 
 struct Case {
