@@ -1,4 +1,4 @@
-// multirig bench [DIR...] [--engines LIST] [--threads LIST] [--no-oiiotool] [--json FILE]
+// multirig bench [DIR...] [--engines LIST] [--frame-engines LIST] [--threads LIST] [--no-oiiotool] [--json FILE]
 //   [--memory SMALL_DIR TALL_DIR] [--scratch DIR] [--quadtree-depth N]
 // The benchmark of DESIGN.md 8 (benchmark_run.h): every configuration in its own child process;
 // tables of seconds, ratios, the paper's statistics and peak memory on stdout, JSON to --json.
@@ -20,7 +20,9 @@ namespace {
 
 struct BenchArgs {
     std::vector<std::string> dirs;
-    std::string engines = "reference,march,quadtree,splat,auto";
+    std::string engines = "march,quadtree,splat,auto";
+    std::string frame_engines = "auto,quadtree,splat";
+    bool slow_everywhere = false;
     std::string threads = "1,2";
     bool no_oiiotool = false;
     std::string json;
@@ -54,6 +56,9 @@ void run(const BenchArgs& a) {
     plan.dirs = a.dirs;
     plan.engines.clear();
     for (const std::string& e : split(a.engines)) plan.engines.push_back(parse_engine_kind(e, "--engines"));
+    for (const std::string& e : split(a.frame_engines))
+        plan.frame_engines.push_back(parse_engine_kind(e, "--frame-engines"));
+    plan.slow_engines_every_thread_count = a.slow_everywhere;
     plan.threads.clear();
     for (const std::string& t : split(a.threads)) {
         try {
@@ -91,6 +96,10 @@ void setup(CLI::App& app) {
                                             "render folders (DESIGN.md 8)");
     cmd->add_option("dirs", args->dirs, "Render folders holding fg/bg .left/.right .exr");
     cmd->add_option("--engines", args->engines, "Comma-separated engines (reference is slow)");
+    cmd->add_option("--frame-engines", args->frame_engines,
+                    "Engines timed as whole composites, read to write");
+    cmd->add_flag("--slow-engines-every-thread-count", args->slow_everywhere,
+                  "Run reference and march at every thread count (default: the last only)");
     cmd->add_option("--threads", args->threads, "Comma-separated thread counts (default 1,2)");
     cmd->add_flag("--no-oiiotool", args->no_oiiotool, "Skip the oiiotool processes");
     cmd->add_option("--json", args->json, "Write every figure as JSON");

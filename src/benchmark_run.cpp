@@ -259,6 +259,8 @@ nlohmann::json run_child(const BenchPlan& plan, const BenchConfig& c, std::ostre
 }
 
 std::string label(const BenchConfig& c) {
+    if (c.kind == "engine" && c.engine == EngineKind::Quadtree && c.quadtree_depth == 1)
+        return "engine:quadtree@depth1";
     if (c.kind == "engine" || c.kind == "frame") return c.kind + ":" + to_string(c.engine);
     return c.kind;
 }
@@ -276,13 +278,29 @@ nlohmann::json run_benchmark(const BenchPlan& plan, std::ostream& out) {
         std::vector<std::string> order;
         for (int threads : plan.threads) {
             std::vector<BenchConfig> configs;
-            for (const char* kind : {"engine", "frame"})
-                for (EngineKind e : plan.engines) {
-                    BenchConfig c;
-                    c.kind = kind;
-                    c.engine = e;
+            const bool last = threads == plan.threads.back();
+            auto wanted = [&](EngineKind e) {
+                return last || plan.slow_engines_every_thread_count ||
+                       (e != EngineKind::Reference && e != EngineKind::March);
+            };
+            for (EngineKind e : plan.engines) {
+                if (!wanted(e)) continue;
+                BenchConfig c;
+                c.kind = "engine";
+                c.engine = e;
+                configs.push_back(c);
+                if (e == EngineKind::Quadtree && plan.quadtree_depth1) {
+                    c.quadtree_depth = 1;
                     configs.push_back(c);
                 }
+            }
+            for (EngineKind e : plan.frame_engines) {
+                if (!wanted(e)) continue;
+                BenchConfig c;
+                c.kind = "frame";
+                c.engine = e;
+                configs.push_back(c);
+            }
             for (const char* kind : {"openexr", "openexr-eye"}) {
                 BenchConfig c;
                 c.kind = kind;
@@ -296,7 +314,7 @@ nlohmann::json run_benchmark(const BenchPlan& plan, std::ostream& out) {
             for (BenchConfig& c : configs) {
                 c.dir = dir;
                 c.threads = threads;
-                c.quadtree_depth = plan.quadtree_depth;
+                if (c.quadtree_depth != 1) c.quadtree_depth = plan.quadtree_depth;
                 c.scratch = (fs::path(plan.scratch) / name).string();
                 nlohmann::json j = run_child(plan, c, out);
                 j["scene"] = name;
@@ -339,14 +357,18 @@ nlohmann::json run_benchmark(const BenchPlan& plan, std::ostream& out) {
         out << "\nratios (time / time; > 1 means the second is faster):\n";
         for (int t : plan.threads) {
             ratio("march / quadtree", "engine:march", "engine:quadtree", t);
+            ratio("quadtree depth 1 / quadtree (the tree's own saving)", "engine:quadtree@depth1",
+                  "engine:quadtree", t);
             ratio("quadtree / splat", "engine:quadtree", "engine:splat", t);
+            ratio("march / splat", "engine:march", "engine:splat", t);
             ratio("quadtree / auto", "engine:quadtree", "engine:auto", t);
             ratio("reference / splat", "engine:reference", "engine:splat", t);
             ratio("whole composite auto / CompositeDeepScanLine x4", "frame:auto", "openexr", t);
             ratio("whole composite auto / CompositeDeepScanLine per eye", "frame:auto",
                   "openexr-eye", t);
             ratio("whole composite auto / oiiotool --flatten x4", "frame:auto", "oiiotool", t);
-            ratio("whole composite march / whole composite auto", "frame:march", "frame:auto", t);
+            ratio("whole composite quadtree / whole composite auto", "frame:quadtree", "frame:auto", t);
+            ratio("whole composite auto / its engine-only composite", "frame:auto", "engine:auto", t);
         }
         for (const std::string& l : order) {
             const double a = secs(l, tmin), b = secs(l, tmax);

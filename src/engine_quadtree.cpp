@@ -76,12 +76,47 @@ struct SideView {
     const float* ZB;
 };
 
+// take_volume (engine.cpp) for ray i with the path shared by every ray: the same pieces and the
+// same decisions, but a piece that is a whole segment [b_j, b_j+1) takes the segment's column
+// i + columns[j] (column_of at the same midpoint, exactly: column_of(i + 0.5, z) = i +
+// column_of(0.5, z)) instead of evaluating delta again; clipped end pieces call column_of.
+void take_volume_shared(const BlendGeometry& g, int side, Eye e, int i, const RayPath& path,
+                        int c, uint64_t sample, double z, double zback,
+                        std::vector<CastRayHit>& out) {
+    if (path.bounds.empty()) return;
+    const double lo = std::max(z, path.bounds.front());
+    const double hi = std::min(zback, path.bounds.back());
+    if (!(lo < hi)) return;
+    const double s = i + 0.5;
+    auto it = std::upper_bound(path.bounds.begin(), path.bounds.end(), lo);
+    double p0 = lo;
+    while (true) {
+        const double p1 = (it != path.bounds.end() && *it < hi) ? *it : hi;
+        if (p1 > p0) {
+            const float f0 = float(p0), f1 = float(p1);
+            if (f0 < f1) {
+                const size_t k = size_t(it - path.bounds.begin());
+                const bool whole = k >= 1 && k < path.bounds.size() && p0 == path.bounds[k - 1] &&
+                                   p1 == path.bounds[k];
+                const int col = whole ? i + path.columns[k - 1]
+                                      : g.column_of(side, e, s, 0.5 * (p0 + p1));
+                if (col == c) out.push_back({int16_t(side), int32_t(c), sample, f0, f1});
+            }
+        }
+        if (p1 >= hi) break;
+        p0 = p1;
+        ++it;
+    }
+}
+
 // The march engine's per-pixel work for one depth range of one column (engine_march.cpp): the
 // point samples with Z in the closed [z0, z1] confirmed by takes_point, and the volume samples of
 // the pixel in front of z1 that reach beyond z0, cut by take_volume over the whole path.
 void march_pixel(const BlendGeometry& g, const SliceInputs& in, int side, const SideView& v,
-                 double s, const RayPath& path, int c, double z0, double z1,
-                 std::vector<CastRayHit>& out, EngineStats& stats) {
+                 int i, const RayPath& path, int c, double z0, double z1,
+                 std::vector<uint64_t>& volumes_done, std::vector<CastRayHit>& out,
+                 EngineStats& stats) {
+    const double s = i + 0.5;
     const DeepRows& rows = *v.rows;
     const size_t p = rows.pixel_index(c, in.row);
     const float* Z = v.Z;
@@ -101,8 +136,12 @@ void march_pixel(const BlendGeometry& g, const SliceInputs& in, int side, const 
     for (const float* q = first; q != end; ++q) {
         const uint64_t sample = uint64_t(q - Z);
         if (!(v.ZB[sample] > *q) || !(double(v.ZB[sample]) > z0)) continue;
+        // take_volume cuts the sample along the whole path: once per ray and sample is enough.
+        if (std::find(volumes_done.begin(), volumes_done.end(), sample) != volumes_done.end())
+            continue;
+        volumes_done.push_back(sample);
         ++stats.samples_tested;
-        take_volume(g, side, in.eye, s, path, c, sample, *q, v.ZB[sample], out);
+        take_volume_shared(g, side, in.eye, i, path, c, sample, *q, v.ZB[sample], out);
     }
 }
 
@@ -156,11 +195,11 @@ void QuadtreeEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
     }
 
     const double eps = 1e-6 * std::abs(g.zb());
+    std::vector<uint64_t> done;
     std::vector<std::array<double, 2>> runs;  // depth ranges of non-empty leaf runs, ascending
     for (int i = 0; i < W; ++i) {
         if (!active[size_t(i)]) continue;
         auto& out = hits[size_t(i)];
-        const double s = i + 0.5;
         // Traverse: collect runs of non-empty leaves along the ray.
         runs.clear();
         double run_t0 = -1, run_t1 = -1;
@@ -181,6 +220,7 @@ void QuadtreeEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
         for (int side = 0; side < 2; ++side) {
             const RayPath& P = shared[side].path;
             const std::vector<int>& bcol = shared[side].boundary_columns;
+            done.clear();  // volume samples are per side (absolute indices of that side's rows)
             for (size_t j = 0; j < P.segments(); ++j) {
                 const int c = i + P.columns[j];
                 pixels += (c >= 0 && c < W) ? 1 : 0;
@@ -195,10 +235,11 @@ void QuadtreeEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                 // non-empty run.
                 if (j > 0 && b0 >= runs[r][0]) ++tests;
                 const int c = i + P.columns[j];
-                if (c >= 0 && c < W) march_pixel(g, in, side, views[side], s, P, c, b0, b1, out, stats);
+                if (c >= 0 && c < W)
+                    march_pixel(g, in, side, views[side], i, P, c, b0, b1, done, out, stats);
                 const int cb = i + bcol[j];
                 if (cb != c && cb >= 0 && cb < W)
-                    march_pixel(g, in, side, views[side], s, P, cb, b0, b0, out, stats);
+                    march_pixel(g, in, side, views[side], i, P, cb, b0, b0, done, out, stats);
             }
         }
         finish_hits(out);

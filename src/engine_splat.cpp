@@ -61,7 +61,14 @@ void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                         if (p1 > p0) {
                             const float f0 = float(p0), f1 = float(p1);
                             if (f0 < f1) {
-                                const int i = g.ray_of(side, e, c, 0.5 * (p0 + p1));
+                                // A whole segment [b_k, b_k+1): its ray is c - columns[k] exactly
+                                // (ray_of = c - floor(0.5 + delta(mid)), and columns[k] is
+                                // floor(0.5 + delta) at the same midpoint); else ask ray_of.
+                                const size_t kb = size_t(it - P.bounds.begin());
+                                const bool whole = kb >= 1 && kb < P.bounds.size() &&
+                                                   p0 == P.bounds[kb - 1] && p1 == P.bounds[kb];
+                                const int i = whole ? c - P.columns[kb - 1]
+                                                    : g.ray_of(side, e, c, 0.5 * (p0 + p1));
                                 if (i >= 0 && i < W && active[size_t(i)])
                                     hits[size_t(i)].push_back(
                                         {int16_t(side), int32_t(c), sample, f0, f1});

@@ -47,7 +47,14 @@ nlohmann::json run_bench_config(const BenchConfig& config);
 
 struct BenchPlan {
     std::vector<std::string> dirs;       ///< render folders (e.g. castle, fog)
-    std::vector<EngineKind> engines;     ///< engines measured ("engine" and "frame" kinds)
+    std::vector<EngineKind> engines;     ///< engines measured in the "engine" kind
+    std::vector<EngineKind> frame_engines;  ///< engines measured in the "frame" kind
+    /// reference and march (per-ray root finding: ~100x slower) run only at the last thread
+    /// count unless this is set.
+    bool slow_engines_every_thread_count = false;
+    /// Also measure the quadtree at max depth 1 (one leaf: the same march with the shared
+    /// crossings, no skipping), which isolates what the tree itself saves.
+    bool quadtree_depth1 = true;
     std::vector<int> threads{1, 2};
     int quadtree_depth = 7;
     bool oiiotool = true;
