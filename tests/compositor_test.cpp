@@ -343,7 +343,8 @@ TEST(Compositor, ErrorsNameTheProblem) {
     EXPECT_FALSE(Compositor(t.camera, t.rigs, t.blends, o, "shot.json:").warnings().empty());
     TwoRigs u(AlphaMode::Mix);
     o = {};
-    o.engine = EngineKind::Splat;
+    o.engine = EngineKind::Quadtree;
+    o.quadtree_depth = 0;  // make_engine refuses it (engine_quadtree.h)
     EXPECT_THROW(Compositor(u.camera, u.rigs, u.blends, o), Error);
     // Input rows that do not cover the requested rows.
     const Compositor comp(u.camera, u.rigs, u.blends, {});
