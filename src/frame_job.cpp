@@ -13,6 +13,7 @@
 #include "multirig/compositor.h"
 #include "multirig/deep_merge.h"
 #include "multirig/deep_sample_rules.h"
+#include "multirig/engine_quadtree.h"
 #include "multirig/error.h"
 #include "multirig/exr_writer.h"
 #include "multirig/frame_pattern.h"
@@ -378,6 +379,9 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
         if (previews.sbs) previews.write(out, W);
         if (options.progress) options.progress(y1, H);
     }
+
+    // The quadtree's figures live in the engine (one engine per frame): copy them once.
+    fill_quadtree_stats(compositor.engine(), result.stats);
 
     // Every output is complete: rename them into place.
     for (int e = 0; e < 2; ++e) {

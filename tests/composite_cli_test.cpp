@@ -88,7 +88,8 @@ TEST_F(CompositeCli, WritesEveryOutputWithAttributes) {
     json j = shot();
     j["output"]["deep"] = true;
     j["output"]["parallax"] = true;
-    auto r = run_cli("composite " + write_shot(j) + " --stats " + (dir_ / "stats.json").string());
+    auto r = run_cli("composite " + write_shot(j) + " --engine quadtree --stats " +
+                     (dir_ / "stats.json").string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(test::list_dir(dir_ / "comp"),
               (std::vector<std::string>{"left.deep.exr", "left.exr", "preview.anaglyph.png",
@@ -109,6 +110,11 @@ TEST_F(CompositeCli, WritesEveryOutputWithAttributes) {
     json stats = json::parse(sf);
     ASSERT_EQ(stats.size(), 1u);
     EXPECT_EQ(stats[0]["rays"].get<double>(), 2.0 * 96 * 40);
+    // The quadtree's own figures reach --stats (leaves of every slice's tree, by depth).
+    EXPECT_GT(stats[0]["quadtree"]["trees"].get<double>(), 0);
+    double leaves = 0;
+    for (const auto& n : stats[0]["quadtree"]["depth_histogram"]) leaves += n.get<double>();
+    EXPECT_EQ(leaves, stats[0]["quadtree"]["leaves"].get<double>());
 }
 
 TEST_F(CompositeCli, RunsFrameRangesAndNamesAMissingFrame) {
