@@ -336,47 +336,63 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
                             " of all inputs need " + format_bytes(block_bytes) +
                             ", more than the --max-memory cap of " +
                             format_bytes(options.max_memory));
+        // Every rig eye is read, merged and tidied on its own task (its readers are its own);
+        // reports are added in input order so that they do not depend on scheduling.
         std::vector<std::array<DeepRows, 2>> rows(shot.rigs.size());
         std::vector<std::array<const DeepRows*, 2>> inputs(shot.rigs.size());
-        for (size_t k = 0; k < shot.rigs.size(); ++k) {
-            for (int e = 0; e < 2; ++e) {
-                auto& passes = sources[k][size_t(e)].passes;
-                std::vector<DeepRows> read;
-                for (auto& p : passes) read.push_back(p->read(region, &result.read));
-                DeepRows merged;
-                if (read.size() == 1) {
-                    // One pass: sorted on read, but overlapping or coincident samples must
-                    // follow OpenEXR's rules (DESIGN 3.4) just as merged passes do.
-                    merged = is_tidy(read[0]) ? std::move(read[0])
-                                              : make_tidy(read[0], options.threads);
-                } else {
-                    std::vector<const DeepRows*> ptrs;
-                    for (const auto& r : read) ptrs.push_back(&r);
-                    merged = merge_passes(ptrs, options.threads);
-                }
-                if (shot.depth == DepthKind::Radial) radial_to_planar(merged, cam);
-                rows[k][size_t(e)] = std::move(merged);
-                inputs[k][size_t(e)] = &rows[k][size_t(e)];
+        std::vector<ReadReport> reports(shot.rigs.size() * 2);
+        parallel_rows(0, int(reports.size()), options.threads, [&](int task) {
+            const size_t k = size_t(task) / 2, e = size_t(task) % 2;
+            auto& passes = sources[k][e].passes;
+            std::vector<DeepRows> read;
+            for (auto& p : passes) read.push_back(p->read(region, &reports[size_t(task)]));
+            DeepRows merged;
+            if (read.size() == 1) {
+                // One pass: sorted on read, but overlapping or coincident samples must follow
+                // OpenEXR's rules (DESIGN 3.4) just as merged passes do.
+                merged = is_tidy(read[0]) ? std::move(read[0]) : make_tidy(read[0], 1);
+            } else {
+                std::vector<const DeepRows*> ptrs;
+                for (const auto& r : read) ptrs.push_back(&r);
+                merged = merge_passes(ptrs, 1);
             }
-        }
+            if (shot.depth == DepthKind::Radial) radial_to_planar(merged, cam);
+            rows[k][e] = std::move(merged);
+            inputs[k][e] = &rows[k][e];
+        });
+        for (const auto& r : reports) result.read.add(r);
         std::array<Compositor::EyeRows, 2> out;
         CompositeStats stats;
         compositor.composite_rows(inputs, y0, y1, out, stats);
         result.stats.add(stats);
-        for (int e = 0; e < 2; ++e) {
-            if (flat[size_t(e)]) flat[size_t(e)]->write_rows(out[size_t(e)].flat);
-            // The cast ray's samples are sorted; where both rigs' volumes overlap inside a blend
-            // they are not yet tidy, and the file says TIDY, so make them so (OpenEXR's rules).
-            if (deep[size_t(e)] && out[size_t(e)].deep) {
-                const DeepRows& d = *out[size_t(e)].deep;
-                if (is_tidy(d))
-                    deep[size_t(e)]->write_rows(d);
-                else
-                    deep[size_t(e)]->write_rows(make_tidy(d, options.threads));
+        // Each output file is written on its own task (every writer is its own file).
+        parallel_rows(0, 6, options.threads, [&](int task) {
+            const size_t e = size_t(task % 2);
+            switch (task) {
+                case 0:
+                case 1:
+                    if (flat[e]) flat[e]->write_rows(out[e].flat);
+                    break;
+                case 2:
+                case 3:
+                    // The cast ray's samples are sorted; where both rigs' volumes overlap in a
+                    // blend they are not yet tidy, and the file says TIDY: make them so.
+                    if (deep[e] && out[e].deep) {
+                        const DeepRows& d = *out[e].deep;
+                        if (is_tidy(d))
+                            deep[e]->write_rows(d);
+                        else
+                            deep[e]->write_rows(make_tidy(d, 1));
+                    }
+                    break;
+                case 4:
+                    if (stereo) stereo->write_rows(out[0].flat, out[1].flat);
+                    break;
+                case 5:
+                    if (previews.sbs) previews.write(out, W);
+                    break;
             }
-        }
-        if (stereo) stereo->write_rows(out[0].flat, out[1].flat);
-        if (previews.sbs) previews.write(out, W);
+        });
         if (options.progress) options.progress(y1, H);
     }
 

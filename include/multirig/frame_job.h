@@ -26,7 +26,9 @@ struct FrameJobOptions {
     int threads = 0;                   ///< 0: all cores
     bool allow_inconsistent = false;
     size_t max_memory = size_t(4) << 30;  ///< cap on the samples of one block of rows (bytes)
-    int block_rows = 16;                  ///< rows read, composited and written together
+    /// Rows read, composited and written together: several ZIP chunks (16 rows) per block let
+    /// OpenEXR's pool compress them in parallel; memory grows with it, not with the height.
+    int block_rows = 32;
     int quadtree_depth = 7;
     /// Called after each block with (rows done, rows in all).
     std::function<void(int, int)> progress;
