@@ -1,0 +1,69 @@
+// `multirig analyze` on DESIGN.md 3.1's example rigs: the table, the JSON verdicts and the SVG.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "support/test_support.h"
+
+namespace multirig {
+using nlohmann::json;
+
+namespace {
+// W=2048, f=1800, rig 1 b=0.2 zc=10, rig 2 b=1.0 zc=30, blend [20, 60), ratio 1.
+std::string write_shot(const test::TempDir& dir, double tension, const std::string& shape) {
+    json j = {{"camera", {{"width", 2048}, {"height", 858}, {"focal_px", 1800}}},
+              {"rigs",
+               {{{"name", "fg"}, {"interaxial", 0.2}, {"convergence", 10}, {"left", "a.exr"},
+                 {"right", "b.exr"}},
+                {{"name", "bg"}, {"interaxial", 1.0}, {"convergence", 30}, {"left", "c.exr"},
+                 {"right", "d.exr"}}}},
+              {"blends", {{{"start", 20}, {"end", 60}, {"tension", tension}, {"shape", shape}}}},
+              {"output", {{"left", "l.exr"}}}};
+    std::string p = (dir.path() / "shot.json").string();
+    std::ofstream(p) << j.dump();
+    return p;
+}
+}  // namespace
+
+TEST(AnalyzeCli, ReportsTheReversalOfTensionOneAndTheMonotoneDefault) {
+    test::TempDir dir;
+    auto r = test::run_cli("analyze " + write_shot(dir, 1.0, "bezier") + " --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    json j = json::parse(r.out);
+    const json& b = j["blends"][0];
+    EXPECT_FALSE(b["monotone"].get<bool>());
+    ASSERT_EQ(b["reversals"].size(), 1u);
+    // DESIGN.md: p_c falls from 22.59 px at z=31.9 to 22.50 at z=40. Those are two samples of
+    // the curve; p_c's exact maximum and minimum (blend_analysis_test derives them) are at
+    // z = 33.342 and 38.874, and the reported reversal is that range.
+    EXPECT_NEAR(b["reversals"][0][0].get<double>(), 33.342, 0.01);
+    EXPECT_NEAR(b["reversals"][0][1].get<double>(), 38.874, 0.01);
+    EXPECT_LT(b["slope_jump_start"].get<double>(), 1e-6);  // bezier: C1
+
+    r = test::run_cli("analyze " + write_shot(dir, 2.0 / 3.0, "bezier") + " --svg " +
+                      (dir.path() / "a.svg").string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("monotone: yes"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("(C1)"), std::string::npos) << r.out;
+    // The table's p_c at z = 40 is DESIGN.md's 24.0 px.
+    EXPECT_NE(r.out.find("   40.000"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("24.000\n"), std::string::npos) << r.out;
+    std::ifstream svg(dir.path() / "a.svg");
+    std::string text((std::istreambuf_iterator<char>(svg)), {});
+    EXPECT_EQ(text.rfind("<svg", 0), 0u);
+    EXPECT_NE(text.find("polyline"), std::string::npos);
+
+    r = test::run_cli("analyze " + write_shot(dir, 2.0 / 3.0, "linear"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("(not C1)"), std::string::npos) << r.out;
+}
+
+TEST(AnalyzeCli, BadShotExitsTwo) {
+    test::TempDir dir;
+    auto r = test::run_cli("analyze " + write_shot(dir, 0.0, "bezier"));
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("blends[0].tension"), std::string::npos) << r.err;
+}
+
+}  // namespace multirig
