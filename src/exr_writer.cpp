@@ -208,7 +208,8 @@ public:
         next_row_[part] = b.y1;
     }
 
-    void finish() {
+    void close() {
+        if (!file_) return;
         for (size_t p = 0; p < views_.size(); ++p)
             if (next_row_[p] != views_[p].data_window.y1)
                 throw Error(path_, "finished after row " + std::to_string(next_row_[p]) +
@@ -218,6 +219,10 @@ public:
         } catch (...) {
             rethrow_exr_error(path_, "cannot write");
         }
+    }
+
+    void finish() {
+        close();
         out_.commit();
     }
 
@@ -242,6 +247,7 @@ FlatExrWriter::FlatExrWriter(const std::string& path, Bounds display_window, Bou
                                           std::move(channels), attributes, false, false)) {}
 FlatExrWriter::~FlatExrWriter() = default;
 void FlatExrWriter::write_rows(const FlatImage& block) { w_->write_flat(0, block); }
+void FlatExrWriter::close() { w_->close(); }
 void FlatExrWriter::finish() { w_->finish(); }
 
 static std::vector<ChannelSpec> flat_specs(const FlatImage& image) {
@@ -268,6 +274,7 @@ void MultiViewExrWriter::write_rows(const FlatImage& left, const FlatImage& righ
     w_->write_flat(0, left);
     w_->write_flat(1, right);
 }
+void MultiViewExrWriter::close() { w_->close(); }
 void MultiViewExrWriter::finish() { w_->finish(); }
 
 void write_flat_exr_views(const std::string& path, const FlatImage& left, const FlatImage& right,
@@ -292,6 +299,7 @@ DeepExrWriter::DeepExrWriter(const std::string& path, Bounds display_window,
                                           std::move(channels), attributes, true, tidy)) {}
 DeepExrWriter::~DeepExrWriter() = default;
 void DeepExrWriter::write_rows(const DeepRows& block, size_t part) { w_->write_deep(part, block); }
+void DeepExrWriter::close() { w_->close(); }
 void DeepExrWriter::finish() { w_->finish(); }
 
 void write_deep_exr(const std::string& path, const DeepRows& rows, Bounds display_window,

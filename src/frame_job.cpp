@@ -399,7 +399,15 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
     // The quadtree's figures live in the engine (one engine per frame): copy them once.
     fill_quadtree_stats(compositor.engine(), result.stats);
 
-    // Every output is complete: rename them into place.
+    // Complete every output under its temporary name first, then rename them all into place:
+    // a failure while closing one leaves none of the frame's outputs behind.
+    for (int e = 0; e < 2; ++e) {
+        if (flat[size_t(e)]) flat[size_t(e)]->close();
+        if (deep[size_t(e)]) deep[size_t(e)]->close();
+    }
+    if (stereo) stereo->close();
+    if (previews.sbs) previews.sbs->close();
+    if (previews.anaglyph) previews.anaglyph->close();
     for (int e = 0; e < 2; ++e) {
         if (flat[size_t(e)]) flat[size_t(e)]->finish();
         if (deep[size_t(e)]) deep[size_t(e)]->finish();

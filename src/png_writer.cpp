@@ -116,8 +116,9 @@ void PngWriter::write_row(const float* r, const float* g, const float* b, const 
     ++m.rows;
 }
 
-void PngWriter::finish() {
+void PngWriter::close() {
     Impl& m = *impl_;
+    if (!m.fp) return;
     if (m.rows != m.height)
         throw Error(m.path, "finished after " + std::to_string(m.rows) + " of " + std::to_string(m.height) + " rows");
     if (!png_end(m.png, m.info)) throw m.failure("cannot write PNG");
@@ -127,7 +128,11 @@ void PngWriter::finish() {
     int rc = std::fclose(m.fp);
     m.fp = nullptr;
     if (rc != 0) throw Error(m.path, "cannot write PNG (disk full?)");
-    m.out.commit();
+}
+
+void PngWriter::finish() {
+    close();
+    impl_->out.commit();
 }
 
 void write_png(const std::string& path, const FlatImage& image, bool keep_alpha) {

@@ -16,6 +16,9 @@
 //   multi-part files.) DeepExrReader reads either by ReadOptions::view.
 // - write_rows blocks must cover the full data-window width and come top to bottom, each block
 //   starting at the row after the previous one; finish() requires every row to have been written.
+// - close() completes the file under its temporary name; finish() closes (if needed) and renames.
+//   A job with several outputs closes them all before renaming any, so that a failure while
+//   closing one (a full disk) leaves none of them behind.
 // Errors: Error(path, what); OpenEXR exceptions translated. Not thread-safe (one writer, one thread;
 // OpenEXR's pool compresses in parallel).
 #pragma once
@@ -61,6 +64,7 @@ public:
     /// `block.data_window` spans the data window's columns and the next rows; its channels are
     /// found by name (every writer channel must be present).
     void write_rows(const FlatImage& block);
+    void close();
     void finish();
 
 private:
@@ -79,6 +83,7 @@ public:
     ~MultiViewExrWriter();
     /// Both blocks cover the same rows.
     void write_rows(const FlatImage& left, const FlatImage& right);
+    void close();
     void finish();
 
 private:
@@ -101,6 +106,7 @@ public:
     ~DeepExrWriter();
     /// `block.region` spans the part's data-window columns and its next rows; channels by name.
     void write_rows(const DeepRows& block, size_t part = 0);
+    void close();
     void finish();
 
 private:

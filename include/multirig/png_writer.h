@@ -25,6 +25,8 @@ public:
     ~PngWriter();
     /// One row of `width` pixels; a may be null (opaque).
     void write_row(const float* r, const float* g, const float* b, const float* a);
+    /// Completes the file under its temporary name; finish() closes (if needed) and renames.
+    void close();
     void finish();
 
 private:
