@@ -128,6 +128,7 @@ char* slice_base(void* data, int x0, int y0, size_t x_stride, size_t y_stride) {
 
 struct DeepExrReader::Impl {
     ReadOptions options;
+    std::vector<std::string> warnings;
     std::unique_ptr<Imf::MultiPartInputFile> file;
     int part = -1;
     const Imf::Header* header = nullptr;
@@ -252,6 +253,22 @@ DeepExrReader::DeepExrReader(const std::string& path, ReadOptions options)
         return s.empty() ? std::string("the file has no views") : "views: " + s;
     };
     if (m.part < 0) throw Error(path, "view '" + want_view + "' not present (" + views_text(m.views) + ")");
+    if (m.options.part_index < 0 && m.options.part.empty()) {
+        // Passes stored as parts of one file are not merged: say so rather than drop them quietly.
+        int ignored = 0;
+        for (int i : deep) {
+            if (i == m.part) continue;
+            const auto& hi = m.file->header(i);
+            const auto& hp = m.file->header(m.part);
+            bool same_view = (hi.hasView() ? hi.view() : "") == (hp.hasView() ? hp.view() : "");
+            if (same_view) ++ignored;
+        }
+        if (ignored)
+            m.warnings.push_back(path + ": reading " + part_label(m.part) + " only; " +
+                                 std::to_string(ignored) +
+                                 " other deep part(s) of the same view are not read (give each "
+                                 "pass as its own file)");
+    }
     m.header = &m.file->header(m.part);
     const Imf::Header& h = *m.header;
     if (!is_deep_type(h)) throw Error(path, part_label(m.part) + " is not a deep image");
@@ -336,6 +353,8 @@ const Imf::Header& DeepExrReader::header() const { return *impl_->header; }
 int DeepExrReader::part_index() const { return impl_->part; }
 bool DeepExrReader::is_tiled() const { return impl_->tiled; }
 bool DeepExrReader::declared_sorted() const { return impl_->declared_sorted; }
+const std::vector<std::string>& DeepExrReader::warnings() const { return impl_->warnings; }
+
 std::vector<std::string> DeepExrReader::views() const { return impl_->views; }
 const std::string& DeepExrReader::view() const { return impl_->view; }
 

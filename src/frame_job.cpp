@@ -224,6 +224,7 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
                 auto reader = open_input(expand_frame(pattern, frame), in.view,
                                          to_string(eye_at(e)), options.max_memory);
                 check_input_camera(*reader, cam);
+                for (const auto& w : reader->warnings()) result.warnings.push_back(w);
                 sources[k][size_t(e)].passes.push_back(std::move(reader));
             }
         }

@@ -176,10 +176,17 @@ TEST(ExrRoundTrip, MultiPartChoosesDeepPartByNameOrFirst) {
     parts[2].name = "noz";
     parts[2].image = test::random_oracle(kDisplay, kWindows[2], {{"R", Imf::HALF}}, 2, 33);
     test::write_oracle_parts(path, parts);
-    test::expect_rows_match_oracle(DeepExrReader(path).read_all(), parts[0].image);
+    DeepExrReader first(path);
+    test::expect_rows_match_oracle(first.read_all(), parts[0].image);
+    // The two other deep parts (no views) are not read, and the reader says so.
+    ASSERT_EQ(first.warnings().size(), 1u);
+    EXPECT_NE(first.warnings()[0].find("2 other deep part(s)"), std::string::npos)
+        << first.warnings()[0];
     ReadOptions fx;
     fx.part = "fx";
-    test::expect_rows_match_oracle(DeepExrReader(path, fx).read_all(), parts[1].image);
+    DeepExrReader named(path, fx);
+    test::expect_rows_match_oracle(named.read_all(), parts[1].image);
+    EXPECT_TRUE(named.warnings().empty());
     ReadOptions noz;
     noz.part = "noz";
     EXPECT_THROW(DeepExrReader(path, noz), Error);  // no Z, no A

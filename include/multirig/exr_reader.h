@@ -91,6 +91,8 @@ public:
     bool declared_sorted() const;
     /// Views the file holds ("" entries never appear; empty when the file has no views).
     std::vector<std::string> views() const;
+    /// What the caller should tell the user (e.g. deep parts of the same view left unread).
+    const std::vector<std::string>& warnings() const;
     /// The view being read ("" when the file has no views).
     const std::string& view() const;
 
