@@ -1,6 +1,7 @@
 #include "multirig/engine.h"
 
 #include <algorithm>
+#include <cassert>
 
 #include "multirig/engine_choice.h"
 #include "multirig/error.h"
@@ -123,6 +124,15 @@ void take_volume(const BlendGeometry& g, int side, Eye e, double s, const RayPat
 void finish_hits(std::vector<CastRayHit>& hits) {
     sort_canonical(hits);
     hits.erase(std::unique(hits.begin(), hits.end()), hits.end());
+}
+
+bool begin_slice(const BlendGeometry& g, const std::vector<char>& active,
+                 std::vector<std::vector<CastRayHit>>& hits) {
+    const int W = g.camera().width;
+    assert(int(active.size()) == W);
+    hits.resize(size_t(W));
+    for (auto& h : hits) h.clear();
+    return std::any_of(active.begin(), active.end(), [](char a) { return a != 0; });
 }
 
 }  // namespace multirig

@@ -151,14 +151,8 @@ void QuadtreeEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                                 const std::vector<char>& active,
                                 std::vector<std::vector<CastRayHit>>& hits,
                                 EngineStats& stats) const {
+    if (!begin_slice(g, active, hits)) return;
     const int W = g.camera().width;
-    assert(int(active.size()) == W);
-    hits.resize(size_t(W));
-    for (auto& h : hits) h.clear();
-    if (W <= 0) return;
-    bool any_active = false;
-    for (char a : active) any_active = any_active || a;
-    if (!any_active) return;
 
     const auto tb = std::chrono::steady_clock::now();
     CurvilinearQuadtree tree;

@@ -13,14 +13,8 @@ void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                              const std::vector<char>& active,
                              std::vector<std::vector<CastRayHit>>& hits,
                              EngineStats& stats) const {
+    if (!begin_slice(g, active, hits)) return;
     const int W = g.camera().width;
-    assert(int(active.size()) == W);
-    hits.resize(size_t(W));
-    for (auto& h : hits) h.clear();
-    if (W <= 0) return;
-    bool any_active = false;
-    for (char a : active) any_active = any_active || a;
-    if (!any_active) return;
     const double za = g.za(), zb = g.zb();
     const Eye e = in.eye;
     RayPath paths[2];

@@ -123,4 +123,9 @@ void take_volume(const BlendGeometry& g, int side, Eye e, double s, const RayPat
 /// Sorts into canonical order and removes duplicates.
 void finish_hits(std::vector<CastRayHit>& hits);
 
+/// The prologue of a slice: `hits` sized to W rays and cleared; false when no ray is active
+/// (every ray opaque before za), so the engine has nothing to do.
+bool begin_slice(const BlendGeometry& g, const std::vector<char>& active,
+                 std::vector<std::vector<CastRayHit>>& hits);
+
 }  // namespace multirig
