@@ -273,7 +273,7 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& option
     std::vector<Rig> rigs;
     for (const auto& r : shot.rigs) rigs.push_back(r.rig);
     Compositor compositor(cam, rigs, shot.blends, co, shot.file + ":");
-    result.warnings = compositor.warnings();
+    for (const auto& w : compositor.warnings()) result.warnings.push_back(w);
 
     // Output channels from the inputs' channel lists (no samples needed).
     std::vector<DeepRows> shapes(shot.rigs.size() * 2);
