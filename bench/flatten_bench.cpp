@@ -20,6 +20,7 @@
 #include <map>
 #include <memory>
 
+#include "multirig/benchmark_run.h"
 #include "multirig/deep_merge.h"
 #include "multirig/exr_reader.h"
 #include "multirig/exr_writer.h"
@@ -101,26 +102,7 @@ void BM_MergeTidyFlatten(benchmark::State& state) {
 void BM_CompositeDeepScanLine(benchmark::State& state) {
     Timer t{"CompositeDeepScanLine"};
     for (auto _ : state) {
-        std::vector<std::unique_ptr<Imf::DeepScanLineInputFile>> files;
-        Imf::CompositeDeepScanLine comp;
-        for (const auto& p : g_padded) {
-            files.push_back(std::make_unique<Imf::DeepScanLineInputFile>(p.c_str()));
-            comp.addSource(files.back().get());
-        }
-        const Imath::Box2i dw = comp.dataWindow();
-        const size_t w = size_t(dw.max.x - dw.min.x + 1), h = size_t(dw.max.y - dw.min.y + 1);
-        std::vector<std::vector<float>> planes(4, std::vector<float>(w * h));
-        Imf::FrameBuffer fb;
-        const char* names[] = {"R", "G", "B", "A"};
-        for (int c = 0; c < 4; ++c) {
-            char* base = reinterpret_cast<char*>(planes[size_t(c)].data()) -
-                         (ptrdiff_t(dw.min.x) + ptrdiff_t(dw.min.y) * ptrdiff_t(w)) *
-                             ptrdiff_t(sizeof(float));
-            fb.insert(names[c], Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * w));
-        }
-        comp.setFrameBuffer(fb);
-        comp.readPixels(dw.min.y, dw.max.y);
-        benchmark::DoNotOptimize(planes[0].data());
+        benchmark::DoNotOptimize(composite_deep_scanline(g_padded));
         ++t.n;
     }
 }

@@ -125,29 +125,6 @@ nlohmann::json run_frame_config(const BenchConfig& c) {
     return j;
 }
 
-// Flattens `sources` with CompositeDeepScanLine into RGBA float planes.
-double composite_deep_scanline(const std::vector<std::string>& sources) {
-    std::vector<std::unique_ptr<Imf::DeepScanLineInputFile>> files;
-    Imf::CompositeDeepScanLine comp;
-    for (const auto& p : sources) {
-        files.push_back(std::make_unique<Imf::DeepScanLineInputFile>(p.c_str()));
-        comp.addSource(files.back().get());
-    }
-    const Imath::Box2i dw = comp.dataWindow();
-    const size_t w = size_t(dw.max.x - dw.min.x + 1), h = size_t(dw.max.y - dw.min.y + 1);
-    std::vector<std::vector<float>> planes(4, std::vector<float>(w * h));
-    Imf::FrameBuffer fb;
-    const char* names[] = {"R", "G", "B", "A"};
-    for (int ch = 0; ch < 4; ++ch) {
-        char* base = reinterpret_cast<char*>(planes[size_t(ch)].data()) -
-                     (ptrdiff_t(dw.min.x) + ptrdiff_t(dw.min.y) * ptrdiff_t(w)) *
-                         ptrdiff_t(sizeof(float));
-        fb.insert(names[ch], Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * w));
-    }
-    comp.setFrameBuffer(fb);
-    comp.readPixels(dw.min.y, dw.max.y);
-    return double(planes[3][w * h / 2]);
-}
 
 nlohmann::json run_openexr(const BenchConfig& c, bool per_eye) {
     const auto t0 = Clock::now();
@@ -193,6 +170,29 @@ nlohmann::json run_oiiotool(const BenchConfig& c) {
 }
 
 }  // namespace
+
+double composite_deep_scanline(const std::vector<std::string>& sources) {
+    std::vector<std::unique_ptr<Imf::DeepScanLineInputFile>> files;
+    Imf::CompositeDeepScanLine comp;
+    for (const auto& p : sources) {
+        files.push_back(std::make_unique<Imf::DeepScanLineInputFile>(p.c_str()));
+        comp.addSource(files.back().get());
+    }
+    const Imath::Box2i dw = comp.dataWindow();
+    const size_t w = size_t(dw.max.x - dw.min.x + 1), h = size_t(dw.max.y - dw.min.y + 1);
+    std::vector<std::vector<float>> planes(4, std::vector<float>(w * h));
+    Imf::FrameBuffer fb;
+    const char* names[] = {"R", "G", "B", "A"};
+    for (int ch = 0; ch < 4; ++ch) {
+        char* base = reinterpret_cast<char*>(planes[size_t(ch)].data()) -
+                     (ptrdiff_t(dw.min.x) + ptrdiff_t(dw.min.y) * ptrdiff_t(w)) *
+                         ptrdiff_t(sizeof(float));
+        fb.insert(names[ch], Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * w));
+    }
+    comp.setFrameBuffer(fb);
+    comp.readPixels(dw.min.y, dw.max.y);
+    return double(planes[3][w * h / 2]);
+}
 
 nlohmann::json BenchConfig::to_json() const {
     return {{"kind", kind},       {"dir", dir},         {"scratch", scratch},
