@@ -17,6 +17,7 @@
 #include "multirig/frame_job.h"
 #include "multirig/deep_renderer.h"
 #include "multirig/error.h"
+#include "multirig/output_file.h"
 #include "multirig/exr_writer.h"
 #include "multirig/parallel_rows.h"
 #include "multirig/rig_config.h"
@@ -83,11 +84,7 @@ void run_curved(const Scene& scene, const std::string& scene_label, const Render
     for (const auto& r : shot.rigs) rigs.push_back(r.rig);
     if (args.out.empty()) throw Error("-o", "missing output folder");
     std::filesystem::path dir(args.out);
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec || !std::filesystem::is_directory(dir))
-        throw Error(args.out,
-                    "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+    make_output_folder(dir, args.out);
     set_global_threads(args.threads);
     CurvedRenderOptions o;
     o.spp = args.spp;
@@ -150,11 +147,7 @@ void run(const RenderArgs& args) {
     const Camera cam = rigs.camera;
     if (args.out.empty()) throw Error("-o", "missing output folder");
     std::filesystem::path dir(args.out);
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec || !std::filesystem::is_directory(dir))
-        throw Error(args.out,
-                    "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+    make_output_folder(dir, args.out);
 
     set_global_threads(args.threads);
     RenderOptions opt;

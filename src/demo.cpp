@@ -293,11 +293,7 @@ DemoResult run_demo(const DemoOptions& o) {
     if (o.width < 1 || o.height < 1) throw Error("--size", "must be at least 1x1");
     if (o.spp < 1) throw Error("--spp", "must be >= 1");
     const fs::path dir(o.dir);
-    std::error_code ec;
-    fs::create_directories(dir / "renders", ec);
-    if (ec || !fs::is_directory(dir / "renders"))
-        throw Error(o.dir, "cannot create the output folder" +
-                               (ec ? ": " + ec.message() : std::string()));
+    make_output_folder(dir / "renders", o.dir);
     set_global_threads(o.threads);
 
     const BuiltinScene* builtin = find_builtin_scene(kScene);

@@ -18,6 +18,7 @@
 #include "multirig/exr_writer.h"
 #include "multirig/frame_pattern.h"
 #include "multirig/parallel_rows.h"
+#include "multirig/output_file.h"
 #include "multirig/png_writer.h"
 
 namespace multirig {
@@ -126,9 +127,7 @@ ExrAttributes output_attributes(const Shot& shot, const Camera& cam, const Imf::
 // Output folders are made as needed (as a Write node with "create directories" does).
 std::string prepare_output(const std::string& path) {
     fs::path parent = fs::path(path).parent_path();
-    std::error_code ec;
-    if (!parent.empty()) fs::create_directories(parent, ec);
-    if (ec) throw Error(parent.string(), "cannot create output folder: " + ec.message());
+    if (!parent.empty()) make_output_folder(parent);
     return path;
 }
 

@@ -53,4 +53,12 @@ void write_text_file(const std::filesystem::path& path, const std::string& text)
     out.commit();
 }
 
+void make_output_folder(const std::filesystem::path& dir, const std::string& where) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec || !std::filesystem::is_directory(dir))
+        throw Error(where.empty() ? dir.string() : where,
+                    "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+}
+
 }  // namespace multirig

@@ -34,4 +34,8 @@ private:
 /// Writes a whole text file (JSON, SVG, README) under a temporary name and renames it into place.
 void write_text_file(const std::filesystem::path& path, const std::string& text);
 
+/// Makes `dir` and its parents as needed (as a Write node with "create directories" does);
+/// Error(where, or dir when empty, "cannot create the output folder...") when it cannot.
+void make_output_folder(const std::filesystem::path& dir, const std::string& where = "");
+
 }  // namespace multirig
