@@ -41,16 +41,6 @@ struct RenderArgs {
 // Rows rendered and written per block: bounded memory whatever the image height.
 constexpr int kBlockRows = 32;
 
-void parse_size(const std::string& text, int& w, int& h) {
-    int a = 0, b = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(text.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X') ||
-        a < 1 || b < 1 || a > 65536 || b > 65536)
-        throw Error("--size", "must be WxH with whole numbers in [1, 65536], e.g. 1024x429, not '" +
-                                  text + "'");
-    w = a;
-    h = b;
-}
 
 ExrAttributes attributes(const std::string& scene, const Camera& cam, const Rig& rig,
                          const RenderArgs& args, const char* eye) {
@@ -141,7 +131,7 @@ void run(const RenderArgs& args) {
     }
     if (!args.size.empty()) {
         int w, h;
-        parse_size(args.size, w, h);
+        parse_image_size(args.size, w, h, "--size");
         rigs = scale_rig_set(rigs, w, h);
     }
     const Camera cam = rigs.camera;

@@ -1,4 +1,7 @@
 #include "multirig/deep_renderer.h"
+#include "multirig/error.h"
+
+#include <cstdio>
 
 #include <algorithm>
 #include <cassert>
@@ -409,6 +412,18 @@ void fill_offsets(uint64_t rig_hash, Eye eye, int x, int y, const RenderOptions&
 }
 
 }  // namespace
+
+void parse_image_size(const std::string& text, int& width, int& height,
+                      const std::string& where) {
+    int a = 0, b = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(text.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X') ||
+        a < 1 || b < 1 || a > 65536 || b > 65536)
+        throw Error(where, "must be WxH with whole numbers in [1, 65536], e.g. 1024x429, not '" +
+                               text + "'");
+    width = a;
+    height = b;
+}
 
 Camera scale_camera(const Camera& camera, int width, int height) {
     assert(width >= 1 && height >= 1 && camera.width >= 1 && camera.height >= 1);

@@ -29,17 +29,6 @@ namespace multirig {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-void parse_image_size(const std::string& text, int& width, int& height,
-                      const std::string& where) {
-    int a = 0, b = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(text.c_str(), "%d%c%d%c", &a, &x, &b, &extra) != 3 || (x != 'x' && x != 'X') ||
-        a < 1 || b < 1 || a > 65536 || b > 65536)
-        throw Error(where, "must be WxH with whole numbers in [1, 65536], e.g. 1024x429, not '" +
-                               text + "'");
-    width = a;
-    height = b;
-}
 
 namespace {
 

@@ -67,7 +67,4 @@ struct DemoResult {
 /// Runs the demo (see above). Throws Error on failure (a file that cannot be written...).
 DemoResult run_demo(const DemoOptions& options);
 
-/// "WxH" -> width, height (whole numbers in [1, 65536]); Error(where, ...) otherwise.
-void parse_image_size(const std::string& text, int& width, int& height, const std::string& where);
-
 }  // namespace multirig
