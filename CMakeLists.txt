@@ -32,13 +32,13 @@ if(MULTIRIG_SANITIZE)
     target_link_options(multirig_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-# One file per concept; the list is globbed so that adding a concept is adding its file.
-file(GLOB MULTIRIG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+# One folder per layer, one file per concept; the list is globbed so that adding a concept is adding
+# its file.
+file(GLOB_RECURSE MULTIRIG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 add_library(multirig STATIC ${MULTIRIG_SOURCES})
 add_library(multirig::multirig ALIAS multirig)
 target_include_directories(multirig PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_compile_definitions(multirig PUBLIC MULTIRIG_VERSION="${PROJECT_VERSION}"
-                           MULTIRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(multirig PUBLIC MULTIRIG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(multirig
     PUBLIC OpenEXR::OpenEXR Imath::Imath TBB::tbb nlohmann_json::nlohmann_json
     PRIVATE PNG::PNG Threads::Threads multirig_warnings)

@@ -20,12 +20,12 @@
 #include <map>
 #include <memory>
 
-#include "multirig/benchmark_run.h"
-#include "multirig/deep_merge.h"
-#include "multirig/exr_reader.h"
-#include "multirig/exr_writer.h"
-#include "multirig/flatten.h"
-#include "multirig/parallel_rows.h"
+#include "multirig/app/benchmark_run.h"
+#include "multirig/deep/deep_merge.h"
+#include "multirig/io/exr_reader.h"
+#include "multirig/io/exr_writer.h"
+#include "multirig/deep/flatten.h"
+#include "multirig/base/parallel_rows.h"
 
 namespace {
 

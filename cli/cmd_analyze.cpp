@@ -3,10 +3,10 @@
 #include <iostream>
 
 #include "command.h"
-#include "multirig/analysis_report.h"
-#include "multirig/error.h"
-#include "multirig/frame_job.h"
-#include "multirig/output_file.h"
+#include "multirig/app/analysis_report.h"
+#include "multirig/base/error.h"
+#include "multirig/pipeline/frame_job.h"
+#include "multirig/io/output_file.h"
 
 namespace multirig::cli {
 namespace {

@@ -12,8 +12,8 @@
 #include <unistd.h>
 
 #include "command.h"
-#include "multirig/benchmark_run.h"
-#include "multirig/error.h"
+#include "multirig/app/benchmark_run.h"
+#include "multirig/base/error.h"
 
 namespace multirig::cli {
 namespace {

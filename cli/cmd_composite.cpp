@@ -8,12 +8,12 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
-#include "multirig/error.h"
-#include "multirig/frame_job.h"
-#include "multirig/frame_pattern.h"
-#include "multirig/output_file.h"
-#include "multirig/parallel_rows.h"
-#include "multirig/exr_inspect.h"
+#include "multirig/base/error.h"
+#include "multirig/pipeline/frame_job.h"
+#include "multirig/pipeline/frame_pattern.h"
+#include "multirig/io/output_file.h"
+#include "multirig/base/parallel_rows.h"
+#include "multirig/io/exr_inspect.h"
 
 namespace multirig::cli {
 namespace {

@@ -5,8 +5,8 @@
 #include <memory>
 
 #include "command.h"
-#include "multirig/demo.h"
-#include "multirig/error.h"
+#include "multirig/app/demo.h"
+#include "multirig/base/error.h"
 
 namespace multirig::cli {
 namespace {

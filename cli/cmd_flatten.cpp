@@ -14,14 +14,14 @@
 #include <vector>
 
 #include "command.h"
-#include "multirig/exr_inspect.h"
-#include "multirig/deep_merge.h"
-#include "multirig/error.h"
-#include "multirig/exr_reader.h"
-#include "multirig/exr_writer.h"
-#include "multirig/flatten.h"
-#include "multirig/parallel_rows.h"
-#include "multirig/png_writer.h"
+#include "multirig/io/exr_inspect.h"
+#include "multirig/deep/deep_merge.h"
+#include "multirig/base/error.h"
+#include "multirig/io/exr_reader.h"
+#include "multirig/io/exr_writer.h"
+#include "multirig/deep/flatten.h"
+#include "multirig/base/parallel_rows.h"
+#include "multirig/io/png_writer.h"
 
 namespace multirig::cli {
 namespace {

@@ -3,8 +3,8 @@
 #include <nlohmann/json.hpp>
 
 #include "command.h"
-#include "multirig/exr_inspect.h"
-#include "multirig/exr_reader.h"
+#include "multirig/io/exr_inspect.h"
+#include "multirig/io/exr_reader.h"
 
 namespace {
 

@@ -12,16 +12,16 @@
 #include <memory>
 
 #include "command.h"
-#include "multirig/builtin_scenes.h"
-#include "multirig/curved_truth.h"
-#include "multirig/frame_job.h"
-#include "multirig/deep_renderer.h"
-#include "multirig/error.h"
-#include "multirig/output_file.h"
-#include "multirig/exr_writer.h"
-#include "multirig/parallel_rows.h"
-#include "multirig/rig_config.h"
-#include "multirig/scene_file.h"
+#include "multirig/render/builtin_scenes.h"
+#include "multirig/render/curved_truth.h"
+#include "multirig/pipeline/frame_job.h"
+#include "multirig/render/deep_renderer.h"
+#include "multirig/base/error.h"
+#include "multirig/io/output_file.h"
+#include "multirig/io/exr_writer.h"
+#include "multirig/base/parallel_rows.h"
+#include "multirig/stereo/rig_config.h"
+#include "multirig/render/scene_file.h"
 
 namespace {
 using namespace multirig;

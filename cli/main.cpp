@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "command.h"
-#include "multirig/error.h"
+#include "multirig/base/error.h"
 
 namespace multirig::cli {
 namespace {

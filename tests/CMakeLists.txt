@@ -11,10 +11,11 @@ target_include_directories(multirig_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(multirig_test_support PUBLIC multirig GTest::gtest multirig_warnings)
 target_compile_definitions(multirig_test_support PUBLIC
     MULTIRIG_SHARED_DATA="${MULTIRIG_SHARED_DATA}"
+    MULTIRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MULTIRIG_CLI="$<TARGET_FILE:multirig_cli>")
 
-# One executable per *_test.cpp, so that a concept's tests build and run on their own.
-file(GLOB MULTIRIG_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+# One executable per *_test.cpp (tests/<layer>/ mirrors src/<layer>/), so that a concept's tests build and run on their own.
+file(GLOB_RECURSE MULTIRIG_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 foreach(test_source ${MULTIRIG_TESTS})
     get_filename_component(test_name ${test_source} NAME_WE)
     add_executable(${test_name} ${test_source})

@@ -20,8 +20,8 @@
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfTileDescription.h>
 
-#include "multirig/deep_rows.h"
-#include "multirig/exr_box.h"
+#include "multirig/deep/deep_rows.h"
+#include "multirig/io/exr_box.h"
 
 #include <gtest/gtest.h>
 

@@ -10,7 +10,7 @@ std::string SyntheticScene::to_string() const {
     std::ostringstream s;
     s << camera.to_string();
     for (const Rig& r : rigs) s << " " << r.to_string();
-    for (const BlendSpec& b : blends) s << " " << b.to_string();
+    for (const BlendSettings& b : blends) s << " " << b.to_string();
     return s.str();
 }
 
@@ -34,7 +34,7 @@ SyntheticScene random_scene(std::mt19937_64& rng, int width, int height, int rig
             r.hit_px = sc.camera.focal_px * b / zc;
             sc.rigs.push_back(r);
             if (k + 1 < rig_count) {
-                BlendSpec bl;
+                BlendSettings bl;
                 bl.start = z;
                 bl.end = z + uni(3, 40);
                 const int shape = int(rng() % 3);
@@ -152,7 +152,7 @@ DeepRows random_scene_rows(std::mt19937_64& rng, const SyntheticScene& scene, in
     o.z_min = 0.5 * za;
     o.z_max = 1.5 * zb;
     o.max_thickness = 0.3 * (zb - za);
-    for (const BlendSpec& b : scene.blends) {
+    for (const BlendSettings& b : scene.blends) {
         o.special_depths.push_back(b.start);
         o.special_depths.push_back(b.end);
         o.special_depths.push_back(0.5 * (b.start + b.end));

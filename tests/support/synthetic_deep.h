@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "multirig/blend_spec.h"
-#include "multirig/camera.h"
-#include "multirig/deep_rows.h"
+#include "multirig/blend/blend_settings.h"
+#include "multirig/stereo/camera.h"
+#include "multirig/deep/deep_rows.h"
 
 namespace multirig::test {
 
@@ -21,7 +21,7 @@ namespace multirig::test {
 struct SyntheticScene {
     Camera camera;
     std::vector<Rig> rigs;
-    std::vector<BlendSpec> blends;
+    std::vector<BlendSettings> blends;
     std::string to_string() const;
 };
 

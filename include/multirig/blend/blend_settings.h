@@ -1,0 +1,72 @@
+// What the user asks of one blend interval (DESIGN.md 3.1-3.3), and its validation.
+//
+// A shot with N rigs (near to far) has N-1 blend intervals; interval m, [start, end) in scene
+// units along z, joins rig m (its "near" side) to rig m+1 (its "far" side).
+#pragma once
+
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <vector>
+
+#include "multirig/stereo/camera.h"
+
+namespace multirig {
+
+/// The cast ray's shape inside the interval (DESIGN.md 3.1).
+enum class RayShape {
+    Linear,  ///< straight segment C0-C3: monotone parallax, C0 only at the ends
+    Bezier,  ///< cubic Bezier tangent to both rigs' rays: C1 at the ends (default)
+    Hard,    ///< no blend: rig m's ray up to (start+end)/2, rig m+1's from there (comparison)
+};
+/// Blend weights as a function of u = (z - start)/(end - start) (DESIGN.md 3.3).
+enum class WeightCurve {
+    Linear,  ///< w_far = u
+    Smooth,  ///< w_far = u^2 (3 - 2u)
+};
+/// How the two rigs' samples are combined (DESIGN.md 3.3).
+enum class AlphaMode {
+    Mix,    ///< depth-varying mix of the rigs' views, one transmittance per rig (default)
+    Paper,  ///< the paper: a' = w a, c' = w c
+};
+
+struct BlendSettings {
+    double start = 0;  ///< za, scene units, > 0
+    double end = 0;    ///< zb > za; the interval is [start, end)
+    RayShape shape = RayShape::Bezier;
+    double ratio = 1.0;            ///< |C0C1| / |C2C3| along z, > 0 (bezier only)
+    double tension = 2.0 / 3.0;    ///< in (0, 1]; l1 + l2 = tension (bezier only)
+    WeightCurve weights = WeightCurve::Linear;
+    AlphaMode alpha = AlphaMode::Mix;
+
+    std::string to_string() const;
+};
+
+const char* to_string(RayShape);
+const char* to_string(WeightCurve);
+const char* to_string(AlphaMode);
+
+/// Parse the config spellings ("linear", "bezier", "hard"; "linear", "smooth"; "mix", "paper").
+/// Anything else throws Error(where, "must be one of linear, bezier, hard") (resp. the others).
+RayShape parse_ray_shape(const std::string& text, const std::string& where);
+WeightCurve parse_weight_curve(const std::string& text, const std::string& where);
+AlphaMode parse_alpha_mode(const std::string& text, const std::string& where);
+
+/// One blend object of a config: {"start", "end", optional "shape", "ratio", "tension",
+/// "weights", "alpha"} (defaults as in BlendSettings). `where` is the JSON path of `j`, e.g.
+/// "shot.json: blends[0]". Checks types and unknown keys only; ranges are validate_blends' job.
+BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where);
+
+/// Validates a blend list for `rigs` (near to far) on `camera`:
+///   blends.size() == rigs.size() - 1; start > 0; start < end; end_m <= start_{m+1};
+///   0 < tension <= 1; ratio > 0; all values finite;
+///   disparity consistency p_m(start_m) < p_{m+1}(end_m) (DESIGN.md 2; one number for both eyes).
+/// Violations throw Error naming json_path(where, "blends[m]") (plus ".start", ".tension", ...
+/// where one field is at fault); an inconsistent blend's message gives both parallaxes in pixels.
+/// With allow_inconsistent, inconsistency is not an error: one warning string per inconsistent
+/// blend is returned instead (the caller prints them). Other violations always throw.
+/// `where` is the path of the object holding "blends" (e.g. "shot.json:"), as in rig_config.h.
+std::vector<std::string> validate_blends(const Camera& camera, const std::vector<Rig>& rigs,
+                                         const std::vector<BlendSettings>& blends,
+                                         bool allow_inconsistent, const std::string& where);
+
+}  // namespace multirig

@@ -1,0 +1,89 @@
+// Weights and view mixing inside a blend interval (DESIGN.md 3.3), and front-to-back "over"
+// (DESIGN.md 3.5). Pure functions over plain data; thread-safe.
+//
+// Colours are premultiplied by alpha (EXR). A RaySamples holds the samples of one cast ray (or of
+// one blend interval of it) with `colours` colour channels each, in the compositor's output
+// channel order.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "multirig/blend/blend_settings.h"
+
+namespace multirig {
+
+/// One sample (or depth piece of one) on a cast ray: [z, zback), point when zback == z. For blend
+/// hits, `alpha` and the colour are the piece's own values (volume pieces already split by
+/// 1 - (1-a)^x), and `side`/`weight` say which rig of the blend and with what weight (after the
+/// frame-edge rule). `rig` and `sample` name the source sample (for id channels of deep output).
+struct RaySample {
+    float z = 0.0f, zback = 0.0f;
+    float alpha = 0.0f;
+    int16_t side = -1;   ///< 0 near, 1 far rig of the blend; -1 outside a blend
+    double weight = 1.0;  // double: w and 1 - w must sum to 1 (identity property)
+    int32_t rig = -1;    ///< index of the source rig, -1 when none
+    uint64_t sample = 0; ///< sample index in that rig-eye's DeepRows
+};
+
+struct RaySamples {
+    int colours = 0;
+    std::vector<RaySample> samples;
+    std::vector<float> colour;  ///< samples.size() * colours, sample-major
+
+    void reset(int colour_count) {
+        colours = colour_count;
+        samples.clear();
+        colour.clear();
+    }
+    size_t size() const { return samples.size(); }
+    /// Appends a sample with all colours 0; returns its index.
+    size_t push(const RaySample& s) {
+        samples.push_back(s);
+        colour.resize(colour.size() + size_t(colours), 0.0f);
+        return samples.size() - 1;
+    }
+    float* colour_of(size_t i) { return colour.data() + i * size_t(colours); }
+    const float* colour_of(size_t i) const { return colour.data() + i * size_t(colours); }
+};
+
+/// What a blend interval contributed, on its own (before the front segment is applied).
+struct IntervalTotals {
+    double alpha = 0.0;            ///< the interval's A (mix: sum of dA, <= 1)
+    std::vector<double> colour;    ///< the interval's premultiplied C per channel
+};
+
+/// Turns one blend interval's hits (depth order: canonical hit order; side, weight, alpha and
+/// colour set) into ordinary samples appended to `out` (same `colours`), which composite with
+/// plain "over" to the interval's result:
+/// - Paper: a' = w*a, c' = w*c, one sample per hit (the paper's f1/f2 with the erratum applied:
+///   the weights come from the caller).
+/// - Mix: per side transmittance T_k (1 at the interval start); a hit of side k adds
+///   dA = w*T_k*a, dC = w*T_k*c, then T_k *= 1 - a; dA is clamped so that the interval's alpha
+///   never exceeds 1 (dC scaled alike). Each contribution becomes a tidy-equivalent sample
+///   a_eq = dA / (1 - A_before), c_eq = dC / (1 - A_before), A_before = the interval's alpha so
+///   far. Contributions made when A_before is already 1 are dropped. Consecutive hits with the
+///   same [z, zback) give one equivalent sample (their contributions summed over the alpha
+///   before the first of them), which is exact for "over" and avoids coincident samples.
+/// Returns the interval's totals (mix: the sums of dA and dC; paper: the over of the samples).
+IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySamples& out);
+
+/// Front-to-back "over" with early exit (DESIGN.md 3.5): C += (1-A)*c, A += (1-A)*a; once
+/// A >= 1 - 1e-6 further samples are ignored. Accumulates in double.
+struct OverAccumulator {
+    static constexpr double kOpaque = 1.0 - 1e-6;
+    std::vector<double> colour;
+    double alpha = 0.0;
+    float first_z = 0.0f;       ///< depth of the first sample with non-zero alpha
+    bool has_first = false;
+    uint64_t taken = 0;         ///< samples composited (not ignored)
+
+    void reset(int colours);
+    bool opaque() const { return alpha >= kOpaque; }
+    /// Composites one sample; returns false (and does nothing) when already opaque.
+    bool add(const RaySample& s, const float* sample_colour);
+    /// Composites every sample of `samples` in order (stops at opacity); returns samples taken.
+    size_t add_all(const RaySamples& samples);
+};
+
+}  // namespace multirig

@@ -1,0 +1,40 @@
+// 8-bit PNG previews (libpng, streaming rows top to bottom).
+//
+// Input is linear, premultiplied colour (as in EXR). Output is sRGB-encoded (IEC 61966-2-1
+// transfer), clamped to [0, 1], rounded to 8 bits. With keep_alpha the PNG is RGBA with
+// un-premultiplied colour (c / a, 0 where a == 0), as PNG defines; without it, RGB composited
+// over black (which for premultiplied colour is the colour itself).
+// Written to an OutputFile and renamed in finish(); destroyed without finish(): nothing left.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "multirig/deep/flat_image.h"
+
+namespace multirig {
+
+/// Linear -> sRGB transfer, clamped to [0, 1] (NaN -> 0).
+float srgb_encode(float linear);
+/// 8-bit code of srgb_encode(linear), rounded to nearest.
+unsigned char srgb_encode_8bit(float linear);
+
+class PngWriter {
+public:
+    PngWriter(const std::string& path, int width, int height, bool keep_alpha);
+    ~PngWriter();
+    /// One row of `width` pixels; a may be null (opaque).
+    void write_row(const float* r, const float* g, const float* b, const float* a);
+    /// Completes the file under its temporary name; finish() closes (if needed) and renames.
+    void close();
+    void finish();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+/// Writes the data window of `image` (channels R, G, B, A; missing G/B = R, missing A = 1).
+void write_png(const std::string& path, const FlatImage& image, bool keep_alpha);
+
+}  // namespace multirig

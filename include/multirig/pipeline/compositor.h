@@ -1,0 +1,109 @@
+// The compositor: from the rigs' deep rows to the composited rows of both eyes (DESIGN.md 3, 3.5).
+// The one entry point the pipeline uses.
+//
+// For output eye e, row y, column i (s = i + 0.5) the cast ray is, front to back:
+//   front   rig 1's pixel (i, y), depths < za_1 (a volume sample straddling za_1 is split there);
+//   blend m the hits of the blend curve (engine.h), weighted (BlendGeometry::framed_weight, at the
+//           hit's depth midpoint) and mixed by the blend's alpha mode (view_mix.h);
+//   middle  rig m+1's pixel (i, y), depths in [zb_m, za_{m+1}) (volumes split at both ends);
+//   back    the last rig's pixel (i, y), depths >= zb_last.
+// With one rig and no blend it is the plain flatten of that rig. Everything is composited with
+// "over", stopping at A >= 1 - 1e-6 (OverAccumulator); a ray opaque before za_m is not handed to
+// blend m's engine.
+//
+// Volume pieces (segments' clipped samples and engines' pieces) get alpha 1 - (1-a)^x and colour
+// scaled by a'/a (x when a = 0), x = piece thickness / sample thickness (OpenEXR's rule).
+//
+// Outputs per eye: flat rows with every colour channel of any input (union; missing = 0), "A",
+// "Z" (depth of the first composited sample with non-zero alpha; 0 when there is none) and,
+// optionally, "parallax" (the composite's parallax at that depth: p_1 before za_1, p_c in a blend,
+// p_{m+1} between and behind; 0 when there is no visible sample). With deep_output also the cast
+// ray's composited samples as deep rows (weights applied, mix contributions as equivalent samples,
+// each pixel stably sorted by (Z, ZBack)), which flatten with plain "over" to the flat rows.
+// Mix mode gives hits with the same depth range one equivalent sample, so tidy inputs give tidy
+// deep output except where volume pieces of the two rigs partly overlap inside a blend (fog seen
+// by both rigs): those stay separate samples in compositing order (sorted, not tidy; the
+// pipeline may pass them through make_tidy, which changes the flatten by OpenEXR's merge rule).
+//
+// Thread safety: a Compositor is immutable after construction; composite_rows may be called
+// concurrently. Rows are processed in parallel (parallel_rows); results do not depend on the
+// thread count.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "multirig/blend/blend_geometry.h"
+#include "multirig/blend/blend_settings.h"
+#include "multirig/stereo/camera.h"
+#include "multirig/pipeline/composite_stats.h"
+#include "multirig/deep/deep_rows.h"
+#include "multirig/engines/engine.h"
+#include "multirig/deep/flat_image.h"
+
+namespace multirig {
+
+struct CompositorOptions {
+    EngineKind engine = EngineKind::Auto;
+    int quadtree_depth = 7;
+    bool allow_inconsistent = false;  ///< warn instead of refusing a disparity-inconsistent blend
+    bool deep_output = false;
+    bool parallax_channel = false;
+    int threads = 0;  ///< 0 = all cores; 1 = inline
+};
+
+class Compositor {
+public:
+    /// Validates with validate_blends (Error names "<where>blends[m]..."); builds one
+    /// BlendGeometry per blend and the engine (make_engine may throw for engines not built).
+    Compositor(const Camera& camera, std::vector<Rig> rigs, std::vector<BlendSettings> blends,
+               CompositorOptions options, const std::string& where = "");
+
+    /// Warnings of construction (inconsistent blends allowed by allow_inconsistent).
+    const std::vector<std::string>& warnings() const { return warnings_; }
+    const Camera& camera() const { return camera_; }
+    const std::vector<Rig>& rigs() const { return rigs_; }
+    const std::vector<BlendSettings>& blends() const { return blends_; }
+    const BlendGeometry& geometry(int blend) const { return geometries_[size_t(blend)]; }
+    const Engine& engine() const { return *engine_; }
+    const CompositorOptions& options() const { return options_; }
+
+    /// inputs[k][eye_index(e)]: rig k, camera e. Flat output channels: the union of the inputs'
+    /// colour channels in order of first appearance (rig 0 left, rig 0 right, rig 1 left, ...),
+    /// Float when any input has it as Float, else Half; then "A" (likewise), "Z" (Float) and,
+    /// with parallax_channel, "parallax" (Float). Throws Error when an input lacks Z or A.
+    std::vector<ChannelSpec> output_channels(
+        const std::vector<std::array<const DeepRows*, 2>>& inputs) const;
+    /// Deep output channels: the same colour channels and "A", then "Z", "ZBack" (Float) and the
+    /// union of the inputs' unsigned-int channels (ids, copied from each sample's source).
+    std::vector<ChannelSpec> deep_output_channels(
+        const std::vector<std::array<const DeepRows*, 2>>& inputs) const;
+    /// One message when some input has unsigned-int channels (dropped from flat output).
+    std::vector<std::string> channel_warnings(
+        const std::vector<std::array<const DeepRows*, 2>>& inputs) const;
+
+    struct EyeRows {
+        FlatImage flat;  ///< data_window = [0,W) x [y0,y1), display window [0,W) x [0,H)
+        std::optional<DeepRows> deep;  ///< when deep_output: region [0,W) x [y0,y1), sorted
+    };
+
+    /// Composites rows [y0, y1) of both eyes into out[eye_index(e)]. inputs.size() ==
+    /// rigs().size(); every input covers [0, W) x [y0, y1) at least and is sorted (Error
+    /// otherwise). Stats are added to `stats`.
+    void composite_rows(const std::vector<std::array<const DeepRows*, 2>>& inputs, int y0, int y1,
+                        std::array<EyeRows, 2>& out, CompositeStats& stats) const;
+
+private:
+    Camera camera_;
+    std::vector<Rig> rigs_;
+    std::vector<BlendSettings> blends_;
+    CompositorOptions options_;
+    std::vector<std::string> warnings_;
+    std::vector<BlendGeometry> geometries_;
+    std::unique_ptr<Engine> engine_;
+};
+
+}  // namespace multirig

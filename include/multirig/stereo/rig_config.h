@@ -1,0 +1,48 @@
+// Reading cameras and rigs from JSON (rigs files and shot files share these).
+//
+// Camera: {"width", "height", and one of "focal_px" | "hfov_deg" | "focal_mm" + "aperture_mm",
+//          optional "cx", "cy" (pixels; default W/2, H/2)}.
+// Rig:    {"name", "interaxial" (> 0, scene units), and one of "convergence" (> 0, scene units,
+//          h = f*b/zc) | "hit_px" (pixels)}.
+// Errors name the JSON path, e.g. "rigs[1].interaxial: must be > 0", prefixed by the file.
+#pragma once
+
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <vector>
+
+#include "multirig/stereo/camera.h"
+
+namespace multirig {
+
+/// JSON paths in messages: "<file>: <path>", e.g. "shot.json: rigs[1].interaxial". A `where` that
+/// ends with ':' is a file's root object; json_path() appends a key to a `where`.
+std::string json_path(const std::string& where, const std::string& key);
+
+/// `where` is the JSON path of `j` including the file, e.g. "shot.json: camera".
+Camera parse_camera(const nlohmann::json& j, const std::string& where);
+Rig parse_rig(const nlohmann::json& j, const Camera& camera, const std::string& where);
+
+/// A rigs file: {"camera": {...}, "rigs": [{...}, ...]}.
+struct RigSet {
+    Camera camera;
+    std::vector<Rig> rigs;
+};
+RigSet parse_rig_set(const nlohmann::json& j, const std::string& where);
+RigSet load_rig_set(const std::string& path);
+
+/// Reads and parses a JSON file; a missing file or a syntax error is an Error naming the file.
+nlohmann::json load_json_file(const std::string& path);
+
+/// Field helpers shared by the config readers: each throws Error("<where>.<key>", ...).
+double json_number(const nlohmann::json& j, const std::string& key, const std::string& where);
+double json_number_or(const nlohmann::json& j, const std::string& key, double fallback,
+                      const std::string& where);
+std::string json_string(const nlohmann::json& j, const std::string& key, const std::string& where);
+std::string json_string_or(const nlohmann::json& j, const std::string& key,
+                           const std::string& fallback, const std::string& where);
+/// Rejects keys not in `allowed` (a typo in a config must not be silently ignored).
+void json_check_keys(const nlohmann::json& j, const std::vector<std::string>& allowed,
+                     const std::string& where);
+
+}  // namespace multirig

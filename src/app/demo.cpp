@@ -1,0 +1,446 @@
+#include "multirig/app/demo.h"
+
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "multirig/app/analysis_report.h"
+#include "multirig/render/builtin_scenes.h"
+#include "multirig/render/deep_renderer.h"
+#include "multirig/base/error.h"
+#include "multirig/io/exr_reader.h"
+#include "multirig/io/exr_writer.h"
+#include "multirig/pipeline/frame_job.h"
+#include "multirig/io/output_file.h"
+#include "multirig/base/parallel_rows.h"
+#include "multirig/io/png_writer.h"
+#include "multirig/pipeline/shot.h"
+
+namespace multirig {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+
+namespace {
+
+constexpr const char* kScene = "castle";
+constexpr int kRenderBlockRows = 32;
+
+std::string hash_text(std::string_view s) {
+    uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a: stable across runs and builds
+    for (unsigned char c : s) {
+        h ^= c;
+        h *= 0x100000001b3ull;
+    }
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", (unsigned long long)h);
+    return buf;
+}
+
+double since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool all_exist(const fs::path& dir, const std::vector<std::string>& files) {
+    for (const auto& f : files)
+        if (!fs::exists(dir / f)) return false;
+    return true;
+}
+
+json load_stamps(const fs::path& path) {
+    if (!fs::exists(path)) return json::object();
+    try {
+        std::ifstream f(path);
+        json j = json::parse(f);
+        return j.is_object() ? j : json::object();
+    } catch (const std::exception&) {
+        return json::object();  // a damaged stamp file only means: redo everything
+    }
+}
+
+bool stage_current(const json& stamps, const std::string& stage, const json& stamp,
+                   const fs::path& dir, const std::vector<std::string>& files) {
+    return stamps.contains(stage) && stamps[stage].value("stamp", json()) == stamp &&
+           all_exist(dir, files);
+}
+
+// The flat channels R, G, B, A of an EXR written by run_frame or render_curved.
+FlatImage read_flat_rgba(const std::string& path) {
+    try {
+        Imf::InputFile file(path.c_str());
+        const Imath::Box2i dw = file.header().dataWindow();
+        const Imath::Box2i disp = file.header().displayWindow();
+        const Bounds data{dw.min.x, dw.min.y, dw.max.x + 1, dw.max.y + 1};
+        const Bounds display{disp.min.x, disp.min.y, disp.max.x + 1, disp.max.y + 1};
+        std::vector<ChannelSpec> specs;
+        for (const char* c : {"R", "G", "B", "A"})
+            if (file.header().channels().findChannel(c)) specs.push_back({c, SampleType::Float});
+        FlatImage img = make_flat_image(display, data, specs);
+        Imf::FrameBuffer fb;
+        for (auto& ch : img.channels)
+            fb.insert(ch.spec.name,
+                      Imf::Slice::Make(Imf::FLOAT, ch.values.data(), dw, sizeof(float),
+                                       sizeof(float) * size_t(data.width())));
+        file.setFrameBuffer(fb);
+        file.readPixels(dw.min.y, dw.max.y);
+        return img;
+    } catch (const Error&) {
+        throw;
+    } catch (...) {
+        rethrow_exr_error(path, "cannot read");
+    }
+}
+
+// Side-by-side (left | right) and red/cyan anaglyph PNGs of a stereo pair.
+void write_previews(const std::string& prefix, const FlatImage& left, const FlatImage& right) {
+    const int W = left.data_window.width(), H = left.data_window.height();
+    const Bounds sbs_box{0, 0, 2 * W, H};
+    FlatImage sbs = make_flat_image(sbs_box, sbs_box,
+                                    {{"R", SampleType::Float},
+                                     {"G", SampleType::Float},
+                                     {"B", SampleType::Float},
+                                     {"A", SampleType::Float}});
+    const Bounds ana_box{0, 0, W, H};
+    FlatImage ana = make_flat_image(
+        ana_box, ana_box,
+        {{"R", SampleType::Float}, {"G", SampleType::Float}, {"B", SampleType::Float}});
+    const FlatImage* eyes[2] = {&left, &right};
+    for (int e = 0; e < 2; ++e) {
+        const FlatImage& img = *eyes[e];
+        int ch[4] = {img.find("R"), img.find("G"), img.find("B"), img.find("A")};
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                const int sx = x + img.data_window.x0, sy = y + img.data_window.y0;
+                for (int c = 0; c < 4; ++c) {
+                    float v = ch[c] >= 0 ? img.at(ch[c], sx, sy) : (c == 3 ? 1.0f : 0.0f);
+                    sbs.at(c, e * W + x, y) = v;
+                    if (c < 3 && (e == 0) == (c == 0)) ana.at(c, x, y) = v;
+                }
+            }
+    }
+    write_png(prefix + ".sbs.png", sbs, false);
+    write_png(prefix + ".anaglyph.png", ana, false);
+}
+
+struct VariantDef {
+    const char* name;
+    const char* shot;
+    RayShape shape;
+    AlphaMode alpha;
+    const char* prefix;  // output name prefix ("" for the main shot)
+    const char* what;
+};
+
+const VariantDef kVariants[] = {
+    {"bezier", "shot.json", RayShape::Bezier, AlphaMode::Mix, "",
+     "the main result: bezier rays (C1 at the blend ends), mix alpha (the ground stays opaque)"},
+    {"hard", "shot-hard.json", RayShape::Hard, AlphaMode::Mix, "hard.",
+     "traditional multi-rigging: cut at mid-blend (z 40); the ground breaks there"},
+    {"linear", "shot-linear.json", RayShape::Linear, AlphaMode::Mix, "linear.",
+     "linear rays: monotone parallax, but kinks (seams) at the blend ends"},
+    {"paper", "shot-paper.json", RayShape::Bezier, AlphaMode::Paper, "paper.",
+     "the paper's alpha (a' = w a): the ground thins to 75% coverage at mid-blend"},
+};
+
+std::string out_name(const VariantDef& v, const char* what) {
+    // Main shot: left.exr, right.exr, preview.*; others: <v>.left.exr, <v>.sbs.png, ...
+    std::string p = v.prefix;
+    std::string w = what;
+    if (p.empty() && (w == "sbs.png" || w == "anaglyph.png")) return "preview." + w;
+    return p + w;
+}
+
+json camera_json(const Camera& c) {
+    return {{"width", c.width}, {"height", c.height}, {"focal_px", c.focal_px}, {"cx", c.cx},
+            {"cy", c.cy}};
+}
+
+json shot_json(const RigSet& rs, const VariantDef& v) {
+    json j;
+    j["camera"] = camera_json(rs.camera);
+    j["rigs"] = json::array();
+    for (const Rig& r : rs.rigs)
+        j["rigs"].push_back({{"name", r.name},
+                             {"interaxial", r.interaxial},
+                             {"hit_px", r.hit_px},
+                             {"left", "renders/" + r.name + ".left.exr"},
+                             {"right", "renders/" + r.name + ".right.exr"}});
+    j["blends"] = json::array({{{"start", kBuiltinBlendZa},
+                                {"end", kBuiltinBlendZb},
+                                {"shape", to_string(v.shape)},
+                                {"alpha", to_string(v.alpha)}}});
+    std::string preview = out_name(v, "sbs.png");
+    preview.resize(preview.size() - std::string(".sbs.png").size());
+    j["output"] = {{"left", out_name(v, "left.exr")},
+                   {"right", out_name(v, "right.exr")},
+                   {"preview", preview}};
+    return j;
+}
+
+std::vector<std::string> render_files(const RigSet& rs) {
+    std::vector<std::string> f;
+    for (const Rig& r : rs.rigs)
+        for (int e = 0; e < 2; ++e) f.push_back("renders/" + r.name + "." + to_string(eye_at(e)) + ".exr");
+    return f;
+}
+
+void render_all(const Scene& scene, const RigSet& rs, const fs::path& dir,
+                const DemoOptions& o) {
+    RenderOptions ro;
+    ro.spp = o.spp;
+    ro.seed = o.seed;
+    ro.threads = o.threads;
+    const Camera& cam = rs.camera;
+    const Bounds frame{0, 0, cam.width, cam.height};
+    const auto channels = deep_render_channels(scene);
+    for (const Rig& rig : rs.rigs)
+        for (int e = 0; e < 2; ++e) {
+            const Eye eye = eye_at(e);
+            const std::string name = "renders/" + rig.name + "." + to_string(eye) + ".exr";
+            if (o.log) o.log("rendering " + name);
+            ExrAttributes a;
+            a.strings["multirig:version"] = MULTIRIG_VERSION;
+            a.strings["multirig:scene"] = kScene;
+            a.strings["multirig:rig"] = rig.name;
+            a.strings["multirig:eye"] = to_string(eye);
+            a.strings["multirig:seed"] = std::to_string(o.seed);
+            a.numbers["multirig:focal_px"] = cam.focal_px;
+            a.numbers["multirig:cx"] = cam.cx;
+            a.numbers["multirig:cy"] = cam.cy;
+            a.numbers["multirig:interaxial"] = rig.interaxial;
+            a.numbers["multirig:hit_px"] = rig.hit_px;
+            a.numbers["multirig:spp"] = o.spp;
+            DeepExrWriter w((dir / name).string(), frame, frame, channels, a, true);
+            for (int y = 0; y < cam.height; y += kRenderBlockRows) {
+                Bounds block{0, y, cam.width, std::min(cam.height, y + kRenderBlockRows)};
+                w.write_rows(render_deep(scene, cam, rig, eye, block, ro));
+            }
+            w.finish();
+        }
+}
+
+std::string readme_text(const DemoOptions& o, const RigSet& rs) {
+    std::ostringstream r;
+    const Rig &fg = rs.rigs[0], &bg = rs.rigs[1];
+    r << "multirig demo: the built-in 'castle' scene (DESIGN.md 6) at " << o.width << "x"
+      << o.height << ", " << o.spp << " rays per pixel, rendered by two stereo rigs and\n"
+      << "composited into one stereo pair with curved rays over the blend interval z in ["
+      << kBuiltinBlendZa << ", " << kBuiltinBlendZb << ").\n"
+      << "Rigs (near to far): " << fg.name << " (interaxial " << fg.interaxial
+      << ", convergence " << fg.convergence(rs.camera) << ") for the sack and the tree, " << bg.name
+      << " (interaxial " << bg.interaxial << ", convergence " << bg.convergence(rs.camera)
+      << ") for the house and the castle.\n"
+      << "Rerun the main composite with:  multirig composite shot.json   (paths are relative)\n"
+      << "Rerunning `multirig demo` with the same options skips every stage whose files exist\n"
+      << "and whose parameters (stamps.json) are unchanged.\n\n"
+      << "Files:\n";
+    auto line = [&](const std::string& f, const std::string& what) {
+        r << "  " << f << ": " << what << "\n";
+    };
+    for (const auto& f : render_files(rs))
+        line(f, "deep render (R G B A Z) of one camera of one rig: the compositor's input");
+    for (const auto& v : kVariants) {
+        line(v.shot, std::string("shot file (docs/shot-file.md) of ") + v.what);
+        line(out_name(v, "left.exr"), std::string("left eye, flat EXR (R G B A Z), ") + v.name);
+        line(out_name(v, "right.exr"), std::string("right eye, flat EXR, ") + v.name);
+        line(out_name(v, "sbs.png"), std::string("side-by-side preview (left | right), ") + v.name);
+        line(out_name(v, "anaglyph.png"),
+             std::string("red/cyan anaglyph preview (red = left eye), ") + v.name);
+    }
+    line("truth.left.exr",
+         "ground truth, left eye: the main shot's curved rays cast against the analytic scene "
+         "(what a perfect compositor would give; no weights)");
+    line("truth.right.exr", "ground truth, right eye");
+    line("truth.sbs.png", "side-by-side preview of the ground truth");
+    line("truth.anaglyph.png", "anaglyph preview of the ground truth");
+    line("stats.json",
+         "per variant: mean absolute RGBA error per eye against the ground truth of the main "
+         "(bezier) shot, the seamless image every variant aims at; composite "
+         "statistics (paper section 5 figures) and times");
+    line("analyze.svg",
+         "`multirig analyze shot.json --svg`: parallax p_c(z) of the composite beside the rigs' "
+         "and a top view of cast rays");
+    line("analyze.txt", "the same analysis as a table");
+    line("stamps.json", "parameters of each stage's files (what makes a rerun skip a stage)");
+    line("README.txt", "this file");
+    return r.str();
+}
+
+}  // namespace
+
+DemoResult run_demo(const DemoOptions& o) {
+    const auto t_start = std::chrono::steady_clock::now();
+    if (o.width < 1 || o.height < 1) throw Error("--size", "must be at least 1x1");
+    if (o.spp < 1) throw Error("--spp", "must be >= 1");
+    const fs::path dir(o.dir);
+    make_output_folder(dir / "renders", o.dir);
+    set_global_threads(o.threads);
+
+    const BuiltinScene* builtin = find_builtin_scene(kScene);
+    const Scene scene = builtin_scene(kScene);
+    const RigSet rs = scale_rig_set(builtin_rigs(kScene), o.width, o.height);
+    const fs::path stamps_path = dir / "stamps.json";
+    json stamps = load_stamps(stamps_path);
+    DemoResult result;
+
+    // 1. Deep renders.
+    const json render_stamp = {{"version", MULTIRIG_VERSION},
+                               {"scene", kScene},
+                               {"scene_hash", hash_text(builtin->scene_json)},
+                               {"rigs_hash", hash_text(builtin->rigs_json)},
+                               {"width", o.width},
+                               {"height", o.height},
+                               {"spp", o.spp},
+                               {"seed", o.seed}};
+    if (stage_current(stamps, "renders", render_stamp, dir, render_files(rs))) {
+        result.renders_reused = true;
+        result.render_seconds = stamps["renders"].value("seconds", 0.0);
+        if (o.log) o.log("renders: unchanged, skipped");
+    } else {
+        stamps.erase("renders");
+        auto t0 = std::chrono::steady_clock::now();
+        render_all(scene, rs, dir, o);
+        result.render_seconds = since(t0);
+        stamps["renders"] = {{"stamp", render_stamp}, {"seconds", result.render_seconds}};
+    }
+
+    // 2. Composites, one shot per variant.
+    for (const VariantDef& v : kVariants) {
+        DemoVariant dv;
+        dv.name = v.name;
+        dv.shot = v.shot;
+        dv.shape = to_string(v.shape);
+        dv.alpha = to_string(v.alpha);
+        const std::string text = shot_json(rs, v).dump(2) + "\n";
+        const fs::path shot_path = dir / v.shot;
+        const json stamp = {{"shot", text}, {"renders", render_stamp}};
+        const std::vector<std::string> outs = {v.shot, out_name(v, "left.exr"),
+                                               out_name(v, "right.exr"), out_name(v, "sbs.png"),
+                                               out_name(v, "anaglyph.png")};
+        if (stage_current(stamps, v.name, stamp, dir, outs)) {
+            dv.reused = true;
+            dv.seconds = stamps[v.name].value("seconds", 0.0);
+            dv.stats = stamps[v.name].value("stats", json::object());
+            if (o.log) o.log(std::string(v.shot) + ": unchanged, skipped");
+        } else {
+            stamps.erase(v.name);
+            write_text_file(shot_path, text);
+            if (o.log) o.log(std::string("compositing ") + v.shot);
+            Shot shot = load_shot(shot_path.string());
+            FrameJobOptions fo;
+            fo.threads = o.threads;
+            FrameResult fr = run_frame(shot, 0, fo);
+            dv.seconds = fr.seconds;
+            dv.stats = fr.stats.to_json();
+            stamps[v.name] = {{"stamp", stamp}, {"seconds", dv.seconds}, {"stats", dv.stats}};
+        }
+        result.variants.push_back(std::move(dv));
+    }
+
+    // 3. Ground truth of the main shot.
+    CurvedRenderOptions co;
+    co.spp = o.spp;
+    co.seed = o.seed;
+    co.threads = o.threads;
+    const BlendSettings main_blend = load_shot((dir / kVariants[0].shot).string()).blends.at(0);
+    const json truth_stamp = {{"renders", render_stamp},
+                              {"blend", main_blend.to_string()},
+                              {"points_per_blend", co.points_per_blend}};
+    const std::vector<std::string> truth_files = {"truth.left.exr", "truth.right.exr",
+                                                  "truth.sbs.png", "truth.anaglyph.png"};
+    if (stage_current(stamps, "truth", truth_stamp, dir, truth_files)) {
+        result.truth_reused = true;
+        result.truth_seconds = stamps["truth"].value("seconds", 0.0);
+        if (o.log) o.log("truth: unchanged, skipped");
+    } else {
+        stamps.erase("truth");
+        auto t0 = std::chrono::steady_clock::now();
+        const Bounds frame{0, 0, rs.camera.width, rs.camera.height};
+        FlatImage eyes[2];
+        for (int e = 0; e < 2; ++e) {
+            if (o.log) o.log(std::string("rendering truth.") + to_string(eye_at(e)) + ".exr");
+            eyes[e] = render_curved(scene, rs.camera, rs.rigs, {main_blend}, eye_at(e), frame, co);
+            ExrAttributes a;
+            a.strings["multirig:version"] = MULTIRIG_VERSION;
+            a.strings["multirig:scene"] = kScene;
+            a.strings["multirig:eye"] = to_string(eye_at(e));
+            a.strings["multirig:truth"] = "curved rays of shot.json cast against the scene";
+            a.strings["multirig:blend0"] = main_blend.to_string();
+            a.numbers["multirig:focal_px"] = rs.camera.focal_px;
+            a.numbers["multirig:spp"] = o.spp;
+            write_flat_exr((dir / truth_files[size_t(e)]).string(), eyes[e], a);
+        }
+        write_previews((dir / "truth").string(), eyes[0], eyes[1]);
+        result.truth_seconds = since(t0);
+        stamps["truth"] = {{"stamp", truth_stamp}, {"seconds", result.truth_seconds}};
+    }
+
+    // 4. Errors against the truth (from the files: what a user would compare).
+    const FlatImage truth[2] = {read_flat_rgba((dir / "truth.left.exr").string()),
+                                read_flat_rgba((dir / "truth.right.exr").string())};
+    for (size_t k = 0; k < result.variants.size(); ++k)
+        for (int e = 0; e < 2; ++e) {
+            const char* which = e == 0 ? "left.exr" : "right.exr";
+            result.variants[k].error[e] = compare_rgba(
+                truth[e], read_flat_rgba((dir / out_name(kVariants[k], which)).string()));
+        }
+
+    // 5. Analysis of the main shot.
+    {
+        Shot shot = load_shot((dir / kVariants[0].shot).string());
+        std::vector<Rig> rigs;
+        for (const auto& r : shot.rigs) rigs.push_back(r.rig);
+        ShotAnalysis an = analyze_shot(*shot.camera, rigs, shot.blends);
+        write_text_file(dir / "analyze.svg", analysis_svg(an));
+        write_text_file(dir / "analyze.txt", analysis_text(an));
+    }
+
+    // 6. Statistics, README, stamps (last: an interrupted run redoes what is not stamped).
+    result.seconds = since(t_start);
+    json stats;
+    stats["scene"] = kScene;
+    stats["width"] = o.width;
+    stats["height"] = o.height;
+    stats["spp"] = o.spp;
+    stats["seed"] = o.seed;
+    stats["camera"] = camera_json(rs.camera);
+    stats["seconds"] = {{"renders", result.render_seconds},
+                        {"truth", result.truth_seconds},
+                        {"this_run", result.seconds}};
+    stats["renders_reused"] = result.renders_reused;
+    stats["truth_reused"] = result.truth_reused;
+    stats["truth"] = "curved rays of shot.json (bezier) cast against the scene: truth.*.exr";
+    stats["variants"] = json::array();
+    for (const auto& v : result.variants) {
+        json vj = {{"name", v.name}, {"shot", v.shot},     {"shape", v.shape},
+                   {"alpha", v.alpha}, {"reused", v.reused}, {"seconds", v.seconds},
+                   {"composite", v.stats}};
+        for (int e = 0; e < 2; ++e)
+            vj["error_vs_truth"][to_string(eye_at(e))] = {
+                {"mean_abs_rgba", v.error[e].mean_abs_rgba},
+                {"mean_abs_alpha", v.error[e].mean_abs_alpha},
+                {"max_abs_rgba", v.error[e].max_abs_rgba},
+                {"fraction_pixels_over_0_1", v.error[e].fraction_over_0_1}};
+        stats["variants"].push_back(vj);
+    }
+    write_text_file(dir / "stats.json", stats.dump(2) + "\n");
+    write_text_file(dir / "README.txt", readme_text(o, rs));
+    write_text_file(stamps_path, stamps.dump(2) + "\n");
+
+    std::istringstream readme(readme_text(o, rs));
+    for (std::string l; std::getline(readme, l);)
+        if (l.rfind("  ", 0) == 0 && l.find(": ") != std::string::npos)
+            result.files.push_back(l.substr(2, l.find(": ") - 2));
+    return result;
+}
+
+}  // namespace multirig

@@ -1,0 +1,124 @@
+#include "multirig/blend/blend_settings.h"
+
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "multirig/base/error.h"
+#include "multirig/stereo/rig_config.h"
+
+namespace multirig {
+
+const char* to_string(RayShape s) {
+    switch (s) {
+        case RayShape::Linear: return "linear";
+        case RayShape::Bezier: return "bezier";
+        case RayShape::Hard: return "hard";
+    }
+    return "?";
+}
+
+const char* to_string(WeightCurve w) { return w == WeightCurve::Linear ? "linear" : "smooth"; }
+const char* to_string(AlphaMode a) { return a == AlphaMode::Mix ? "mix" : "paper"; }
+
+RayShape parse_ray_shape(const std::string& text, const std::string& where) {
+    if (text == "linear") return RayShape::Linear;
+    if (text == "bezier") return RayShape::Bezier;
+    if (text == "hard") return RayShape::Hard;
+    throw Error(where, "must be one of linear, bezier, hard");
+}
+
+WeightCurve parse_weight_curve(const std::string& text, const std::string& where) {
+    if (text == "linear") return WeightCurve::Linear;
+    if (text == "smooth") return WeightCurve::Smooth;
+    throw Error(where, "must be one of linear, smooth");
+}
+
+AlphaMode parse_alpha_mode(const std::string& text, const std::string& where) {
+    if (text == "mix") return AlphaMode::Mix;
+    if (text == "paper") return AlphaMode::Paper;
+    throw Error(where, "must be one of mix, paper");
+}
+
+std::string BlendSettings::to_string() const {
+    std::ostringstream s;
+    s << "Blend{[" << start << ", " << end << "), " << multirig::to_string(shape)
+      << ", ratio=" << ratio << ", tension=" << tension
+      << ", weights=" << multirig::to_string(weights) << ", alpha=" << multirig::to_string(alpha)
+      << "}";
+    return s.str();
+}
+
+BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where) {
+    json_check_keys(j, {"start", "end", "shape", "ratio", "tension", "weights", "alpha"}, where);
+    BlendSettings b;
+    b.start = json_number(j, "start", where);
+    b.end = json_number(j, "end", where);
+    b.shape = parse_ray_shape(json_string_or(j, "shape", "bezier", where),
+                              json_path(where, "shape"));
+    b.ratio = json_number_or(j, "ratio", b.ratio, where);
+    b.tension = json_number_or(j, "tension", b.tension, where);
+    b.weights = parse_weight_curve(json_string_or(j, "weights", "linear", where),
+                                   json_path(where, "weights"));
+    b.alpha = parse_alpha_mode(json_string_or(j, "alpha", "mix", where), json_path(where, "alpha"));
+    return b;
+}
+
+namespace {
+std::string px(double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3f px", v);
+    return buf;
+}
+std::string num(double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+}
+}  // namespace
+
+std::vector<std::string> validate_blends(const Camera& camera, const std::vector<Rig>& rigs,
+                                         const std::vector<BlendSettings>& blends,
+                                         bool allow_inconsistent, const std::string& where) {
+    std::vector<std::string> warnings;
+    std::string list = json_path(where, "blends");
+    if (rigs.empty()) throw Error(json_path(where, "rigs"), "must list at least one rig");
+    if (blends.size() != rigs.size() - 1)
+        throw Error(list, "must have one blend per pair of neighbouring rigs: " +
+                              std::to_string(rigs.size()) + " rigs need " +
+                              std::to_string(rigs.size() - 1) + ", got " +
+                              std::to_string(blends.size()));
+    for (size_t m = 0; m < blends.size(); ++m) {
+        const BlendSettings& b = blends[m];
+        std::string w = json_path(where, "blends[" + std::to_string(m) + "]");
+        for (auto [key, v] : {std::pair{"start", b.start}, std::pair{"end", b.end},
+                              std::pair{"ratio", b.ratio}, std::pair{"tension", b.tension}})
+            if (!std::isfinite(v)) throw Error(json_path(w, key), "must be finite");
+        if (!(b.start > 0)) throw Error(json_path(w, "start"), "must be > 0, got " + num(b.start));
+        if (!(b.start < b.end))
+            throw Error(w, "start (" + num(b.start) + ") must be less than end (" + num(b.end) + ")");
+        if (m > 0 && blends[m - 1].end > b.start)
+            throw Error(w, "start (" + num(b.start) + ") must not be less than the end of blends[" +
+                               std::to_string(m - 1) + "] (" + num(blends[m - 1].end) +
+                               "): blends are listed near to far and must not overlap");
+        if (!(b.tension > 0 && b.tension <= 1))
+            throw Error(json_path(w, "tension"), "must be in (0, 1], got " + num(b.tension));
+        if (!(b.ratio > 0)) throw Error(json_path(w, "ratio"), "must be > 0, got " + num(b.ratio));
+
+        double p_start = rigs[m].parallax(camera, b.start);
+        double p_end = rigs[m + 1].parallax(camera, b.end);
+        if (!(p_start < p_end)) {
+            std::string what = "not disparity-consistent: parallax of rig '" + rigs[m].name +
+                               "' at start " + num(b.start) + " is " + px(p_start) +
+                               ", not less than that of rig '" + rigs[m + 1].name + "' at end " +
+                               num(b.end) + ", " + px(p_end) +
+                               " (the composite's depth would reverse)";
+            if (!allow_inconsistent) throw Error(w, what + "; --allow-inconsistent to proceed");
+            warnings.push_back(Error(w, what).what());
+        }
+    }
+    return warnings;
+}
+
+}  // namespace multirig

@@ -1,0 +1,106 @@
+#include "multirig/deep/deep_merge.h"
+
+#include <algorithm>
+#include <string>
+
+#include "multirig/deep/deep_sample_rules.h"
+#include "multirig/base/error.h"
+#include "multirig/base/parallel_rows.h"
+
+namespace multirig {
+
+DeepRows concatenate_passes(std::span<const DeepRows* const> passes, int threads) {
+    DeepRows out;
+    if (passes.empty()) return out;
+
+    // Channel union and region union.
+    std::vector<ChannelSpec> specs;
+    Bounds region;
+    for (size_t k = 0; k < passes.size(); ++k) {
+        const DeepRows& p = *passes[k];
+        if (p.z_channel() < 0) throw Error("pass " + std::to_string(k), "has no Z channel");
+        region = region.unite(p.region);
+        for (const auto& c : p.channels) {
+            auto it = std::find_if(specs.begin(), specs.end(),
+                                   [&](const ChannelSpec& s) { return s.name == c.spec.name; });
+            if (it == specs.end()) {
+                specs.push_back(c.spec);
+            } else if ((it->type == SampleType::Uint) != c.is_uint()) {
+                throw Error("pass " + std::to_string(k),
+                            "channel " + c.spec.name + " is " + to_string(c.spec.type) +
+                                " here but " + to_string(it->type) + " in an earlier pass");
+            } else if (it->type != c.spec.type) {
+                it->type = SampleType::Float;  // half + float
+            }
+        }
+    }
+    out.region = region;
+    const int w = region.width(), h = region.height();
+
+    // Per pixel counts (parallel), then offsets.
+    out.offsets.assign(region.area() + 1, 0);
+    parallel_rows(region.y0, region.y1, threads, [&](int y) {
+        size_t p0 = size_t(y - region.y0) * size_t(w);
+        for (const DeepRows* pass : passes) {
+            if (y < pass->region.y0 || y >= pass->region.y1) continue;
+            for (int x = pass->region.x0; x < pass->region.x1; ++x)
+                out.offsets[p0 + size_t(x - region.x0) + 1] += pass->sample_count(x, y);
+        }
+    });
+    for (size_t p = 0; p < region.area(); ++p) out.offsets[p + 1] += out.offsets[p];
+    const uint64_t total = out.offsets.back();
+
+    // Source channel of each output channel in each pass (-1: missing).
+    std::vector<std::vector<int>> src(specs.size(), std::vector<int>(passes.size(), -1));
+    for (size_t c = 0; c < specs.size(); ++c)
+        for (size_t k = 0; k < passes.size(); ++k) src[c][k] = passes[k]->find(specs[c].name);
+    for (const auto& s : specs) {
+        DeepChannel dc{s, {}, {}};
+        if (s.type == SampleType::Uint)
+            dc.ids.assign(total, 0);
+        else
+            dc.values.assign(total, 0.0f);
+        out.channels.push_back(std::move(dc));
+    }
+    std::vector<int> zsrc(passes.size());
+    for (size_t k = 0; k < passes.size(); ++k) zsrc[k] = passes[k]->z_channel();
+
+    parallel_rows(region.y0, region.y1, threads, [&](int y) {
+        size_t p0 = size_t(y - region.y0) * size_t(w);
+        for (int x = region.x0; x < region.x1; ++x) {
+            uint64_t dst = out.offsets[p0 + size_t(x - region.x0)];
+            for (size_t k = 0; k < passes.size(); ++k) {
+                const DeepRows& pass = *passes[k];
+                if (!pass.region.contains(x, y)) continue;
+                size_t pp = pass.pixel_index(x, y);
+                uint64_t s0 = pass.offsets[pp], n = pass.offsets[pp + 1] - s0;
+                if (n == 0) continue;
+                for (size_t c = 0; c < specs.size(); ++c) {
+                    DeepChannel& oc = out.channels[c];
+                    int sc = src[c][k];
+                    if (sc < 0 && specs[c].name == "ZBack") sc = zsrc[k];  // points
+                    if (sc < 0) continue;                                  // stays 0
+                    const DeepChannel& ic = pass.channels[size_t(sc)];
+                    if (oc.is_uint())
+                        std::copy_n(ic.ids.begin() + long(s0), n, oc.ids.begin() + long(dst));
+                    else
+                        std::copy_n(ic.values.begin() + long(s0), n,
+                                    oc.values.begin() + long(dst));
+                }
+                dst += n;
+            }
+        }
+    });
+    (void)h;
+    out.sorted = passes.size() == 1 && passes[0]->sorted;
+    return out;
+}
+
+DeepRows merge_passes(std::span<const DeepRows* const> passes, int threads) {
+    DeepRows cat = concatenate_passes(passes, threads);
+    if (passes.empty()) return cat;
+    if (cat.alpha_channel() < 0) throw Error("passes", "no pass has an A channel");
+    return make_tidy(cat, threads);
+}
+
+}  // namespace multirig

@@ -1,0 +1,157 @@
+#include "multirig/io/png_writer.h"
+
+#include <png.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "multirig/base/error.h"
+#include "multirig/io/output_file.h"
+
+namespace multirig {
+
+float srgb_encode(float linear) {
+    if (!(linear > 0.0f)) return 0.0f;  // also NaN
+    if (linear >= 1.0f) return 1.0f;
+    if (linear <= 0.0031308f) return 12.92f * linear;
+    return 1.055f * std::pow(linear, 1.0f / 2.4f) - 0.055f;
+}
+
+unsigned char srgb_encode_8bit(float linear) {
+    return static_cast<unsigned char>(std::lround(srgb_encode(linear) * 255.0f));
+}
+
+struct PngWriter::Impl {
+    std::string path;
+    OutputFile out;
+    int width = 0, height = 0;
+    bool alpha = false;
+    FILE* fp = nullptr;
+    png_structp png = nullptr;
+    png_infop info = nullptr;
+    int rows = 0;
+    std::vector<png_byte> row;
+    char message[256] = "";
+
+    explicit Impl(const std::string& p) : path(p), out(p) {}
+    ~Impl() {
+        if (png) png_destroy_write_struct(&png, info ? &info : nullptr);
+        if (fp) std::fclose(fp);
+    }
+    Error failure(const char* doing) const {
+        return Error(path, std::string(doing) + (message[0] ? std::string(": ") + message : ""));
+    }
+};
+
+namespace {
+// libpng reports errors through longjmp; these wrappers keep the setjmp frames free of C++
+// objects with destructors.
+void on_error(png_structp png, png_const_charp msg) {
+    auto* m = static_cast<char*>(png_get_error_ptr(png));
+    std::snprintf(m, 256, "%s", msg);
+    png_longjmp(png, 1);
+}
+void on_warning(png_structp, png_const_charp) {}
+
+bool png_begin(png_structp png, png_infop info, FILE* fp, int w, int h, bool alpha) {
+    if (setjmp(png_jmpbuf(png))) return false;
+    png_init_io(png, fp);
+    png_set_IHDR(png, info, png_uint_32(w), png_uint_32(h), 8,
+                 alpha ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_set_sRGB(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+    png_write_info(png, info);
+    return true;
+}
+bool png_row(png_structp png, png_bytep row) {
+    if (setjmp(png_jmpbuf(png))) return false;
+    png_write_row(png, row);
+    return true;
+}
+bool png_end(png_structp png, png_infop info) {
+    if (setjmp(png_jmpbuf(png))) return false;
+    png_write_end(png, info);
+    return true;
+}
+}  // namespace
+
+PngWriter::PngWriter(const std::string& path, int width, int height, bool keep_alpha)
+    : impl_(std::make_unique<Impl>(path)) {
+    Impl& m = *impl_;
+    if (width <= 0 || height <= 0 || width > (1 << 24) || height > (1 << 24))
+        throw Error(path, "cannot write a " + std::to_string(width) + "x" + std::to_string(height) + " PNG");
+    m.width = width;
+    m.height = height;
+    m.alpha = keep_alpha;
+    m.row.resize(size_t(width) * (keep_alpha ? 4 : 3));
+    m.fp = std::fopen(m.out.temp_path().c_str(), "wb");
+    if (!m.fp) throw Error(path, "cannot create the file");
+    m.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, m.message, on_error, on_warning);
+    if (!m.png) throw Error(path, "cannot start libpng");
+    m.info = png_create_info_struct(m.png);
+    if (!m.info) throw Error(path, "cannot start libpng");
+    if (!png_begin(m.png, m.info, m.fp, width, height, keep_alpha)) throw m.failure("cannot write PNG");
+}
+
+PngWriter::~PngWriter() = default;
+
+void PngWriter::write_row(const float* r, const float* g, const float* b, const float* a) {
+    Impl& m = *impl_;
+    if (m.rows >= m.height) throw Error(m.path, "more rows than the PNG's height");
+    png_byte* o = m.row.data();
+    for (int x = 0; x < m.width; ++x) {
+        float rgb[3] = {r[x], g[x], b[x]};
+        if (m.alpha) {
+            float al = a ? a[x] : 1.0f;
+            al = std::isnan(al) ? 0.0f : std::min(1.0f, std::max(0.0f, al));
+            for (float& c : rgb) c = al > 0.0f ? c / al : 0.0f;
+            for (float c : rgb) *o++ = srgb_encode_8bit(c);
+            *o++ = static_cast<png_byte>(std::lround(al * 255.0f));
+        } else {
+            for (float c : rgb) *o++ = srgb_encode_8bit(c);
+        }
+    }
+    if (!png_row(m.png, m.row.data())) throw m.failure("cannot write PNG");
+    ++m.rows;
+}
+
+void PngWriter::close() {
+    Impl& m = *impl_;
+    if (!m.fp) return;
+    if (m.rows != m.height)
+        throw Error(m.path, "finished after " + std::to_string(m.rows) + " of " + std::to_string(m.height) + " rows");
+    if (!png_end(m.png, m.info)) throw m.failure("cannot write PNG");
+    png_destroy_write_struct(&m.png, &m.info);
+    m.png = nullptr;
+    m.info = nullptr;
+    int rc = std::fclose(m.fp);
+    m.fp = nullptr;
+    if (rc != 0) throw Error(m.path, "cannot write PNG (disk full?)");
+}
+
+void PngWriter::finish() {
+    close();
+    impl_->out.commit();
+}
+
+void write_png(const std::string& path, const FlatImage& image, bool keep_alpha) {
+    const Bounds& d = image.data_window;
+    int r = image.find("R");
+    if (r < 0) throw Error(path, "image has no R channel for the PNG");
+    int g = image.find("G"), b = image.find("B"), a = image.find("A");
+    if (g < 0) g = r;
+    if (b < 0) b = r;
+    PngWriter w(path, d.width(), d.height(), keep_alpha);
+    const size_t wd = size_t(d.width());
+    for (int y = 0; y < d.height(); ++y) {
+        size_t o = size_t(y) * wd;
+        w.write_row(image.channels[size_t(r)].values.data() + o,
+                    image.channels[size_t(g)].values.data() + o,
+                    image.channels[size_t(b)].values.data() + o,
+                    a >= 0 ? image.channels[size_t(a)].values.data() + o : nullptr);
+    }
+    w.finish();
+}
+
+}  // namespace multirig

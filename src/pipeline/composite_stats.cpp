@@ -1,0 +1,58 @@
+#include "multirig/pipeline/composite_stats.h"
+
+#include <algorithm>
+
+namespace multirig {
+
+void CompositeStats::add(const CompositeStats& o) {
+    rays += o.rays;
+    rays_opaque_before_blend += o.rays_opaque_before_blend;
+    rays_blend_empty += o.rays_blend_empty;
+    early_exits += o.early_exits;
+    samples_composited += o.samples_composited;
+    engine.add(o.engine);
+    engine_seconds += o.engine_seconds;
+    composite_seconds += o.composite_seconds;
+    quadtree_trees += o.quadtree_trees;
+    quadtree_leaves += o.quadtree_leaves;
+    quadtree_empty_leaves += o.quadtree_empty_leaves;
+    if (quadtree_depth_histogram.size() < o.quadtree_depth_histogram.size())
+        quadtree_depth_histogram.resize(o.quadtree_depth_histogram.size(), 0);
+    for (size_t d = 0; d < o.quadtree_depth_histogram.size(); ++d)
+        quadtree_depth_histogram[d] += o.quadtree_depth_histogram[d];
+    quadtree_build_seconds += o.quadtree_build_seconds;
+}
+
+nlohmann::json CompositeStats::to_json() const {
+    auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
+    const uint64_t rest = rays - rays_opaque_before_blend;
+    nlohmann::json j;
+    j["rays"] = rays;
+    j["rays_opaque_before_blend"] = rays_opaque_before_blend;
+    j["fraction_opaque_before_blend"] = ratio(double(rays_opaque_before_blend), double(rays));
+    j["rays_blend_empty"] = rays_blend_empty;
+    j["fraction_blend_empty_of_rest"] = ratio(double(rays_blend_empty), double(rest));
+    j["early_exits"] = early_exits;
+    j["samples_composited"] = samples_composited;
+    j["engine"] = {
+        {"rays", engine.rays},
+        {"intersection_tests", engine.intersection_tests},
+        {"tests_per_ray_mean", ratio(double(engine.intersection_tests), double(engine.rays))},
+        {"tests_per_ray_max", engine.max_tests_per_ray},
+        {"deep_pixels_crossed", engine.deep_pixels_crossed},
+        {"pixels_per_ray_mean", ratio(double(engine.deep_pixels_crossed), double(engine.rays))},
+        {"pixels_per_ray_max", engine.max_pixels_per_ray},
+        {"samples_tested", engine.samples_tested},
+        {"hits", engine.hits},
+    };
+    j["seconds"] = {{"engine", engine_seconds},
+                    {"composite", composite_seconds},
+                    {"quadtree_build", quadtree_build_seconds}};
+    j["quadtree"] = {{"trees", quadtree_trees},
+                     {"leaves", quadtree_leaves},
+                     {"empty_leaves", quadtree_empty_leaves},
+                     {"depth_histogram", quadtree_depth_histogram}};
+    return j;
+}
+
+}  // namespace multirig

@@ -1,0 +1,64 @@
+#include "multirig/pipeline/frame_pattern.h"
+
+#include <charconv>
+#include <cstdio>
+#include <regex>
+
+#include "multirig/base/error.h"
+
+namespace multirig {
+namespace {
+// One "####" run or one "%0Nd"/"%d".
+const std::regex& pattern_regex() {
+    static const std::regex re(R"(#+|%0?(\d*)d)");
+    return re;
+}
+
+std::string padded(int frame, int width) {
+    std::string digits = std::to_string(frame < 0 ? -static_cast<long long>(frame) : frame);
+    if (int(digits.size()) < width) digits.insert(0, size_t(width) - digits.size(), '0');
+    return frame < 0 ? "-" + digits : digits;
+}
+}  // namespace
+
+bool has_frame_pattern(const std::string& pattern) {
+    return std::regex_search(pattern, pattern_regex());
+}
+
+std::string expand_frame(const std::string& pattern, int frame) {
+    std::smatch m;
+    if (!std::regex_search(pattern, m, pattern_regex())) return pattern;
+    std::string token = m.str(0);
+    int width = 0;
+    if (token[0] == '#') {
+        width = int(token.size());
+    } else if (m[1].length() > 0) {
+        width = std::stoi(m.str(1));
+    }
+    return m.prefix().str() + padded(frame, width) + m.suffix().str();
+}
+
+std::vector<int> parse_frame_range(const std::string& text, const std::string& where) {
+    static const std::regex re(R"(^\s*(-?\d+)\s*(?:-\s*(-?\d+)\s*(?:x\s*(\d+))?)?\s*$)");
+    std::smatch m;
+    if (!std::regex_match(text, m, re))
+        throw Error(where, "'" + text + "' is not a frame range (A, A-B or A-BxSTEP)");
+    auto to_int = [&](const std::string& s) {
+        int v = 0;
+        auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+        if (ec != std::errc() || p != s.data() + s.size())
+            throw Error(where, "'" + s + "' is out of range");
+        return v;
+    };
+    int a = to_int(m.str(1));
+    int b = m[2].matched ? to_int(m.str(2)) : a;
+    int step = m[3].matched ? to_int(m.str(3)) : 1;
+    if (b < a) throw Error(where, "frame range '" + text + "' ends before it starts");
+    if (step < 1) throw Error(where, "frame step must be >= 1");
+    if ((long long)(b - a) / step > 1000000) throw Error(where, "more than a million frames");
+    std::vector<int> frames;
+    for (long long f = a; f <= b; f += step) frames.push_back(int(f));
+    return frames;
+}
+
+}  // namespace multirig

@@ -1,0 +1,145 @@
+#include "multirig/stereo/rig_config.h"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "multirig/base/error.h"
+
+namespace multirig {
+using nlohmann::json;
+
+std::string json_path(const std::string& where, const std::string& key) {
+    if (where.empty()) return key;
+    if (where.back() == ':') return where + " " + key;
+    return where + "." + key;
+}
+
+json load_json_file(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) throw Error(path, "cannot open file");
+    try {
+        return json::parse(in);
+    } catch (const json::parse_error& e) {
+        throw Error(path, std::string("invalid JSON: ") + e.what());
+    }
+}
+
+void json_check_keys(const json& j, const std::vector<std::string>& allowed,
+                     const std::string& where) {
+    if (!j.is_object()) throw Error(where, "must be a JSON object");
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        bool known = false;
+        for (const auto& a : allowed) known = known || a == it.key();
+        if (!known) throw Error(json_path(where, it.key()), "unknown key");
+    }
+}
+
+double json_number(const json& j, const std::string& key, const std::string& where) {
+    if (!j.is_object() || !j.contains(key)) throw Error(json_path(where, key), "missing");
+    const json& v = j.at(key);
+    if (!v.is_number()) throw Error(json_path(where, key), "must be a number");
+    double d = v.get<double>();
+    if (!std::isfinite(d)) throw Error(json_path(where, key), "must be finite");
+    return d;
+}
+
+double json_number_or(const json& j, const std::string& key, double fallback,
+                      const std::string& where) {
+    if (!j.is_object() || !j.contains(key)) return fallback;
+    return json_number(j, key, where);
+}
+
+std::string json_string(const json& j, const std::string& key, const std::string& where) {
+    if (!j.is_object() || !j.contains(key)) throw Error(json_path(where, key), "missing");
+    const json& v = j.at(key);
+    if (!v.is_string()) throw Error(json_path(where, key), "must be a string");
+    return v.get<std::string>();
+}
+
+std::string json_string_or(const json& j, const std::string& key, const std::string& fallback,
+                           const std::string& where) {
+    if (!j.is_object() || !j.contains(key)) return fallback;
+    return json_string(j, key, where);
+}
+
+Camera parse_camera(const json& j, const std::string& where) {
+    json_check_keys(j, {"width", "height", "focal_px", "hfov_deg", "focal_mm", "aperture_mm", "cx",
+                        "cy"},
+                    where);
+    Camera cam;
+    double w = json_number(j, "width", where), h = json_number(j, "height", where);
+    if (w < 1 || w > 65536 || w != std::floor(w))
+        throw Error(json_path(where, "width"), "must be a whole number in [1, 65536]");
+    if (h < 1 || h > 65536 || h != std::floor(h))
+        throw Error(json_path(where, "height"), "must be a whole number in [1, 65536]");
+    cam.width = int(w);
+    cam.height = int(h);
+    int given = int(j.contains("focal_px")) + int(j.contains("hfov_deg")) +
+                int(j.contains("focal_mm") || j.contains("aperture_mm"));
+    if (given != 1)
+        throw Error(where, "give exactly one of focal_px, hfov_deg, or focal_mm with aperture_mm");
+    if (j.contains("focal_px")) {
+        cam.focal_px = json_number(j, "focal_px", where);
+        if (cam.focal_px <= 0) throw Error(json_path(where, "focal_px"), "must be > 0");
+    } else if (j.contains("hfov_deg")) {
+        double fov = json_number(j, "hfov_deg", where);
+        if (fov <= 0 || fov >= 180) throw Error(json_path(where, "hfov_deg"), "must be in (0, 180)");
+        cam.focal_px = cam.width / 2.0 / std::tan(fov * std::numbers::pi / 360.0);
+    } else {
+        double fmm = json_number(j, "focal_mm", where);
+        double amm = json_number(j, "aperture_mm", where);
+        if (fmm <= 0) throw Error(json_path(where, "focal_mm"), "must be > 0");
+        if (amm <= 0) throw Error(json_path(where, "aperture_mm"), "must be > 0");
+        cam.focal_px = fmm / amm * cam.width;
+    }
+    cam.cx = json_number_or(j, "cx", cam.width / 2.0, where);
+    cam.cy = json_number_or(j, "cy", cam.height / 2.0, where);
+    return cam;
+}
+
+Rig parse_rig(const json& j, const Camera& camera, const std::string& where) {
+    // Shot files add per-rig input keys; the caller checks unknown keys against its own list.
+    if (!j.is_object()) throw Error(where, "must be a JSON object");
+    Rig rig;
+    rig.name = json_string(j, "name", where);
+    if (rig.name.empty()) throw Error(json_path(where, "name"), "must not be empty");
+    rig.interaxial = json_number(j, "interaxial", where);
+    if (rig.interaxial <= 0) throw Error(json_path(where, "interaxial"), "must be > 0");
+    bool zc = j.contains("convergence"), hit = j.contains("hit_px");
+    if (zc == hit) throw Error(where, "give exactly one of convergence or hit_px");
+    if (zc) {
+        double c = json_number(j, "convergence", where);
+        if (c <= 0) throw Error(json_path(where, "convergence"), "must be > 0");
+        rig.hit_px = camera.focal_px * rig.interaxial / c;
+    } else {
+        rig.hit_px = json_number(j, "hit_px", where);
+    }
+    return rig;
+}
+
+RigSet parse_rig_set(const json& j, const std::string& where) {
+    json_check_keys(j, {"camera", "rigs"}, where);
+    RigSet set;
+    if (!j.contains("camera")) throw Error(json_path(where, "camera"), "missing");
+    set.camera = parse_camera(j.at("camera"), json_path(where, "camera"));
+    if (!j.contains("rigs") || !j.at("rigs").is_array() || j.at("rigs").empty())
+        throw Error(json_path(where, "rigs"), "must be a non-empty array");
+    const json& rigs = j.at("rigs");
+    for (size_t k = 0; k < rigs.size(); ++k) {
+        std::string w = json_path(where, "rigs[" + std::to_string(k) + "]");
+        json_check_keys(rigs[k], {"name", "interaxial", "convergence", "hit_px"}, w);
+        set.rigs.push_back(parse_rig(rigs[k], set.camera, w));
+        for (size_t q = 0; q < k; ++q)
+            if (set.rigs[q].name == set.rigs[k].name)
+                throw Error(w + ".name", "duplicate rig name '" + set.rigs[k].name + "'");
+    }
+    return set;
+}
+
+RigSet load_rig_set(const std::string& path) {
+    return parse_rig_set(load_json_file(path), path + ":");
+}
+
+}  // namespace multirig

@@ -1,0 +1,162 @@
+// Every engine takes exactly the reference engine's hits (DESIGN.md 4: "All engines must produce
+// identical hit lists"), and composites to bit-identical images, on random disparity-consistent
+// scenes: shapes linear/bezier/hard, random tension/ratio, W in [16, 96], point and volume
+// samples, samples at the blend ends and frame edges, tidy and messy pixels, data windows
+// narrower than the frame, samples outside [0, W).
+//
+// Adding an engine is one line in kEngines.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "multirig/blend/blend_geometry.h"
+#include "multirig/pipeline/compositor.h"
+#include "multirig/engines/engine.h"
+#include "support/synthetic_deep.h"
+
+namespace multirig {
+namespace {
+
+const std::vector<EngineKind> kEngines = {
+    EngineKind::March,
+    EngineKind::Quadtree,
+    EngineKind::Splat, EngineKind::Auto,
+};
+
+struct Case {
+    test::SyntheticScene scene;
+    std::vector<std::array<DeepRows, 2>> rows;  // per rig, per eye
+};
+
+Case random_case(uint64_t seed, int rig_count, int height) {
+    std::mt19937_64 rng(seed);
+    Case c;
+    c.scene = test::random_scene(rng, 0, height, rig_count,
+                                 seed % 2 ? AlphaMode::Mix : AlphaMode::Paper);
+    for (int k = 0; k < rig_count; ++k)
+        c.rows.push_back({test::random_scene_rows(rng, c.scene, 0, height, seed % 3 == 0),
+                          test::random_scene_rows(rng, c.scene, 0, height, seed % 3 == 0)});
+    return c;
+}
+
+TEST(EngineEquivalence, HitListsEqualReference) {
+    auto reference = make_engine(EngineKind::Reference);
+    uint64_t total_hits = 0, volume_hits = 0, slices = 0;
+    for (uint64_t seed = 1; seed <= 120; ++seed) {
+        const Case c = random_case(seed, 2, 2);
+        const BlendGeometry g(c.scene.camera, c.scene.rigs[0], c.scene.rigs[1],
+                              c.scene.blends[0]);
+        const int W = c.scene.camera.width;
+        std::mt19937_64 rng(seed * 7919);
+        std::vector<char> active(static_cast<size_t>(W));
+        for (auto& a : active) a = rng() % 8 != 0;  // some rays opaque before za
+        for (int row = 0; row < 2; ++row)
+            for (int e = 0; e < 2; ++e) {
+                const SliceInputs in{&c.rows[0][size_t(e)], &c.rows[1][size_t(e)], row, eye_at(e)};
+                std::vector<std::vector<CastRayHit>> want, got;
+                EngineStats rs;
+                reference->slice_hits(g, in, active, want, rs);
+                ++slices;
+                for (int i = 0; i < W; ++i) {
+                    if (!active[size_t(i)]) {
+                        EXPECT_TRUE(want[size_t(i)].empty());
+                    }
+                    total_hits += want[size_t(i)].size();
+                    for (const auto& h : want[size_t(i)]) {
+                        volume_hits += h.z0 != h.z1;
+                        EXPECT_GE(h.column, 0);
+                        EXPECT_LT(h.column, W);
+                    }
+                    EXPECT_TRUE(std::is_sorted(want[size_t(i)].begin(), want[size_t(i)].end(),
+                                               canonical_less));
+                }
+                for (EngineKind k : kEngines) {
+                    auto engine = make_engine(k);
+                    EngineStats st;
+                    engine->slice_hits(g, in, active, got, st);
+                    ASSERT_EQ(got.size(), size_t(W));
+                    EXPECT_EQ(st.rays, rs.rays);
+                    for (int i = 0; i < W; ++i) {
+                        if (got[size_t(i)] == want[size_t(i)]) continue;
+                        std::string msg;
+                        for (const auto& h : want[size_t(i)]) msg += " " + h.to_string();
+                        msg += "\n got:";
+                        for (const auto& h : got[size_t(i)]) msg += " " + h.to_string();
+                        ADD_FAILURE() << engine->name() << " seed " << seed << " row " << row
+                                      << " eye " << e << " ray " << i << " "
+                                      << c.scene.to_string() << "\n want:" << msg;
+                        return;
+                    }
+                }
+            }
+    }
+    // The scenes must actually exercise the engines.
+    EXPECT_GT(total_hits, 10000u);
+    EXPECT_GT(volume_hits, 1000u);
+    EXPECT_EQ(slices, 480u);
+}
+
+// Every ray's path is ray 0's shifted by i columns (what the march engine relies on).
+TEST(EngineEquivalence, ShiftedPathEqualsRayPath) {
+    for (uint64_t seed = 500; seed < 540; ++seed) {
+        std::mt19937_64 rng(seed);
+        const test::SyntheticScene sc = test::random_scene(rng, 0, 2, 2);
+        const BlendGeometry g(sc.camera, sc.rigs[0], sc.rigs[1], sc.blends[0]);
+        for (int e = 0; e < 2; ++e)
+            for (int side = 0; side < 2; ++side) {
+                RayPath ray0, want, got;
+                ray_path(g, side, eye_at(e), 0.5, ray0);
+                for (int i = 0; i < sc.camera.width; ++i) {
+                    ray_path(g, side, eye_at(e), i + 0.5, want);
+                    shifted_path(ray0, i, got);
+                    ASSERT_EQ(want.bounds, got.bounds) << seed << " " << i;
+                    ASSERT_EQ(want.columns, got.columns) << seed << " " << i;
+                }
+            }
+    }
+}
+
+TEST(EngineEquivalence, CompositesBitIdentical) {
+    for (uint64_t seed = 1000; seed < 1040; ++seed) {
+        const int rig_count = 2 + int(seed % 2);
+        const Case c = random_case(seed, rig_count, 3);
+        std::vector<std::array<const DeepRows*, 2>> inputs;
+        for (const auto& r : c.rows) inputs.push_back({&r[0], &r[1]});
+        CompositorOptions ro;
+        ro.engine = EngineKind::Reference;
+        ro.threads = 1;
+        ro.parallax_channel = true;
+        ro.deep_output = true;
+        const Compositor ref(c.scene.camera, c.scene.rigs, c.scene.blends, ro);
+        std::array<Compositor::EyeRows, 2> want;
+        CompositeStats ws;
+        ref.composite_rows(inputs, 0, 3, want, ws);
+        for (EngineKind k : kEngines) {
+            CompositorOptions o = ro;
+            o.engine = k;
+            const Compositor comp(c.scene.camera, c.scene.rigs, c.scene.blends, o);
+            std::array<Compositor::EyeRows, 2> got;
+            CompositeStats gs;
+            comp.composite_rows(inputs, 0, 3, got, gs);
+            for (int e = 0; e < 2; ++e) {
+                const FlatImage &a = want[size_t(e)].flat, &b = got[size_t(e)].flat;
+                ASSERT_EQ(a.channels.size(), b.channels.size());
+                for (size_t ch = 0; ch < a.channels.size(); ++ch)
+                    for (size_t p = 0; p < a.channels[ch].values.size(); ++p)
+                        ASSERT_EQ(a.channels[ch].values[p], b.channels[ch].values[p])
+                            << to_string(k) << " seed " << seed << " channel "
+                            << a.channels[ch].spec.name << " pixel " << p;
+                const DeepRows &da = *want[size_t(e)].deep, &db = *got[size_t(e)].deep;
+                EXPECT_EQ(da.offsets, db.offsets);
+                for (size_t ch = 0; ch < da.channels.size(); ++ch)
+                    EXPECT_EQ(da.channels[ch].values, db.channels[ch].values);
+            }
+            EXPECT_EQ(gs.rays, ws.rays);
+            EXPECT_EQ(gs.engine.hits, ws.engine.hits);
+            EXPECT_EQ(gs.rays_blend_empty, ws.rays_blend_empty);
+        }
+    }
+}
+
+}  // namespace
+}  // namespace multirig

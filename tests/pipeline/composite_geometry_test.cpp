@@ -1,0 +1,127 @@
+// DESIGN.md 7, geometry: a small sphere rendered (deep, by both rigs) at depth z appears in the
+// left and right composites at the analytic parallax of the composite: p_1(z) in front of the
+// blend, p_c(z) (BlendGeometry::composite_parallax, what `multirig analyze` prints) inside it,
+// p_2(z) behind it. The oracle is the closed-form geometry of DESIGN.md 3.1; the pipeline under
+// test is render_deep -> Compositor (every engine's decisions go through the shared column_of).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "multirig/blend/blend_geometry.h"
+#include "multirig/render/builtin_scenes.h"
+#include "multirig/pipeline/compositor.h"
+#include "multirig/render/deep_renderer.h"
+#include "multirig/render/scene_file.h"
+
+namespace multirig {
+namespace {
+
+double centroid_x(const FlatImage& img) {
+    const int a = img.find("A");
+    double sw = 0, sx = 0;
+    for (int y = img.data_window.y0; y < img.data_window.y1; ++y)
+        for (int x = img.data_window.x0; x < img.data_window.x1; ++x) {
+            const double w = img.at(a, x, y);
+            sw += w;
+            sx += w * (x + 0.5);
+        }
+    return sw > 0 ? sx / sw : NAN;
+}
+
+// Camera 512x215 (f = 450 px): the sphere (radius 0.15, about 60 px right of the centre, on the
+// middle row) is 0.9 to 5.6 px in radius. The renders use an 8x8 grid of rays per pixel (no
+// jitter noise: the alpha centroid of such a disc is within ~0.03 px of its centre, see
+// curved_truth_test).
+//
+// In front of and behind the blend the composite is a straight rig's image: parallax within
+// 0.25 px of p_1(z), p_2(z) (DESIGN.md 7).
+//
+// Inside the blend the composite is NOT within 0.25 px of p_c(z) at every depth, and cannot be
+// with DESIGN.md 3.2's rule: a point sample of deep pixel c is taken whole by the one ray
+// i = c - floor(0.5 + delta_k(z)), so rig k's image is shifted by a whole number of columns
+// q_k = floor(0.5 + delta_k(z)) instead of delta_k(z), an error of up to 0.5 px per rig and eye,
+// up to 1 px of parallax. The composite's image is the mix w_0 * (rig 0's image shifted by -q_0)
+// + w_1 * (rig 1's shifted by -q_1), whose centroid is, per eye,
+//   x^e = w_0 (x_0^e - q_0^e) + w_1 (x_1^e - q_1^e),   x_k^e = rig k's projection of the centre.
+// The test asserts this quantised model within 0.15 px (the machinery: weights, column_of,
+// mixing; measured within 0.04 px except 0.11 px for linear at z = 24, where 0.5 + delta is near
+// an integer and the sphere's samples, spread over its depth, split between two shifts) and
+// |p - p_c| <= 1 px (the quantisation bound); it prints |p - p_c| (docs/quality.md: up to 0.70 px
+// here, linear at z = 52).
+TEST(CompositeGeometry, SmallSphereHasTheCompositeParallax) {
+    const RigSet rs = scale_rig_set(builtin_rigs("castle"), 512, 215);
+    const Camera& cam = rs.camera;
+    const int W = cam.width, yc = int(cam.cy);
+    const int y0 = yc - 8, y1 = yc + 8;
+    RenderOptions ro;
+    ro.spp = 64;
+    ro.jitter = false;
+    double worst = 0;
+    for (double z : {12.0, 24.0, 33.0, 41.0, 52.0, 75.0}) {
+        char text[256];
+        std::snprintf(text, sizeof text,
+                      R"({"objects": [{"type": "sphere", "center": [%.9g, 0, %.9g],
+                            "radius": 0.15, "color": [0.9, 0.8, 0.7]}]})",
+                      60.0 * z / cam.focal_px, z);
+        const Scene scene = parse_scene_text(text, "test:");
+        std::vector<std::array<DeepRows, 2>> renders(2);
+        std::vector<std::array<const DeepRows*, 2>> inputs(2);
+        for (int k = 0; k < 2; ++k)
+            for (int e = 0; e < 2; ++e) {
+                renders[size_t(k)][size_t(e)] =
+                    render_deep(scene, cam, rs.rigs[size_t(k)], eye_at(e), {0, y0, W, y1}, ro);
+                inputs[size_t(k)][size_t(e)] = &renders[size_t(k)][size_t(e)];
+            }
+        for (RayShape shape : {RayShape::Bezier, RayShape::Linear}) {
+            BlendSettings b;
+            b.start = kBuiltinBlendZa;
+            b.end = kBuiltinBlendZb;
+            b.shape = shape;
+            CompositorOptions co;
+            co.threads = 1;
+            Compositor comp(cam, rs.rigs, {b}, co);
+            std::array<Compositor::EyeRows, 2> out;
+            CompositeStats stats;
+            comp.composite_rows(inputs, y0, y1, out, stats);
+            const double p = centroid_x(out[1].flat) - centroid_x(out[0].flat);
+            const double expected = comp.geometry(0).composite_parallax(z);
+            // Which formula applies where: in front p_1, behind p_2 (straight segments).
+            if (z < b.start) {
+                EXPECT_DOUBLE_EQ(expected, rs.rigs[0].parallax(cam, z));
+            }
+            if (z >= b.end) {
+                EXPECT_DOUBLE_EQ(expected, rs.rigs[1].parallax(cam, z));
+            }
+            const BlendGeometry& g = comp.geometry(0);
+            const double X = 60.0 * z / cam.focal_px;
+            double model[2];
+            for (int e = 0; e < 2; ++e) {
+                const Eye eye = eye_at(e);
+                model[e] = 0;
+                for (int k = 0; k < 2; ++k) {
+                    const double q = std::floor(0.5 + g.delta(k, eye, z));
+                    model[e] += g.weight(k, z) * (rs.rigs[size_t(k)].project(cam, eye, X, z) - q);
+                }
+            }
+            const double p_model = model[1] - model[0];
+            std::cout << to_string(shape) << " z " << z << ": parallax " << p << " px, p_c "
+                      << expected << " px, quantised model " << p_model << " px (p_1 "
+                      << rs.rigs[0].parallax(cam, z) << ", p_2 " << rs.rigs[1].parallax(cam, z)
+                      << ")\n";
+            if (z < b.start || z >= b.end) {
+                EXPECT_NEAR(p, expected, 0.25) << to_string(shape) << " z " << z;
+            } else {
+                EXPECT_NEAR(p, p_model, 0.15) << to_string(shape) << " z " << z;
+                EXPECT_NEAR(p, expected, 1.0) << to_string(shape) << " z " << z;
+                worst = std::max(worst, std::abs(p - expected));
+            }
+        }
+    }
+    std::cout << "largest |p - p_c| inside the blend: " << worst << " px\n";
+    RecordProperty("worst_blend_parallax_error_px", std::to_string(worst));
+}
+
+}  // namespace
+}  // namespace multirig
