@@ -8,8 +8,10 @@
 //
 //   build/bench/flatten_bench [--benchmark_min_time=2] [--threads=N]
 #include <ImfCompositeDeepScanLine.h>
+#include <ImfThreading.h>
 #include <ImfDeepScanLineInputFile.h>
 #include <ImfFrameBuffer.h>
+#include <ImfThreading.h>
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -25,7 +27,7 @@
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/exr_writer.h"
 #include "multirig/deep/flatten.h"
-#include "multirig/base/parallel_rows.h"
+#include "multirig/base/threads.h"
 
 namespace {
 
@@ -34,6 +36,7 @@ namespace fs = std::filesystem;
 
 std::vector<std::string> g_original, g_padded;
 std::map<std::string, double> g_seconds_per_iter;
+int g_threads = 0;  // --threads=N, resolved in main
 
 struct Timer {
     std::string name;
@@ -56,7 +59,7 @@ void run_multirig(benchmark::State& state, const std::vector<std::string>& paths
         for (const auto& r : rows) ptrs.push_back(&r);
         FlattenStats st;
         // merge (concatenate) + flatten with per-pixel tidy == flatten(merge_passes(...))
-        FlatImage img = flatten_passes(ptrs, Bounds{0, 0, 1024, 576}, &st);
+        FlatImage img = flatten_passes(ptrs, Bounds{0, 0, 1024, 576}, &st, g_threads);
         benchmark::DoNotOptimize(img.channels[0].values.data());
         samples = st.samples_read;
         ++t.n;
@@ -83,7 +86,7 @@ void BM_MergeFlattenOnly(benchmark::State& state) {
     std::vector<const DeepRows*> ptrs;
     for (const auto& r : rows) ptrs.push_back(&r);
     for (auto _ : state) {
-        FlatImage img = flatten_passes(ptrs, Bounds{0, 0, 1024, 576});
+        FlatImage img = flatten_passes(ptrs, Bounds{0, 0, 1024, 576}, nullptr, g_threads);
         benchmark::DoNotOptimize(img.channels[0].values.data());
     }
 }
@@ -93,8 +96,8 @@ void BM_MergeTidyFlatten(benchmark::State& state) {
     std::vector<const DeepRows*> ptrs;
     for (const auto& r : rows) ptrs.push_back(&r);
     for (auto _ : state) {
-        DeepRows m = merge_passes(ptrs);  // materialises the tidy deep image first
-        FlatImage img = flatten(m, Bounds{0, 0, 1024, 576});
+        DeepRows m = merge_passes(ptrs, g_threads);  // materialises the tidy deep image first
+        FlatImage img = flatten(m, Bounds{0, 0, 1024, 576}, nullptr, g_threads);
         benchmark::DoNotOptimize(img.channels[0].values.data());
     }
 }
@@ -120,7 +123,9 @@ int main(int argc, char** argv) {
     }
     int n = int(args.size());
     benchmark::Initialize(&n, args.data());
-    set_global_threads(threads);  // oneTBB and OpenEXR's pool alike
+    // This program is the application: it sizes OpenEXR's pool (the reader's decoding) itself.
+    g_threads = resolve_threads(threads);
+    Imf::setGlobalThreadCount(g_threads);
 
     const fs::path data = fs::path(MULTIRIG_SHARED_DATA) / "openexr-images/LowResLeftView";
     const fs::path tmp = fs::temp_directory_path() / ("multirig-flatten-bench-" + std::to_string(getpid()));
@@ -145,7 +150,7 @@ int main(int argc, char** argv) {
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
 
-    std::cout << "threads: " << global_threads() << "\n";
+    std::cout << "threads: " << g_threads << "\n";
     if (g_seconds_per_iter.count("multirig") && g_seconds_per_iter.count("CompositeDeepScanLine"))
         std::cout << "ratio multirig / CompositeDeepScanLine (same padded files): "
                   << g_seconds_per_iter["multirig"] / g_seconds_per_iter["CompositeDeepScanLine"]

@@ -48,7 +48,9 @@ void run(const BenchArgs& a) {
         } catch (const std::exception& e) {
             throw Error("--child", e.what());
         }
-        std::cout << run_bench_config(BenchConfig::from_json(j)).dump() << std::endl;
+        BenchConfig config = BenchConfig::from_json(j);
+        config.threads = use_threads(config.threads);  // the child is the measured application
+        std::cout << run_bench_config(config).dump() << std::endl;
         return;
     }
     if (a.dirs.empty()) throw Error("bench", "give at least one render folder (multirig render -o DIR)");

@@ -56,14 +56,12 @@ private:
 void run(const CompositeArgs& a) {
     FrameJobOptions o;
     if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
-    o.threads = a.threads;
+    o.threads = use_threads(a.threads);
     o.allow_inconsistent = a.allow_inconsistent;
     o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
     o.quadtree_depth = a.quadtree_depth;
     if (o.quadtree_depth < 1 || o.quadtree_depth > 16)
         throw Error("--quadtree-depth", "must be in [1, 16]");
-    if (a.threads < 0) throw Error("--threads", "must be >= 0");
-    set_global_threads(a.threads);
 
     std::vector<int> frames;
     if (!a.frames.empty()) {
@@ -99,7 +97,7 @@ void setup(CLI::App& app) {
     cmd->add_option("shot", args->shot, "Shot file (JSON, docs/shot-file.md)")->required();
     cmd->add_option("--frames", args->frames, "Frames A-B (or A, or A-BxSTEP)");
     cmd->add_option("--engine", args->engine, "auto, reference, march, quadtree or splat");
-    cmd->add_option("--threads", args->threads, "Threads (0: all cores)");
+    cmd->add_option("--threads", args->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)");
     cmd->add_option("--stats", args->stats, "Write the per-frame statistics (JSON)");
     cmd->add_flag("--allow-inconsistent", args->allow_inconsistent,
                   "Proceed (with a warning) when a blend is not disparity-consistent");

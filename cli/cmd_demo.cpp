@@ -25,7 +25,7 @@ void run(const DemoArgs& a) {
     parse_image_size(a.size, o.width, o.height, "--size");
     o.spp = a.spp;
     o.seed = a.seed;
-    o.threads = a.threads;
+    o.threads = use_threads(a.threads);
     o.log = [](const std::string& line) { std::fprintf(stderr, "multirig: %s\n", line.c_str()); };
     DemoResult r = run_demo(o);
     std::printf("%-8s %-7s %-6s %12s %12s %9s\n", "variant", "shape", "alpha", "err left",
@@ -51,7 +51,7 @@ void setup(CLI::App& app) {
     cmd->add_option("--spp", args->spp, "Rays per pixel of renders and truth (default 8)")
         ->check(CLI::Range(1, 1024));
     cmd->add_option("--seed", args->seed, "Jitter seed");
-    cmd->add_option("--threads", args->threads, "Threads (0: all cores)")
+    cmd->add_option("--threads", args->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
         ->check(CLI::Range(0, 1024));
     cmd->callback([args] { run(*args); });
 }

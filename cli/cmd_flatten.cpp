@@ -96,8 +96,9 @@ std::vector<ChannelSpec> output_channels(const ViewInputs& vi) {
     return flat_channel_specs(concatenate_passes(ptrs, 1));
 }
 
-void run(const FlattenArgs& a) {
-    set_global_threads(a.threads);
+void run(const FlattenArgs& args) {
+    FlattenArgs a = args;
+    a.threads = use_threads(args.threads);
     const size_t max_memory = parse_byte_size(a.max_memory, "--max-memory");
     if (a.block_rows < 1) throw Error("--block-rows", "must be at least 1");
     std::string ext = std::filesystem::path(a.output).extension().string();
@@ -225,7 +226,7 @@ void setup(CLI::App& app) {
                     "first view for .png)");
     cmd->add_option("--max-memory", a->max_memory, "cap on the samples one read holds (e.g. 2G)")
         ->capture_default_str();
-    cmd->add_option("--threads", a->threads, "threads (0 = all cores)")->capture_default_str();
+    cmd->add_option("--threads", a->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")->capture_default_str();
     cmd->add_option("--block-rows", a->block_rows, "rows read and flattened at a time")
         ->capture_default_str();
     cmd->callback([a] { run(*a); });

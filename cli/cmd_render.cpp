@@ -75,11 +75,10 @@ void run_curved(const Scene& scene, const std::string& scene_label, const Render
     if (args.out.empty()) throw Error("-o", "missing output folder");
     std::filesystem::path dir(args.out);
     make_output_folder(dir, args.out);
-    set_global_threads(args.threads);
     CurvedRenderOptions o;
     o.spp = args.spp;
     o.seed = args.seed;
-    o.threads = args.threads;
+    o.threads = cli::use_threads(args.threads);
     for (int e = 0; e < 2; ++e) {
         auto t0 = std::chrono::steady_clock::now();
         const Eye eye = eye_at(e);
@@ -139,11 +138,10 @@ void run(const RenderArgs& args) {
     std::filesystem::path dir(args.out);
     make_output_folder(dir, args.out);
 
-    set_global_threads(args.threads);
     RenderOptions opt;
     opt.spp = args.spp;
     opt.seed = args.seed;
-    opt.threads = args.threads;
+    opt.threads = cli::use_threads(args.threads);
     const Bounds frame{0, 0, cam.width, cam.height};
     const auto channels = deep_render_channels(scene);
 
@@ -207,7 +205,7 @@ void setup(CLI::App& app) {
     cmd->add_option("--seed", args->seed, "Jitter seed (same seed, same files)");
     cmd->add_flag("--multiview", args->multiview,
                   "One multi-part file per rig, DIR/<rig>.exr, with views left and right");
-    cmd->add_option("--threads", args->threads, "Threads (default: all cores)")
+    cmd->add_option("--threads", args->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
         ->check(CLI::Range(0, 1024));
     cmd->add_option("--curved", args->curved,
                     "Instead of deep renders: the shot's curved-ray ground truth, "

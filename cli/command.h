@@ -16,6 +16,11 @@ struct CommandRegistration {
 /// Prints a warning line "multirig: warning: <text>" on stderr.
 void warn(const std::string& text);
 
+/// The one place the CLI resolves `--threads` (`option` names it in errors): N > 0 as given, 0 the
+/// process's CPU allowance (affinity mask and cgroup quota, base/threads.h). As the application it
+/// also sizes OpenEXR's global pool (used by the C++ writers) to that count, once. Returns it.
+int use_threads(int requested, const char* option = "--threads");
+
 }  // namespace multirig::cli
 
 #define MULTIRIG_REGISTER_COMMAND(name, setup) \

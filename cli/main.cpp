@@ -1,4 +1,6 @@
 // multirig: the command-line tool. Thin: parses arguments and calls the library.
+#include <ImfThreading.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
@@ -7,6 +9,7 @@
 
 #include "command.h"
 #include "multirig/base/error.h"
+#include "multirig/base/threads.h"
 
 namespace multirig::cli {
 namespace {
@@ -21,6 +24,13 @@ CommandRegistration::CommandRegistration(const char* name, CommandSetup setup) {
 }
 
 void warn(const std::string& text) { std::cerr << "multirig: warning: " << text << "\n"; }
+
+int use_threads(int requested, const char* option) {
+    if (requested < 0) throw Error(option, "must be >= 0 (0: the CPUs this process may use)");
+    const int threads = resolve_threads(requested);
+    Imf::setGlobalThreadCount(threads);
+    return threads;
+}
 
 }  // namespace multirig::cli
 

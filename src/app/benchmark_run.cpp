@@ -212,7 +212,6 @@ BenchConfig BenchConfig::from_json(const nlohmann::json& j) {
 }
 
 nlohmann::json run_bench_config(const BenchConfig& c) {
-    set_global_threads(c.threads);
     nlohmann::json j;
     if (c.kind == "engine")
         j = run_engine(c);

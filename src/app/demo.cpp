@@ -283,7 +283,6 @@ DemoResult run_demo(const DemoOptions& o) {
     if (o.spp < 1) throw Error("--spp", "must be >= 1");
     const fs::path dir(o.dir);
     make_output_folder(dir / "renders", o.dir);
-    set_global_threads(o.threads);
 
     const BuiltinScene* builtin = find_builtin_scene(kScene);
     const Scene scene = builtin_scene(kScene);

@@ -27,6 +27,7 @@ nlohmann::json CompositeStats::to_json() const {
     auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
     const uint64_t rest = rays - rays_opaque_before_blend;
     nlohmann::json j;
+    j["threads"] = threads;
     j["rays"] = rays;
     j["rays_opaque_before_blend"] = rays_opaque_before_blend;
     j["fraction_opaque_before_blend"] = ratio(double(rays_opaque_before_blend), double(rays));

@@ -18,6 +18,7 @@
 #include "multirig/io/exr_writer.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/base/parallel_rows.h"
+#include "multirig/base/threads.h"
 #include "multirig/io/output_file.h"
 #include "multirig/io/png_writer.h"
 
@@ -174,6 +175,8 @@ struct Previews {
 
 }  // namespace
 
+FrameResult run_frame_in_arena(const Shot& shot, int frame, const FrameJobOptions& options);
+
 Camera shot_camera(const Shot& shot, int frame) {
     if (shot.camera) return *shot.camera;
     const EyeInputs& in = shot.rigs.at(0).eyes[0];
@@ -206,7 +209,17 @@ Shot load_shot_with_camera(const std::string& file, int frame) {
     return shot;
 }
 
-FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& options) {
+FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
+    // One arena for the whole frame: every parallel_rows of the frame reuses it.
+    FrameJobOptions options = job;
+    options.threads = resolve_threads(job.threads);
+    FrameResult result;
+    in_thread_arena(options.threads, [&] { result = run_frame_in_arena(shot, frame, options); });
+    result.stats.threads = options.threads;
+    return result;
+}
+
+FrameResult run_frame_in_arena(const Shot& shot, int frame, const FrameJobOptions& options) {
     auto t_start = std::chrono::steady_clock::now();
     FrameResult result;
     result.frame = frame;

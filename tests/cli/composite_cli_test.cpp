@@ -117,6 +117,23 @@ TEST_F(CompositeCli, WritesEveryOutputWithAttributes) {
     EXPECT_EQ(leaves, stats[0]["quadtree"]["leaves"].get<double>());
 }
 
+// --threads 0 is the process's CPU allowance: under `taskset -c 0` that is one thread, whatever
+// the machine has; an explicit count is taken as given.
+TEST_F(CompositeCli, ThreadsFollowTheAffinityMask) {
+    const std::string path = write_shot(shot());
+    const std::string stats = (dir_ / "stats.json").string();
+    auto threads_of = [&](const std::string& prefix, const std::string& args) {
+        auto r = test::run_shell(prefix + " " + MULTIRIG_CLI + " composite " + path +
+                                 " --stats " + stats + " " + args);
+        EXPECT_EQ(r.exit_code, 0) << r.err;
+        std::ifstream sf(stats);
+        return json::parse(sf)[0]["threads"].get<int>();
+    };
+    EXPECT_EQ(threads_of("taskset -c 0", ""), 1);
+    EXPECT_EQ(threads_of("taskset -c 0", "--threads 3"), 3);
+    EXPECT_EQ(threads_of("", "--threads 2"), 2);
+}
+
 TEST_F(CompositeCli, RunsFrameRangesAndNamesAMissingFrame) {
     for (int f : {1, 2})
         for (const char* n : {"fg.left", "fg.right", "bg.left", "bg.right"})

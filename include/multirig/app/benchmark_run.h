@@ -18,8 +18,8 @@
 //               straight-ray deep merge + flatten of the two rigs), for both eyes;
 //   "oiiotool"  `oiiotool IN --flatten -o OUT.exr` as four whole processes (std::system, timed
 //               with std::chrono around each).
-// Thread counts: the child calls set_global_threads(threads) (oneTBB and OpenEXR's pool) and
-// passes threads to the compositor; oiiotool gets --threads.
+// Thread counts: the child (the CLI's `bench --child`) resolves its count once, sizes OpenEXR's pool
+// to it and passes it to the compositor; oiiotool gets --threads.
 #pragma once
 
 #include <nlohmann/json.hpp>

@@ -41,7 +41,7 @@ struct DemoOptions {
     int height = 429;
     int spp = 8;        ///< deep renders and truth
     uint64_t seed = 0;
-    int threads = 0;    ///< 0: all cores
+    int threads = 0;    ///< 0: the process's CPU allowance (base/threads.h)
     /// One line per stage ("rendering renders/fg.left.exr", "skipped ..."); may be empty.
     std::function<void(const std::string&)> log;
 };

@@ -57,7 +57,7 @@ inline bool over_sample(float& A, float* C, size_t n, float a, const float* c, s
 std::vector<ChannelSpec> flat_channel_specs(const DeepRows& rows);
 
 /// Flattens a block into a new FlatImage whose data window is rows.region.
-/// Parallel over rows; the result does not depend on the thread count (threads <= 0: all).
+/// Parallel over rows; the result does not depend on the thread count (threads <= 0: the CPU allowance).
 FlatImage flatten(const DeepRows& rows, Bounds display_window, FlattenStats* stats = nullptr,
                   int threads = 0);
 

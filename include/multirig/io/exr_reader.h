@@ -22,7 +22,7 @@
 //   for the tiles (level 0) that cover the region.
 // - Every failure is multirig::Error(path, one-line reason); OpenEXR's exceptions are translated.
 // Thread safety: one reader per thread (OpenEXR's part objects are not re-entrant); decompression
-// itself uses OpenEXR's global thread pool (set_global_threads in parallel_rows.h).
+// itself uses OpenEXR's global thread pool, which only the application sizes (base/threads.h).
 #pragma once
 
 #include <cstddef>

@@ -17,6 +17,7 @@
 namespace multirig {
 
 struct CompositeStats {
+    int threads = 0;                        ///< threads the frame ran on (resolved --threads)
     uint64_t rays = 0;                      ///< output pixels x eyes composited
     uint64_t rays_opaque_before_blend = 0;  ///< A >= 1 - 1e-6 before za_1: no engine work
     uint64_t rays_blend_empty = 0;          ///< reached za_1 but every blend contributed alpha 0

@@ -52,7 +52,7 @@ struct CompositorOptions {
     bool allow_inconsistent = false;  ///< warn instead of refusing a disparity-inconsistent blend
     bool deep_output = false;
     bool parallax_channel = false;
-    int threads = 0;  ///< 0 = all cores; 1 = inline
+    int threads = 0;  ///< 0: the CPU allowance (base/threads.h); 1: inline
 };
 
 class Compositor {

@@ -23,7 +23,7 @@ namespace multirig {
 
 struct FrameJobOptions {
     std::optional<EngineKind> engine;  ///< overrides the shot's engine
-    int threads = 0;                   ///< 0: all cores
+    int threads = 0;                   ///< 0: the process's CPU allowance (base/threads.h)
     bool allow_inconsistent = false;
     size_t max_memory = size_t(4) << 30;  ///< cap on the samples of one block of rows (bytes)
     /// Rows read, composited and written together: several ZIP chunks (16 rows) per block let

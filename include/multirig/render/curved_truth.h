@@ -55,7 +55,7 @@ struct CurvedRenderOptions {
     int spp = 8;          ///< sub-pixel rays per pixel (>= 1); use the deep renders' spp
     uint64_t seed = 0;    ///< jitter seed (the deep renders' seed gives their offsets for rig 0)
     bool jitter = true;   ///< false: regular grid (spp 1: the pixel centre)
-    int threads = 0;      ///< 0: all cores, 1: inline
+    int threads = 0;      ///< 0: the CPU allowance (base/threads.h); 1: inline
     /// Polyline points per blend curve: >= 2, or 0 = automatic (auto_points_per_blend with
     /// max_polyline_error_px).
     int points_per_blend = 0;

@@ -51,7 +51,7 @@ struct RenderOptions {
     int spp = 8;  ///< rays per pixel (>= 1)
     uint64_t seed = 0;
     bool jitter = true;  ///< false: rays at the centres of a regular grid (spp 1: pixel centre)
-    int threads = 0;     ///< for parallel_rows: 0 = all cores, 1 = inline
+    int threads = 0;     ///< for parallel_rows: 0 = the CPU allowance, 1 = inline
 };
 
 /// The camera at another resolution with the same framing: f and cx scaled by width/W, cy by
