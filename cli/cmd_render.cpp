@@ -4,24 +4,17 @@
 // views left/right with --multiview), with the camera and rig as multirig:* header attributes.
 // With --curved SHOT.json: the shot's curved-ray ground truth instead (curved_truth.h),
 // DIR/truth.left.exr and DIR/truth.right.exr.
-#include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <iostream>
 #include <memory>
 
 #include "command.h"
-#include "multirig/render/builtin_scenes.h"
-#include "multirig/render/curved_truth.h"
-#include "multirig/pipeline/frame_job.h"
-#include "multirig/render/deep_renderer.h"
 #include "multirig/base/error.h"
-#include "multirig/io/output_file.h"
-#include "multirig/io/exr_writer.h"
-#include "multirig/base/parallel_rows.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/pipeline/frame_job.h"
+#include "multirig/render/builtin_scenes.h"
+#include "multirig/render/render_job.h"
 #include "multirig/render/scene_file.h"
+#include "multirig/stereo/rig_config.h"
 
 namespace {
 using namespace multirig;
@@ -38,32 +31,18 @@ struct RenderArgs {
     std::string curved;  // --curved SHOT.json: the shot's curved-ray ground truth instead
 };
 
-// Rows rendered and written per block: bounded memory whatever the image height.
-constexpr int kBlockRows = 32;
-
-
-ExrAttributes attributes(const std::string& scene, const Camera& cam, const Rig& rig,
-                         const RenderArgs& args, const char* eye) {
-    ExrAttributes a;
-    a.strings["multirig:version"] = MULTIRIG_VERSION;
-    a.strings["multirig:scene"] = scene;
-    a.strings["multirig:rig"] = rig.name;
-    if (eye) a.strings["multirig:eye"] = eye;
-    a.strings["multirig:seed"] = std::to_string(args.seed);
-    a.numbers["multirig:focal_px"] = cam.focal_px;
-    a.numbers["multirig:cx"] = cam.cx;
-    a.numbers["multirig:cy"] = cam.cy;
-    a.numbers["multirig:interaxial"] = rig.interaxial;
-    a.numbers["multirig:hit_px"] = rig.hit_px;
-    double zc = rig.convergence(cam);
-    if (std::isfinite(zc)) a.numbers["multirig:convergence"] = zc;
-    a.numbers["multirig:spp"] = args.spp;
-    return a;
+void print_written(const RenderedFile& f, const Camera& cam, bool deep) {
+    if (deep)
+        std::fprintf(stderr, "multirig: wrote %s (%dx%d, %llu samples, %.1f s)\n", f.path.c_str(),
+                     cam.width, cam.height, (unsigned long long)f.samples, f.seconds);
+    else
+        std::fprintf(stderr, "multirig: wrote %s (%dx%d, %.1f s)\n", f.path.c_str(), cam.width,
+                     cam.height, f.seconds);
 }
 
-// --curved SHOT.json: the ground truth of the shot (curved_truth.h), DIR/truth.<eye>.exr, flat
-// R G B A Z (float). The camera, rigs and blends are the shot's (its renders need not exist when
-// the shot has a camera); --spp and --seed should be the renders' so that edges match.
+// --curved SHOT.json: the ground truth of the shot (render_job.h). The camera, rigs and blends
+// are the shot's (its renders need not exist when the shot has a camera); --spp and --seed should
+// be the renders' so that edges match.
 void run_curved(const Scene& scene, const std::string& scene_label, const RenderArgs& args) {
     if (!args.rigs.empty() || !args.size.empty())
         throw Error("--curved", "the camera and rigs come from the shot: --rigs and --size do "
@@ -73,37 +52,20 @@ void run_curved(const Scene& scene, const std::string& scene_label, const Render
     std::vector<Rig> rigs;
     for (const auto& r : shot.rigs) rigs.push_back(r.rig);
     if (args.out.empty()) throw Error("-o", "missing output folder");
-    std::filesystem::path dir(args.out);
-    make_output_folder(dir, args.out);
-    CurvedRenderOptions o;
-    o.spp = args.spp;
-    o.seed = args.seed;
-    o.threads = cli::use_threads(args.threads);
-    for (int e = 0; e < 2; ++e) {
-        auto t0 = std::chrono::steady_clock::now();
-        const Eye eye = eye_at(e);
-        FlatImage img = render_curved(scene, cam, rigs, shot.blends, eye,
-                                      {0, 0, cam.width, cam.height}, o);
-        ExrAttributes a;
-        a.strings["multirig:version"] = MULTIRIG_VERSION;
-        a.strings["multirig:scene"] = scene_label;
-        a.strings["multirig:shot"] = args.curved;
-        a.strings["multirig:eye"] = to_string(eye);
-        a.strings["multirig:truth"] = "curved rays of the shot cast against the scene";
-        a.numbers["multirig:focal_px"] = cam.focal_px;
-        a.numbers["multirig:spp"] = args.spp;
-        const std::string path = (dir / ("truth." + std::string(to_string(eye)) + ".exr")).string();
-        write_flat_exr(path, img, a);
-        std::fprintf(stderr, "multirig: wrote %s (%dx%d, %.1f s)\n", path.c_str(), cam.width,
-                     cam.height,
-                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    }
+    TruthFilesOptions o;
+    o.render.spp = args.spp;
+    o.render.seed = args.seed;
+    o.render.threads = cli::use_threads(args.threads);
+    o.attributes.strings["multirig:scene"] = scene_label;
+    o.attributes.strings["multirig:shot"] = args.curved;
+    o.attributes.strings["multirig:truth"] = "curved rays of the shot cast against the scene";
+    o.progress.written = [&](const RenderedFile& f) { print_written(f, cam, false); };
+    render_truth_files(scene, cam, rigs, shot.blends, args.out, o);
 }
 
 void run(const RenderArgs& args) {
     // Everything is validated before the first file is opened, so bad input leaves nothing.
     Scene scene;
-    RigSet rigs;
     std::string scene_label = args.scene;
     const BuiltinScene* builtin = find_builtin_scene(args.scene);
     if (builtin) {
@@ -113,6 +75,7 @@ void run(const RenderArgs& args) {
         scene_label = std::filesystem::path(args.scene).filename().string();
     }
     if (!args.curved.empty()) return run_curved(scene, scene_label, args);
+    RigSet rigs;
     if (!args.rigs.empty())
         rigs = load_rig_set(args.rigs);
     else if (builtin)
@@ -121,71 +84,21 @@ void run(const RenderArgs& args) {
         throw Error("--rigs",
                     "required when --scene is a file (built-in scenes: castle, lines, "
                     "fog)");
-    std::string rigs_where = args.rigs.empty() ? "--rigs" : args.rigs + ":";
-    for (size_t k = 0; k < rigs.rigs.size(); ++k) {
-        const std::string& n = rigs.rigs[k].name;
-        if (n.find_first_of("/\\") != std::string::npos || n == "." || n == ".." || n[0] == '.')
-            throw Error(json_path(rigs_where, "rigs[" + std::to_string(k) + "].name"),
-                        "'" + n + "' cannot be used in a file name");
-    }
     if (!args.size.empty()) {
         int w, h;
         parse_image_size(args.size, w, h, "--size");
         rigs = scale_rig_set(rigs, w, h);
     }
-    const Camera cam = rigs.camera;
     if (args.out.empty()) throw Error("-o", "missing output folder");
-    std::filesystem::path dir(args.out);
-    make_output_folder(dir, args.out);
-
-    RenderOptions opt;
-    opt.spp = args.spp;
-    opt.seed = args.seed;
-    opt.threads = cli::use_threads(args.threads);
-    const Bounds frame{0, 0, cam.width, cam.height};
-    const auto channels = deep_render_channels(scene);
-
-    for (const Rig& rig : rigs.rigs) {
-        const int files = args.multiview ? 1 : 2;
-        for (int f = 0; f < files; ++f) {
-            auto t0 = std::chrono::steady_clock::now();
-            Eye eye = eye_at(f);
-            std::filesystem::path path =
-                dir /
-                (args.multiview ? rig.name + ".exr" : rig.name + "." + to_string(eye) + ".exr");
-            ExrAttributes attr =
-                attributes(scene_label, cam, rig, args, args.multiview ? nullptr : to_string(eye));
-            std::unique_ptr<DeepExrWriter> writer;
-            if (args.multiview)
-                writer = std::make_unique<DeepExrWriter>(
-                    path.string(), frame, std::vector<ExrView>{{"left", frame}, {"right", frame}},
-                    channels, attr, true);
-            else
-                writer = std::make_unique<DeepExrWriter>(path.string(), frame, frame, channels,
-                                                         attr, true);
-            uint64_t samples = 0;
-            for (int y = 0; y < cam.height; y += kBlockRows) {
-                Bounds block{0, y, cam.width, std::min(cam.height, y + kBlockRows)};
-                if (args.multiview) {
-                    for (int e = 0; e < 2; ++e) {
-                        DeepRows rows = render_deep(scene, cam, rig, eye_at(e), block, opt);
-                        samples += rows.total_samples();
-                        writer->write_rows(rows, size_t(e));
-                    }
-                } else {
-                    DeepRows rows = render_deep(scene, cam, rig, eye, block, opt);
-                    samples += rows.total_samples();
-                    writer->write_rows(rows);
-                }
-            }
-            writer->finish();
-            double secs =
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            std::fprintf(stderr, "multirig: wrote %s (%dx%d, %llu samples, %.1f s)\n",
-                         path.string().c_str(), cam.width, cam.height, (unsigned long long)samples,
-                         secs);
-        }
-    }
+    DeepRenderFilesOptions o;
+    o.scene_label = scene_label;
+    o.render.spp = args.spp;
+    o.render.seed = args.seed;
+    o.render.threads = cli::use_threads(args.threads);
+    o.multiview = args.multiview;
+    o.rigs_where = args.rigs.empty() ? "--rigs" : args.rigs + ":";
+    o.progress.written = [&](const RenderedFile& f) { print_written(f, rigs.camera, true); };
+    render_deep_files(scene, rigs, args.out, o);
 }
 
 void setup(CLI::App& app) {

@@ -16,6 +16,7 @@
 #include "multirig/app/analysis_report.h"
 #include "multirig/render/builtin_scenes.h"
 #include "multirig/render/deep_renderer.h"
+#include "multirig/render/render_job.h"
 #include "multirig/base/error.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/exr_writer.h"
@@ -33,7 +34,6 @@ using nlohmann::json;
 namespace {
 
 constexpr const char* kScene = "castle";
-constexpr int kRenderBlockRows = 32;
 
 std::string hash_text(std::string_view s) {
     uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a: stable across runs and builds
@@ -188,44 +188,8 @@ json shot_json(const RigSet& rs, const VariantDef& v) {
 
 std::vector<std::string> render_files(const RigSet& rs) {
     std::vector<std::string> f;
-    for (const Rig& r : rs.rigs)
-        for (int e = 0; e < 2; ++e) f.push_back("renders/" + r.name + "." + to_string(eye_at(e)) + ".exr");
+    for (const std::string& name : deep_render_file_names(rs, false)) f.push_back("renders/" + name);
     return f;
-}
-
-void render_all(const Scene& scene, const RigSet& rs, const fs::path& dir,
-                const DemoOptions& o) {
-    RenderOptions ro;
-    ro.spp = o.spp;
-    ro.seed = o.seed;
-    ro.threads = o.threads;
-    const Camera& cam = rs.camera;
-    const Bounds frame{0, 0, cam.width, cam.height};
-    const auto channels = deep_render_channels(scene);
-    for (const Rig& rig : rs.rigs)
-        for (int e = 0; e < 2; ++e) {
-            const Eye eye = eye_at(e);
-            const std::string name = "renders/" + rig.name + "." + to_string(eye) + ".exr";
-            if (o.log) o.log("rendering " + name);
-            ExrAttributes a;
-            a.strings["multirig:version"] = MULTIRIG_VERSION;
-            a.strings["multirig:scene"] = kScene;
-            a.strings["multirig:rig"] = rig.name;
-            a.strings["multirig:eye"] = to_string(eye);
-            a.strings["multirig:seed"] = std::to_string(o.seed);
-            a.numbers["multirig:focal_px"] = cam.focal_px;
-            a.numbers["multirig:cx"] = cam.cx;
-            a.numbers["multirig:cy"] = cam.cy;
-            a.numbers["multirig:interaxial"] = rig.interaxial;
-            a.numbers["multirig:hit_px"] = rig.hit_px;
-            a.numbers["multirig:spp"] = o.spp;
-            DeepExrWriter w((dir / name).string(), frame, frame, channels, a, true);
-            for (int y = 0; y < cam.height; y += kRenderBlockRows) {
-                Bounds block{0, y, cam.width, std::min(cam.height, y + kRenderBlockRows)};
-                w.write_rows(render_deep(scene, cam, rig, eye, block, ro));
-            }
-            w.finish();
-        }
 }
 
 std::string readme_text(const DemoOptions& o, const RigSet& rs) {
@@ -275,143 +239,164 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
     return r.str();
 }
 
-}  // namespace
-
-DemoResult run_demo(const DemoOptions& o) {
-    const auto t_start = std::chrono::steady_clock::now();
-    if (o.width < 1 || o.height < 1) throw Error("--size", "must be at least 1x1");
-    if (o.spp < 1) throw Error("--spp", "must be >= 1");
-    const fs::path dir(o.dir);
-    make_output_folder(dir / "renders", o.dir);
-
-    const BuiltinScene* builtin = find_builtin_scene(kScene);
-    const Scene scene = builtin_scene(kScene);
-    const RigSet rs = scale_rig_set(builtin_rigs(kScene), o.width, o.height);
-    const fs::path stamps_path = dir / "stamps.json";
-    json stamps = load_stamps(stamps_path);
+// What the stages share.
+struct DemoRun {
+    const DemoOptions& o;
+    fs::path dir;
+    Scene scene;
+    RigSet rs;
+    json stamps;        // DIR/stamps.json: what each stage's files were made from
+    json render_stamp;  // the renders' parameters (the later stages depend on them)
     DemoResult result;
+};
 
-    // 1. Deep renders.
-    const json render_stamp = {{"version", MULTIRIG_VERSION},
-                               {"scene", kScene},
-                               {"scene_hash", hash_text(builtin->scene_json)},
-                               {"rigs_hash", hash_text(builtin->rigs_json)},
-                               {"width", o.width},
-                               {"height", o.height},
-                               {"spp", o.spp},
-                               {"seed", o.seed}};
-    if (stage_current(stamps, "renders", render_stamp, dir, render_files(rs))) {
-        result.renders_reused = true;
-        result.render_seconds = stamps["renders"].value("seconds", 0.0);
+// The parameters that determine the deep renders.
+json render_stamp_of(const DemoOptions& o) {
+    const BuiltinScene* builtin = find_builtin_scene(kScene);
+    return {{"version", MULTIRIG_VERSION},
+            {"scene", kScene},
+            {"scene_hash", hash_text(builtin->scene_json)},
+            {"rigs_hash", hash_text(builtin->rigs_json)},
+            {"width", o.width},
+            {"height", o.height},
+            {"spp", o.spp},
+            {"seed", o.seed}};
+}
+
+// 1. Deep renders (render_job.h), DIR/renders/<rig>.<eye>.exr.
+void stage_renders(DemoRun& run) {
+    const DemoOptions& o = run.o;
+    if (stage_current(run.stamps, "renders", run.render_stamp, run.dir, render_files(run.rs))) {
+        run.result.renders_reused = true;
+        run.result.render_seconds = run.stamps["renders"].value("seconds", 0.0);
         if (o.log) o.log("renders: unchanged, skipped");
-    } else {
-        stamps.erase("renders");
-        auto t0 = std::chrono::steady_clock::now();
-        render_all(scene, rs, dir, o);
-        result.render_seconds = since(t0);
-        stamps["renders"] = {{"stamp", render_stamp}, {"seconds", result.render_seconds}};
+        return;
     }
+    run.stamps.erase("renders");
+    const auto t0 = std::chrono::steady_clock::now();
+    DeepRenderFilesOptions ro;
+    ro.scene_label = kScene;
+    ro.render.spp = o.spp;
+    ro.render.seed = o.seed;
+    ro.render.threads = o.threads;
+    ro.convergence_attribute = false;
+    if (o.log) ro.progress.started = [&](const std::string& f) { o.log("rendering renders/" + f); };
+    render_deep_files(run.scene, run.rs, run.dir / "renders", ro);
+    run.result.render_seconds = since(t0);
+    run.stamps["renders"] = {{"stamp", run.render_stamp}, {"seconds", run.result.render_seconds}};
+}
 
-    // 2. Composites, one shot per variant.
-    for (const VariantDef& v : kVariants) {
-        DemoVariant dv;
-        dv.name = v.name;
-        dv.shot = v.shot;
-        dv.shape = to_string(v.shape);
-        dv.alpha = to_string(v.alpha);
-        const std::string text = shot_json(rs, v).dump(2) + "\n";
-        const fs::path shot_path = dir / v.shot;
-        const json stamp = {{"shot", text}, {"renders", render_stamp}};
-        const std::vector<std::string> outs = {v.shot, out_name(v, "left.exr"),
-                                               out_name(v, "right.exr"), out_name(v, "sbs.png"),
-                                               out_name(v, "anaglyph.png")};
-        if (stage_current(stamps, v.name, stamp, dir, outs)) {
-            dv.reused = true;
-            dv.seconds = stamps[v.name].value("seconds", 0.0);
-            dv.stats = stamps[v.name].value("stats", json::object());
-            if (o.log) o.log(std::string(v.shot) + ": unchanged, skipped");
-        } else {
-            stamps.erase(v.name);
-            write_text_file(shot_path, text);
-            if (o.log) o.log(std::string("compositing ") + v.shot);
-            Shot shot = load_shot(shot_path.string());
-            FrameJobOptions fo;
-            fo.threads = o.threads;
-            FrameResult fr = run_frame(shot, 0, fo);
-            dv.seconds = fr.seconds;
-            dv.stats = fr.stats.to_json();
-            stamps[v.name] = {{"stamp", stamp}, {"seconds", dv.seconds}, {"stats", dv.stats}};
-        }
-        result.variants.push_back(std::move(dv));
+// 2. The composite of one variant: its shot file, then run_frame on it.
+DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
+    DemoVariant dv;
+    dv.name = v.name;
+    dv.shot = v.shot;
+    dv.shape = to_string(v.shape);
+    dv.alpha = to_string(v.alpha);
+    const std::string text = shot_json(run.rs, v).dump(2) + "\n";
+    const fs::path shot_path = run.dir / v.shot;
+    const json stamp = {{"shot", text}, {"renders", run.render_stamp}};
+    const std::vector<std::string> outs = {v.shot, out_name(v, "left.exr"),
+                                           out_name(v, "right.exr"), out_name(v, "sbs.png"),
+                                           out_name(v, "anaglyph.png")};
+    if (stage_current(run.stamps, v.name, stamp, run.dir, outs)) {
+        dv.reused = true;
+        dv.seconds = run.stamps[v.name].value("seconds", 0.0);
+        dv.stats = run.stamps[v.name].value("stats", json::object());
+        if (run.o.log) run.o.log(std::string(v.shot) + ": unchanged, skipped");
+        return dv;
     }
+    run.stamps.erase(v.name);
+    write_text_file(shot_path, text);
+    if (run.o.log) run.o.log(std::string("compositing ") + v.shot);
+    Shot shot = load_shot(shot_path.string());
+    FrameJobOptions fo;
+    fo.threads = run.o.threads;
+    FrameResult fr = run_frame(shot, 0, fo);
+    dv.seconds = fr.seconds;
+    dv.stats = fr.stats.to_json();
+    run.stamps[v.name] = {{"stamp", stamp}, {"seconds", dv.seconds}, {"stats", dv.stats}};
+    return dv;
+}
 
-    // 3. Ground truth of the main shot.
-    CurvedRenderOptions co;
-    co.spp = o.spp;
-    co.seed = o.seed;
-    co.threads = o.threads;
-    const BlendSettings main_blend = load_shot((dir / kVariants[0].shot).string()).blends.at(0);
-    const json truth_stamp = {{"renders", render_stamp},
+// 3. Ground truth of the main shot (render_job.h) and its previews.
+void stage_truth(DemoRun& run) {
+    const DemoOptions& o = run.o;
+    TruthFilesOptions to;
+    to.render.spp = o.spp;
+    to.render.seed = o.seed;
+    to.render.threads = o.threads;
+    const BlendSettings main_blend = load_shot((run.dir / kVariants[0].shot).string()).blends.at(0);
+    const json truth_stamp = {{"renders", run.render_stamp},
                               {"blend", main_blend.to_string()},
-                              {"points_per_blend", co.points_per_blend}};
+                              {"points_per_blend", to.render.points_per_blend}};
     const std::vector<std::string> truth_files = {"truth.left.exr", "truth.right.exr",
                                                   "truth.sbs.png", "truth.anaglyph.png"};
-    if (stage_current(stamps, "truth", truth_stamp, dir, truth_files)) {
-        result.truth_reused = true;
-        result.truth_seconds = stamps["truth"].value("seconds", 0.0);
+    if (stage_current(run.stamps, "truth", truth_stamp, run.dir, truth_files)) {
+        run.result.truth_reused = true;
+        run.result.truth_seconds = run.stamps["truth"].value("seconds", 0.0);
         if (o.log) o.log("truth: unchanged, skipped");
-    } else {
-        stamps.erase("truth");
-        auto t0 = std::chrono::steady_clock::now();
-        const Bounds frame{0, 0, rs.camera.width, rs.camera.height};
-        FlatImage eyes[2];
-        for (int e = 0; e < 2; ++e) {
-            if (o.log) o.log(std::string("rendering truth.") + to_string(eye_at(e)) + ".exr");
-            eyes[e] = render_curved(scene, rs.camera, rs.rigs, {main_blend}, eye_at(e), frame, co);
-            ExrAttributes a;
-            a.strings["multirig:version"] = MULTIRIG_VERSION;
-            a.strings["multirig:scene"] = kScene;
-            a.strings["multirig:eye"] = to_string(eye_at(e));
-            a.strings["multirig:truth"] = "curved rays of shot.json cast against the scene";
-            a.strings["multirig:blend0"] = main_blend.to_string();
-            a.numbers["multirig:focal_px"] = rs.camera.focal_px;
-            a.numbers["multirig:spp"] = o.spp;
-            write_flat_exr((dir / truth_files[size_t(e)]).string(), eyes[e], a);
-        }
-        write_previews((dir / "truth").string(), eyes[0], eyes[1]);
-        result.truth_seconds = since(t0);
-        stamps["truth"] = {{"stamp", truth_stamp}, {"seconds", result.truth_seconds}};
+        return;
     }
+    run.stamps.erase("truth");
+    const auto t0 = std::chrono::steady_clock::now();
+    to.attributes.strings["multirig:scene"] = kScene;
+    to.attributes.strings["multirig:truth"] = "curved rays of shot.json cast against the scene";
+    to.attributes.strings["multirig:blend0"] = main_blend.to_string();
+    if (o.log) to.progress.started = [&](const std::string& f) { o.log("rendering " + f); };
+    const TruthFiles eyes =
+        render_truth_files(run.scene, run.rs.camera, run.rs.rigs, {main_blend}, run.dir, to);
+    write_previews((run.dir / "truth").string(), eyes.eyes[0], eyes.eyes[1]);
+    run.result.truth_seconds = since(t0);
+    run.stamps["truth"] = {{"stamp", truth_stamp}, {"seconds", run.result.truth_seconds}};
+}
 
-    // 4. Errors against the truth (from the files: what a user would compare).
-    const FlatImage truth[2] = {read_flat_rgba((dir / "truth.left.exr").string()),
-                                read_flat_rgba((dir / "truth.right.exr").string())};
-    for (size_t k = 0; k < result.variants.size(); ++k)
+// 4. Errors against the truth (from the files: what a user would compare).
+void measure_errors(DemoRun& run) {
+    const FlatImage truth[2] = {read_flat_rgba((run.dir / "truth.left.exr").string()),
+                                read_flat_rgba((run.dir / "truth.right.exr").string())};
+    for (size_t k = 0; k < run.result.variants.size(); ++k)
         for (int e = 0; e < 2; ++e) {
             const char* which = e == 0 ? "left.exr" : "right.exr";
-            result.variants[k].error[e] = compare_rgba(
-                truth[e], read_flat_rgba((dir / out_name(kVariants[k], which)).string()));
+            run.result.variants[k].error[e] = compare_rgba(
+                truth[e], read_flat_rgba((run.dir / out_name(kVariants[k], which)).string()));
         }
+}
 
-    // 5. Analysis of the main shot.
-    {
-        Shot shot = load_shot((dir / kVariants[0].shot).string());
-        std::vector<Rig> rigs;
-        for (const auto& r : shot.rigs) rigs.push_back(r.rig);
-        ShotAnalysis an = analyze_shot(*shot.camera, rigs, shot.blends);
-        write_text_file(dir / "analyze.svg", analysis_svg(an));
-        write_text_file(dir / "analyze.txt", analysis_text(an));
-    }
+// 5. Analysis of the main shot.
+void write_analysis(const fs::path& dir) {
+    Shot shot = load_shot((dir / kVariants[0].shot).string());
+    std::vector<Rig> rigs;
+    for (const auto& r : shot.rigs) rigs.push_back(r.rig);
+    ShotAnalysis an = analyze_shot(*shot.camera, rigs, shot.blends);
+    write_text_file(dir / "analyze.svg", analysis_svg(an));
+    write_text_file(dir / "analyze.txt", analysis_text(an));
+}
 
-    // 6. Statistics, README, stamps (last: an interrupted run redoes what is not stamped).
-    result.seconds = since(t_start);
+json variant_json(const DemoVariant& v) {
+    json vj = {{"name", v.name},     {"shot", v.shot},     {"shape", v.shape},
+               {"alpha", v.alpha},   {"reused", v.reused}, {"seconds", v.seconds},
+               {"composite", v.stats}};
+    for (int e = 0; e < 2; ++e)
+        vj["error_vs_truth"][to_string(eye_at(e))] = {
+            {"mean_abs_rgba", v.error[e].mean_abs_rgba},
+            {"mean_abs_alpha", v.error[e].mean_abs_alpha},
+            {"max_abs_rgba", v.error[e].max_abs_rgba},
+            {"fraction_pixels_over_0_1", v.error[e].fraction_over_0_1}};
+    return vj;
+}
+
+// 6. DIR/stats.json.
+json stats_json(const DemoRun& run) {
+    const DemoOptions& o = run.o;
+    const DemoResult& result = run.result;
     json stats;
     stats["scene"] = kScene;
     stats["width"] = o.width;
     stats["height"] = o.height;
     stats["spp"] = o.spp;
     stats["seed"] = o.seed;
-    stats["camera"] = camera_json(rs.camera);
+    stats["camera"] = camera_json(run.rs.camera);
     stats["seconds"] = {{"renders", result.render_seconds},
                         {"truth", result.truth_seconds},
                         {"this_run", result.seconds}};
@@ -419,27 +404,48 @@ DemoResult run_demo(const DemoOptions& o) {
     stats["truth_reused"] = result.truth_reused;
     stats["truth"] = "curved rays of shot.json (bezier) cast against the scene: truth.*.exr";
     stats["variants"] = json::array();
-    for (const auto& v : result.variants) {
-        json vj = {{"name", v.name}, {"shot", v.shot},     {"shape", v.shape},
-                   {"alpha", v.alpha}, {"reused", v.reused}, {"seconds", v.seconds},
-                   {"composite", v.stats}};
-        for (int e = 0; e < 2; ++e)
-            vj["error_vs_truth"][to_string(eye_at(e))] = {
-                {"mean_abs_rgba", v.error[e].mean_abs_rgba},
-                {"mean_abs_alpha", v.error[e].mean_abs_alpha},
-                {"max_abs_rgba", v.error[e].max_abs_rgba},
-                {"fraction_pixels_over_0_1", v.error[e].fraction_over_0_1}};
-        stats["variants"].push_back(vj);
-    }
-    write_text_file(dir / "stats.json", stats.dump(2) + "\n");
-    write_text_file(dir / "README.txt", readme_text(o, rs));
-    write_text_file(stamps_path, stamps.dump(2) + "\n");
+    for (const auto& v : result.variants) stats["variants"].push_back(variant_json(v));
+    return stats;
+}
 
-    std::istringstream readme(readme_text(o, rs));
-    for (std::string l; std::getline(readme, l);)
+// The files README.txt lists: its lines "  <file>: <what>".
+std::vector<std::string> listed_files(const std::string& readme) {
+    std::vector<std::string> files;
+    std::istringstream in(readme);
+    for (std::string l; std::getline(in, l);)
         if (l.rfind("  ", 0) == 0 && l.find(": ") != std::string::npos)
-            result.files.push_back(l.substr(2, l.find(": ") - 2));
-    return result;
+            files.push_back(l.substr(2, l.find(": ") - 2));
+    return files;
+}
+
+}  // namespace
+
+DemoResult run_demo(const DemoOptions& o) {
+    const auto t_start = std::chrono::steady_clock::now();
+    if (o.width < 1 || o.height < 1) throw Error("--size", "must be at least 1x1");
+    if (o.spp < 1) throw Error("--spp", "must be >= 1");
+    DemoRun run{o, fs::path(o.dir), {}, {}, {}, {}, {}};
+    make_output_folder(run.dir / "renders", o.dir);
+    run.scene = builtin_scene(kScene);
+    run.rs = scale_rig_set(builtin_rigs(kScene), o.width, o.height);
+    const fs::path stamps_path = run.dir / "stamps.json";
+    run.stamps = load_stamps(stamps_path);
+    run.render_stamp = render_stamp_of(o);
+
+    stage_renders(run);
+    for (const VariantDef& v : kVariants) run.result.variants.push_back(stage_variant(run, v));
+    stage_truth(run);
+    measure_errors(run);
+    write_analysis(run.dir);
+
+    // Statistics, README, stamps (last: an interrupted run redoes what is not stamped).
+    run.result.seconds = since(t_start);
+    const std::string readme = readme_text(o, run.rs);
+    write_text_file(run.dir / "stats.json", stats_json(run).dump(2) + "\n");
+    write_text_file(run.dir / "README.txt", readme);
+    write_text_file(stamps_path, run.stamps.dump(2) + "\n");
+    run.result.files = listed_files(readme);
+    return std::move(run.result);
 }
 
 }  // namespace multirig
