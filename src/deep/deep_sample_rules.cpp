@@ -215,38 +215,44 @@ uint64_t sort_samples(DeepRows& rows, int threads) {
     return needed;
 }
 
-void tidy_pixel(const DeepRows& rows, const SampleChannels& roles, size_t pixel, PixelScratch& s,
-                TidyPixel& out) {
-    PixelDepths d = depths_of(rows, roles.z, roles.zback, pixel);
-    const float* alpha = rows.channels[size_t(roles.alpha)].values.data() + d.first;
-    const std::vector<int>& colour_idx = roles.colour;
-    const std::vector<int>& uint_idx = roles.ids;
-    const size_t nc = colour_idx.size(), nu = uint_idx.size();
+namespace {
 
+// The samples of one pixel with their channel roles: what the steps of tidy_pixel read.
+struct PixelSamples {
+    const DeepRows& rows;
+    const SampleChannels& roles;
+    PixelDepths d;
+    const float* alpha;
+    float colour(size_t k, uint32_t i) const {
+        return rows.channels[size_t(roles.colour[k])].values[d.first + i];
+    }
+    uint32_t id(size_t k, uint32_t i) const {
+        return rows.channels[size_t(roles.ids[k])].ids[d.first + i];
+    }
+};
+
+void clear_samples(TidyPixel& out) {
     out.z.clear();
     out.zback.clear();
     out.alpha.clear();
     out.colour.clear();
     out.ids.clear();
-    auto colour_of = [&](size_t k, uint32_t i) {
-        return rows.channels[size_t(colour_idx[k])].values[d.first + i];
-    };
-    auto id_of = [&](size_t k, uint32_t i) {
-        return rows.channels[size_t(uint_idx[k])].ids[d.first + i];
-    };
+}
 
-    if (depths_tidy(d)) {
-        for (uint32_t i = 0; i < d.n; ++i) {
-            out.z.push_back(d.front(i));
-            out.zback.push_back(d.back(i));
-            out.alpha.push_back(alpha[i]);
-            for (size_t k = 0; k < nc; ++k) out.colour.push_back(colour_of(k, i));
-            for (size_t k = 0; k < nu; ++k) out.ids.push_back(id_of(k, i));
-        }
-        return;
+// A pixel that is tidy already: its samples as they are.
+void copy_samples(const PixelSamples& px, TidyPixel& out) {
+    const size_t nc = px.roles.colour.size(), nu = px.roles.ids.size();
+    for (uint32_t i = 0; i < px.d.n; ++i) {
+        out.z.push_back(px.d.front(i));
+        out.zback.push_back(px.d.back(i));
+        out.alpha.push_back(px.alpha[i]);
+        for (size_t k = 0; k < nc; ++k) out.colour.push_back(px.colour(k, i));
+        for (size_t k = 0; k < nu; ++k) out.ids.push_back(px.id(k, i));
     }
+}
 
-    // 1. Every depth at which some volume may have to be split: all fronts, all volume backs.
+// 1. Every depth at which some volume may have to be split: all fronts, all volume backs.
+void collect_cuts(const PixelDepths& d, PixelScratch& s) {
     s.cuts.clear();
     for (uint32_t i = 0; i < d.n; ++i) {
         if (std::isnan(d.front(i))) continue;  // no position: dropped
@@ -255,9 +261,12 @@ void tidy_pixel(const DeepRows& rows, const SampleChannels& roles, size_t pixel,
     }
     std::sort(s.cuts.begin(), s.cuts.end());
     s.cuts.erase(std::unique(s.cuts.begin(), s.cuts.end()), s.cuts.end());
+}
 
-    // 2. Split each volume at the cuts strictly inside it; points stay whole. Samples are
-    // visited in (Z, ZBack) order so that merged pieces keep the ids of the front-most sample.
+// 2. Split each volume at the cuts strictly inside it; points stay whole. Samples are visited in
+// (Z, ZBack) order so that merged pieces keep the ids of the front-most sample.
+void cut_into_pieces(const PixelSamples& px, PixelScratch& s) {
+    const PixelDepths& d = px.d;
     s.order.resize(d.n);
     std::iota(s.order.begin(), s.order.end(), 0u);
     std::stable_sort(s.order.begin(), s.order.end(),
@@ -267,17 +276,46 @@ void tidy_pixel(const DeepRows& rows, const SampleChannels& roles, size_t pixel,
         double z = d.front(i), zb = d.back(i);
         if (std::isnan(z)) continue;
         if (!(zb > z)) {
-            s.pieces.push_back({z, z, i, alpha[i], 1.0f});
+            s.pieces.push_back({z, z, i, px.alpha[i], 1.0f});
             continue;
         }
         auto k = size_t(std::lower_bound(s.cuts.begin(), s.cuts.end(), z) - s.cuts.begin());
         for (; k + 1 < s.cuts.size() && s.cuts[k] < zb; ++k) {
-            SamplePiece piece = cut_volume(alpha[i], z, zb, s.cuts[k], s.cuts[k + 1]);
+            SamplePiece piece = cut_volume(px.alpha[i], z, zb, s.cuts[k], s.cuts[k + 1]);
             s.pieces.push_back({s.cuts[k], s.cuts[k + 1], i, piece.alpha, piece.colour_scale});
         }
     }
+}
 
-    // 3. Sort by (front, back), 4. merge coincident runs.
+// 4. One output sample of the coincident pieces [r0, r1) (same [z0, z1)).
+void merge_run(const PixelSamples& px, PixelScratch& s, size_t r0, size_t r1, TidyPixel& out) {
+    const size_t nc = px.roles.colour.size(), nu = px.roles.ids.size();
+    const auto& head = s.pieces[r0];
+    out.z.push_back(float(head.z0));
+    out.zback.push_back(float(head.z1));
+    if (r1 - r0 == 1) {
+        out.alpha.push_back(head.alpha);
+        for (size_t k = 0; k < nc; ++k) out.colour.push_back(head.colour_scale * px.colour(k, head.src));
+    } else {
+        size_t m = r1 - r0;
+        s.alphas.resize(m);
+        s.weights.resize(m);
+        for (size_t j = 0; j < m; ++j) s.alphas[j] = s.pieces[r0 + j].alpha;
+        out.alpha.push_back(merge_coincident_weights(s.alphas, s.weights));
+        for (size_t k = 0; k < nc; ++k) {
+            double c = 0.0;
+            for (size_t j = 0; j < m; ++j) {
+                const auto& pc = s.pieces[r0 + j];
+                c += double(s.weights[j]) * pc.colour_scale * px.colour(k, pc.src);
+            }
+            out.colour.push_back(float(c));
+        }
+    }
+    for (size_t k = 0; k < nu; ++k) out.ids.push_back(px.id(k, head.src));
+}
+
+// 3. Sort the pieces by (front, back), 4. merge coincident runs.
+void merge_pieces(const PixelSamples& px, PixelScratch& s, TidyPixel& out) {
     std::stable_sort(s.pieces.begin(), s.pieces.end(), [](const auto& a, const auto& b) {
         return a.z0 != b.z0 ? a.z0 < b.z0 : a.z1 < b.z1;
     });
@@ -286,52 +324,41 @@ void tidy_pixel(const DeepRows& rows, const SampleChannels& roles, size_t pixel,
         while (r1 < s.pieces.size() && s.pieces[r1].z0 == s.pieces[r0].z0 &&
                s.pieces[r1].z1 == s.pieces[r0].z1)
             ++r1;
-        const auto& head = s.pieces[r0];
-        out.z.push_back(float(head.z0));
-        out.zback.push_back(float(head.z1));
-        if (r1 - r0 == 1) {
-            out.alpha.push_back(head.alpha);
-            for (size_t k = 0; k < nc; ++k)
-                out.colour.push_back(head.colour_scale * colour_of(k, head.src));
-        } else {
-            size_t m = r1 - r0;
-            s.alphas.resize(m);
-            s.weights.resize(m);
-            for (size_t j = 0; j < m; ++j) s.alphas[j] = s.pieces[r0 + j].alpha;
-            out.alpha.push_back(merge_coincident_weights(s.alphas, s.weights));
-            for (size_t k = 0; k < nc; ++k) {
-                double c = 0.0;
-                for (size_t j = 0; j < m; ++j) {
-                    const auto& pc = s.pieces[r0 + j];
-                    c += double(s.weights[j]) * pc.colour_scale * colour_of(k, pc.src);
-                }
-                out.colour.push_back(float(c));
-            }
-        }
-        for (size_t k = 0; k < nu; ++k) out.ids.push_back(id_of(k, head.src));
+        merge_run(px, s, r0, r1, out);
         r0 = r1;
     }
 }
 
-DeepRows make_tidy(const DeepRows& rows, int threads) {
-    require_z_and_a(rows, "making samples tidy");
-    const int w = rows.region.width();
-    const int h = rows.region.height();
-    const SampleChannels roles(rows);
-    const std::vector<int>& colour_idx = roles.colour;
-    const std::vector<int>& uint_idx = roles.ids;
-    const size_t nc = colour_idx.size(), nu = uint_idx.size();
+}  // namespace
 
-    // Pass 1: tidy each row into its own buffers (rows are independent).
-    struct RowOut {
-        std::vector<uint32_t> counts;
-        TidyPixel samples;  // all the row's samples, concatenated
-    };
-    std::vector<RowOut> out_rows(static_cast<size_t>(h));
+void tidy_pixel(const DeepRows& rows, const SampleChannels& roles, size_t pixel, PixelScratch& s,
+                TidyPixel& out) {
+    const PixelDepths d = depths_of(rows, roles.z, roles.zback, pixel);
+    const PixelSamples px{rows, roles, d,
+                          rows.channels[size_t(roles.alpha)].values.data() + d.first};
+    clear_samples(out);
+    if (depths_tidy(d)) return copy_samples(px, out);
+    collect_cuts(d, s);
+    cut_into_pieces(px, s);
+    merge_pieces(px, s, out);
+}
+
+namespace {
+
+// One row of a make_tidy result, before the rows are put together.
+struct TidyRow {
+    std::vector<uint32_t> counts;  // samples per pixel
+    TidyPixel samples;             // all the row's samples, concatenated
+};
+
+// Pass 1: tidy each row into its own buffers (rows are independent).
+std::vector<TidyRow> tidy_rows(const DeepRows& rows, const SampleChannels& roles, int threads) {
+    const int w = rows.region.width();
+    std::vector<TidyRow> out_rows(static_cast<size_t>(rows.region.height()));
     parallel_rows(rows.region.y0, rows.region.y1, threads, [&](int y) {
         thread_local PixelScratch scratch;
         thread_local TidyPixel px;
-        RowOut& ro = out_rows[size_t(y - rows.region.y0)];
+        TidyRow& ro = out_rows[size_t(y - rows.region.y0)];
         ro.counts.resize(size_t(w));
         size_t p0 = size_t(y - rows.region.y0) * size_t(w);
         for (size_t x = 0; x < size_t(w); ++x) {
@@ -345,13 +372,19 @@ DeepRows make_tidy(const DeepRows& rows, int threads) {
             append(ro.samples.ids, px.ids);
         }
     });
+    return out_rows;
+}
 
-    // Pass 2: offsets, then copy rows into place in parallel.
+// Pass 2, first half: the result's offsets and channels (allocated); row_start[r] is the first
+// sample of row r.
+DeepRows allocate_tidy(const DeepRows& rows, const std::vector<TidyRow>& out_rows,
+                       std::vector<uint64_t>& row_start) {
+    const int h = rows.region.height();
     DeepRows result;
     result.region = rows.region;
     result.sorted = true;
     result.offsets.assign(rows.region.area() + 1, 0);
-    std::vector<uint64_t> row_start(size_t(h) + 1, 0);
+    row_start.assign(size_t(h) + 1, 0);
     size_t p = 0;
     for (int r = 0; r < h; ++r) {
         row_start[size_t(r)] = result.offsets[p];
@@ -370,8 +403,24 @@ DeepRows make_tidy(const DeepRows& rows, int threads) {
             dc.values.resize(total);
         result.channels.push_back(std::move(dc));
     }
+    return result;
+}
+
+}  // namespace
+
+DeepRows make_tidy(const DeepRows& rows, int threads) {
+    require_z_and_a(rows, "making samples tidy");
+    const SampleChannels roles(rows);
+    const std::vector<int>& colour_idx = roles.colour;
+    const std::vector<int>& uint_idx = roles.ids;
+    const size_t nc = colour_idx.size(), nu = uint_idx.size();
+    const std::vector<TidyRow> out_rows = tidy_rows(rows, roles, threads);
+
+    // Pass 2: offsets, then copy rows into place in parallel.
+    std::vector<uint64_t> row_start;
+    DeepRows result = allocate_tidy(rows, out_rows, row_start);
     const int zc = rows.z_channel(), zbc = rows.zback_channel(), ac = rows.alpha_channel();
-    parallel_rows(0, h, threads, [&](int r) {
+    parallel_rows(0, rows.region.height(), threads, [&](int r) {
         const TidyPixel& src = out_rows[size_t(r)].samples;
         const uint64_t s0 = row_start[size_t(r)];
         const size_t n = src.size();

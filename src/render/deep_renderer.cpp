@@ -201,18 +201,10 @@ struct MergeScratch {
     std::vector<int> order;
 };
 
-void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& s,
-                 std::vector<OutSample>& out) {
+// Surface groups: one element per object (a path hits each surface object at most once) at the
+// mean depth of the rays that hit it, and each ray's contribution to it.
+void group_surfaces(const Scene& scene, std::span<const Trace> rays, MergeScratch& s) {
     const int nrays = int(rays.size());
-    const size_t nobj = scene.objects.size();
-    s.elements.clear();
-    s.contribs.clear();
-    s.zsum.clear();
-    s.zcount.clear();
-    s.group_of_object.assign(nobj, -1);
-    s.volumes.clear();
-
-    // Surface groups: one per object (a path hits each surface object at most once).
     for (int r = 0; r < nrays; ++r) {
         for (const Hit& h : rays[size_t(r)].hits) {
             int& g = s.group_of_object[size_t(h.object)];
@@ -231,90 +223,108 @@ void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& 
     for (size_t g = 0; g < s.elements.size(); ++g) {
         s.elements[g].z = s.elements[g].zback = s.zsum[g] / s.zcount[g];
     }
+}
 
-    // Volumes: merged extent per volume object, cut at every merged boundary and every merged
-    // surface depth inside a merged extent.
-    bool any_volume = false;
-    for (int r = 0; r < nrays; ++r) any_volume = any_volume || !rays[size_t(r)].spans.empty();
-    if (any_volume) {
-        for (int r = 0; r < nrays; ++r) {
-            const auto& spans = rays[size_t(r)].spans;
-            // spans are sorted by object; a ray's spans of one object count as one extent.
-            for (size_t k = 0; k < spans.size();) {
-                size_t e = k;
-                double z0 = spans[k].z0, z1 = spans[k].z1;
-                while (e < spans.size() && spans[e].object == spans[k].object) {
-                    z1 = std::max(z1, spans[e].z1);
-                    ++e;
-                }
-                VolumeMerge* vm = nullptr;
-                for (auto& v : s.volumes)
-                    if (v.object == spans[k].object) vm = &v;
-                if (!vm) {
-                    s.volumes.push_back({spans[k].object});
-                    vm = &s.volumes.back();
-                }
-                vm->zsum0 += z0;
-                vm->zsum1 += z1;
-                vm->count += 1;
-                k = e;
+// The merged extent of each volume object: the means of the rays' entry and exit depths.
+void merge_volume_extents(std::span<const Trace> rays, MergeScratch& s) {
+    for (const Trace& ray : rays) {
+        const auto& spans = ray.spans;
+        // spans are sorted by object; a ray's spans of one object count as one extent.
+        for (size_t k = 0; k < spans.size();) {
+            size_t e = k;
+            double z0 = spans[k].z0, z1 = spans[k].z1;
+            while (e < spans.size() && spans[e].object == spans[k].object) {
+                z1 = std::max(z1, spans[e].z1);
+                ++e;
             }
-        }
-        s.breaks.clear();
-        for (auto& v : s.volumes) {
-            v.z0 = v.zsum0 / v.count;
-            v.z1 = std::max(v.zsum1 / v.count, v.z0);
-            s.breaks.push_back(v.z0);
-            s.breaks.push_back(v.z1);
-        }
-        size_t nsurf = s.elements.size();
-        for (size_t g = 0; g < nsurf; ++g) {
-            double z = s.elements[g].z;
-            for (const auto& v : s.volumes)
-                if (z > v.z0 && z < v.z1) {
-                    s.breaks.push_back(z);
-                    break;
-                }
-        }
-        std::sort(s.breaks.begin(), s.breaks.end());
-        s.breaks.erase(std::unique(s.breaks.begin(), s.breaks.end()), s.breaks.end());
-        for (size_t k = 0; k + 1 < s.breaks.size(); ++k) {
-            double a = s.breaks[k], b = s.breaks[k + 1];
-            int element = int(s.elements.size());
-            bool used = false;
-            int vol_object = -2;
-            for (int r = 0; r < nrays; ++r) {
-                double tau = 0;
-                Imath::V3d wc(0.0);
-                const auto& spans = rays[size_t(r)].spans;
-                for (size_t q = 0; q < spans.size(); ++q) {
-                    const Span& sp = spans[q];
-                    const VolumeMerge* vm = nullptr;
-                    for (const auto& v : s.volumes)
-                        if (v.object == sp.object) vm = &v;
-                    assert(vm);
-                    double len = vm->z1 - vm->z0;
-                    double overlap = std::min(b, vm->z1) - std::max(a, vm->z0);
-                    if (!(overlap > 0) || !(len > 0)) continue;
-                    const SceneObject& o = scene.objects[size_t(sp.object)];
-                    // The ray's own optical depth in this volume, spread over the merged extent.
-                    double t = o.density * (sp.z1 - sp.z0) * overlap / len;
-                    tau += t;
-                    vol_object = vol_object == -2 || vol_object == sp.object ? sp.object : -1;
-                    wc += Imath::V3d(o.color.x, o.color.y, o.color.z) * t;
-                }
-                if (!(tau > 0)) continue;
-                double alpha = -std::expm1(-tau);
-                Imath::V3d c = wc * (alpha / tau);
-                s.contribs.push_back(
-                    {element, r, float(alpha), Imath::V3f(float(c.x), float(c.y), float(c.z))});
-                used = true;
+            VolumeMerge* vm = nullptr;
+            for (auto& v : s.volumes)
+                if (v.object == spans[k].object) vm = &v;
+            if (!vm) {
+                s.volumes.push_back({spans[k].object});
+                vm = &s.volumes.back();
             }
-            if (used) s.elements.push_back({a, b, vol_object});
+            vm->zsum0 += z0;
+            vm->zsum1 += z1;
+            vm->count += 1;
+            k = e;
         }
     }
+    for (auto& v : s.volumes) {
+        v.z0 = v.zsum0 / v.count;
+        v.z1 = std::max(v.zsum1 / v.count, v.z0);
+    }
+}
 
-    // Visit the elements in (Z, ZBack) order with each ray's transmittance.
+// The depths where volume pieces are cut (sorted, unique): every merged volume boundary and every
+// merged surface depth inside a merged extent.
+void volume_breaks(MergeScratch& s) {
+    s.breaks.clear();
+    for (const auto& v : s.volumes) {
+        s.breaks.push_back(v.z0);
+        s.breaks.push_back(v.z1);
+    }
+    const size_t nsurf = s.elements.size();  // only surfaces so far
+    for (size_t g = 0; g < nsurf; ++g) {
+        double z = s.elements[g].z;
+        for (const auto& v : s.volumes)
+            if (z > v.z0 && z < v.z1) {
+                s.breaks.push_back(z);
+                break;
+            }
+    }
+    std::sort(s.breaks.begin(), s.breaks.end());
+    s.breaks.erase(std::unique(s.breaks.begin(), s.breaks.end()), s.breaks.end());
+}
+
+// One ray's optical depth tau in the piece [a, b) (each of its volume spans spread over its
+// object's merged extent) and tau-weighted colour; vol_object as OutSample::object (-2: none yet).
+void ray_volume_piece(const Scene& scene, const Trace& ray, const MergeScratch& s, double a,
+                      double b, double& tau, Imath::V3d& wc, int& vol_object) {
+    for (const Span& sp : ray.spans) {
+        const VolumeMerge* vm = nullptr;
+        for (const auto& v : s.volumes)
+            if (v.object == sp.object) vm = &v;
+        assert(vm);
+        double len = vm->z1 - vm->z0;
+        double overlap = std::min(b, vm->z1) - std::max(a, vm->z0);
+        if (!(overlap > 0) || !(len > 0)) continue;
+        const SceneObject& o = scene.objects[size_t(sp.object)];
+        // The ray's own optical depth in this volume, spread over the merged extent.
+        double t = o.density * (sp.z1 - sp.z0) * overlap / len;
+        tau += t;
+        vol_object = vol_object == -2 || vol_object == sp.object ? sp.object : -1;
+        wc += Imath::V3d(o.color.x, o.color.y, o.color.z) * t;
+    }
+}
+
+// One volume element per interval between breaks in which some ray has optical depth, with each
+// such ray's contribution (alpha 1 - exp(-tau), colour premultiplied).
+void add_volume_pieces(const Scene& scene, std::span<const Trace> rays, MergeScratch& s) {
+    const int nrays = int(rays.size());
+    for (size_t k = 0; k + 1 < s.breaks.size(); ++k) {
+        double a = s.breaks[k], b = s.breaks[k + 1];
+        int element = int(s.elements.size());
+        bool used = false;
+        int vol_object = -2;
+        for (int r = 0; r < nrays; ++r) {
+            double tau = 0;
+            Imath::V3d wc(0.0);
+            ray_volume_piece(scene, rays[size_t(r)], s, a, b, tau, wc, vol_object);
+            if (!(tau > 0)) continue;
+            double alpha = -std::expm1(-tau);
+            Imath::V3d c = wc * (alpha / tau);
+            s.contribs.push_back(
+                {element, r, float(alpha), Imath::V3f(float(c.x), float(c.y), float(c.z))});
+            used = true;
+        }
+        if (used) s.elements.push_back({a, b, vol_object});
+    }
+}
+
+// Visits the elements in (Z, ZBack) order with each ray's transmittance and writes the samples
+// whose "over" gives the mean of the rays' own composites (see the header).
+void composite_elements(int nrays, MergeScratch& s, std::vector<OutSample>& out) {
     const size_t ne = s.elements.size();
     s.order.resize(ne);
     for (size_t k = 0; k < ne; ++k) s.order[k] = int(k);
@@ -354,6 +364,26 @@ void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& 
         out.push_back({el.z, el.zback, float(a), float(c.x), float(c.y), float(c.z), el.object});
         A += dA;
     }
+}
+
+// The tidy deep samples of one pixel from the traces of its rays (see the header).
+void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& s,
+                 std::vector<OutSample>& out) {
+    s.elements.clear();
+    s.contribs.clear();
+    s.zsum.clear();
+    s.zcount.clear();
+    s.group_of_object.assign(scene.objects.size(), -1);
+    s.volumes.clear();
+    group_surfaces(scene, rays, s);
+    bool any_volume = false;
+    for (const Trace& ray : rays) any_volume = any_volume || !ray.spans.empty();
+    if (any_volume) {
+        merge_volume_extents(rays, s);
+        volume_breaks(s);
+        add_volume_pieces(scene, rays, s);
+    }
+    composite_elements(int(rays.size()), s, out);
 }
 
 // ---------------------------------------------------------------------------------------------
