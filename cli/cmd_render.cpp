@@ -2,8 +2,8 @@
 //   [--spp N] [--seed S] [--multiview] [--threads N]
 // Renders one deep scanline EXR per rig and eye, DIR/<rig>.<eye>.exr (or DIR/<rig>.exr with
 // views left/right with --multiview), with the camera and rig as multirig:* header attributes.
-// With --curved SHOT.json: the shot's curved-ray ground truth instead (curved_truth.h),
-// DIR/truth.left.exr and DIR/truth.right.exr.
+// With --curved SHOT.json: the shot's curved-ray ground truth instead, DIR/truth.left.exr and
+// DIR/truth.right.exr. The files and their attributes: render/render_job.h.
 #include <cstdio>
 #include <filesystem>
 #include <memory>

@@ -264,6 +264,218 @@ std::string label(const BenchConfig& c) {
     return c.kind;
 }
 
+// The configurations measured on `dir` at one thread count, in the order they run.
+std::vector<BenchConfig> configs_at(const BenchPlan& plan, const std::string& dir, int threads) {
+    std::vector<BenchConfig> configs;
+    const bool last = threads == plan.threads.back();
+    auto wanted = [&](EngineKind e) {
+        return last || plan.slow_engines_every_thread_count ||
+               (e != EngineKind::Reference && e != EngineKind::March);
+    };
+    for (EngineKind e : plan.engines) {
+        if (!wanted(e)) continue;
+        BenchConfig c;
+        c.kind = "engine";
+        c.engine = e;
+        configs.push_back(c);
+        if (e == EngineKind::Quadtree && plan.quadtree_depth1) {
+            c.quadtree_depth = 1;
+            configs.push_back(c);
+        }
+    }
+    for (EngineKind e : plan.frame_engines) {
+        if (!wanted(e)) continue;
+        BenchConfig c;
+        c.kind = "frame";
+        c.engine = e;
+        configs.push_back(c);
+    }
+    for (const char* kind : {"openexr", "openexr-eye"}) {
+        BenchConfig c;
+        c.kind = kind;
+        configs.push_back(c);
+    }
+    if (plan.oiiotool) {
+        BenchConfig c;
+        c.kind = "oiiotool";
+        configs.push_back(c);
+    }
+    const std::string name = fs::path(dir).filename().string();
+    for (BenchConfig& c : configs) {
+        c.dir = dir;
+        c.threads = threads;
+        if (c.quadtree_depth != 1) c.quadtree_depth = plan.quadtree_depth;
+        c.scratch = (fs::path(plan.scratch) / name).string();
+    }
+    return configs;
+}
+
+// The children's results on one render folder.
+struct FolderResults {
+    std::map<std::string, std::map<int, nlohmann::json>> by_label;  // [label][threads]
+    std::vector<std::string> order;                                 // labels, first run first
+
+    const nlohmann::json* find(const std::string& l, int t) const {
+        auto it = by_label.find(l);
+        if (it == by_label.end()) return nullptr;
+        auto jt = it->second.find(t);
+        return jt == it->second.end() ? nullptr : &jt->second;
+    }
+    /// The measured seconds, 0 when the configuration did not run (or failed).
+    double seconds(const std::string& l, int t) const {
+        const nlohmann::json* j = find(l, t);
+        return j && j->contains("seconds") ? (*j)["seconds"].get<double>() : 0.0;
+    }
+};
+
+FolderResults run_folder(const BenchPlan& plan, const std::string& dir, nlohmann::json& runs,
+                         std::ostream& out) {
+    const std::string name = fs::path(dir).filename().string();
+    FolderResults r;
+    for (int threads : plan.threads)
+        for (const BenchConfig& c : configs_at(plan, dir, threads)) {
+            nlohmann::json j = run_child(plan, c, out);
+            j["scene"] = name;
+            runs.push_back(j);
+            const std::string l = label(c);
+            if (!r.by_label.count(l)) r.order.push_back(l);
+            r.by_label[l][threads] = j;
+        }
+    return r;
+}
+
+// Seconds per thread count, peak memory and speed-up of every configuration.
+void print_seconds_table(const BenchPlan& plan, const FolderResults& r, std::ostream& out) {
+    const int tmax = plan.threads.back(), tmin = plan.threads.front();
+    out << "\n" << std::left << std::setw(26) << "configuration";
+    for (int t : plan.threads) out << std::right << std::setw(12) << ("s @" + std::to_string(t));
+    out << std::setw(14) << "peak MiB" << std::setw(14) << "speed-up"
+        << "\n";
+    for (const std::string& l : r.order) {
+        out << std::left << std::setw(26) << l;
+        for (int t : plan.threads)
+            out << std::right << std::setw(12) << std::setprecision(3) << r.seconds(l, t);
+        const nlohmann::json* j = r.find(l, tmax);
+        out << std::setw(14) << std::setprecision(1)
+            << (j && j->contains("peak_rss_bytes")
+                    ? (*j)["peak_rss_bytes"].get<double>() / (1 << 20)
+                    : 0.0);
+        const double a = r.seconds(l, tmin), b = r.seconds(l, tmax);
+        out << std::setw(14) << std::setprecision(2) << (b > 0 ? a / b : 0.0) << "\n";
+    }
+}
+
+// The ratios of DESIGN.md 8, printed and returned.
+nlohmann::json print_ratios(const BenchPlan& plan, const FolderResults& r, std::ostream& out) {
+    nlohmann::json ratios;
+    auto ratio = [&](const std::string& what, const std::string& num, const std::string& den,
+                     int t) {
+        const double n = r.seconds(num, t), d = r.seconds(den, t);
+        if (n > 0 && d > 0) {
+            ratios[what + " @" + std::to_string(t)] = n / d;
+            out << "  " << std::left << std::setw(58)
+                << (what + " (threads " + std::to_string(t) + ")") << std::right
+                << std::setprecision(2) << n / d << "\n";
+        }
+    };
+    out << "\nratios (time / time; > 1 means the second is faster):\n";
+    for (int t : plan.threads) {
+        ratio("march / quadtree", "engine:march", "engine:quadtree", t);
+        ratio("quadtree depth 1 / quadtree (the tree's own saving)", "engine:quadtree@depth1",
+              "engine:quadtree", t);
+        ratio("quadtree / splat", "engine:quadtree", "engine:splat", t);
+        ratio("march / splat", "engine:march", "engine:splat", t);
+        ratio("quadtree / auto", "engine:quadtree", "engine:auto", t);
+        ratio("reference / splat", "engine:reference", "engine:splat", t);
+        ratio("whole composite auto / CompositeDeepScanLine x4", "frame:auto", "openexr", t);
+        ratio("whole composite auto / CompositeDeepScanLine per eye", "frame:auto", "openexr-eye",
+              t);
+        ratio("whole composite auto / oiiotool --flatten x4", "frame:auto", "oiiotool", t);
+        ratio("whole composite quadtree / whole composite auto", "frame:quadtree", "frame:auto", t);
+        ratio("whole composite auto / its engine-only composite", "frame:auto", "engine:auto", t);
+    }
+    const int tmax = plan.threads.back(), tmin = plan.threads.front();
+    for (const std::string& l : r.order) {
+        const double a = r.seconds(l, tmin), b = r.seconds(l, tmax);
+        if (a > 0 && b > 0 && tmin != tmax)
+            ratios[l + " threads " + std::to_string(tmin) + "/" + std::to_string(tmax)] = a / b;
+    }
+    return ratios;
+}
+
+// The paper's statistics (section 5) beside ours, from the quadtree and march engine runs at the
+// last thread count; returns them (null when either did not run).
+nlohmann::json print_paper_statistics(const BenchPlan& plan, const std::string& name,
+                                      const FolderResults& r, std::ostream& out) {
+    const int tmax = plan.threads.back();
+    auto stats_of = [&](const std::string& l) -> nlohmann::json {
+        const nlohmann::json* j = r.find(l, tmax);
+        return j && j->contains("stats") ? (*j)["stats"] : nlohmann::json();
+    };
+    const nlohmann::json q = stats_of("engine:quadtree"), m = stats_of("engine:march");
+    if (q.is_null() || m.is_null()) return nullptr;
+    out << "\nstatistics (paper, section 5, beside " << name << "):\n";
+    auto row = [&](const std::string& what, const std::string& paper, const std::string& ours) {
+        out << "  " << std::left << std::setw(50) << what << std::setw(22) << paper << ours << "\n";
+    };
+    auto num = [&](double v) {
+        std::ostringstream o;
+        o << std::fixed << std::setprecision(3) << v;
+        return o.str();
+    };
+    auto tests = [&](const nlohmann::json& e, const char* mean, const char* max) {
+        return num(e.value(mean, 0.0)) + " (max " + std::to_string(e.value(max, 0)) + ")";
+    };
+    row("", "paper", "multirig");
+    row("rays opaque before za", "30%",
+        num(100 * q.value("fraction_opaque_before_blend", 0.0)) + "%");
+    row("of the rest: blend contributed nothing", "about half",
+        num(100 * q.value("fraction_blend_empty_of_rest", 0.0)) + "%");
+    row("intersection tests per ray, quadtree (mean)", "3 (depth 7)",
+        tests(q["engine"], "tests_per_ray_mean", "tests_per_ray_max"));
+    row("intersection tests per ray, march (mean)", "-",
+        tests(m["engine"], "tests_per_ray_mean", "tests_per_ray_max"));
+    row("deep pixels crossed per ray (mean, max)", "up to 20",
+        num(m["engine"].value("pixels_per_ray_mean", 0.0)) + ", max " +
+            std::to_string(m["engine"].value("pixels_per_ray_max", 0)));
+    const double sq = r.seconds("engine:quadtree", tmax), sm = r.seconds("engine:march", tmax);
+    row("speed-up quadtree vs march", "2x", sq > 0 ? num(sm / sq) + "x" : "-");
+    if (q.contains("quadtree")) {
+        row("quadtree leaves (empty) / trees", "-",
+            std::to_string(q["quadtree"].value("leaves", 0)) + " (" +
+                std::to_string(q["quadtree"].value("empty_leaves", 0)) + ") / " +
+                std::to_string(q["quadtree"].value("trees", 0)));
+        row("quadtree depth histogram", "-", q["quadtree"]["depth_histogram"].dump());
+    }
+    return {{"quadtree", q}, {"march", m}};
+}
+
+// Peak memory of the whole composite on a small and a tall render folder.
+nlohmann::json measure_memory(const BenchPlan& plan, std::ostream& out) {
+    out << "== peak memory, whole composite (auto), " << plan.memory_small << " vs "
+        << plan.memory_tall << "\n";
+    nlohmann::json mem;
+    double peaks[2] = {0, 0};
+    const std::string dirs[2] = {plan.memory_small, plan.memory_tall};
+    for (int k = 0; k < 2; ++k) {
+        BenchConfig c;
+        c.kind = "frame";
+        c.engine = EngineKind::Auto;
+        c.dir = dirs[k];
+        c.threads = plan.threads.back();
+        c.scratch = (fs::path(plan.scratch) / ("memory" + std::to_string(k))).string();
+        nlohmann::json j = run_child(plan, c, out);
+        mem[k == 0 ? "small" : "tall"] = j;
+        if (j.contains("peak_rss_bytes")) peaks[k] = j["peak_rss_bytes"].get<double>();
+    }
+    if (peaks[0] > 0) {
+        mem["ratio_tall_over_small"] = peaks[1] / peaks[0];
+        out << "  peak tall / peak small = " << std::setprecision(3) << peaks[1] / peaks[0]
+            << " (target <= 1.2)\n";
+    }
+    return mem;
+}
+
 }  // namespace
 
 nlohmann::json run_benchmark(const BenchPlan& plan, std::ostream& out) {
@@ -272,181 +484,15 @@ nlohmann::json run_benchmark(const BenchPlan& plan, std::ostream& out) {
     for (const std::string& dir : plan.dirs) {
         const std::string name = fs::path(dir).filename().string();
         out << "== " << dir << "\n";
-        // results[label][threads] = json
-        std::map<std::string, std::map<int, nlohmann::json>> results;
-        std::vector<std::string> order;
-        for (int threads : plan.threads) {
-            std::vector<BenchConfig> configs;
-            const bool last = threads == plan.threads.back();
-            auto wanted = [&](EngineKind e) {
-                return last || plan.slow_engines_every_thread_count ||
-                       (e != EngineKind::Reference && e != EngineKind::March);
-            };
-            for (EngineKind e : plan.engines) {
-                if (!wanted(e)) continue;
-                BenchConfig c;
-                c.kind = "engine";
-                c.engine = e;
-                configs.push_back(c);
-                if (e == EngineKind::Quadtree && plan.quadtree_depth1) {
-                    c.quadtree_depth = 1;
-                    configs.push_back(c);
-                }
-            }
-            for (EngineKind e : plan.frame_engines) {
-                if (!wanted(e)) continue;
-                BenchConfig c;
-                c.kind = "frame";
-                c.engine = e;
-                configs.push_back(c);
-            }
-            for (const char* kind : {"openexr", "openexr-eye"}) {
-                BenchConfig c;
-                c.kind = kind;
-                configs.push_back(c);
-            }
-            if (plan.oiiotool) {
-                BenchConfig c;
-                c.kind = "oiiotool";
-                configs.push_back(c);
-            }
-            for (BenchConfig& c : configs) {
-                c.dir = dir;
-                c.threads = threads;
-                if (c.quadtree_depth != 1) c.quadtree_depth = plan.quadtree_depth;
-                c.scratch = (fs::path(plan.scratch) / name).string();
-                nlohmann::json j = run_child(plan, c, out);
-                j["scene"] = name;
-                all["runs"].push_back(j);
-                const std::string l = label(c);
-                if (!results.count(l)) order.push_back(l);
-                results[l][threads] = j;
-            }
-        }
-        // Tables: seconds per thread count, and ratios.
-        auto secs = [&](const std::string& l, int t) -> double {
-            auto it = results.find(l);
-            if (it == results.end() || !it->second.count(t) || !it->second[t].contains("seconds"))
-                return 0.0;
-            return it->second[t]["seconds"].get<double>();
-        };
-        const int tmax = plan.threads.back(), tmin = plan.threads.front();
-        out << "\n" << std::left << std::setw(26) << "configuration";
-        for (int t : plan.threads) out << std::right << std::setw(12) << ("s @" + std::to_string(t));
-        out << std::setw(14) << "peak MiB" << std::setw(14) << "speed-up" << "\n";
-        for (const std::string& l : order) {
-            out << std::left << std::setw(26) << l;
-            for (int t : plan.threads) out << std::right << std::setw(12) << std::setprecision(3) << secs(l, t);
-            const auto& j = results[l][tmax];
-            out << std::setw(14) << std::setprecision(1)
-                << (j.contains("peak_rss_bytes") ? j["peak_rss_bytes"].get<double>() / (1 << 20) : 0.0);
-            const double a = secs(l, tmin), b = secs(l, tmax);
-            out << std::setw(14) << std::setprecision(2) << (b > 0 ? a / b : 0.0) << "\n";
-        }
-        nlohmann::json ratios;
-        auto ratio = [&](const std::string& what, const std::string& num, const std::string& den,
-                         int t) {
-            const double n = secs(num, t), d = secs(den, t);
-            if (n > 0 && d > 0) {
-                ratios[what + " @" + std::to_string(t)] = n / d;
-                out << "  " << std::left << std::setw(58) << (what + " (threads " + std::to_string(t) + ")")
-                    << std::right << std::setprecision(2) << n / d << "\n";
-            }
-        };
-        out << "\nratios (time / time; > 1 means the second is faster):\n";
-        for (int t : plan.threads) {
-            ratio("march / quadtree", "engine:march", "engine:quadtree", t);
-            ratio("quadtree depth 1 / quadtree (the tree's own saving)", "engine:quadtree@depth1",
-                  "engine:quadtree", t);
-            ratio("quadtree / splat", "engine:quadtree", "engine:splat", t);
-            ratio("march / splat", "engine:march", "engine:splat", t);
-            ratio("quadtree / auto", "engine:quadtree", "engine:auto", t);
-            ratio("reference / splat", "engine:reference", "engine:splat", t);
-            ratio("whole composite auto / CompositeDeepScanLine x4", "frame:auto", "openexr", t);
-            ratio("whole composite auto / CompositeDeepScanLine per eye", "frame:auto",
-                  "openexr-eye", t);
-            ratio("whole composite auto / oiiotool --flatten x4", "frame:auto", "oiiotool", t);
-            ratio("whole composite quadtree / whole composite auto", "frame:quadtree", "frame:auto", t);
-            ratio("whole composite auto / its engine-only composite", "frame:auto", "engine:auto", t);
-        }
-        for (const std::string& l : order) {
-            const double a = secs(l, tmin), b = secs(l, tmax);
-            if (a > 0 && b > 0 && tmin != tmax) ratios[l + " threads " + std::to_string(tmin) + "/" +
-                                                       std::to_string(tmax)] = a / b;
-        }
-        all["ratios"][name] = ratios;
-        // The paper's statistics, from the quadtree and march engine runs.
-        auto stats_of = [&](const std::string& l) -> nlohmann::json {
-            auto it = results.find(l);
-            if (it == results.end() || !it->second.count(tmax)) return nullptr;
-            const auto& j = it->second[tmax];
-            return j.contains("stats") ? j["stats"] : nlohmann::json();
-        };
-        const nlohmann::json q = stats_of("engine:quadtree"), m = stats_of("engine:march");
-        if (!q.is_null() && !m.is_null()) {
-            out << "\nstatistics (paper, section 5, beside " << name << "):\n";
-            auto row = [&](const std::string& what, const std::string& paper, const std::string& ours) {
-                out << "  " << std::left << std::setw(50) << what << std::setw(22) << paper << ours
-                    << "\n";
-            };
-            std::ostringstream s;
-            s << std::setprecision(3);
-            auto num = [&](double v) {
-                std::ostringstream o;
-                o << std::fixed << std::setprecision(3) << v;
-                return o.str();
-            };
-            row("", "paper", "multirig");
-            row("rays opaque before za", "30%",
-                num(100 * q.value("fraction_opaque_before_blend", 0.0)) + "%");
-            row("of the rest: blend contributed nothing", "about half",
-                num(100 * q.value("fraction_blend_empty_of_rest", 0.0)) + "%");
-            row("intersection tests per ray, quadtree (mean)", "3 (depth 7)",
-                num(q["engine"].value("tests_per_ray_mean", 0.0)) + " (max " +
-                    std::to_string(q["engine"].value("tests_per_ray_max", 0)) + ")");
-            row("intersection tests per ray, march (mean)", "-",
-                num(m["engine"].value("tests_per_ray_mean", 0.0)) + " (max " +
-                    std::to_string(m["engine"].value("tests_per_ray_max", 0)) + ")");
-            row("deep pixels crossed per ray (mean, max)", "up to 20",
-                num(m["engine"].value("pixels_per_ray_mean", 0.0)) + ", max " +
-                    std::to_string(m["engine"].value("pixels_per_ray_max", 0)));
-            const double sq = secs("engine:quadtree", tmax), sm = secs("engine:march", tmax);
-            row("speed-up quadtree vs march", "2x", sq > 0 ? num(sm / sq) + "x" : "-");
-            if (q.contains("quadtree")) {
-                row("quadtree leaves (empty) / trees", "-",
-                    std::to_string(q["quadtree"].value("leaves", 0)) + " (" +
-                        std::to_string(q["quadtree"].value("empty_leaves", 0)) + ") / " +
-                        std::to_string(q["quadtree"].value("trees", 0)));
-                row("quadtree depth histogram", "-", q["quadtree"]["depth_histogram"].dump());
-            }
-            all["statistics"][name] = {{"quadtree", q}, {"march", m}};
-        }
+        const FolderResults r = run_folder(plan, dir, all["runs"], out);
+        print_seconds_table(plan, r, out);
+        all["ratios"][name] = print_ratios(plan, r, out);
+        nlohmann::json stats = print_paper_statistics(plan, name, r, out);
+        if (!stats.is_null()) all["statistics"][name] = std::move(stats);
         out << "\n";
     }
-    if (!plan.memory_small.empty() && !plan.memory_tall.empty()) {
-        out << "== peak memory, whole composite (auto), " << plan.memory_small << " vs "
-            << plan.memory_tall << "\n";
-        nlohmann::json mem;
-        double peaks[2] = {0, 0};
-        const std::string dirs[2] = {plan.memory_small, plan.memory_tall};
-        for (int k = 0; k < 2; ++k) {
-            BenchConfig c;
-            c.kind = "frame";
-            c.engine = EngineKind::Auto;
-            c.dir = dirs[k];
-            c.threads = plan.threads.back();
-            c.scratch = (fs::path(plan.scratch) / ("memory" + std::to_string(k))).string();
-            nlohmann::json j = run_child(plan, c, out);
-            mem[k == 0 ? "small" : "tall"] = j;
-            if (j.contains("peak_rss_bytes")) peaks[k] = j["peak_rss_bytes"].get<double>();
-        }
-        if (peaks[0] > 0) {
-            mem["ratio_tall_over_small"] = peaks[1] / peaks[0];
-            out << "  peak tall / peak small = " << std::setprecision(3) << peaks[1] / peaks[0]
-                << " (target <= 1.2)\n";
-        }
-        all["memory"] = mem;
-    }
+    if (!plan.memory_small.empty() && !plan.memory_tall.empty())
+        all["memory"] = measure_memory(plan, out);
     return all;
 }
 

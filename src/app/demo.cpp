@@ -22,7 +22,6 @@
 #include "multirig/io/exr_writer.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/io/output_file.h"
-#include "multirig/base/parallel_rows.h"
 #include "multirig/io/png_writer.h"
 #include "multirig/pipeline/shot.h"
 
@@ -188,7 +187,8 @@ json shot_json(const RigSet& rs, const VariantDef& v) {
 
 std::vector<std::string> render_files(const RigSet& rs) {
     std::vector<std::string> f;
-    for (const std::string& name : deep_render_file_names(rs, false)) f.push_back("renders/" + name);
+    for (const std::string& name : deep_render_file_names(rs, false))
+        f.push_back("renders/" + name);
     return f;
 }
 
@@ -374,8 +374,8 @@ void write_analysis(const fs::path& dir) {
 }
 
 json variant_json(const DemoVariant& v) {
-    json vj = {{"name", v.name},     {"shot", v.shot},     {"shape", v.shape},
-               {"alpha", v.alpha},   {"reused", v.reused}, {"seconds", v.seconds},
+    json vj = {{"name", v.name},      {"shot", v.shot},     {"shape", v.shape},
+               {"alpha", v.alpha},    {"reused", v.reused}, {"seconds", v.seconds},
                {"composite", v.stats}};
     for (int e = 0; e < 2; ++e)
         vj["error_vs_truth"][to_string(eye_at(e))] = {

@@ -72,7 +72,7 @@ void concatenate_pixel(std::span<const DeepRows* const> passes, const ChannelSou
             DeepChannel& oc = out.channels[c];
             int sc = from.src[c][k];
             if (sc < 0 && oc.spec.name == "ZBack") sc = from.zsrc[k];  // points
-            if (sc < 0) continue;                                        // stays 0
+            if (sc < 0) continue;                                      // stays 0
             const DeepChannel& ic = pass.channels[size_t(sc)];
             if (oc.is_uint())
                 std::copy_n(ic.ids.begin() + long(s0), n, oc.ids.begin() + long(dst));

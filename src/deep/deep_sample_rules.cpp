@@ -163,13 +163,6 @@ float merge_coincident_weights(std::span<const float> alphas, std::span<float> w
     return float(am);
 }
 
-bool pixel_is_sorted(const DeepRows& rows, size_t pixel) {
-    PixelDepths d = depths_of(rows, pixel);
-    for (uint32_t i = 1; i < d.n; ++i)
-        if (d.less(i, i - 1)) return false;
-    return true;
-}
-
 bool pixel_is_tidy(const DeepRows& rows, size_t pixel) { return depths_tidy(depths_of(rows, pixel)); }
 
 bool pixel_is_tidy(const DeepRows& rows, const SampleChannels& roles, size_t pixel) {
@@ -295,7 +288,8 @@ void merge_run(const PixelSamples& px, PixelScratch& s, size_t r0, size_t r1, Ti
     out.zback.push_back(float(head.z1));
     if (r1 - r0 == 1) {
         out.alpha.push_back(head.alpha);
-        for (size_t k = 0; k < nc; ++k) out.colour.push_back(head.colour_scale * px.colour(k, head.src));
+        for (size_t k = 0; k < nc; ++k)
+            out.colour.push_back(head.colour_scale * px.colour(k, head.src));
     } else {
         size_t m = r1 - r0;
         s.alphas.resize(m);

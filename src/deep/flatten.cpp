@@ -46,7 +46,7 @@ namespace {
 
 // Where flatten_into reads a block's samples and writes its pixels.
 struct FlattenChannels {
-    size_t nc = 0;                       // colour channels of the block (SampleChannels::colour)
+    size_t nc = 0;                        // colour channels of the block (SampleChannels::colour)
     std::vector<const float*> colour_in;  // [nc]
     const float* z_in = nullptr;
     const float* a_in = nullptr;

@@ -38,8 +38,9 @@ std::vector<std::string> views_to_write(const std::string& first_input, const st
         return std::find(file_views.begin(), file_views.end(), v) != file_views.end();
     };
     if (!(has("left") && has("right")))
-        throw Error(first_input, "--view all writes the views left and right, which this "
-                                 "file does not both have");
+        throw Error(first_input,
+                    "--view all writes the views left and right, which this "
+                    "file does not both have");
     return {"left", "right"};
 }
 
@@ -128,10 +129,9 @@ void FlattenSource::check_display_windows() {
     for (auto& vi : views_)
         for (size_t k = 0; k < vi.readers.size(); ++k) {
             if (vi.readers[k]->display_window() != display_)
-                throw Error(inputs_[k], "display window " +
-                                            vi.readers[k]->display_window().to_string() +
-                                            " differs from " + inputs_[0] + "'s " +
-                                            display_.to_string());
+                throw Error(inputs_[k],
+                            "display window " + vi.readers[k]->display_window().to_string() +
+                                " differs from " + inputs_[0] + "'s " + display_.to_string());
             data_window_ = data_window_.unite(vi.data_window);
         }
 }
@@ -140,8 +140,8 @@ void FlattenSource::check_channels(const std::vector<std::string>& views) {
     channels_ = output_channels(views_[0]);
     for (size_t v = 1; v < views_.size(); ++v)
         if (output_channels(views_[v]) != channels_)
-            throw Error(inputs_[0], "views " + views[0] + " and " + views[v] +
-                                        " have different channels");
+            throw Error(inputs_[0],
+                        "views " + views[0] + " and " + views[v] + " have different channels");
 }
 
 DeepRows FlattenSource::read_merged(size_t v, Bounds region) {
@@ -177,8 +177,8 @@ struct PngRow {
         if (y < block.data_window.y0 || y >= block.data_window.y1) return;
         const int R = block.find("R"), G = block.find("G"), B = block.find("B"),
                   A = block.find("A");
-        for (int x = std::max(display.x0, data_window.x0);
-             x < std::min(display.x1, data_window.x1); ++x) {
+        for (int x = std::max(display.x0, data_window.x0); x < std::min(display.x1, data_window.x1);
+             ++x) {
             const size_t i = size_t(x - display.x0);
             const float rv = R >= 0 ? block.at(R, x, y) : 0.0f;
             r[i] = rv;

@@ -93,17 +93,6 @@ struct CastRayTemplate {
 
 }  // namespace
 
-std::vector<std::vector<Imath::V3d>> cast_ray_pieces(const Camera& camera,
-                                                     const std::vector<Rig>& rigs,
-                                                     const std::vector<BlendGeometry>& geometries,
-                                                     Eye e, double s, double y,
-                                                     int points_per_blend) {
-    const CastRayTemplate tpl(camera, rigs, geometries, e, points_per_blend);
-    std::vector<std::vector<Imath::V3d>> out(tpl.pieces());
-    for (size_t p = 0; p < tpl.pieces(); ++p) tpl.piece(p, camera, s, y, out[p]);
-    return out;
-}
-
 std::vector<PathSample> trace_cast_ray(const Scene& scene, const Camera& camera,
                                        const std::vector<Rig>& rigs,
                                        const std::vector<BlendGeometry>& geometries, Eye e,

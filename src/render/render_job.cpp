@@ -109,13 +109,14 @@ std::vector<RenderedFile> render_deep_files(const Scene& scene, const RigSet& ri
             files.push_back(render_deep_file(scene, rigs.camera, rig, both, dir, options));
         else
             for (const Eye& eye : both)
-                files.push_back(render_deep_file(scene, rigs.camera, rig, std::span(&eye, 1), dir,
-                                                 options));
+                files.push_back(
+                    render_deep_file(scene, rigs.camera, rig, std::span(&eye, 1), dir, options));
     }
     return files;
 }
 
-TruthFiles render_truth_files(const Scene& scene, const Camera& camera, const std::vector<Rig>& rigs,
+TruthFiles render_truth_files(const Scene& scene, const Camera& camera,
+                              const std::vector<Rig>& rigs,
                               const std::vector<BlendSettings>& blends, const fs::path& dir,
                               const TruthFilesOptions& options) {
     make_output_folder(dir);

@@ -42,12 +42,12 @@ struct BenchConfig {
     static BenchConfig from_json(const nlohmann::json& j);
 };
 
-/// Measures `config` in this process (the child's work). Throws Error on bad input.
 /// OpenEXR's Imf::CompositeDeepScanLine flattening `sources` (deep scanline files with one data
 /// window) into R, G, B, A float planes: the straight-ray floor both benchmarks compare against.
 /// Returns the centre pixel's A so that the work cannot be optimised away.
 double composite_deep_scanline(const std::vector<std::string>& sources);
 
+/// Measures `config` in this process (the child's work). Throws Error on bad input.
 nlohmann::json run_bench_config(const BenchConfig& config);
 
 struct BenchPlan {

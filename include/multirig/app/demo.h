@@ -5,7 +5,7 @@
 // with `hard` (traditional multi-rigging), `linear` and the `paper` alpha mode; renders the
 // curved-ray ground truth of the main shot (curved_truth.h) and measures every variant's error
 // against it; writes previews, statistics, the `analyze` report and a README.txt that says what
-// each file shows (demo_readme() below is its text).
+// each file shows.
 //
 // Layout of DIR (every shot uses paths relative to DIR, so `multirig composite DIR/shot.json`
 // reruns the main composite from anywhere):

@@ -80,8 +80,6 @@ struct SampleChannels {
     explicit SampleChannels(const DeepRows& rows);
 };
 
-/// True when the sample ranges of one pixel are in (Z, ZBack) order.
-bool pixel_is_sorted(const DeepRows& rows, size_t pixel);
 /// True when the pixel is sorted and non-overlapping (see the definition above).
 bool pixel_is_tidy(const DeepRows& rows, size_t pixel);
 bool pixel_is_tidy(const DeepRows& rows, const SampleChannels& roles, size_t pixel);

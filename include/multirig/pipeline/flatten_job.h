@@ -35,7 +35,7 @@ struct FlattenJobOptions {
     std::string view;                     ///< "", a view name, or "all" (see above)
     size_t max_memory = size_t(4) << 30;  ///< bytes one read of one input may hold (ReadOptions)
     int threads = 0;
-    int block_rows = 64;                  ///< rows read and flattened at a time (>= 1)
+    int block_rows = 64;  ///< rows read and flattened at a time (>= 1)
 };
 
 struct FlattenJobResult {

@@ -67,18 +67,11 @@ struct CurvedRenderOptions {
 /// The deep-renderer options whose sub-pixel offsets render_curved uses.
 RenderOptions curved_render_options_as_render(const CurvedRenderOptions& options);
 
-/// The 3D pieces of the cast ray of eye e at pixel coordinates (s, y) (s = column coordinate,
-/// y = row coordinate, both continuous): consecutive pieces meet at a hard switch depth; every
-/// piece has >= 2 points in ascending z; the last piece ends on the last rig's ray at depth
-/// z_tail (> every blend end), to be continued to infinity (trace_path's infinite_tail).
+/// Samples along the whole cast ray of eye e at pixel coordinates (s, y) (s = column coordinate,
+/// y = row coordinate, both continuous), front to back: trace_path on every piece of the ray, in
+/// order. Consecutive pieces meet at a hard switch depth; the last ends on the last rig's ray
+/// beyond every blend end and is continued to infinity (trace_path's infinite_tail).
 /// `geometries[m]` joins rigs[m] and rigs[m+1].
-std::vector<std::vector<Imath::V3d>> cast_ray_pieces(const Camera& camera,
-                                                     const std::vector<Rig>& rigs,
-                                                     const std::vector<BlendGeometry>& geometries,
-                                                     Eye e, double s, double y,
-                                                     int points_per_blend);
-
-/// Samples along the whole cast ray, front to back (trace_path on every piece, in order).
 std::vector<PathSample> trace_cast_ray(const Scene& scene, const Camera& camera,
                                        const std::vector<Rig>& rigs,
                                        const std::vector<BlendGeometry>& geometries, Eye e,

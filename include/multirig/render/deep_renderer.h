@@ -37,13 +37,14 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "multirig/base/bounds.h"
-#include "multirig/stereo/camera.h"
 #include "multirig/deep/deep_rows.h"
-#include "multirig/stereo/rig_config.h"
 #include "multirig/render/scene.h"
+#include "multirig/stereo/camera.h"
+#include "multirig/stereo/rig_config.h"
 
 namespace multirig {
 
@@ -54,12 +55,12 @@ struct RenderOptions {
     int threads = 0;     ///< for parallel_rows: 0 = the CPU allowance, 1 = inline
 };
 
-/// The camera at another resolution with the same framing: f and cx scaled by width/W, cy by
-/// height/H (so with the same aspect ratio every scene point lands at the same relative image
-/// position; with another aspect the vertical field of view changes). width, height >= 1.
 /// "WxH" (the --size of render and demo) -> width, height, whole numbers in [1, 65536];
 /// Error(where, ...) otherwise.
 void parse_image_size(const std::string& text, int& width, int& height, const std::string& where);
+/// The camera at another resolution with the same framing: f and cx scaled by width/W, cy by
+/// height/H (so with the same aspect ratio every scene point lands at the same relative image
+/// position; with another aspect the vertical field of view changes). width, height >= 1.
 Camera scale_camera(const Camera& camera, int width, int height);
 /// The rig set at another resolution: camera as scale_camera, and every rig's HIT (pixels)
 /// scaled by width/W, so that convergence distances and parallax in units of image width stay.

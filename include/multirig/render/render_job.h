@@ -88,7 +88,8 @@ struct TruthFiles {
 };
 
 /// Renders the curved-ray ground truth of the shot (camera, rigs near to far, blends) into DIR.
-TruthFiles render_truth_files(const Scene& scene, const Camera& camera, const std::vector<Rig>& rigs,
+TruthFiles render_truth_files(const Scene& scene, const Camera& camera,
+                              const std::vector<Rig>& rigs,
                               const std::vector<BlendSettings>& blends,
                               const std::filesystem::path& dir, const TruthFilesOptions& options);
 
