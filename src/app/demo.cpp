@@ -1,10 +1,5 @@
 #include "multirig/app/demo.h"
 
-#include <OpenEXR/ImfChannelList.h>
-#include <OpenEXR/ImfFrameBuffer.h>
-#include <OpenEXR/ImfHeader.h>
-#include <OpenEXR/ImfInputFile.h>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -18,7 +13,7 @@
 #include "multirig/render/deep_renderer.h"
 #include "multirig/render/render_job.h"
 #include "multirig/base/error.h"
-#include "multirig/io/exr_reader.h"
+#include "multirig/io/flat_exr_reader.h"
 #include "multirig/io/exr_writer.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/io/output_file.h"
@@ -70,33 +65,6 @@ bool stage_current(const json& stamps, const std::string& stage, const json& sta
                    const fs::path& dir, const std::vector<std::string>& files) {
     return stamps.contains(stage) && stamps[stage].value("stamp", json()) == stamp &&
            all_exist(dir, files);
-}
-
-// The flat channels R, G, B, A of an EXR written by run_frame or render_curved.
-FlatImage read_flat_rgba(const std::string& path) {
-    try {
-        Imf::InputFile file(path.c_str());
-        const Imath::Box2i dw = file.header().dataWindow();
-        const Imath::Box2i disp = file.header().displayWindow();
-        const Bounds data{dw.min.x, dw.min.y, dw.max.x + 1, dw.max.y + 1};
-        const Bounds display{disp.min.x, disp.min.y, disp.max.x + 1, disp.max.y + 1};
-        std::vector<ChannelSpec> specs;
-        for (const char* c : {"R", "G", "B", "A"})
-            if (file.header().channels().findChannel(c)) specs.push_back({c, SampleType::Float});
-        FlatImage img = make_flat_image(display, data, specs);
-        Imf::FrameBuffer fb;
-        for (auto& ch : img.channels)
-            fb.insert(ch.spec.name,
-                      Imf::Slice::Make(Imf::FLOAT, ch.values.data(), dw, sizeof(float),
-                                       sizeof(float) * size_t(data.width())));
-        file.setFrameBuffer(fb);
-        file.readPixels(dw.min.y, dw.max.y);
-        return img;
-    } catch (const Error&) {
-        throw;
-    } catch (...) {
-        rethrow_exr_error(path, "cannot read");
-    }
 }
 
 // Side-by-side (left | right) and red/cyan anaglyph PNGs of a stereo pair.
@@ -353,13 +321,13 @@ void stage_truth(DemoRun& run) {
 
 // 4. Errors against the truth (from the files: what a user would compare).
 void measure_errors(DemoRun& run) {
-    const FlatImage truth[2] = {read_flat_rgba((run.dir / "truth.left.exr").string()),
-                                read_flat_rgba((run.dir / "truth.right.exr").string())};
+    const FlatImage truth[2] = {read_flat_exr((run.dir / "truth.left.exr").string()),
+                                read_flat_exr((run.dir / "truth.right.exr").string())};
     for (size_t k = 0; k < run.result.variants.size(); ++k)
         for (int e = 0; e < 2; ++e) {
             const char* which = e == 0 ? "left.exr" : "right.exr";
             run.result.variants[k].error[e] = compare_rgba(
-                truth[e], read_flat_rgba((run.dir / out_name(kVariants[k], which)).string()));
+                truth[e], read_flat_exr((run.dir / out_name(kVariants[k], which)).string()));
         }
 }
 
