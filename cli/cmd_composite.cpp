@@ -1,5 +1,5 @@
 // multirig composite SHOT.json [--frames A-B] [--engine E] [--threads N] [--stats FILE.json]
-//                              [--allow-inconsistent]
+//                              [--allow-inconsistent] [--skip-done]
 #include <unistd.h>
 
 #include <cstdio>
@@ -11,6 +11,7 @@
 #include "multirig/base/error.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/frame_stamp.h"
 #include "multirig/io/output_file.h"
 #include "multirig/base/parallel_rows.h"
 #include "multirig/io/exr_inspect.h"
@@ -25,6 +26,7 @@ struct CompositeArgs {
     int threads = 0;
     std::string stats;
     bool allow_inconsistent = false;
+    bool skip_done = false;
     std::string max_memory = "4G";
     int quadtree_depth = 7;
 };
@@ -49,6 +51,11 @@ public:
             std::fprintf(stderr, "    %s\n", r.written[i].c_str());
     }
 
+    void frame_skipped(int frame, size_t index, size_t count) {
+        std::fprintf(stderr, "multirig: frame %d (%zu/%zu) done before (its stamp matches), skipped\n",
+                     frame, index + 1, count);
+    }
+
 private:
     bool tty_;
 };
@@ -60,6 +67,7 @@ void run(const CompositeArgs& a) {
     o.allow_inconsistent = a.allow_inconsistent;
     o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
     o.quadtree_depth = a.quadtree_depth;
+    o.stamp = true;
     if (o.quadtree_depth < 1 || o.quadtree_depth > 16)
         throw Error("--quadtree-depth", "must be in [1, 16]");
 
@@ -76,6 +84,19 @@ void run(const CompositeArgs& a) {
     Progress progress;
     nlohmann::json stats = nlohmann::json::array();
     for (size_t i = 0; i < frames.size(); ++i) {
+        // --skip-done: a frame whose stamp matches is kept (its statistics come from the stamp).
+        if (a.skip_done) {
+            StampCheck done = check_frame_stamp(shot, frames[i], o);
+            if (done.state == StampState::Done) {
+                progress.frame_skipped(frames[i], i, frames.size());
+                nlohmann::json fj = done.stamp["stats"];
+                fj["frame"] = frames[i];
+                fj["seconds"] = done.stamp["seconds"];
+                fj["skipped"] = true;
+                stats.push_back(fj);
+                continue;
+            }
+        }
         o.progress = [&](int done, int total) {
             progress.rows(frames[i], i, frames.size(), done, total);
         };
@@ -101,6 +122,8 @@ void setup(CLI::App& app) {
     cmd->add_option("--stats", args->stats, "Write the per-frame statistics (JSON)");
     cmd->add_flag("--allow-inconsistent", args->allow_inconsistent,
                   "Proceed (with a warning) when a blend is not disparity-consistent");
+    cmd->add_flag("--skip-done", args->skip_done,
+                  "Skip frames whose outputs and stamp (<shot>.stamps/) are current");
     cmd->add_option("--max-memory", args->max_memory, "Cap per block of rows (e.g. 4G, 512M)");
     cmd->add_option("--quadtree-depth", args->quadtree_depth, "Quadtree max depth (default 7)");
     cmd->callback([args] { run(*args); });

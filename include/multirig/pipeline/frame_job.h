@@ -30,6 +30,8 @@ struct FrameJobOptions {
     /// OpenEXR's pool compress them in parallel; memory grows with it, not with the height.
     int block_rows = 32;
     int quadtree_depth = 7;
+    /// Write the frame's stamp (frame_stamp.h) once its outputs are in place (the CLI does).
+    bool stamp = false;
     /// Called after each block with (rows done, rows in all).
     std::function<void(int, int)> progress;
 };

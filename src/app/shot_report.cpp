@@ -1,0 +1,364 @@
+#include "multirig/app/shot_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "multirig/app/analysis_report.h"
+#include "multirig/app/farm_job.h"
+#include "multirig/base/utc_time.h"
+#include "multirig/io/output_file.h"
+#include "multirig/io/png_reader.h"
+#include "multirig/io/png_writer.h"
+#include "multirig/pipeline/frame_pattern.h"
+
+namespace multirig {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string esc(const std::string& s) {
+    std::string o;
+    for (char c : s) {
+        switch (c) {
+            case '&': o += "&amp;"; break;
+            case '<': o += "&lt;"; break;
+            case '>': o += "&gt;"; break;
+            case '"': o += "&quot;"; break;
+            case '\'': o += "&#39;"; break;
+            default: o += c;
+        }
+    }
+    return o;
+}
+
+std::string num(double v, const char* f = "%.2f") {
+    char b[64];
+    std::snprintf(b, sizeof b, f, v);
+    return b;
+}
+
+std::string percent(double fraction) { return num(100 * fraction, "%.1f") + "&nbsp;%"; }
+
+// ---- Thumbnails --------------------------------------------------------------------------
+
+float srgb_decode(uint8_t code) {
+    const float c = code / 255.0f;
+    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+// A box-filtered copy at most `max_width` wide, averaged in linear light (never enlarged).
+// Kept when it is newer than the preview. Returns false when the preview cannot be read.
+bool make_thumbnail(const fs::path& preview, const fs::path& thumb, int max_width) {
+    std::error_code ec;
+    if (fs::exists(thumb) && fs::last_write_time(thumb, ec) >= fs::last_write_time(preview, ec))
+        return true;
+    Rgba8Image src;
+    try {
+        src = read_png(preview.string());
+    } catch (const std::exception&) {
+        return false;
+    }
+    const int factor = std::max(1, (src.width + max_width - 1) / max_width);
+    const int w = std::max(1, src.width / factor), h = std::max(1, src.height / factor);
+    float lut[256];
+    for (int i = 0; i < 256; ++i) lut[i] = srgb_decode(uint8_t(i));
+    PngWriter out(thumb.string(), w, h, false);
+    std::vector<float> rgb[3];
+    for (auto& c : rgb) c.assign(size_t(w), 0.0f);
+    for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+            float sum[3] = {0, 0, 0};
+            for (int dy = 0; dy < factor; ++dy)
+                for (int dx = 0; dx < factor; ++dx) {
+                    const uint8_t* p = src.pixel(std::min(src.width - 1, x * factor + dx),
+                                                 std::min(src.height - 1, y * factor + dy));
+                    for (int c = 0; c < 3; ++c) sum[c] += lut[p[c]];
+                }
+            for (int c = 0; c < 3; ++c) rgb[c][size_t(x)] = sum[c] / float(factor * factor);
+        }
+        out.write_row(rgb[0].data(), rgb[1].data(), rgb[2].data(), nullptr);
+    }
+    out.finish();
+    return true;
+}
+
+struct Thumb {
+    std::string src, href;  // relative to the report folder
+};
+
+// The frame's previews, from the outputs its stamp lists.
+std::map<std::string, Thumb> frame_thumbs(const FrameStatus& f, const fs::path& dir) {
+    std::map<std::string, Thumb> thumbs;
+    if (!f.stamp.is_object()) return thumbs;
+    for (const auto& out : f.stamp.value("outputs", json::array())) {
+        const fs::path p = out.value("path", "");
+        for (const auto& [kind, width] : {std::pair{"anaglyph", 240}, {"sbs", 480}}) {
+            const std::string suffix = std::string(".").append(kind).append(".png");
+            const std::string name = p.filename().string();
+            if (name.size() < suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+                continue;
+            const std::string rel = "thumbs/" + expand_frame("####", f.frame) + suffix;
+            if (!make_thumbnail(p, dir / rel, width)) continue;
+            std::error_code ec;
+            fs::path href = fs::relative(fs::absolute(p), fs::absolute(dir), ec);
+            thumbs[kind] = {rel, ec ? p.string() : href.string()};
+        }
+    }
+    return thumbs;
+}
+
+// ---- Sections ----------------------------------------------------------------------------
+
+const char* kStyle = R"(
+body{font:14px/1.45 system-ui,-apple-system,"Segoe UI",sans-serif;margin:0;background:#eceef1;color:#1d2330}
+header{background:#1d2330;color:#f4f5f7;padding:18px 28px}
+header h1{margin:0 0 4px;font-size:22px}header .sub{color:#aab2c0;font-size:13px}
+main{padding:18px 28px;max-width:1500px}
+section{background:#fff;border-radius:6px;padding:14px 18px;margin:0 0 18px;box-shadow:0 1px 2px #0002}
+h2{font-size:16px;margin:0 0 10px}
+table{border-collapse:collapse}th,td{padding:5px 9px;border-bottom:1px solid #e2e5ea;text-align:left;vertical-align:top}
+th{background:#f5f6f8;font-weight:600;font-size:12px}th .paper{display:block;font-weight:400;color:#6b7380}
+td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+.cards{display:flex;gap:12px;flex-wrap:wrap}.card{background:#f5f6f8;border-radius:6px;padding:8px 14px;min-width:110px}
+.card b{display:block;font-size:22px}.card span{color:#6b7380;font-size:12px}
+.badge{display:inline-block;padding:1px 8px;border-radius:10px;font-size:12px;font-weight:600;color:#fff}
+.done{background:#2e7d32}.running{background:#1565c0}.queued{background:#6d6f73}.failed{background:#c62828}
+.stale{background:#ef6c00}.missing{background:#9e9e9e}
+.small{color:#6b7380;font-size:12px}.warn{color:#b45309}.bad{color:#c62828;font-weight:600}.ok{color:#2e7d32}
+img.thumb{display:block;width:200px;height:auto;border:1px solid #ccd}img.thumb.sbs{width:320px}
+.noimg{width:200px;color:#6b7380;font-size:12px}
+#frame-table th{font-size:11px;max-width:110px}#frame-table td.num{font-size:13px}
+)";
+
+std::string summary_section(const Shot& shot, const ShotStatus& st) {
+    std::ostringstream s;
+    double total = 0, longest = 0;
+    int longest_frame = 0, done = 0;
+    std::set<std::string> hosts, versions;
+    size_t warnings = 0;
+    for (const auto& f : st.frames) {
+        if (!f.stamp.is_object()) continue;
+        const double secs = f.stamp.value("seconds", 0.0);
+        if (f.state == FrameState::Done) ++done, total += secs;
+        if (secs > longest) longest = secs, longest_frame = f.frame;
+        hosts.insert(f.stamp.value("host", ""));
+        versions.insert(f.stamp.value("key", json::object()).value("version", ""));
+        warnings += f.stamp.value("warnings", json::array()).size();
+    }
+    s << "<section id='summary'><h2>Summary</h2><div class='cards'>";
+    auto card = [&](const std::string& big, const std::string& label, const std::string& cls = "") {
+        s << "<div class='card'><b class='" << cls << "'>" << big << "</b><span>" << label
+          << "</span></div>";
+    };
+    card(std::to_string(done) + " / " + std::to_string(st.frames.size()), "frames done",
+         done == int(st.frames.size()) ? "ok" : "bad");
+    for (FrameState x : {FrameState::Failed, FrameState::Missing, FrameState::Stale,
+                         FrameState::Running, FrameState::Queued})
+        if (size_t n = st.frames_in({x}).size()) card(std::to_string(n), std::string("frames ") + to_string(x), "bad");
+    card(num(total, "%.1f") + "&nbsp;s", "compute time (frames done)");
+    if (done) card(num(total / done) + "&nbsp;s", "mean per frame");
+    if (longest > 0) card(num(longest) + "&nbsp;s", "longest (frame " + std::to_string(longest_frame) + ")");
+    card(std::to_string(warnings), "warnings", warnings ? "warn" : "ok");
+    s << "</div><p class='small'>Hosts: ";
+    for (const auto& h : hosts) s << esc(h) << " ";
+    s << "&middot; written by multirig ";
+    for (const auto& v : versions) s << esc(v) << " ";
+    s << "&middot; engine " << esc(to_string(shot.engine));
+    if (!st.scheduler.empty()) s << " &middot; task states from " << esc(st.scheduler);
+    if (!st.scheduler_note.empty()) s << " (" << esc(st.scheduler_note) << ")";
+    s << "</p></section>\n";
+    return s.str();
+}
+
+std::string rigs_section(const Shot& shot) {
+    const Camera& cam = *shot.camera;
+    const fs::path base = fs::path(shot.file).parent_path();
+    std::ostringstream s;
+    s << "<section id='rigs'><h2>Camera and rigs</h2><p>" << cam.width << "&times;" << cam.height
+      << " pixels, focal length " << num(cam.focal_px, "%.1f") << " px, principal point ("
+      << num(cam.cx, "%.1f") << ", " << num(cam.cy, "%.1f") << "), depth "
+      << (shot.depth == DepthKind::Planar ? "planar" : "radial (converted on read)") << ".</p>"
+      << "<table id='rig-table'><tr><th>rig (near to far)</th><th>interaxial</th>"
+         "<th>convergence z</th><th>HIT (px)</th><th>left renders</th><th>right renders</th></tr>";
+    for (const auto& r : shot.rigs) {
+        const double zc = r.rig.convergence(cam);
+        s << "<tr><td><b>" << esc(r.rig.name) << "</b></td><td class='num'>"
+          << num(r.rig.interaxial, "%.4g") << "</td><td class='num'>"
+          << (std::isfinite(zc) ? num(zc, "%.4g") : "&infin;") << "</td><td class='num'>"
+          << num(r.rig.hit_px, "%.3f") << "</td>";
+        for (const auto& eye : r.eyes) {
+            s << "<td class='small'>";
+            for (const auto& p : eye.passes)
+                s << esc(fs::path(p).lexically_relative(base).string()) << (eye.view.empty() ? "" : " (view " + esc(eye.view) + ")") << "<br>";
+            s << "</td>";
+        }
+        s << "</tr>";
+    }
+    s << "</table></section>\n";
+    return s.str();
+}
+
+std::string blends_section(const Shot& shot, const json& analysis) {
+    std::ostringstream s;
+    s << "<section id='blends'><h2>Blend intervals and parallax</h2>"
+         "<table id='blend-table'><tr><th>blend</th><th>interval [z<sub>a</sub>, z<sub>b</sub>)</th>"
+         "<th>shape</th><th>ratio / tension</th><th>weights / alpha</th>"
+         "<th>disparity-consistent<span class='paper'>p<sub>near</sub>(z<sub>a</sub>) &lt; p<sub>far</sub>(z<sub>b</sub>)</span></th>"
+         "<th>parallax monotone</th><th>C1 at the ends</th></tr>";
+    const json& blends = analysis.at("blends");
+    for (size_t m = 0; m < shot.blends.size() && m < blends.size(); ++m) {
+        const BlendSettings& b = shot.blends[m];
+        const json& a = blends[m];
+        const bool c1 = a.value("slope_jump_start", 1.0) < 1e-6 && a.value("slope_jump_end", 1.0) < 1e-6;
+        s << "<tr><td>" << esc(a.value("near", "")) << " &rarr; " << esc(a.value("far", ""))
+          << "</td><td class='num'>[" << num(b.start, "%.4g") << ", " << num(b.end, "%.4g")
+          << ")</td><td>" << to_string(b.shape) << "</td><td class='num'>" << num(b.ratio, "%.3g")
+          << " / " << num(b.tension, "%.3g") << "</td><td>" << to_string(b.weights) << " / "
+          << to_string(b.alpha) << "</td><td class='" << (a.value("consistent", false) ? "ok" : "bad")
+          << "'>" << (a.value("consistent", false) ? "yes" : "NO") << " ("
+          << num(a.value("p_near_start", 0.0), "%.2f") << " &lt; "
+          << num(a.value("p_far_end", 0.0), "%.2f") << " px)</td><td class='"
+          << (a.value("monotone", false) ? "ok'>yes" : "bad'>NO: depth reversal")
+          << "</td><td>" << (b.shape == RayShape::Hard ? "hard cut" : c1 ? "yes" : "no") << "</td></tr>";
+    }
+    s << "</table><p><img id='parallax-plot' src='parallax.svg' alt='parallax of the composite'></p>"
+         "<p class='small'>Parallax p = x<sub>R</sub> &minus; x<sub>L</sub> in pixels: negative in "
+         "front of the convergence plane. The composite's p<sub>c</sub> (red) must rise with depth "
+         "from the near rig's curve to the far rig's.</p></section>\n";
+    return s.str();
+}
+
+// Wall time per frame as bars (done green, others a grey tick on the axis).
+std::string timing_svg(const ShotStatus& st) {
+    const int W = 900, H = 240, L = 56, R = 16, T = 26, B = 40;
+    const double pw = W - L - R, ph = H - T - B;
+    double max_s = 0;
+    for (const auto& f : st.frames)
+        if (f.stamp.is_object()) max_s = std::max(max_s, f.stamp.value("seconds", 0.0));
+    // Axis top: 1, 2 or 5 times a power of ten.
+    double top = 1;
+    if (max_s > 0) {
+        const double p = std::pow(10.0, std::floor(std::log10(max_s)));
+        top = max_s <= p ? p : max_s <= 2 * p ? 2 * p : max_s <= 5 * p ? 5 * p : 10 * p;
+    }
+    const size_t n = std::max<size_t>(1, st.frames.size());
+    const double bw = pw / double(n);
+    std::ostringstream s;
+    s << "<svg id='timing-plot' xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
+      << "' font-family='sans-serif' font-size='11'><rect width='100%' height='100%' fill='white'/>"
+      << "<text x='" << L << "' y='16' font-size='13'>time per frame (wall seconds)</text>";
+    // Ticks at round values: 5 steps of a top of 1 or 5 (x 10^n), 4 of a top of 2.
+    const int steps = std::abs(top / std::pow(10.0, std::floor(std::log10(top))) - 2) < 1e-9 ? 4 : 5;
+    for (int k = 0; k <= steps; ++k) {
+        const double v = top * k / steps, y = T + ph - ph * k / steps;
+        s << "<line x1='" << L << "' x2='" << L + pw << "' y1='" << y << "' y2='" << y
+          << "' stroke='#e3e6eb'/><text x='" << L - 6 << "' y='" << y + 4
+          << "' text-anchor='end'>" << num(v, "%.3g") << "</text>";
+    }
+    const size_t label_every = (n + 14) / 15;
+    for (size_t i = 0; i < st.frames.size(); ++i) {
+        const FrameStatus& f = st.frames[i];
+        const double x = L + bw * double(i);
+        const double secs = f.stamp.is_object() ? f.stamp.value("seconds", 0.0) : 0.0;
+        if (f.state == FrameState::Done) {
+            const double h = std::max(1.0, ph * secs / top);
+            s << "<rect x='" << num(x + bw * 0.1) << "' y='" << num(T + ph - h) << "' width='"
+              << num(std::max(1.0, bw * 0.8)) << "' height='" << num(h) << "' fill='#2e7d32'><title>frame "
+              << f.frame << ": " << num(secs) << " s</title></rect>";
+        } else {
+            s << "<rect x='" << num(x + bw * 0.1) << "' y='" << T + ph - 4 << "' width='"
+              << num(std::max(1.0, bw * 0.8)) << "' height='4' fill='#c62828'><title>frame "
+              << f.frame << ": " << to_string(f.state) << "</title></rect>";
+        }
+        if (i % label_every == 0)
+            s << "<text x='" << num(x + bw / 2) << "' y='" << T + ph + 14 << "' text-anchor='middle'>"
+              << f.frame << "</text>";
+    }
+    s << "<line x1='" << L << "' x2='" << L + pw << "' y1='" << T + ph << "' y2='" << T + ph
+      << "' stroke='#888'/><text x='" << L + pw / 2 << "' y='" << H - 6
+      << "' text-anchor='middle'>frame (red: not done)</text></svg>";
+    return s.str();
+}
+
+std::string image_cell(const std::map<std::string, Thumb>& thumbs, const std::string& kind, int frame) {
+    const auto it = thumbs.find(kind);
+    if (it == thumbs.end()) return "<td><div class='noimg'>no preview</div></td>";
+    return "<td><a href='" + esc(it->second.href) + "'><img class='thumb " + kind + "' src='" +
+           esc(it->second.src) + "' alt='" + kind + " of frame " + std::to_string(frame) + "'></a></td>";
+}
+
+std::string frame_row(const FrameStatus& f, const fs::path& dir) {
+    std::ostringstream s;
+    const auto thumbs = frame_thumbs(f, dir);
+    s << "<tr class='frame' id='frame-" << f.frame << "'><td class='num'><b>" << f.frame
+      << "</b></td><td><span class='badge " << to_string(f.state) << "'>" << to_string(f.state)
+      << "</span><div class='small'>" << esc(f.detail) << "</div></td>"
+      << image_cell(thumbs, "anaglyph", f.frame) << image_cell(thumbs, "sbs", f.frame);
+    const bool have = f.stamp.is_object() && f.stamp.contains("stats");
+    if (!have) {
+        s << "<td colspan='6' class='small'>no statistics (frame not written)</td><td></td></tr>\n";
+        return s.str();
+    }
+    const json& st = f.stamp["stats"];
+    const json& en = st.value("engine", json::object());
+    s << "<td class='num'>" << num(f.stamp.value("seconds", 0.0)) << "&nbsp;s<div class='small'>"
+      << f.stamp.value("threads", 0) << " threads</div></td>"
+      << "<td class='num'>" << percent(st.value("fraction_opaque_before_blend", 0.0)) << "</td>"
+      << "<td class='num'>" << percent(st.value("fraction_blend_empty_of_rest", 0.0)) << "</td>"
+      << "<td class='num'>" << num(en.value("tests_per_ray_mean", 0.0)) << " / "
+      << en.value("tests_per_ray_max", 0) << "</td>"
+      << "<td class='num'>" << num(en.value("pixels_per_ray_mean", 0.0)) << " / "
+      << en.value("pixels_per_ray_max", 0) << "</td>"
+      << "<td class='num'>" << en.value("hits", 0) << "</td><td class='warn'>";
+    for (const auto& w : f.stamp.value("warnings", json::array())) s << esc(w.get<std::string>()) << "<br>";
+    if (f.stamp.contains("read_fixes")) s << esc(f.stamp.value("read_fixes", "")) << "<br>";
+    s << "</td></tr>\n";
+    return s.str();
+}
+
+std::string frames_section(const ShotStatus& st, const fs::path& dir) {
+    std::ostringstream s;
+    s << "<section id='frames'><h2>Frames</h2><table id='frame-table'><thead><tr><th>frame</th>"
+         "<th>status</th><th>anaglyph (red/cyan)</th><th>side by side (left | right)</th>"
+         "<th>time</th><th>rays opaque before the blend<span class='paper'>paper: 30&nbsp;%</span></th>"
+         "<th>blend gave nothing (of the rest)<span class='paper'>paper: about half</span></th>"
+         "<th>intersection tests per ray (mean / max)<span class='paper'>paper: 3 at depth 7</span></th>"
+         "<th>deep pixels crossed per ray (mean / max)<span class='paper'>paper: up to 20</span></th>"
+         "<th>hits</th><th>warnings</th></tr></thead><tbody>\n";
+    for (const auto& f : st.frames) s << frame_row(f, dir);
+    s << "</tbody></table></section>\n";
+    return s.str();
+}
+
+}  // namespace
+
+fs::path write_shot_report(const Shot& shot, const ShotStatus& status, const fs::path& dir) {
+    make_output_folder(dir / "thumbs");
+    std::vector<Rig> rigs;
+    for (const auto& r : shot.rigs) rigs.push_back(r.rig);
+    const ShotAnalysis analysis = analyze_shot(*shot.camera, rigs, shot.blends);
+    write_text_file(dir / "parallax.svg", analysis_svg(analysis));
+
+    std::vector<int> frames;
+    for (const auto& f : status.frames) frames.push_back(f.frame);
+    const std::string name = fs::path(shot.file).stem().string();
+    std::ostringstream h;
+    h << "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'><title>" << esc(name)
+      << ": multirig shot report</title><style>" << kStyle << "</style></head><body>\n"
+      << "<header><h1>" << esc(name) << "</h1><div class='sub'>" << esc(shot.file) << " &middot; "
+      << status.frames.size() << " frames (" << esc(frame_list_text(frames)) << ") &middot; "
+      << shot.rigs.size() << " rigs &middot; report written " << esc(utc_time_text())
+      << " by multirig " << MULTIRIG_VERSION << "</div></header><main>\n"
+      << summary_section(shot, status) << rigs_section(shot) << blends_section(shot, analysis_json(analysis))
+      << "<section id='timing'><h2>Timing</h2>" << timing_svg(status) << "</section>\n"
+      << frames_section(status, dir) << "</main></body></html>\n";
+    write_text_file(dir / "index.html", h.str());
+    return dir / "index.html";
+}
+
+}  // namespace multirig
