@@ -52,7 +52,8 @@ public:
     }
 
     void frame_skipped(int frame, size_t index, size_t count) {
-        std::fprintf(stderr, "multirig: frame %d (%zu/%zu) done before (its stamp matches), skipped\n",
+        std::fprintf(stderr,
+                     "multirig: frame %d (%zu/%zu) done before (its stamp matches), skipped\n",
                      frame, index + 1, count);
     }
 

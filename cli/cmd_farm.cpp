@@ -83,12 +83,13 @@ void submit(const FarmArgs& a) {
     spec.frames = !a.frames.empty() || subs.empty() ? a.frames : subs.front().frames;
     if (spec.frames.empty() && shot.has_frame_patterns())
         throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
-    std::vector<int> frames = spec.frames.empty() ? std::vector<int>{0}
-                                                  : parse_frame_range(spec.frames, "--frames");
+    std::vector<int> frames =
+        spec.frames.empty() ? std::vector<int>{0} : parse_frame_range(spec.frames, "--frames");
     if (a.resume) {
         const ShotStatus status = shot_status(shot, frames, folder);
         const auto busy = status.frames_in({FrameState::Queued, FrameState::Running});
-        if (!busy.empty()) warn("frames " + frame_list_text(busy) + " are queued or running: not resubmitted");
+        if (!busy.empty())
+            warn("frames " + frame_list_text(busy) + " are queued or running: not resubmitted");
         frames = status.to_redo();
         if (frames.empty()) {
             std::cerr << "multirig: nothing to resubmit: every frame is done"
@@ -102,16 +103,16 @@ void submit(const FarmArgs& a) {
                              (spec.chunks.size() == 1 ? " task, frames " : " tasks, frames ") +
                              frame_list_text(frames) + ", chunks of up to " + std::to_string(chunk);
     if (a.dry_run) {
-        std::cerr << "multirig: wrote " << (folder / "job.sh").string() << " and collect.sh (" << what
-                  << "); not submitted (--dry-run)\n";
+        std::cerr << "multirig: wrote " << (folder / "job.sh").string() << " and collect.sh ("
+                  << what << "); not submitted (--dry-run)\n";
         return;
     }
     std::cout << sub.array_job_id << "\n";
     std::cerr << "multirig: submitted job " << sub.array_job_id << " (" << what << ")"
               << (a.hold ? ", held (scontrol release " + sub.array_job_id + ")" : "")
-              << "; collect job " << sub.collect_job_id << " writes " << (folder / "report").string()
-              << "\nmultirig: follow it with: multirig farm status " << a.shot
-              << (a.job_name.empty() ? "" : " --job-name " + a.job_name) << "\n";
+              << "; collect job " << sub.collect_job_id << " writes "
+              << (folder / "report").string() << "\nmultirig: follow it with: multirig farm status "
+              << a.shot << (a.job_name.empty() ? "" : " --job-name " + a.job_name) << "\n";
 }
 
 void status(const FarmArgs& a) {
@@ -131,7 +132,8 @@ void setup(CLI::App& app) {
     farm->require_subcommand(1);
 
     CLI::App* sub = farm->add_subcommand(
-        "submit", "Write <shot dir>/<job name>/job.sh (a job array over chunks of frames) and sbatch it");
+        "submit",
+        "Write <shot dir>/<job name>/job.sh (a job array over chunks of frames) and sbatch it");
     sub->add_option("shot", args->shot, "Shot file (JSON)")->required();
     sub->add_option("--frames", args->frames, "Frames A-B (or A, or A-BxSTEP)");
     sub->add_option("--chunk", args->chunk, "Frames per array task (default 5)");
@@ -146,7 +148,8 @@ void setup(CLI::App& app) {
     sub->add_flag("--resume", args->resume, "Submit only the frames missing, stale or failed");
     sub->callback([args] { submit(*args); });
 
-    CLI::App* st = farm->add_subcommand("status", "Done, queued, running, failed and missing frames");
+    CLI::App* st =
+        farm->add_subcommand("status", "Done, queued, running, failed and missing frames");
     st->add_option("shot", args->shot, "Shot file (JSON)")->required();
     st->add_option("--frames", args->frames, "Frames A-B (default: those submitted)");
     st->add_option("--job-name", args->job_name, "Job name (default <shot stem>-farm)");

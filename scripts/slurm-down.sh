@@ -18,7 +18,8 @@ running() {  # pid file, daemon name
 if running "$dir/slurmctld.pid" slurmctld >/dev/null; then
     scancel --full --quiet --user="$(id -un)" 2>/dev/null || true
 fi
-for daemon in slurmd:"$dir/slurmd.pid" slurmctld:"$dir/slurmctld.pid" munged:"$dir/munge/munged.pid"; do
+for daemon in slurmd:"$dir/slurmd.pid" slurmctld:"$dir/slurmctld.pid" \
+    munged:"$dir/munge/munged.pid"; do
     name=${daemon%%:*}
     file=${daemon#*:}
     pid=$(running "$file" "$name") || continue

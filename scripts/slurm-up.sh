@@ -15,9 +15,11 @@ here=$(cd "$(dirname "$0")" && pwd)
 [ $# -eq 1 ] || { echo "usage: $0 DIR" >&2; exit 2; }
 dir=$(realpath -m "$1")
 for p in munged mungekey slurmctld slurmd sinfo; do
-    command -v "$p" >/dev/null || { echo "slurm-up: $p not found (scripts/install-deps.sh installs munge, slurm-wlm)" >&2; exit 1; }
+    command -v "$p" >/dev/null ||
+        { echo "slurm-up: $p not found (scripts/install-deps.sh installs it)" >&2; exit 1; }
 done
-[ "$(id -u)" -eq 0 ] || { echo "slurm-up: must run as root (slurmd starts jobs as their users)" >&2; exit 1; }
+[ "$(id -u)" -eq 0 ] ||
+    { echo "slurm-up: must run as root (slurmd starts jobs as their users)" >&2; exit 1; }
 
 "$here/slurm-down.sh" "$dir" >&2
 rm -rf "$dir"
@@ -65,7 +67,8 @@ slurmd -c -f "$SLURM_CONF" -N "$host" || { dump_logs; exit 1; }
 for _ in $(seq 1 60); do
     state=$(sinfo -h -N -o '%T' 2>/dev/null | head -n1 || true)
     if [ "$state" = idle ]; then
-        echo "slurm-up: one-node cluster up ($host, $cpus CPUs, ports $ctld_port/$slurmd_port, $dir)" >&2
+        echo "slurm-up: one-node cluster up ($host, $cpus CPUs, ports $ctld_port/$slurmd_port," \
+            "$dir)" >&2
         echo "export SLURM_CONF=$SLURM_CONF"
         exit 0
     fi

@@ -40,11 +40,14 @@ std::string header_comment(const FarmJobSpec& spec, const std::string& what) {
 
 std::string common_directives(const FarmJobSpec& spec) {
     std::ostringstream s;
-    if (!spec.partition.empty()) s << "#SBATCH --partition=" << directive_value(spec.partition) << "\n";
+    if (!spec.partition.empty())
+        s << "#SBATCH --partition=" << directive_value(spec.partition) << "\n";
     return s.str();
 }
 
-std::string chunk_count_text(size_t n) { return std::to_string(n) + (n == 1 ? " chunk" : " chunks"); }
+std::string chunk_count_text(size_t n) {
+    return std::to_string(n) + (n == 1 ? " chunk" : " chunks");
+}
 
 }  // namespace
 
@@ -61,8 +64,9 @@ std::vector<FrameChunk> make_chunks(const std::vector<int>& frames, int chunk_si
     for (int f : frames) {
         // A chunk takes the next frame while it has room and the frame keeps the chunk's step.
         const FrameChunk* c = chunks.empty() ? nullptr : &chunks.back();
-        const bool fits = c && int(c->frames.size()) < chunk_size &&
-                          (c->frames.size() < 2 || f - c->frames.back() == c->frames[1] - c->frames[0]);
+        const bool fits =
+            c && int(c->frames.size()) < chunk_size &&
+            (c->frames.size() < 2 || f - c->frames.back() == c->frames[1] - c->frames[0]);
         if (!fits) chunks.push_back({});
         chunks.back().frames.push_back(f);
     }
@@ -98,7 +102,8 @@ std::string array_job_script(const FarmJobSpec& spec, const fs::path& folder) {
       << "#   sbatch " << (folder / "job.sh").string() << "\n"
       << "#SBATCH --job-name=" << directive_value(spec.job_name) << "\n"
       << "#SBATCH --array=0-" << spec.chunks.size() - 1
-      << (spec.max_running > 0 ? std::string("%").append(std::to_string(spec.max_running)) : "") << "\n"
+      << (spec.max_running > 0 ? std::string("%").append(std::to_string(spec.max_running)) : "")
+      << "\n"
       << "#SBATCH --cpus-per-task=" << spec.cpus_per_task << "\n"
       << "#SBATCH --ntasks=1\n"
       << (spec.mem.empty() ? "" : "#SBATCH --mem=" + directive_value(spec.mem) + "\n")
@@ -119,7 +124,8 @@ std::string array_job_script(const FarmJobSpec& spec, const fs::path& folder) {
       << "frames=${CHUNKS[$SLURM_ARRAY_TASK_ID]}\n"
       << "echo \"multirig farm: task ${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID} on $(hostname): "
          "frames $frames\"\n"
-      << "\"$MULTIRIG\" composite \"$SHOT\" --frames \"$frames\" --skip-done --threads \"$THREADS\"\n"
+      << "\"$MULTIRIG\" composite \"$SHOT\" --frames \"$frames\" --skip-done --threads "
+         "\"$THREADS\"\n"
       << "status=$?\n"
       << "# The exit status, for `multirig farm status` on clusters without accounting (sacct).\n"
       << "echo \"$status\" > \"$LOGS/${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}.exit\"\n"
@@ -131,8 +137,9 @@ std::string collect_job_script(const FarmJobSpec& spec, const fs::path& folder) 
     const std::string frames = spec.frames.empty() ? "" : " --frames " + sh_quote(spec.frames);
     const std::string name = " --job-name " + sh_quote(spec.job_name);
     std::ostringstream s;
-    s << header_comment(spec, "multirig collect job: after every task of the array, the shot's "
-                              "status and report.")
+    s << header_comment(spec,
+                        "multirig collect job: after every task of the array, the shot's "
+                        "status and report.")
       << "#SBATCH --job-name=" << directive_value(spec.job_name + "-collect") << "\n"
       << "#SBATCH --cpus-per-task=1\n"
       << "#SBATCH --ntasks=1\n"
@@ -151,8 +158,11 @@ std::string collect_job_script(const FarmJobSpec& spec, const fs::path& folder) 
 json FarmSubmission::to_json() const {
     json c = json::array();
     for (const auto& chunk : chunks) c.push_back(chunk.range());
-    return {{"array_job_id", array_job_id}, {"collect_job_id", collect_job_id},
-            {"chunks", c}, {"frames", frames}, {"submitted_at", submitted_at}};
+    return {{"array_job_id", array_job_id},
+            {"collect_job_id", collect_job_id},
+            {"chunks", c},
+            {"frames", frames},
+            {"submitted_at", submitted_at}};
 }
 
 FarmSubmission FarmSubmission::from_json(const json& j) {
@@ -208,9 +218,9 @@ FarmSubmission submit_farm_job(const FarmJobSpec& spec, bool dry_run) {
     };
     all.push_back(sub);
     save();
-    sub.collect_job_id = sbatch_submit({"--dependency=afterany:" + sub.array_job_id,
-                                        "--kill-on-invalid-dep=yes"},
-                                       (folder / "collect.sh").string());
+    sub.collect_job_id =
+        sbatch_submit({"--dependency=afterany:" + sub.array_job_id, "--kill-on-invalid-dep=yes"},
+                      (folder / "collect.sh").string());
     all.back() = sub;
     save();
     return sub;

@@ -31,8 +31,11 @@ std::string done_detail(const json& stamp) {
     std::ostringstream s;
     char secs[32];
     std::snprintf(secs, sizeof secs, "%.2f", stamp.value("seconds", 0.0));
-    s << "written " << stamp.value("written_at", "?") << " on " << stamp.value("host", "?")
-      << " in " << secs << " s";
+    // "2024-05-01T10:20:30.123Z" -> "2024-05-01 10:20:30 UTC"
+    std::string when = stamp.value("written_at", "?");
+    if (when.size() >= 19 && when[10] == 'T')
+        when = when.substr(0, 10) + " " + when.substr(11, 8) + " UTC";
+    s << "written " << when << " on " << stamp.value("host", "?") << " in " << secs << " s";
     if (stamp.contains("slurm")) {
         const json& t = stamp["slurm"];
         if (t.contains("array_job_id"))
@@ -94,12 +97,18 @@ bool task_state(const std::string& task, const fs::path& logs, const SlurmTasks&
 
 const char* to_string(FrameState s) {
     switch (s) {
-        case FrameState::Done: return "done";
-        case FrameState::Running: return "running";
-        case FrameState::Queued: return "queued";
-        case FrameState::Failed: return "failed";
-        case FrameState::Stale: return "stale";
-        case FrameState::Missing: return "missing";
+        case FrameState::Done:
+            return "done";
+        case FrameState::Running:
+            return "running";
+        case FrameState::Queued:
+            return "queued";
+        case FrameState::Failed:
+            return "failed";
+        case FrameState::Stale:
+            return "stale";
+        case FrameState::Missing:
+            return "missing";
     }
     return "?";
 }
@@ -107,7 +116,8 @@ const char* to_string(FrameState s) {
 std::vector<int> ShotStatus::frames_in(std::initializer_list<FrameState> states) const {
     std::vector<int> out;
     for (const auto& f : frames)
-        if (std::find(states.begin(), states.end(), f.state) != states.end()) out.push_back(f.frame);
+        if (std::find(states.begin(), states.end(), f.state) != states.end())
+            out.push_back(f.frame);
     return out;
 }
 
@@ -138,7 +148,8 @@ std::vector<int> shot_frames(const Shot& shot, const fs::path& job_folder) {
     return {frames.begin(), frames.end()};
 }
 
-ShotStatus shot_status(const Shot& shot, const std::vector<int>& frames, const fs::path& job_folder) {
+ShotStatus shot_status(const Shot& shot, const std::vector<int>& frames,
+                       const fs::path& job_folder) {
     ShotStatus status;
     status.shot = shot.file;
     const std::vector<FarmSubmission> subs = read_submissions(job_folder);
@@ -173,8 +184,8 @@ ShotStatus shot_status(const Shot& shot, const std::vector<int>& frames, const f
             f.detail = stamp.reason;
         } else {
             f.state = FrameState::Missing;
-            f.detail = f.task.empty() ? "not submitted"
-                                      : "task " + f.task + " ended without writing it";
+            f.detail =
+                f.task.empty() ? "not submitted" : "task " + f.task + " ended without writing it";
         }
         status.frames.push_back(std::move(f));
     }
@@ -198,7 +209,9 @@ std::string status_text(const ShotStatus& status) {
     s << "\n";
     for (FrameState st : order) {
         const auto frames = status.frames_in({st});
-        if (!frames.empty()) s << "  " << to_string(st) << std::string(9 - std::string(to_string(st)).size(), ' ') << frame_list_text(frames) << "\n";
+        if (!frames.empty())
+            s << "  " << to_string(st) << std::string(9 - std::string(to_string(st)).size(), ' ')
+              << frame_list_text(frames) << "\n";
     }
     for (const auto& f : status.frames)
         if (f.state != FrameState::Done)
@@ -216,15 +229,21 @@ json status_json(const ShotStatus& status) {
                           FrameState::Failed, FrameState::Stale, FrameState::Missing})
         counts[to_string(st)] = status.frames_in({st}).size();
     for (const auto& f : status.frames) {
-        json j = {{"frame", f.frame}, {"state", to_string(f.state)}, {"detail", f.detail},
-                  {"task", f.task}, {"log", f.log}};
+        json j = {{"frame", f.frame},
+                  {"state", to_string(f.state)},
+                  {"detail", f.detail},
+                  {"task", f.task},
+                  {"log", f.log}};
         if (f.stamp.is_object())
             for (const char* k : {"written_at", "written_unix", "seconds", "threads", "host"})
                 if (f.stamp.contains(k)) j[k] = f.stamp[k];
         frames.push_back(j);
     }
-    return {{"shot", status.shot}, {"scheduler", status.scheduler},
-            {"scheduler_note", status.scheduler_note}, {"counts", counts}, {"frames", frames}};
+    return {{"shot", status.shot},
+            {"scheduler", status.scheduler},
+            {"scheduler_note", status.scheduler_note},
+            {"counts", counts},
+            {"frames", frames}};
 }
 
 }  // namespace multirig

@@ -25,12 +25,23 @@ std::string esc(const std::string& s) {
     std::string o;
     for (char c : s) {
         switch (c) {
-            case '&': o += "&amp;"; break;
-            case '<': o += "&lt;"; break;
-            case '>': o += "&gt;"; break;
-            case '"': o += "&quot;"; break;
-            case '\'': o += "&#39;"; break;
-            default: o += c;
+            case '&':
+                o += "&amp;";
+                break;
+            case '<':
+                o += "&lt;";
+                break;
+            case '>':
+                o += "&gt;";
+                break;
+            case '"':
+                o += "&quot;";
+                break;
+            case '\'':
+                o += "&#39;";
+                break;
+            default:
+                o += c;
         }
     }
     return o;
@@ -100,7 +111,8 @@ std::map<std::string, Thumb> frame_thumbs(const FrameStatus& f, const fs::path& 
         for (const auto& [kind, width] : {std::pair{"anaglyph", 240}, {"sbs", 480}}) {
             const std::string suffix = std::string(".").append(kind).append(".png");
             const std::string name = p.filename().string();
-            if (name.size() < suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+            if (name.size() < suffix.size() ||
+                name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
                 continue;
             const std::string rel = "thumbs/" + expand_frame("####", f.frame) + suffix;
             if (!make_thumbnail(p, dir / rel, width)) continue;
@@ -159,18 +171,22 @@ std::string summary_section(const Shot& shot, const ShotStatus& st) {
          done == int(st.frames.size()) ? "ok" : "bad");
     for (FrameState x : {FrameState::Failed, FrameState::Missing, FrameState::Stale,
                          FrameState::Running, FrameState::Queued})
-        if (size_t n = st.frames_in({x}).size()) card(std::to_string(n), std::string("frames ") + to_string(x), "bad");
+        if (size_t n = st.frames_in({x}).size())
+            card(std::to_string(n), std::string("frames ") + to_string(x), "bad");
     card(num(total, "%.1f") + "&nbsp;s", "compute time (frames done)");
     if (done) card(num(total / done) + "&nbsp;s", "mean per frame");
-    if (longest > 0) card(num(longest) + "&nbsp;s", "longest (frame " + std::to_string(longest_frame) + ")");
+    if (longest > 0)
+        card(num(longest) + "&nbsp;s", "longest (frame " + std::to_string(longest_frame) + ")");
     card(std::to_string(warnings), "warnings", warnings ? "warn" : "ok");
     s << "</div><p class='small'>Hosts: ";
     for (const auto& h : hosts) s << esc(h) << " ";
     s << "&middot; written by multirig ";
     for (const auto& v : versions) s << esc(v) << " ";
     s << "&middot; engine " << esc(to_string(shot.engine));
-    if (!st.scheduler.empty()) s << " &middot; task states from " << esc(st.scheduler);
-    if (!st.scheduler_note.empty()) s << " (" << esc(st.scheduler_note) << ")";
+    // Where task states came from matters only while some frame is not done.
+    if (done != int(st.frames.size()) && !st.scheduler.empty())
+        s << " &middot; task states from " << esc(st.scheduler)
+          << (st.scheduler_note.empty() ? "" : " (" + esc(st.scheduler_note) + ")");
     s << "</p></section>\n";
     return s.str();
 }
@@ -194,7 +210,8 @@ std::string rigs_section(const Shot& shot) {
         for (const auto& eye : r.eyes) {
             s << "<td class='small'>";
             for (const auto& p : eye.passes)
-                s << esc(fs::path(p).lexically_relative(base).string()) << (eye.view.empty() ? "" : " (view " + esc(eye.view) + ")") << "<br>";
+                s << esc(fs::path(p).lexically_relative(base).string())
+                  << (eye.view.empty() ? "" : " (view " + esc(eye.view) + ")") << "<br>";
             s << "</td>";
         }
         s << "</tr>";
@@ -206,27 +223,35 @@ std::string rigs_section(const Shot& shot) {
 std::string blends_section(const Shot& shot, const json& analysis) {
     std::ostringstream s;
     s << "<section id='blends'><h2>Blend intervals and parallax</h2>"
-         "<table id='blend-table'><tr><th>blend</th><th>interval [z<sub>a</sub>, z<sub>b</sub>)</th>"
+         "<table id='blend-table'><tr><th>blend</th><th>interval [z<sub>a</sub>, "
+         "z<sub>b</sub>)</th>"
          "<th>shape</th><th>ratio / tension</th><th>weights / alpha</th>"
-         "<th>disparity-consistent<span class='paper'>p<sub>near</sub>(z<sub>a</sub>) &lt; p<sub>far</sub>(z<sub>b</sub>)</span></th>"
+         "<th>disparity-consistent<span class='paper'>p<sub>near</sub>(z<sub>a</sub>) &lt; "
+         "p<sub>far</sub>(z<sub>b</sub>)</span></th>"
          "<th>parallax monotone</th><th>C1 at the ends</th></tr>";
     const json& blends = analysis.at("blends");
     for (size_t m = 0; m < shot.blends.size() && m < blends.size(); ++m) {
         const BlendSettings& b = shot.blends[m];
         const json& a = blends[m];
-        const bool c1 = a.value("slope_jump_start", 1.0) < 1e-6 && a.value("slope_jump_end", 1.0) < 1e-6;
+        const bool c1 =
+            a.value("slope_jump_start", 1.0) < 1e-6 && a.value("slope_jump_end", 1.0) < 1e-6;
         s << "<tr><td>" << esc(a.value("near", "")) << " &rarr; " << esc(a.value("far", ""))
           << "</td><td class='num'>[" << num(b.start, "%.4g") << ", " << num(b.end, "%.4g")
           << ")</td><td>" << to_string(b.shape) << "</td><td class='num'>" << num(b.ratio, "%.3g")
           << " / " << num(b.tension, "%.3g") << "</td><td>" << to_string(b.weights) << " / "
-          << to_string(b.alpha) << "</td><td class='" << (a.value("consistent", false) ? "ok" : "bad")
-          << "'>" << (a.value("consistent", false) ? "yes" : "NO") << " ("
+          << to_string(b.alpha) << "</td><td class='"
+          << (a.value("consistent", false) ? "ok" : "bad") << "'>"
+          << (a.value("consistent", false) ? "yes" : "NO") << " ("
           << num(a.value("p_near_start", 0.0), "%.2f") << " &lt; "
           << num(a.value("p_far_end", 0.0), "%.2f") << " px)</td><td class='"
-          << (a.value("monotone", false) ? "ok'>yes" : "bad'>NO: depth reversal")
-          << "</td><td>" << (b.shape == RayShape::Hard ? "hard cut" : c1 ? "yes" : "no") << "</td></tr>";
+          << (a.value("monotone", false) ? "ok'>yes" : "bad'>NO: depth reversal") << "</td><td>"
+          << (b.shape == RayShape::Hard ? "hard cut"
+              : c1                      ? "yes"
+                                        : "no")
+          << "</td></tr>";
     }
-    s << "</table><p><img id='parallax-plot' src='parallax.svg' alt='parallax of the composite'></p>"
+    s << "</table><p><img id='parallax-plot' src='parallax.svg' alt='parallax of the "
+         "composite'></p>"
          "<p class='small'>Parallax p = x<sub>R</sub> &minus; x<sub>L</sub> in pixels: negative in "
          "front of the convergence plane. The composite's p<sub>c</sub> (red) must rise with depth "
          "from the near rig's curve to the far rig's.</p></section>\n";
@@ -249,16 +274,18 @@ std::string timing_svg(const ShotStatus& st) {
     const size_t n = std::max<size_t>(1, st.frames.size());
     const double bw = pw / double(n);
     std::ostringstream s;
-    s << "<svg id='timing-plot' xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
+    s << "<svg id='timing-plot' xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='"
+      << H
       << "' font-family='sans-serif' font-size='11'><rect width='100%' height='100%' fill='white'/>"
       << "<text x='" << L << "' y='16' font-size='13'>time per frame (wall seconds)</text>";
     // Ticks at round values: 5 steps of a top of 1 or 5 (x 10^n), 4 of a top of 2.
-    const int steps = std::abs(top / std::pow(10.0, std::floor(std::log10(top))) - 2) < 1e-9 ? 4 : 5;
+    const int steps =
+        std::abs(top / std::pow(10.0, std::floor(std::log10(top))) - 2) < 1e-9 ? 4 : 5;
     for (int k = 0; k <= steps; ++k) {
         const double v = top * k / steps, y = T + ph - ph * k / steps;
         s << "<line x1='" << L << "' x2='" << L + pw << "' y1='" << y << "' y2='" << y
-          << "' stroke='#e3e6eb'/><text x='" << L - 6 << "' y='" << y + 4
-          << "' text-anchor='end'>" << num(v, "%.3g") << "</text>";
+          << "' stroke='#e3e6eb'/><text x='" << L - 6 << "' y='" << y + 4 << "' text-anchor='end'>"
+          << num(v, "%.3g") << "</text>";
     }
     const size_t label_every = (n + 14) / 15;
     for (size_t i = 0; i < st.frames.size(); ++i) {
@@ -268,16 +295,17 @@ std::string timing_svg(const ShotStatus& st) {
         if (f.state == FrameState::Done) {
             const double h = std::max(1.0, ph * secs / top);
             s << "<rect x='" << num(x + bw * 0.1) << "' y='" << num(T + ph - h) << "' width='"
-              << num(std::max(1.0, bw * 0.8)) << "' height='" << num(h) << "' fill='#2e7d32'><title>frame "
-              << f.frame << ": " << num(secs) << " s</title></rect>";
+              << num(std::max(1.0, bw * 0.8)) << "' height='" << num(h)
+              << "' fill='#2e7d32'><title>frame " << f.frame << ": " << num(secs)
+              << " s</title></rect>";
         } else {
             s << "<rect x='" << num(x + bw * 0.1) << "' y='" << T + ph - 4 << "' width='"
               << num(std::max(1.0, bw * 0.8)) << "' height='4' fill='#c62828'><title>frame "
               << f.frame << ": " << to_string(f.state) << "</title></rect>";
         }
         if (i % label_every == 0)
-            s << "<text x='" << num(x + bw / 2) << "' y='" << T + ph + 14 << "' text-anchor='middle'>"
-              << f.frame << "</text>";
+            s << "<text x='" << num(x + bw / 2) << "' y='" << T + ph + 14
+              << "' text-anchor='middle'>" << f.frame << "</text>";
     }
     s << "<line x1='" << L << "' x2='" << L + pw << "' y1='" << T + ph << "' y2='" << T + ph
       << "' stroke='#888'/><text x='" << L + pw / 2 << "' y='" << H - 6
@@ -285,11 +313,13 @@ std::string timing_svg(const ShotStatus& st) {
     return s.str();
 }
 
-std::string image_cell(const std::map<std::string, Thumb>& thumbs, const std::string& kind, int frame) {
+std::string image_cell(const std::map<std::string, Thumb>& thumbs, const std::string& kind,
+                       int frame) {
     const auto it = thumbs.find(kind);
     if (it == thumbs.end()) return "<td><div class='noimg'>no preview</div></td>";
     return "<td><a href='" + esc(it->second.href) + "'><img class='thumb " + kind + "' src='" +
-           esc(it->second.src) + "' alt='" + kind + " of frame " + std::to_string(frame) + "'></a></td>";
+           esc(it->second.src) + "' alt='" + kind + " of frame " + std::to_string(frame) +
+           "'></a></td>";
 }
 
 std::string frame_row(const FrameStatus& f, const fs::path& dir) {
@@ -307,7 +337,8 @@ std::string frame_row(const FrameStatus& f, const fs::path& dir) {
     const json& st = f.stamp["stats"];
     const json& en = st.value("engine", json::object());
     s << "<td class='num'>" << num(f.stamp.value("seconds", 0.0)) << "&nbsp;s<div class='small'>"
-      << f.stamp.value("threads", 0) << " threads</div></td>"
+      << f.stamp.value("threads", 0) << (f.stamp.value("threads", 0) == 1 ? " thread" : " threads")
+      << "</div></td>"
       << "<td class='num'>" << percent(st.value("fraction_opaque_before_blend", 0.0)) << "</td>"
       << "<td class='num'>" << percent(st.value("fraction_blend_empty_of_rest", 0.0)) << "</td>"
       << "<td class='num'>" << num(en.value("tests_per_ray_mean", 0.0)) << " / "
@@ -315,7 +346,8 @@ std::string frame_row(const FrameStatus& f, const fs::path& dir) {
       << "<td class='num'>" << num(en.value("pixels_per_ray_mean", 0.0)) << " / "
       << en.value("pixels_per_ray_max", 0) << "</td>"
       << "<td class='num'>" << en.value("hits", 0) << "</td><td class='warn'>";
-    for (const auto& w : f.stamp.value("warnings", json::array())) s << esc(w.get<std::string>()) << "<br>";
+    for (const auto& w : f.stamp.value("warnings", json::array()))
+        s << esc(w.get<std::string>()) << "<br>";
     if (f.stamp.contains("read_fixes")) s << esc(f.stamp.value("read_fixes", "")) << "<br>";
     s << "</td></tr>\n";
     return s.str();
@@ -325,10 +357,13 @@ std::string frames_section(const ShotStatus& st, const fs::path& dir) {
     std::ostringstream s;
     s << "<section id='frames'><h2>Frames</h2><table id='frame-table'><thead><tr><th>frame</th>"
          "<th>status</th><th>anaglyph (red/cyan)</th><th>side by side (left | right)</th>"
-         "<th>time</th><th>rays opaque before the blend<span class='paper'>paper: 30&nbsp;%</span></th>"
+         "<th>time</th><th>rays opaque before the blend<span class='paper'>paper: "
+         "30&nbsp;%</span></th>"
          "<th>blend gave nothing (of the rest)<span class='paper'>paper: about half</span></th>"
-         "<th>intersection tests per ray (mean / max)<span class='paper'>paper: 3 at depth 7</span></th>"
-         "<th>deep pixels crossed per ray (mean / max)<span class='paper'>paper: up to 20</span></th>"
+         "<th>intersection tests per ray (mean / max)<span class='paper'>paper: 3 at depth "
+         "7</span></th>"
+         "<th>deep pixels crossed per ray (mean / max)<span class='paper'>paper: up to "
+         "20</span></th>"
          "<th>hits</th><th>warnings</th></tr></thead><tbody>\n";
     for (const auto& f : st.frames) s << frame_row(f, dir);
     s << "</tbody></table></section>\n";
@@ -354,8 +389,9 @@ fs::path write_shot_report(const Shot& shot, const ShotStatus& status, const fs:
       << status.frames.size() << " frames (" << esc(frame_list_text(frames)) << ") &middot; "
       << shot.rigs.size() << " rigs &middot; report written " << esc(utc_time_text())
       << " by multirig " << MULTIRIG_VERSION << "</div></header><main>\n"
-      << summary_section(shot, status) << rigs_section(shot) << blends_section(shot, analysis_json(analysis))
-      << "<section id='timing'><h2>Timing</h2>" << timing_svg(status) << "</section>\n"
+      << summary_section(shot, status) << rigs_section(shot)
+      << blends_section(shot, analysis_json(analysis)) << "<section id='timing'><h2>Timing</h2>"
+      << timing_svg(status) << "</section>\n"
       << frames_section(status, dir) << "</main></body></html>\n";
     write_text_file(dir / "index.html", h.str());
     return dir / "index.html";

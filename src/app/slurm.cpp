@@ -36,8 +36,10 @@ void add_task_lines(const std::string& text, int reason_field, int exit_field, S
         if (f.size() < 2) continue;
         SlurmTask task;
         task.state = f[1].substr(0, f[1].find(' '));  // "CANCELLED by 0" -> CANCELLED
-        if (reason_field >= 0 && size_t(reason_field) < f.size()) task.reason = f[size_t(reason_field)];
-        if (exit_field >= 0 && size_t(exit_field) < f.size()) task.exit_code = std::atoi(f[size_t(exit_field)].c_str());
+        if (reason_field >= 0 && size_t(reason_field) < f.size())
+            task.reason = f[size_t(reason_field)];
+        if (exit_field >= 0 && size_t(exit_field) < f.size())
+            task.exit_code = std::atoi(f[size_t(exit_field)].c_str());
         for (const auto& id : expand_task_ids(f[0])) t.tasks[id] = task;
     }
 }
@@ -46,15 +48,16 @@ void add_task_lines(const std::string& text, int reason_field, int exit_field, S
 
 std::string sbatch_submit(const std::vector<std::string>& args, const std::string& script) {
     if (!program_on_path("sbatch"))
-        throw Error("sbatch", "not found on PATH (install slurm-client, or use --dry-run to only "
-                              "write the job script)");
+        throw Error("sbatch",
+                    "not found on PATH (install slurm-client, or use --dry-run to only "
+                    "write the job script)");
     std::vector<std::string> argv{"sbatch", "--parsable"};
     argv.insert(argv.end(), args.begin(), args.end());
     argv.push_back(script);
     const ProgramRun run = run_program(argv, 120);
     if (run.exit_code != 0)
-        throw Error("sbatch", "refused the job: " +
-                                  first_line(run.err.empty() ? run.out : run.err));
+        throw Error("sbatch",
+                    "refused the job: " + first_line(run.err.empty() ? run.out : run.err));
     // --parsable prints "ID" or "ID;CLUSTER".
     static const std::regex id(R"(^\s*(\d+)(;\S+)?\s*$)");
     std::smatch m;

@@ -216,7 +216,8 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
     options.threads = resolve_threads(job.threads);
     FrameResult result;
     // The stamp's key is taken before the frame runs: an input changed meanwhile makes it stale.
-    const nlohmann::json stamp_key = job.stamp ? frame_stamp_key(shot, frame, job) : nlohmann::json();
+    const nlohmann::json stamp_key =
+        job.stamp ? frame_stamp_key(shot, frame, job) : nlohmann::json();
     in_thread_arena(options.threads, [&] { result = run_frame_in_arena(shot, frame, options); });
     result.stats.threads = options.threads;
     if (job.stamp) write_frame_stamp(shot, result, stamp_key);

@@ -74,9 +74,12 @@ std::string key_difference(const json& was, const json& now) {
 
 const char* to_string(StampState s) {
     switch (s) {
-        case StampState::Missing: return "missing";
-        case StampState::Stale: return "stale";
-        case StampState::Done: return "done";
+        case StampState::Missing:
+            return "missing";
+        case StampState::Stale:
+            return "stale";
+        case StampState::Done:
+            return "done";
     }
     return "?";
 }
@@ -94,7 +97,8 @@ json frame_stamp_key(const Shot& shot, int frame, const FrameJobOptions& options
     json inputs = json::array();
     for (const auto& rig : shot.rigs)
         for (const auto& eye : rig.eyes)
-            for (const auto& pattern : eye.passes) inputs.push_back(file_info(expand_frame(pattern, frame)));
+            for (const auto& pattern : eye.passes)
+                inputs.push_back(file_info(expand_frame(pattern, frame)));
     return {{"version", MULTIRIG_VERSION},
             {"shot", read_json_file(shot.file)},
             {"engine", to_string(options.engine.value_or(shot.engine))},

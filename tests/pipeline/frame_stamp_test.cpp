@@ -18,7 +18,7 @@ using nlohmann::json;
 namespace {
 
 class FrameStamp : public ::testing::Test {
-protected:
+  protected:
     static void SetUpTestSuite() {
         tmp_ = new test::TempDir;
         seq_ = new test::FrameSequence(test::make_frame_sequence(tmp_->path(), 1, 2));
@@ -86,7 +86,8 @@ TEST_F(FrameStamp, StaleWhenAnInputTheShotTheEngineOrAnOutputChanges) {
     touch(seq_->dir / "comp/left.0001.exr");
     StampCheck c = check(1);
     EXPECT_EQ(c.state, StampState::Stale);
-    EXPECT_NE(c.reason.find("left.0001.exr changed since it was written"), std::string::npos) << c.reason;
+    EXPECT_NE(c.reason.find("left.0001.exr changed since it was written"), std::string::npos)
+        << c.reason;
     write_frame(1);
     fs::remove(seq_->dir / "comp/preview.0001.sbs.png");
     EXPECT_NE(check(1).reason.find("is missing"), std::string::npos) << check(1).reason;
@@ -124,7 +125,8 @@ TEST_F(FrameStamp, CompositeSkipDoneRedoesOnlyWhatChanged) {
     touch(seq_->dir / "frames/2/fg.left.exr");
     r = test::run_cli(cmd + " --skip-done --stats " + (seq_->dir / "stats.json").string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_NE(r.err.find("frame 1 (1/2) done before (its stamp matches), skipped"), std::string::npos)
+    EXPECT_NE(r.err.find("frame 1 (1/2) done before (its stamp matches), skipped"),
+              std::string::npos)
         << r.err;
     EXPECT_NE(r.err.find("frame 2 (2/2) done in"), std::string::npos) << r.err;
     // Frame 1 untouched, frame 2 rewritten; both current now.

@@ -47,16 +47,16 @@ std::string default_job_name(const std::string& shot_file);
 std::filesystem::path farm_job_folder(const std::string& shot_file, const std::string& job_name);
 
 struct FarmJobSpec {
-    std::string shot;                 ///< the shot file (made absolute by submit)
+    std::string shot;  ///< the shot file (made absolute by submit)
     std::string job_name;
-    std::string frames;               ///< the shot's frames as --frames text ("" = one frame)
-    std::vector<FrameChunk> chunks;   ///< the tasks, in array-index order
+    std::string frames;              ///< the shot's frames as --frames text ("" = one frame)
+    std::vector<FrameChunk> chunks;  ///< the tasks, in array-index order
     int cpus_per_task = 1;
-    std::string mem;                  ///< sbatch --mem ("" = the cluster's default)
-    std::string partition;            ///< "" = the default partition
-    int max_running = 0;              ///< array throttle (%K); 0 = none
-    bool hold = false;                ///< submit held (release with `scontrol release ID`)
-    std::string multirig;             ///< the binary the tasks run (absolute)
+    std::string mem;        ///< sbatch --mem ("" = the cluster's default)
+    std::string partition;  ///< "" = the default partition
+    int max_running = 0;    ///< array throttle (%K); 0 = none
+    bool hold = false;      ///< submit held (release with `scontrol release ID`)
+    std::string multirig;   ///< the binary the tasks run (absolute)
 };
 
 /// The sbatch job-array script of `spec` for the job folder `folder`.
@@ -65,11 +65,11 @@ std::string array_job_script(const FarmJobSpec& spec, const std::filesystem::pat
 std::string collect_job_script(const FarmJobSpec& spec, const std::filesystem::path& folder);
 
 struct FarmSubmission {
-    std::string array_job_id;    ///< "" for a dry run
+    std::string array_job_id;  ///< "" for a dry run
     std::string collect_job_id;
     std::vector<FrameChunk> chunks;
-    std::string frames;          ///< the shot's frames (as FarmJobSpec::frames)
-    std::string submitted_at;    ///< UTC, ISO 8601
+    std::string frames;        ///< the shot's frames (as FarmJobSpec::frames)
+    std::string submitted_at;  ///< UTC, ISO 8601
     nlohmann::json to_json() const;
     static FarmSubmission from_json(const nlohmann::json& j);
 };

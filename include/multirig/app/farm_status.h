@@ -30,10 +30,10 @@ const char* to_string(FrameState s);
 struct FrameStatus {
     int frame = 0;
     FrameState state = FrameState::Missing;
-    std::string detail;     ///< one line for people ("task 12_1 exit 2: <its last log line>")
-    std::string task;       ///< the Slurm array task that had the frame last ("12_1"), or ""
-    std::string log;        ///< that task's log file, or ""
-    nlohmann::json stamp;   ///< the frame's stamp when one was read (Done, Stale), else null
+    std::string detail;    ///< one line for people ("task 12_1 exit 2: <its last log line>")
+    std::string task;      ///< the Slurm array task that had the frame last ("12_1"), or ""
+    std::string log;       ///< that task's log file, or ""
+    nlohmann::json stamp;  ///< the frame's stamp when one was read (Done, Stale), else null
 };
 
 struct ShotStatus {

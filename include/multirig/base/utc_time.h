@@ -7,6 +7,7 @@
 
 namespace multirig {
 
-std::string utc_time_text(std::chrono::system_clock::time_point t = std::chrono::system_clock::now());
+std::string utc_time_text(
+    std::chrono::system_clock::time_point t = std::chrono::system_clock::now());
 
 }  // namespace multirig

@@ -15,7 +15,9 @@ struct Rgba8Image {
     int width = 0, height = 0;
     std::vector<uint8_t> rgba;  ///< width * height * 4 bytes, row-major, top row first
 
-    const uint8_t* pixel(int x, int y) const { return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4]; }
+    const uint8_t* pixel(int x, int y) const {
+        return &rgba[(size_t(y) * size_t(width) + size_t(x)) * 4];
+    }
 };
 
 /// Reads `path`. Error(path, ...) when it is not a readable PNG or has more than `max_pixels`

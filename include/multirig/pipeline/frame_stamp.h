@@ -8,11 +8,11 @@
 // their final names nor a stamp.
 //
 //   {"multirig_stamp": 1, "frame": 12, "shot": "<shot file>",
-//    "key": {"version", "shot": <the shot file's JSON>, "engine", "inputs": [{path, size, mtime_ns}]},
-//    "outputs": [{path, size, mtime_ns}],
-//    "written_at": "2024-05-01T10:20:30.123Z", "written_unix": <seconds>, "seconds": <wall time>,
-//    "threads", "host", "slurm": {"job_id", "array_job_id", "array_task_id"} (in a Slurm job),
-//    "stats": CompositeStats::to_json(), "warnings": [...], "read_fixes": "..."}
+//    "key": {"version", "shot": <the shot file's JSON>, "engine", "inputs": [{path, size,
+//    mtime_ns}]}, "outputs": [{path, size, mtime_ns}], "written_at": "2024-05-01T10:20:30.123Z",
+//    "written_unix": <seconds>, "seconds": <wall time>, "threads", "host", "slurm": {"job_id",
+//    "array_job_id", "array_task_id"} (in a Slurm job), "stats": CompositeStats::to_json(),
+//    "warnings": [...], "read_fixes": "..."}
 //
 // A frame is done when its stamp's key equals the key computed now (same shot content, engine,
 // tool version, every input's size and modification time) and every output it lists still has
@@ -50,8 +50,8 @@ const char* to_string(StampState s);
 
 struct StampCheck {
     StampState state = StampState::Missing;
-    std::string reason;     ///< for Stale: what changed ("input fg.left.0001.exr changed")
-    nlohmann::json stamp;   ///< the stamp read (null when Missing or unreadable)
+    std::string reason;    ///< for Stale: what changed ("input fg.left.0001.exr changed")
+    nlohmann::json stamp;  ///< the stamp read (null when Missing or unreadable)
 };
 
 /// Compares `frame`'s stamp with its current key and outputs. A damaged stamp is Stale.

@@ -1,0 +1,170 @@
+// A shot on a real Slurm (scripts/slurm-up.sh starts a one-node cluster; scripts/test.sh does so
+// for the suite): a 6-frame job array of 3 chunks gives the same bytes as a local composite, and
+// a chunk cancelled before it ran is found missing, resumed alone, and nothing else is rewritten.
+//
+// Skipped, with the reason, when no slurmctld answers; with MULTIRIG_REQUIRE_FARM=1 (.ci/run)
+// that is a failure instead.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "support/frame_sequence.h"
+#include "support/test_support.h"
+
+namespace multirig {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using test::run_cli;
+using test::run_shell;
+
+namespace {
+
+class FarmSlurm : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        const auto ping = run_shell("scontrol ping", 20);
+        if (ping.out.find("is UP") != std::string::npos) {
+            seq_ = test::make_frame_sequence(tmp_.path(), 1, 6);
+            return;
+        }
+        const std::string why =
+            "no slurmctld answers `scontrol ping` (SLURM_CONF=" +
+            std::string(std::getenv("SLURM_CONF") ? std::getenv("SLURM_CONF") : "unset") +
+            "); start one with `eval \"$(scripts/slurm-up.sh DIR)\"`, as scripts/test.sh does";
+        const char* require = std::getenv("MULTIRIG_REQUIRE_FARM");
+        if (require && std::string(require) == "1") FAIL() << why;
+        GTEST_SKIP() << why;
+    }
+
+    // Submits and returns the array job id (the one line farm submit prints).
+    std::string submit(const std::string& args) {
+        auto r = run_cli("farm submit " + seq_.shot.string() + " " + args, 60);
+        EXPECT_EQ(r.exit_code, 0) << r.err;
+        std::string id = r.out.substr(0, r.out.find('\n'));
+        EXPECT_FALSE(id.empty()) << r.out << r.err;
+        return id;
+    }
+
+    // Waits until squeue lists neither job of the latest submission (array and collect job):
+    // squeue's "Invalid job id" for jobs it has forgotten means finished too.
+    void wait_for_jobs() {
+        std::ifstream in(folder_ / "submissions.json");
+        const json last = json::parse(in)["submissions"].back();
+        const std::string ids = last["array_job_id"].get<std::string>() + "," +
+                                last["collect_job_id"].get<std::string>();
+        for (int i = 0; i < 300; ++i) {
+            auto r = run_shell("squeue -h -j " + ids + " -o %i", 20);
+            if (r.out.empty() &&
+                (r.exit_code == 0 || r.err.find("Invalid job id") != std::string::npos))
+                return;
+            std::this_thread::sleep_for(std::chrono::seconds(1));
+        }
+        FAIL() << "jobs " << ids << " did not finish in 300 s:\n" << run_shell("squeue").out;
+    }
+
+    json status() {
+        auto r = run_cli("farm status " + seq_.shot.string() + " --json");
+        EXPECT_EQ(r.exit_code, 0) << r.err;
+        return json::parse(r.out);
+    }
+
+    std::map<std::string, std::string> outputs_bytes() {
+        std::map<std::string, std::string> b;
+        for (int f = seq_.first; f <= seq_.last; ++f)
+            for (const auto& p : seq_.outputs(f)) b[p.string()] = test::file_bytes(p);
+        return b;
+    }
+
+    // Every output equals a local `multirig composite` of the same frames, byte for byte.
+    void expect_same_as_local_composite() {
+        const auto farm = outputs_bytes();
+        auto r = run_cli(
+            "composite " + seq_.shot.string() + " --frames " + seq_.frames() + " --threads 1", 120);
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        for (const auto& [path, bytes] : outputs_bytes()) {
+            EXPECT_FALSE(farm.at(path).empty()) << path;
+            EXPECT_TRUE(farm.at(path) == bytes) << path << " differs from the local composite";
+        }
+    }
+
+    test::TempDir tmp_;
+    test::FrameSequence seq_;
+    fs::path folder_ = tmp_ / "shot-farm";
+};
+
+}  // namespace
+
+TEST_F(FarmSlurm, JobArrayOfThreeChunksMatchesALocalComposite) {
+    const std::string id = submit("--frames 1-6 --chunk 2 --cpus-per-task 1");
+    wait_for_jobs();
+    const json st = status();
+    ASSERT_EQ(st["counts"]["done"], 6) << st.dump(2);
+    for (const auto& f : st["frames"]) {
+        // Each task ran on the one CPU Slurm bound it to: --threads 0 followed the allowance.
+        EXPECT_EQ(f["threads"], 1) << f.dump();
+        EXPECT_EQ(f["task"].get<std::string>().rfind(id + "_", 0), 0u) << f.dump();
+    }
+    for (int task = 0; task < 3; ++task)
+        EXPECT_EQ(test::file_bytes(folder_ / "logs" / (id + "_" + std::to_string(task) + ".exit")),
+                  "0\n");
+    // The collect job wrote the report: one row per frame.
+    const std::string html = test::file_bytes(folder_ / "report/index.html");
+    size_t rows = 0;
+    for (size_t p = html.find("<tr class='frame'"); p != std::string::npos;
+         p = html.find("<tr class='frame'", p + 1))
+        ++rows;
+    EXPECT_EQ(rows, 6u);
+    expect_same_as_local_composite();
+}
+
+TEST_F(FarmSlurm, CancelledChunkIsMissingAndResumedAlone) {
+    const std::string id = submit("--frames 1-6 --chunk 2 --cpus-per-task 1 --hold");
+    ASSERT_EQ(run_shell("scancel " + id + "_1").exit_code, 0);
+    json st = status();
+    EXPECT_EQ(st["counts"]["queued"], 4) << st.dump(2);
+    EXPECT_EQ(st["counts"]["missing"], 2) << st.dump(2);
+    ASSERT_EQ(run_shell("scontrol release " + id).exit_code, 0);
+    wait_for_jobs();
+
+    st = status();
+    std::map<int, double> written;
+    for (const auto& f : st["frames"]) {
+        const int frame = f["frame"];
+        const bool cancelled = frame == 3 || frame == 4;
+        EXPECT_EQ(f["state"], cancelled ? "missing" : "done") << f.dump();
+        if (!cancelled) written[frame] = f["written_unix"].get<double>();
+    }
+    ASSERT_EQ(written.size(), 4u);
+    const auto before = outputs_bytes();
+
+    const std::string resumed = submit("--resume --chunk 2");
+    std::ifstream subs(folder_ / "submissions.json");
+    const json all = json::parse(subs)["submissions"];
+    ASSERT_EQ(all.size(), 2u);
+    EXPECT_EQ(all[1]["chunks"], json::array({"3-4"}));
+    EXPECT_EQ(all[1]["array_job_id"], resumed);
+    wait_for_jobs();
+
+    st = status();
+    ASSERT_EQ(st["counts"]["done"], 6) << st.dump(2);
+    for (const auto& f : st["frames"]) {
+        const int frame = f["frame"];
+        if (written.count(frame)) {
+            // Written once: the same stamp, the same bytes.
+            EXPECT_EQ(f["written_unix"].get<double>(), written[frame])
+                << "frame " << frame << " rewritten";
+            for (const auto& p : seq_.outputs(frame))
+                EXPECT_TRUE(test::file_bytes(p) == before.at(p.string())) << p;
+        } else {
+            EXPECT_EQ(f["task"], resumed + "_0") << f.dump();
+        }
+    }
+    expect_same_as_local_composite();
+}
+
+}  // namespace multirig
