@@ -4,6 +4,8 @@
 #include <cassert>
 #include <cmath>
 
+#include "multirig/deep/deep_sample_rules.h"
+
 namespace multirig {
 
 namespace {
@@ -407,6 +409,37 @@ double BlendGeometry::weight(int side, double z) const {
     } else {
         double u = std::clamp((z - za_) / (zb_ - za_), 0.0, 1.0);
         w1 = spec_.weights == WeightCurve::Smooth ? u * u * (3 - 2 * u) : u;
+    }
+    return side == 0 ? 1 - w1 : w1;
+}
+
+double BlendGeometry::weight(int side, double z0, double z1, float alpha) const {
+    assert(z0 <= z1);
+    if (!(z1 > z0)) return weight(side, z0);
+    double w1;
+    if (spec_.shape == RayShape::Hard) {
+        // A step at the switch: the share of the piece's opacity behind it (engines cut there,
+        // so a piece straddles it only when called from elsewhere).
+        const double x = std::clamp((zmid_ - z0) / (z1 - z0), 0.0, 1.0);
+        w1 = alpha > 0.0f ? 1.0 - double(split_alpha(alpha, x)) / double(alpha) : 1.0 - x;
+    } else {
+        // u = u0 + h s over the piece, s in [0, 1]; E[w(u)] from the moments of s.
+        // (Hits are clipped to the blend, but as floats: clamp the rounding.)
+        const double D = zb_ - za_;
+        const double u0 = std::clamp((z0 - za_) / D, 0.0, 1.0);
+        const double h = std::clamp((z1 - za_) / D, 0.0, 1.0) - u0;
+        const auto [m1, m2, m3] = volume_opacity_moments(double(alpha));
+        const double eu = u0 + h * m1;  // E[u]
+        if (spec_.weights == WeightCurve::Smooth) {
+            // E[3u^2 - 2u^3] with E[u^2], E[u^3] expanded in powers of s.
+            const double eu2 = u0 * u0 + 2 * u0 * h * m1 + h * h * m2;
+            const double eu3 = u0 * u0 * u0 + 3 * u0 * u0 * h * m1 + 3 * u0 * h * h * m2 +
+                               h * h * h * m3;
+            w1 = 3 * eu2 - 2 * eu3;
+        } else {
+            w1 = eu;
+        }
+        w1 = std::clamp(w1, 0.0, 1.0);
     }
     return side == 0 ? 1 - w1 : w1;
 }

@@ -113,6 +113,31 @@ SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1
     return {split_alpha(alpha, fraction), split_colour_scale(alpha, fraction)};
 }
 
+std::array<double, 3> volume_opacity_moments(double alpha) {
+    if (!(alpha > 0.0)) return {1.0 / 2, 1.0 / 3, 1.0 / 4};
+    if (alpha >= 1.0) return {0.0, 0.0, 0.0};
+    // Density of s: tau e^(-tau s) / alpha, tau = optical depth. With I_k = int_0^1 s^k e^(-tau s)
+    // ds, E[s^k] = I_k / I_0.
+    const double tau = -std::log1p(-alpha);
+    std::array<double, 4> I{};
+    if (tau <= 1.0) {
+        // Series I_k = sum_n (-tau)^n / (n! (n + k + 1)): alternating with falling terms, no
+        // cancellation; 20 terms leave < 1e-19 at tau = 1.
+        double term = 1.0;  // (-tau)^n / n!
+        for (int n = 0; n < 20; ++n) {
+            for (int k = 0; k < 4; ++k) I[size_t(k)] += term / (n + k + 1);
+            term *= -tau / (n + 1);
+        }
+    } else {
+        // Integration by parts: I_0 = alpha / tau, I_k = (k I_(k-1) - e^(-tau)) / tau (each step
+        // multiplies earlier rounding by k / tau < 3).
+        const double e = 1.0 - alpha;
+        I[0] = alpha / tau;
+        for (int k = 1; k < 4; ++k) I[size_t(k)] = (k * I[size_t(k - 1)] - e) / tau;
+    }
+    return {I[1] / I[0], I[2] / I[0], I[3] / I[0]};
+}
+
 CoincidentMerge merge_coincident(float a1f, float a2f) {
     double a1 = clamp01(a1f), a2 = clamp01(a2f);
     CoincidentMerge m;

@@ -320,7 +320,8 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
                         rs.zback = h.z1;
                         rs.alpha = piece.alpha;
                         rs.side = h.side;
-                        rs.weight = g.framed_weight(h.side, zr, other >= 0 && other < W);
+                        rs.weight = g.framed_weight(h.side, h.z0, h.z1, piece.alpha,
+                                                    other >= 0 && other < W);
                         rs.rig = int32_t(k);
                         rs.sample = h.sample;
                         const size_t o = w.blend_hits.push(rs);

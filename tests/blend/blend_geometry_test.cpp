@@ -2,6 +2,7 @@
 // independent oracle: the curve built point by point from DESIGN.md's control-point formulas with
 // Rig::ray_x / Rig::ray_slope / Rig::project, never from BlendGeometry's own G(t) form.
 #include "multirig/blend/blend_geometry.h"
+#include "multirig/deep/deep_sample_rules.h"
 
 #include <gtest/gtest.h>
 
@@ -420,11 +421,71 @@ TEST(BlendGeometry, WeightsFadeNearToFar) {
     EXPECT_DOUBLE_EQ(smooth.weight(0, 30), 0.84375);
     EXPECT_DOUBLE_EQ(lin.weight(1, 60), 1.0);
     EXPECT_DOUBLE_EQ(lin.weight(0, 70), 0.0);
-    EXPECT_DOUBLE_EQ(lin.framed_weight(0, 30, false), 1.0);
-    EXPECT_DOUBLE_EQ(lin.framed_weight(0, 30, true), 0.75);
+    EXPECT_DOUBLE_EQ(lin.framed_weight(0, 30, 30, 0.5f, false), 1.0);
+    EXPECT_DOUBLE_EQ(lin.framed_weight(0, 30, 30, 0.5f, true), 0.75);
 }
 
 // Sub-curve control values: ends exact, hull contains the curve (the quadtree's conservative bound).
+// A volume piece's weight is weight(side, z) averaged over the piece's opacity, against a direct
+// quadrature (20000 cells of d alpha under the split rule 1 - (1-a)^x: error < 1e-7), for linear
+// and smooth weights and the hard step, random pieces and alphas (0 and 1 included). The property
+// that makes it the right weight: cutting a piece in two and mixing the halves gives the same
+// contribution, w(piece) a = w(front) a_f + (1 - a_f) w(back) a_b, so a rig's contribution does
+// not depend on where its column changes (the middle weight breaks this by up to 0.1 on fog).
+// Hand value: linear [20, 60), piece [20, 60) with a = 1/2: E[u] = 1/ln 2 - 1 = 0.44270.
+TEST(BlendGeometry, VolumePieceWeightIsTheOpacityWeightedMean) {
+    Camera cam{2048, 858, 1800, 1024, 429};
+    Rig r1{"fg", 0.2, 36}, r2{"bg", 1.0, 60};
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (RayShape shape : {RayShape::Bezier, RayShape::Hard})
+        for (WeightCurve curve : {WeightCurve::Linear, WeightCurve::Smooth}) {
+            BlendSettings b;
+            b.start = 20;
+            b.end = 60;
+            b.shape = shape;
+            b.weights = curve;
+            const BlendGeometry g(cam, r1, r2, b);
+            for (int trial = 0; trial < 40; ++trial) {
+                const double z0 = 20 + 40 * u(rng), z1 = z0 + (60 - z0) * u(rng);
+                const float a = trial == 0 ? 0.0f : trial == 1 ? 1.0f : float(u(rng));
+                const double la = std::log1p(-double(a));
+                double q = 0;
+                const int n = 20000;
+                for (int j = 0; j < n; ++j) {
+                    const double x0 = double(j) / n, x1 = double(j + 1) / n;
+                    // d alpha / alpha of the cell (uniform when a = 0).
+                    const double da = a == 0.0f ? 1.0 / n
+                                                : (std::expm1(x0 * la) - std::expm1(x1 * la)) / a;
+                    q += g.weight(1, z0 + (z1 - z0) * 0.5 * (x0 + x1)) * da;
+                }
+                if (a == 1.0f) q = g.weight(1, z0);  // all the opacity at the front
+                const std::string what = b.to_string() + " [" + std::to_string(z0) + ", " +
+                                         std::to_string(z1) + ") a " + std::to_string(a);
+                EXPECT_NEAR(g.weight(1, z0, z1, a), q, shape == RayShape::Hard ? 1e-4 : 1e-7)
+                    << what;  // (the step inside a cell: error up to 1/n)
+                EXPECT_EQ(g.weight(0, z0, z1, a) + g.weight(1, z0, z1, a), 1.0) << what;
+                // Cut at zm: the two halves mixed give the whole.
+                const double zm = z0 + (z1 - z0) * u(rng), x = (zm - z0) / (z1 - z0);
+                const double af = split_alpha(a, x), ab = split_alpha(a, 1 - x);
+                for (int side = 0; side < 2; ++side)
+                    EXPECT_NEAR(g.weight(side, z0, z1, a) * a,
+                                g.weight(side, z0, zm, float(af)) * af +
+                                    (1 - af) * g.weight(side, zm, z1, float(ab)) * ab,
+                                1e-6)
+                        << what;  // (float piece alphas)
+            }
+            EXPECT_EQ(g.weight(1, 35, 35, 0.5f), g.weight(1, 35));  // a point: its depth's weight
+        }
+    BlendSettings b;
+    b.start = 20;
+    b.end = 60;
+    const BlendGeometry g(cam, r1, r2, b);
+    EXPECT_NEAR(g.weight(1, 20, 60, 0.5f), 1 / std::log(2.0) - 1, 1e-7);
+    EXPECT_DOUBLE_EQ(g.weight(1, 20, 60, 0.0f), 0.5);  // no opacity: the middle
+    EXPECT_DOUBLE_EQ(g.weight(1, 30, 50, 1.0f), 0.25);  // opaque: the front
+}
+
 TEST(BlendGeometry, SubCurveHullContainsCurve) {
     std::mt19937 rng(19);
     std::uniform_real_distribution<double> u(0, 1);

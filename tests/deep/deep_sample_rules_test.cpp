@@ -72,6 +72,41 @@ TEST(SplitVolume, CutPiece) {
     EXPECT_EQ(p.colour_scale, 1.0f);
 }
 
+// Where a volume sample's opacity lies: E[s^k] against a direct quadrature of the split rule
+// (midpoint rule on 200000 cells of d alpha(s) = alpha(s_j+1) - alpha(s_j), alpha(s) = 1 - (1-a)^s:
+// error O((tau/n)^2) < 1e-9), from almost transparent to almost opaque and on both sides of the
+// series / closed-form switch (optical depth 1: a = 1 - 1/e); hand values: a = 1/2 (tau = ln 2),
+// E[s] = 1/tau - 1/(e^tau - 1) = 1/ln 2 - 1 = 0.4426950409; limits a = 0 (uniform), a = 1 (front).
+TEST(SplitVolume, OpacityMomentsMatchTheSplitRule) {
+    const double edge = -std::expm1(-1.0);
+    for (double a : {1e-12, 1e-6, 0.01, 0.3, 0.5, edge - 1e-12, edge, edge + 1e-12, 0.8534, 0.99,
+                     1 - 1e-9}) {
+        const auto m = volume_opacity_moments(a);
+        const int n = 200000;
+        double q[3] = {0, 0, 0};
+        const double la = std::log1p(-a);
+        for (int j = 0; j < n; ++j) {
+            const double s0 = double(j) / n, s1 = double(j + 1) / n, sm = 0.5 * (s0 + s1);
+            const double da = (std::expm1(s0 * la) - std::expm1(s1 * la)) / a;
+            q[0] += sm * da;
+            q[1] += sm * sm * da;
+            q[2] += sm * sm * sm * da;
+        }
+        for (int k = 0; k < 3; ++k) EXPECT_NEAR(m[size_t(k)], q[k], 1e-9) << a << " k " << k + 1;
+        EXPECT_GT(m[0], m[1]);  // s in [0, 1]: s > s^2 > s^3
+        EXPECT_GT(m[1], m[2]);
+    }
+    EXPECT_NEAR(volume_opacity_moments(0.5)[0], 1 / std::log(2.0) - 1, 1e-15);
+    // The two evaluations agree where they meet.
+    for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(volume_opacity_moments(edge * (1 - 1e-15))[size_t(k)],
+                    volume_opacity_moments(edge * (1 + 1e-15))[size_t(k)], 1e-14);
+    EXPECT_EQ(volume_opacity_moments(0.0), (std::array<double, 3>{0.5, 1.0 / 3, 0.25}));
+    EXPECT_EQ(volume_opacity_moments(1.0), (std::array<double, 3>{0.0, 0.0, 0.0}));
+    // Tiny alpha tends to the uniform spread (E[s] = 1/2 - tau/12 + ...).
+    EXPECT_NEAR(volume_opacity_moments(1e-12)[0], 0.5, 1e-12);
+}
+
 TEST(MergeCoincident, DocumentCases) {
     // a1 = a2 = 0.5: alpha = 1 - 0.5*0.5 = 0.75; u = ln 2 each, v = ln2/0.5 = 2 ln 2,
     // w = 0.75 / (2 ln 2), so w1 = w2 = 2 ln2 * 0.75 / (2 ln2) = 0.75.

@@ -269,12 +269,14 @@ TEST(Compositor, VolumeStraddlingBlendStartIsSplit) {
         o.deep_output = true;
         const Compositor comp(t.camera, t.rigs, t.blends, o);
         // Rig 2 without the volume: front half a1 = 1 - 0.25^0.5 = 0.5; blend half [20, 21) has
-        // a1 = 0.5 too, weighted by w_near(20.5) = 0.95: A = 0.5 + 0.5 * 0.95 * 0.5 = 0.7375.
+        // a1 = 0.5 too, weighted by w_near averaged over its opacity: 1 - u with
+        // E[u] = (1/10) E[s], E[s] = 1/ln 2 - 1 = 0.442695 (blend_geometry.h), so w = 0.955730:
+        // A = 0.5 + 0.5 * 0.955730 * 0.5 = 0.738933; the deep sample 0.955730 * 0.5 = 0.477865.
         const Inputs in1 = {{&v, &v}, {&empty, &empty}};
         auto out = run(comp, in1, 0, 1);
         const FlatImage& f = out[0].flat;
-        EXPECT_NEAR(f.at(f.find("A"), 3, 0), 0.7375, 1e-6);
-        EXPECT_NEAR(f.at(f.find("R"), 3, 0), 0.7375, 1e-6);  // colour scales with alpha
+        EXPECT_NEAR(f.at(f.find("A"), 3, 0), 0.738933, 1e-6);
+        EXPECT_NEAR(f.at(f.find("R"), 3, 0), 0.738933, 1e-6);  // colour scales with alpha
         const DeepRows& d = *out[0].deep;
         ASSERT_EQ(d.sample_count(3, 0), 2u);
         const uint64_t s0 = d.first_sample(3, 0);
@@ -283,12 +285,70 @@ TEST(Compositor, VolumeStraddlingBlendStartIsSplit) {
         EXPECT_NEAR(d.channels[size_t(d.find("A"))].values[s0], 0.5, 1e-6);
         EXPECT_EQ(d.channels[size_t(d.find("Z"))].values[s0 + 1], 20.0f);
         EXPECT_EQ(d.channels[size_t(d.find("ZBack"))].values[s0 + 1], 21.0f);
-        EXPECT_NEAR(d.channels[size_t(d.find("A"))].values[s0 + 1], 0.475, 1e-6);
+        EXPECT_NEAR(d.channels[size_t(d.find("A"))].values[s0 + 1], 0.477865, 1e-6);
         // Both rigs with the volume: the pieces recombine to the whole sample, A = 0.75.
         const Inputs in2 = {{&v, &v}, {&v, &v}};
         out = run(comp, in2, 0, 1);
         EXPECT_NEAR(out[1].flat.at(out[1].flat.find("A"), 3, 0), 0.75, 1e-6);
     }
+}
+
+// Homogeneous fog filling the frame, [16, 64) with a = 0.8534 (density 0.04), seen by two rigs:
+// its alpha depends on the z extent alone, so every cast ray must get the straight flatten
+// (A = a, R = colour) whatever columns its curve crosses. The two rigs' curves change column at
+// different depths, so one rig's piece may span the whole blend while the other's are short;
+// mixing is exact only if a piece's weight is averaged over its opacity (blend_geometry.h). With
+// the weight at the piece's middle this was off by 0.07-0.085 (A 0.768-0.782 instead of 0.853).
+// Tolerance 2e-6: float pieces 1 - (1-a)^x recombined. Rays whose curve leaves either frame are
+// skipped (the frame-edge rule is applied per piece, at its middle: docs/quality.md).
+TEST(Compositor, MixKeepsHomogeneousFogWhateverTheColumnCrossings) {
+    const Camera cam = small_camera(384, 1);
+    const std::vector<Rig> rigs = {Rig{"near", 0.2, cam.focal_px * 0.2 / 10},
+                                   Rig{"far", 1.0, cam.focal_px * 1.0 / 30}};
+    const float a = 0.8534f, col = 0.6f;
+    const DeepRows fog = test::make_deep_rows({0, 0, 384, 1}, {"R"}, true, [&](int, int, auto& px) {
+        px.push_back({16.0f, 64.0f, a, {a * col}});
+    });
+    const Inputs in = {{&fog, &fog}, {&fog, &fog}};
+    for (RayShape shape : {RayShape::Bezier, RayShape::Linear})
+        for (WeightCurve curve : {WeightCurve::Linear, WeightCurve::Smooth})
+            for (EngineKind k : kEngines) {
+                BlendSettings b;
+                b.start = 20;
+                b.end = 60;
+                b.shape = shape;
+                b.weights = curve;
+                CompositorOptions o;
+                o.engine = k;
+                const Compositor comp(cam, rigs, {b}, o);
+                const BlendGeometry& g = comp.geometry(0);
+                const auto out = run(comp, in, 0, 1);
+                int checked = 0, uneven = 0;
+                for (int e = 0; e < 2; ++e) {
+                    const FlatImage& img = out[size_t(e)].flat;
+                    for (int x = 0; x < 384; ++x) {
+                        bool inside = true;
+                        int crossings[2] = {0, 0};
+                        for (int side = 0; side < 2; ++side) {
+                            int last = g.column_of(side, eye_at(e), x + 0.5, 20);
+                            for (double z = 20; z < 60; z += 0.2) {
+                                const int c = g.column_of(side, eye_at(e), x + 0.5, z);
+                                inside = inside && c >= 0 && c < 384;
+                                crossings[side] += c != last;
+                                last = c;
+                            }
+                        }
+                        if (!inside) continue;
+                        ++checked;
+                        uneven += crossings[0] != crossings[1];
+                        EXPECT_NEAR(img.at(img.find("A"), x, 0), a, 2e-6)
+                            << b.to_string() << " " << to_string(k) << " eye " << e << " x " << x;
+                        EXPECT_NEAR(img.at(img.find("R"), x, 0), a * col, 2e-6);
+                    }
+                }
+                EXPECT_GT(checked, 700);
+                EXPECT_GT(uneven, 300);  // the case is not the trivial one
+            }
 }
 
 std::vector<std::array<DeepRows, 2>> random_inputs(std::mt19937_64& rng,

@@ -105,10 +105,19 @@ public:
     /// formulas): u = clamp((z - za)/(zb - za), 0, 1), w_1 = u (smooth: u^2 (3 - 2u)), w_0 = 1 - w_1.
     /// Hard: w_0 = 1 before switch_depth(), 0 from it; w_1 = 1 - w_0.
     double weight(int side, double z) const;
+    /// Weight of a hit [z0, z1) with alpha `alpha` (z0 <= z1, clamped into [za, zb]): for a point
+    /// sample (z0 == z1) weight(side, z0); for a volume piece the mean of weight(side, z) over the
+    /// piece's opacity (volume_opacity_moments: the medium is homogeneous), so that mixing the
+    /// rigs' pieces with it is the depth-continuous mix of their views: rig k's piece adds
+    /// T_k * int w_k dalpha, whatever the pieces' lengths. (The weight at the piece's middle
+    /// over-weights the back of the piece, where less opacity is: on fog seen through a 40-unit
+    /// piece of one rig and short pieces of the other that lost 0.07 of alpha; docs/quality.md.)
+    /// weight(0, ...) + weight(1, ...) == 1 for the same piece, as for points.
+    double weight(int side, double z0, double z1, float alpha) const;
     /// The frame-edge rule applied: 1 when the other rig's column at this depth is outside [0, W)
-    /// (other_in_frame == false), weight(side, z) otherwise.
-    double framed_weight(int side, double z, bool other_in_frame) const {
-        return other_in_frame ? weight(side, z) : 1.0;
+    /// (other_in_frame == false), weight(side, z0, z1, alpha) otherwise.
+    double framed_weight(int side, double z0, double z1, float alpha, bool other_in_frame) const {
+        return other_in_frame ? weight(side, z0, z1, alpha) : 1.0;
     }
 
     /// Parallax x_R - x_L of the composite at depth z (pixels): (b^L(t) - b^R(t)) / a(t) =

@@ -16,6 +16,7 @@
 // results do not depend on the thread count.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -45,6 +46,14 @@ struct SamplePiece {
 /// The piece [z0, z1) of the volume sample [z, zback) with alpha `alpha`. Requires
 /// z <= z0 <= z1 <= zback and z < zback (asserted); depths are clamped into [z, zback).
 SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1);
+
+/// Where a volume sample's opacity lies along its depth (the medium is homogeneous, which is
+/// what the split rule above says): the moments E[s], E[s^2], E[s^3] of the normalised depth
+/// s = (z - Z) / (ZBack - Z) in [0, 1] under d alpha(s) / alpha, alpha(s) = 1 - (1 - alpha)^s.
+/// So a quantity linear (cubic) in depth, averaged over the sample's opacity, is a combination
+/// of these. alpha <= 0: uniform (1/2, 1/3, 1/4; colour without opacity spreads with thickness,
+/// as split_colour_scale); alpha >= 1: all at the front (0, 0, 0). Relative error < 1e-14.
+std::array<double, 3> volume_opacity_moments(double alpha);
 
 // ---- two coincident samples ----------------------------------------------------------------
 

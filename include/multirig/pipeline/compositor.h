@@ -3,8 +3,9 @@
 //
 // For output eye e, row y, column i (s = i + 0.5) the cast ray is, front to back:
 //   front   rig 1's pixel (i, y), depths < za_1 (a volume sample straddling za_1 is split there);
-//   blend m the hits of the blend curve (engine.h), weighted (BlendGeometry::framed_weight, at the
-//           hit's depth midpoint) and mixed by the blend's alpha mode (view_mix.h);
+//   blend m the hits of the blend curve (engine.h), weighted (BlendGeometry::framed_weight: a
+//           point's weight at its depth, a volume piece's averaged over its opacity; the frame
+//           edge rule at the piece's middle) and mixed by the blend's alpha mode (view_mix.h);
 //   middle  rig m+1's pixel (i, y), depths in [zb_m, za_{m+1}) (volumes split at both ends);
 //   back    the last rig's pixel (i, y), depths >= zb_last.
 // With one rig and no blend it is the plain flatten of that rig. Everything is composited with
