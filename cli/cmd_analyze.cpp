@@ -5,7 +5,7 @@
 #include "command.h"
 #include "multirig/app/analysis_report.h"
 #include "multirig/base/error.h"
-#include "multirig/pipeline/frame_job.h"
+#include "multirig/pipeline/shot.h"
 #include "multirig/io/output_file.h"
 
 namespace multirig::cli {
@@ -14,17 +14,13 @@ namespace {
 struct AnalyzeArgs {
     std::string shot, svg;
     bool json = false;
-    bool allow_inconsistent = false;
 };
 
 void run(const AnalyzeArgs& a) {
-    Shot shot = load_shot_with_camera(a.shot, 0);
-    Camera cam = *shot.camera;
-    std::vector<Rig> rigs;
-    for (const auto& r : shot.rigs) rigs.push_back(r.rig);
+    const Shot shot = load_shot(a.shot, 0);  // frame 0 gives the camera when the shot has none
     // Inconsistent blends are reported, not refused: showing them is what analyze is for.
-    for (const auto& w : validate_blends(cam, rigs, shot.blends, true, a.shot + ":")) warn(w);
-    ShotAnalysis an = analyze_shot(cam, rigs, shot.blends);
+    for (const auto& w : validate_shot(shot, true)) warn(w);
+    const ShotAnalysis an = analyze_shot(shot.camera, shot.rig_list(), shot.blends);
     if (a.json)
         std::cout << analysis_json(an).dump(2) << "\n";
     else

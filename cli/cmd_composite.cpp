@@ -1,19 +1,17 @@
 // multirig composite SHOT.json [--frames A-B] [--engine E] [--threads N] [--stats FILE.json]
-//                              [--allow-inconsistent]
+//                              [--allow-inconsistent] [--max-memory SIZE] [--quadtree-depth D]
+// Parses the flags, loads the shot once, runs its frames (frame_job.h), prints.
 #include <unistd.h>
 
 #include <cstdio>
-#include <fstream>
-#include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "command.h"
 #include "multirig/base/error.h"
+#include "multirig/io/exr_inspect.h"
+#include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_pattern.h"
-#include "multirig/io/output_file.h"
-#include "multirig/base/parallel_rows.h"
-#include "multirig/io/exr_inspect.h"
 
 namespace multirig::cli {
 namespace {
@@ -22,11 +20,9 @@ struct CompositeArgs {
     std::string shot;
     std::string frames;
     std::string engine;
-    int threads = 0;
     std::string stats;
-    bool allow_inconsistent = false;
     std::string max_memory = "4G";
-    int quadtree_depth = 7;
+    FrameJobOptions job;  // --threads, --allow-inconsistent, --quadtree-depth bind straight here
 };
 
 // A progress bar on a terminal; one line per frame otherwise (logs stay readable).
@@ -53,25 +49,27 @@ private:
     bool tty_;
 };
 
-void run(const CompositeArgs& a) {
-    FrameJobOptions o;
-    if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
-    o.threads = use_threads(a.threads);
-    o.allow_inconsistent = a.allow_inconsistent;
-    o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
-    o.quadtree_depth = a.quadtree_depth;
-    if (o.quadtree_depth < 1 || o.quadtree_depth > 16)
-        throw Error("--quadtree-depth", "must be in [1, 16]");
-
-    std::vector<int> frames;
-    if (!a.frames.empty()) {
-        frames = parse_frame_range(a.frames, "--frames");
-    } else {
-        if (load_shot(a.shot).has_frame_patterns())
+// Without --frames the shot must be one frame (no pattern in its names); with them, the first
+// frame's renders give the camera when the shot has none.
+std::vector<int> frames_to_run(const CompositeArgs& a, Shot& shot) {
+    if (a.frames.empty()) {
+        shot = load_shot(a.shot);
+        if (shot.has_frame_patterns())
             throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
-        frames = {0};
+        return {0};
     }
-    Shot shot = load_shot_with_camera(a.shot, frames[0]);
+    std::vector<int> frames = parse_frame_range(a.frames, "--frames");
+    shot = load_shot(a.shot, frames[0]);
+    return frames;
+}
+
+void run(const CompositeArgs& a) {
+    FrameJobOptions o = a.job;
+    if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
+    o.threads = use_threads(a.job.threads);
+    o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
+    Shot shot;
+    const std::vector<int> frames = frames_to_run(a, shot);
 
     Progress progress;
     nlohmann::json stats = nlohmann::json::array();
@@ -97,12 +95,14 @@ void setup(CLI::App& app) {
     cmd->add_option("shot", args->shot, "Shot file (JSON, docs/shot-file.md)")->required();
     cmd->add_option("--frames", args->frames, "Frames A-B (or A, or A-BxSTEP)");
     cmd->add_option("--engine", args->engine, "auto, reference, march, quadtree or splat");
-    cmd->add_option("--threads", args->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)");
+    cmd->add_option("--threads", args->job.threads,
+                    "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)");
     cmd->add_option("--stats", args->stats, "Write the per-frame statistics (JSON)");
-    cmd->add_flag("--allow-inconsistent", args->allow_inconsistent,
+    cmd->add_flag("--allow-inconsistent", args->job.allow_inconsistent,
                   "Proceed (with a warning) when a blend is not disparity-consistent");
     cmd->add_option("--max-memory", args->max_memory, "Cap per block of rows (e.g. 4G, 512M)");
-    cmd->add_option("--quadtree-depth", args->quadtree_depth, "Quadtree max depth (default 7)");
+    cmd->add_option("--quadtree-depth", args->job.engine_options.quadtree_depth,
+                    "Quadtree max depth (default 7)");
     cmd->callback([args] { run(*args); });
 }
 

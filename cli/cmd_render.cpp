@@ -68,8 +68,8 @@ void run_curved(const Scene& scene, const std::string& scene_label, const Render
     if (!args.rigs.empty() || !args.size.empty())
         throw Error("--curved", "the camera and rigs come from the shot: --rigs and --size do "
                                 "not apply");
-    Shot shot = load_shot_with_camera(args.curved, 0);
-    const Camera cam = *shot.camera;
+    Shot shot = load_shot(args.curved, 0);
+    const Camera cam = shot.camera;
     std::vector<Rig> rigs;
     for (const auto& r : shot.rigs) rigs.push_back(r.rig);
     if (args.out.empty()) throw Error("-o", "missing output folder");

@@ -71,8 +71,8 @@ std::string write_shot(const std::string& dir, const std::string& scratch, const
 
 nlohmann::json run_engine(const BenchConfig& c) {
     const std::string shot_file = write_shot(c.dir, c.scratch, "engine");
-    const Shot shot = load_shot_with_camera(shot_file, 0);
-    const Camera cam = *shot.camera;
+    const Shot shot = load_shot(shot_file, 0);
+    const Camera cam = shot.camera;
     std::vector<Rig> rigs;
     for (const ShotRig& r : shot.rigs) rigs.push_back(r.rig);
     const auto t_read = Clock::now();
@@ -84,7 +84,7 @@ nlohmann::json run_engine(const BenchConfig& c) {
     for (auto& r : rows) inputs.push_back({&r[0], &r[1]});
     CompositorOptions o;
     o.engine = c.engine;
-    o.quadtree_depth = c.quadtree_depth;
+    o.engine_options.quadtree_depth = c.quadtree_depth;
     o.threads = c.threads;
     Compositor comp(cam, rigs, shot.blends, o);
     CompositeStats stats;
@@ -112,11 +112,11 @@ nlohmann::json run_frame_config(const BenchConfig& c) {
     const std::string shot_file =
         write_shot(c.dir, c.scratch, std::string("frame-") + to_string(c.engine));
     const auto t0 = Clock::now();
-    const Shot shot = load_shot_with_camera(shot_file, 0);
+    const Shot shot = load_shot(shot_file, 0);
     FrameJobOptions o;
     o.engine = c.engine;
     o.threads = c.threads;
-    o.quadtree_depth = c.quadtree_depth;
+    o.engine_options.quadtree_depth = c.quadtree_depth;
     const FrameResult r = run_frame(shot, 0, o);
     nlohmann::json j;
     j["seconds"] = since(t0);

@@ -22,8 +22,8 @@
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/io/output_file.h"
 #include "multirig/base/parallel_rows.h"
-#include "multirig/io/png_writer.h"
 #include "multirig/pipeline/shot.h"
+#include "multirig/pipeline/stereo_preview.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -98,37 +98,6 @@ FlatImage read_flat_rgba(const std::string& path) {
     } catch (...) {
         rethrow_exr_error(path, "cannot read");
     }
-}
-
-// Side-by-side (left | right) and red/cyan anaglyph PNGs of a stereo pair.
-void write_previews(const std::string& prefix, const FlatImage& left, const FlatImage& right) {
-    const int W = left.data_window.width(), H = left.data_window.height();
-    const Bounds sbs_box{0, 0, 2 * W, H};
-    FlatImage sbs = make_flat_image(sbs_box, sbs_box,
-                                    {{"R", SampleType::Float},
-                                     {"G", SampleType::Float},
-                                     {"B", SampleType::Float},
-                                     {"A", SampleType::Float}});
-    const Bounds ana_box{0, 0, W, H};
-    FlatImage ana = make_flat_image(
-        ana_box, ana_box,
-        {{"R", SampleType::Float}, {"G", SampleType::Float}, {"B", SampleType::Float}});
-    const FlatImage* eyes[2] = {&left, &right};
-    for (int e = 0; e < 2; ++e) {
-        const FlatImage& img = *eyes[e];
-        int ch[4] = {img.find("R"), img.find("G"), img.find("B"), img.find("A")};
-        for (int y = 0; y < H; ++y)
-            for (int x = 0; x < W; ++x) {
-                const int sx = x + img.data_window.x0, sy = y + img.data_window.y0;
-                for (int c = 0; c < 4; ++c) {
-                    float v = ch[c] >= 0 ? img.at(ch[c], sx, sy) : (c == 3 ? 1.0f : 0.0f);
-                    sbs.at(c, e * W + x, y) = v;
-                    if (c < 3 && (e == 0) == (c == 0)) ana.at(c, x, y) = v;
-                }
-            }
-    }
-    write_png(prefix + ".sbs.png", sbs, false);
-    write_png(prefix + ".anaglyph.png", ana, false);
 }
 
 struct VariantDef {
@@ -378,7 +347,7 @@ DemoResult run_demo(const DemoOptions& o) {
             a.numbers["multirig:spp"] = o.spp;
             write_flat_exr((dir / truth_files[size_t(e)]).string(), eyes[e], a);
         }
-        write_previews((dir / "truth").string(), eyes[0], eyes[1]);
+        write_stereo_previews((dir / "truth").string(), eyes[0], eyes[1]);
         result.truth_seconds = since(t0);
         stamps["truth"] = {{"stamp", truth_stamp}, {"seconds", result.truth_seconds}};
     }
@@ -398,7 +367,7 @@ DemoResult run_demo(const DemoOptions& o) {
         Shot shot = load_shot((dir / kVariants[0].shot).string());
         std::vector<Rig> rigs;
         for (const auto& r : shot.rigs) rigs.push_back(r.rig);
-        ShotAnalysis an = analyze_shot(*shot.camera, rigs, shot.blends);
+        ShotAnalysis an = analyze_shot(shot.camera, rigs, shot.blends);
         write_text_file(dir / "analyze.svg", analysis_svg(an));
         write_text_file(dir / "analyze.txt", analysis_text(an));
     }

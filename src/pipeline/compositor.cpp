@@ -1,25 +1,29 @@
 #include "multirig/pipeline/compositor.h"
-#include "multirig/deep/flatten.h"
 
 #include <algorithm>
-#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <numeric>
 
-#include "multirig/deep/deep_sample_rules.h"
 #include "multirig/base/error.h"
 #include "multirig/base/parallel_rows.h"
-#include "multirig/stereo/rig_config.h"
 #include "multirig/blend/view_mix.h"
+#include "multirig/deep/deep_sample_rules.h"
+#include "multirig/deep/flatten.h"
+#include "multirig/stereo/rig_config.h"
 
 namespace multirig {
 
 namespace {
 
 using Inputs = std::vector<std::array<const DeepRows*, 2>>;
+using Clock = std::chrono::steady_clock;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double seconds_since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 // OpenEXR's split rule (deep_sample_rules.h) for the fraction x of a volume sample's thickness;
 // the whole sample (x >= 1) keeps its values exactly.
@@ -35,7 +39,8 @@ std::string input_name(const std::vector<Rig>& rigs, size_t k, int eye) {
     return "rig '" + rigs[k].name + "' " + to_string(eye_at(eye));
 }
 
-// Where each input's channels go in the output.
+// ---- channel layout: where each input's channels go in the output ---------------------------
+
 struct ChannelMap {
     std::vector<std::pair<int, int>> colour;  // (input channel, output colour index)
     std::vector<std::pair<int, int>> ids;     // (input channel, output id index)
@@ -46,8 +51,19 @@ struct Layout {
     std::vector<ChannelSpec> colours;  // colour channels, output order
     ChannelSpec alpha{"A", SampleType::Half};
     std::vector<ChannelSpec> ids;
-    std::vector<std::array<ChannelMap, 2>> maps;
+    std::vector<std::array<ChannelMap, 2>> maps;  // [rig][eye]
 };
+
+// Index of `c` in `list` (added when absent); Float wins over Half.
+int find_or_add(std::vector<ChannelSpec>& list, const ChannelSpec& c) {
+    for (size_t i = 0; i < list.size(); ++i)
+        if (list[i].name == c.name) {
+            if (c.type == SampleType::Float) list[i].type = SampleType::Float;
+            return int(i);
+        }
+    list.push_back(c);
+    return int(list.size() - 1);
+}
 
 Layout make_layout(const std::vector<Rig>& rigs, const Inputs& inputs) {
     if (inputs.size() != rigs.size())
@@ -56,15 +72,6 @@ Layout make_layout(const std::vector<Rig>& rigs, const Inputs& inputs) {
     Layout L;
     L.maps.resize(inputs.size());
     bool alpha_float = false;
-    auto find_or_add = [](std::vector<ChannelSpec>& list, const ChannelSpec& c) {
-        for (size_t i = 0; i < list.size(); ++i)
-            if (list[i].name == c.name) {
-                if (c.type == SampleType::Float) list[i].type = SampleType::Float;
-                return int(i);
-            }
-        list.push_back(c);
-        return int(list.size() - 1);
-    };
     for (size_t k = 0; k < inputs.size(); ++k)
         for (int e = 0; e < 2; ++e) {
             const DeepRows* r = inputs[k][size_t(e)];
@@ -86,36 +93,108 @@ Layout make_layout(const std::vector<Rig>& rigs, const Inputs& inputs) {
     return L;
 }
 
-// Per-thread work buffers of one row and eye.
-struct RayWork {
-    std::vector<OverAccumulator> acc;
-    std::vector<RaySamples> deep;  // composited samples per ray (deep output)
-    std::vector<char> active;
-    std::vector<char> reached;  // active for the first blend
-    std::vector<double> blend_alpha;  // sum of blend contributions' alpha per ray
-    std::vector<std::vector<CastRayHit>> hits;
-    RaySamples blend_hits, equivalents;
+std::vector<ChannelSpec> flat_channels(const Layout& L, bool parallax) {
+    std::vector<ChannelSpec> out = L.colours;
+    out.push_back(L.alpha);
+    out.push_back({"Z", SampleType::Float});
+    if (parallax) out.push_back({"parallax", SampleType::Float});
+    return out;
+}
+
+std::vector<ChannelSpec> deep_channels(const Layout& L) {
+    std::vector<ChannelSpec> out = L.colours;
+    out.push_back(L.alpha);
+    out.push_back({"Z", SampleType::Float});
+    out.push_back({"ZBack", SampleType::Float});
+    out.insert(out.end(), L.ids.begin(), L.ids.end());
+    return out;
+}
+
+void check_inputs_cover(const std::vector<Rig>& rigs, const Inputs& inputs, Bounds need) {
+    for (size_t k = 0; k < inputs.size(); ++k)
+        for (int e = 0; e < 2; ++e) {
+            const DeepRows& r = *inputs[k][size_t(e)];
+            if (r.region.intersect(need) != need)
+                throw Error(input_name(rigs, k, e), "input rows " + r.region.to_string() +
+                                                        " do not cover " + need.to_string());
+            if (!r.sorted)
+                throw Error(input_name(rigs, k, e), "input rows are not sorted by (Z, ZBack)");
+        }
+}
+
+// ---- one row and eye: front segment, blends (hits -> weights -> mix), segments behind ---------
+
+// What every ray of one row and eye reads; immutable during the row.
+struct EyeRow {
+    const Compositor& comp;
+    const Layout& layout;
+    const Inputs& inputs;
+    int y;
+    int eye;  // eye_index
+    int width;
+    int colours;
+    bool deep;
+
+    const DeepRows& rows(size_t rig) const { return *inputs[rig][size_t(eye)]; }
+    const ChannelMap& map(size_t rig) const { return layout.maps[rig][size_t(eye)]; }
 };
 
-// The samples of pixel (i, y) of `rows` in the depth range [lo, hi), composited onto acc in
-// (Z, ZBack) order of the clipped pieces: clipping a volume's front to lo can move it behind a
-// point sample at lo, which then comes first (OpenEXR: a point at a volume's front goes first).
-void add_segment(const DeepRows& rows, const ChannelMap& map, int rig, int i, int y, double lo,
-                 double hi, OverAccumulator& acc, RaySamples* deep, RaySamples& tmp,
-                 std::vector<uint32_t>& order) {
-    if (acc.opaque() || !rows.region.contains(i, y)) return;
-    const size_t p = rows.pixel_index(i, y);
+// Per-row work buffers (one set per row task, reused for both eyes).
+struct RayWork {
+    std::vector<OverAccumulator> acc;
+    std::vector<RaySamples> deep;     // composited samples per ray (deep output)
+    std::vector<char> active;         // rays handed to the current blend's engine
+    std::vector<char> reached;        // rays active for the first blend
+    std::vector<double> blend_alpha;  // sum of blend contributions' alpha per ray
+    std::vector<std::vector<CastRayHit>> hits;
+    RaySamples blend_hits, equivalents, segment;
+    std::vector<uint32_t> order;
+    double engine_seconds = 0;
+
+    RaySamples* deep_of(const EyeRow& r, int i) { return r.deep ? &deep[size_t(i)] : nullptr; }
+};
+
+void begin_eye(const EyeRow& r, RayWork& w) {
+    const size_t W = size_t(r.width);
+    w.acc.resize(W);
+    w.active.assign(W, 0);
+    w.blend_alpha.assign(W, 0.0);
+    if (r.deep) w.deep.resize(W);
+    for (size_t i = 0; i < W; ++i) {
+        w.acc[i].reset(r.colours);
+        w.blend_alpha[i] = 0.0;
+        if (r.deep) w.deep[i].reset(r.colours);
+    }
+    w.engine_seconds = 0;
+}
+
+// Composites `s` onto the ray's accumulator (and its deep samples); false once it is opaque.
+bool composite_sample(OverAccumulator& acc, RaySamples* deep, const RaySample& s, const float* c) {
+    if (!acc.add(s, c)) return false;
+    if (deep) {
+        const size_t o = deep->push(s);
+        std::copy(c, c + deep->colours, deep->colour_of(o));
+    }
+    return true;
+}
+
+// The samples of pixel (i, y) of rig `rig` in the depth range [lo, hi), clipped to it, into
+// w.segment in file order; true when a volume's front was clipped (the order may then change).
+bool clip_segment(const EyeRow& r, size_t rig, int i, double lo, double hi, RaySamples& out) {
+    const DeepRows& rows = r.rows(rig);
+    const ChannelMap& map = r.map(rig);
+    const size_t p = rows.pixel_index(i, r.y);
     const float* Z = rows.channels[size_t(map.z)].values.data();
     const float* ZB = map.zback >= 0 ? rows.channels[size_t(map.zback)].values.data() : nullptr;
     const float* A = rows.channels[size_t(map.alpha)].values.data();
-    tmp.reset(int(acc.colour.size()));
+    out.reset(r.colours);
     bool clipped_front = false;
     for (uint64_t k = rows.offsets[p]; k < rows.offsets[p + 1]; ++k) {
         const double z = Z[k];
         if (z >= hi) break;  // sorted by Z
         const double zb = ZB ? double(ZB[k]) : z;
         RaySample s;
-        s.rig = rig;
+        s.rig = int32_t(rig);
         s.sample = k;
         Piece piece{A[k], 1.0f};
         if (zb > z) {  // volume
@@ -130,25 +209,188 @@ void add_segment(const DeepRows& rows, const ChannelMap& map, int rig, int i, in
             s.z = s.zback = float(z);
         }
         s.alpha = piece.alpha;
-        float* c = tmp.colour_of(tmp.push(s));
+        float* c = out.colour_of(out.push(s));
         for (auto [ic, oc] : map.colour)
             c[oc] = rows.channels[size_t(ic)].values[k] * piece.colour_scale;
     }
-    order.resize(tmp.size());
+    return clipped_front;
+}
+
+// Indices 0..n-1 of `samples`, stably sorted by (Z, ZBack) when `sort`.
+void depth_order(const RaySamples& samples, bool sort, std::vector<uint32_t>& order) {
+    order.resize(samples.size());
     std::iota(order.begin(), order.end(), 0u);
-    if (clipped_front)
+    if (sort)
         std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-            const RaySample &sa = tmp.samples[a], &sb = tmp.samples[b];
+            const RaySample &sa = samples.samples[a], &sb = samples.samples[b];
             return sa.z != sb.z ? sa.z < sb.z : sa.zback < sb.zback;
         });
-    for (uint32_t q : order) {
-        const float* c = tmp.colour_of(q);
-        if (!acc.add(tmp.samples[q], c)) return;
-        if (deep) {
-            const size_t o = deep->push(tmp.samples[q]);
-            std::copy(c, c + deep->colours, deep->colour_of(o));
-        }
+}
+
+// A straight segment: every ray takes its own pixel of rig `rig` in [lo, hi), composited in
+// (Z, ZBack) order of the clipped pieces: clipping a volume's front to lo can move it behind a
+// point sample at lo, which then comes first (OpenEXR: a point at a volume's front goes first).
+void composite_segment(const EyeRow& r, RayWork& w, size_t rig, double lo, double hi) {
+    const DeepRows& rows = r.rows(rig);
+    for (int i = 0; i < r.width; ++i) {
+        OverAccumulator& acc = w.acc[size_t(i)];
+        if (acc.opaque() || !rows.region.contains(i, r.y)) continue;
+        depth_order(w.segment, clip_segment(r, rig, i, lo, hi, w.segment), w.order);
+        for (uint32_t q : w.order)
+            if (!composite_sample(acc, w.deep_of(r, i), w.segment.samples[q],
+                                  w.segment.colour_of(q)))
+                break;
     }
+}
+
+// Rays still transparent at blend m's start; those go to its engine. Returns how many.
+uint64_t mark_active(const EyeRow& r, RayWork& w) {
+    uint64_t count = 0;
+    for (int i = 0; i < r.width; ++i) {
+        w.active[size_t(i)] = !w.acc[size_t(i)].opaque();
+        count += w.active[size_t(i)] ? 1 : 0;
+    }
+    return count;
+}
+
+// Hits: the engine finds what blend m's curves take, for every active ray of the row.
+void find_hits(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
+    const SliceInputs si{&r.rows(m), &r.rows(m + 1), r.y, eye_at(r.eye)};
+    const auto t0 = Clock::now();
+    r.comp.engine().slice_hits(r.comp.geometry(int(m)), si, w.active, w.hits, st.engine);
+    w.engine_seconds += seconds_since(t0);
+}
+
+// Weights: ray i's hits of blend m as samples (volume pieces split by OpenEXR's rule), each
+// weighted at its depth midpoint with the frame-edge rule (BlendGeometry::framed_weight).
+void weigh_hits(const EyeRow& r, size_t m, int i, RayWork& w) {
+    const BlendGeometry& g = r.comp.geometry(int(m));
+    const Eye eye = eye_at(r.eye);
+    const double s = i + 0.5;
+    w.blend_hits.reset(r.colours);
+    for (const CastRayHit& h : w.hits[size_t(i)]) {
+        const size_t k = m + size_t(h.side);
+        const DeepRows& rows = r.rows(k);
+        const ChannelMap& map = r.map(k);
+        const double z = rows.channels[size_t(map.z)].values[h.sample];
+        const double zb =
+            map.zback >= 0 ? double(rows.channels[size_t(map.zback)].values[h.sample]) : z;
+        const float a = rows.channels[size_t(map.alpha)].values[h.sample];
+        Piece piece{a, 1.0f};
+        if (zb > z) piece = piece_of(a, (double(h.z1) - double(h.z0)) / (zb - z));
+        const double zr = 0.5 * (double(h.z0) + double(h.z1));
+        const int other = g.column_of(1 - h.side, eye, s, zr);
+        RaySample rs;
+        rs.z = h.z0;
+        rs.zback = h.z1;
+        rs.alpha = piece.alpha;
+        rs.side = h.side;
+        rs.weight = g.framed_weight(h.side, zr, other >= 0 && other < r.width);
+        rs.rig = int32_t(k);
+        rs.sample = h.sample;
+        float* c = w.blend_hits.colour_of(w.blend_hits.push(rs));
+        for (auto [ic, oc] : map.colour)
+            c[oc] = rows.channels[size_t(ic)].values[h.sample] * piece.colour_scale;
+    }
+}
+
+// Mixing and compositing: the weighted hits become the interval's equivalent samples by the
+// blend's alpha mode (view_mix.h), composited onto ray i after what lies in front.
+void mix_and_composite(const EyeRow& r, size_t m, int i, RayWork& w) {
+    w.equivalents.reset(r.colours);
+    const IntervalTotals tot =
+        mix_blend_interval(r.comp.blends()[m].alpha, w.blend_hits, w.equivalents);
+    w.blend_alpha[size_t(i)] += tot.alpha;
+    for (size_t q = 0; q < w.equivalents.size(); ++q)
+        if (!composite_sample(w.acc[size_t(i)], w.deep_of(r, i), w.equivalents.samples[q],
+                              w.equivalents.colour_of(q)))
+            break;
+}
+
+void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
+    const uint64_t active = mark_active(r, w);
+    if (m == 0) {
+        st.rays_opaque_before_blend += uint64_t(r.width) - active;
+        w.reached = w.active;
+    }
+    find_hits(r, m, w, st);
+    for (int i = 0; i < r.width; ++i) {
+        if (!w.active[size_t(i)]) continue;
+        weigh_hits(r, m, i, w);
+        mix_and_composite(r, m, i, w);
+    }
+}
+
+// The composite's parallax at depth z: p_1 before za_1, p_c in a blend, p_{m+1} behind it.
+double parallax_at(const Compositor& comp, double z) {
+    const auto& blends = comp.blends();
+    size_t m = 0;
+    while (m < blends.size() && !(z < blends[m].end)) ++m;
+    return m < blends.size() ? comp.geometry(int(m)).composite_parallax(z)
+                             : comp.rigs().back().parallax(comp.camera(), z);
+}
+
+// Write: the rays' totals into the flat row (colours, A, Z, parallax) and the ray statistics.
+void write_flat_row(const EyeRow& r, const RayWork& w, FlatImage& flat, CompositeStats& st) {
+    const int nc = r.colours, fa = nc, fz = nc + 1;
+    const int fp = r.comp.options().parallax_channel ? nc + 2 : -1;
+    const bool blends = !r.comp.blends().empty();
+    for (int i = 0; i < r.width; ++i) {
+        const OverAccumulator& acc = w.acc[size_t(i)];
+        for (int c = 0; c < nc; ++c) flat.at(c, i, r.y) = float(acc.colour[size_t(c)]);
+        flat.at(fa, i, r.y) = float(acc.alpha);
+        flat.at(fz, i, r.y) = acc.has_first ? acc.first_z : kEmptyDepth;  // as flatten()
+        if (fp >= 0)
+            flat.at(fp, i, r.y) = acc.has_first ? float(parallax_at(r.comp, acc.first_z)) : 0.0f;
+        ++st.rays;
+        if (blends && w.reached[size_t(i)] && w.blend_alpha[size_t(i)] == 0.0)
+            ++st.rays_blend_empty;
+        st.samples_composited += acc.taken;
+        if (acc.opaque()) ++st.early_exits;
+    }
+}
+
+// Write: the rays' composited samples as one deep row, each pixel stably sorted by (Z, ZBack);
+// id channels are copied from each sample's source.
+DeepRows deep_row(const EyeRow& r, RayWork& w, const std::vector<ChannelSpec>& specs) {
+    DeepRowsBuilder b(Bounds{0, r.y, r.width, r.y + 1}, specs);
+    const int nc = r.colours, dz = nc + 1, dzb = nc + 2, did = nc + 3;
+    for (int i = 0; i < r.width; ++i) {
+        const RaySamples& d = w.deep[size_t(i)];
+        depth_order(d, true, w.order);
+        for (uint32_t q : w.order) {
+            const RaySample& s = d.samples[q];
+            const size_t o = b.add_sample();
+            const float* c = d.colour_of(q);
+            for (int k = 0; k < nc; ++k) b.set(k, o, c[k]);
+            b.set(nc, o, s.alpha);
+            b.set(dz, o, s.z);
+            b.set(dzb, o, s.zback);
+            if (s.rig < 0) continue;
+            const DeepRows& src = r.rows(size_t(s.rig));
+            for (auto [ic, oc] : r.map(size_t(s.rig)).ids)
+                b.set_id(did + oc, o, src.channels[size_t(ic)].ids[s.sample]);
+        }
+        b.end_pixel();
+    }
+    return std::move(b).finish();
+}
+
+// One row and eye, front to back (DESIGN.md 3): front segment, then per blend its hits and the
+// straight segment behind it, then the flat row written.
+void composite_eye_row(const EyeRow& r, RayWork& w, FlatImage& flat, CompositeStats& st) {
+    const auto t0 = Clock::now();
+    const auto& blends = r.comp.blends();
+    const size_t nb = blends.size();
+    begin_eye(r, w);
+    composite_segment(r, w, 0, -kInf, nb ? blends[0].start : kInf);
+    for (size_t m = 0; m < nb; ++m) {
+        composite_blend(r, m, w, st);
+        composite_segment(r, w, m + 1, blends[m].end, m + 1 < nb ? blends[m + 1].start : kInf);
+    }
+    write_flat_row(r, w, flat, st);
+    st.engine_seconds += w.engine_seconds;
+    st.composite_seconds += seconds_since(t0) - w.engine_seconds;
 }
 
 DeepRows join_rows(std::vector<DeepRows>& parts, const std::vector<ChannelSpec>& specs,
@@ -176,10 +418,6 @@ DeepRows join_rows(std::vector<DeepRows>& parts, const std::vector<ChannelSpec>&
     return out;
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 }  // namespace
 
 Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs, std::vector<BlendSettings> blends,
@@ -189,32 +427,19 @@ Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs, std::vector<
     warnings_ = validate_blends(camera_, rigs_, blends_, options_.allow_inconsistent, where);
     for (size_t m = 0; m < blends_.size(); ++m)
         geometries_.emplace_back(camera_, rigs_[m], rigs_[m + 1], blends_[m]);
-    EngineOptions eo;
-    eo.quadtree_depth = options_.quadtree_depth;
-    engine_ = make_engine(options_.engine, eo);
+    engine_ = make_engine(options_.engine, options_.engine_options);
 }
 
 std::vector<ChannelSpec> Compositor::output_channels(const Inputs& inputs) const {
-    Layout L = make_layout(rigs_, inputs);
-    std::vector<ChannelSpec> out = L.colours;
-    out.push_back(L.alpha);
-    out.push_back({"Z", SampleType::Float});
-    if (options_.parallax_channel) out.push_back({"parallax", SampleType::Float});
-    return out;
+    return flat_channels(make_layout(rigs_, inputs), options_.parallax_channel);
 }
 
 std::vector<ChannelSpec> Compositor::deep_output_channels(const Inputs& inputs) const {
-    Layout L = make_layout(rigs_, inputs);
-    std::vector<ChannelSpec> out = L.colours;
-    out.push_back(L.alpha);
-    out.push_back({"Z", SampleType::Float});
-    out.push_back({"ZBack", SampleType::Float});
-    out.insert(out.end(), L.ids.begin(), L.ids.end());
-    return out;
+    return deep_channels(make_layout(rigs_, inputs));
 }
 
 std::vector<std::string> Compositor::channel_warnings(const Inputs& inputs) const {
-    Layout L = make_layout(rigs_, inputs);
+    const Layout L = make_layout(rigs_, inputs);
     if (L.ids.empty()) return {};
     std::string names;
     for (const ChannelSpec& c : L.ids) names += (names.empty() ? "" : ", ") + c.name;
@@ -226,187 +451,32 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
                                 CompositeStats& stats) const {
     const Layout L = make_layout(rigs_, inputs);
     const int W = camera_.width;
-    const int nc = int(L.colours.size());
-    const size_t nb = blends_.size();
-    for (size_t k = 0; k < inputs.size(); ++k)
-        for (int e = 0; e < 2; ++e) {
-            const DeepRows& r = *inputs[k][size_t(e)];
-            const Bounds need{0, y0, W, y1};
-            if (r.region.intersect(need) != need)
-                throw Error(input_name(rigs_, k, e),
-                            "input rows " + r.region.to_string() + " do not cover " +
-                                need.to_string());
-            if (!r.sorted)
-                throw Error(input_name(rigs_, k, e), "input rows are not sorted by (Z, ZBack)");
-        }
-
-    const std::vector<ChannelSpec> flat_specs = output_channels(inputs);
-    const std::vector<ChannelSpec> deep_specs =
-        options_.deep_output ? deep_output_channels(inputs) : std::vector<ChannelSpec>{};
-    const int fa = nc, fz = nc + 1, fp = options_.parallax_channel ? nc + 2 : -1;
-    const Bounds display{0, 0, W, camera_.height};
     const Bounds data{0, y0, W, y1};
-    for (int e = 0; e < 2; ++e) {
-        out[size_t(e)].flat = make_flat_image(display, data, flat_specs);
-        out[size_t(e)].deep.reset();
+    check_inputs_cover(rigs_, inputs, data);
+    const std::vector<ChannelSpec> flat_specs = flat_channels(L, options_.parallax_channel);
+    const std::vector<ChannelSpec> deep_specs =
+        options_.deep_output ? deep_channels(L) : std::vector<ChannelSpec>{};
+    for (EyeRows& eye : out) {
+        eye.flat = make_flat_image(Bounds{0, 0, W, camera_.height}, data, flat_specs);
+        eye.deep.reset();
     }
     if (y1 <= y0) return;
 
-    const int rows = y1 - y0;
-    std::vector<CompositeStats> row_stats(static_cast<size_t>(rows));
+    // Each row is its own task; its statistics and deep row are joined in row order below.
+    std::vector<CompositeStats> row_stats(size_t(y1 - y0));
     std::array<std::vector<DeepRows>, 2> deep_parts;
     if (options_.deep_output)
-        for (auto& d : deep_parts) d.resize(size_t(rows));
-
+        for (auto& d : deep_parts) d.resize(size_t(y1 - y0));
     parallel_rows(y0, y1, options_.threads, [&](int y) {
-        CompositeStats& st = row_stats[size_t(y - y0)];
         RayWork w;
-        w.acc.resize(size_t(W));
-        w.active.assign(size_t(W), 0);
-        w.blend_alpha.assign(size_t(W), 0.0);
-        if (options_.deep_output) w.deep.resize(size_t(W));
-        RaySamples tmp;
-        std::vector<uint32_t> seg_order;
-        for (int ei = 0; ei < 2; ++ei) {
-            const Eye eye = eye_at(ei);
-            auto t0 = std::chrono::steady_clock::now();
-            double engine_s = 0;
-            for (int i = 0; i < W; ++i) {
-                w.acc[size_t(i)].reset(nc);
-                w.blend_alpha[size_t(i)] = 0.0;
-                if (options_.deep_output) w.deep[size_t(i)].reset(nc);
-            }
-            auto deep_of = [&](int i) { return options_.deep_output ? &w.deep[size_t(i)] : nullptr; };
-            // Front segment.
-            const double front_end = nb ? blends_[0].start : kInf;
-            for (int i = 0; i < W; ++i)
-                add_segment(*inputs[0][size_t(ei)], L.maps[0][size_t(ei)], 0, i, y, -kInf,
-                            front_end, w.acc[size_t(i)], deep_of(i), tmp, seg_order);
-            for (size_t m = 0; m < nb; ++m) {
-                const BlendGeometry& g = geometries_[m];
-                uint64_t active_count = 0;
-                for (int i = 0; i < W; ++i) {
-                    w.active[size_t(i)] = !w.acc[size_t(i)].opaque();
-                    active_count += w.active[size_t(i)] ? 1 : 0;
-                }
-                if (m == 0) {
-                    st.rays_opaque_before_blend += uint64_t(W) - active_count;
-                    w.reached = w.active;
-                }
-                const SliceInputs si{inputs[m][size_t(ei)], inputs[m + 1][size_t(ei)], y, eye};
-                auto te = std::chrono::steady_clock::now();
-                engine_->slice_hits(g, si, w.active, w.hits, st.engine);
-                engine_s += seconds_since(te);
-                for (int i = 0; i < W; ++i) {
-                    if (!w.active[size_t(i)]) continue;
-                    const double s = i + 0.5;
-                    const auto& hits = w.hits[size_t(i)];
-                    w.blend_hits.reset(nc);
-                    for (const CastRayHit& h : hits) {
-                        const size_t k = m + size_t(h.side);
-                        const DeepRows& r = *si.side(h.side);
-                        const ChannelMap& map = L.maps[k][size_t(ei)];
-                        const double z = r.channels[size_t(map.z)].values[h.sample];
-                        const double zb =
-                            map.zback >= 0 ? double(r.channels[size_t(map.zback)].values[h.sample])
-                                           : z;
-                        const float a = r.channels[size_t(map.alpha)].values[h.sample];
-                        Piece piece{a, 1.0f};
-                        if (zb > z) piece = piece_of(a, (double(h.z1) - double(h.z0)) / (zb - z));
-                        const double zr = 0.5 * (double(h.z0) + double(h.z1));
-                        const int other = g.column_of(1 - h.side, eye, s, zr);
-                        RaySample rs;
-                        rs.z = h.z0;
-                        rs.zback = h.z1;
-                        rs.alpha = piece.alpha;
-                        rs.side = h.side;
-                        rs.weight = g.framed_weight(h.side, zr, other >= 0 && other < W);
-                        rs.rig = int32_t(k);
-                        rs.sample = h.sample;
-                        const size_t o = w.blend_hits.push(rs);
-                        float* c = w.blend_hits.colour_of(o);
-                        for (auto [ic, oc] : map.colour)
-                            c[oc] = r.channels[size_t(ic)].values[h.sample] * piece.colour_scale;
-                    }
-                    w.equivalents.reset(nc);
-                    const IntervalTotals tot =
-                        mix_blend_interval(blends_[m].alpha, w.blend_hits, w.equivalents);
-                    w.blend_alpha[size_t(i)] += tot.alpha;
-                    OverAccumulator& acc = w.acc[size_t(i)];
-                    for (size_t q = 0; q < w.equivalents.size(); ++q) {
-                        if (!acc.add(w.equivalents.samples[q], w.equivalents.colour_of(q))) break;
-                        if (RaySamples* d = deep_of(i)) {
-                            const size_t o = d->push(w.equivalents.samples[q]);
-                            std::copy(w.equivalents.colour_of(q), w.equivalents.colour_of(q) + nc,
-                                      d->colour_of(o));
-                        }
-                    }
-                }
-                // Middle segment (or back segment after the last blend).
-                const double seg_end = m + 1 < nb ? blends_[m + 1].start : kInf;
-                for (int i = 0; i < W; ++i)
-                    add_segment(*inputs[m + 1][size_t(ei)], L.maps[m + 1][size_t(ei)], int(m + 1),
-                                i, y, blends_[m].end, seg_end, w.acc[size_t(i)], deep_of(i), tmp, seg_order);
-            }
-            // Flat output.
-            FlatImage& flat = out[size_t(ei)].flat;
-            for (int i = 0; i < W; ++i) {
-                const OverAccumulator& acc = w.acc[size_t(i)];
-                for (int c = 0; c < nc; ++c) flat.at(c, i, y) = float(acc.colour[size_t(c)]);
-                flat.at(fa, i, y) = float(acc.alpha);
-                flat.at(fz, i, y) = acc.has_first ? acc.first_z : kEmptyDepth;  // as flatten()
-                if (fp >= 0) {
-                    double p = 0.0;
-                    if (acc.has_first) {
-                        const double z = acc.first_z;
-                        size_t m = 0;
-                        while (m < nb && !(z < blends_[m].end)) ++m;
-                        p = m < nb ? geometries_[m].composite_parallax(z)
-                                   : rigs_.back().parallax(camera_, z);
-                    }
-                    flat.at(fp, i, y) = float(p);
-                }
-                ++st.rays;
-                if (nb && w.reached[size_t(i)] && w.blend_alpha[size_t(i)] == 0.0)
-                    ++st.rays_blend_empty;
-                st.samples_composited += acc.taken;
-                if (acc.opaque()) ++st.early_exits;
-            }
-            st.engine_seconds += engine_s;
-            st.composite_seconds += seconds_since(t0) - engine_s;
-            if (!options_.deep_output) continue;
-            // Deep output: one DeepRows per row, joined below in row order.
-            DeepRowsBuilder b(Bounds{0, y, W, y + 1}, deep_specs);
-            const int dz = nc + 1, dzb = nc + 2, did = nc + 3;
-            std::vector<uint32_t> order;
-            for (int i = 0; i < W; ++i) {
-                const RaySamples& d = w.deep[size_t(i)];
-                order.resize(d.size());
-                std::iota(order.begin(), order.end(), 0u);
-                std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t c) {
-                    const RaySample &sa = d.samples[a], &sc = d.samples[c];
-                    return sa.z != sc.z ? sa.z < sc.z : sa.zback < sc.zback;
-                });
-                for (uint32_t q : order) {
-                    const RaySample& s = d.samples[q];
-                    const size_t o = b.add_sample();
-                    const float* c = d.colour_of(q);
-                    for (int k = 0; k < nc; ++k) b.set(k, o, c[k]);
-                    b.set(nc, o, s.alpha);
-                    b.set(dz, o, s.z);
-                    b.set(dzb, o, s.zback);
-                    if (s.rig >= 0) {
-                        const DeepRows& src = *inputs[size_t(s.rig)][size_t(ei)];
-                        for (auto [ic, oc] : L.maps[size_t(s.rig)][size_t(ei)].ids)
-                            b.set_id(did + oc, o, src.channels[size_t(ic)].ids[s.sample]);
-                    }
-                }
-                b.end_pixel();
-            }
-            deep_parts[size_t(ei)][size_t(y - y0)] = std::move(b).finish();
+        for (int e = 0; e < 2; ++e) {
+            const EyeRow r{*this, L,   inputs, y, e, W, int(L.colours.size()),
+                           options_.deep_output};
+            composite_eye_row(r, w, out[size_t(e)].flat, row_stats[size_t(y - y0)]);
+            if (r.deep) deep_parts[size_t(e)][size_t(y - y0)] = deep_row(r, w, deep_specs);
         }
     });
-    for (auto& rs : row_stats) stats.add(rs);
+    for (const CompositeStats& rs : row_stats) stats.add(rs);
     if (options_.deep_output)
         for (int e = 0; e < 2; ++e)
             out[size_t(e)].deep = join_rows(deep_parts[size_t(e)], deep_specs, data);

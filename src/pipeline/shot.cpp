@@ -1,9 +1,14 @@
 #include "multirig/pipeline/shot.h"
 
+#include <ImfDoubleAttribute.h>
+#include <ImfFloatAttribute.h>
+#include <ImfHeader.h>
+
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "multirig/base/error.h"
+#include "multirig/io/exr_reader.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/stereo/rig_config.h"
 
@@ -49,6 +54,117 @@ Enum one_of(const json& j, const std::string& key, Enum fallback,
     throw Error(json_path(where, key), "'" + s + "' is not one of " + list);
 }
 
+// The renders of one rig: "left" and "right" (files or lists of passes), or "views".
+void parse_rig_inputs(const json& r, const fs::path& base, const std::string& w, ShotRig& sr) {
+    const bool views = r.contains("views");
+    const bool eyes = r.contains("left") || r.contains("right");
+    if (views == eyes)
+        throw Error(w, "give either \"left\" and \"right\", or \"views\" (a multi-view file)");
+    if (views) {
+        if (!r.at("views").is_string() || r.at("views").get<std::string>().empty())
+            throw Error(json_path(w, "views"), "must be a file name");
+        std::string p = resolve(base, r.at("views").get<std::string>());
+        sr.eyes[0] = {{p}, "left"};
+        sr.eyes[1] = {{p}, "right"};
+        return;
+    }
+    for (const char* key : {"left", "right"})
+        if (!r.contains(key)) throw Error(json_path(w, key), "missing");
+    sr.eyes[0].passes = path_list(r.at("left"), base, json_path(w, "left"));
+    sr.eyes[1].passes = path_list(r.at("right"), base, json_path(w, "right"));
+}
+
+// `camera` gives the HIT of rigs given by convergence; when the shot has no camera yet it is
+// provisional and complete_rigs recomputes those HITs with the render's camera.
+std::vector<ShotRig> parse_rigs(const json& j, const Camera& camera, const fs::path& base,
+                                const std::string& root) {
+    if (!j.contains("rigs") || !j.at("rigs").is_array())
+        throw Error(json_path(root, "rigs"), "must be an array of rigs, near to far");
+    const json& rigs = j.at("rigs");
+    if (rigs.size() < 2) throw Error(json_path(root, "rigs"), "needs at least two rigs");
+    std::vector<ShotRig> out;
+    for (size_t k = 0; k < rigs.size(); ++k) {
+        std::string w = json_path(root, "rigs[" + std::to_string(k) + "]");
+        const json& r = rigs[k];
+        json_check_keys(r, {"name", "interaxial", "convergence", "hit_px", "left", "right", "views"},
+                        w);
+        ShotRig sr;
+        sr.rig = parse_rig(r, camera, w);
+        if (r.contains("convergence")) sr.convergence = json_number(r, "convergence", w);
+        for (const ShotRig& q : out)
+            if (q.rig.name == sr.rig.name)
+                throw Error(json_path(w, "name"), "duplicate rig name '" + sr.rig.name + "'");
+        parse_rig_inputs(r, base, w, sr);
+        out.push_back(std::move(sr));
+    }
+    return out;
+}
+
+std::vector<BlendSettings> parse_blends(const json& j, size_t rigs, const std::string& root) {
+    if (!j.contains("blends") || !j.at("blends").is_array())
+        throw Error(json_path(root, "blends"), "must be an array with one blend per pair of rigs");
+    const json& blends = j.at("blends");
+    if (blends.size() != rigs - 1)
+        throw Error(json_path(root, "blends"),
+                    "has " + std::to_string(blends.size()) + " blends for " +
+                        std::to_string(rigs) + " rigs (needs one per neighbouring pair)");
+    std::vector<BlendSettings> out;
+    for (size_t m = 0; m < blends.size(); ++m)
+        out.push_back(
+            parse_blend_settings(blends[m], json_path(root, "blends[" + std::to_string(m) + "]")));
+    return out;
+}
+
+ShotOutput parse_output(const json& j, const fs::path& base, const std::string& root) {
+    if (!j.contains("output")) throw Error(json_path(root, "output"), "missing");
+    const json& o = j.at("output");
+    const std::string ow = json_path(root, "output");
+    json_check_keys(o, {"left", "right", "stereo", "deep", "parallax", "preview"}, ow);
+    auto out_path = [&](const char* key) {
+        std::string s = json_string_or(o, key, "", ow);
+        return s.empty() ? s : resolve(base, s);
+    };
+    ShotOutput out;
+    out.left = out_path("left");
+    out.right = out_path("right");
+    out.stereo = out_path("stereo");
+    out.preview = out_path("preview");
+    for (const char* key : {"deep", "parallax"})
+        if (o.contains(key) && !o.at(key).is_boolean())
+            throw Error(json_path(ow, key), "must be true or false");
+    out.deep = o.value("deep", false);
+    out.parallax = o.value("parallax", false);
+    if (out.left.empty() && out.right.empty() && out.stereo.empty() && out.preview.empty())
+        throw Error(ow, "names no output (give left/right, stereo or preview)");
+    if (out.deep && out.left.empty() && out.right.empty())
+        throw Error(json_path(ow, "deep"), "needs \"left\" or \"right\" to name the deep files");
+    return out;
+}
+
+// The camera of a shot without one: the display window of its first render (rig 0, left eye,
+// first pass) and the multirig:focal_px attribute `multirig render` writes; principal point at
+// the centre.
+Camera camera_from_first_render(const Shot& shot, std::optional<int> frame) {
+    const EyeInputs& in = shot.rigs.at(0).eyes[0];
+    if (!frame && has_frame_pattern(in.passes.at(0)))
+        throw Error(shot.file + ": camera",
+                    "missing, and the renders that would give it are a frame sequence (" +
+                        in.passes[0] + "): give --frames A-B, or a camera");
+    const auto reader = open_render(in, 0, Eye::Left, frame.value_or(0), size_t(1) << 20);
+    const std::optional<double> f = render_focal_px(reader->header());
+    if (!f)
+        throw Error(shot.file + ": camera", "missing, and " + reader->path() +
+                                                " has no multirig:focal_px attribute to take it from");
+    Camera cam;
+    const Bounds dw = reader->display_window();
+    cam.width = dw.width();
+    cam.height = dw.height();
+    cam.focal_px = *f;
+    cam.cx = cam.width / 2.0;
+    cam.cy = cam.height / 2.0;
+    return cam;
+}
+
 }  // namespace
 
 bool Shot::has_frame_patterns() const {
@@ -61,100 +177,70 @@ bool Shot::has_frame_patterns() const {
     return false;
 }
 
-Shot parse_shot(const json& j, const std::string& file, const std::optional<Camera>& header_camera) {
+std::vector<Rig> Shot::rig_list() const {
+    std::vector<Rig> out;
+    for (const ShotRig& r : rigs) out.push_back(r.rig);
+    return out;
+}
+
+Shot parse_shot(const json& j, const std::string& file, std::optional<int> frame) {
     const std::string root = file + ":";
     json_check_keys(j, {"camera", "depth", "rigs", "blends", "engine", "output"}, root);
-    fs::path base = fs::path(file).parent_path();
+    const fs::path base = fs::path(file).parent_path();
     Shot shot;
     shot.file = file;
-    if (j.contains("camera"))
+    const bool has_camera = j.contains("camera");
+    if (has_camera)
         shot.camera = parse_camera(j.at("camera"), json_path(root, "camera"));
-    // Without a camera (it then comes from the renders' headers), rigs given by convergence get
-    // a provisional HIT from f = 1; load_shot_with_camera parses again with the real camera.
-    Camera camera_for_rigs;
-    camera_for_rigs.focal_px = 1;
-    if (shot.camera)
-        camera_for_rigs = *shot.camera;
-    else if (header_camera)
-        camera_for_rigs = *header_camera;
+    else
+        shot.camera.focal_px = 1;  // provisional, for the rigs' validation (see parse_rigs)
     shot.depth = one_of(j, "depth", DepthKind::Planar,
                         {{"planar", DepthKind::Planar}, {"radial", DepthKind::Radial}}, root);
-
-    if (!j.contains("rigs") || !j.at("rigs").is_array())
-        throw Error(json_path(root, "rigs"), "must be an array of rigs, near to far");
-    const json& rigs = j.at("rigs");
-    if (rigs.size() < 2) throw Error(json_path(root, "rigs"), "needs at least two rigs");
-    for (size_t k = 0; k < rigs.size(); ++k) {
-        std::string w = json_path(root, "rigs[" + std::to_string(k) + "]");
-        const json& r = rigs[k];
-        json_check_keys(r, {"name", "interaxial", "convergence", "hit_px", "left", "right", "views"},
-                        w);
-        ShotRig sr;
-        sr.rig = parse_rig(r, camera_for_rigs, w);
-        for (size_t q = 0; q < shot.rigs.size(); ++q)
-            if (shot.rigs[q].rig.name == sr.rig.name)
-                throw Error(json_path(w, "name"), "duplicate rig name '" + sr.rig.name + "'");
-        bool views = r.contains("views");
-        bool eyes = r.contains("left") || r.contains("right");
-        if (views == eyes)
-            throw Error(w, "give either \"left\" and \"right\", or \"views\" (a multi-view file)");
-        if (views) {
-            if (!r.at("views").is_string() || r.at("views").get<std::string>().empty())
-                throw Error(json_path(w, "views"), "must be a file name");
-            std::string p = resolve(base, r.at("views").get<std::string>());
-            sr.eyes[0] = {{p}, "left"};
-            sr.eyes[1] = {{p}, "right"};
-        } else {
-            for (const char* key : {"left", "right"})
-                if (!r.contains(key)) throw Error(json_path(w, key), "missing");
-            sr.eyes[0].passes = path_list(r.at("left"), base, json_path(w, "left"));
-            sr.eyes[1].passes = path_list(r.at("right"), base, json_path(w, "right"));
-        }
-        shot.rigs.push_back(std::move(sr));
-    }
-
-    if (!j.contains("blends") || !j.at("blends").is_array())
-        throw Error(json_path(root, "blends"), "must be an array with one blend per pair of rigs");
-    const json& blends = j.at("blends");
-    if (blends.size() != rigs.size() - 1)
-        throw Error(json_path(root, "blends"),
-                    "has " + std::to_string(blends.size()) + " blends for " +
-                        std::to_string(rigs.size()) + " rigs (needs one per neighbouring pair)");
-    for (size_t m = 0; m < blends.size(); ++m)
-        shot.blends.push_back(
-            parse_blend_settings(blends[m], json_path(root, "blends[" + std::to_string(m) + "]")));
-
+    shot.rigs = parse_rigs(j, shot.camera, base, root);
+    shot.blends = parse_blends(j, shot.rigs.size(), root);
     if (j.contains("engine"))
         shot.engine = parse_engine_kind(json_string(j, "engine", root), json_path(root, "engine"));
-
-    if (!j.contains("output")) throw Error(json_path(root, "output"), "missing");
-    const json& o = j.at("output");
-    std::string ow = json_path(root, "output");
-    json_check_keys(o, {"left", "right", "stereo", "deep", "parallax", "preview"}, ow);
-    auto out_path = [&](const char* key) {
-        std::string s = json_string_or(o, key, "", ow);
-        return s.empty() ? s : resolve(base, s);
-    };
-    shot.output.left = out_path("left");
-    shot.output.right = out_path("right");
-    shot.output.stereo = out_path("stereo");
-    shot.output.preview = out_path("preview");
-    for (const char* key : {"deep", "parallax"}) {
-        if (!o.contains(key)) continue;
-        if (!o.at(key).is_boolean()) throw Error(json_path(ow, key), "must be true or false");
+    shot.output = parse_output(j, base, root);
+    if (!has_camera) {
+        // Every key is valid: only now is a file opened.
+        shot.camera = camera_from_first_render(shot, frame);
+        for (ShotRig& r : shot.rigs)
+            if (r.convergence) r.rig.hit_px = r.rig.hit_for_convergence(shot.camera, *r.convergence);
     }
-    shot.output.deep = o.value("deep", false);
-    shot.output.parallax = o.value("parallax", false);
-    if (shot.output.left.empty() && shot.output.right.empty() && shot.output.stereo.empty() &&
-        shot.output.preview.empty())
-        throw Error(ow, "names no output (give left/right, stereo or preview)");
-    if (shot.output.deep && shot.output.left.empty() && shot.output.right.empty())
-        throw Error(json_path(ow, "deep"), "needs \"left\" or \"right\" to name the deep files");
     return shot;
 }
 
-Shot load_shot(const std::string& file, const std::optional<Camera>& header_camera) {
-    return parse_shot(load_json_file(file), file, header_camera);
+Shot load_shot(const std::string& file, std::optional<int> frame) {
+    return parse_shot(load_json_file(file), file, frame);
+}
+
+std::vector<std::string> validate_shot(const Shot& shot, bool allow_inconsistent) {
+    return validate_blends(shot.camera, shot.rig_list(), shot.blends, allow_inconsistent,
+                           shot.file + ":");
+}
+
+std::unique_ptr<DeepExrReader> open_render(const EyeInputs& in, size_t pass, Eye e, int frame,
+                                           size_t max_memory) {
+    const std::string path = expand_frame(in.passes.at(pass), frame);
+    if (!fs::exists(path)) throw Error(path, "missing input (no such file)");
+    ReadOptions ro;
+    ro.view = in.view;
+    ro.max_memory = max_memory;
+    auto reader = std::make_unique<DeepExrReader>(path, ro);
+    const std::string eye = to_string(e);
+    if (in.view.empty() && !reader->views().empty() && reader->view() != eye) {
+        ro.view = eye;
+        reader = std::make_unique<DeepExrReader>(path, ro);
+    }
+    return reader;
+}
+
+std::optional<double> render_focal_px(const Imf::Header& header) {
+    if (auto* d = header.findTypedAttribute<Imf::DoubleAttribute>("multirig:focal_px"))
+        return d->value();
+    if (auto* f = header.findTypedAttribute<Imf::FloatAttribute>("multirig:focal_px"))
+        return f->value();
+    return std::nullopt;
 }
 
 }  // namespace multirig

@@ -112,7 +112,7 @@ Rig parse_rig(const json& j, const Camera& camera, const std::string& where) {
     if (zc) {
         double c = json_number(j, "convergence", where);
         if (c <= 0) throw Error(json_path(where, "convergence"), "must be > 0");
-        rig.hit_px = camera.focal_px * rig.interaxial / c;
+        rig.hit_px = rig.hit_for_convergence(camera, c);
     } else {
         rig.hit_px = json_number(j, "hit_px", where);
     }

@@ -422,7 +422,7 @@ TEST(Compositor, ErrorsNameTheProblem) {
     TwoRigs u(AlphaMode::Mix);
     o = {};
     o.engine = EngineKind::Quadtree;
-    o.quadtree_depth = 0;  // make_engine refuses it (engine_quadtree.h)
+    o.engine_options.quadtree_depth = 0;  // make_engine refuses it (engine_quadtree.h)
     EXPECT_THROW(Compositor(u.camera, u.rigs, u.blends, o), Error);
     // Input rows that do not cover the requested rows.
     const Compositor comp(u.camera, u.rigs, u.blends, {});

@@ -42,11 +42,12 @@ std::string error_of(const json& j) {
 // The example, key for key.
 TEST(Shot, ParsesTheDocumentedExample) {
     Shot s = parse_shot(example(), "/shots/a/shot.json");
-    ASSERT_TRUE(s.camera);
-    EXPECT_EQ(s.camera->width, 2048);
+    EXPECT_EQ(s.camera.width, 2048);
     ASSERT_EQ(s.rigs.size(), 2u);
     EXPECT_DOUBLE_EQ(s.rigs[0].rig.hit_px, 1800 * 0.2 / 10.0);
+    EXPECT_EQ(s.rigs[0].convergence, 10.0);
     EXPECT_DOUBLE_EQ(s.rigs[1].rig.hit_px, 60.0);
+    EXPECT_FALSE(s.rigs[1].convergence);
     EXPECT_EQ(s.rigs[0].eyes[0].passes, std::vector<std::string>{"/shots/a/renders/fg.left.####.exr"});
     EXPECT_EQ(s.rigs[0].eyes[1].passes.size(), 2u);
     EXPECT_EQ(s.rigs[1].eyes[1].passes, std::vector<std::string>{"/shots/a/renders/bg.####.exr"});

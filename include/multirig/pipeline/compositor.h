@@ -9,17 +9,20 @@
 //   back    the last rig's pixel (i, y), depths >= zb_last.
 // With one rig and no blend it is the plain flatten of that rig. Everything is composited with
 // "over", stopping at A >= 1 - 1e-6 (OverAccumulator); a ray opaque before za_m is not handed to
-// blend m's engine.
+// blend m's engine. In compositor.cpp each row and eye runs these steps as named functions:
+// composite_segment (front), then per blend find_hits -> weigh_hits -> mix_and_composite, then
+// composite_segment (middle / back), then write_flat_row (and deep_row).
 //
 // Volume pieces (segments' clipped samples and engines' pieces) get alpha 1 - (1-a)^x and colour
 // scaled by a'/a (x when a = 0), x = piece thickness / sample thickness (OpenEXR's rule).
 //
 // Outputs per eye: flat rows with every colour channel of any input (union; missing = 0), "A",
-// "Z" (depth of the first composited sample with non-zero alpha; 0 when there is none) and,
-// optionally, "parallax" (the composite's parallax at that depth: p_1 before za_1, p_c in a blend,
-// p_{m+1} between and behind; 0 when there is no visible sample). With deep_output also the cast
-// ray's composited samples as deep rows (weights applied, mix contributions as equivalent samples,
-// each pixel stably sorted by (Z, ZBack)), which flatten with plain "over" to the flat rows.
+// "Z" (depth of the first composited sample with non-zero alpha; +inf (kEmptyDepth, as flatten()
+// writes) when there is none) and, optionally, "parallax" (the composite's parallax at that depth:
+// p_1 before za_1, p_c in a blend, p_{m+1} between and behind; 0 when there is no visible sample).
+// With deep_output also the cast ray's composited samples as deep rows (weights applied, mix
+// contributions as equivalent samples, each pixel stably sorted by (Z, ZBack)), which flatten with
+// plain "over" to the flat rows.
 // Mix mode gives hits with the same depth range one equivalent sample, so tidy inputs give tidy
 // deep output except where volume pieces of the two rigs partly overlap inside a blend (fog seen
 // by both rigs): those stay separate samples in compositing order (sorted, not tidy; the
@@ -48,7 +51,7 @@ namespace multirig {
 
 struct CompositorOptions {
     EngineKind engine = EngineKind::Auto;
-    int quadtree_depth = 7;
+    EngineOptions engine_options;     ///< the engine's own knobs (quadtree_depth), checked by it
     bool allow_inconsistent = false;  ///< warn instead of refusing a disparity-inconsistent blend
     bool deep_output = false;
     bool parallax_channel = false;
@@ -58,7 +61,7 @@ struct CompositorOptions {
 class Compositor {
 public:
     /// Validates with validate_blends (Error names "<where>blends[m]..."); builds one
-    /// BlendGeometry per blend and the engine (make_engine may throw for engines not built).
+    /// BlendGeometry per blend and the engine (make_engine throws Error for bad engine_options).
     Compositor(const Camera& camera, std::vector<Rig> rigs, std::vector<BlendSettings> blends,
                CompositorOptions options, const std::string& where = "");
 

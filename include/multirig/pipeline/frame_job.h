@@ -1,35 +1,40 @@
 // One frame of a shot, read to write: the data flow of DESIGN.md 5.
 //
-//   open every rig eye's passes -> for each block of rows: read the block of every input (all
-//   rigs, both eyes), merge passes, convert radial depth, composite the rows in parallel, write
-//   the rows to every output, free the block.
+//   open and check every rig eye's passes (frame_inputs.h) -> plan the outputs (frame_outputs.h)
+//   -> for each block of rows: read the block of every input and tidy it (passes merged, radial
+//   depth made planar), composite its rows in parallel (compositor.h: hits -> weights and
+//   mixing -> over), write the rows to every output -> finish (every output renamed into place).
 //
 // Peak memory depends on the width and the sample density of a block of rows, not on the image
 // height. Outputs are written under temporary names and renamed only when the whole frame is
 // done; a failure (bad input, full disk) leaves no output of that frame behind and keeps what the
-// user had.
+// user had. Every parallel step of a frame runs in one oneTBB arena of `threads` workers.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "multirig/pipeline/composite_stats.h"
+#include "multirig/deep/flat_image.h"
+#include "multirig/engines/engine.h"
 #include "multirig/io/exr_reader.h"
+#include "multirig/pipeline/composite_stats.h"
 #include "multirig/pipeline/shot.h"
 
 namespace multirig {
 
+/// The knobs of a frame job that the shot does not hold (CLI flags, keyword arguments).
 struct FrameJobOptions {
     std::optional<EngineKind> engine;  ///< overrides the shot's engine
+    EngineOptions engine_options;      ///< the engine's knobs (quadtree_depth); make_engine checks
     int threads = 0;                   ///< 0: the process's CPU allowance (base/threads.h)
     bool allow_inconsistent = false;
     size_t max_memory = size_t(4) << 30;  ///< cap on the samples of one block of rows (bytes)
     /// Rows read, composited and written together: several ZIP chunks (16 rows) per block let
     /// OpenEXR's pool compress them in parallel; memory grows with it, not with the height.
     int block_rows = 32;
-    int quadtree_depth = 7;
     /// Called after each block with (rows done, rows in all).
     std::function<void(int, int)> progress;
 };
@@ -43,16 +48,22 @@ struct FrameResult {
     double seconds = 0;
 };
 
-/// Composites `frame` of `shot` (frame numbers expand #### / %04d patterns; ignored when the
-/// shot has none). Throws Error naming the file or JSON path on bad input.
+/// Composites `frame` of `shot` (a complete shot from load_shot / parse_shot) to the files its
+/// output names (frame numbers expand #### / %04d patterns; ignored when the shot has none).
+/// Throws Error naming the file or JSON path on bad input; nothing is written then.
 FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& options);
 
-/// Loads a shot whose camera may come from the renders' headers (then `frame`'s first input of
-/// the first rig is read for it): the returned shot always has a camera.
-Shot load_shot_with_camera(const std::string& file, int frame);
+/// One frame composited in memory, no file written.
+struct FrameImages {
+    /// [eye_index]: the flat rows run_frame writes to the left / right files, over the whole
+    /// display window, channels as there (Compositor::output_channels; values in float before
+    /// a file would narrow Half channels).
+    std::array<FlatImage, 2> eyes;
+    FrameResult result;  ///< `written` is empty
+};
 
-/// The camera of a shot: its own, or one made from the first input's header (display window
-/// and the multirig:focal_px attribute written by `multirig render`).
-Camera shot_camera(const Shot& shot, int frame);
+/// The same steps as run_frame without the outputs: for callers that want arrays (Python, tests).
+/// Memory is the whole frame's flat rows (not only a block).
+FrameImages composite_frame(const Shot& shot, int frame, const FrameJobOptions& options);
 
 }  // namespace multirig

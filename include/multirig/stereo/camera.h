@@ -56,6 +56,10 @@ struct Rig {
     }
     /// Depth of zero parallax (infinite when h == 0).
     double convergence(const Camera& cam) const;
+    /// The HIT that puts zero parallax at depth zc (scene units): h = f*b/zc, pixels.
+    double hit_for_convergence(const Camera& cam, double zc) const {
+        return cam.focal_px * interaxial / zc;
+    }
     std::string to_string() const;
 };
 

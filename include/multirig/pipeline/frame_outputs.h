@@ -1,0 +1,66 @@
+// The files one frame writes (DESIGN.md 3.5): the write stage of the frame job.
+//
+// Planned from the shot's output names (frame patterns expanded), written block by block (each
+// file on its own task), and put in place only when all are complete: every file is written
+// under a temporary name; finish() completes them all and only then renames them, so a failure
+// (bad input, full disk) leaves none of the frame's outputs behind and keeps what the user had.
+// Flat and multi-view EXRs carry multirig:* attributes recording the rig parameters and the tool
+// version, and pass on each eye's own render's standard attributes.
+//
+// Thread safety: one FrameOutputs per frame; write_block writes its files in parallel.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "multirig/pipeline/compositor.h"
+#include "multirig/pipeline/shot.h"
+
+namespace multirig {
+
+class FlatExrWriter;
+class DeepExrWriter;
+class MultiViewExrWriter;
+class StereoPreviewWriter;
+
+/// The final names of one frame's outputs ("" = not written).
+struct OutputPlan {
+    std::array<std::string, 2> flat, deep;  ///< [eye_index]; deep beside flat: <name>.deep.exr
+    std::string stereo;                     ///< one multi-view EXR
+    std::string preview;                    ///< prefix of <prefix>.sbs.png, <prefix>.anaglyph.png
+    /// Every file, in the order FrameResult::written lists them: left (and its deep), right
+    /// (and its deep), stereo, side-by-side, anaglyph.
+    std::vector<std::string> files() const;
+};
+
+OutputPlan plan_outputs(const ShotOutput& output, int frame);
+
+/// The outputs' channels (Compositor::output_channels, deep_output_channels).
+struct FrameChannels {
+    std::vector<ChannelSpec> flat, deep;
+};
+
+class FrameOutputs {
+public:
+    /// Creates every planned file under its temporary name (folders made as needed).
+    /// pass_on[e]: the header whose standard attributes eye e's files carry (the stereo file
+    /// carries the left eye's).
+    FrameOutputs(const OutputPlan& plan, const Shot& shot, const FrameChannels& channels,
+                 const std::array<const Imf::Header*, 2>& pass_on);
+    ~FrameOutputs();
+
+    /// The next block of rows of both eyes, to every file.
+    void write_block(const std::array<Compositor::EyeRows, 2>& rows, int threads);
+    /// Completes every file under its temporary name, then renames them all into place.
+    void finish();
+
+private:
+    std::array<std::unique_ptr<FlatExrWriter>, 2> flat_;
+    std::array<std::unique_ptr<DeepExrWriter>, 2> deep_;
+    std::unique_ptr<MultiViewExrWriter> stereo_;
+    std::unique_ptr<StereoPreviewWriter> preview_;
+};
+
+}  // namespace multirig

@@ -1,0 +1,155 @@
+#include "multirig/pipeline/frame_outputs.h"
+
+#include <filesystem>
+
+#include "multirig/base/parallel_rows.h"
+#include "multirig/deep/deep_sample_rules.h"
+#include "multirig/io/exr_writer.h"
+#include "multirig/io/output_file.h"
+#include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/stereo_preview.h"
+
+namespace multirig {
+namespace fs = std::filesystem;
+
+namespace {
+
+ExrAttributes output_attributes(const Shot& shot, const Imf::Header* pass_on,
+                                const std::string& eye) {
+    ExrAttributes a;
+    a.pass_on = pass_on;
+    a.strings["multirig:version"] = MULTIRIG_VERSION;
+    a.strings["multirig:shot"] = shot.file;
+    if (!eye.empty()) a.strings["multirig:eye"] = eye;
+    a.numbers["multirig:focal_px"] = shot.camera.focal_px;
+    for (size_t k = 0; k < shot.rigs.size(); ++k) {
+        const Rig& rig = shot.rigs[k].rig;
+        std::string p = "multirig:rig" + std::to_string(k) + ".";
+        a.strings[p + "name"] = rig.name;
+        a.numbers[p + "interaxial"] = rig.interaxial;
+        a.numbers[p + "hit_px"] = rig.hit_px;
+    }
+    for (size_t m = 0; m < shot.blends.size(); ++m) {
+        const BlendSettings& b = shot.blends[m];
+        std::string p = "multirig:blend" + std::to_string(m) + ".";
+        a.numbers[p + "start"] = b.start;
+        a.numbers[p + "end"] = b.end;
+        a.strings[p + "shape"] = to_string(b.shape);
+        a.numbers[p + "ratio"] = b.ratio;
+        a.numbers[p + "tension"] = b.tension;
+        a.strings[p + "alpha"] = to_string(b.alpha);
+        a.strings[p + "weights"] = to_string(b.weights);
+    }
+    return a;
+}
+
+// Output folders are made as needed (as a Write node with "create directories" does).
+std::string prepare_output(const std::string& path) {
+    fs::path parent = fs::path(path).parent_path();
+    if (!parent.empty()) make_output_folder(parent);
+    return path;
+}
+
+std::string with_suffix(const std::string& path, const std::string& suffix) {
+    fs::path p(path);
+    return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
+}
+
+}  // namespace
+
+std::vector<std::string> OutputPlan::files() const {
+    std::vector<std::string> out;
+    for (int e = 0; e < 2; ++e)
+        for (const std::string* f : {&flat[size_t(e)], &deep[size_t(e)]})
+            if (!f->empty()) out.push_back(*f);
+    if (!stereo.empty()) out.push_back(stereo);
+    if (!preview.empty()) {
+        out.push_back(StereoPreviewWriter::sbs_path(preview));
+        out.push_back(StereoPreviewWriter::anaglyph_path(preview));
+    }
+    return out;
+}
+
+OutputPlan plan_outputs(const ShotOutput& output, int frame) {
+    OutputPlan plan;
+    const std::string* flat_names[2] = {&output.left, &output.right};
+    for (size_t e = 0; e < 2; ++e) {
+        if (flat_names[e]->empty()) continue;
+        plan.flat[e] = expand_frame(*flat_names[e], frame);
+        if (output.deep) plan.deep[e] = with_suffix(plan.flat[e], ".deep");
+    }
+    if (!output.stereo.empty()) plan.stereo = expand_frame(output.stereo, frame);
+    if (!output.preview.empty()) plan.preview = expand_frame(output.preview, frame);
+    return plan;
+}
+
+FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot,
+                           const FrameChannels& channels,
+                           const std::array<const Imf::Header*, 2>& pass_on) {
+    const Bounds display{0, 0, shot.camera.width, shot.camera.height};
+    for (size_t e = 0; e < 2; ++e) {
+        if (plan.flat[e].empty()) continue;
+        const ExrAttributes attrs = output_attributes(shot, pass_on[e], to_string(eye_at(int(e))));
+        flat_[e] = std::make_unique<FlatExrWriter>(prepare_output(plan.flat[e]), display, display,
+                                                   channels.flat, attrs);
+        if (!plan.deep[e].empty())
+            deep_[e] = std::make_unique<DeepExrWriter>(plan.deep[e], display, display,
+                                                       channels.deep, attrs, true);
+    }
+    if (!plan.stereo.empty())
+        stereo_ = std::make_unique<MultiViewExrWriter>(prepare_output(plan.stereo), display,
+                                                       display, channels.flat,
+                                                       output_attributes(shot, pass_on[0], ""));
+    if (!plan.preview.empty())
+        preview_ = std::make_unique<StereoPreviewWriter>(plan.preview, display.width(),
+                                                         display.height());
+}
+
+FrameOutputs::~FrameOutputs() = default;
+
+void FrameOutputs::write_block(const std::array<Compositor::EyeRows, 2>& out, int threads) {
+    parallel_rows(0, 6, threads, [&](int task) {
+        const size_t e = size_t(task % 2);
+        switch (task) {
+            case 0:
+            case 1:
+                if (flat_[e]) flat_[e]->write_rows(out[e].flat);
+                break;
+            case 2:
+            case 3:
+                // The cast ray's samples are sorted; where both rigs' volumes overlap in a
+                // blend they are not yet tidy, and the file says TIDY: make them so.
+                if (deep_[e] && out[e].deep) {
+                    const DeepRows& d = *out[e].deep;
+                    if (is_tidy(d))
+                        deep_[e]->write_rows(d);
+                    else
+                        deep_[e]->write_rows(make_tidy(d, 1));
+                }
+                break;
+            case 4:
+                if (stereo_) stereo_->write_rows(out[0].flat, out[1].flat);
+                break;
+            case 5:
+                if (preview_) preview_->write_rows(out[0].flat, out[1].flat);
+                break;
+        }
+    });
+}
+
+void FrameOutputs::finish() {
+    for (size_t e = 0; e < 2; ++e) {
+        if (flat_[e]) flat_[e]->close();
+        if (deep_[e]) deep_[e]->close();
+    }
+    if (stereo_) stereo_->close();
+    if (preview_) preview_->close();
+    for (size_t e = 0; e < 2; ++e) {
+        if (flat_[e]) flat_[e]->finish();
+        if (deep_[e]) deep_[e]->finish();
+    }
+    if (stereo_) stereo_->finish();
+    if (preview_) preview_->finish();
+}
+
+}  // namespace multirig
