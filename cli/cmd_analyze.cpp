@@ -5,8 +5,8 @@
 #include "command.h"
 #include "multirig/app/analysis_report.h"
 #include "multirig/base/error.h"
-#include "multirig/pipeline/shot.h"
 #include "multirig/io/output_file.h"
+#include "multirig/pipeline/shot.h"
 
 namespace multirig::cli {
 namespace {

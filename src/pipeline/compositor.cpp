@@ -179,7 +179,7 @@ bool composite_sample(OverAccumulator& acc, RaySamples* deep, const RaySample& s
 }
 
 // The samples of pixel (i, y) of rig `rig` in the depth range [lo, hi), clipped to it, into
-// w.segment in file order; true when a volume's front was clipped (the order may then change).
+// `out` in file order; true when a volume's front was clipped (the order may then change).
 bool clip_segment(const EyeRow& r, size_t rig, int i, double lo, double hi, RaySamples& out) {
     const DeepRows& rows = r.rows(rig);
     const ChannelMap& map = r.map(rig);
@@ -402,7 +402,8 @@ DeepRows join_rows(std::vector<DeepRows>& parts, const std::vector<ChannelSpec>&
     size_t total = 0;
     for (const DeepRows& p : parts) total += p.total_samples();
     out.offsets.reserve(region.area() + 1);
-    for (DeepChannel& c : out.channels) (c.is_uint() ? c.ids.reserve(total) : c.values.reserve(total));
+    for (DeepChannel& c : out.channels)
+        (c.is_uint() ? c.ids.reserve(total) : c.values.reserve(total));
     for (const DeepRows& p : parts) {
         const uint64_t base = out.offsets.back();
         for (size_t i = 1; i < p.offsets.size(); ++i) out.offsets.push_back(base + p.offsets[i]);
@@ -420,8 +421,9 @@ DeepRows join_rows(std::vector<DeepRows>& parts, const std::vector<ChannelSpec>&
 
 }  // namespace
 
-Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs, std::vector<BlendSettings> blends,
-                       CompositorOptions options, const std::string& where)
+Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
+                       std::vector<BlendSettings> blends, CompositorOptions options,
+                       const std::string& where)
     : camera_(camera), rigs_(std::move(rigs)), blends_(std::move(blends)), options_(options) {
     if (rigs_.empty()) throw Error(json_path(where, "rigs"), "at least one rig is needed");
     warnings_ = validate_blends(camera_, rigs_, blends_, options_.allow_inconsistent, where);
@@ -470,8 +472,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
     parallel_rows(y0, y1, options_.threads, [&](int y) {
         RayWork w;
         for (int e = 0; e < 2; ++e) {
-            const EyeRow r{*this, L,   inputs, y, e, W, int(L.colours.size()),
-                           options_.deep_output};
+            const EyeRow r{*this, L, inputs, y, e, W, int(L.colours.size()), options_.deep_output};
             composite_eye_row(r, w, out[size_t(e)].flat, row_stats[size_t(y - y0)]);
             if (r.deep) deep_parts[size_t(e)][size_t(y - y0)] = deep_row(r, w, deep_specs);
         }

@@ -27,7 +27,8 @@ void radial_to_planar(DeepRows& rows, const Camera& cam) {
             double k = cam.focal_px / std::sqrt(cam.focal_px * cam.focal_px + dx * dx + dy * dy);
             size_t p = rows.pixel_index(x, y);
             for (uint64_t s = rows.offsets[p]; s < rows.offsets[p + 1]; ++s) {
-                rows.channels[size_t(zc)].values[s] = float(rows.channels[size_t(zc)].values[s] * k);
+                rows.channels[size_t(zc)].values[s] =
+                    float(rows.channels[size_t(zc)].values[s] * k);
                 if (zbc >= 0)
                     rows.channels[size_t(zbc)].values[s] =
                         float(rows.channels[size_t(zbc)].values[s] * k);
@@ -64,9 +65,11 @@ void check_render_camera(const DeepExrReader& reader, const Camera& cam) {
                               "; multirig needs square pixels (1)");
     const std::optional<double> f = render_focal_px(reader.header());
     if (f && *f > 0 && std::abs(*f - cam.focal_px) > 1e-6 * cam.focal_px)
-        throw Error(path, "focal length " + std::to_string(*f) + " px (multirig:focal_px) differs "
-                          "from the shot camera's " + std::to_string(cam.focal_px) +
-                          " px (every rig must share the focal length)");
+        throw Error(path, "focal length " + std::to_string(*f) +
+                              " px (multirig:focal_px) differs "
+                              "from the shot camera's " +
+                              std::to_string(cam.focal_px) +
+                              " px (every rig must share the focal length)");
 }
 
 std::vector<std::array<const DeepRows*, 2>> RigRows::pointers() const {
@@ -76,7 +79,9 @@ std::vector<std::array<const DeepRows*, 2>> RigRows::pointers() const {
 }
 
 FrameInputs::FrameInputs(const Shot& shot, int frame, size_t max_memory)
-    : sources_(shot.rigs.size()), camera_(shot.camera), depth_(shot.depth),
+    : sources_(shot.rigs.size()),
+      camera_(shot.camera),
+      depth_(shot.depth),
       max_memory_(max_memory) {
     for (size_t k = 0; k < shot.rigs.size(); ++k)
         for (int e = 0; e < 2; ++e) {

@@ -35,7 +35,8 @@ OutputPlan plan_frame_outputs(const Shot& shot, int frame, const FrameInputs& in
     result.written = plan.files();
     for (const auto& out : result.written)
         if (inputs.is_input(out))
-            throw Error(shot.file + ": output", out + " is also an input; refusing to overwrite it");
+            throw Error(shot.file + ": output",
+                        out + " is also an input; refusing to overwrite it");
     return plan;
 }
 
@@ -117,26 +118,26 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
         const Compositor compositor = make_compositor(shot, options, shot.output.deep, result);
         const FrameChannels channels = output_channels(compositor, inputs, result);
         FrameOutputs outputs(plan, shot, channels, {&inputs.header(0), &inputs.header(1)});
-        composite_blocks(compositor, inputs, options, result, [&](const auto& rows) {
-            outputs.write_block(rows, options.threads);
-        });
+        composite_blocks(compositor, inputs, options, result,
+                         [&](const auto& rows) { outputs.write_block(rows, options.threads); });
         outputs.finish();
     });
 }
 
 FrameImages composite_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
     FrameImages images;
-    images.result = in_frame_arena(frame, job, [&](const FrameJobOptions& options,
-                                                   FrameResult& result) {
-        FrameInputs inputs = open_inputs(shot, frame, options, result);
-        const Compositor compositor = make_compositor(shot, options, false, result);
-        const FrameChannels channels = output_channels(compositor, inputs, result);
-        const Bounds display{0, 0, shot.camera.width, shot.camera.height};
-        for (FlatImage& eye : images.eyes) eye = make_flat_image(display, display, channels.flat);
-        composite_blocks(compositor, inputs, options, result, [&](const auto& rows) {
-            for (size_t e = 0; e < 2; ++e) copy_rows(rows[e].flat, images.eyes[e]);
+    images.result =
+        in_frame_arena(frame, job, [&](const FrameJobOptions& options, FrameResult& result) {
+            FrameInputs inputs = open_inputs(shot, frame, options, result);
+            const Compositor compositor = make_compositor(shot, options, false, result);
+            const FrameChannels channels = output_channels(compositor, inputs, result);
+            const Bounds display{0, 0, shot.camera.width, shot.camera.height};
+            for (FlatImage& eye : images.eyes)
+                eye = make_flat_image(display, display, channels.flat);
+            composite_blocks(compositor, inputs, options, result, [&](const auto& rows) {
+                for (size_t e = 0; e < 2; ++e) copy_rows(rows[e].flat, images.eyes[e]);
+            });
         });
-    });
     return images;
 }
 

@@ -83,8 +83,7 @@ OutputPlan plan_outputs(const ShotOutput& output, int frame) {
     return plan;
 }
 
-FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot,
-                           const FrameChannels& channels,
+FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot, const FrameChannels& channels,
                            const std::array<const Imf::Header*, 2>& pass_on) {
     const Bounds display{0, 0, shot.camera.width, shot.camera.height};
     for (size_t e = 0; e < 2; ++e) {
@@ -101,8 +100,8 @@ FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot,
                                                        display, channels.flat,
                                                        output_attributes(shot, pass_on[0], ""));
     if (!plan.preview.empty())
-        preview_ = std::make_unique<StereoPreviewWriter>(plan.preview, display.width(),
-                                                         display.height());
+        preview_ =
+            std::make_unique<StereoPreviewWriter>(plan.preview, display.width(), display.height());
 }
 
 FrameOutputs::~FrameOutputs() = default;

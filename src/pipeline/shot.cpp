@@ -86,8 +86,8 @@ std::vector<ShotRig> parse_rigs(const json& j, const Camera& camera, const fs::p
     for (size_t k = 0; k < rigs.size(); ++k) {
         std::string w = json_path(root, "rigs[" + std::to_string(k) + "]");
         const json& r = rigs[k];
-        json_check_keys(r, {"name", "interaxial", "convergence", "hit_px", "left", "right", "views"},
-                        w);
+        json_check_keys(
+            r, {"name", "interaxial", "convergence", "hit_px", "left", "right", "views"}, w);
         ShotRig sr;
         sr.rig = parse_rig(r, camera, w);
         if (r.contains("convergence")) sr.convergence = json_number(r, "convergence", w);
@@ -105,9 +105,9 @@ std::vector<BlendSettings> parse_blends(const json& j, size_t rigs, const std::s
         throw Error(json_path(root, "blends"), "must be an array with one blend per pair of rigs");
     const json& blends = j.at("blends");
     if (blends.size() != rigs - 1)
-        throw Error(json_path(root, "blends"),
-                    "has " + std::to_string(blends.size()) + " blends for " +
-                        std::to_string(rigs) + " rigs (needs one per neighbouring pair)");
+        throw Error(json_path(root, "blends"), "has " + std::to_string(blends.size()) +
+                                                   " blends for " + std::to_string(rigs) +
+                                                   " rigs (needs one per neighbouring pair)");
     std::vector<BlendSettings> out;
     for (size_t m = 0; m < blends.size(); ++m)
         out.push_back(
@@ -153,8 +153,9 @@ Camera camera_from_first_render(const Shot& shot, std::optional<int> frame) {
     const auto reader = open_render(in, 0, Eye::Left, frame.value_or(0), size_t(1) << 20);
     const std::optional<double> f = render_focal_px(reader->header());
     if (!f)
-        throw Error(shot.file + ": camera", "missing, and " + reader->path() +
-                                                " has no multirig:focal_px attribute to take it from");
+        throw Error(shot.file + ": camera",
+                    "missing, and " + reader->path() +
+                        " has no multirig:focal_px attribute to take it from");
     Camera cam;
     const Bounds dw = reader->display_window();
     cam.width = dw.width();
@@ -205,7 +206,8 @@ Shot parse_shot(const json& j, const std::string& file, std::optional<int> frame
         // Every key is valid: only now is a file opened.
         shot.camera = camera_from_first_render(shot, frame);
         for (ShotRig& r : shot.rigs)
-            if (r.convergence) r.rig.hit_px = r.rig.hit_for_convergence(shot.camera, *r.convergence);
+            if (r.convergence)
+                r.rig.hit_px = r.rig.hit_for_convergence(shot.camera, *r.convergence);
     }
     return shot;
 }

@@ -9,13 +9,13 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 
+#include "multirig/base/error.h"
 #include "multirig/deep/deep_merge.h"
 #include "multirig/deep/deep_sample_rules.h"
-#include "multirig/base/error.h"
+#include "multirig/deep/flatten.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/exr_writer.h"
 #include "multirig/io/flat_exr_reader.h"
-#include "multirig/deep/flatten.h"
 #include "support/test_support.h"
 
 namespace multirig {
@@ -195,6 +195,78 @@ TEST_F(FrameJob, OutputDoesNotDependOnTheBlockSize) {
     FlatImage all = out("left");
     for (size_t c = 0; c < one.channels.size(); ++c)
         EXPECT_EQ(one.channels[c].values, all.channels[c].values) << one.channels[c].spec.name;
+}
+
+// composite_frame (no files) gives the rows run_frame writes: Float inputs give Float outputs, so
+// the files hold the same bits; and it writes nothing.
+TEST_F(FrameJob, CompositeFrameReturnsTheRowsRunFrameWrites) {
+    DeepRows l = make_rows([](int x, int y) -> std::vector<S> {
+        return {{float(10 + x + y), float(10 + x + y), 0.4f, 0.1f * float(y)},
+                {float(25 + 2 * x), float(28 + 2 * x), 0.7f, 0.3f}};
+    });
+    DeepRows r = make_rows([](int x, int) -> std::vector<S> {
+        return {{float(26 + x), float(26 + x), 1.0f, 0.5f}};
+    });
+    std::string a = write("l.exr", l), b = write("r.exr", r);
+    json j = shot(a, b, b, a);
+    j["rigs"][1]["interaxial"] = 0.6;
+    j["rigs"][1]["hit_px"] = 0.4;
+    j["output"]["parallax"] = true;
+    const std::string p = (dir_ / "shot.json").string();
+    std::ofstream(p) << j.dump();
+    FrameJobOptions o;
+    o.block_rows = 4;
+    const FrameImages images = composite_frame(load_shot(p), 0, o);
+    EXPECT_TRUE(images.result.written.empty());
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "out"));
+    EXPECT_EQ(images.result.stats.rays, uint64_t(2 * W * H));
+    run(j);
+    for (int e = 0; e < 2; ++e) {
+        const FlatImage file = out(e == 0 ? "left" : "right");
+        const FlatImage& mem = images.eyes[size_t(e)];
+        EXPECT_EQ(mem.data_window, file.data_window);
+        ASSERT_EQ(mem.channels.size(), file.channels.size());
+        for (const FlatChannel& c : mem.channels) {  // files list channels by name
+            const int f = file.find(c.spec.name);
+            ASSERT_GE(f, 0) << c.spec.name;
+            EXPECT_EQ(c.values, file.channels[size_t(f)].values) << c.spec.name;
+        }
+    }
+}
+
+// A shot without a camera takes it from its first render's header (display window,
+// multirig:focal_px), once, at load: the rigs given by convergence get h = f*b/zc from it. A
+// frame sequence needs the frame whose render to read.
+TEST_F(FrameJob, CameraAndConvergenceHitComeFromTheFirstRender) {
+    DeepRows d = make_rows([](int, int) -> std::vector<S> { return {{5, 5, 1.0f, 0.5f}}; });
+    std::string f = write("still.exr", d);
+    write("seq.0007.exr", d);
+    json j = shot(f, f, f, f);
+    j.erase("camera");
+    j["rigs"][1].erase("hit_px");
+    j["rigs"][1]["convergence"] = 8.0;
+    const std::string p = (dir_ / "shot.json").string();
+    std::ofstream(p) << j.dump();
+    const Shot s = load_shot(p);
+    EXPECT_EQ(s.camera.width, W);
+    EXPECT_EQ(s.camera.height, H);
+    EXPECT_EQ(s.camera.focal_px, F);
+    EXPECT_EQ(s.camera.cx, W / 2.0);
+    EXPECT_EQ(s.rigs[0].rig.hit_px, 0.0);
+    EXPECT_DOUBLE_EQ(s.rigs[1].rig.hit_px, F * 0.2 / 8.0);
+    EXPECT_FALSE(run_frame(s, 0, {}).written.empty());
+
+    j["rigs"][0]["left"] = (dir_ / "seq.####.exr").string();
+    std::ofstream(p) << j.dump();
+    try {
+        load_shot(p);
+        ADD_FAILURE() << "a sequence's camera was read without a frame";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.where(), p + ": camera");
+        EXPECT_NE(std::string(e.what()).find("give --frames"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(load_shot(p, 7).camera.focal_px, F);
+    EXPECT_THROW(load_shot(p, 8), Error);  // seq.0008.exr: missing input
 }
 
 // Renders made with another focal length are refused, naming the file and both values.

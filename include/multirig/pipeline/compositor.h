@@ -41,11 +41,11 @@
 
 #include "multirig/blend/blend_geometry.h"
 #include "multirig/blend/blend_settings.h"
-#include "multirig/stereo/camera.h"
-#include "multirig/pipeline/composite_stats.h"
 #include "multirig/deep/deep_rows.h"
-#include "multirig/engines/engine.h"
 #include "multirig/deep/flat_image.h"
+#include "multirig/engines/engine.h"
+#include "multirig/pipeline/composite_stats.h"
+#include "multirig/stereo/camera.h"
 
 namespace multirig {
 

@@ -34,9 +34,9 @@ struct EyeInputs {
 };
 
 struct ShotRig {
-    Rig rig;                             ///< hit_px given, or f*b/zc with the shot's camera
-    std::optional<double> convergence;   ///< zc (scene units) when the rig gives "convergence"
-    EyeInputs eyes[2];                   ///< [eye_index(e)]
+    Rig rig;                            ///< hit_px given, or f*b/zc with the shot's camera
+    std::optional<double> convergence;  ///< zc (scene units) when the rig gives "convergence"
+    EyeInputs eyes[2];                  ///< [eye_index(e)]
 };
 
 struct ShotOutput {
@@ -46,8 +46,8 @@ struct ShotOutput {
 };
 
 struct Shot {
-    std::string file;                ///< the shot file, as given
-    Camera camera;                   ///< the file's "camera", or the first render's (see above)
+    std::string file;  ///< the shot file, as given
+    Camera camera;     ///< the file's "camera", or the first render's (see above)
     DepthKind depth = DepthKind::Planar;
     std::vector<ShotRig> rigs;          ///< near to far, at least two
     std::vector<BlendSettings> blends;  ///< rigs.size() - 1
