@@ -20,7 +20,7 @@ void run(const AnalyzeArgs& a) {
     const Shot shot = load_shot(a.shot, 0);  // frame 0 gives the camera when the shot has none
     // Inconsistent blends are reported, not refused: showing them is what analyze is for.
     for (const auto& w : validate_shot(shot, true)) warn(w);
-    const ShotAnalysis an = analyze_shot(shot.camera, shot.rig_list(), shot.blends);
+    const ShotAnalysis an = analyze_shot(shot_camera(shot), shot.rig_list(), shot.blends);
     if (a.json)
         std::cout << analysis_json(an).dump(2) << "\n";
     else

@@ -1,5 +1,6 @@
 // multirig composite SHOT.json [--frames A-B] [--engine E] [--threads N] [--stats FILE.json]
-//                              [--allow-inconsistent] [--max-memory SIZE] [--quadtree-depth D]
+//                              [--allow-inconsistent] [--skip-done] [--max-memory SIZE]
+//                              [--quadtree-depth D]
 // Parses the flags, loads the shot once, runs its frames (frame_job.h), prints.
 #include <unistd.h>
 
@@ -12,6 +13,7 @@
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/frame_stamp.h"
 
 namespace multirig::cli {
 namespace {
@@ -21,6 +23,7 @@ struct CompositeArgs {
     std::string frames;
     std::string engine;
     std::string stats;
+    bool skip_done = false;
     std::string max_memory = "4G";
     FrameJobOptions job;  // --threads, --allow-inconsistent, --quadtree-depth bind straight here
 };
@@ -45,22 +48,37 @@ public:
             std::fprintf(stderr, "    %s\n", r.written[i].c_str());
     }
 
+    void frame_skipped(int frame, size_t index, size_t count) {
+        std::fprintf(stderr,
+                     "multirig: frame %d (%zu/%zu) done before (its stamp matches), skipped\n",
+                     frame, index + 1, count);
+    }
+
 private:
     bool tty_;
 };
 
-// Without --frames the shot must be one frame (no pattern in its names); with them, the first
-// frame's renders give the camera when the shot has none.
-std::vector<int> frames_to_run(const CompositeArgs& a, Shot& shot) {
-    if (a.frames.empty()) {
-        shot = load_shot(a.shot);
-        if (shot.has_frame_patterns())
-            throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
-        return {0};
-    }
-    std::vector<int> frames = parse_frame_range(a.frames, "--frames");
-    shot = load_shot(a.shot, frames[0]);
-    return frames;
+// The shot, loaded once, and its frames. Without --frames the shot must be one frame (no
+// pattern in its names); the first frame's render gives the camera when the shot has none.
+Shot load_frames(const CompositeArgs& a, std::vector<int>& frames) {
+    frames = a.frames.empty() ? std::vector<int>{0} : parse_frame_range(a.frames, "--frames");
+    Shot shot = load_shot(a.shot);
+    if (a.frames.empty() && shot.has_frame_patterns())
+        throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
+    resolve_camera(shot, frames[0]);
+    return shot;
+}
+
+// --skip-done: a frame whose stamp matches is kept; its statistics come from the stamp.
+bool skip_if_done(const Shot& shot, int frame, const FrameJobOptions& o, nlohmann::json& stats) {
+    const StampCheck done = check_frame_stamp(shot, frame, o);
+    if (done.state != StampState::Done) return false;
+    nlohmann::json fj = done.stamp["stats"];
+    fj["frame"] = frame;
+    fj["seconds"] = done.stamp["seconds"];
+    fj["skipped"] = true;
+    stats.push_back(fj);
+    return true;
 }
 
 void run(const CompositeArgs& a) {
@@ -68,12 +86,17 @@ void run(const CompositeArgs& a) {
     if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
     o.threads = use_threads(a.job.threads);
     o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
-    Shot shot;
-    const std::vector<int> frames = frames_to_run(a, shot);
+    o.stamp = true;
+    std::vector<int> frames;
+    const Shot shot = load_frames(a, frames);
 
     Progress progress;
     nlohmann::json stats = nlohmann::json::array();
     for (size_t i = 0; i < frames.size(); ++i) {
+        if (a.skip_done && skip_if_done(shot, frames[i], o, stats)) {
+            progress.frame_skipped(frames[i], i, frames.size());
+            continue;
+        }
         o.progress = [&](int done, int total) {
             progress.rows(frames[i], i, frames.size(), done, total);
         };
@@ -100,6 +123,8 @@ void setup(CLI::App& app) {
     cmd->add_option("--stats", args->stats, "Write the per-frame statistics (JSON)");
     cmd->add_flag("--allow-inconsistent", args->job.allow_inconsistent,
                   "Proceed (with a warning) when a blend is not disparity-consistent");
+    cmd->add_flag("--skip-done", args->skip_done,
+                  "Skip frames whose outputs and stamp (<shot>.stamps/) are current");
     cmd->add_option("--max-memory", args->max_memory, "Cap per block of rows (e.g. 4G, 512M)");
     cmd->add_option("--quadtree-depth", args->job.engine_options.quadtree_depth,
                     "Quadtree max depth (default 7)");

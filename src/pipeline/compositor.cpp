@@ -262,7 +262,8 @@ void find_hits(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
 }
 
 // Weights: ray i's hits of blend m as samples (volume pieces split by OpenEXR's rule), each
-// weighted at its depth midpoint with the frame-edge rule (BlendGeometry::framed_weight).
+// weighted by BlendGeometry::framed_weight (a point at its depth, a volume piece averaged over
+// its opacity; the frame-edge rule at the piece's middle depth).
 void weigh_hits(const EyeRow& r, size_t m, int i, RayWork& w) {
     const BlendGeometry& g = r.comp.geometry(int(m));
     const Eye eye = eye_at(r.eye);
@@ -285,7 +286,7 @@ void weigh_hits(const EyeRow& r, size_t m, int i, RayWork& w) {
         rs.zback = h.z1;
         rs.alpha = piece.alpha;
         rs.side = h.side;
-        rs.weight = g.framed_weight(h.side, zr, other >= 0 && other < r.width);
+        rs.weight = g.framed_weight(h.side, h.z0, h.z1, piece.alpha, other >= 0 && other < r.width);
         rs.rig = int32_t(k);
         rs.sample = h.sample;
         float* c = w.blend_hits.colour_of(w.blend_hits.push(rs));

@@ -80,7 +80,7 @@ std::vector<std::array<const DeepRows*, 2>> RigRows::pointers() const {
 
 FrameInputs::FrameInputs(const Shot& shot, int frame, size_t max_memory)
     : sources_(shot.rigs.size()),
-      camera_(shot.camera),
+      camera_(shot_camera(shot)),
       depth_(shot.depth),
       max_memory_(max_memory) {
     for (size_t k = 0; k < shot.rigs.size(); ++k)

@@ -11,6 +11,7 @@
 #include "multirig/pipeline/compositor.h"
 #include "multirig/pipeline/frame_inputs.h"
 #include "multirig/pipeline/frame_outputs.h"
+#include "multirig/pipeline/frame_stamp.h"
 
 namespace multirig {
 
@@ -50,7 +51,7 @@ Compositor make_compositor(const Shot& shot, const FrameJobOptions& options, boo
     co.deep_output = deep_output;
     co.parallax_channel = shot.output.parallax;
     co.threads = options.threads;
-    Compositor compositor(shot.camera, shot.rig_list(), shot.blends, co, shot.file + ":");
+    Compositor compositor(shot_camera(shot), shot.rig_list(), shot.blends, co, shot.file + ":");
     for (const auto& w : compositor.warnings()) result.warnings.push_back(w);
     return compositor;
 }
@@ -112,16 +113,23 @@ void copy_rows(const FlatImage& block, FlatImage& frame) {
 }  // namespace
 
 FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
-    return in_frame_arena(frame, job, [&](const FrameJobOptions& options, FrameResult& result) {
-        FrameInputs inputs = open_inputs(shot, frame, options, result);
-        const OutputPlan plan = plan_frame_outputs(shot, frame, inputs, result);
-        const Compositor compositor = make_compositor(shot, options, shot.output.deep, result);
-        const FrameChannels channels = output_channels(compositor, inputs, result);
-        FrameOutputs outputs(plan, shot, channels, {&inputs.header(0), &inputs.header(1)});
-        composite_blocks(compositor, inputs, options, result,
-                         [&](const auto& rows) { outputs.write_block(rows, options.threads); });
-        outputs.finish();
-    });
+    // The stamp's key is taken before the frame runs: an input changed meanwhile makes it stale.
+    const nlohmann::json stamp_key =
+        job.stamp ? frame_stamp_key(shot, frame, job) : nlohmann::json();
+    FrameResult r =
+        in_frame_arena(frame, job, [&](const FrameJobOptions& options, FrameResult& result) {
+            FrameInputs inputs = open_inputs(shot, frame, options, result);
+            const OutputPlan plan = plan_frame_outputs(shot, frame, inputs, result);
+            const Compositor compositor = make_compositor(shot, options, shot.output.deep, result);
+            const FrameChannels channels = output_channels(compositor, inputs, result);
+            FrameOutputs outputs(plan, shot, channels, {&inputs.header(0), &inputs.header(1)});
+            composite_blocks(compositor, inputs, options, result,
+                             [&](const auto& rows) { outputs.write_block(rows, options.threads); });
+            outputs.finish();
+        });
+    // Finish: the stamp, after every output is in place.
+    if (job.stamp) write_frame_stamp(shot, r, stamp_key);
+    return r;
 }
 
 FrameImages composite_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
@@ -131,7 +139,7 @@ FrameImages composite_frame(const Shot& shot, int frame, const FrameJobOptions& 
             FrameInputs inputs = open_inputs(shot, frame, options, result);
             const Compositor compositor = make_compositor(shot, options, false, result);
             const FrameChannels channels = output_channels(compositor, inputs, result);
-            const Bounds display{0, 0, shot.camera.width, shot.camera.height};
+            const Bounds display{0, 0, shot_camera(shot).width, shot_camera(shot).height};
             for (FlatImage& eye : images.eyes)
                 eye = make_flat_image(display, display, channels.flat);
             composite_blocks(compositor, inputs, options, result, [&](const auto& rows) {

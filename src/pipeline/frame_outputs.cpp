@@ -21,7 +21,7 @@ ExrAttributes output_attributes(const Shot& shot, const Imf::Header* pass_on,
     a.strings["multirig:version"] = MULTIRIG_VERSION;
     a.strings["multirig:shot"] = shot.file;
     if (!eye.empty()) a.strings["multirig:eye"] = eye;
-    a.numbers["multirig:focal_px"] = shot.camera.focal_px;
+    a.numbers["multirig:focal_px"] = shot_camera(shot).focal_px;
     for (size_t k = 0; k < shot.rigs.size(); ++k) {
         const Rig& rig = shot.rigs[k].rig;
         std::string p = "multirig:rig" + std::to_string(k) + ".";
@@ -85,7 +85,7 @@ OutputPlan plan_outputs(const ShotOutput& output, int frame) {
 
 FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot, const FrameChannels& channels,
                            const std::array<const Imf::Header*, 2>& pass_on) {
-    const Bounds display{0, 0, shot.camera.width, shot.camera.height};
+    const Bounds display{0, 0, shot_camera(shot).width, shot_camera(shot).height};
     for (size_t e = 0; e < 2; ++e) {
         if (plan.flat[e].empty()) continue;
         const ExrAttributes attrs = output_attributes(shot, pass_on[e], to_string(eye_at(int(e))));

@@ -5,6 +5,7 @@
 #include <ImfHeader.h>
 
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "multirig/base/error.h"
@@ -74,8 +75,8 @@ void parse_rig_inputs(const json& r, const fs::path& base, const std::string& w,
     sr.eyes[1].passes = path_list(r.at("right"), base, json_path(w, "right"));
 }
 
-// `camera` gives the HIT of rigs given by convergence; when the shot has no camera yet it is
-// provisional and complete_rigs recomputes those HITs with the render's camera.
+// `camera` gives the HIT of rigs given by convergence (a stand-in when the shot has none yet:
+// parse_shot then marks those HITs unknown).
 std::vector<ShotRig> parse_rigs(const json& j, const Camera& camera, const fs::path& base,
                                 const std::string& root) {
     if (!j.contains("rigs") || !j.at("rigs").is_array())
@@ -141,16 +142,10 @@ ShotOutput parse_output(const json& j, const fs::path& base, const std::string& 
     return out;
 }
 
-// The camera of a shot without one: the display window of its first render (rig 0, left eye,
-// first pass) and the multirig:focal_px attribute `multirig render` writes; principal point at
-// the centre.
-Camera camera_from_first_render(const Shot& shot, std::optional<int> frame) {
+// The camera of a shot without one (resolve_camera).
+Camera camera_from_first_render(const Shot& shot, int frame) {
     const EyeInputs& in = shot.rigs.at(0).eyes[0];
-    if (!frame && has_frame_pattern(in.passes.at(0)))
-        throw Error(shot.file + ": camera",
-                    "missing, and the renders that would give it are a frame sequence (" +
-                        in.passes[0] + "): give --frames A-B, or a camera");
-    const auto reader = open_render(in, 0, Eye::Left, frame.value_or(0), size_t(1) << 20);
+    const auto reader = open_render(in, 0, Eye::Left, frame, size_t(1) << 20);
     const std::optional<double> f = render_focal_px(reader->header());
     if (!f)
         throw Error(shot.file + ": camera",
@@ -184,40 +179,52 @@ std::vector<Rig> Shot::rig_list() const {
     return out;
 }
 
-Shot parse_shot(const json& j, const std::string& file, std::optional<int> frame) {
+Shot parse_shot(const json& j, const std::string& file, std::optional<int> camera_frame) {
     const std::string root = file + ":";
     json_check_keys(j, {"camera", "depth", "rigs", "blends", "engine", "output"}, root);
     const fs::path base = fs::path(file).parent_path();
     Shot shot;
     shot.file = file;
-    const bool has_camera = j.contains("camera");
-    if (has_camera)
-        shot.camera = parse_camera(j.at("camera"), json_path(root, "camera"));
-    else
-        shot.camera.focal_px = 1;  // provisional, for the rigs' validation (see parse_rigs)
+    if (j.contains("camera")) shot.camera = parse_camera(j.at("camera"), json_path(root, "camera"));
     shot.depth = one_of(j, "depth", DepthKind::Planar,
                         {{"planar", DepthKind::Planar}, {"radial", DepthKind::Radial}}, root);
-    shot.rigs = parse_rigs(j, shot.camera, base, root);
+    // Without a camera the rigs are validated with a stand-in focal length and the HIT of those
+    // given by convergence is unknown (NaN) until resolve_camera.
+    Camera stand_in;
+    stand_in.focal_px = 1;
+    shot.rigs = parse_rigs(j, shot.camera.value_or(stand_in), base, root);
+    if (!shot.camera)
+        for (ShotRig& r : shot.rigs)
+            if (r.convergence) r.rig.hit_px = std::numeric_limits<double>::quiet_NaN();
     shot.blends = parse_blends(j, shot.rigs.size(), root);
     if (j.contains("engine"))
         shot.engine = parse_engine_kind(json_string(j, "engine", root), json_path(root, "engine"));
     shot.output = parse_output(j, base, root);
-    if (!has_camera) {
-        // Every key is valid: only now is a file opened.
-        shot.camera = camera_from_first_render(shot, frame);
-        for (ShotRig& r : shot.rigs)
-            if (r.convergence)
-                r.rig.hit_px = r.rig.hit_for_convergence(shot.camera, *r.convergence);
-    }
+    if (camera_frame) resolve_camera(shot, *camera_frame);
     return shot;
 }
 
-Shot load_shot(const std::string& file, std::optional<int> frame) {
-    return parse_shot(load_json_file(file), file, frame);
+Shot load_shot(const std::string& file, std::optional<int> camera_frame) {
+    return parse_shot(load_json_file(file), file, camera_frame);
+}
+
+void resolve_camera(Shot& shot, int frame) {
+    if (shot.camera) return;
+    shot.camera = camera_from_first_render(shot, frame);
+    for (ShotRig& r : shot.rigs)
+        if (r.convergence) r.rig.hit_px = r.rig.hit_for_convergence(*shot.camera, *r.convergence);
+}
+
+const Camera& shot_camera(const Shot& shot) {
+    if (!shot.camera)
+        throw Error(shot.file + ": camera",
+                    "missing, and not read from a render yet (resolve_camera, or load the shot "
+                    "with the frame whose render gives it)");
+    return *shot.camera;
 }
 
 std::vector<std::string> validate_shot(const Shot& shot, bool allow_inconsistent) {
-    return validate_blends(shot.camera, shot.rig_list(), shot.blends, allow_inconsistent,
+    return validate_blends(shot_camera(shot), shot.rig_list(), shot.blends, allow_inconsistent,
                            shot.file + ":");
 }
 

@@ -235,8 +235,9 @@ TEST_F(FrameJob, CompositeFrameReturnsTheRowsRunFrameWrites) {
 }
 
 // A shot without a camera takes it from its first render's header (display window,
-// multirig:focal_px), once, at load: the rigs given by convergence get h = f*b/zc from it. A
-// frame sequence needs the frame whose render to read.
+// multirig:focal_px) when it is loaded with a frame, once: the rigs given by convergence get
+// h = f*b/zc from it. Loaded without a frame, nothing is opened and the shot has no camera
+// (their HIT unknown), which the frame job refuses.
 TEST_F(FrameJob, CameraAndConvergenceHitComeFromTheFirstRender) {
     DeepRows d = make_rows([](int, int) -> std::vector<S> { return {{5, 5, 1.0f, 0.5f}}; });
     std::string f = write("still.exr", d);
@@ -247,25 +248,28 @@ TEST_F(FrameJob, CameraAndConvergenceHitComeFromTheFirstRender) {
     j["rigs"][1]["convergence"] = 8.0;
     const std::string p = (dir_ / "shot.json").string();
     std::ofstream(p) << j.dump();
-    const Shot s = load_shot(p);
-    EXPECT_EQ(s.camera.width, W);
-    EXPECT_EQ(s.camera.height, H);
-    EXPECT_EQ(s.camera.focal_px, F);
-    EXPECT_EQ(s.camera.cx, W / 2.0);
+    const Shot s = load_shot(p, 0);
+    ASSERT_TRUE(s.camera);
+    EXPECT_EQ(s.camera->width, W);
+    EXPECT_EQ(s.camera->height, H);
+    EXPECT_EQ(s.camera->focal_px, F);
+    EXPECT_EQ(s.camera->cx, W / 2.0);
     EXPECT_EQ(s.rigs[0].rig.hit_px, 0.0);
     EXPECT_DOUBLE_EQ(s.rigs[1].rig.hit_px, F * 0.2 / 8.0);
     EXPECT_FALSE(run_frame(s, 0, {}).written.empty());
 
     j["rigs"][0]["left"] = (dir_ / "seq.####.exr").string();
     std::ofstream(p) << j.dump();
+    const Shot names_only = load_shot(p);
+    EXPECT_FALSE(names_only.camera);
+    EXPECT_TRUE(std::isnan(names_only.rigs[1].rig.hit_px));
     try {
-        load_shot(p);
-        ADD_FAILURE() << "a sequence's camera was read without a frame";
+        run_frame(names_only, 7, {});
+        ADD_FAILURE() << "a shot without camera was composited";
     } catch (const Error& e) {
         EXPECT_EQ(e.where(), p + ": camera");
-        EXPECT_NE(std::string(e.what()).find("give --frames"), std::string::npos) << e.what();
     }
-    EXPECT_EQ(load_shot(p, 7).camera.focal_px, F);
+    EXPECT_EQ(load_shot(p, 7).camera->focal_px, F);
     EXPECT_THROW(load_shot(p, 8), Error);  // seq.0008.exr: missing input
 }
 

@@ -42,7 +42,8 @@ std::string error_of(const json& j) {
 // The example, key for key.
 TEST(Shot, ParsesTheDocumentedExample) {
     Shot s = parse_shot(example(), "/shots/a/shot.json");
-    EXPECT_EQ(s.camera.width, 2048);
+    ASSERT_TRUE(s.camera);
+    EXPECT_EQ(s.camera->width, 2048);
     ASSERT_EQ(s.rigs.size(), 2u);
     EXPECT_DOUBLE_EQ(s.rigs[0].rig.hit_px, 1800 * 0.2 / 10.0);
     EXPECT_EQ(s.rigs[0].convergence, 10.0);

@@ -35,6 +35,9 @@ struct FrameJobOptions {
     /// Rows read, composited and written together: several ZIP chunks (16 rows) per block let
     /// OpenEXR's pool compress them in parallel; memory grows with it, not with the height.
     int block_rows = 32;
+    /// run_frame writes the frame's stamp (frame_stamp.h) once its outputs are in place (the
+    /// CLI does).
+    bool stamp = false;
     /// Called after each block with (rows done, rows in all).
     std::function<void(int, int)> progress;
 };

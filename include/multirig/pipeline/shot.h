@@ -1,11 +1,13 @@
 // A shot: the camera, the rigs near to far with their renders, the blend intervals, the engine
 // and the outputs (docs/shot-file.md).
 //
-// One load, one parse: parse_shot reads every key once, validates it (errors name the file and
-// the JSON path) and resolves every path against the shot's folder; then, only when the shot has
-// no "camera", it reads the camera from the header of its first render (rig 0, left eye, first
-// pass). That header is the only file a load opens. The Shot it returns is complete (camera set,
-// every rig's HIT known), and the frame job takes it as it is.
+// One parse: parse_shot reads every key once, validates it (errors name the file and the JSON
+// path) and resolves every path against the shot's folder, without opening any file. A shot
+// whose file has no "camera" takes it from the header of its first render (rig 0, left eye,
+// first pass) at a frame: resolve_camera, or load_shot / parse_shot given that frame, reads it
+// once and completes the shot (camera set, the HIT of every rig given by convergence computed).
+// The frame job takes a complete shot as it is; loading without a frame (farm and report code
+// that only needs names) leaves such a shot without a camera.
 #pragma once
 
 #include <OpenEXR/ImfForward.h>
@@ -34,7 +36,7 @@ struct EyeInputs {
 };
 
 struct ShotRig {
-    Rig rig;                            ///< hit_px given, or f*b/zc with the shot's camera
+    Rig rig;  ///< hit_px given, or f*b/zc with the shot's camera (NaN while it has none)
     std::optional<double> convergence;  ///< zc (scene units) when the rig gives "convergence"
     EyeInputs eyes[2];                  ///< [eye_index(e)]
 };
@@ -46,8 +48,8 @@ struct ShotOutput {
 };
 
 struct Shot {
-    std::string file;  ///< the shot file, as given
-    Camera camera;     ///< the file's "camera", or the first render's (see above)
+    std::string file;              ///< the shot file, as given
+    std::optional<Camera> camera;  ///< the file's "camera", or the first render's (see above)
     DepthKind depth = DepthKind::Planar;
     std::vector<ShotRig> rigs;          ///< near to far, at least two
     std::vector<BlendSettings> blends;  ///< rigs.size() - 1
@@ -60,19 +62,27 @@ struct Shot {
     std::vector<Rig> rig_list() const;
 };
 
-/// Parses and validates a shot (the JSON of `file`). `frame` is the frame whose first render
-/// gives the camera when the shot has none; without it that render's name may not hold a frame
-/// pattern (Error "<file>: camera: ... give --frames ..."). Errors name the file and JSON path,
-/// or the render (missing, not deep, no multirig:focal_px).
+/// Parses and validates a shot (the JSON of `file`; no file is opened). With `camera_frame`,
+/// resolve_camera(shot, *camera_frame) completes it.
 Shot parse_shot(const nlohmann::json& j, const std::string& file,
-                std::optional<int> frame = std::nullopt);
+                std::optional<int> camera_frame = std::nullopt);
 /// parse_shot of the JSON file `file` (Error "<file>: cannot open file" / "invalid JSON ...").
-Shot load_shot(const std::string& file, std::optional<int> frame = std::nullopt);
+Shot load_shot(const std::string& file, std::optional<int> camera_frame = std::nullopt);
+
+/// Completes a shot that has no camera: the display window of its first render at `frame`
+/// (frame patterns expanded), principal point at its centre, focal length from the render's
+/// multirig:focal_px; then every rig given by convergence gets h = f*b/zc. No-op when the shot
+/// has a camera. Error names the render (missing, not deep) or "<file>: camera" (no
+/// multirig:focal_px).
+void resolve_camera(Shot& shot, int frame);
+
+/// The camera of a complete shot; Error("<file>: camera", ...) when it was loaded without one.
+const Camera& shot_camera(const Shot& shot);
 
 /// The checks that need the whole shot (validate_blends: order of the blends, disparity
 /// consistency against the camera and rigs). Returns the warnings (inconsistent blends when
-/// allow_inconsistent); Error "<file>: blends[m]..." otherwise. The compositor runs the same
-/// checks when it is made, so a frame job needs no separate call.
+/// allow_inconsistent); Error "<file>: blends[m]..." otherwise. The shot must be complete. The
+/// compositor runs the same checks when it is made, so a frame job needs no separate call.
 std::vector<std::string> validate_shot(const Shot& shot, bool allow_inconsistent);
 
 /// Opens pass `pass` of `in` for eye `e` at `frame` (frame patterns expanded): Error(path,
