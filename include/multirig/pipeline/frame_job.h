@@ -51,9 +51,11 @@ struct FrameResult {
     double seconds = 0;
 };
 
-/// Composites `frame` of `shot` (a complete shot from load_shot / parse_shot) to the files its
-/// output names (frame numbers expand #### / %04d patterns; ignored when the shot has none).
-/// Throws Error naming the file or JSON path on bad input; nothing is written then.
+/// Composites `frame` of `shot` to the files its output names (frame numbers expand #### / %04d
+/// patterns; ignored when the shot has none). The shot is used as loaded, never parsed again; it
+/// must have its camera (shot.h: load_shot with a frame, or resolve_camera), else Error
+/// "<file>: camera". Throws Error naming the file or JSON path on bad input; nothing is written
+/// then.
 FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& options);
 
 /// One frame composited in memory, no file written.
