@@ -1,20 +1,19 @@
 // multirig composite SHOT.json [--frames A-B] [--engine E] [--threads N] [--stats FILE.json]
-//                              [--allow-inconsistent] [--skip-done]
+//                              [--allow-inconsistent] [--skip-done] [--max-memory SIZE]
+//                              [--quadtree-depth D]
+// Parses the flags, loads the shot once, runs its frames (frame_job.h), prints.
 #include <unistd.h>
 
 #include <cstdio>
-#include <fstream>
-#include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "command.h"
 #include "multirig/base/error.h"
+#include "multirig/io/exr_inspect.h"
+#include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/frame_stamp.h"
-#include "multirig/io/output_file.h"
-#include "multirig/base/parallel_rows.h"
-#include "multirig/io/exr_inspect.h"
 
 namespace multirig::cli {
 namespace {
@@ -23,12 +22,10 @@ struct CompositeArgs {
     std::string shot;
     std::string frames;
     std::string engine;
-    int threads = 0;
     std::string stats;
-    bool allow_inconsistent = false;
     bool skip_done = false;
     std::string max_memory = "4G";
-    int quadtree_depth = 7;
+    FrameJobOptions job;  // --threads, --allow-inconsistent, --quadtree-depth bind straight here
 };
 
 // A progress bar on a terminal; one line per frame otherwise (logs stay readable).
@@ -61,42 +58,44 @@ private:
     bool tty_;
 };
 
-void run(const CompositeArgs& a) {
-    FrameJobOptions o;
-    if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
-    o.threads = use_threads(a.threads);
-    o.allow_inconsistent = a.allow_inconsistent;
-    o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
-    o.quadtree_depth = a.quadtree_depth;
-    o.stamp = true;
-    if (o.quadtree_depth < 1 || o.quadtree_depth > 16)
-        throw Error("--quadtree-depth", "must be in [1, 16]");
+// The shot, loaded once, and its frames. Without --frames the shot must be one frame (no
+// pattern in its names); the first frame's render gives the camera when the shot has none.
+Shot load_frames(const CompositeArgs& a, std::vector<int>& frames) {
+    frames = a.frames.empty() ? std::vector<int>{0} : parse_frame_range(a.frames, "--frames");
+    Shot shot = load_shot(a.shot);
+    if (a.frames.empty() && shot.has_frame_patterns())
+        throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
+    resolve_camera(shot, frames[0]);
+    return shot;
+}
 
+// --skip-done: a frame whose stamp matches is kept; its statistics come from the stamp.
+bool skip_if_done(const Shot& shot, int frame, const FrameJobOptions& o, nlohmann::json& stats) {
+    const StampCheck done = check_frame_stamp(shot, frame, o);
+    if (done.state != StampState::Done) return false;
+    nlohmann::json fj = done.stamp["stats"];
+    fj["frame"] = frame;
+    fj["seconds"] = done.stamp["seconds"];
+    fj["skipped"] = true;
+    stats.push_back(fj);
+    return true;
+}
+
+void run(const CompositeArgs& a) {
+    FrameJobOptions o = a.job;
+    if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
+    o.threads = use_threads(a.job.threads);
+    o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
+    o.stamp = true;
     std::vector<int> frames;
-    if (!a.frames.empty()) {
-        frames = parse_frame_range(a.frames, "--frames");
-    } else {
-        if (load_shot(a.shot).has_frame_patterns())
-            throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
-        frames = {0};
-    }
-    Shot shot = load_shot_with_camera(a.shot, frames[0]);
+    const Shot shot = load_frames(a, frames);
 
     Progress progress;
     nlohmann::json stats = nlohmann::json::array();
     for (size_t i = 0; i < frames.size(); ++i) {
-        // --skip-done: a frame whose stamp matches is kept (its statistics come from the stamp).
-        if (a.skip_done) {
-            StampCheck done = check_frame_stamp(shot, frames[i], o);
-            if (done.state == StampState::Done) {
-                progress.frame_skipped(frames[i], i, frames.size());
-                nlohmann::json fj = done.stamp["stats"];
-                fj["frame"] = frames[i];
-                fj["seconds"] = done.stamp["seconds"];
-                fj["skipped"] = true;
-                stats.push_back(fj);
-                continue;
-            }
+        if (a.skip_done && skip_if_done(shot, frames[i], o, stats)) {
+            progress.frame_skipped(frames[i], i, frames.size());
+            continue;
         }
         o.progress = [&](int done, int total) {
             progress.rows(frames[i], i, frames.size(), done, total);
@@ -119,14 +118,16 @@ void setup(CLI::App& app) {
     cmd->add_option("shot", args->shot, "Shot file (JSON, docs/shot-file.md)")->required();
     cmd->add_option("--frames", args->frames, "Frames A-B (or A, or A-BxSTEP)");
     cmd->add_option("--engine", args->engine, "auto, reference, march, quadtree or splat");
-    cmd->add_option("--threads", args->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)");
+    cmd->add_option("--threads", args->job.threads,
+                    "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)");
     cmd->add_option("--stats", args->stats, "Write the per-frame statistics (JSON)");
-    cmd->add_flag("--allow-inconsistent", args->allow_inconsistent,
+    cmd->add_flag("--allow-inconsistent", args->job.allow_inconsistent,
                   "Proceed (with a warning) when a blend is not disparity-consistent");
     cmd->add_flag("--skip-done", args->skip_done,
                   "Skip frames whose outputs and stamp (<shot>.stamps/) are current");
     cmd->add_option("--max-memory", args->max_memory, "Cap per block of rows (e.g. 4G, 512M)");
-    cmd->add_option("--quadtree-depth", args->quadtree_depth, "Quadtree max depth (default 7)");
+    cmd->add_option("--quadtree-depth", args->job.engine_options.quadtree_depth,
+                    "Quadtree max depth (default 7)");
     cmd->callback([args] { run(*args); });
 }
 

@@ -25,14 +25,14 @@ void run(const ReportArgs& a) {
     const fs::path folder =
         farm_job_folder(shot_file, a.job_name.empty() ? default_job_name(shot_file) : a.job_name);
     std::vector<int> frames;
-    if (!a.frames.empty()) {
-        frames = parse_frame_range(a.frames, "--frames");
-    } else {
-        frames = shot_frames(load_shot(shot_file), folder);
+    if (!a.frames.empty()) frames = parse_frame_range(a.frames, "--frames");
+    Shot shot = load_shot(shot_file);
+    if (frames.empty()) {
+        frames = shot_frames(shot, folder);
         if (frames.empty())
             throw Error(a.shot, "no frame is stamped or submitted yet: give --frames A-B");
     }
-    const Shot shot = load_shot_with_camera(shot_file, frames.front());
+    resolve_camera(shot, frames.front());
     const ShotStatus status = shot_status(shot, frames, folder);
     const fs::path index = write_shot_report(shot, status, a.out);
     std::cout << index.string() << "\n";

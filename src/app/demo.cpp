@@ -17,8 +17,8 @@
 #include "multirig/io/exr_writer.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/io/output_file.h"
-#include "multirig/io/png_writer.h"
 #include "multirig/pipeline/shot.h"
+#include "multirig/pipeline/stereo_preview.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -67,35 +67,6 @@ bool stage_current(const json& stamps, const std::string& stage, const json& sta
            all_exist(dir, files);
 }
 
-// Side-by-side (left | right) and red/cyan anaglyph PNGs of a stereo pair.
-void write_previews(const std::string& prefix, const FlatImage& left, const FlatImage& right) {
-    const int W = left.data_window.width(), H = left.data_window.height();
-    const Bounds sbs_box{0, 0, 2 * W, H};
-    FlatImage sbs = make_flat_image(sbs_box, sbs_box,
-                                    {{"R", SampleType::Float},
-                                     {"G", SampleType::Float},
-                                     {"B", SampleType::Float},
-                                     {"A", SampleType::Float}});
-    const Bounds ana_box{0, 0, W, H};
-    FlatImage ana = make_flat_image(
-        ana_box, ana_box,
-        {{"R", SampleType::Float}, {"G", SampleType::Float}, {"B", SampleType::Float}});
-    const FlatImage* eyes[2] = {&left, &right};
-    for (int e = 0; e < 2; ++e) {
-        const FlatImage& img = *eyes[e];
-        int ch[4] = {img.find("R"), img.find("G"), img.find("B"), img.find("A")};
-        for (int y = 0; y < H; ++y)
-            for (int x = 0; x < W; ++x) {
-                const int sx = x + img.data_window.x0, sy = y + img.data_window.y0;
-                for (int c = 0; c < 4; ++c) {
-                    float v = ch[c] >= 0 ? img.at(ch[c], sx, sy) : (c == 3 ? 1.0f : 0.0f);
-                    sbs.at(c, e * W + x, y) = v;
-                    if (c < 3 && (e == 0) == (c == 0)) ana.at(c, x, y) = v;
-                }
-            }
-    }
-    write_png(prefix + ".sbs.png", sbs, false);
-    write_png(prefix + ".anaglyph.png", ana, false);
 }
 
 struct VariantDef {
@@ -314,7 +285,7 @@ void stage_truth(DemoRun& run) {
     if (o.log) to.progress.started = [&](const std::string& f) { o.log("rendering " + f); };
     const TruthFiles eyes =
         render_truth_files(run.scene, run.rs.camera, run.rs.rigs, {main_blend}, run.dir, to);
-    write_previews((run.dir / "truth").string(), eyes.eyes[0], eyes.eyes[1]);
+    write_stereo_previews((run.dir / "truth").string(), eyes.eyes[0], eyes.eyes[1]);
     run.result.truth_seconds = since(t0);
     run.stamps["truth"] = {{"stamp", truth_stamp}, {"seconds", run.result.truth_seconds}};
 }

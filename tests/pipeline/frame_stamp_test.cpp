@@ -31,7 +31,7 @@ class FrameStamp : public ::testing::Test {
         fs::remove_all(seq_->dir / "comp");
         fs::remove_all(frame_stamp_folder(seq_->shot.string()));
     }
-    static Shot shot() { return load_shot_with_camera(seq_->shot.string(), 1); }
+    static Shot shot() { return load_shot(seq_->shot.string(), 1); }
     static FrameResult write_frame(int frame) {
         FrameJobOptions o;
         o.threads = 1;

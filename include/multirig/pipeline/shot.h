@@ -1,17 +1,30 @@
 // A shot: the camera, the rigs near to far with their renders, the blend intervals, the engine
-// and the outputs (docs/shot-file.md). Parsed and validated here; input files are not opened
-// (that is the frame job's business), but every path is resolved against the shot's folder.
+// and the outputs (docs/shot-file.md).
+//
+// One parse: parse_shot reads every key once, validates it (errors name the file and the JSON
+// path) and resolves every path against the shot's folder, without opening any file. A shot
+// whose file has no "camera" takes it from the header of its first render (rig 0, left eye,
+// first pass) at a frame: resolve_camera, or load_shot / parse_shot given that frame, reads it
+// once and completes the shot (camera set, the HIT of every rig given by convergence computed).
+// The frame job takes a complete shot as it is; loading without a frame (farm and report code
+// that only needs names) leaves such a shot without a camera.
 #pragma once
 
+#include <OpenEXR/ImfForward.h>
+
+#include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "multirig/blend/blend_settings.h"
-#include "multirig/stereo/camera.h"
 #include "multirig/engines/engine.h"
+#include "multirig/stereo/camera.h"
 
 namespace multirig {
+
+class DeepExrReader;
 
 enum class DepthKind { Planar, Radial };
 
@@ -23,8 +36,9 @@ struct EyeInputs {
 };
 
 struct ShotRig {
-    Rig rig;
-    EyeInputs eyes[2];  ///< [eye_index(e)]
+    Rig rig;  ///< hit_px given, or f*b/zc with the shot's camera (NaN while it has none)
+    std::optional<double> convergence;  ///< zc (scene units) when the rig gives "convergence"
+    EyeInputs eyes[2];                  ///< [eye_index(e)]
 };
 
 struct ShotOutput {
@@ -34,23 +48,51 @@ struct ShotOutput {
 };
 
 struct Shot {
-    std::string file;               ///< the shot file, as given
-    std::optional<Camera> camera;   ///< absent: from the first input's header
+    std::string file;              ///< the shot file, as given
+    std::optional<Camera> camera;  ///< the file's "camera", or the first render's (see above)
     DepthKind depth = DepthKind::Planar;
-    std::vector<ShotRig> rigs;      ///< near to far, at least two
+    std::vector<ShotRig> rigs;          ///< near to far, at least two
     std::vector<BlendSettings> blends;  ///< rigs.size() - 1
     EngineKind engine = EngineKind::Auto;
     ShotOutput output;
 
     /// True when any input or output name holds a frame pattern.
     bool has_frame_patterns() const;
+    /// The rigs near to far (what the compositor and the analysis take).
+    std::vector<Rig> rig_list() const;
 };
 
-/// Parses a shot file. Errors name the file and the JSON path. The rigs' HIT from `convergence`
-/// needs the focal length: when the camera comes from the headers, pass it as `header_camera`
-/// (parse_shot is then called again by the frame job with it).
+/// Parses and validates a shot (the JSON of `file`; no file is opened). With `camera_frame`,
+/// resolve_camera(shot, *camera_frame) completes it.
 Shot parse_shot(const nlohmann::json& j, const std::string& file,
-                const std::optional<Camera>& header_camera = std::nullopt);
-Shot load_shot(const std::string& file, const std::optional<Camera>& header_camera = std::nullopt);
+                std::optional<int> camera_frame = std::nullopt);
+/// parse_shot of the JSON file `file` (Error "<file>: cannot open file" / "invalid JSON ...").
+Shot load_shot(const std::string& file, std::optional<int> camera_frame = std::nullopt);
+
+/// Completes a shot that has no camera: the display window of its first render at `frame`
+/// (frame patterns expanded), principal point at its centre, focal length from the render's
+/// multirig:focal_px; then every rig given by convergence gets h = f*b/zc. No-op when the shot
+/// has a camera. Error names the render (missing, not deep) or "<file>: camera" (no
+/// multirig:focal_px).
+void resolve_camera(Shot& shot, int frame);
+
+/// The camera of a complete shot; Error("<file>: camera", ...) when it was loaded without one.
+const Camera& shot_camera(const Shot& shot);
+
+/// The checks that need the whole shot (validate_blends: order of the blends, disparity
+/// consistency against the camera and rigs). Returns the warnings (inconsistent blends when
+/// allow_inconsistent); Error "<file>: blends[m]..." otherwise. The shot must be complete. The
+/// compositor runs the same checks when it is made, so a frame job needs no separate call.
+std::vector<std::string> validate_shot(const Shot& shot, bool allow_inconsistent);
+
+/// Opens pass `pass` of `in` for eye `e` at `frame` (frame patterns expanded): Error(path,
+/// "missing input (no such file)") when absent, else DeepExrReader's errors. A multi-view file
+/// named under left/right (in.view == "") is read at the eye's own view, not silently at its first.
+std::unique_ptr<DeepExrReader> open_render(const EyeInputs& in, size_t pass, Eye e, int frame,
+                                           size_t max_memory);
+
+/// The focal length (pixels) a render records in `multirig:focal_px` (double or float, as
+/// `multirig render` writes it), or nullopt.
+std::optional<double> render_focal_px(const Imf::Header& header);
 
 }  // namespace multirig
