@@ -30,6 +30,13 @@ std::vector<int> DeepRows::colour_channels() const {
     return out;
 }
 
+SampleDepths DeepRows::depths(int z, int zback) const {
+    assert(z >= 0 && size_t(z) < channels.size() && !channels[size_t(z)].is_uint());
+    assert(zback < 0 || !channels[size_t(zback)].is_uint());
+    return {channels[size_t(z)].values.data(),
+            zback >= 0 ? channels[size_t(zback)].values.data() : nullptr};
+}
+
 std::vector<ChannelSpec> DeepRows::specs() const {
     std::vector<ChannelSpec> out;
     for (const auto& c : channels) out.push_back(c.spec);

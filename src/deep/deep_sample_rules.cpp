@@ -20,14 +20,14 @@ float clamp01(float a) { return std::clamp(a, 0.0f, 1.0f); }
 // NaN depths sort after everything (std::stable_sort needs a strict weak order).
 inline float sort_key(float z) { return std::isnan(z) ? std::numeric_limits<float>::infinity() : z; }
 
+// One pixel's samples [first, first + n) of a SampleDepths view (deep_rows.h).
 struct PixelDepths {
-    const float* z = nullptr;
-    const float* zback = nullptr;  // null: point samples
+    SampleDepths d;
     uint64_t first = 0;
     uint32_t n = 0;
-    float front(uint32_t i) const { return z[first + i]; }
-    float back(uint32_t i) const { return zback ? std::max(z[first + i], zback[first + i]) : z[first + i]; }
-    float raw_back(uint32_t i) const { return zback ? zback[first + i] : z[first + i]; }
+    float front(uint32_t i) const { return d.front(first + i); }
+    float back(uint32_t i) const { return std::max(front(i), raw_back(i)); }
+    float raw_back(uint32_t i) const { return d.back(first + i); }
     bool less(uint32_t i, uint32_t j) const {
         float zi = sort_key(front(i)), zj = sort_key(front(j));
         if (zi != zj) return zi < zj;
@@ -36,13 +36,8 @@ struct PixelDepths {
 };
 
 PixelDepths depths_of(const DeepRows& rows, int zc, int zbc, size_t pixel) {
-    PixelDepths d;
-    assert(zc >= 0);
-    d.z = rows.channels[size_t(zc)].values.data();
-    if (zbc >= 0) d.zback = rows.channels[size_t(zbc)].values.data();
-    d.first = rows.offsets[pixel];
-    d.n = uint32_t(rows.offsets[pixel + 1] - d.first);
-    return d;
+    const uint64_t first = rows.offsets[pixel];
+    return {rows.depths(zc, zbc), first, uint32_t(rows.offsets[pixel + 1] - first)};
 }
 
 void require_z_and_a(const DeepRows& rows, const char* what) {

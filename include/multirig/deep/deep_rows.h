@@ -48,6 +48,21 @@ struct DeepChannel {
     float as_float(size_t i) const { return is_uint() ? float(ids[i]) : values[i]; }
 };
 
+/// The depth channels of a DeepRows, read by absolute sample index (offsets space): Z (planar
+/// depth, DESIGN.md 2) and the optional ZBack. THE one place that fetches the depth pointers, for
+/// engines, compositing and the sample rules alike. A view: valid while the rows' channel values
+/// are neither reallocated nor destroyed. Reads are thread-safe.
+struct SampleDepths {
+    const float* z = nullptr;      ///< Z of every sample
+    const float* zback = nullptr;  ///< ZBack of every sample; null when the rows have none
+
+    float front(uint64_t k) const { return z[k]; }
+    /// ZBack as stored (may be < Z in untidy input); Z when there is no ZBack channel.
+    float back(uint64_t k) const { return zback ? zback[k] : z[k]; }
+    /// A volume sample [Z, ZBack): ZBack > Z (DESIGN.md 3.4). Every other sample is a point.
+    bool is_volume(uint64_t k) const { return zback && zback[k] > z[k]; }
+};
+
 struct DeepRows {
     Bounds region;
     std::vector<DeepChannel> channels;
@@ -59,6 +74,10 @@ struct DeepRows {
     int z_channel() const { return find("Z"); }
     int zback_channel() const { return find("ZBack"); }
     int alpha_channel() const { return find("A"); }
+    /// The depth view of channels `z` (>= 0, asserted) and `zback` (-1: none), for callers that
+    /// looked the channels up once; depths() looks them up by name.
+    SampleDepths depths(int z, int zback) const;
+    SampleDepths depths() const { return depths(z_channel(), zback_channel()); }
     /// Float/half channels other than Z, ZBack, A: the premultiplied colour channels (incl. AOVs).
     std::vector<int> colour_channels() const;
     std::vector<ChannelSpec> specs() const;
