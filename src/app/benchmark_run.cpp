@@ -16,7 +16,6 @@
 #include <sstream>
 
 #include "multirig/pipeline/compositor.h"
-#include "multirig/engines/engine_quadtree.h"
 #include "multirig/base/error.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/pipeline/frame_job.h"
@@ -99,7 +98,6 @@ nlohmann::json run_engine(const BenchConfig& c) {
                                                                 : out[0].flat.channels[0].values[0];
     }
     const double seconds = since(t0);
-    fill_quadtree_stats(comp.engine(), stats);
     nlohmann::json j;
     j["seconds"] = seconds;
     j["read_seconds"] = read_s;

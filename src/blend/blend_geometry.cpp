@@ -156,11 +156,6 @@ BlendGeometry::BlendGeometry(const Camera& camera, const Rig& near, const Rig& f
     }
 }
 
-std::array<double, 2> BlendGeometry::side_range(int side) const {
-    if (spec_.shape == RayShape::Hard) return side == 0 ? std::array{za_, zmid_} : std::array{zmid_, zb_};
-    return {za_, zb_};
-}
-
 double BlendGeometry::z_at(double t) const {
     if (!curved_) return za_ + t * (zb_ - za_);
     return bernstein(zc_, t);
@@ -393,7 +388,7 @@ void BlendGeometry::column_crossings(int side, Eye e, double s, double z0, doubl
     crossings(side, e, s - std::floor(s), z0, z1, out);
 }
 
-void BlendGeometry::ray_crossings(int side, Eye e, int c, double z0, double z1,
+void BlendGeometry::ray_crossings(int side, Eye e, double z0, double z1,
                                   std::vector<double>& out) const {
     // ray_of(c) = c - floor(0.5 + delta) changes where 0.5 + delta crosses an integer: the same
     // depths for every c.

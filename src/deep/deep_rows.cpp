@@ -43,13 +43,6 @@ std::vector<ChannelSpec> DeepRows::specs() const {
     return out;
 }
 
-size_t DeepRows::memory_bytes() const {
-    size_t bytes = offsets.size() * sizeof(uint64_t);
-    for (const auto& c : channels)
-        bytes += c.values.size() * sizeof(float) + c.ids.size() * sizeof(uint32_t);
-    return bytes;
-}
-
 DeepRowsBuilder::DeepRowsBuilder(Bounds region, std::vector<ChannelSpec> channels) {
     rows_.region = region;
     rows_.offsets.reserve(region.area() + 1);

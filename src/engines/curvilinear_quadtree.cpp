@@ -20,26 +20,17 @@ void CurvilinearQuadtree::build(const BlendGeometry& g, const SliceInputs& in, i
     build_stats_ = {};
     const int W = width_;
     for (int side = 0; side < 2; ++side) {
-        const DeepRows& rows = *in.side(side);
-        assert(rows.sorted);
-        assert(rows.region.contains(0, in.row) && rows.region.contains(W - 1, in.row));
         SideData& d = side_[side];
-        const int zc = rows.z_channel(), zbc = rows.zback_channel();
-        d.Z = rows.channels[size_t(zc)].values.data();
-        d.ZB = zbc >= 0 ? rows.channels[size_t(zbc)].values.data() : nullptr;
-        const size_t p0 = rows.pixel_index(0, in.row);
-        d.begin.assign(rows.offsets.begin() + ptrdiff_t(p0),
-                       rows.offsets.begin() + ptrdiff_t(p0) + W + 1);
+        d.row = side_row(in, side, W);
         d.prefix_zback.clear();
-        if (d.ZB) {
-            const uint64_t base = d.begin[0];
-            d.prefix_zback.resize(size_t(d.begin[size_t(W)] - base));
-            for (int c = 0; c < W; ++c) {
-                float m = -INFINITY;
-                for (uint64_t k = d.begin[size_t(c)]; k < d.begin[size_t(c) + 1]; ++k) {
-                    m = std::max(m, std::max(d.Z[k], d.ZB[k]));
-                    d.prefix_zback[size_t(k - base)] = m;
-                }
+        if (!d.row.depths.zback || W <= 0) continue;
+        const uint64_t base = d.row.first(0);
+        d.prefix_zback.resize(size_t(d.row.end(W - 1) - base));
+        for (int c = 0; c < W; ++c) {
+            float m = -INFINITY;
+            for (uint64_t k = d.row.first(c); k < d.row.end(c); ++k) {
+                m = std::max(m, std::max(d.row.depths.front(k), d.row.depths.back(k)));
+                d.prefix_zback[size_t(k - base)] = m;
             }
         }
     }
@@ -75,17 +66,17 @@ bool CurvilinearQuadtree::side_empty(int side, int s0, int s1, double t0, double
     if (chi < 0 || clo > width_ - 1) return true;
     const int c0 = int(std::max(clo, 0.0)), c1 = int(std::min(chi, double(width_ - 1)));
     const SideData& d = side_[side];
-    const float* Z = d.Z;
+    const float* Z = d.row.depths.z;
     for (int c = c0; c <= c1; ++c) {
-        const uint64_t b = d.begin[size_t(c)], en = d.begin[size_t(c) + 1];
-        if (b == en) continue;
+        const float* first = Z + d.row.first(c);
+        const float* last = Z + d.row.end(c);
+        if (first == last) continue;
         ++build_stats_.pixels_searched;
-        const float* first = Z + b;
-        const float* last = Z + en;
         const float* k = std::lower_bound(first, last, zlo, [](float v, double x) { return v < x; });
         if (k != last && double(*k) <= zhi) return false;  // a sample starts inside
         // A sample in front of zlo that reaches it (volume), by the prefix maximum of ZBack.
-        if (d.ZB && k != first && double(d.prefix_zback[size_t(k - 1 - Z) - d.begin[0]]) >= zlo)
+        if (d.row.depths.zback && k != first &&
+            double(d.prefix_zback[size_t(k - 1 - Z) - d.row.first(0)]) >= zlo)
             return false;
     }
     return true;

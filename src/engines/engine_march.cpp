@@ -1,103 +1,86 @@
 #include "multirig/engines/engine_march.h"
 
 #include <algorithm>
-#include <cassert>
 
-#include "multirig/blend/blend_geometry.h"
+#include "multirig/engines/slice_path.h"
 
 namespace multirig {
 
-std::unique_ptr<Engine> make_march_engine() { return std::make_unique<MarchEngine>(); }
-
 namespace {
-struct ColumnRange {
-    int column;
-    double z0, z1;  // closed
-    bool operator<(const ColumnRange& o) const {
-        return column != o.column ? column < o.column : z0 < o.z0;
+
+// One step of the march: ray i in deep pixel c (in [0, W)) over the closed depth range [z0, z1]:
+// the point samples with Z in the range, then the volume samples in front of the range's end that
+// reach beyond its start (each cut over the whole path by take_volume, so once per call of
+// march_ray: `volumes` remembers them).
+void march_pixel(const SlicePath& P, const SideRow& row, int i, int c, double z0, double z1,
+                 std::vector<uint64_t>& volumes, std::vector<CastRayHit>& out,
+                 EngineStats& stats) {
+    const float* Z = row.depths.z;
+    const float* first = Z + row.first(c);
+    const float* last = Z + row.end(c);
+    if (first == last) return;
+    const KeepRay keep{i, &out};
+    const float* k = std::lower_bound(first, last, z0, [](float x, double y) { return x < y; });
+    for (; k != last && double(*k) <= z1; ++k) {
+        const uint64_t sample = uint64_t(k - Z);
+        ++stats.samples_tested;
+        if (!row.depths.is_volume(sample)) take_point(P, c, sample, *k, keep);
     }
-};
+    if (!row.depths.zback) return;
+    for (const float* q = first; q != k; ++q) {  // k: the first sample with Z > z1
+        const uint64_t sample = uint64_t(q - Z);
+        if (!row.depths.is_volume(sample) || !(double(row.depths.back(sample)) > z0)) continue;
+        if (std::find(volumes.begin(), volumes.end(), sample) != volumes.end()) continue;
+        volumes.push_back(sample);
+        ++stats.samples_tested;
+        take_volume(P, c, sample, *q, row.depths.back(sample), keep);
+    }
+}
+
 }  // namespace
+
+uint64_t march_ray(const SlicePath& P, const SideRow& row, int i, const DepthRuns& runs,
+                   std::vector<uint64_t>& volumes, std::vector<CastRayHit>& out,
+                   EngineStats& stats) {
+    const int W = P.width();
+    const std::vector<double>& b = P.bounds();
+    volumes.clear();  // volume samples are per side (absolute indices of that side's rows)
+    uint64_t tests = 0;
+    size_t r = 0;
+    for (size_t j = 0; j < P.segments() && r < runs.size(); ++j) {
+        const double b0 = b[j], b1 = b[j + 1];
+        while (r < runs.size() && runs[r][1] < b0) ++r;
+        if (r == runs.size()) break;
+        if (runs[r][0] > b1) continue;  // the segment lies in empty space
+        // The crossing at the segment's start is an explicit test when it lies inside a run.
+        if (j > 0 && b0 >= runs[r][0]) ++tests;
+        const int c = i + P.segment_shift(j);
+        if (c >= 0 && c < W) march_pixel(P, row, i, c, b0, b1, volumes, out, stats);
+        const int cb = i + P.bound_shift(j);
+        if (cb != c && cb >= 0 && cb < W) march_pixel(P, row, i, cb, b0, b0, volumes, out, stats);
+    }
+    return tests;
+}
 
 void MarchEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                              const std::vector<char>& active,
                              std::vector<std::vector<CastRayHit>>& hits,
                              EngineStats& stats) const {
+    if (!begin_slice(g, active, hits)) return;
     const int W = g.camera().width;
-    assert(int(active.size()) == W);
-    hits.resize(size_t(W));
-    RayPath path;
-    RayPath ray0[2];  // the path of ray 0 per side: every ray's is a shift of it
-    for (int side = 0; side < 2; ++side) ray_path(g, side, in.eye, 0.5, ray0[side]);
-    std::vector<ColumnRange> ranges;
+    const SlicePath paths[2] = {SlicePath(g, 0, in.eye), SlicePath(g, 1, in.eye)};
+    const SideRow rows[2] = {side_row(in, 0, W), side_row(in, 1, W)};
+    const DepthRuns whole{{g.za(), g.zb()}};
+    std::vector<uint64_t> volumes;
     for (int i = 0; i < W; ++i) {
-        auto& out = hits[size_t(i)];
-        out.clear();
         if (!active[size_t(i)]) continue;
-        const double s = i + 0.5;
+        auto& out = hits[size_t(i)];
         uint64_t tests = 0, pixels = 0;
         for (int side = 0; side < 2; ++side) {
-            const DeepRows& rows = *in.side(side);
-            assert(rows.sorted);
-            const int zc = rows.z_channel(), zbc = rows.zback_channel();
-            const float* Z = rows.channels[size_t(zc)].values.data();
-            const float* ZB = zbc >= 0 ? rows.channels[size_t(zbc)].values.data() : nullptr;
-            shifted_path(ray0[side], i, path);
-            tests += path.crossings();
-            ranges.clear();
-            for (size_t j = 0; j < path.segments(); ++j) {
-                const int c = path.columns[j];
-                if (c >= 0 && c < W) {
-                    ++pixels;
-                    ranges.push_back({c, path.bounds[j], path.bounds[j + 1]});
-                }
-                // A boundary depth may belong to a neighbouring column (within the root tolerance).
-                const int cb = g.column_of(side, in.eye, s, path.bounds[j]);
-                if (cb != c && cb >= 0 && cb < W)
-                    ranges.push_back({cb, path.bounds[j], path.bounds[j]});
-            }
-            std::sort(ranges.begin(), ranges.end());
-            for (size_t r = 0; r < ranges.size();) {
-                const int c = ranges[r].column;
-                size_t r_end = r;
-                double lo = ranges[r].z0, hi = ranges[r].z1;
-                while (r_end < ranges.size() && ranges[r_end].column == c) {
-                    lo = std::min(lo, ranges[r_end].z0);
-                    hi = std::max(hi, ranges[r_end].z1);
-                    ++r_end;
-                }
-                if (rows.region.contains(c, in.row)) {
-                    const size_t p = rows.pixel_index(c, in.row);
-                    const float* first = Z + rows.offsets[p];
-                    const float* last = Z + rows.offsets[p + 1];
-                    for (size_t q = r; q < r_end; ++q) {
-                        const float* k = std::lower_bound(
-                            first, last, ranges[q].z0, [](float v, double x) { return v < x; });
-                        for (; k != last && double(*k) <= ranges[q].z1; ++k) {
-                            const uint64_t sample = uint64_t(k - Z);
-                            ++stats.samples_tested;
-                            if (ZB && ZB[sample] > *k) continue;  // volume: below
-                            if (takes_point(g, side, in.eye, s, path, c, *k))
-                                out.push_back({int16_t(side), int32_t(c), sample, *k, *k});
-                        }
-                    }
-                    if (ZB) {
-                        const float* end = std::upper_bound(
-                            first, last, hi, [](double x, float v) { return x < v; });
-                        for (const float* k = first; k != end; ++k) {
-                            const uint64_t sample = uint64_t(k - Z);
-                            if (!(ZB[sample] > *k) || !(double(ZB[sample]) > lo)) continue;
-                            ++stats.samples_tested;
-                            take_volume(g, side, in.eye, s, path, c, sample, *k, ZB[sample], out);
-                        }
-                    }
-                }
-                r = r_end;
-            }
+            tests += march_ray(paths[side], rows[side], i, whole, volumes, out, stats);
+            pixels += paths[side].columns_in_frame(i);
         }
-        finish_hits(out);
-        stats.hits += out.size();
-        stats.add_ray(tests, pixels);
+        finish_ray(out, tests, pixels, stats);
     }
 }
 

@@ -1,58 +1,55 @@
 #include "multirig/engines/engine_reference.h"
 
-#include <algorithm>
-#include <cassert>
-
-#include "multirig/blend/blend_geometry.h"
+#include "multirig/engines/slice_path.h"
 
 namespace multirig {
 
-std::unique_ptr<Engine> make_reference_engine() { return std::make_unique<ReferenceEngine>(); }
+namespace {
+
+// Ray i's candidate columns in [0, W) on path P: every segment's and every boundary depth's
+// column (column_of there may be a neighbour of both segments), sorted, without duplicates.
+void candidate_columns(const SlicePath& P, int i, std::vector<int>& out) {
+    out.clear();
+    for (size_t j = 0; j < P.segments(); ++j) {
+        out.push_back(i + P.segment_shift(j));
+        out.push_back(i + P.bound_shift(j));
+    }
+    std::erase_if(out, [&](int c) { return c < 0 || c >= P.width(); });
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
+}  // namespace
 
 void ReferenceEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                                  const std::vector<char>& active,
                                  std::vector<std::vector<CastRayHit>>& hits,
                                  EngineStats& stats) const {
+    if (!begin_slice(g, active, hits)) return;
     const int W = g.camera().width;
-    assert(int(active.size()) == W);
-    hits.resize(size_t(W));
-    RayPath path;
+    const SlicePath paths[2] = {SlicePath(g, 0, in.eye), SlicePath(g, 1, in.eye)};
+    const SideRow rows[2] = {side_row(in, 0, W), side_row(in, 1, W)};
     std::vector<int> candidates;
     for (int i = 0; i < W; ++i) {
-        hits[size_t(i)].clear();
         if (!active[size_t(i)]) continue;
-        const double s = i + 0.5;
+        const KeepRay keep{i, &hits[size_t(i)]};
         uint64_t tests = 0, pixels = 0;
         for (int side = 0; side < 2; ++side) {
-            const DeepRows& rows = *in.side(side);
-            ray_path(g, side, in.eye, s, path);
-            tests += path.crossings();
-            candidates = path.columns;
-            // Boundary depths: column_of there may be a neighbour of both segments.
-            for (size_t j = 0; j + 1 < path.bounds.size(); ++j)
-                candidates.push_back(g.column_of(side, in.eye, s, path.bounds[j]));
-            std::sort(candidates.begin(), candidates.end());
-            candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-            for (int c : path.columns) pixels += (c >= 0 && c < W) ? 1 : 0;
-            const int zc = rows.z_channel(), zbc = rows.zback_channel();
-            for (int c : candidates) {
-                if (c < 0 || c >= W || !rows.region.contains(c, in.row)) continue;
-                const size_t p = rows.pixel_index(c, in.row);
-                for (uint64_t k = rows.offsets[p]; k < rows.offsets[p + 1]; ++k) {
+            const SlicePath& P = paths[side];
+            const SideRow& row = rows[side];
+            tests += P.crossings();
+            pixels += P.columns_in_frame(i);
+            candidate_columns(P, i, candidates);
+            for (int c : candidates)
+                for (uint64_t k = row.first(c); k < row.end(c); ++k) {
                     ++stats.samples_tested;
-                    const double z = rows.channels[size_t(zc)].values[k];
-                    const double zb = zbc >= 0 ? rows.channels[size_t(zbc)].values[k] : z;
-                    if (zb > z)
-                        take_volume(g, side, in.eye, s, path, c, k, z, zb, hits[size_t(i)]);
-                    else if (takes_point(g, side, in.eye, s, path, c, z))
-                        hits[size_t(i)].push_back({int16_t(side), int32_t(c), k, float(z),
-                                                   float(z)});
+                    if (row.depths.is_volume(k))
+                        take_volume(P, c, k, row.depths.front(k), row.depths.back(k), keep);
+                    else
+                        take_point(P, c, k, row.depths.front(k), keep);
                 }
-            }
         }
-        finish_hits(hits[size_t(i)]);
-        stats.hits += hits[size_t(i)].size();
-        stats.add_ray(tests, pixels);
+        finish_ray(hits[size_t(i)], tests, pixels, stats);
     }
 }
 

@@ -1,7 +1,5 @@
 #include "multirig/pipeline/composite_stats.h"
 
-#include <algorithm>
-
 namespace multirig {
 
 void CompositeStats::add(const CompositeStats& o) {
@@ -13,14 +11,6 @@ void CompositeStats::add(const CompositeStats& o) {
     engine.add(o.engine);
     engine_seconds += o.engine_seconds;
     composite_seconds += o.composite_seconds;
-    quadtree_trees += o.quadtree_trees;
-    quadtree_leaves += o.quadtree_leaves;
-    quadtree_empty_leaves += o.quadtree_empty_leaves;
-    if (quadtree_depth_histogram.size() < o.quadtree_depth_histogram.size())
-        quadtree_depth_histogram.resize(o.quadtree_depth_histogram.size(), 0);
-    for (size_t d = 0; d < o.quadtree_depth_histogram.size(); ++d)
-        quadtree_depth_histogram[d] += o.quadtree_depth_histogram[d];
-    quadtree_build_seconds += o.quadtree_build_seconds;
 }
 
 nlohmann::json CompositeStats::to_json() const {
@@ -46,13 +36,14 @@ nlohmann::json CompositeStats::to_json() const {
         {"samples_tested", engine.samples_tested},
         {"hits", engine.hits},
     };
+    const QuadtreeStats& q = engine.quadtree;
     j["seconds"] = {{"engine", engine_seconds},
                     {"composite", composite_seconds},
-                    {"quadtree_build", quadtree_build_seconds}};
-    j["quadtree"] = {{"trees", quadtree_trees},
-                     {"leaves", quadtree_leaves},
-                     {"empty_leaves", quadtree_empty_leaves},
-                     {"depth_histogram", quadtree_depth_histogram}};
+                    {"quadtree_build", q.build_seconds}};
+    j["quadtree"] = {{"trees", q.trees},
+                     {"leaves", q.leaves},
+                     {"empty_leaves", q.empty_leaves},
+                     {"depth_histogram", q.depth_histogram}};
     return j;
 }
 

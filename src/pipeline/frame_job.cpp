@@ -13,7 +13,6 @@
 #include "multirig/pipeline/compositor.h"
 #include "multirig/deep/deep_merge.h"
 #include "multirig/deep/deep_sample_rules.h"
-#include "multirig/engines/engine_quadtree.h"
 #include "multirig/base/error.h"
 #include "multirig/io/exr_writer.h"
 #include "multirig/pipeline/frame_pattern.h"
@@ -408,9 +407,6 @@ FrameResult run_frame_in_arena(const Shot& shot, int frame, const FrameJobOption
         });
         if (options.progress) options.progress(y1, H);
     }
-
-    // The quadtree's figures live in the engine (one engine per frame): copy them once.
-    fill_quadtree_stats(compositor.engine(), result.stats);
 
     // Complete every output under its temporary name first, then rename them all into place:
     // a failure while closing one leaves none of the frame's outputs behind.

@@ -219,7 +219,7 @@ TEST(BlendGeometry, ColumnOfAndRayOfAgreeExactly) {
                 int side = (j / 2) % 2;
                 int c = int(st.cam.width * u(rng));
                 std::vector<double> depths{za, zb, za + (zb - za) * u(rng)};
-                g.ray_crossings(side, e, c, za, zb, cross);
+                g.ray_crossings(side, e, za, zb, cross);
                 for (double z : cross) {
                     depths.push_back(z);
                     depths.push_back(std::nextafter(z, 0.0));
@@ -314,7 +314,7 @@ TEST(BlendGeometry, ColumnAndRayCrossingsAreCompleteAndExact) {
                 g.column_crossings(side, e, i + 0.5, z0, z1, cross);
                 total += cross.size();
                 check_crossings(g, side, e, i + 0.5, false, z0, z1, cross, what + " column");
-                g.ray_crossings(side, e, i, z0, z1, cross);
+                g.ray_crossings(side, e, z0, z1, cross);
                 total += cross.size();
                 check_crossings(g, side, e, i + 0.5, true, z0, z1, cross, what + " ray");
             }

@@ -207,7 +207,7 @@ TEST(CurvilinearQuadtree, EmptyBlendIsOneEmptyLeafAndNoTests) {
     EXPECT_EQ(st.intersection_tests, 0u);
     EXPECT_EQ(st.hits, 0u);
     EXPECT_GT(st.deep_pixels_crossed, 0u);  // the curves do cross pixels, all of them empty
-    const QuadtreeTotals t = engine.totals();
+    const QuadtreeStats& t = st.quadtree;
     EXPECT_EQ(t.trees, 1u);
     EXPECT_EQ(t.leaves, 1u);
     EXPECT_EQ(t.empty_leaves, 1u);

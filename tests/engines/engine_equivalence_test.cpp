@@ -12,6 +12,7 @@
 #include "multirig/blend/blend_geometry.h"
 #include "multirig/pipeline/compositor.h"
 #include "multirig/engines/engine.h"
+#include "multirig/engines/slice_path.h"
 #include "support/synthetic_deep.h"
 
 namespace multirig {
@@ -96,21 +97,34 @@ TEST(EngineEquivalence, HitListsEqualReference) {
     EXPECT_EQ(slices, 480u);
 }
 
-// Every ray's path is ray 0's shifted by i columns (what the march engine relies on).
-TEST(EngineEquivalence, ShiftedPathEqualsRayPath) {
+// The fact the shared path rests on (slice_path.h): every ray's path is ray 0's shifted by i
+// columns. For every ray i, BlendGeometry's own column_crossings at s = i + 0.5 are the path's
+// interior bounds (apart from the hard switch, which the path adds where the weights jump), and
+// column_of(side, e, i + 0.5, z) == i + shift_at(z) on every segment and at every bound.
+TEST(EngineEquivalence, SlicePathIsEveryRaysPath) {
     for (uint64_t seed = 500; seed < 540; ++seed) {
         std::mt19937_64 rng(seed);
         const test::SyntheticScene sc = test::random_scene(rng, 0, 2, 2);
         const BlendGeometry g(sc.camera, sc.rigs[0], sc.rigs[1], sc.blends[0]);
         for (int e = 0; e < 2; ++e)
             for (int side = 0; side < 2; ++side) {
-                RayPath ray0, want, got;
-                ray_path(g, side, eye_at(e), 0.5, ray0);
+                const SlicePath P(g, side, eye_at(e));
+                const std::vector<double>& b = P.bounds();
+                ASSERT_EQ(b.front(), g.za());
+                ASSERT_EQ(b.back(), g.zb());
+                std::vector<double> interior(b.begin() + 1, b.end() - 1), cross;
+                if (g.spec().shape == RayShape::Hard) std::erase(interior, g.switch_depth());
                 for (int i = 0; i < sc.camera.width; ++i) {
-                    ray_path(g, side, eye_at(e), i + 0.5, want);
-                    shifted_path(ray0, i, got);
-                    ASSERT_EQ(want.bounds, got.bounds) << seed << " " << i;
-                    ASSERT_EQ(want.columns, got.columns) << seed << " " << i;
+                    const double s = i + 0.5;
+                    g.column_crossings(side, eye_at(e), s, g.za(), g.zb(), cross);
+                    if (g.spec().shape == RayShape::Hard) std::erase(cross, g.switch_depth());
+                    ASSERT_EQ(cross, interior) << seed << " " << i;
+                    for (size_t j = 0; j < P.segments(); ++j) {
+                        const double mid = 0.5 * (b[j] + b[j + 1]);
+                        ASSERT_EQ(g.column_of(side, eye_at(e), s, mid), i + P.segment_shift(j));
+                        ASSERT_EQ(g.column_of(side, eye_at(e), s, b[j]), i + P.bound_shift(j));
+                        ASSERT_EQ(P.shift_at(b[j]), P.bound_shift(j));
+                    }
                 }
             }
     }

@@ -10,7 +10,6 @@
 
 #include "multirig/blend/blend_geometry.h"
 #include "multirig/engines/engine.h"
-#include "multirig/engines/engine_choice.h"
 #include "multirig/engines/engine_splat.h"
 #include "support/synthetic_deep.h"
 
@@ -206,12 +205,9 @@ TEST(SplatEngine, FrameEdgesDropRaysOutsideAndSamplesOutside) {
         for (const CastRayHit& h : hs) EXPECT_TRUE(h.column >= 0 && h.column < 64);
 }
 
+// `auto` is the measured rule (engine.h, docs/engines.md): the splat engine.
 TEST(AutoEngine, ResolvesToTheMeasuredChoice) {
-    auto a = make_engine(EngineKind::Auto);
-    EXPECT_STREQ(a->name(), "auto");
-    const auto* ae = dynamic_cast<const AutoEngine*>(a.get());
-    ASSERT_NE(ae, nullptr);
-    EXPECT_STREQ(ae->chosen().name(), to_string(auto_engine_choice()));
+    EXPECT_STREQ(make_engine(EngineKind::Auto)->name(), to_string(EngineKind::Splat));
 }
 
 }  // namespace

@@ -15,9 +15,10 @@
 // Outside [za, zb] the functions continue with the straight rays (delta of the near rig is 0 before
 // za, of the far rig 0 after zb), so callers may evaluate them at the interval's ends safely.
 //
-// Shared decisions: column_of, ray_of, column_crossings, ray_crossings and weight are THE
-// functions every engine uses for its decisions, so that all engines take bit-identical hits.
-// They are pure functions of their arguments and of the constructor's inputs.
+// Shared decisions: column_of, ray_crossings and weight are THE functions the engines' decisions
+// rest on (through engines/slice_path.h), so that all engines take bit-identical hits. ray_of
+// and column_crossings are the same rules per column and per ray (tests use them as oracles).
+// All are pure functions of their arguments and of the constructor's inputs.
 //
 // Immutable after construction; all members are const and thread-safe to call concurrently.
 #pragma once
@@ -47,10 +48,6 @@ public:
     const Camera& camera() const { return camera_; }
     /// side 0: the near rig (m), side 1: the far rig (m+1).
     const Rig& rig(int side) const { return side == 0 ? near_ : far_; }
-
-    /// Depths [lo, hi) where rig `side` can contribute samples (weight may be > 0):
-    /// [za, zb) for linear and bezier; hard: side 0 [za, mid), side 1 [mid, zb).
-    std::array<double, 2> side_range(int side) const;
 
     /// z(t) for t in [0, 1]: Bernstein cubic with control values za, za + l1 D, zb - l2 D, zb
     /// (linear and hard: za + t D). Identical for every ray, row and eye; strictly increasing.
@@ -95,11 +92,11 @@ public:
     /// Each returned depth is one "explicit intersection test" of the march engine.
     void column_crossings(int side, Eye e, double s, double z0, double z1,
                           std::vector<double>& out) const;
-    /// Depths in (z0, z1) where ray_of(side, e, c, .) changes (c - 0.5 - delta crosses an
-    /// integer; hard: plus the switch), ascending; the splat engine cuts volume samples there.
-    /// These depths do not depend on c (they are column_crossings of any s = i + 0.5).
-    void ray_crossings(int side, Eye e, int c, double z0, double z1,
-                       std::vector<double>& out) const;
+    /// Depths in (z0, z1) where ray_of(side, e, c, .) changes for any c (c - 0.5 - delta crosses
+    /// an integer; hard: plus the switch where the column jumps), ascending: the same depths for
+    /// every column c, and equal to column_crossings of every ray s = i + 0.5. The engines' shared
+    /// crossings (engines/slice_path.h).
+    void ray_crossings(int side, Eye e, double z0, double z1, std::vector<double>& out) const;
 
     /// Blend weight of rig `side` at depth z (DESIGN.md 3.3, the text, not the paper's swapped
     /// formulas): u = clamp((z - za)/(zb - za), 0, 1), w_1 = u (smooth: u^2 (3 - 2u)), w_0 = 1 - w_1.

@@ -91,8 +91,6 @@ struct DeepRows {
         return uint32_t(offsets[p + 1] - offsets[p]);
     }
     uint64_t total_samples() const { return offsets.back(); }
-    /// Bytes held by the sample values and offsets (for memory caps and reports).
-    size_t memory_bytes() const;
 };
 
 /// Builds a DeepRows pixel by pixel, in raster order (rows top to bottom, columns left to right).
@@ -112,7 +110,6 @@ public:
     void end_pixel();
     /// Pixels closed so far.
     size_t pixels_done() const { return rows_.offsets.size() - 1; }
-    const DeepRows& partial() const { return rows_; }
     /// Requires every pixel of the region to be closed.
     DeepRows finish() &&;
 

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "multirig/engines/engine.h"
+#include "multirig/engines/slice_path.h"
 
 namespace multirig {
 
@@ -88,13 +89,10 @@ private:
     SliceInputs in_;
     int max_depth_ = 7;
     int width_ = 0;
-    // Per side: Z, ZBack (null without), first sample of column 0 of the row, offsets per column
-    // relative to it, and the prefix maximum of ZBack over the row's samples in each pixel.
+    // Per side: the row's samples, and the prefix maximum of ZBack over each pixel's samples.
     struct SideData {
-        const float* Z = nullptr;
-        const float* ZB = nullptr;
-        std::vector<uint64_t> begin;  // W + 1 entries: pixel c holds samples [begin[c], begin[c+1])
-        std::vector<float> prefix_zback;  // indexed by sample - begin[0]
+        SideRow row;
+        std::vector<float> prefix_zback;  // indexed by sample - row.first(0)
     };
     SideData side_[2];
     std::vector<QuadtreeLeaf> leaves_;

@@ -2,7 +2,8 @@
 // can be checked side by side: rays, rays opaque before the first blend (paper: 30%), rays whose
 // blends contributed nothing (paper: about half of the rest), explicit intersection tests and deep
 // pixels crossed per ray (paper: 3 tests on average with quadtree depth 7, up to 20 pixels), early
-// exits, time per stage, and quadtree figures (filled by the quadtree engine).
+// exits, time per stage, and quadtree figures (EngineStats::quadtree, filled by the quadtree
+// engine).
 //
 // Counts are exact integers, so summing per-row statistics gives the same figures for any thread
 // count; times are wall-clock seconds summed over rows (CPU-seconds of the stage, not elapsed).
@@ -10,9 +11,8 @@
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
-#include <vector>
 
-#include "multirig/engines/engine.h"
+#include "multirig/engines/engine_stats.h"
 
 namespace multirig {
 
@@ -23,16 +23,10 @@ struct CompositeStats {
     uint64_t rays_blend_empty = 0;          ///< reached za_1 but every blend contributed alpha 0
     uint64_t early_exits = 0;               ///< rays that stopped at A >= 1 - 1e-6 (anywhere)
     uint64_t samples_composited = 0;        ///< samples (and equivalent samples) composited
-    EngineStats engine;                     ///< summed over blends, rows and eyes
+    EngineStats engine;                     ///< summed over blends, rows and eyes (with
+                                            ///< the quadtree engine's figures)
     double engine_seconds = 0;              ///< finding hits (engine.slice_hits)
     double composite_seconds = 0;           ///< weights, mixing, over, output
-
-    // Quadtree engine figures (left 0 by the other engines).
-    uint64_t quadtree_trees = 0;
-    uint64_t quadtree_leaves = 0;
-    uint64_t quadtree_empty_leaves = 0;
-    std::vector<uint64_t> quadtree_depth_histogram;  ///< leaves per depth, index = depth
-    double quadtree_build_seconds = 0;
 
     void add(const CompositeStats& o);
     /// {"rays", "rays_opaque_before_blend", "fraction_opaque_before_blend", "rays_blend_empty",

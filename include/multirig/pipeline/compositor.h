@@ -58,7 +58,7 @@ struct CompositorOptions {
 class Compositor {
 public:
     /// Validates with validate_blends (Error names "<where>blends[m]..."); builds one
-    /// BlendGeometry per blend and the engine (make_engine may throw for engines not built).
+    /// BlendGeometry per blend and the engine (make_engine throws for options out of range).
     Compositor(const Camera& camera, std::vector<Rig> rigs, std::vector<BlendSettings> blends,
                CompositorOptions options, const std::string& where = "");
 
@@ -68,7 +68,6 @@ public:
     const std::vector<Rig>& rigs() const { return rigs_; }
     const std::vector<BlendSettings>& blends() const { return blends_; }
     const BlendGeometry& geometry(int blend) const { return geometries_[size_t(blend)]; }
-    const Engine& engine() const { return *engine_; }
     const CompositorOptions& options() const { return options_; }
 
     /// inputs[k][eye_index(e)]: rig k, camera e. Flat output channels: the union of the inputs'

@@ -1,0 +1,59 @@
+#include "multirig/engines/slice_path.h"
+
+namespace multirig {
+
+SideRow side_row(const SliceInputs& in, int side, int width) {
+    const DeepRows& rows = *in.side(side);
+    assert(rows.sorted);
+    assert(width <= 0 || (rows.region.contains(0, in.row) && rows.region.contains(width - 1, in.row)));
+    return {rows.depths(), rows.offsets.data() + rows.pixel_index(0, in.row)};
+}
+
+SlicePath::SlicePath(const BlendGeometry& g, int side, Eye eye)
+    : g_(&g), side_(side), eye_(eye), width_(g.camera().width) {
+    const double za = g.za(), zb = g.zb();
+    assert(za < zb);
+    g.ray_crossings(side, eye, za, zb, bounds_);
+    // Hard shape: the weights jump at switch_depth() (w_0 = 1 before it, 0 from it), so a volume
+    // piece must end there even where the column does not jump (ray_crossings returns the switch
+    // only where it does), or one piece would straddle both weights.
+    if (g.spec().shape == RayShape::Hard) {
+        const double zs = g.switch_depth();
+        auto it = std::lower_bound(bounds_.begin(), bounds_.end(), zs);
+        if (zs > za && zs < zb && (it == bounds_.end() || *it != zs)) bounds_.insert(it, zs);
+    }
+    bounds_.insert(bounds_.begin(), za);
+    bounds_.push_back(zb);
+    for (size_t j = 0; j + 1 < bounds_.size(); ++j) {
+        shifts_.push_back(shift_at(0.5 * (bounds_[j] + bounds_[j + 1])));
+        bound_shifts_.push_back(shift_at(bounds_[j]));
+    }
+}
+
+uint64_t SlicePath::columns_in_frame(int ray) const {
+    uint64_t n = 0;
+    for (int shift : shifts_) {
+        const int c = ray + shift;
+        n += (c >= 0 && c < width_) ? 1 : 0;
+    }
+    return n;
+}
+
+bool begin_slice(const BlendGeometry& g, const std::vector<char>& active,
+                 std::vector<std::vector<CastRayHit>>& hits) {
+    const int W = g.camera().width;
+    assert(int(active.size()) == W);
+    hits.resize(size_t(W));
+    for (auto& h : hits) h.clear();
+    return std::any_of(active.begin(), active.end(), [](char a) { return a != 0; });
+}
+
+void finish_ray(std::vector<CastRayHit>& hits, uint64_t tests, uint64_t pixels,
+                EngineStats& stats) {
+    sort_canonical(hits);
+    hits.erase(std::unique(hits.begin(), hits.end()), hits.end());
+    stats.hits += hits.size();
+    stats.add_ray(tests, pixels);
+}
+
+}  // namespace multirig
