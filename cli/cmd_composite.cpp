@@ -85,7 +85,7 @@ void run(const CompositeArgs& a) {
         progress.frame_done(r, i, frames.size());
         nlohmann::json fj = r.stats.to_json();
         fj["frame"] = r.frame;
-        fj["seconds"] = r.seconds;
+        fj["seconds"]["frame"] = r.seconds;  // beside the stages' times (CompositeStats)
         stats.push_back(fj);
     }
     if (!a.stats.empty()) write_text_file(a.stats, stats.dump(2) + "\n");

@@ -115,6 +115,9 @@ TEST_F(CompositeCli, WritesEveryOutputWithAttributes) {
     double leaves = 0;
     for (const auto& n : stats[0]["quadtree"]["depth_histogram"]) leaves += n.get<double>();
     EXPECT_EQ(leaves, stats[0]["quadtree"]["leaves"].get<double>());
+    // Their build time too, beside the other stages' times and the frame's total.
+    EXPECT_TRUE(stats[0]["seconds"]["quadtree_build"].is_number());
+    EXPECT_TRUE(stats[0]["seconds"]["frame"].is_number());
 }
 
 // --threads 0 is the process's CPU allowance: under `taskset -c 0` that is one thread, whatever
