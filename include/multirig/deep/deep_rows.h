@@ -108,8 +108,6 @@ public:
     void set_id(int channel, size_t sample, uint32_t value);
     /// Closes the current pixel (it may have no samples).
     void end_pixel();
-    /// Pixels closed so far.
-    size_t pixels_done() const { return rows_.offsets.size() - 1; }
     /// Requires every pixel of the region to be closed.
     DeepRows finish() &&;
 
