@@ -7,7 +7,6 @@
 #include "multirig/base/error.h"
 #include "multirig/base/parallel_rows.h"
 #include "multirig/base/threads.h"
-#include "multirig/engines/engine_quadtree.h"
 #include "multirig/pipeline/compositor.h"
 #include "multirig/pipeline/frame_inputs.h"
 #include "multirig/pipeline/frame_outputs.h"
@@ -66,7 +65,7 @@ FrameChannels output_channels(const Compositor& compositor, const FrameInputs& i
 }
 
 // Stream blocks of rows: read and tidy -> composite (hits, weights and mixing, over) -> `write`
-// -> free. Then the engine's own figures.
+// -> free.
 void composite_blocks(const Compositor& compositor, FrameInputs& inputs,
                       const FrameJobOptions& options, FrameResult& result, const BlockSink& write) {
     const int H = compositor.camera().height;
@@ -81,8 +80,6 @@ void composite_blocks(const Compositor& compositor, FrameInputs& inputs,
         write(out);
         if (options.progress) options.progress(y1, H);
     }
-    // The quadtree's figures live in the engine (one engine per frame): copy them once.
-    fill_quadtree_stats(compositor.engine(), result.stats);
 }
 
 // Runs a frame's steps in one arena of the resolved thread count: every parallel_rows of the

@@ -62,7 +62,7 @@ struct CompositorOptions {
 class Compositor {
 public:
     /// Validates with validate_blends (Error names "<where>blends[m]..."); builds one
-    /// BlendGeometry per blend and the engine (make_engine throws Error for bad engine_options).
+    /// BlendGeometry per blend and the engine (make_engine throws for options out of range).
     Compositor(const Camera& camera, std::vector<Rig> rigs, std::vector<BlendSettings> blends,
                CompositorOptions options, const std::string& where = "");
 
