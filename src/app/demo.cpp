@@ -67,8 +67,6 @@ bool stage_current(const json& stamps, const std::string& stage, const json& sta
            all_exist(dir, files);
 }
 
-}
-
 struct VariantDef {
     const char* name;
     const char* shot;
