@@ -1,0 +1,128 @@
+// composite (frames to files, as `multirig composite`) and composite_frame_arrays (one frame to
+// numpy, no file written).
+#include "multirig/base/error.h"
+#include "multirig/io/exr_inspect.h"
+#include "multirig/pipeline/frame_job.h"
+#include "multirig/pipeline/frame_pattern.h"
+#include "shot.h"
+
+namespace multirig::python {
+
+namespace {
+
+// frames: None (the shot's only frame), an int, a str as the CLI's --frames, or ints.
+std::vector<int> frames_arg(py::handle h, const Shot& shot, const std::string& where) {
+    if (h.is_none()) {
+        if (shot.has_frame_patterns())
+            throw Error(shot.file, "file names hold a frame pattern: give frames (e.g. "
+                                   "frames='1001-1100')");
+        return {0};
+    }
+    if (py::isinstance<py::str>(h)) return parse_frame_range(h.cast<std::string>(), where);
+    if (PyIndex_Check(h.ptr()) && !PyBool_Check(h.ptr()))
+        return {int_arg(h, where, -(1 << 30), 1 << 30)};
+    if (!py::hasattr(h, "__iter__"))
+        throw Error(where, "must be an int, a str such as '1001-1100', or a list of ints, not " +
+                               type_name(h));
+    std::vector<int> frames;
+    for (py::handle f : py::iter(h))
+        frames.push_back(int_arg(f, where + "[" + std::to_string(frames.size()) + "]",
+                                 -(1 << 30), 1 << 30));
+    if (frames.empty()) throw Error(where, "give at least one frame");
+    return frames;
+}
+
+struct CompositeArgs {
+    std::shared_ptr<PyShot> shot;
+    FrameJobOptions job;
+};
+
+CompositeArgs composite_args(const std::string& fn, py::handle shot, py::handle threads,
+                             py::handle engine, py::handle allow_inconsistent,
+                             py::handle max_memory, py::handle quadtree_depth) {
+    CompositeArgs a;
+    a.shot = shot_arg(shot, fn + ": shot");
+    a.job.threads = int_arg(threads, fn + ": threads", 0, 1 << 16);
+    if (!engine.is_none())
+        a.job.engine = parse_engine_kind(str_arg(engine, fn + ": engine"), fn + ": engine");
+    if (!PyBool_Check(allow_inconsistent.ptr()))
+        throw Error(fn + ": allow_inconsistent", "must be a bool");
+    a.job.allow_inconsistent = allow_inconsistent.ptr() == Py_True;
+    a.job.max_memory = bytes_arg(max_memory, fn + ": max_memory");
+    a.job.quadtree_depth = int_arg(quadtree_depth, fn + ": quadtree_depth", 1, 16);
+    return a;
+}
+
+// The frame's warnings as the CLI prints them (the reader's fixes last).
+std::vector<std::string> frame_warnings(const FrameResult& r) {
+    std::vector<std::string> w = r.warnings;
+    if (r.read.any_fix()) w.push_back("frame " + std::to_string(r.frame) + ": " + r.read.to_string());
+    return w;
+}
+
+// After each block of rows: the user's progress(frame, rows done, rows in all), and Ctrl-C.
+// The callback holds a pointer, not a py::object: the frame job copies its options without the
+// GIL, and copying a py::object would touch its reference count.
+std::function<void(int, int)> block_callback(const py::object* progress, int frame) {
+    return [progress, frame](int done, int total) {
+        py::gil_scoped_acquire gil;
+        if (!progress->is_none()) (*progress)(frame, done, total);
+        if (PyErr_CheckSignals() < 0) throw py::error_already_set();
+    };
+}
+
+py::list composite(py::object shot, py::object frames_obj, py::object threads, py::object engine,
+                   py::object progress_obj, py::object allow_inconsistent, py::object max_memory,
+                   py::object quadtree_depth) {
+    CompositeArgs a = composite_args("composite", shot, threads, engine, allow_inconsistent,
+                                     max_memory, quadtree_depth);
+    const py::object progress = callable_arg(progress_obj, "composite: progress");
+    const std::vector<int> frames = frames_arg(frames_obj, a.shot->shot, "composite: frames");
+    py::list stats;
+    Shot s;
+    {
+        py::gil_scoped_release release;
+        s = a.shot->with_camera(frames[0]);
+    }
+    for (int frame : frames) {
+        a.job.progress = block_callback(&progress, frame);
+        FrameResult r;
+        {
+            py::gil_scoped_release release;
+            r = run_frame(s, frame, a.job);
+        }
+        warn_all(frame_warnings(r));
+        // One entry of the CLI's --stats file.
+        nlohmann::json j = r.stats.to_json();
+        j["frame"] = r.frame;
+        j["seconds"] = r.seconds;
+        stats.append(from_json(j));
+    }
+    return stats;
+}
+
+}  // namespace
+
+void bind_composite(py::module_& m) {
+    m.def("composite", &composite, py::arg("shot"), py::arg("frames") = py::none(),
+          py::arg("threads") = 0, py::arg("engine") = py::none(), py::arg("progress") = py::none(),
+          py::kw_only(), py::arg("allow_inconsistent") = false, py::arg("max_memory") = "4G",
+          py::arg("quadtree_depth") = 7,
+          R"(Composites frames of a shot to the files its output names, as `multirig composite`.
+
+The files are byte for byte the CLI's. Each frame is written under temporary names and renamed
+when complete; a failure leaves none of that frame's outputs behind.
+shot: a Shot or a shot file name.
+frames: None (a shot without frame patterns: its one frame), an int, a str as the CLI's
+    --frames ("1001-1100", "1001", "1001-1100x5"), or a list of ints.
+threads: 0 = the CPUs this process may use (affinity mask, cgroup quota).
+engine: None = the shot's; or "auto", "reference", "march", "quadtree", "splat".
+progress: None, or a callable progress(frame, rows_done, rows_total) called after each block of
+    rows (rows_done == rows_total when the frame is complete); an exception it raises stops the
+    composite (so does Ctrl-C).
+Returns one dict per frame: the CLI's --stats entry (rays, early exits, engine figures, seconds,
+frame). Warnings are issued as MultirigWarning. Releases the GIL while compositing; composites in
+several Python threads run at once.)");
+}
+
+}  // namespace multirig::python

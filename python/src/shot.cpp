@@ -1,0 +1,140 @@
+// Shot (load, from_dict, to_dict, validate) and analyze.
+#include "shot.h"
+
+#include "multirig/app/analysis_report.h"
+#include "multirig/base/error.h"
+#include "multirig/io/output_file.h"
+#include "multirig/pipeline/frame_job.h"
+#include "multirig/stereo/rig_config.h"
+
+namespace multirig::python {
+
+Shot PyShot::with_camera(int frame) const {
+    if (shot.camera) return shot;
+    // The rigs' HIT from `convergence` needs the focal length: parse again with the header's.
+    const Camera cam = shot_camera(shot, frame);
+    Shot s = parse_shot(source, shot.file, cam);
+    s.camera = cam;
+    return s;
+}
+
+std::vector<Rig> PyShot::rigs(const Shot& s) {
+    std::vector<Rig> rigs;
+    for (const auto& r : s.rigs) rigs.push_back(r.rig);
+    return rigs;
+}
+
+std::shared_ptr<PyShot> shot_arg(py::handle h, const std::string& where) {
+    if (py::isinstance<PyShot>(h)) return h.cast<std::shared_ptr<PyShot>>();
+    if (py::isinstance<py::str>(h) || py::hasattr(h, "__fspath__"))
+        return PyShot::load(path_arg(h, where));
+    throw Error(where, "must be a multirig.Shot or a shot file name, not " + type_name(h));
+}
+
+std::shared_ptr<PyShot> PyShot::load(const std::string& path) {
+    auto s = std::make_shared<PyShot>();
+    s->source = load_json_file(path);
+    s->shot = parse_shot(s->source, path);
+    return s;
+}
+
+namespace {
+
+std::shared_ptr<PyShot> from_dict(py::object d, py::object file_obj) {
+    auto s = std::make_shared<PyShot>();
+    const std::string file = path_arg(file_obj, "Shot.from_dict: file");
+    if (!py::isinstance<py::dict>(d))
+        throw Error("Shot.from_dict: d", "must be a dict (the shot file's JSON), not " +
+                                             type_name(d));
+    s->source = to_json(d, file + ":");
+    s->shot = parse_shot(s->source, file);
+    return s;
+}
+
+int frame_arg(py::handle h, const std::string& where) {
+    return h.is_none() ? 0 : int_arg(h, where, -(1 << 30), 1 << 30);
+}
+
+py::list validate(const PyShot& self, py::object frame, py::object allow_inconsistent) {
+    const std::string where = "Shot.validate";
+    const int f = frame_arg(frame, where + ": frame");
+    if (!PyBool_Check(allow_inconsistent.ptr()))
+        throw Error(where + ": allow_inconsistent", "must be a bool");
+    std::vector<std::string> warnings;
+    {
+        py::gil_scoped_release release;
+        const Shot s = self.with_camera(f);
+        // The compositor's own check, with its message ("<shot>: blends[0]: ...").
+        warnings = validate_blends(*s.camera, PyShot::rigs(s), s.blends,
+                                   allow_inconsistent.ptr() == Py_True, s.file + ":");
+    }
+    warn_all(warnings);
+    py::list out;
+    for (const auto& w : warnings) out.append(w);
+    return out;
+}
+
+py::object analyze(py::object shot_obj, py::object svg_obj) {
+    const auto self = shot_arg(shot_obj, "analyze: shot");
+    const std::string svg = svg_obj.is_none() ? "" : path_arg(svg_obj, "analyze: svg");
+    nlohmann::json j;
+    std::vector<std::string> warnings;
+    {
+        py::gil_scoped_release release;
+        // As `multirig analyze`: frame 0's headers give a missing camera; inconsistent blends are
+        // reported (warnings), not refused, since showing them is what analyze is for.
+        const Shot s = self->with_camera(0);
+        const std::vector<Rig> rigs = PyShot::rigs(s);
+        warnings = validate_blends(*s.camera, rigs, s.blends, true, s.file + ":");
+        const ShotAnalysis an = analyze_shot(*s.camera, rigs, s.blends);
+        j = analysis_json(an);
+        if (!svg.empty()) write_text_file(svg, analysis_svg(an));
+    }
+    warn_all(warnings);
+    return from_json(j);
+}
+
+}  // namespace
+
+void bind_shot(py::module_& m) {
+    py::class_<PyShot, std::shared_ptr<PyShot>> cls(m, "Shot", R"(A shot (docs/shot-file.md): camera, rigs near to far with their renders, blends, engine, outputs.
+
+Parsed and checked when made, with the CLI's one-line messages (multirig.Error); input files are
+not opened until validate(), analyze() or composite() need them (a shot without a camera takes
+it from the first input's header).)");
+    cls.def_static("load", [](py::object path) { return PyShot::load(path_arg(path, "Shot.load: path")); },
+                   py::arg("path"),
+                   R"(Reads a shot file. Relative paths in it are relative to its folder.)");
+    cls.def_static("from_dict", &from_dict, py::arg("d"), py::arg("file") = "<dict>",
+                   R"(A shot from a dict holding what a shot file holds.
+
+file: the name messages give the shot ("<dict>: rigs[1].interaxial: must be > 0"); relative
+paths in the dict are relative to its folder (the current folder for the default "<dict>").
+It is also recorded in the outputs' multirig:shot attribute.)");
+    cls.def("to_dict", [](const PyShot& s) { return from_json(s.source); },
+            R"(The shot as a dict (a copy of what was loaded; paths as written there).)");
+    cls.def("validate", &validate, py::arg("frame") = py::none(),
+            py::arg("allow_inconsistent") = false,
+            R"(Checks the blends as composite() does before any pixel: ranges, order, and disparity
+consistency (p_m(start) < p_{m+1}(end)), reading `frame`'s first input (default 0) when the
+shot has no camera. Raises multirig.Error with the CLI's message; with allow_inconsistent an
+inconsistent blend is a MultirigWarning instead. Returns the warnings.)");
+    cls.def_property_readonly("file", [](const PyShot& s) { return s.shot.file; },
+                              "The shot's file name (or from_dict's `file`).");
+    cls.def_property_readonly(
+        "has_frame_patterns", [](const PyShot& s) { return s.shot.has_frame_patterns(); },
+        "True when a file name holds a frame pattern (#### or %04d): composite() needs frames.");
+    cls.def("__repr__", [](const PyShot& s) {
+        return "<multirig.Shot " + s.shot.file + ", " + std::to_string(s.shot.rigs.size()) +
+               " rigs>";
+    });
+    m.def("analyze", &analyze, py::arg("shot"), py::kw_only(), py::arg("svg") = py::none(),
+          R"(The composite's parallax in each blend, as `multirig analyze --json` prints it.
+
+shot: a Shot or a shot file name. svg: also write the SVG plot and top view of cast rays there.
+Returns a dict equal to the CLI's JSON: per blend the parallax table of the near rig, the far
+rig and the composite, monotone / reversals, slope jumps (C1), and the consistency figures.
+Inconsistent blends are MultirigWarnings, not errors (showing them is the point).)");
+}
+
+}  // namespace multirig::python
