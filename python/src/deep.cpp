@@ -204,9 +204,18 @@ py::array flatten(py::object images_obj, py::object threads_obj) {
     const int threads = int_arg(threads_obj, "flatten: threads", 0, 1 << 16);
     FlatImage flat;
     FlattenStats stats;
-    {
+    try {
         py::gil_scoped_release release;
         flat = flatten_passes(rows_of(images), images[0]->display_window, &stats, threads);
+    } catch (const Error& e) {
+        // The merge names passes by index ("pass 1"); the user knows them by file name.
+        const std::string& w = e.where();
+        if (w.rfind("pass ", 0) != 0) throw;
+        const size_t k = std::stoul(w.substr(5));
+        if (k >= images.size()) throw;
+        throw Error(images[k]->path.empty() ? "flatten: images[" + std::to_string(k) + "]"
+                                            : images[k]->path,
+                    e.problem());
     }
     if (stats.dropped_uint) warn_all({"uint channels (ids) are not part of flat output; dropped"});
     return pixel_array(flat);

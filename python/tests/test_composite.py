@@ -1,0 +1,112 @@
+"""composite() writes the CLI's files byte for byte and the same statistics; progress; two
+Python threads compositing at once."""
+
+import json
+import shutil
+import threading
+
+import numpy as np
+import pytest
+
+import multirig
+from conftest import demo_shot_dict, run_cli
+
+OUTPUTS = ["left.exr", "right.exr", "preview.sbs.png", "preview.anaglyph.png"]
+# The --stats figures that are counts (exact for any thread count); times are not compared.
+COUNTS = ["rays", "rays_opaque_before_blend", "rays_blend_empty", "early_exits",
+          "samples_composited", "engine", "quadtree"]
+
+
+def cli_composite(castle, *args):
+    """Runs the CLI on castle/shot.json; returns its outputs' bytes and its --stats."""
+    shot = castle / "shot.json"
+    run_cli("composite", shot, "--stats", castle / "stats.json", *args)
+    files = {name: (castle / name).read_bytes() for name in OUTPUTS}
+    for name in OUTPUTS:
+        (castle / name).unlink()
+    return files, json.loads((castle / "stats.json").read_text())
+
+
+def counts(stats):
+    return [{k: s[k] for k in COUNTS} for s in stats]
+
+
+@pytest.mark.parametrize("engine", [None, "quadtree"])
+def test_files_byte_identical_to_cli(castle, engine):
+    cli_files, cli_stats = cli_composite(castle, *(["--engine", engine] if engine else []))
+    # The same shot file name: the outputs record it (multirig:shot), as every other attribute.
+    stats = multirig.composite(multirig.Shot.load(str(castle / "shot.json")), engine=engine,
+                               threads=2)
+    for name in OUTPUTS:
+        assert (castle / name).read_bytes() == cli_files[name], name
+    assert counts(stats) == counts(cli_stats)
+    assert [s["frame"] for s in stats] == [0]
+    assert stats[0]["threads"] == 2
+
+
+def test_frames_and_progress(castle):
+    d = demo_shot_dict()
+    d["output"] = {"left": "out/left.####.exr", "right": "out/right.%04d.exr"}
+    shot = multirig.Shot.from_dict(d, file=str(castle / "frames.json"))
+    with pytest.raises(multirig.Error, match="frame pattern: give frames"):
+        multirig.composite(shot)
+    calls = []
+    stats = multirig.composite(shot, frames="7-9x2", progress=lambda *a: calls.append(a))
+    assert [s["frame"] for s in stats] == [7, 9]
+    for f in (7, 9):
+        assert (castle / "out" / f"left.{f:04d}.exr").exists()
+        assert (castle / "out" / f"right.{f:04d}.exr").exists()
+    height = 40
+    assert calls[-1] == (9, height, height)
+    assert [c for c in calls if c[1] == c[2]] == [(7, height, height), (9, height, height)]
+    assert multirig.composite(shot, frames=[3])[0]["frame"] == 3
+
+
+def test_progress_exception_stops_and_leaves_nothing(castle):
+    def stop(frame, done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        multirig.composite(str(castle / "shot.json"), progress=stop)
+    # No output, and no temporary file left behind.
+    assert sorted(p.name for p in castle.iterdir()) == ["renders", "shot.json"]
+
+
+def test_two_threads_at_once(castle):
+    # Two shots of the same renders composited by two Python threads at the same time (the GIL
+    # is released, so they overlap); each must write the files a lone run writes.
+    cli_files, _ = cli_composite(castle)
+    for k in range(2):
+        d = demo_shot_dict()
+        d["output"] = {name.split(".")[0]: f"t{k}/{name.split('.')[0]}" +
+                       (".exr" if name.endswith(".exr") else "")
+                       for name in ["left.exr", "right.exr", "preview"]}
+        (castle / f"shot{k}.json").write_text(json.dumps(d))
+    overlap = threading.Barrier(2)
+    errors = []
+
+    def run(k):
+        try:
+            # Both wait after their first block of rows: the frames are in flight together.
+            multirig.composite(str(castle / f"shot{k}.json"), threads=1,
+                               progress=lambda f, done, total: done < total and overlap.wait(60))
+        except BaseException as e:  # reported below, in the main thread
+            errors.append(e)
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    for k in range(2):
+        # Only multirig:shot differs from the CLI's run: compare pixels and the shot attribute.
+        for eye in ("left", "right"):
+            ours = multirig.read_flat(castle / f"t{k}" / f"{eye}.exr")
+            theirs_path = castle / f"cli.{eye}.exr"
+            theirs_path.write_bytes(cli_files[f"{eye}.exr"])
+            theirs = multirig.read_flat(theirs_path)
+            assert ours["channels"] == theirs["channels"]
+            np.testing.assert_array_equal(ours["pixels"], theirs["pixels"])
+        assert ((castle / f"t{k}" / "preview.sbs.png").read_bytes() ==
+                cli_files["preview.sbs.png"])
