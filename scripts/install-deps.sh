@@ -2,7 +2,8 @@
 # Installs the Debian 12 packages multirig needs, only those that are missing (fast on re-runs).
 set -euo pipefail
 packages=(cmake g++ make pkg-config libopenexr-dev libimath-dev libtbb-dev libcli11-dev
-          nlohmann-json3-dev libpng-dev libgtest-dev libbenchmark-dev openimageio-tools)
+          nlohmann-json3-dev libpng-dev libgtest-dev libbenchmark-dev openimageio-tools
+          python3-dev pybind11-dev python3-numpy python3-pytest python3-tqdm)
 missing=()
 for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

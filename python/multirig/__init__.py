@@ -18,6 +18,7 @@ from ._multirig import (
     flatten,
     read_deep,
     read_flat,
+    set_openexr_threads,
 )
 
 __all__ = [
@@ -32,6 +33,7 @@ __all__ = [
     "flatten",
     "read_deep",
     "read_flat",
+    "set_openexr_threads",
 ]
 
 # Shown as multirig.X (not multirig._multirig.X) in reprs and help().

@@ -29,6 +29,7 @@ void bind_errors(py::module_& m);
 void bind_deep(py::module_& m);
 void bind_shot(py::module_& m);
 void bind_composite(py::module_& m);
+void bind_threads(py::module_& m);
 
 // ---- arguments (each throws Error(where, problem) on a wrong type or value) ------------------
 

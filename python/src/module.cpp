@@ -13,4 +13,5 @@ PYBIND11_MODULE(_multirig, m) {
     bind_deep(m);
     bind_shot(m);
     bind_composite(m);
+    bind_threads(m);
 }
