@@ -4,6 +4,7 @@ Python threads compositing at once."""
 import json
 import shutil
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -110,3 +111,51 @@ def test_two_threads_at_once(castle):
             np.testing.assert_array_equal(ours["pixels"], theirs["pixels"])
         assert ((castle / f"t{k}" / "preview.sbs.png").read_bytes() ==
                 cli_files["preview.sbs.png"])
+
+
+
+def other_thread_ticks_during(call):
+    """Ticks of another Python thread (one per millisecond when it can run) strictly inside
+    `call`. With the GIL held through the call it gets none but near the call's ends (a switch
+    interval, 5 ms, or a few more when the OS is slow to run it: sorted() of 3M floats, a C call
+    that keeps the GIL, gives 0 to 2 here); with the GIL released it ticks throughout (tens over
+    a few tenths of a second on this loaded 2-core machine)."""
+    ticks, stop = [], threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+
+    t = threading.Thread(target=ticker)
+    t.start()
+    try:
+        while not ticks:
+            time.sleep(0.001)
+        t0 = time.perf_counter()
+        call()
+        t1 = time.perf_counter()
+    finally:
+        stop.set()
+        t.join()
+    assert t1 - t0 > 0.1, "the call is too short to tell"
+    return sum(t0 + 0.025 < x < t1 - 0.025 for x in ticks)
+
+
+@pytest.fixture(scope="module")
+def bigger_castle(tmp_path_factory):
+    # Large enough that one composite takes well over 0.1 s (a few tenths).
+    d = tmp_path_factory.mktemp("bigger")
+    run_cli("render", "--scene", "castle", "-o", d / "renders", "--size", "320x134", "--spp", "1")
+    (d / "shot.json").write_text(json.dumps(demo_shot_dict()))
+    return d
+
+
+def test_gil_released_while_compositing_reading_flattening(bigger_castle):
+    from conftest import DEEP_FILES
+
+    shot = multirig.Shot.load(bigger_castle / "shot.json")
+    assert other_thread_ticks_during(lambda: multirig.composite(shot, threads=1)) >= 10
+    images = []
+    assert other_thread_ticks_during(lambda: images.append(multirig.read_deep(DEEP_FILES[1]))) >= 10
+    assert other_thread_ticks_during(lambda: multirig.flatten(images * 3, threads=1)) >= 10
