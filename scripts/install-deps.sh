@@ -3,6 +3,7 @@
 set -euo pipefail
 packages=(cmake g++ make pkg-config libopenexr-dev libimath-dev libtbb-dev libcli11-dev
           nlohmann-json3-dev libpng-dev libgtest-dev libbenchmark-dev openimageio-tools
+          slurm-wlm slurm-client munge chromium
           python3-dev pybind11-dev python3-numpy python3-pytest python3-tqdm)
 missing=()
 for p in "${packages[@]}"; do
