@@ -22,7 +22,8 @@ message(STATUS "multirig: Python module for ${Python3_EXECUTABLE} (${Python3_VER
 
 set(MULTIRIG_PYTHON_PACKAGE ${CMAKE_BINARY_DIR}/python/multirig)
 file(GLOB MULTIRIG_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-pybind11_add_module(multirig_python MODULE ${MULTIRIG_PYTHON_SOURCES})
+# NO_EXTRAS: no link-time optimisation of the module (the library it links is not built for it).
+pybind11_add_module(multirig_python MODULE NO_EXTRAS ${MULTIRIG_PYTHON_SOURCES})
 set_target_properties(multirig_python PROPERTIES
     OUTPUT_NAME _multirig
     LIBRARY_OUTPUT_DIRECTORY ${MULTIRIG_PYTHON_PACKAGE})

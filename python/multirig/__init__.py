@@ -18,6 +18,7 @@ from ._multirig import (
     flatten,
     read_deep,
     read_flat,
+    render,
     set_openexr_threads,
 )
 
@@ -33,6 +34,7 @@ __all__ = [
     "flatten",
     "read_deep",
     "read_flat",
+    "render",
     "set_openexr_threads",
 ]
 

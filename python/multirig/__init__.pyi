@@ -186,11 +186,14 @@ def composite(
     allow_inconsistent: bool = False,
     max_memory: int | str = "4G",
     quadtree_depth: int = 7,
+    skip_done: bool = False,
 ) -> list[dict[str, Any]]:
     """Composites frames of a shot to the files its output names, as `multirig composite`.
 
     The files are byte for byte the CLI's. Each frame is written under temporary names and renamed
-    when complete; a failure leaves none of that frame's outputs behind.
+    when complete; a failure leaves none of that frame's outputs behind. Every written frame of a
+    shot from a file gets its stamp (<shot stem>.stamps/<frame>.json, what it was made from), as
+    with the CLI.
     shot: a Shot or a shot file name.
     frames: None (a shot without frame patterns: its one frame), an int, a str as the CLI's
         --frames ("1001-1100", "1001", "1001-1100x5"), or a list of ints.
@@ -200,7 +203,8 @@ def composite(
         rows (rows_done == rows_total when the frame is complete); an exception it raises stops the
         composite (so does Ctrl-C).
     Returns one dict per frame: the CLI's --stats entry (rays, early exits, engine figures, seconds,
-    frame). Warnings are issued as MultirigWarning. Releases the GIL while compositing; composites in
+    frame); with skip_done (the CLI's --skip-done), a frame whose stamp is current is not redone and
+    its entry, from the stamp, says "skipped": True. Warnings are issued as MultirigWarning. Releases the GIL while compositing; composites in
     several Python threads run at once."""
 
 def set_openexr_threads(threads: int = 0) -> int:
@@ -211,3 +215,32 @@ def set_openexr_threads(threads: int = 0) -> int:
     of a script that is the application (a farm task, a shot tool), not inside a host application
     that owns OpenEXR (Nuke, Houdini). Without it, files are compressed and decompressed on the
     calling task only: the outputs are the same bytes, but a composite is slower (README, Python)."""
+
+class RenderedFile(TypedDict):
+    name: str
+    path: str
+    samples: int
+    seconds: float
+
+def render(
+    scene: str | os.PathLike[str] | Mapping[str, Any],
+    rigs: _Path | Mapping[str, Any] | None = None,
+    size: str | tuple[int, int] | None = None,
+    spp: int = 8,
+    seed: int = 0,
+    out_dir: _Path = "multirig-render",
+    *,
+    multiview: bool = False,
+    threads: int = 0,
+) -> list[RenderedFile]:
+    """Renders deep EXRs of a procedural scene from every camera of every rig, as `multirig render`.
+
+    The files are byte for byte the CLI's: out_dir/<rig>.<eye>.exr (with multiview, out_dir/<rig>.exr
+    holding views left and right), deep scanline, tidy, with the camera and rig as multirig:* header
+    attributes; each written under a temporary name and renamed when complete.
+    scene: a built-in scene ("castle", "lines", "fog"), a scene file, or a dict of one (docs/scenes.md).
+    rigs: None (the built-in scene's), a rigs file, or a dict of one ({"camera": ..., "rigs": [...]}).
+    size: None (the rigs' camera), "WxH" or (width, height): the camera scaled to keep the framing.
+    spp: jittered rays per pixel; seed: the jitter's (same seed, same files).
+    threads: 0 = the CPUs this process may use. Releases the GIL while rendering.
+    Returns one dict per file written: name, path, samples, seconds."""

@@ -30,6 +30,7 @@ void bind_deep(py::module_& m);
 void bind_shot(py::module_& m);
 void bind_composite(py::module_& m);
 void bind_threads(py::module_& m);
+void bind_render(py::module_& m);
 
 // ---- arguments (each throws Error(where, problem) on a wrong type or value) ------------------
 
@@ -42,6 +43,8 @@ std::string str_arg(py::handle h, const std::string& where,
                     std::optional<std::string> fallback = std::nullopt);
 /// An int (not bool; numpy integers accepted) in [lo, hi].
 int int_arg(py::handle h, const std::string& where, int lo, int hi);
+/// True or False (not 0 or 1: a flag given a number is a mistake).
+bool bool_arg(py::handle h, const std::string& where);
 /// A byte size: an int, or a str as the CLI's --max-memory ("4G", "512M").
 size_t bytes_arg(py::handle h, const std::string& where);
 /// A callable or None.

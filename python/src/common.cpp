@@ -141,6 +141,11 @@ int int_arg(py::handle h, const std::string& where, int lo, int hi) {
     return int(v);
 }
 
+bool bool_arg(py::handle h, const std::string& where) {
+    if (!PyBool_Check(h.ptr())) throw Error(where, "must be a bool, not " + type_name(h));
+    return h.ptr() == Py_True;
+}
+
 size_t bytes_arg(py::handle h, const std::string& where) {
     if (py::isinstance<py::str>(h)) return parse_byte_size(h.cast<std::string>(), where);
     if (PyBool_Check(h.ptr()) || PyFloat_Check(h.ptr()) || !PyIndex_Check(h.ptr()))
@@ -170,12 +175,12 @@ py::object from_json(const nlohmann::json& j) {
         case nlohmann::json::value_t::array: {
             py::list l;
             for (const auto& v : j) l.append(from_json(v));
-            return std::move(l);
+            return l;
         }
         case nlohmann::json::value_t::object: {
             py::dict d;
             for (const auto& [k, v] : j.items()) d[py::str(k)] = from_json(v);
-            return std::move(d);
+            return d;
         }
         default: return py::none();  // binary and discarded values never come out of the library
     }

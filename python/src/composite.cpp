@@ -4,6 +4,7 @@
 #include "multirig/io/exr_inspect.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/frame_stamp.h"
 #include "shot.h"
 
 namespace multirig::python {
@@ -45,9 +46,7 @@ CompositeArgs composite_args(const std::string& fn, py::handle shot, py::handle 
     a.job.threads = int_arg(threads, fn + ": threads", 0, 1 << 16);
     if (!engine.is_none())
         a.job.engine = parse_engine_kind(str_arg(engine, fn + ": engine"), fn + ": engine");
-    if (!PyBool_Check(allow_inconsistent.ptr()))
-        throw Error(fn + ": allow_inconsistent", "must be a bool");
-    a.job.allow_inconsistent = allow_inconsistent.ptr() == Py_True;
+    a.job.allow_inconsistent = bool_arg(allow_inconsistent, fn + ": allow_inconsistent");
     a.job.max_memory = bytes_arg(max_memory, fn + ": max_memory");
     a.job.quadtree_depth = int_arg(quadtree_depth, fn + ": quadtree_depth", 1, 16);
     return a;
@@ -71,11 +70,41 @@ std::function<void(int, int)> block_callback(const py::object* progress, int fra
     };
 }
 
+// One entry of the CLI's --stats file.
+py::object stats_entry(const FrameResult& r) {
+    nlohmann::json j = r.stats.to_json();
+    j["frame"] = r.frame;
+    j["seconds"] = r.seconds;
+    return from_json(j);
+}
+
+// As `--skip-done`: the entry of a frame whose stamp is current, from the stamp; None otherwise.
+py::object skipped_entry(const Shot& shot, int frame, const FrameJobOptions& job) {
+    StampCheck done;
+    {
+        py::gil_scoped_release release;
+        done = check_frame_stamp(shot, frame, job);
+    }
+    if (done.state != StampState::Done) return py::none();
+    nlohmann::json j = done.stamp["stats"];
+    j["frame"] = frame;
+    j["seconds"] = done.stamp["seconds"];
+    j["skipped"] = true;
+    return from_json(j);
+}
+
 py::list composite(py::object shot, py::object frames_obj, py::object threads, py::object engine,
                    py::object progress_obj, py::object allow_inconsistent, py::object max_memory,
-                   py::object quadtree_depth) {
+                   py::object quadtree_depth, py::object skip_done_obj) {
     CompositeArgs a = composite_args("composite", shot, threads, engine, allow_inconsistent,
                                      max_memory, quadtree_depth);
+    const bool skip_done = bool_arg(skip_done_obj, "composite: skip_done");
+    // As the CLI, every written frame gets its stamp (frame_stamp.h); a stamp records the shot
+    // file, so a shot made from a dict has none.
+    a.job.stamp = a.shot->from_file;
+    if (skip_done && !a.shot->from_file)
+        throw Error("composite: skip_done", "needs a shot from a file (Shot.load): frame stamps "
+                                            "record the shot file");
     const py::object progress = callable_arg(progress_obj, "composite: progress");
     const std::vector<int> frames = frames_arg(frames_obj, a.shot->shot, "composite: frames");
     py::list stats;
@@ -85,6 +114,13 @@ py::list composite(py::object shot, py::object frames_obj, py::object threads, p
         s = a.shot->with_camera(frames[0]);
     }
     for (int frame : frames) {
+        if (skip_done) {
+            py::object done = skipped_entry(s, frame, a.job);
+            if (!done.is_none()) {
+                stats.append(done);
+                continue;
+            }
+        }
         a.job.progress = block_callback(&progress, frame);
         FrameResult r;
         {
@@ -92,11 +128,7 @@ py::list composite(py::object shot, py::object frames_obj, py::object threads, p
             r = run_frame(s, frame, a.job);
         }
         warn_all(frame_warnings(r));
-        // One entry of the CLI's --stats file.
-        nlohmann::json j = r.stats.to_json();
-        j["frame"] = r.frame;
-        j["seconds"] = r.seconds;
-        stats.append(from_json(j));
+        stats.append(stats_entry(r));
     }
     return stats;
 }
@@ -107,11 +139,13 @@ void bind_composite(py::module_& m) {
     m.def("composite", &composite, py::arg("shot"), py::arg("frames") = py::none(),
           py::arg("threads") = 0, py::arg("engine") = py::none(), py::arg("progress") = py::none(),
           py::kw_only(), py::arg("allow_inconsistent") = false, py::arg("max_memory") = "4G",
-          py::arg("quadtree_depth") = 7,
+          py::arg("quadtree_depth") = 7, py::arg("skip_done") = false,
           R"(Composites frames of a shot to the files its output names, as `multirig composite`.
 
 The files are byte for byte the CLI's. Each frame is written under temporary names and renamed
-when complete; a failure leaves none of that frame's outputs behind.
+when complete; a failure leaves none of that frame's outputs behind. Every written frame of a
+shot from a file gets its stamp (<shot stem>.stamps/<frame>.json, what it was made from), as
+with the CLI.
 shot: a Shot or a shot file name.
 frames: None (a shot without frame patterns: its one frame), an int, a str as the CLI's
     --frames ("1001-1100", "1001", "1001-1100x5"), or a list of ints.
@@ -121,7 +155,8 @@ progress: None, or a callable progress(frame, rows_done, rows_total) called afte
     rows (rows_done == rows_total when the frame is complete); an exception it raises stops the
     composite (so does Ctrl-C).
 Returns one dict per frame: the CLI's --stats entry (rays, early exits, engine figures, seconds,
-frame). Warnings are issued as MultirigWarning. Releases the GIL while compositing; composites in
+frame); with skip_done (the CLI's --skip-done), a frame whose stamp is current is not redone and
+its entry, from the stamp, says "skipped": True. Warnings are issued as MultirigWarning. Releases the GIL while compositing; composites in
 several Python threads run at once.)");
 }
 

@@ -14,4 +14,5 @@ PYBIND11_MODULE(_multirig, m) {
     bind_shot(m);
     bind_composite(m);
     bind_threads(m);
+    bind_render(m);
 }

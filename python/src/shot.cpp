@@ -35,6 +35,7 @@ std::shared_ptr<PyShot> PyShot::load(const std::string& path) {
     auto s = std::make_shared<PyShot>();
     s->source = load_json_file(path);
     s->shot = parse_shot(s->source, path);
+    s->from_file = true;
     return s;
 }
 
@@ -58,15 +59,14 @@ int frame_arg(py::handle h, const std::string& where) {
 py::list validate(const PyShot& self, py::object frame, py::object allow_inconsistent) {
     const std::string where = "Shot.validate";
     const int f = frame_arg(frame, where + ": frame");
-    if (!PyBool_Check(allow_inconsistent.ptr()))
-        throw Error(where + ": allow_inconsistent", "must be a bool");
+    const bool allow = bool_arg(allow_inconsistent, where + ": allow_inconsistent");
     std::vector<std::string> warnings;
     {
         py::gil_scoped_release release;
         const Shot s = self.with_camera(f);
         // The compositor's own check, with its message ("<shot>: blends[0]: ...").
         warnings = validate_blends(*s.camera, PyShot::rigs(s), s.blends,
-                                   allow_inconsistent.ptr() == Py_True, s.file + ":");
+                                   allow, s.file + ":");
     }
     warn_all(warnings);
     py::list out;

@@ -12,6 +12,7 @@ namespace multirig::python {
 struct PyShot {
     nlohmann::json source;  ///< what was loaded, as given
     Shot shot;              ///< parsed; camera absent when it comes from the headers
+    bool from_file = false; ///< Shot.load (frame stamps record the shot file; a dict has none)
 
     static std::shared_ptr<PyShot> load(const std::string& path);
     /// The shot with its camera: its own, or the one in `frame`'s first input header.

@@ -159,3 +159,17 @@ def test_gil_released_while_compositing_reading_flattening(bigger_castle):
     images = []
     assert other_thread_ticks_during(lambda: images.append(multirig.read_deep(DEEP_FILES[1]))) >= 10
     assert other_thread_ticks_during(lambda: multirig.flatten(images * 3, threads=1)) >= 10
+
+
+def test_stamps_and_skip_done(castle):
+    shot = multirig.Shot.load(str(castle / "shot.json"))
+    first = multirig.composite(shot)
+    assert (castle / "shot.stamps" / "0000.json").exists()
+    mtime = (castle / "left.exr").stat().st_mtime_ns
+    again = multirig.composite(shot, skip_done=True)
+    assert again[0]["skipped"] is True and counts(again) == counts(first)
+    assert (castle / "left.exr").stat().st_mtime_ns == mtime
+    # The CLI takes the stamp Python wrote as its own.
+    p = run_cli("composite", castle / "shot.json", "--skip-done")
+    assert "skipped" in p.stderr
+    assert (castle / "left.exr").stat().st_mtime_ns == mtime

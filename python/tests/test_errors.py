@@ -107,13 +107,21 @@ def composite_call(castle, **kwargs):
     ({"progress": 3}, "composite: progress: must be callable or None, not int"),
     ({"max_memory": "lots"}, None),
     ({"quadtree_depth": 40}, "composite: quadtree_depth: must be in [1, 16]"),
-    ({"allow_inconsistent": 1}, "composite: allow_inconsistent: must be a bool"),
+    ({"skip_done": None}, "composite: skip_done: must be a bool, not NoneType"),
+    ({"allow_inconsistent": 1}, "composite: allow_inconsistent: must be a bool, not int"),
 ])
 def test_wrong_composite_arguments(castle, kwargs, message):
     got = error_of(composite_call(castle, **kwargs))
     if message:
         assert got == message
     assert sorted(p.name for p in castle.iterdir()) == ["renders", "shot.json"]
+
+
+def test_skip_done_needs_a_shot_file(castle):
+    shot = multirig.Shot.from_dict(demo_shot_dict(), file=str(castle / "shot.json"))
+    assert error_of(multirig.composite, shot, skip_done=True) == (
+        "composite: skip_done: needs a shot from a file (Shot.load): frame stamps record the shot "
+        "file")
 
 
 def test_engine_message_is_the_clis(castle):

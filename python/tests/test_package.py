@@ -40,7 +40,7 @@ def runtime_doc(qualname):
 
 def test_stub_matches_the_module():
     docs = stub_docs()
-    typed_dicts = {"FlatFile"}  # the stub's names for returned dicts, not runtime objects
+    typed_dicts = {"FlatFile", "RenderedFile"}  # the stub's names for returned dicts, not runtime objects
     public = set(multirig.__all__) - {"__version__"}
     assert {n for n in docs if "." not in n} - typed_dicts == public
     for name, doc in docs.items():
