@@ -7,8 +7,9 @@ two side by side, so that the machine's load affects both alike).
 Renders castle once into WORK (default /tmp/multirig-python-bench) with the CLI, then alternates
 N times: `multirig composite shot.json --threads T` (a process) and multirig.composite(shot,
 threads=T) in this process (the call alone), plus whole `python3 -c "import multirig; ..."`
-processes with and without multirig.set_openexr_threads(T) (the CLI sizes OpenEXR's pool so).
-Prints the median seconds of each and the ratios to the CLI.
+processes with and without multirig.set_openexr_threads(T) (the CLI sizes OpenEXR's pool so),
+and, for scale, the cost of starting each process alone (`multirig --version`, `import multirig`).
+Prints the median seconds of each and the ratios to the CLI composite.
 """
 
 import argparse
@@ -56,7 +57,8 @@ def main():
     py_process = [sys.executable, "-c", f"import multirig, sys; "
                   f"multirig.set_openexr_threads({a.threads}); {call}", shot_path]
     py_no_pool = [sys.executable, "-c", f"import multirig, sys; {call}", shot_path]
-    runs = {"cli": [], "python call": [], "python process": [], "process, no pool": []}
+    runs = {"cli": [], "python call": [], "python process": [], "process, no pool": [],
+            "cli --version": [], "python import": []}
     print(subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
     for _ in range(a.runs):
         runs["cli"].append(timed(lambda: subprocess.run(
@@ -66,6 +68,11 @@ def main():
             py_process, check=True, capture_output=True, env=env)))
         runs["process, no pool"].append(timed(lambda: subprocess.run(
             py_no_pool, check=True, capture_output=True, env=env)))
+        # What starting each process costs by itself, with no composite.
+        runs["cli --version"].append(timed(lambda: subprocess.run(
+            [cli, "--version"], check=True, capture_output=True)))
+        runs["python import"].append(timed(lambda: subprocess.run(
+            [sys.executable, "-c", "import multirig"], check=True, capture_output=True, env=env)))
     base = statistics.median(runs["cli"])
     print(f"castle {a.size}, threads {a.threads}, median of {a.runs} interleaved runs")
     for name, t in runs.items():
