@@ -19,6 +19,10 @@ find_package(CLI11 REQUIRED CONFIG)
 find_package(nlohmann_json 3.10 REQUIRED CONFIG)
 find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
+# libdeflate inflates the deep reader's ZIP/ZIPS chunks (exr_zip.h); Debian 12 ships no CMake
+# package for it, only pkg-config's.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 
 # Warnings (and sanitizers) for the project's own code only.
 add_library(multirig_warnings INTERFACE)
@@ -40,8 +44,8 @@ add_library(multirig::multirig ALIAS multirig)
 target_include_directories(multirig PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(multirig PUBLIC MULTIRIG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(multirig
-    PUBLIC OpenEXR::OpenEXR Imath::Imath TBB::tbb nlohmann_json::nlohmann_json
-    PRIVATE PNG::PNG Threads::Threads multirig_warnings)
+    PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore Imath::Imath TBB::tbb nlohmann_json::nlohmann_json
+    PRIVATE PNG::PNG PkgConfig::LIBDEFLATE Threads::Threads multirig_warnings)
 
 file(GLOB MULTIRIG_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
 add_executable(multirig_cli ${MULTIRIG_CLI_SOURCES})

@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages multirig needs, only those that are missing (fast on re-runs).
 set -euo pipefail
 packages=(cmake g++ make pkg-config libopenexr-dev libimath-dev libtbb-dev libcli11-dev
-          nlohmann-json3-dev libpng-dev libgtest-dev libbenchmark-dev openimageio-tools)
+          nlohmann-json3-dev libpng-dev libdeflate-dev libgtest-dev libbenchmark-dev openimageio-tools)
 missing=()
 for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -12,13 +12,11 @@
 #include <OpenEXR/ImfIntAttribute.h>
 #include <OpenEXR/ImfLineOrderAttribute.h>
 #include <OpenEXR/ImfMatrixAttribute.h>
-#include <OpenEXR/ImfMultiPartInputFile.h>
 #include <OpenEXR/ImfPartType.h>
 #include <OpenEXR/ImfRationalAttribute.h>
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfStringVectorAttribute.h>
-#include <OpenEXR/ImfThreading.h>
 #include <OpenEXR/ImfTileDescriptionAttribute.h>
 #include <OpenEXR/ImfTimeCodeAttribute.h>
 #include <OpenEXR/ImfVecAttribute.h>
@@ -27,13 +25,11 @@
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
-#include <OpenEXR/ImfVersion.h>
 
 #include "multirig/base/error.h"
 #include "multirig/io/exr_box.h"
+#include "multirig/io/exr_core_file.h"
 #include "multirig/io/exr_reader.h"
 
 namespace multirig {
@@ -199,24 +195,10 @@ nlohmann::json box_json(const Bounds& b) {
 Inspection inspect_exr(const std::string& path, size_t max_memory) {
     Inspection ins;
     ins.path = path;
-    // Let the reader's checks (missing file, magic number) speak first for a clear message.
-    {
-        std::error_code ec;
-        if (!std::filesystem::exists(path, ec)) throw Error(path, "no such file");
-    }
-    std::unique_ptr<Imf::MultiPartInputFile> file;
-    {
-        std::ifstream in(path, std::ios::binary);
-        char magic[4] = {0, 0, 0, 0};
-        if (!in.read(magic, 4) || !Imf::isImfMagic(magic)) throw Error(path, "not an OpenEXR file");
-    }
-    try {
-        file = std::make_unique<Imf::MultiPartInputFile>(path.c_str(), Imf::globalThreadCount());
-    } catch (...) {
-        rethrow_exr_error(path, "cannot read");
-    }
-    for (int i = 0; i < file->parts(); ++i) {
-        const Imf::Header& h = file->header(i);
+    // The reader's own opening checks (missing file, magic number, header, chunk tables).
+    const ExrCoreFile file(path, max_memory);
+    for (int i = 0; i < file.parts(); ++i) {
+        const Imf::Header& h = file.header(i);
         InspectedPart p;
         p.index = i;
         if (h.hasName()) p.name = h.name();

@@ -1,5 +1,6 @@
 // Reading deep OpenEXR images (scanline or tiled, single- or multi-part, multi-view) in blocks
-// of rows, so that a caller can stream an image and never hold all of it.
+// of rows, so that a caller can stream an image and never hold all of it. Reading goes through
+// OpenEXR's core C API chunk by chunk (deep_part_decoder.h says how); there is no other reader.
 //
 // Contract:
 // - Coordinates are absolute pixel coordinates (the EXR data-window space), half-open Bounds;
@@ -7,8 +8,13 @@
 // - read(region) accepts any region: pixels outside the data window have zero samples.
 // - Half channels are widened to float (DeepChannel::spec.type remembers Half); uint channels keep
 //   their uint32 values (ids).
+// - Render passes in one file: without ReadOptions::part / part_index, every deep part of the
+//   chosen view (the same `view` attribute, or none) is read and the parts are merged as passes
+//   (merge_passes: channel union, tidy). channels() is then the union and sample_count() the sum
+//   of the parts' stored samples (before coincident samples merge).
 // - After read(), every pixel is sorted by (Z, ZBack) (DeepRows::sorted = true) when the part has
-//   a Z channel; pixels found out of order are sorted with a stable sort and counted.
+//   a Z channel; pixels found out of order are sorted with a stable sort and counted. A part whose
+//   header says deepImageState = SORTED or TIDY is trusted unless trust_sorted_state is false.
 // - Sanitising rules (applied on read, each counted in ReadReport, never silent):
 //     * a sample whose Z is NaN or infinite is dropped (nan_z_dropped);
 //     * ZBack NaN, infinite or < Z is set to Z, i.e. the sample becomes a point sample
@@ -16,13 +22,17 @@
 //     * A < 0 or NaN is set to 0 with colour kept (an additive sample, legal in EXR);
 //       A > 1 is set to 1 with every colour channel divided by the old A, which keeps the
 //       un-premultiplied colour (alpha_clamped counts both).
-// - Memory: before allocating, each read() checks the count table and then the sample count of
-//   the rows it must decode against ReadOptions::max_memory and throws Error if exceeded. A deep
-//   scanline part is decoded for the whole data-window width of the requested rows; a tiled part
-//   for the tiles (level 0) that cover the region.
-// - Every failure is multirig::Error(path, one-line reason); OpenEXR's exceptions are translated.
-// Thread safety: one reader per thread (OpenEXR's part objects are not re-entrant); decompression
-// itself uses OpenEXR's global thread pool, which only the application sizes (base/threads.h).
+// - Memory: nothing a header claims is allocated before it is checked. Opening checks each chunk
+//   offset table against the file size and ReadOptions::max_memory; each read() adds up, from the
+//   headers of the chunks it needs, the count tables, the decoded chunks and the samples, and
+//   throws Error when that exceeds max_memory. A deep scanline part is decoded for the whole
+//   data-window width of the chunks that hold the requested rows (1 row for ZIPS/RLE/none, 16 for
+//   ZIP); a tiled part for the tiles (level 0) that cover the region. Memory follows the rows
+//   read, never the image height.
+// - Every failure is multirig::Error(path, one-line reason).
+// Threads: a read decodes its chunks in parallel on oneTBB with ReadOptions::threads (threads.h;
+// inside a caller's arena it shares that arena). After construction, read() and sample_count()
+// may be called from several threads at once.
 #pragma once
 
 #include <cstddef>
@@ -43,7 +53,7 @@ struct ReadOptions {
     /// (a part's `view` attribute, or a view of a single part's `multiView` attribute). A view
     /// requested from a file without views is an Error.
     std::string view;
-    /// Name of the part to read ("" = the first deep part of the requested view).
+    /// Name of the part to read ("" = every deep part of the requested view, merged as passes).
     std::string part;
     /// Index of the part to read (-1 = choose by `part` / `view`); used by inspect.
     int part_index = -1;
@@ -53,6 +63,8 @@ struct ReadOptions {
     bool require_z_alpha = true;
     /// Trust deepImageState SORTED/TIDY and skip the per-pixel order check.
     bool trust_sorted_state = true;
+    /// Threads decoding one read's chunks (threads.h: 0 = the process's CPU allowance).
+    int threads = 0;
 };
 
 /// What read() found and fixed. Counts are of samples unless they say pixels.
@@ -83,20 +95,24 @@ public:
     /// Channels as read() returns them (view prefix removed for a multiView part), sorted by name
     /// as OpenEXR lists them.
     const std::vector<ChannelSpec>& channels() const;
-    /// The header of the part being read.
+    /// The header of the (first) part being read, as OpenEXR's C++ API holds it.
     const Imf::Header& header() const;
+    /// The (first) part being read.
     int part_index() const;
+    /// Every part being read (several when passes are merged).
+    const std::vector<int>& part_indices() const;
     bool is_tiled() const;
-    /// deepImageState is SORTED or TIDY.
+    /// deepImageState is SORTED or TIDY (in every part being read).
     bool declared_sorted() const;
     /// Views the file holds ("" entries never appear; empty when the file has no views).
     std::vector<std::string> views() const;
-    /// What the caller should tell the user (e.g. deep parts of the same view left unread).
+    /// What the caller should tell the user (flat parts of the view, which are not read).
     const std::vector<std::string>& warnings() const;
     /// The view being read ("" when the file has no views).
     const std::string& view() const;
 
-    /// Total samples in `region` (any region), reading only the count table.
+    /// Samples stored in `region` (any region), from the chunk headers and, for chunks the region
+    /// cuts, their count tables; no sample is decoded.
     uint64_t sample_count(Bounds region);
     /// Reads `region` (any region; see the contract above). `report` (may be null) is added to.
     DeepRows read(Bounds region, ReadReport* report = nullptr);

@@ -1,0 +1,64 @@
+// An OpenEXR file opened for reading through OpenEXR's core C API (openexr.h, libOpenEXRCore):
+// the one place that opens an exr_context_t, and the one translation of its errors.
+//
+// Contract:
+// - Opening checks, in this order, and throws Error(path, one-line reason): the file exists and
+//   is a regular file, starts with the OpenEXR magic number, its headers parse (the core library
+//   validates every attribute against the file size), and every part's chunk offset table fits
+//   in the file and in `max_memory`. That last check runs before the library allocates the table
+//   (it does so on the first chunk request), so a header that claims billions of chunks is
+//   refused in microseconds.
+// - header(i) is part i's header converted to OpenEXR's C++ Imf::Header (every attribute, unknown
+//   types as Imf::OpaqueAttribute), for callers that pass attributes on to a writer or ask for the
+//   standard ones. A part without a `type` attribute gets the one its storage implies (as
+//   Imf::MultiPartInputFile does).
+// - The library's messages never reach stderr: they are kept (per thread) and become the reason
+//   of the Error that check() throws.
+// Thread safety: after construction, context(), header() and check() may be used from any number
+// of threads at once (the core API reads chunks with pread and is safe for concurrent readers).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/openexr.h>
+
+namespace multirig {
+
+class ExrCoreFile {
+public:
+    ExrCoreFile(const std::string& path, size_t max_memory);
+    ~ExrCoreFile();
+    ExrCoreFile(const ExrCoreFile&) = delete;
+    ExrCoreFile& operator=(const ExrCoreFile&) = delete;
+
+    const std::string& path() const { return path_; }
+    exr_const_context_t context() const { return ctx_; }
+    int parts() const { return int(headers_.size()); }
+    const Imf::Header& header(int part) const { return headers_.at(size_t(part)); }
+    exr_storage_t storage(int part) const { return storage_.at(size_t(part)); }
+    uint64_t file_size() const { return file_size_; }
+
+    /// Throws Error(path, doing + ": " + the library's last message on this thread, or the code's
+    /// name) unless rv is EXR_ERR_SUCCESS.
+    void check(exr_result_t rv, const std::string& doing) const;
+
+private:
+    Imf::Header convert_header(int part) const;
+
+    std::string path_;
+    exr_context_t ctx_ = nullptr;
+    uint64_t file_size_ = 0;
+    std::vector<Imf::Header> headers_;
+    std::vector<exr_storage_t> storage_;
+};
+
+/// True for EXR_STORAGE_DEEP_SCANLINE and EXR_STORAGE_DEEP_TILED.
+inline bool is_deep_storage(exr_storage_t s) {
+    return s == EXR_STORAGE_DEEP_SCANLINE || s == EXR_STORAGE_DEEP_TILED;
+}
+
+}  // namespace multirig
