@@ -49,6 +49,7 @@ ViewInputs open_view(const FlattenArgs& a, const std::string& view, size_t max_m
         ReadOptions o;
         o.view = view;
         o.max_memory = max_memory;
+        o.threads = a.threads;
         vi.readers.push_back(std::make_unique<DeepExrReader>(path, o));
         vi.data_window = vi.data_window.unite(vi.readers.back()->data_window());
     }

@@ -303,4 +303,15 @@ inline void expect_rows_match_oracle(
         }
 }
 
+/// Two DeepRows hold the same pixels: region, channels, offsets and every value bit for bit.
+inline void expect_same_rows(const DeepRows& got, const DeepRows& want) {
+    ASSERT_EQ(got.region, want.region);
+    ASSERT_EQ(got.specs(), want.specs());
+    ASSERT_EQ(got.offsets, want.offsets);
+    for (size_t c = 0; c < want.channels.size(); ++c) {
+        EXPECT_EQ(got.channels[c].values, want.channels[c].values) << want.channels[c].spec.name;
+        EXPECT_EQ(got.channels[c].ids, want.channels[c].ids) << want.channels[c].spec.name;
+    }
+}
+
 }  // namespace multirig::test

@@ -55,12 +55,14 @@ exr_result_t decompress_stage(exr_decode_pipeline_t* d) {
                : EXR_ERR_CORRUPT_CHUNK;
 }
 
-// Largest expansion of a compressed block: zlib's, or RLE's 128 bytes from 2.
+// Largest expansion of a stored block: none, RLE's 128 bytes from 2, or zlib's.
+uint64_t max_expansion(exr_compression_t c) {
+    return c == EXR_COMPRESSION_NONE ? 1 : c == EXR_COMPRESSION_RLE ? 64 : kMaxZipExpansion;
+}
+
 bool can_expand(exr_compression_t c, uint64_t stored, uint64_t claimed) {
     if (stored == claimed) return true;
-    if (stored > claimed || c == EXR_COMPRESSION_NONE) return false;
-    const uint64_t ratio = c == EXR_COMPRESSION_RLE ? 64 : kMaxZipExpansion;
-    return claimed <= stored * ratio + 64;
+    return stored < claimed && c != EXR_COMPRESSION_NONE && claimed <= stored * max_expansion(c) + 64;
 }
 
 void widen_half(const uint8_t* src, float* dst, uint64_t n) {
@@ -106,6 +108,13 @@ DeepPartDecoder::DeepPartDecoder(const ExrCoreFile& file, int part, DeepDecodeSp
         file.check(exr_get_scanlines_per_chunk(ctx, part, &lines_per_chunk_), doing);
         if (lines_per_chunk_ < 1) throw Error(file.path(), "invalid scan lines per chunk (damaged file)");
     }
+    // Every pixel's count is stored (at most 1032:1 compressed): a data window far larger than
+    // the file can describe is refused now, before any caller sizes buffers by it.
+    const uint64_t least_stored = uint64_t(data_.area()) * 4 / max_expansion(compression_);
+    if (least_stored > file.file_size())
+        throw Error(file.path(), "a data window of " + std::to_string(data_.width()) + "x" +
+                                     std::to_string(data_.height()) + " pixels cannot be stored in a file of " +
+                                     format_bytes(file.file_size()) + " (damaged file)");
     const exr_attr_chlist_t* channels = nullptr;
     file.check(exr_get_channels(ctx, part, &channels), doing);
     for (int c = 0; c < channels->num_channels; ++c) {

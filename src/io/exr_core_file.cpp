@@ -175,7 +175,7 @@ void ExrCoreFile::check(exr_result_t rv, const std::string& doing) const {
     throw Error(path_, doing + ": " + message + " (damaged file?)");
 }
 
-ExrCoreFile::ExrCoreFile(const std::string& path, size_t max_memory) : path_(path) {
+ExrCoreFile::ExrCoreFile(const std::string& path) : path_(path) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw Error(path, "no such file");
     if (!fs::is_regular_file(path, ec)) throw Error(path, "not a regular file");
@@ -204,10 +204,6 @@ ExrCoreFile::ExrCoreFile(const std::string& path, size_t max_memory) : path_(pat
                 throw Error(path, "part " + std::to_string(p) + " claims " + std::to_string(chunks) +
                                       " chunks, more than a file of " + format_bytes(file_size_) +
                                       " can hold (damaged file)");
-            if (table > max_memory)
-                throw Error(path, "the chunk offset table of part " + std::to_string(p) + " needs " +
-                                      format_bytes(table) + ", more than the --max-memory cap of " +
-                                      format_bytes(max_memory));
             exr_storage_t storage = EXR_STORAGE_SCANLINE;
             check(exr_get_storage(ctx_, p, &storage), "cannot read part " + std::to_string(p));
             storage_.push_back(storage);

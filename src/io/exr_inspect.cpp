@@ -196,7 +196,7 @@ Inspection inspect_exr(const std::string& path, size_t max_memory) {
     Inspection ins;
     ins.path = path;
     // The reader's own opening checks (missing file, magic number, header, chunk tables).
-    const ExrCoreFile file(path, max_memory);
+    const ExrCoreFile file(path);
     for (int i = 0; i < file.parts(); ++i) {
         const Imf::Header& h = file.header(i);
         InspectedPart p;

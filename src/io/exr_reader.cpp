@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <limits>
 #include <new>
 
 #include "multirig/base/error.h"
@@ -211,7 +210,7 @@ DeepExrReader::DeepExrReader(const std::string& path, ReadOptions options)
     : path_(path), impl_(std::make_unique<Impl>()) {
     Impl& m = *impl_;
     m.options = std::move(options);
-    m.file = std::make_unique<ExrCoreFile>(path, m.options.max_memory);
+    m.file = std::make_unique<ExrCoreFile>(path);
     std::vector<int> deep;
     for (int i = 0; i < m.file->parts(); ++i)
         if (is_deep_storage(m.file->storage(i))) deep.push_back(i);
@@ -296,7 +295,7 @@ DeepRows DeepExrReader::read(Bounds region, ReadReport* report) {
 
 bool DeepExrReader::is_deep(const std::string& path) {
     try {
-        ExrCoreFile f(path, std::numeric_limits<size_t>::max());
+        ExrCoreFile f(path);
         for (int i = 0; i < f.parts(); ++i)
             if (is_deep_storage(f.storage(i))) return true;
     } catch (...) {

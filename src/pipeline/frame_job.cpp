@@ -35,11 +35,12 @@ struct EyeSource {
 // `view` is the shot's ("" for files named under left/right); a multi-view file named there is
 // read at the eye's own view rather than silently at its first.
 std::unique_ptr<DeepExrReader> open_input(const std::string& path, const std::string& view,
-                                          const std::string& eye, size_t max_memory) {
+                                          const std::string& eye, size_t max_memory, int threads) {
     if (!fs::exists(path)) throw Error(path, "missing input (no such file)");
     ReadOptions ro;
     ro.view = view;
     ro.max_memory = max_memory;
+    ro.threads = threads;
     auto reader = std::make_unique<DeepExrReader>(path, ro);
     if (view.empty() && !eye.empty() && !reader->views().empty() && reader->view() != eye) {
         ro.view = eye;
@@ -181,7 +182,7 @@ Camera shot_camera(const Shot& shot, int frame) {
     if (shot.camera) return *shot.camera;
     const EyeInputs& in = shot.rigs.at(0).eyes[0];
     std::string path = expand_frame(in.passes.at(0), frame);
-    auto reader = open_input(path, in.view, "left", size_t(1) << 20);
+    auto reader = open_input(path, in.view, "left", size_t(1) << 20, 1);
     Camera cam;
     Bounds dw = reader->display_window();
     cam.width = dw.width();
@@ -234,7 +235,7 @@ FrameResult run_frame_in_arena(const Shot& shot, int frame, const FrameJobOption
             const EyeInputs& in = shot.rigs[k].eyes[e];
             for (const auto& pattern : in.passes) {
                 auto reader = open_input(expand_frame(pattern, frame), in.view,
-                                         to_string(eye_at(e)), options.max_memory);
+                                         to_string(eye_at(e)), options.max_memory, options.threads);
                 check_input_camera(*reader, cam);
                 for (const auto& w : reader->warnings()) result.warnings.push_back(w);
                 sources[k][size_t(e)].passes.push_back(std::move(reader));

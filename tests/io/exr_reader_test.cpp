@@ -11,6 +11,9 @@
 
 #include "exr_test_files.h"
 #include "multirig/base/error.h"
+#include "multirig/deep/deep_merge.h"
+#include "multirig/deep/flat_image.h"
+#include "multirig/io/flat_exr_reader.h"
 #include "support/test_support.h"
 
 namespace multirig {
@@ -222,6 +225,45 @@ TEST(DeepExrReader, ViewsAndPartsChoose) {
     EXPECT_TRUE(DeepExrReader::is_deep(weta("Balls.exr")));
     EXPECT_FALSE(DeepExrReader::is_deep(weta("composited.exr")));
     EXPECT_FALSE(DeepExrReader::is_deep(weta("missing.exr")));
+}
+
+// Render passes in one file, as production renderers write them: Balls as part "beauty" and
+// Leaves as part "volumes" of one multi-part file (view left, written with OpenEXR's API). The
+// reader merges them as passes: exactly merge_passes of the two shipped files, and `flatten` of
+// the one file equals `flatten` of the two.
+TEST(DeepExrReader, PassesInOneFileAreMerged) {
+    test::TempDir dir;
+    const std::string path = (dir / "passes.exr").string();
+    std::vector<test::OraclePart> parts(2);
+    parts[0].image = test::read_oracle(weta("Balls.exr"));
+    parts[0].name = "beauty";
+    parts[1].image = test::read_oracle(weta("Leaves.exr"));
+    parts[1].name = "volumes";
+    for (auto& p : parts) p.view = "left";
+    test::write_oracle_parts(path, parts);
+
+    const DeepRows balls = read_deep_exr(weta("Balls.exr")), leaves = read_deep_exr(weta("Leaves.exr"));
+    const DeepRows* both[] = {&balls, &leaves};
+    ReadOptions left;
+    left.view = "left";
+    DeepExrReader r(path, left);
+    EXPECT_EQ(r.part_indices(), (std::vector<int>{0, 1}));
+    EXPECT_EQ(r.views(), std::vector<std::string>{"left"});
+    ReadReport rep;
+    const DeepRows merged = r.read_all(&rep);
+    test::expect_same_rows(merged, merge_passes(both, 1));
+    EXPECT_EQ(rep.samples_read, 162877u + 291861u);
+    EXPECT_EQ(r.sample_count(r.data_window()), 162877u + 291861u);
+    EXPECT_TRUE(r.warnings().empty());
+
+    const std::string one = (dir / "one.exr").string(), two = (dir / "two.exr").string();
+    ASSERT_EQ(test::run_cli("flatten '" + path + "' -o '" + one + "'").exit_code, 0);
+    ASSERT_EQ(test::run_cli("flatten '" + weta("Balls.exr") + "' '" + weta("Leaves.exr") + "' -o '" + two + "'")
+                  .exit_code, 0);
+    const FlatImage a = read_flat_exr(one), b = read_flat_exr(two);
+    ASSERT_EQ(a.data_window, b.data_window);
+    ASSERT_EQ(a.channels.size(), b.channels.size());
+    for (size_t c = 0; c < a.channels.size(); ++c) EXPECT_EQ(a.channels[c].values, b.channels[c].values);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "exr_test_files.h"
 #include "multirig/base/error.h"
+#include "multirig/deep/deep_merge.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/exr_writer.h"
 #include "multirig/io/output_file.h"
@@ -164,7 +165,9 @@ TEST(ExrRoundTrip, DeepTiledWrittenByOpenEXRReads) {
     }
 }
 
-TEST(ExrRoundTrip, MultiPartChoosesDeepPartByNameOrFirst) {
+// A part chosen by name is read alone. Without a name every deep part of the view is a pass, so a
+// deep part without Z makes the default reader fail, naming that part.
+TEST(ExrRoundTrip, MultiPartChoosesDeepPartByName) {
     test::TempDir dir;
     const std::string path = (dir / "parts.exr").string();
     std::vector<OraclePart> parts(3);
@@ -176,22 +179,67 @@ TEST(ExrRoundTrip, MultiPartChoosesDeepPartByNameOrFirst) {
     parts[2].name = "noz";
     parts[2].image = test::random_oracle(kDisplay, kWindows[2], {{"R", Imf::HALF}}, 2, 33);
     test::write_oracle_parts(path, parts);
-    DeepExrReader first(path);
-    test::expect_rows_match_oracle(first.read_all(), parts[0].image);
-    // The two other deep parts (no views) are not read, and the reader says so.
-    ASSERT_EQ(first.warnings().size(), 1u);
-    EXPECT_NE(first.warnings()[0].find("2 other deep part(s)"), std::string::npos)
-        << first.warnings()[0];
+    try {
+        DeepExrReader all(path);
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_NE(e.problem().find("no Z channel of part 'noz'"), std::string::npos) << e.what();
+    }
+    ReadOptions beauty;
+    beauty.part = "beauty";
+    test::expect_rows_match_oracle(DeepExrReader(path, beauty).read_all(), parts[0].image);
     ReadOptions fx;
     fx.part = "fx";
     DeepExrReader named(path, fx);
     test::expect_rows_match_oracle(named.read_all(), parts[1].image);
-    EXPECT_TRUE(named.warnings().empty());
+    EXPECT_EQ(named.part_indices(), std::vector<int>{1});
     ReadOptions noz;
     noz.part = "noz";
     EXPECT_THROW(DeepExrReader(path, noz), Error);  // no Z, no A
     noz.require_z_alpha = false;
     test::expect_rows_match_oracle(DeepExrReader(path, noz).read_all(), parts[2].image);
+}
+
+// Deep parts of one view (a scanline `beauty`, a tiled `volumes` with fewer channels, different
+// data windows) are passes: the reader returns exactly merge_passes of the parts' samples, over
+// any region, and counts the parts' samples together.
+TEST(ExrRoundTrip, MultiPartPassesAreMerged) {
+    test::TempDir dir;
+    const std::string path = (dir / "passes.exr").string();
+    std::vector<OraclePart> parts(2);
+    parts[0].name = "beauty";
+    parts[0].image = test::random_oracle(kDisplay, kWindows[0], kMixed, 3, 51);
+    parts[1].name = "volumes";
+    parts[1].tiled = true;
+    parts[1].tile_size = 8;
+    parts[1].image = test::random_oracle(kDisplay, kWindows[1],
+                                         {{"A", Imf::HALF}, {"R", Imf::HALF}, {"Z", Imf::FLOAT}, {"ZBack", Imf::FLOAT}},
+                                         3, 52);
+    test::write_oracle_parts(path, parts);
+    const DeepRows beauty = to_rows(parts[0].image), volumes = to_rows(parts[1].image);
+    const DeepRows* both[] = {&beauty, &volumes};
+    const DeepRows expected = merge_passes(both, 1);
+
+    DeepExrReader r(path);
+    EXPECT_EQ(r.part_indices(), (std::vector<int>{0, 1}));
+    EXPECT_EQ(r.data_window(), to_bounds(kWindows[1]));  // the union
+    EXPECT_EQ(r.channels(), expected.specs());
+    ReadReport rep;
+    test::expect_same_rows(r.read_all(&rep), expected);
+    const uint64_t stored = beauty.total_samples() + volumes.total_samples();
+    EXPECT_EQ(rep.samples_read, stored);
+    EXPECT_EQ(r.sample_count(r.data_window()), stored);
+    // A region cutting both parts' tiles and rows: the same pixels as the whole read.
+    const Bounds region{3, 4, 33, 19};
+    const DeepRows part = r.read(region);
+    for (int y = region.y0; y < region.y1; ++y)
+        for (int x = region.x0; x < region.x1; ++x) {
+            ASSERT_EQ(part.sample_count(x, y), expected.sample_count(x, y)) << x << "," << y;
+            for (size_t c = 0; c < part.channels.size(); ++c)
+                for (uint32_t k = 0; k < part.sample_count(x, y); ++k)
+                    ASSERT_EQ(part.channels[c].as_float(part.first_sample(x, y) + k),
+                              expected.channels[c].as_float(expected.first_sample(x, y) + k));
+        }
 }
 
 TEST(ExrRoundTrip, MultiViewPartsBothDirections) {

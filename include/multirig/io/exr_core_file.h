@@ -4,10 +4,11 @@
 // Contract:
 // - Opening checks, in this order, and throws Error(path, one-line reason): the file exists and
 //   is a regular file, starts with the OpenEXR magic number, its headers parse (the core library
-//   validates every attribute against the file size), and every part's chunk offset table fits
-//   in the file and in `max_memory`. That last check runs before the library allocates the table
-//   (it does so on the first chunk request), so a header that claims billions of chunks is
-//   refused in microseconds.
+//   validates every attribute against the file size), and every part's chunk offset table (8
+//   bytes a chunk, stored in the file) fits in the file. That last check runs before the library
+//   allocates the table (it does so on the first chunk request), so a header that claims billions
+//   of chunks is refused in microseconds, and the table never takes more memory than the file's
+//   size.
 // - header(i) is part i's header converted to OpenEXR's C++ Imf::Header (every attribute, unknown
 //   types as Imf::OpaqueAttribute), for callers that pass attributes on to a writer or ask for the
 //   standard ones. A part without a `type` attribute gets the one its storage implies (as
@@ -30,7 +31,7 @@ namespace multirig {
 
 class ExrCoreFile {
 public:
-    ExrCoreFile(const std::string& path, size_t max_memory);
+    explicit ExrCoreFile(const std::string& path);
     ~ExrCoreFile();
     ExrCoreFile(const ExrCoreFile&) = delete;
     ExrCoreFile& operator=(const ExrCoreFile&) = delete;

@@ -23,7 +23,7 @@
 //       A > 1 is set to 1 with every colour channel divided by the old A, which keeps the
 //       un-premultiplied colour (alpha_clamped counts both).
 // - Memory: nothing a header claims is allocated before it is checked. Opening checks each chunk
-//   offset table against the file size and ReadOptions::max_memory; each read() adds up, from the
+//   offset table against the file size (the table is stored in it); each read() adds up, from the
 //   headers of the chunks it needs, the count tables, the decoded chunks and the samples, and
 //   throws Error when that exceeds max_memory. A deep scanline part is decoded for the whole
 //   data-window width of the chunks that hold the requested rows (1 row for ZIPS/RLE/none, 16 for
