@@ -26,35 +26,6 @@ struct FreeDeleter {
     void operator()(void* p) const { std::free(p); }
 };
 
-bool zip_coded(exr_compression_t c) { return c == EXR_COMPRESSION_ZIP || c == EXR_COMPRESSION_ZIPS; }
-
-// One block as decoded: `stored` bytes become `size` bytes, by copy when they are equal (the
-// writer stores a block raw when compressing does not pay).
-bool uncompress_block(exr_compression_t c, const void* stored, size_t stored_size, void* out, size_t size) {
-    if (stored_size == size) {
-        if (out != stored && size) std::memcpy(out, stored, size);
-        return true;
-    }
-    return zip_coded(c) && exr_zip_uncompress(stored, stored_size, out, size);
-}
-
-// The decompress stage of the core pipeline for NONE, ZIP and ZIPS (OpenEXR 3.1's exr_decoding_run
-// calls it with every buffer allocated: the count table goes to sample_count_table, w*h*4 bytes in
-// file order, the samples to unpacked_buffer). For NONE it also copies the count table, which the
-// library's pipeline has no stage for.
-exr_result_t decompress_stage(exr_decode_pipeline_t* d) {
-    const auto c = exr_compression_t(d->chunk.compression);
-    const size_t table = size_t(d->chunk.width) * size_t(d->chunk.height) * 4;
-    if (!uncompress_block(c, d->packed_sample_count_table, d->chunk.sample_count_table_size,
-                          d->sample_count_table, table))
-        return EXR_ERR_CORRUPT_CHUNK;
-    if (d->decode_flags & EXR_DECODE_SAMPLE_DATA_ONLY) return EXR_ERR_SUCCESS;
-    return uncompress_block(c, d->packed_buffer, d->chunk.packed_size, d->unpacked_buffer,
-                            d->chunk.unpacked_size)
-               ? EXR_ERR_SUCCESS
-               : EXR_ERR_CORRUPT_CHUNK;
-}
-
 // Largest expansion of a stored block: none, RLE's 128 bytes from 2, or zlib's.
 uint64_t max_expansion(exr_compression_t c) {
     return c == EXR_COMPRESSION_NONE ? 1 : c == EXR_COMPRESSION_RLE ? 64 : kMaxZipExpansion;
@@ -153,7 +124,8 @@ void DeepPartDecoder::check_sizes(const exr_chunk_info_t& ci) const {
         ci.data_offset > size || ci.packed_size > size - ci.data_offset)
         throw damaged("a chunk extends past the end of the file");
     const uint64_t table = uint64_t(ci.width) * uint64_t(ci.height) * 4;
-    if (!can_expand(compression_, ci.sample_count_table_size, table))
+    const bool padded_table = compression_ == EXR_COMPRESSION_NONE && ci.sample_count_table_size > table;  // exr_zip.h
+    if (!padded_table && !can_expand(compression_, ci.sample_count_table_size, table))
         throw damaged("a sample-count table of " + format_bytes(ci.sample_count_table_size) +
                       " cannot hold " + std::to_string(ci.width) + "x" + std::to_string(ci.height) + " pixels");
     if (ci.unpacked_size % file_sample_bytes_)
@@ -220,7 +192,7 @@ DeepPartDecoder::Chunk DeepPartDecoder::decode(const exr_chunk_info_t& ci, bool 
     file_.check(exr_decoding_initialize(ctx, part_, &ci, &d), doing);
     d.decode_flags = EXR_DECODE_SAMPLE_COUNTS_AS_INDIVIDUAL | (counts_only ? EXR_DECODE_SAMPLE_DATA_ONLY : 0);
     file_.check(exr_decoding_choose_default_routines(ctx, part_, &d), doing);
-    if (compression_ == EXR_COMPRESSION_NONE || zip_coded(compression_)) d.decompress_fn = &decompress_stage;
+    if (exr_zip_stage_handles(compression_)) d.decompress_fn = &exr_zip_decompress_stage;
     d.unpack_and_convert_fn = nullptr;  // unpack() writes the samples where they belong
     file_.check(exr_decoding_run(ctx, part_, &d), doing);
     const int32_t total = d.sample_count_table[size_t(ci.width) * size_t(ci.height)];

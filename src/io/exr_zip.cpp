@@ -3,6 +3,7 @@
 #include <libdeflate.h>
 
 #include <cstdint>
+#include <algorithm>
 #include <cstring>
 #include <memory>
 #include <vector>
@@ -79,6 +80,40 @@ bool exr_zip_uncompress(const void* packed, size_t packed_size, void* out, size_
     // Keep a chunk-sized buffer for the next chunk, not the largest one ever seen.
     if (scratch.size() > (size_t(16) << 20)) std::vector<uint8_t>().swap(scratch);
     return ok;
+}
+
+namespace {
+
+// `stored` bytes become `size` bytes, by copy when they are equal (a writer stores a block raw
+// when compressing does not pay).
+bool uncompress_block(exr_compression_t c, const void* stored, size_t stored_size, void* out, size_t size) {
+    if (stored_size == size) {
+        if (out != stored && size) std::memcpy(out, stored, size);
+        return true;
+    }
+    return c != EXR_COMPRESSION_NONE && exr_zip_uncompress(stored, stored_size, out, size);
+}
+
+}  // namespace
+
+bool exr_zip_stage_handles(exr_compression_t c) {
+    return c == EXR_COMPRESSION_NONE || c == EXR_COMPRESSION_ZIP || c == EXR_COMPRESSION_ZIPS;
+}
+
+exr_result_t exr_zip_decompress_stage(exr_decode_pipeline_t* d) {
+    const auto c = exr_compression_t(d->chunk.compression);
+    const size_t table = size_t(d->chunk.width) * size_t(d->chunk.height) * 4;
+    // OpenEXR's C++ writer stores an uncompressed edge tile's count table at the full tile size;
+    // the table is its first width * height entries (as the C++ reader takes it).
+    const size_t stored = c == EXR_COMPRESSION_NONE ? std::min<size_t>(d->chunk.sample_count_table_size, table)
+                                                    : d->chunk.sample_count_table_size;
+    if (!uncompress_block(c, d->packed_sample_count_table, stored, d->sample_count_table, table))
+        return EXR_ERR_CORRUPT_CHUNK;
+    if (d->decode_flags & EXR_DECODE_SAMPLE_DATA_ONLY) return EXR_ERR_SUCCESS;
+    return uncompress_block(c, d->packed_buffer, d->chunk.packed_size, d->unpacked_buffer,
+                            d->chunk.unpacked_size)
+               ? EXR_ERR_SUCCESS
+               : EXR_ERR_CORRUPT_CHUNK;
 }
 
 }  // namespace multirig

@@ -165,6 +165,30 @@ TEST(ExrRoundTrip, DeepTiledWrittenByOpenEXRReads) {
     }
 }
 
+// Every compression OpenEXR allows for deep data (none, RLE, ZIPS), scanline and tiled (edge tiles
+// included: uncompressed ones carry a full-size count table), read back exactly as OpenEXR's own
+// writer wrote them, whole and by blocks of rows that cut the tiles.
+TEST(ExrRoundTrip, EveryDeepCompressionReads) {
+    test::TempDir dir;
+    unsigned seed = 60;
+    for (Imf::Compression c : {Imf::NO_COMPRESSION, Imf::RLE_COMPRESSION, Imf::ZIPS_COMPRESSION})
+        for (bool tiled : {false, true}) {
+            SCOPED_TRACE(std::to_string(int(c)) + (tiled ? " tiled" : " scanline"));
+            OraclePart part;
+            part.compression = c;
+            part.tiled = tiled;
+            part.image = test::random_oracle(kDisplay, kWindows[1], kMixed, 4, seed++);
+            const std::string path = (dir / "c.exr").string();
+            test::write_oracle(path, part);
+            DeepExrReader r(path);
+            test::expect_rows_match_oracle(r.read_all(), part.image);
+            for (int y0 = -3; y0 < 34; y0 += 7) {
+                const Bounds rows{-6, y0, 46, y0 + 7};
+                test::expect_rows_match_oracle(r.read(rows), part.image);
+            }
+        }
+}
+
 // A part chosen by name is read alone. Without a name every deep part of the view is a pass, so a
 // deep part without Z makes the default reader fail, naming that part.
 TEST(ExrRoundTrip, MultiPartChoosesDeepPartByName) {

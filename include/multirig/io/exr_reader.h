@@ -26,8 +26,8 @@
 //   offset table against the file size (the table is stored in it); each read() adds up, from the
 //   headers of the chunks it needs, the count tables, the decoded chunks and the samples, and
 //   throws Error when that exceeds max_memory. A deep scanline part is decoded for the whole
-//   data-window width of the chunks that hold the requested rows (1 row for ZIPS/RLE/none, 16 for
-//   ZIP); a tiled part for the tiles (level 0) that cover the region. Memory follows the rows
+//   data-window width of the requested rows (deep data is uncompressed, RLE or ZIPS: one row a
+//   chunk); a tiled part for the tiles (level 0) that cover the region. Memory follows the rows
 //   read, never the image height.
 // - Every failure is multirig::Error(path, one-line reason).
 // Threads: a read decodes its chunks in parallel on oneTBB with ReadOptions::threads (threads.h;

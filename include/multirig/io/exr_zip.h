@@ -10,12 +10,25 @@
 
 #include <cstddef>
 
+#include <OpenEXR/openexr.h>
+
 namespace multirig {
 
 /// Decodes one ZIP/ZIPS-compressed block of `packed_size` bytes into exactly `out_size` bytes at
 /// `out` (which must not overlap `packed`). False when the stream is damaged or does not decode
 /// to exactly `out_size` bytes (nothing is promised about `out` then).
 bool exr_zip_uncompress(const void* packed, size_t packed_size, void* out, size_t out_size);
+
+/// True for the compressions exr_zip_decompress_stage decodes: ZIP, ZIPS and none.
+bool exr_zip_stage_handles(exr_compression_t c);
+
+/// A decompress stage (exr_decode_pipeline_t::decompress_fn) for deep chunks compressed with ZIP,
+/// ZIPS or not at all, replacing the library's zlib one. OpenEXR 3.1's exr_decoding_run calls it
+/// with every buffer allocated: the count table goes to sample_count_table (width * height * 4
+/// bytes, file order), the samples to unpacked_buffer. A block whose stored size equals its
+/// decoded size is stored raw and copied. For uncompressed chunks it is needed, not optional:
+/// 3.1.5's pipeline has no stage that copies their count table (reading one fails without it).
+exr_result_t exr_zip_decompress_stage(exr_decode_pipeline_t* decode);
 
 /// The largest factor by which a zlib stream can expand (deflate's 258-byte matches in one bit
 /// each, plus headers): a block claiming more than packed * kMaxZipExpansion + 64 bytes is damaged.
