@@ -6,7 +6,9 @@
 // ZIPS) into a temporary folder; both contenders read those files. multirig is also run on the
 // original files. Prints "ratio multirig / CompositeDeepScanLine" at the end.
 //
-//   build/bench/flatten_bench [--benchmark_min_time=2] [--threads=N]
+//   build/bench/flatten_bench [--benchmark_min_time=2] [--threads=N] [--keep-padded=DIR]
+// (--keep-padded writes the padded passes to DIR and keeps them, for timing whole processes:
+// `multirig flatten` against bench/cdsl_flatten_bench on the same files.)
 #include <ImfCompositeDeepScanLine.h>
 #include <ImfThreading.h>
 #include <ImfDeepScanLineInputFile.h>
@@ -21,6 +23,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <string>
 
 #include "multirig/app/benchmark_run.h"
 #include "multirig/deep/deep_merge.h"
@@ -48,13 +51,19 @@ struct Timer {
     }
 };
 
+ReadOptions read_options() {
+    ReadOptions o;
+    o.threads = g_threads;
+    return o;
+}
+
 void run_multirig(benchmark::State& state, const std::vector<std::string>& paths,
                   const std::string& name) {
     Timer t{name};
     uint64_t samples = 0;
     for (auto _ : state) {
         std::vector<DeepRows> rows;
-        for (const auto& p : paths) rows.push_back(read_deep_exr(p));
+        for (const auto& p : paths) rows.push_back(read_deep_exr(p, read_options()));
         std::vector<const DeepRows*> ptrs;
         for (const auto& r : rows) ptrs.push_back(&r);
         FlattenStats st;
@@ -76,7 +85,7 @@ void BM_MultirigOriginal(benchmark::State& state) {
 void BM_ReadOnly(benchmark::State& state) {
     for (auto _ : state)
         for (const auto& p : g_padded) {
-            DeepRows r = read_deep_exr(p);
+            DeepRows r = read_deep_exr(p, read_options());
             benchmark::DoNotOptimize(r.offsets.data());
         }
 }
@@ -114,21 +123,26 @@ void BM_CompositeDeepScanLine(benchmark::State& state) {
 
 int main(int argc, char** argv) {
     int threads = 0;
+    std::string keep;
     std::vector<char*> args;
     for (int i = 0; i < argc; ++i) {
         if (std::strncmp(argv[i], "--threads=", 10) == 0)
             threads = std::atoi(argv[i] + 10);
+        else if (std::strncmp(argv[i], "--keep-padded=", 14) == 0)
+            keep = argv[i] + 14;
         else
             args.push_back(argv[i]);
     }
     int n = int(args.size());
     benchmark::Initialize(&n, args.data());
-    // This program is the application: it sizes OpenEXR's pool (the reader's decoding) itself.
+    // This program is the application: it sizes OpenEXR's pool (CompositeDeepScanLine's decoding)
+    // itself; multirig's reader takes the count per call.
     g_threads = resolve_threads(threads);
     Imf::setGlobalThreadCount(g_threads);
 
     const fs::path data = fs::path(MULTIRIG_SHARED_DATA) / "openexr-images/LowResLeftView";
-    const fs::path tmp = fs::temp_directory_path() / ("multirig-flatten-bench-" + std::to_string(getpid()));
+    const fs::path tmp = keep.empty() ? fs::temp_directory_path() / ("multirig-flatten-bench-" + std::to_string(getpid()))
+                                      : fs::path(keep);
     fs::create_directories(tmp);
     Bounds u;
     for (const char* f : {"Balls.exr", "Leaves.exr", "Trunks.exr"}) {
@@ -155,6 +169,6 @@ int main(int argc, char** argv) {
         std::cout << "ratio multirig / CompositeDeepScanLine (same padded files): "
                   << g_seconds_per_iter["multirig"] / g_seconds_per_iter["CompositeDeepScanLine"]
                   << "\n";
-    fs::remove_all(tmp);
+    if (keep.empty()) fs::remove_all(tmp);
     return 0;
 }

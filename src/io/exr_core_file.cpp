@@ -165,14 +165,26 @@ bool has_exr_magic(const std::string& path) {
 
 }  // namespace
 
-void ExrCoreFile::check(exr_result_t rv, const std::string& doing) const {
+exr_context_initializer_t core_context_initializer() {
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = &keep_message;
+    init.alloc_fn = &core_alloc;
+    init.free_fn = &core_free;
+    return init;
+}
+
+void core_check(exr_result_t rv, const std::string& path, const std::string& doing, const char* suffix) {
     std::string message;
     message.swap(t_core_message);
     if (rv == EXR_ERR_SUCCESS) return;
     if (message.empty()) message = exr_get_default_error_message(rv);
     for (char& c : message)
         if (c == '\n' || c == '\r' || c == '\t') c = ' ';
-    throw Error(path_, doing + ": " + message + " (damaged file?)");
+    throw Error(path, doing + ": " + message + suffix);
+}
+
+void ExrCoreFile::check(exr_result_t rv, const std::string& doing) const {
+    core_check(rv, path_, doing, " (damaged file?)");
 }
 
 ExrCoreFile::ExrCoreFile(const std::string& path) : path_(path) {
@@ -181,10 +193,7 @@ ExrCoreFile::ExrCoreFile(const std::string& path) : path_(path) {
     if (!fs::is_regular_file(path, ec)) throw Error(path, "not a regular file");
     if (!has_exr_magic(path)) throw Error(path, "not an OpenEXR file");
     file_size_ = fs::file_size(path, ec);
-    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-    init.error_handler_fn = &keep_message;
-    init.alloc_fn = &core_alloc;
-    init.free_fn = &core_free;
+    const exr_context_initializer_t init = core_context_initializer();
     t_core_message.clear();
     exr_result_t rv = exr_start_read(&ctx_, path.c_str(), &init);
     if (rv != EXR_ERR_SUCCESS) {

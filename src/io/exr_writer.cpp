@@ -20,6 +20,7 @@
 #include <set>
 
 #include "multirig/base/error.h"
+#include "multirig/io/core_flat_writer.h"
 #include "multirig/io/exr_box.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/output_file.h"
@@ -60,6 +61,16 @@ std::string box_text(const Bounds& b) {
     s += "," + std::to_string(b.y1);
     s += ")";
     return s;
+}
+
+// What every writer refuses before it creates a file.
+void check_flat_layout(const std::string& path, Bounds display, Bounds data, const std::vector<ChannelSpec>& channels) {
+    if (display.empty()) throw Error(path, "cannot write an empty display window");
+    if (data.empty()) throw Error(path, "cannot write an empty data window");
+    for (const auto& c : channels)
+        if (c.type == SampleType::Uint)
+            throw Error(path, "channel " + c.name + ": unsigned-int channels are not written to flat images");
+    if (channels.empty()) throw Error(path, "no channels to write");
 }
 
 }  // namespace
@@ -241,14 +252,20 @@ private:
 // ---------------------------------------------------------------------------------------------
 
 FlatExrWriter::FlatExrWriter(const std::string& path, Bounds display_window, Bounds data_window,
-                             std::vector<ChannelSpec> channels, const ExrAttributes& attributes)
-    : w_(std::make_unique<ExrPartsWriter>(path, display_window,
-                                          std::vector<ExrView>{{"", data_window}},
-                                          std::move(channels), attributes, false, false)) {}
-FlatExrWriter::~FlatExrWriter() = default;
-void FlatExrWriter::write_rows(const FlatImage& block) { w_->write_flat(0, block); }
+                             std::vector<ChannelSpec> channels, const ExrAttributes& attributes,
+                             int threads)
+    : out_(std::make_unique<OutputFile>(path)) {
+    check_flat_layout(path, display_window, data_window, channels);
+    w_ = std::make_unique<CoreFlatWriter>(out_->temp_path(), path, display_window, data_window,
+                                          std::move(channels), attributes, threads);
+}
+FlatExrWriter::~FlatExrWriter() { w_.reset(); }  // before out_ removes the unfinished file
+void FlatExrWriter::write_rows(const FlatImage& block) { w_->write_rows(block); }
 void FlatExrWriter::close() { w_->close(); }
-void FlatExrWriter::finish() { w_->finish(); }
+void FlatExrWriter::finish() {
+    close();
+    out_->commit();
+}
 
 static std::vector<ChannelSpec> flat_specs(const FlatImage& image) {
     std::vector<ChannelSpec> specs;

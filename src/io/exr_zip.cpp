@@ -63,7 +63,50 @@ void interleave(const uint8_t* t, size_t n, uint8_t* out) {
     if (n % 2) out[n - 1] = even[pairs];
 }
 
+// The inverses: even bytes to the first half, then differences to the previous byte.
+void split(const uint8_t* in, size_t n, uint8_t* t) {
+    uint8_t* even = t;
+    uint8_t* odd = t + (n + 1) / 2;
+    for (size_t j = 0; j < n / 2; ++j) {
+        even[j] = in[2 * j];
+        odd[j] = in[2 * j + 1];
+    }
+    if (n % 2) even[n / 2] = in[n - 1];
+}
+
+void apply_predictor(uint8_t* t, size_t n) {
+    for (size_t i = n; i-- > 1;) t[i] = uint8_t(t[i] - t[i - 1] + 128);
+}
+
+struct Deflater {
+    int level = -1;
+    std::unique_ptr<libdeflate_compressor, decltype(&libdeflate_free_compressor)> c{nullptr, &libdeflate_free_compressor};
+    std::vector<uint8_t> scratch;
+};
+
 }  // namespace
+
+void exr_zip_compress(const void* raw, size_t size, int level, std::vector<uint8_t>& out) {
+    thread_local Deflater deflater;
+    if (deflater.level != level) {
+        deflater.c.reset(libdeflate_alloc_compressor(level));
+        deflater.level = level;
+    }
+    std::vector<uint8_t>& t = deflater.scratch;
+    t.resize(size);
+    split(static_cast<const uint8_t*>(raw), size, t.data());
+    apply_predictor(t.data(), size);
+    size_t n = 0;
+    if (deflater.c) {
+        out.resize(libdeflate_zlib_compress_bound(deflater.c.get(), size));
+        n = libdeflate_zlib_compress(deflater.c.get(), t.data(), size, out.data(), out.size());
+    }
+    if (n == 0 || n >= size) {  // no compressor (out of memory), or no gain: stored raw
+        out.assign(static_cast<const uint8_t*>(raw), static_cast<const uint8_t*>(raw) + size);
+        return;
+    }
+    out.resize(n);
+}
 
 bool exr_zip_uncompress(const void* packed, size_t packed_size, void* out, size_t out_size) {
     thread_local Inflater inflater;

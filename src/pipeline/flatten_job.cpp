@@ -210,9 +210,9 @@ void write_png_preview(FlattenSource& src, const std::string& output, int block_
 }
 
 void write_flat(FlattenSource& src, const std::string& output, const ExrAttributes& attrs,
-                int block_rows) {
+                int block_rows, int threads) {
     const Bounds dw = src.data_window();
-    FlatExrWriter w(output, src.display(), dw, src.channels(), attrs);
+    FlatExrWriter w(output, src.display(), dw, src.channels(), attrs, threads);
     for (int y0 = dw.y0; y0 < dw.y1; y0 += block_rows) {
         FlatImage block = src.block(y0, std::min(dw.y1, y0 + block_rows));
         src.flatten(0, block);
@@ -250,7 +250,7 @@ FlattenJobResult run_flatten_job(const std::vector<std::string>& inputs, const s
     if (kind == FlatOutput::Png)
         write_png_preview(src, output, options.block_rows);
     else if (views.size() == 1)
-        write_flat(src, output, attrs, options.block_rows);
+        write_flat(src, output, attrs, options.block_rows, options.threads);
     else
         write_left_right(src, output, attrs, options.block_rows);
     return std::move(src).result();

@@ -320,7 +320,7 @@ FrameResult run_frame_in_arena(const Shot& shot, int frame, const FrameJobOption
         if (flat_path[e].empty()) continue;
         ExrAttributes attrs = output_attributes(shot, cam, pass_on(e), to_string(eye_at(e)));
         flat[size_t(e)] = std::make_unique<FlatExrWriter>(prepare_output(flat_path[e]), display,
-                                                          display, channels, attrs);
+                                                          display, channels, attrs, options.threads);
         if (!deep_path[e].empty())
             deep[size_t(e)] = std::make_unique<DeepExrWriter>(deep_path[e], display, display,
                                                               deep_channels, attrs, true);

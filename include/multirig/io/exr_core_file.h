@@ -57,6 +57,16 @@ private:
     std::vector<exr_storage_t> storage_;
 };
 
+/// The initializer of every core context multirig opens (reading or writing): the library's
+/// messages are kept for core_check instead of printed, buffers come from std::malloc/std::free.
+exr_context_initializer_t core_context_initializer();
+
+/// Throws Error(path, doing + ": " + the library's first message on this thread since the last
+/// call (or the code's name) + suffix) unless rv is EXR_ERR_SUCCESS; clears the kept message
+/// either way.
+void core_check(exr_result_t rv, const std::string& path, const std::string& doing,
+                const char* suffix = "");
+
 /// True for EXR_STORAGE_DEEP_SCANLINE and EXR_STORAGE_DEEP_TILED.
 inline bool is_deep_storage(exr_storage_t s) {
     return s == EXR_STORAGE_DEEP_SCANLINE || s == EXR_STORAGE_DEEP_TILED;

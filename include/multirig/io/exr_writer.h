@@ -6,7 +6,10 @@
 // one conversion to OpenEXR's inclusive boxes).
 //
 // - Flat: scanline, ZIP compression (16 rows per chunk). Half and Float channels (Uint is not
-//   flat output's business and is refused). Values are float in memory and narrowed by OpenEXR.
+//   flat output's business and is refused). Values are float in memory, narrowed to half here.
+//   A single-part flat file is written through OpenEXR's core C API with libdeflate
+//   (core_flat_writer.h: the C++ writer's zlib was the profile's largest single cost); multi-part
+//   files through the C++ API.
 // - Deep: deep scanline, ZIPS compression. Half channels are narrowed from float, Uint channels
 //   written from DeepChannel::ids. `tidy` writes deepImageState = TIDY: the caller guarantees
 //   sorted, non-overlapping samples (no attribute otherwise, which means "messy").
@@ -20,7 +23,7 @@
 //   A job with several outputs closes them all before renaming any, so that a failure while
 //   closing one (a full disk) leaves none of them behind.
 // Errors: Error(path, what); OpenEXR exceptions translated. Not thread-safe (one writer, one thread;
-// OpenEXR's pool compresses in parallel).
+// the flat writer codes chunks on its `threads`, OpenEXR's pool compresses the multi-part ones).
 #pragma once
 
 #include <OpenEXR/ImfForward.h>
@@ -56,10 +59,15 @@ struct ExrView {
 
 class ExrPartsWriter;  // shared machinery (exr_writer.cpp)
 
+class CoreFlatWriter;  // core_flat_writer.h
+class OutputFile;      // output_file.h
+
 class FlatExrWriter {
 public:
+    /// `threads` (threads.h) code the ZIP chunks of each block of rows.
     FlatExrWriter(const std::string& path, Bounds display_window, Bounds data_window,
-                  std::vector<ChannelSpec> channels, const ExrAttributes& attributes = {});
+                  std::vector<ChannelSpec> channels, const ExrAttributes& attributes = {},
+                  int threads = 1);
     ~FlatExrWriter();
     /// `block.data_window` spans the data window's columns and the next rows; its channels are
     /// found by name (every writer channel must be present).
@@ -68,7 +76,8 @@ public:
     void finish();
 
 private:
-    std::unique_ptr<ExrPartsWriter> w_;
+    std::unique_ptr<OutputFile> out_;
+    std::unique_ptr<CoreFlatWriter> w_;
 };
 
 /// Writes a whole flat image; the channels' spec.type (Half/Float) is written.

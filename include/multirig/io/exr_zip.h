@@ -1,14 +1,17 @@
-// OpenEXR's ZIP and ZIPS block coding undone with libdeflate instead of zlib: inflate the zlib
-// stream, then undo the byte predictor (each byte stored as the difference to the previous one,
-// plus 128) and the split into even and odd bytes (the first half of the block holds the bytes
-// at even offsets). OpenEXR 3.2+ made the same switch for the same reason: libdeflate inflates
-// whole buffers about twice as fast as zlib's streaming inflate, and checks adler32 faster.
+// OpenEXR's ZIP and ZIPS block coding on libdeflate instead of zlib. A block is coded as: split
+// into even and odd bytes (the first half holds the bytes at even offsets), a byte predictor
+// (each byte stored as the difference to the previous one, plus 128), then one zlib stream; a
+// block that does not shrink is stored raw. OpenEXR 3.2+ made the same switch for the same
+// reason: libdeflate works on whole buffers about twice as fast as zlib's streams, both ways
+// (bench/inflate_bench.cpp and docs/benchmarks.md measure it here).
 //
 // Thread safety: every function may be called from any number of threads at once (each thread
 // has its own libdeflate decompressor and scratch buffer).
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include <OpenEXR/openexr.h>
 
@@ -18,6 +21,11 @@ namespace multirig {
 /// `out` (which must not overlap `packed`). False when the stream is damaged or does not decode
 /// to exactly `out_size` bytes (nothing is promised about `out` then).
 bool exr_zip_uncompress(const void* packed, size_t packed_size, void* out, size_t out_size);
+
+/// Codes `size` bytes at `raw` as one ZIP/ZIPS block into `out` (resized to the stored size): the
+/// zlib stream at libdeflate `level` (1-12; OpenEXR's own default is 4), or the raw bytes when
+/// the stream would not be smaller, as OpenEXR's writers store such blocks.
+void exr_zip_compress(const void* raw, size_t size, int level, std::vector<uint8_t>& out);
 
 /// True for the compressions exr_zip_decompress_stage decodes: ZIP, ZIPS and none.
 bool exr_zip_stage_handles(exr_compression_t c);
