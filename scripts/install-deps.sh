@@ -2,8 +2,8 @@
 # Installs the Debian 12 packages multirig needs, only those that are missing (fast on re-runs).
 set -euo pipefail
 packages=(cmake g++ make pkg-config libopenexr-dev libimath-dev libtbb-dev libcli11-dev
-          nlohmann-json3-dev libpng-dev libgtest-dev libbenchmark-dev openimageio-tools
-          slurm-wlm slurm-client munge chromium
+          nlohmann-json3-dev libpng-dev libdeflate-dev libgtest-dev libbenchmark-dev
+          openimageio-tools slurm-wlm slurm-client munge chromium
           python3-dev pybind11-dev python3-numpy python3-pytest python3-tqdm)
 missing=()
 for p in "${packages[@]}"; do

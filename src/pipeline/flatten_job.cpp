@@ -51,12 +51,13 @@ struct ViewInputs {
 };
 
 ViewInputs open_view(const std::vector<std::string>& inputs, const std::string& view,
-                     size_t max_memory) {
+                     size_t max_memory, int threads) {
     ViewInputs vi;
     for (const auto& path : inputs) {
         ReadOptions o;
         o.view = view;
         o.max_memory = max_memory;
+        o.threads = threads;
         vi.readers.push_back(std::make_unique<DeepExrReader>(path, o));
         vi.data_window = vi.data_window.unite(vi.readers.back()->data_window());
     }
@@ -82,7 +83,7 @@ public:
                   const FlattenJobOptions& o)
         : inputs_(inputs), threads_(o.threads), reports_(views.size()) {
         for (size_t v = 0; v < views.size(); ++v) {
-            views_.push_back(open_view(inputs, views[v], o.max_memory));
+            views_.push_back(open_view(inputs, views[v], o.max_memory, o.threads));
             reports_[v].resize(inputs.size());
         }
         check_display_windows();
@@ -209,9 +210,9 @@ void write_png_preview(FlattenSource& src, const std::string& output, int block_
 }
 
 void write_flat(FlattenSource& src, const std::string& output, const ExrAttributes& attrs,
-                int block_rows) {
+                int block_rows, int threads) {
     const Bounds dw = src.data_window();
-    FlatExrWriter w(output, src.display(), dw, src.channels(), attrs);
+    FlatExrWriter w(output, src.display(), dw, src.channels(), attrs, threads);
     for (int y0 = dw.y0; y0 < dw.y1; y0 += block_rows) {
         FlatImage block = src.block(y0, std::min(dw.y1, y0 + block_rows));
         src.flatten(0, block);
@@ -249,7 +250,7 @@ FlattenJobResult run_flatten_job(const std::vector<std::string>& inputs, const s
     if (kind == FlatOutput::Png)
         write_png_preview(src, output, options.block_rows);
     else if (views.size() == 1)
-        write_flat(src, output, attrs, options.block_rows);
+        write_flat(src, output, attrs, options.block_rows, options.threads);
     else
         write_left_right(src, output, attrs, options.block_rows);
     return std::move(src).result();

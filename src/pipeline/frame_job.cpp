@@ -23,7 +23,7 @@ using FrameSteps = std::function<void(const FrameJobOptions&, FrameResult&)>;
 // before any output exists.
 FrameInputs open_inputs(const Shot& shot, int frame, const FrameJobOptions& options,
                         FrameResult& result) {
-    FrameInputs inputs(shot, frame, options.max_memory);
+    FrameInputs inputs(shot, frame, options.max_memory, options.threads);
     for (const auto& w : inputs.warnings()) result.warnings.push_back(w);
     return inputs;
 }
@@ -119,7 +119,8 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
             const OutputPlan plan = plan_frame_outputs(shot, frame, inputs, result);
             const Compositor compositor = make_compositor(shot, options, shot.output.deep, result);
             const FrameChannels channels = output_channels(compositor, inputs, result);
-            FrameOutputs outputs(plan, shot, channels, {&inputs.header(0), &inputs.header(1)});
+            FrameOutputs outputs(plan, shot, channels, {&inputs.header(0), &inputs.header(1)},
+                                  options.threads);
             composite_blocks(compositor, inputs, options, result,
                              [&](const auto& rows) { outputs.write_block(rows, options.threads); });
             outputs.finish();

@@ -84,13 +84,13 @@ OutputPlan plan_outputs(const ShotOutput& output, int frame) {
 }
 
 FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot, const FrameChannels& channels,
-                           const std::array<const Imf::Header*, 2>& pass_on) {
+                           const std::array<const Imf::Header*, 2>& pass_on, int threads) {
     const Bounds display{0, 0, shot_camera(shot).width, shot_camera(shot).height};
     for (size_t e = 0; e < 2; ++e) {
         if (plan.flat[e].empty()) continue;
         const ExrAttributes attrs = output_attributes(shot, pass_on[e], to_string(eye_at(int(e))));
         flat_[e] = std::make_unique<FlatExrWriter>(prepare_output(plan.flat[e]), display, display,
-                                                   channels.flat, attrs);
+                                                   channels.flat, attrs, threads);
         if (!plan.deep[e].empty())
             deep_[e] = std::make_unique<DeepExrWriter>(plan.deep[e], display, display,
                                                        channels.deep, attrs, true);

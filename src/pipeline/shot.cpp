@@ -229,12 +229,13 @@ std::vector<std::string> validate_shot(const Shot& shot, bool allow_inconsistent
 }
 
 std::unique_ptr<DeepExrReader> open_render(const EyeInputs& in, size_t pass, Eye e, int frame,
-                                           size_t max_memory) {
+                                           size_t max_memory, int threads) {
     const std::string path = expand_frame(in.passes.at(pass), frame);
     if (!fs::exists(path)) throw Error(path, "missing input (no such file)");
     ReadOptions ro;
     ro.view = in.view;
     ro.max_memory = max_memory;
+    ro.threads = threads;
     auto reader = std::make_unique<DeepExrReader>(path, ro);
     const std::string eye = to_string(e);
     if (in.view.empty() && !reader->views().empty() && reader->view() != eye) {

@@ -35,8 +35,9 @@ struct RigRows {
 
 class FrameInputs {
 public:
-    /// Opens and checks every pass of every rig eye of `shot` at `frame`. Error names the file.
-    FrameInputs(const Shot& shot, int frame, size_t max_memory);
+    /// Opens and checks every pass of every rig eye of `shot` at `frame`; `threads` (resolved)
+    /// decode each reader's chunks. Error names the file.
+    FrameInputs(const Shot& shot, int frame, size_t max_memory, int threads);
 
     /// The readers' warnings, in input order (rig, eye, pass).
     const std::vector<std::string>& warnings() const { return warnings_; }

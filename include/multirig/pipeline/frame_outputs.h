@@ -46,9 +46,9 @@ class FrameOutputs {
 public:
     /// Creates every planned file under its temporary name (folders made as needed).
     /// pass_on[e]: the header whose standard attributes eye e's files carry (the stereo file
-    /// carries the left eye's).
+    /// carries the left eye's). `threads` (resolved) code the flat files' chunks.
     FrameOutputs(const OutputPlan& plan, const Shot& shot, const FrameChannels& channels,
-                 const std::array<const Imf::Header*, 2>& pass_on);
+                 const std::array<const Imf::Header*, 2>& pass_on, int threads);
     ~FrameOutputs();
 
     /// The next block of rows of both eyes, to every file.

@@ -88,8 +88,9 @@ std::vector<std::string> validate_shot(const Shot& shot, bool allow_inconsistent
 /// Opens pass `pass` of `in` for eye `e` at `frame` (frame patterns expanded): Error(path,
 /// "missing input (no such file)") when absent, else DeepExrReader's errors. A multi-view file
 /// named under left/right (in.view == "") is read at the eye's own view, not silently at its first.
+/// `threads` (threads.h, resolved) decode the reader's chunks.
 std::unique_ptr<DeepExrReader> open_render(const EyeInputs& in, size_t pass, Eye e, int frame,
-                                           size_t max_memory);
+                                           size_t max_memory, int threads = 1);
 
 /// The focal length (pixels) a render records in `multirig:focal_px` (double or float, as
 /// `multirig render` writes it), or nullopt.
