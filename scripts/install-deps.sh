@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages multirig needs, only those that are missing (fast on re-runs).
+# --fuzz: also clang and its libFuzzer/sanitizer runtimes (scripts/fuzz.sh).
 set -euo pipefail
 packages=(cmake g++ make pkg-config libopenexr-dev libimath-dev libtbb-dev libcli11-dev
           nlohmann-json3-dev libpng-dev libgtest-dev libbenchmark-dev openimageio-tools)
+if [ "${1:-}" = --fuzz ]; then
+    packages+=(clang libclang-rt-14-dev)
+fi
 missing=()
 for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
