@@ -198,15 +198,7 @@ Scene parse_scene(const json& j, const std::string& where) {
 }
 
 Scene parse_scene_text(std::string_view text, const std::string& where) {
-    json j;
-    try {
-        j = json::parse(text);
-    } catch (const json::parse_error& e) {
-        std::string w = where;
-        if (!w.empty() && w.back() == ':') w.pop_back();
-        throw Error(w, std::string("invalid JSON: ") + e.what());
-    }
-    return parse_scene(j, where);
+    return parse_scene(parse_json_text(text, where), where);
 }
 
 Scene load_scene(const std::string& path) { return parse_scene(load_json_file(path), path + ":"); }

@@ -16,13 +16,32 @@ std::string json_path(const std::string& where, const std::string& key) {
     return where + "." + key;
 }
 
+namespace {
+// Every exception of nlohmann's parser (a syntax error, out_of_range.406 for a number beyond
+// double), without its "[json.exception.x.n] " prefix.
+[[noreturn]] void throw_invalid_json(const std::string& file, const json::exception& e) {
+    std::string what = e.what();
+    if (what.rfind("[json.exception.", 0) == 0) what.erase(0, what.find("] ") + 2);
+    throw Error(file, "invalid JSON: " + what);
+}
+}  // namespace
+
 json load_json_file(const std::string& path) {
     std::ifstream in(path);
     if (!in) throw Error(path, "cannot open file");
     try {
         return json::parse(in);
-    } catch (const json::parse_error& e) {
-        throw Error(path, std::string("invalid JSON: ") + e.what());
+    } catch (const json::exception& e) {
+        throw_invalid_json(path, e);
+    }
+}
+
+json parse_json_text(std::string_view text, std::string file) {
+    if (!file.empty() && file.back() == ':') file.pop_back();
+    try {
+        return json::parse(text);
+    } catch (const json::exception& e) {
+        throw_invalid_json(file, e);
     }
 }
 

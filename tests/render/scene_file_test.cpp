@@ -123,6 +123,13 @@ TEST(SceneFile, ErrorsNameTheJsonPath) {
     EXPECT_EQ(error_of("{\"objects\": [}").rfind("s.json: invalid JSON", 0), 0u);
 }
 
+// Found by fuzz/scene_fuzzer.cpp: out_of_range.406 escaped parse_scene_text as a non-Error.
+TEST(SceneFile, NumberBeyondDoubleIsAnError) {
+    EXPECT_EQ(error_of(R"({"objects": [{"type": "sphere", "center": [0, 0, 1], "radius": 0.1e30812,
+                                         "color": [1, 1, 1]}]})"),
+              "s.json: invalid JSON: number overflow parsing '0.1e30812'");
+}
+
 TEST(SceneFile, MissingFileIsAnErrorNamingIt) {
     try {
         load_scene("/nonexistent/scene.json");

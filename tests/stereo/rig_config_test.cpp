@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "multirig/base/error.h"
+#include "support/test_support.h"
 
 namespace multirig {
 using nlohmann::json;
@@ -64,6 +66,34 @@ TEST(RigConfig, ErrorsNameTheJsonPath) {
     j = base;
     j["rigs"][0]["interaxal"] = 1;
     EXPECT_EQ(error_of(j), "rigs.json: rigs[0].interaxal: unknown key");
+}
+
+// Found by fuzz/shot_fuzzer.cpp: a number beyond double made nlohmann throw out_of_range.406,
+// which is not a parse_error and escaped as a raw "[json.exception...]" message without a file.
+TEST(RigConfig, NumberBeyondDoubleIsAnErrorNamingTheFile) {
+    auto error_of_text = [](const std::string& text) -> std::string {
+        try {
+            parse_json_text(text, "shot.json:");
+        } catch (const Error& e) {
+            return e.what();
+        }
+        return "(no error)";
+    };
+    EXPECT_EQ(error_of_text(R"({"camera": {"width": 1e999}})"),
+              "shot.json: invalid JSON: number overflow parsing '1e999'");
+    const std::string syntax = error_of_text("{\"rigs\": [}");
+    EXPECT_EQ(syntax.rfind("shot.json: invalid JSON: parse error at line 1, column 11: ", 0), 0u)
+        << syntax;
+
+    test::TempDir dir;
+    std::ofstream(dir / "shot.json") << R"({"end": -1e400})";
+    try {
+        load_json_file((dir / "shot.json").string());
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  (dir / "shot.json").string() + ": invalid JSON: number overflow parsing '-1e400'");
+    }
 }
 
 }  // namespace multirig

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "multirig/stereo/camera.h"
@@ -31,8 +32,11 @@ struct RigSet {
 RigSet parse_rig_set(const nlohmann::json& j, const std::string& where);
 RigSet load_rig_set(const std::string& path);
 
-/// Reads and parses a JSON file; a missing file or a syntax error is an Error naming the file.
+/// Reads and parses a JSON file; a missing file, a syntax error or a number beyond the range of
+/// double (1e999) is an Error naming the file.
 nlohmann::json load_json_file(const std::string& path);
+/// Parses JSON text, with the errors of load_json_file naming `file` (a trailing ':' is dropped).
+nlohmann::json parse_json_text(std::string_view text, std::string file);
 
 /// Field helpers shared by the config readers: each throws Error("<where>.<key>", ...).
 double json_number(const nlohmann::json& j, const std::string& key, const std::string& where);
