@@ -1,6 +1,7 @@
 #include "multirig/pipeline/frame_pattern.h"
 
 #include <charconv>
+#include <cstdint>
 #include <cstdio>
 #include <regex>
 
@@ -29,13 +30,20 @@ std::string expand_frame(const std::string& pattern, int frame) {
     std::smatch m;
     if (!std::regex_search(pattern, m, pattern_regex())) return pattern;
     std::string token = m.str(0);
-    int width = 0;
+    // Counted in 64 bits and compared before use: the run of '#' or the digits may be huge.
+    uint64_t width = 0;
     if (token[0] == '#') {
-        width = int(token.size());
+        width = token.size();
     } else if (m[1].length() > 0) {
-        width = std::stoi(m.str(1));
+        const std::string digits = m.str(1);
+        if (std::from_chars(digits.data(), digits.data() + digits.size(), width).ec != std::errc())
+            width = UINT64_MAX;  // more digits than 64 bits hold
     }
-    return m.prefix().str() + padded(frame, width) + m.suffix().str();
+    if (width > uint64_t(kMaxFramePadding))
+        throw Error(pattern, "frame number padded to more than " +
+                                 std::to_string(kMaxFramePadding) + " digits ('" +
+                                 (token.size() > 24 ? token.substr(0, 21) + "..." : token) + "')");
+    return m.prefix().str() + padded(frame, int(width)) + m.suffix().str();
 }
 
 std::vector<int> parse_frame_range(const std::string& text, const std::string& where) {
@@ -55,7 +63,10 @@ std::vector<int> parse_frame_range(const std::string& text, const std::string& w
     int step = m[3].matched ? to_int(m.str(3)) : 1;
     if (b < a) throw Error(where, "frame range '" + text + "' ends before it starts");
     if (step < 1) throw Error(where, "frame step must be >= 1");
-    if ((long long)(b - a) / step > 1000000) throw Error(where, "more than a million frames");
+    // In 64 bits: b - a overflows int for a range such as -2147483648-2147483647.
+    if ((static_cast<long long>(b) - a) / step >= kMaxFrames)
+        throw Error(where, "frame range '" + text + "' holds more than " +
+                               std::to_string(kMaxFrames) + " frames");
     std::vector<int> frames;
     for (long long f = a; f <= b; f += step) frames.push_back(int(f));
     return frames;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <climits>
+
 #include "multirig/base/error.h"
 
 namespace multirig {
@@ -32,6 +34,43 @@ TEST(FramePattern, ParsesRanges) {
     } catch (const Error& e) {
         EXPECT_EQ(std::string(e.what()), "--frames: '1..5' is not a frame range (A, A-B or A-BxSTEP)");
     }
+}
+
+// Found by fuzz/frame_pattern_fuzzer.cpp: "%04294967296d" threw std::out_of_range from stoi, and
+// "%0999999999d" built a gigabyte file name.
+TEST(FramePattern, RefusesPaddingWiderThanTheLimit) {
+    const std::string widest = "f." + std::string(kMaxFramePadding, '#') + ".exr";
+    EXPECT_EQ(expand_frame(widest, 42), "f." + std::string(kMaxFramePadding - 2, '0') + "42.exr");
+    EXPECT_EQ(expand_frame("f.%016d.exr", -7), "f.-0000000000000007.exr");
+    for (const std::string& pattern : std::vector<std::string>{
+             "nkg.%4294967296d.exr", "left.%0999999999d.exr", "f.%017d.exr",
+             "f.%099999999999999999999999999999d.exr", "f." + std::string(17, '#') + ".exr"})
+        EXPECT_THROW(expand_frame(pattern, 1), Error) << pattern;
+    try {
+        expand_frame("left.%0999999999d.exr", 1);
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  "left.%0999999999d.exr: frame number padded to more than 16 digits "
+                  "('%0999999999d')");
+    }
+}
+
+// The issue-13 case: b - a overflowed int, the limit saw -1 and 4.29e9 frames were queued.
+TEST(FramePattern, RangeLimitIsCheckedIn64Bits) {
+    try {
+        parse_frame_range("-2147483648-2147483647", "--frames");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  "--frames: frame range '-2147483648-2147483647' holds more than 1000000 frames");
+    }
+    EXPECT_EQ(parse_frame_range("1-1000000", "--frames").size(), size_t(kMaxFrames));
+    EXPECT_THROW(parse_frame_range("0-1000000", "--frames"), Error);
+    EXPECT_EQ(parse_frame_range("-2147483648-2147483647x2147483647", "--frames"),
+              (std::vector<int>{INT_MIN, -1, INT_MAX - 1}));
+    EXPECT_EQ(parse_frame_range("2147483647", "--frames"), (std::vector<int>{INT_MAX}));
+    EXPECT_THROW(parse_frame_range("2147483648", "--frames"), Error);
 }
 
 }  // namespace multirig

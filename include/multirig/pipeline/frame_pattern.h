@@ -9,11 +9,20 @@
 
 namespace multirig {
 
+/// The widest zero padding a pattern may ask for: an int frame has at most 10 digits, so a wider
+/// one is a typo, and a huge one ("%0999999999d") would build a gigabyte name.
+constexpr int kMaxFramePadding = 16;
+
 bool has_frame_pattern(const std::string& pattern);
-/// The file name of `frame`; negative frames keep their sign ("-001").
+/// The file name of `frame`; negative frames keep their sign ("-001"). Error(pattern, ...) when
+/// the pattern pads to more than kMaxFramePadding digits.
 std::string expand_frame(const std::string& pattern, int frame);
 
-/// Frames "A-B" (inclusive, A <= B), "A", or "A-BxS" (step S); Error(where, ...) otherwise.
+/// The most frames a range may hold.
+constexpr long long kMaxFrames = 1000000;
+
+/// Frames "A-B" (inclusive, A <= B), "A", or "A-BxS" (step S), each an int, at most kMaxFrames
+/// of them; Error(where, ...) otherwise.
 std::vector<int> parse_frame_range(const std::string& text, const std::string& where);
 
 }  // namespace multirig
