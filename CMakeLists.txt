@@ -41,7 +41,7 @@ target_include_directories(multirig PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(multirig PUBLIC MULTIRIG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(multirig
     PUBLIC OpenEXR::OpenEXR Imath::Imath TBB::tbb nlohmann_json::nlohmann_json
-    PRIVATE PNG::PNG Threads::Threads multirig_warnings)
+    PRIVATE OpenEXR::OpenEXRCore PNG::PNG Threads::Threads multirig_warnings)
 
 file(GLOB MULTIRIG_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
 add_executable(multirig_cli ${MULTIRIG_CLI_SOURCES})

@@ -34,6 +34,7 @@
 
 #include "multirig/base/error.h"
 #include "multirig/io/exr_box.h"
+#include "multirig/io/exr_header_check.h"
 #include "multirig/io/exr_reader.h"
 
 namespace multirig {
@@ -210,6 +211,7 @@ Inspection inspect_exr(const std::string& path, size_t max_memory) {
         char magic[4] = {0, 0, 0, 0};
         if (!in.read(magic, 4) || !Imf::isImfMagic(magic)) throw Error(path, "not an OpenEXR file");
     }
+    check_exr_headers(path);
     try {
         file = std::make_unique<Imf::MultiPartInputFile>(path.c_str(), Imf::globalThreadCount());
     } catch (...) {

@@ -23,6 +23,7 @@
 
 #include "multirig/base/error.h"
 #include "multirig/io/exr_box.h"
+#include "multirig/io/exr_header_check.h"
 
 namespace fs = std::filesystem;
 
@@ -205,6 +206,7 @@ DeepExrReader::DeepExrReader(const std::string& path, ReadOptions options)
         if (!in.read(magic, 4) || !Imf::isImfMagic(magic))
             throw Error(path, "not an OpenEXR file");
     }
+    check_exr_headers(path);
     try {
         m.file = std::make_unique<Imf::MultiPartInputFile>(path.c_str(), Imf::globalThreadCount());
     } catch (...) {
@@ -556,6 +558,7 @@ bool DeepExrReader::is_deep(const std::string& path) {
     try {
         std::error_code ec;
         if (!fs::is_regular_file(path, ec)) return false;
+        check_exr_headers(path);
         Imf::MultiPartInputFile f(path.c_str(), Imf::globalThreadCount());
         for (int i = 0; i < f.parts(); ++i)
             if (is_deep_type(f.header(i))) return true;

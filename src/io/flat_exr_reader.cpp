@@ -11,12 +11,14 @@
 
 #include "multirig/base/error.h"
 #include "multirig/io/exr_box.h"
+#include "multirig/io/exr_header_check.h"
 #include "multirig/io/exr_reader.h"
 
 namespace multirig {
 
 FlatImage read_flat_exr(const std::string& path, const std::string& view) {
     if (!std::filesystem::exists(path)) throw Error(path, "no such file");
+    check_exr_headers(path);
     try {
         Imf::MultiPartInputFile file(path.c_str());
         int part = -1;
