@@ -304,28 +304,51 @@ std::string to_text(const Inspection& ins) {
     return o.str();
 }
 
+namespace {
+
+// Names and attribute values are bytes of the file, and JSON text must be UTF-8 (nlohmann's
+// dump() throws type_error.316 otherwise: found by fuzz/reader_fuzzer.cpp). nlohmann's own check
+// decides: its dump replaces each byte that is not UTF-8 with U+FFFD, and parsing back gives
+// the string.
+std::string valid_utf8(const std::string& s) {
+    const std::string quoted =
+        nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    return nlohmann::json::parse(quoted).get<std::string>();
+}
+
+nlohmann::json valid_utf8(const std::vector<std::string>& list) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& s : list) a.push_back(valid_utf8(s));
+    return a;
+}
+
+}  // namespace
+
 nlohmann::json to_json(const Inspection& ins) {
     nlohmann::json j;
-    j["path"] = ins.path;
-    j["views"] = ins.views;
+    j["path"] = valid_utf8(ins.path);
+    j["views"] = valid_utf8(ins.views);
     j["parts"] = nlohmann::json::array();
     for (const auto& p : ins.parts) {
         nlohmann::json jp;
         jp["index"] = p.index;
-        jp["name"] = p.name;
-        jp["view"] = p.view;
-        jp["type"] = p.type;
+        jp["name"] = valid_utf8(p.name);
+        jp["view"] = valid_utf8(p.view);
+        jp["type"] = valid_utf8(p.type);
         jp["deep"] = p.deep;
         jp["tiled"] = p.tiled;
         jp["compression"] = p.compression;
         jp["display_window"] = box_json(p.display_window);
         jp["data_window"] = box_json(p.data_window);
         jp["channels"] = nlohmann::json::array();
-        for (const auto& c : p.channels) jp["channels"].push_back({{"name", c.name}, {"type", to_string(c.type)}});
-        if (!p.multi_view.empty()) jp["multi_view"] = p.multi_view;
+        for (const auto& c : p.channels)
+            jp["channels"].push_back({{"name", valid_utf8(c.name)}, {"type", to_string(c.type)}});
+        if (!p.multi_view.empty()) jp["multi_view"] = valid_utf8(p.multi_view);
         jp["attributes"] = nlohmann::json::array();
         for (const auto& a : p.attributes)
-            jp["attributes"].push_back({{"name", a.name}, {"type", a.type}, {"value", a.value}});
+            jp["attributes"].push_back({{"name", valid_utf8(a.name)},
+                                        {"type", valid_utf8(a.type)},
+                                        {"value", valid_utf8(a.value)}});
         if (p.deep_stats) {
             const auto& s = *p.deep_stats;
             nlohmann::json d;

@@ -7,6 +7,8 @@
 
 #include "exr_test_files.h"
 #include "multirig/base/error.h"
+#include "multirig/deep/deep_rows.h"
+#include "multirig/io/exr_writer.h"
 #include "support/test_support.h"
 
 namespace multirig {
@@ -90,6 +92,29 @@ TEST(Inspect, TextMentionsChannelsAndWindows) {
     EXPECT_NE(r.out.find("flat scanline"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("data window:    (1 1) - (1022 574)"), std::string::npos) << r.out;  // README
     EXPECT_EQ(r.out.find("deep samples"), std::string::npos);
+}
+
+// Found by fuzz/reader_fuzzer.cpp: a string attribute that is not UTF-8 made `inspect --json`
+// throw nlohmann's type_error.316 from dump(). Such bytes become U+FFFD.
+TEST(Inspect, JsonOfAttributesThatAreNotUtf8) {
+    test::TempDir dir;
+    const std::string path = (dir / "latin1.exr").string();
+    DeepRowsBuilder b({0, 0, 1, 1}, {{"A", SampleType::Half}, {"Z", SampleType::Float}});
+    b.end_pixel();
+    ExrAttributes attributes;
+    attributes.strings["comment"] = "caf\xe9 \xff";  // Latin-1, not UTF-8
+    write_deep_exr(path, std::move(b).finish(), {0, 0, 1, 1}, attributes);
+
+    const nlohmann::json j = to_json(inspect_exr(path));
+    EXPECT_NO_THROW(j.dump());
+    bool found = false;
+    for (const auto& a : j["parts"][0]["attributes"])
+        if (a["name"] == "comment") {
+            found = true;
+            EXPECT_EQ(a["value"], "caf\ufffd \ufffd");
+        }
+    EXPECT_TRUE(found);
+    EXPECT_EQ(inspect_json(path)["parts"].size(), 1u);  // and through the CLI
 }
 
 TEST(Inspect, ReportsUnsortedVolumeAndTiledParts) {
