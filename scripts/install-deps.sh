@@ -3,7 +3,8 @@
 # --fuzz: also clang and its libFuzzer/sanitizer runtimes (scripts/fuzz.sh).
 set -euo pipefail
 packages=(cmake g++ make pkg-config libopenexr-dev libimath-dev libtbb-dev libcli11-dev
-          nlohmann-json3-dev libpng-dev libgtest-dev libbenchmark-dev openimageio-tools)
+          nlohmann-json3-dev libpng-dev libgtest-dev libbenchmark-dev openimageio-tools
+          slurm-wlm slurm-client munge chromium)
 if [ "${1:-}" = --fuzz ]; then
     packages+=(clang libclang-rt-14-dev)
 fi
