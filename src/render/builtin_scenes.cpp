@@ -158,13 +158,7 @@ Scene builtin_scene(std::string_view name) {
 RigSet builtin_rigs(std::string_view name) {
     const BuiltinScene& s = require(name);
     std::string where = "builtin:" + std::string(name) + ".rigs.json:";
-    nlohmann::json j;
-    try {
-        j = nlohmann::json::parse(s.rigs_json);
-    } catch (const nlohmann::json::parse_error& e) {
-        throw Error(where, e.what());
-    }
-    return parse_rig_set(j, where);
+    return parse_rig_set(parse_json_text(s.rigs_json, where), where);
 }
 
 }  // namespace multirig
