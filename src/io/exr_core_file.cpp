@@ -193,7 +193,10 @@ ExrCoreFile::ExrCoreFile(const std::string& path) : path_(path) {
     if (!fs::is_regular_file(path, ec)) throw Error(path, "not a regular file");
     if (!has_exr_magic(path)) throw Error(path, "not an OpenEXR file");
     file_size_ = fs::file_size(path, ec);
-    const exr_context_initializer_t init = core_context_initializer();
+    exr_context_initializer_t init = core_context_initializer();
+    // Strict: every attribute's size is checked against its type and the file (exr_header_check.h
+    // says why the lenient mode is not enough); files written by OpenEXR pass it.
+    init.flags |= EXR_CONTEXT_FLAG_STRICT_HEADER;
     t_core_message.clear();
     exr_result_t rv = exr_start_read(&ctx_, path.c_str(), &init);
     if (rv != EXR_ERR_SUCCESS) {
