@@ -1,4 +1,4 @@
-// multirig render --scene castle|lines|fog|FILE.json [--rigs RIGS.json] -o DIR [--size WxH]
+// multirig render --scene castle|lines|fog|smoke|FILE.json [--rigs RIGS.json] -o DIR [--size WxH]
 //   [--spp N] [--seed S] [--multiview] [--threads N]
 // Renders one deep scanline EXR per rig and eye, DIR/<rig>.<eye>.exr (or DIR/<rig>.exr with
 // views left/right with --multiview), with the camera and rig as multirig:* header attributes.
@@ -193,7 +193,7 @@ void setup(CLI::App& app) {
     auto* cmd = app.add_subcommand(
         "render", "Render deep EXR images of a procedural scene from every camera of every rig");
     cmd->add_option("--scene", args->scene,
-                    "Built-in scene (castle, lines, fog) or a scene JSON file")
+                    "Built-in scene (" + multirig::builtin_scene_list() + ") or a scene JSON file")
         ->required();
     cmd->add_option("--rigs", args->rigs,
                     "Rigs JSON file (camera + rigs); default: the built-in scene's rigs");

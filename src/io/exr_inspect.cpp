@@ -124,7 +124,8 @@ std::string attribute_value(const Imf::Attribute& a) {
     return "";
 }
 
-void gather_deep_stats(const std::string& path, int part, size_t max_memory, InspectedPart& out) {
+void gather_deep_stats(const std::string& path, int part, size_t max_memory,
+                       std::optional<std::array<double, 2>> range, InspectedPart& out) {
     ReadOptions opt;
     opt.part_index = part;
     opt.max_memory = max_memory;
@@ -133,6 +134,7 @@ void gather_deep_stats(const std::string& path, int part, size_t max_memory, Ins
     DeepExrReader reader(path, opt);
     DeepStatistics st;
     st.declared_sorted = reader.declared_sorted();
+    if (range) st.in_range = DepthRangeCounts{(*range)[0], (*range)[1], 0, 0};
     const Bounds dw = reader.data_window();
     int block = 16;
     if (reader.is_tiled()) block = std::max(1, int(reader.header().tileDescription().ySize));
@@ -171,6 +173,12 @@ void gather_deep_stats(const std::string& path, int part, size_t max_memory, Ins
                     ++st.volume_samples;
                 else
                     ++st.point_samples;
+                if (DepthRangeCounts* r = st.in_range ? &*st.in_range : nullptr) {
+                    if (hi > lo)
+                        r->volume_samples += lo < r->z1 && hi > r->z0;
+                    else
+                        r->point_samples += lo >= r->z0 && lo < r->z1;
+                }
             }
         }
     }
@@ -196,7 +204,8 @@ nlohmann::json box_json(const Bounds& b) {
 
 }  // namespace
 
-Inspection inspect_exr(const std::string& path, size_t max_memory) {
+Inspection inspect_exr(const std::string& path, size_t max_memory,
+                       std::optional<std::array<double, 2>> depth_range) {
     Inspection ins;
     ins.path = path;
     // Let the reader's checks (missing file, magic number) speak first for a clear message.
@@ -246,7 +255,7 @@ Inspection inspect_exr(const std::string& path, size_t max_memory) {
         for (auto it = h.begin(); it != h.end(); ++it)
             p.attributes.push_back({it.name(), it.attribute().typeName(),
                                     std::string(it.name()) == "channels" ? "" : attribute_value(it.attribute())});
-        if (p.deep) gather_deep_stats(path, i, max_memory, p);
+        if (p.deep) gather_deep_stats(path, i, max_memory, depth_range, p);
         ins.parts.push_back(std::move(p));
     }
     return ins;
@@ -286,6 +295,18 @@ std::string to_text(const Inspection& ins) {
             else
                 o << "  depth range: none (no Z channel or no samples)\n";
             o << "  point samples: " << s.point_samples << ", volume samples: " << s.volume_samples << "\n";
+            if (s.in_range) {
+                const double area = std::max(1.0, double(p.data_window.area()));
+                std::snprintf(buf, sizeof buf,
+                              "  in depths [%s, %s): point samples %llu (%.3f per pixel), volume "
+                              "samples %llu (%.3f per pixel)\n",
+                              num(s.in_range->z0).c_str(), num(s.in_range->z1).c_str(),
+                              (unsigned long long)s.in_range->point_samples,
+                              double(s.in_range->point_samples) / area,
+                              (unsigned long long)s.in_range->volume_samples,
+                              double(s.in_range->volume_samples) / area);
+                o << buf;
+            }
             o << "  pixels not sorted by depth: " << s.unsorted_pixels
               << (s.declared_sorted ? " (header declares sorted)" : "") << "\n";
             if (s.nan_z || s.alpha_out_of_range || s.zback_before_z)
@@ -342,12 +363,32 @@ nlohmann::json to_json(const Inspection& ins) {
             d["nan_z_samples"] = s.nan_z;
             d["alpha_out_of_range_samples"] = s.alpha_out_of_range;
             d["zback_before_z_samples"] = s.zback_before_z;
+            if (s.in_range) {
+                // Per pixel: over the data window's area, as mean_samples_per_pixel.
+                const double area = std::max(1.0, double(p.data_window.area()));
+                const DepthRangeCounts& r = *s.in_range;
+                d["in_depth_range"] = {
+                    {"range", {r.z0, r.z1}},
+                    {"point_samples", r.point_samples},
+                    {"volume_samples", r.volume_samples},
+                    {"point_samples_per_pixel", double(r.point_samples) / area},
+                    {"volume_samples_per_pixel", double(r.volume_samples) / area}};
+            }
             jp["deep"] = true;
             jp["deep_stats"] = d;
         }
         j["parts"].push_back(jp);
     }
     return j;
+}
+
+std::array<double, 2> parse_depth_range(const std::string& text, const std::string& where) {
+    double a = 0, b = 0;
+    char comma = 0, extra = 0;
+    if (std::sscanf(text.c_str(), "%lf%c%lf%c", &a, &comma, &b, &extra) != 3 || comma != ',' ||
+        !std::isfinite(a) || !std::isfinite(b) || !(a < b))
+        throw Error(where, "must be Z0,Z1 with Z0 < Z1 (e.g. 20,60), not '" + text + "'");
+    return {a, b};
 }
 
 size_t parse_byte_size(const std::string& text, const std::string& where) {

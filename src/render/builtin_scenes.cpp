@@ -129,20 +129,91 @@ constexpr std::string_view k_fog_rigs = R"json({
 }
 )json";
 
+constexpr std::string_view k_smoke_scene = R"json({
+  "name": "smoke",
+  "objects": [
+    {"type": "plane", "name": "ground", "point": [0, -3, 0], "normal": [0, 1, 0],
+     "texture": {"type": "checker", "colors": [[0.22, 0.35, 0.12], [0.32, 0.46, 0.17]], "size": 2}},
+    {"type": "volume", "name": "smoke1", "z0": 10, "z1": 16.25, "density": 0.008,
+     "color": [0.86, 0.80, 0.72]},
+    {"type": "volume", "name": "smoke2", "z0": 12.5, "z1": 18.75, "density": 0.008,
+     "color": [0.70, 0.74, 0.84]},
+    {"type": "volume", "name": "smoke3", "z0": 15, "z1": 21.25, "density": 0.008,
+     "color": [0.80, 0.80, 0.80]},
+    {"type": "volume", "name": "smoke4", "z0": 17.5, "z1": 23.75, "density": 0.008,
+     "color": [0.76, 0.70, 0.66]},
+    {"type": "volume", "name": "smoke5", "z0": 20, "z1": 26.25, "density": 0.008,
+     "color": [0.68, 0.78, 0.80]},
+    {"type": "volume", "name": "smoke6", "z0": 22.5, "z1": 28.75, "density": 0.008,
+     "color": [0.86, 0.80, 0.72]},
+    {"type": "volume", "name": "smoke7", "z0": 25, "z1": 31.25, "density": 0.008,
+     "color": [0.70, 0.74, 0.84]},
+    {"type": "volume", "name": "smoke8", "z0": 27.5, "z1": 33.75, "density": 0.008,
+     "color": [0.80, 0.80, 0.80]},
+    {"type": "volume", "name": "smoke9", "z0": 30, "z1": 36.25, "density": 0.008,
+     "color": [0.76, 0.70, 0.66]},
+    {"type": "volume", "name": "smoke10", "z0": 32.5, "z1": 38.75, "density": 0.008,
+     "color": [0.68, 0.78, 0.80]},
+    {"type": "volume", "name": "smoke11", "z0": 35, "z1": 41.25, "density": 0.008,
+     "color": [0.86, 0.80, 0.72]},
+    {"type": "volume", "name": "smoke12", "z0": 37.5, "z1": 43.75, "density": 0.008,
+     "color": [0.70, 0.74, 0.84]},
+    {"type": "volume", "name": "smoke13", "z0": 40, "z1": 46.25, "density": 0.008,
+     "color": [0.80, 0.80, 0.80]},
+    {"type": "volume", "name": "smoke14", "z0": 42.5, "z1": 48.75, "density": 0.008,
+     "color": [0.76, 0.70, 0.66]},
+    {"type": "volume", "name": "smoke15", "z0": 45, "z1": 51.25, "density": 0.008,
+     "color": [0.68, 0.78, 0.80]},
+    {"type": "volume", "name": "smoke16", "z0": 47.5, "z1": 53.75, "density": 0.008,
+     "color": [0.86, 0.80, 0.72]},
+    {"type": "volume", "name": "smoke17", "z0": 50, "z1": 56.25, "density": 0.008,
+     "color": [0.70, 0.74, 0.84]},
+    {"type": "volume", "name": "smoke18", "z0": 52.5, "z1": 58.75, "density": 0.008,
+     "color": [0.80, 0.80, 0.80]},
+    {"type": "volume", "name": "smoke19", "z0": 55, "z1": 61.25, "density": 0.008,
+     "color": [0.76, 0.70, 0.66]},
+    {"type": "sphere", "name": "bubble", "center": [6, 4, 40], "radius": 21,
+     "color": [0.25, 0.45, 0.90], "opacity": 0.35},
+    {"type": "box", "name": "pillar_left", "min": [-9, -3, 30], "max": [-8, 6, 31],
+     "color": [0.45, 0.28, 0.16]},
+    {"type": "box", "name": "pillar_right", "min": [10, -3, 48], "max": [11.5, 9, 49.5],
+     "color": [0.50, 0.42, 0.35]},
+    {"type": "box", "name": "wall", "min": [-80, -3, 90], "max": [80, 40, 92],
+     "color": [0.62, 0.32, 0.22]}
+  ]
+}
+)json";
+
+constexpr std::string_view k_smoke_rigs = R"json({
+  "camera": {"width": 2048, "height": 858, "focal_px": 1800},
+  "rigs": [
+    {"name": "fg", "interaxial": 0.2, "convergence": 10},
+    {"name": "bg", "interaxial": 1.0, "convergence": 30}
+  ]
+}
+)json";
+
 constexpr BuiltinScene k_scenes[] = {
     {"castle", k_castle_scene, k_castle_rigs, kBuiltinBlendZa, kBuiltinBlendZb},
     {"lines", k_lines_scene, k_lines_rigs, kBuiltinBlendZa, kBuiltinBlendZb},
     {"fog", k_fog_scene, k_fog_rigs, kBuiltinBlendZa, kBuiltinBlendZb},
+    {"smoke", k_smoke_scene, k_smoke_rigs, kBuiltinBlendZa, kBuiltinBlendZb},
 };
 
 const BuiltinScene& require(std::string_view name) {
     const BuiltinScene* s = find_builtin_scene(name);
-    if (!s) throw Error(std::string(name), "not a built-in scene (castle, lines, fog)");
+    if (!s) throw Error(std::string(name), "not a built-in scene (" + builtin_scene_list() + ")");
     return *s;
 }
 }  // namespace
 
 std::span<const BuiltinScene> builtin_scenes() { return k_scenes; }
+
+std::string builtin_scene_list() {
+    std::string list;
+    for (const auto& s : k_scenes) list += (list.empty() ? "" : ", ") + std::string(s.name);
+    return list;
+}
 
 const BuiltinScene* find_builtin_scene(std::string_view name) {
     for (const auto& s : k_scenes)

@@ -191,29 +191,24 @@ struct VolumeMerge {
 
 struct MergeScratch {
     std::vector<Element> elements;
-    std::vector<Contribution> contribs;
+    std::vector<Contribution> contribs, by_element;
+    std::vector<size_t> element_start;  ///< by_element[element_start[e], element_start[e+1])
     std::vector<double> zsum;
     std::vector<int> zcount;
     std::vector<int> group_of_object;
+    std::vector<int> volume_of_object;  ///< index into volumes, -1 (no search per span)
     std::vector<VolumeMerge> volumes;
-    std::vector<double> breaks;
+    std::vector<double> breaks, overlap;
+    std::vector<int> active;                  ///< volumes overlapping one cut interval
+    std::vector<int> ray_first, ray_count;    ///< [ray * volumes + v]: that ray's spans of v
     std::vector<float> transmittance;
     std::vector<int> order;
 };
 
-void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& s,
-                 std::vector<OutSample>& out) {
-    const int nrays = int(rays.size());
-    const size_t nobj = scene.objects.size();
-    s.elements.clear();
-    s.contribs.clear();
-    s.zsum.clear();
-    s.zcount.clear();
-    s.group_of_object.assign(nobj, -1);
-    s.volumes.clear();
-
-    // Surface groups: one per object (a path hits each surface object at most once).
-    for (int r = 0; r < nrays; ++r) {
+// Surface groups: one element per surface object at the mean depth of the rays that hit it (a
+// path hits each surface object at most once), one contribution per hit.
+void merge_surfaces(const Scene& scene, std::span<const Trace> rays, MergeScratch& s) {
+    for (int r = 0; r < int(rays.size()); ++r) {
         for (const Hit& h : rays[size_t(r)].hits) {
             int& g = s.group_of_object[size_t(h.object)];
             if (g < 0) {
@@ -231,88 +226,137 @@ void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& 
     for (size_t g = 0; g < s.elements.size(); ++g) {
         s.elements[g].z = s.elements[g].zback = s.zsum[g] / s.zcount[g];
     }
+}
 
-    // Volumes: merged extent per volume object, cut at every merged boundary and every merged
-    // surface depth inside a merged extent.
-    bool any_volume = false;
-    for (int r = 0; r < nrays; ++r) any_volume = any_volume || !rays[size_t(r)].spans.empty();
-    if (any_volume) {
-        for (int r = 0; r < nrays; ++r) {
-            const auto& spans = rays[size_t(r)].spans;
-            // spans are sorted by object; a ray's spans of one object count as one extent.
-            for (size_t k = 0; k < spans.size();) {
-                size_t e = k;
-                double z0 = spans[k].z0, z1 = spans[k].z1;
-                while (e < spans.size() && spans[e].object == spans[k].object) {
-                    z1 = std::max(z1, spans[e].z1);
-                    ++e;
-                }
-                VolumeMerge* vm = nullptr;
-                for (auto& v : s.volumes)
-                    if (v.object == spans[k].object) vm = &v;
-                if (!vm) {
-                    s.volumes.push_back({spans[k].object});
-                    vm = &s.volumes.back();
-                }
-                vm->zsum0 += z0;
-                vm->zsum1 += z1;
-                vm->count += 1;
-                k = e;
+// Volumes: the merged extent per volume object (mean entry and exit of the rays that cross it),
+// cut at every merged boundary and every merged surface depth inside a merged extent; each ray
+// spreads its own optical depth in a volume evenly over that volume's merged extent.
+void merge_volumes(const Scene& scene, std::span<const Trace> rays, MergeScratch& s) {
+    const int nrays = int(rays.size());
+    for (int r = 0; r < nrays; ++r) {
+        const auto& spans = rays[size_t(r)].spans;
+        // spans are sorted by object; a ray's spans of one object count as one extent.
+        for (size_t k = 0; k < spans.size();) {
+            size_t e = k;
+            double z0 = spans[k].z0, z1 = spans[k].z1;
+            while (e < spans.size() && spans[e].object == spans[k].object) {
+                z1 = std::max(z1, spans[e].z1);
+                ++e;
             }
+            int& vi = s.volume_of_object[size_t(spans[k].object)];
+            if (vi < 0) {
+                vi = int(s.volumes.size());
+                s.volumes.push_back({spans[k].object});
+            }
+            VolumeMerge& vm = s.volumes[size_t(vi)];
+            vm.zsum0 += z0;
+            vm.zsum1 += z1;
+            vm.count += 1;
+            k = e;
         }
-        s.breaks.clear();
-        for (auto& v : s.volumes) {
-            v.z0 = v.zsum0 / v.count;
-            v.z1 = std::max(v.zsum1 / v.count, v.z0);
-            s.breaks.push_back(v.z0);
-            s.breaks.push_back(v.z1);
+    }
+    // Volumes in object order (the order of each ray's spans), so that the optical depths below
+    // add up in span order; and each ray's spans per volume, so an interval visits only the
+    // volumes it overlaps.
+    std::sort(s.volumes.begin(), s.volumes.end(),
+              [](const VolumeMerge& a, const VolumeMerge& b) { return a.object < b.object; });
+    const size_t nv = s.volumes.size();
+    for (size_t v = 0; v < nv; ++v) s.volume_of_object[size_t(s.volumes[v].object)] = int(v);
+    s.ray_first.assign(size_t(nrays) * nv, -1);
+    s.ray_count.assign(size_t(nrays) * nv, 0);
+    for (int r = 0; r < nrays; ++r) {
+        const auto& spans = rays[size_t(r)].spans;
+        for (size_t q = 0; q < spans.size(); ++q) {
+            const size_t i = size_t(r) * nv + size_t(s.volume_of_object[size_t(spans[q].object)]);
+            if (s.ray_first[i] < 0) s.ray_first[i] = int(q);
+            ++s.ray_count[i];
         }
-        size_t nsurf = s.elements.size();
-        for (size_t g = 0; g < nsurf; ++g) {
-            double z = s.elements[g].z;
-            for (const auto& v : s.volumes)
-                if (z > v.z0 && z < v.z1) {
-                    s.breaks.push_back(z);
-                    break;
-                }
+    }
+    s.breaks.clear();
+    for (auto& v : s.volumes) {
+        v.z0 = v.zsum0 / v.count;
+        v.z1 = std::max(v.zsum1 / v.count, v.z0);
+        s.breaks.push_back(v.z0);
+        s.breaks.push_back(v.z1);
+    }
+    const size_t nsurf = s.elements.size();
+    for (size_t g = 0; g < nsurf; ++g) {
+        double z = s.elements[g].z;
+        for (const auto& v : s.volumes)
+            if (z > v.z0 && z < v.z1) {
+                s.breaks.push_back(z);
+                break;
+            }
+    }
+    std::sort(s.breaks.begin(), s.breaks.end());
+    s.breaks.erase(std::unique(s.breaks.begin(), s.breaks.end()), s.breaks.end());
+    s.overlap.resize(nv);
+    for (size_t k = 0; k + 1 < s.breaks.size(); ++k) {
+        const double a = s.breaks[k], b = s.breaks[k + 1];
+        s.active.clear();
+        for (size_t v = 0; v < nv; ++v) {
+            s.overlap[v] = std::min(b, s.volumes[v].z1) - std::max(a, s.volumes[v].z0);
+            if (s.overlap[v] > 0 && s.volumes[v].z1 - s.volumes[v].z0 > 0) s.active.push_back(int(v));
         }
-        std::sort(s.breaks.begin(), s.breaks.end());
-        s.breaks.erase(std::unique(s.breaks.begin(), s.breaks.end()), s.breaks.end());
-        for (size_t k = 0; k + 1 < s.breaks.size(); ++k) {
-            double a = s.breaks[k], b = s.breaks[k + 1];
-            int element = int(s.elements.size());
-            bool used = false;
-            int vol_object = -2;
-            for (int r = 0; r < nrays; ++r) {
-                double tau = 0;
-                Imath::V3d wc(0.0);
-                const auto& spans = rays[size_t(r)].spans;
-                for (size_t q = 0; q < spans.size(); ++q) {
-                    const Span& sp = spans[q];
-                    const VolumeMerge* vm = nullptr;
-                    for (const auto& v : s.volumes)
-                        if (v.object == sp.object) vm = &v;
-                    assert(vm);
-                    double len = vm->z1 - vm->z0;
-                    double overlap = std::min(b, vm->z1) - std::max(a, vm->z0);
-                    if (!(overlap > 0) || !(len > 0)) continue;
-                    const SceneObject& o = scene.objects[size_t(sp.object)];
+        const int element = int(s.elements.size());
+        bool used = false;
+        int vol_object = -2;
+        for (int r = 0; r < nrays; ++r) {
+            double tau = 0;
+            Imath::V3d wc(0.0);
+            const auto& spans = rays[size_t(r)].spans;
+            for (int v : s.active) {
+                const size_t i = size_t(r) * nv + size_t(v);
+                const VolumeMerge& vm = s.volumes[size_t(v)];
+                const double len = vm.z1 - vm.z0, overlap = s.overlap[size_t(v)];
+                const SceneObject& o = scene.objects[size_t(vm.object)];
+                for (int q = s.ray_first[i]; q >= 0 && q < s.ray_first[i] + s.ray_count[i]; ++q) {
+                    const Span& sp = spans[size_t(q)];
                     // The ray's own optical depth in this volume, spread over the merged extent.
                     double t = o.density * (sp.z1 - sp.z0) * overlap / len;
                     tau += t;
                     vol_object = vol_object == -2 || vol_object == sp.object ? sp.object : -1;
                     wc += Imath::V3d(o.color.x, o.color.y, o.color.z) * t;
                 }
-                if (!(tau > 0)) continue;
-                double alpha = -std::expm1(-tau);
-                Imath::V3d c = wc * (alpha / tau);
-                s.contribs.push_back(
-                    {element, r, float(alpha), Imath::V3f(float(c.x), float(c.y), float(c.z))});
-                used = true;
             }
-            if (used) s.elements.push_back({a, b, vol_object});
+            if (!(tau > 0)) continue;
+            double alpha = -std::expm1(-tau);
+            Imath::V3d c = wc * (alpha / tau);
+            s.contribs.push_back(
+                {element, r, float(alpha), Imath::V3f(float(c.x), float(c.y), float(c.z))});
+            used = true;
         }
+        if (used) s.elements.push_back({a, b, vol_object});
     }
+}
+
+// Groups the contributions by element, keeping ray order inside an element (a counting sort:
+// no allocation per pixel).
+void group_contributions(MergeScratch& s) {
+    const size_t ne = s.elements.size();
+    s.element_start.assign(ne + 1, 0);
+    for (const Contribution& c : s.contribs) ++s.element_start[size_t(c.element) + 1];
+    for (size_t e = 0; e < ne; ++e) s.element_start[e + 1] += s.element_start[e];
+    s.by_element.resize(s.contribs.size());
+    s.order.assign(s.element_start.begin(), s.element_start.end() - 1);  // next slot per element
+    for (const Contribution& c : s.contribs) s.by_element[size_t(s.order[size_t(c.element)]++)] = c;
+}
+
+void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& s,
+                 std::vector<OutSample>& out) {
+    const int nrays = int(rays.size());
+    s.elements.clear();
+    s.contribs.clear();
+    s.zsum.clear();
+    s.zcount.clear();
+    s.group_of_object.assign(scene.objects.size(), -1);
+    s.volume_of_object.assign(scene.objects.size(), -1);
+    s.volumes.clear();
+    merge_surfaces(scene, rays, s);
+    bool any_volume = false;
+    for (int r = 0; r < nrays; ++r) any_volume = any_volume || !rays[size_t(r)].spans.empty();
+    if (any_volume) merge_volumes(scene, rays, s);
+    group_contributions(s);
 
     // Visit the elements in (Z, ZBack) order with each ray's transmittance.
     const size_t ne = s.elements.size();
@@ -325,23 +369,18 @@ void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& 
         if (ea.zback != eb.zback) return ea.zback < eb.zback;
         return a < b;
     });
-    // Contributions grouped by element (stable keeps ray order inside an element).
-    std::stable_sort(
-        s.contribs.begin(), s.contribs.end(),
-        [](const Contribution& a, const Contribution& b) { return a.element < b.element; });
     s.transmittance.assign(size_t(nrays), 1.0f);
     double A = 0;
     const double inv_n = 1.0 / nrays;
     for (int e : s.order) {
-        auto it = std::lower_bound(s.contribs.begin(), s.contribs.end(), e,
-                                   [](const Contribution& c, int el) { return c.element < el; });
         double dA = 0;
         Imath::V3d dC(0.0);
-        for (; it != s.contribs.end() && it->element == e; ++it) {
-            float& T = s.transmittance[size_t(it->ray)];
-            dA += double(T) * it->alpha;
-            dC += Imath::V3d(it->color.x, it->color.y, it->color.z) * double(T);
-            T *= 1.0f - it->alpha;
+        for (size_t q = s.element_start[size_t(e)]; q < s.element_start[size_t(e) + 1]; ++q) {
+            const Contribution& c = s.by_element[q];
+            float& T = s.transmittance[size_t(c.ray)];
+            dA += double(T) * c.alpha;
+            dC += Imath::V3d(c.color.x, c.color.y, c.color.z) * double(T);
+            T *= 1.0f - c.alpha;
         }
         dA *= inv_n;
         dC *= inv_n;

@@ -136,6 +136,55 @@ TEST(Inspect, ReportsUnsortedVolumeAndTiledParts) {
     EXPECT_NE(to_text(ins).find("pixels not sorted by depth: " + std::to_string(reversed)), std::string::npos);
 }
 
+// --depth-range Z0,Z1 counts the point samples with Z in [Z0, Z1) and the volume samples that
+// overlap it (Z < Z1, ZBack > Z0), counted here from the written arrays; per pixel over the data
+// window. Ranges whose ends fall on sample depths (Z is a whole or half number) test both ends.
+TEST(Inspect, DepthRangeCountsSamplesInTheRange) {
+    test::TempDir dir;
+    const std::string path = (dir / "range.exr").string();
+    std::vector<test::OraclePart> parts(1);
+    parts[0].image = test::random_oracle(Imath::Box2i({0, 0}, {23, 15}), Imath::Box2i({0, 0}, {23, 15}),
+                                         {{"A", Imf::HALF}, {"Z", Imf::FLOAT}, {"ZBack", Imf::FLOAT}}, 6, 11);
+    test::write_oracle_parts(path, parts);
+    const auto& img = parts[0].image;
+    const int z = img.channel("Z"), zb = img.channel("ZBack");
+    for (auto [lo, hi] : {std::pair{20.0, 60.0}, std::pair{33.5, 34.0}, std::pair{-1.0, 1e9}}) {
+        uint64_t points = 0, volumes = 0;
+        for (size_t k = 0; k < img.values[size_t(z)].size(); ++k) {
+            const double a = img.values[size_t(z)][k], b = img.values[size_t(zb)][k];
+            if (b > a)
+                volumes += a < hi && b > lo;
+            else
+                points += a >= lo && a < hi;
+        }
+        const Inspection ins = inspect_exr(path, size_t(1) << 30, std::array{lo, hi});
+        const DepthRangeCounts& r = *ins.parts[0].deep_stats->in_range;
+        EXPECT_EQ(r.point_samples, points) << lo << " " << hi;
+        EXPECT_EQ(r.volume_samples, volumes) << lo << " " << hi;
+        if (lo < 0) {  // everything
+            EXPECT_EQ(r.point_samples, ins.parts[0].deep_stats->point_samples);
+            EXPECT_EQ(r.volume_samples, ins.parts[0].deep_stats->volume_samples);
+        }
+    }
+    EXPECT_FALSE(inspect_exr(path).parts[0].deep_stats->in_range.has_value());
+    // The command: JSON per pixel, text line, and a bad range refused.
+    test::RunResult r = test::run_cli("inspect --json --depth-range 20,60 '" + path + "'", 30);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out)["parts"][0]["deep_stats"]["in_depth_range"];
+    EXPECT_EQ(j["range"], nlohmann::json::array({20.0, 60.0}));
+    EXPECT_DOUBLE_EQ(j["volume_samples_per_pixel"].get<double>(),
+                     double(j["volume_samples"].get<uint64_t>()) / (24 * 16));
+    r = test::run_cli("inspect --depth-range 20,60 '" + path + "'", 30);
+    EXPECT_NE(r.out.find("in depths [20, 60): point samples"), std::string::npos) << r.out;
+    r = test::run_cli("inspect --depth-range 60,20 '" + path + "'", 30);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("multirig: --depth-range: must be Z0,Z1 with Z0 < Z1"), std::string::npos)
+        << r.err;
+    EXPECT_EQ(parse_depth_range("20,60"), (std::array{20.0, 60.0}));
+    for (const char* bad : {"20", "20,", "20;60", "20,60,70", "a,b", "inf,60", "20,20"})
+        EXPECT_THROW(parse_depth_range(bad), Error) << bad;
+}
+
 TEST(Inspect, ParseByteSize) {
     EXPECT_EQ(parse_byte_size("4G"), size_t(4) << 30);
     EXPECT_EQ(parse_byte_size("512M"), size_t(512) << 20);

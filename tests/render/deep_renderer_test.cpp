@@ -294,6 +294,7 @@ void expect_tidy(const DeepRows& rows, const std::string& what) {
 }
 
 // Sample statistics of the built-in scenes at 128x54 (framing kept by scale_camera), spp 8.
+// (smoke: volume samples per pixel in the blend, the figure it was built for.)
 // Ranges around what was measured (castle: 0.11 of pixels with >= 2 samples, 0.27-0.30 empty
 // (sky); lines: every pixel 1 sample, 0.02 with 2 at the backdrop's edge; fog: 0.29 with >= 2,
 // ~all pixels above the ground's near part carry a volume sample), wide enough not to depend on
@@ -333,6 +334,18 @@ TEST(DeepRenderer, BuiltinScenesSampleStatisticsAndTidiness) {
                 } else if (b.name == "lines") {
                     EXPECT_EQ(empty, 0u) << what;
                     EXPECT_LT(multi / n, 0.05) << what;
+                } else if (b.name == "smoke") {
+                    // Volume samples overlapping the blend [20, 60): 21 per pixel measured
+                    // (2048x858 and 128x54 alike); nearly every pixel has some (the ground at
+                    // y = -3 stops the rays of the bottom 8% of rows before z = 20).
+                    size_t in_blend = 0;
+                    const auto& Z = rows.channels[size_t(rows.z_channel())].values;
+                    const auto& ZB = rows.channels[size_t(zbi)].values;
+                    for (size_t k = 0; k < Z.size(); ++k)
+                        in_blend += ZB[k] > Z[k] && Z[k] < kBuiltinBlendZb && ZB[k] > kBuiltinBlendZa;
+                    EXPECT_GT(in_blend / n, 18.0) << what;
+                    EXPECT_LT(in_blend / n, 24.0) << what;
+                    EXPECT_GT(with_volume / n, 0.9) << what;
                 } else {
                     ASSERT_EQ(b.name, "fog");
                     // The ground closer than the fog (z < 16) covers the rows below

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -145,7 +146,7 @@ std::string slurp(const std::filesystem::path& p) {
 // (hand values with f = 1800: p_fg(20) = 36 - 360/20 = 18 px, p_bg(60) = 60 - 1800/60 = 30 px).
 TEST(BuiltinScenes, EmbeddedTextMatchesScenesFolderAndBlendIsConsistent) {
     std::filesystem::path dir = std::filesystem::path(MULTIRIG_SOURCE_DIR) / "scenes";
-    ASSERT_EQ(builtin_scenes().size(), 3u);
+    ASSERT_EQ(builtin_scenes().size(), 4u);
     for (const auto& b : builtin_scenes()) {
         std::string n(b.name);
         EXPECT_EQ(slurp(dir / (n + ".json")), b.scene_json) << n;
@@ -179,6 +180,33 @@ TEST(BuiltinScenes, EmbeddedTextMatchesScenesFolderAndBlendIsConsistent) {
         straddles =
             straddles || (o.is_volume() && o.min.z < kBuiltinBlendZa && o.max.z > kBuiltinBlendZb);
     EXPECT_TRUE(straddles);
+    // smoke: overlapping slabs with 30 distinct ends inside the blend (21.25, 22.5, ..., 58.75
+    // without 57.5: a cut every 1.25 or 2.5), and a semi-transparent sphere spanning the blend.
+    Scene smoke = builtin_scene("smoke");
+    std::vector<double> cuts;
+    int slabs = 0, crossing_spheres = 0;
+    for (const auto& o : smoke.objects) {
+        if (o.is_volume()) {
+            ++slabs;
+            for (double z : {o.min.z, o.max.z})
+                if (z > kBuiltinBlendZa && z < kBuiltinBlendZb) cuts.push_back(z);
+        }
+        crossing_spheres += o.kind == SceneObject::Kind::Sphere && o.opacity < 1 &&
+                            o.center.z - o.radius < kBuiltinBlendZa &&
+                            o.center.z + o.radius > kBuiltinBlendZb;
+    }
+    EXPECT_EQ(slabs, 19);
+    EXPECT_EQ(crossing_spheres, 1);
+    std::sort(cuts.begin(), cuts.end());
+    ASSERT_EQ(std::unique(cuts.begin(), cuts.end()) - cuts.begin(), 30);
+    EXPECT_EQ(cuts.front(), 21.25);
+    EXPECT_EQ(cuts.back(), 58.75);
+    for (size_t k = 1; k < cuts.size(); ++k) EXPECT_LE(cuts[k] - cuts[k - 1], 2.5);
+    try {
+        builtin_scene("nope");
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("castle, lines, fog, smoke"), std::string::npos);
+    }
 }
 
 }  // namespace

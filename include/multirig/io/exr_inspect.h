@@ -11,6 +11,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -28,6 +29,13 @@ struct InspectedAttribute {
     std::string value;  ///< "" when the type has no simple text form
 };
 
+/// Samples in a depth range [z0, z1) (e.g. a blend interval: how dense a composite's blend is).
+/// A point sample counts when z0 <= Z < z1, a volume sample when it overlaps: Z < z1, ZBack > z0.
+struct DepthRangeCounts {
+    double z0 = 0, z1 = 0;
+    uint64_t point_samples = 0, volume_samples = 0;
+};
+
 struct DeepStatistics {
     uint64_t total_samples = 0;
     double mean_per_pixel = 0;  ///< over the data window's area
@@ -42,6 +50,7 @@ struct DeepStatistics {
     uint64_t unsorted_pixels = 0;         ///< pixels not sorted by (Z, ZBack) in the file
     uint64_t nan_z = 0, alpha_out_of_range = 0, zback_before_z = 0;
     bool declared_sorted = false;         ///< deepImageState SORTED or TIDY
+    std::optional<DepthRangeCounts> in_range;  ///< when inspect_exr was given a range
 };
 
 struct InspectedPart {
@@ -65,10 +74,17 @@ struct Inspection {
 };
 
 /// Reads the file's headers and, for deep parts, all sample data in row blocks. Error(path, ...)
-/// for a missing, non-OpenEXR or damaged file, or a block above `max_memory` bytes.
-Inspection inspect_exr(const std::string& path, size_t max_memory = size_t(4) << 30);
+/// for a missing, non-OpenEXR or damaged file, or a block above `max_memory` bytes. With
+/// `depth_range` = {z0, z1} (z0 < z1), deep parts also count the samples in [z0, z1).
+Inspection inspect_exr(const std::string& path, size_t max_memory = size_t(4) << 30,
+                       std::optional<std::array<double, 2>> depth_range = std::nullopt);
 std::string to_text(const Inspection& inspection);
 nlohmann::json to_json(const Inspection& inspection);
+
+/// Parses "Z0,Z1" (two finite numbers, Z0 < Z1; e.g. "20,60"): the --depth-range of inspect.
+/// Error(where, ...) when malformed.
+std::array<double, 2> parse_depth_range(const std::string& text,
+                                        const std::string& where = "--depth-range");
 
 /// Parses a byte size: "4G", "512M", "64K", "1.5G", "1000" (bytes); K/M/G/T are powers of 1024,
 /// an optional trailing "B"/"iB" is accepted. Error("--max-memory", ...) when malformed.

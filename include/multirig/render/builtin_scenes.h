@@ -2,7 +2,7 @@
 // rigs JSON texts are embedded in the library (byte-identical to scenes/<name>.json and
 // scenes/<name>.rigs.json; a test checks it). Documented in docs/scenes.md.
 //
-// All three use the same rigs (camera 2048x858, f = 1800 px): "fg" (b = 0.2, convergence 10)
+// All four use the same rigs (camera 2048x858, f = 1800 px): "fg" (b = 0.2, convergence 10)
 // and "bg" (b = 1.0, convergence 30), near to far, and the same suggested blend interval
 // [20, 60): p_fg(20) = 18 px < p_bg(60) = 30 px, so it is disparity-consistent (DESIGN 2).
 // - castle: semi-transparent sack (z 7.5) and tree (z 11-13) in front, checker ground through all
@@ -11,6 +11,9 @@
 //   a striped backdrop at z = 130 (paper Figure 6).
 // - fog:    a dense fog bank (volume, z 16-64, straddling both blend ends) with a
 //   semi-transparent sphere and a block inside it, a ball in front and a wall behind.
+// - smoke:  dense volumes in the blend (issue 10's benchmark case): 19 overlapping smoke slabs
+//   (z 10-61.25, staggered by 2.5, each 6.25 deep: a cut every 1.25) and a semi-transparent sphere
+//   (z 19-61) crossing the whole blend; ~21 volume samples per pixel inside [20, 60) at 2048x858.
 #pragma once
 
 #include <span>
@@ -35,6 +38,8 @@ inline constexpr double kBuiltinBlendZa = 20.0;
 inline constexpr double kBuiltinBlendZb = 60.0;
 
 std::span<const BuiltinScene> builtin_scenes();
+/// Their names for messages and help texts: "castle, lines, fog, smoke".
+std::string builtin_scene_list();
 /// nullptr when `name` is not a built-in scene.
 const BuiltinScene* find_builtin_scene(std::string_view name);
 /// Parsed scene and rigs of a built-in (throws Error for an unknown name).
