@@ -428,16 +428,15 @@ double BlendGeometry::weight(int side, double z0, double z1, float alpha) const 
         const double D = zb_ - za_;
         const double u0 = std::clamp((z0 - za_) / D, 0.0, 1.0);
         const double h = std::clamp((z1 - za_) / D, 0.0, 1.0) - u0;
-        const auto [m1, m2, m3] = volume_opacity_moments(double(alpha));
-        const double eu = u0 + h * m1;  // E[u]
         if (spec_.weights == WeightCurve::Smooth) {
             // E[3u^2 - 2u^3] with E[u^2], E[u^3] expanded in powers of s.
+            const auto [m1, m2, m3] = volume_opacity_moments(double(alpha));
             const double eu2 = u0 * u0 + 2 * u0 * h * m1 + h * h * m2;
             const double eu3 = u0 * u0 * u0 + 3 * u0 * u0 * h * m1 + 3 * u0 * h * h * m2 +
                                h * h * h * m3;
             w1 = 3 * eu2 - 2 * eu3;
         } else {
-            w1 = eu;
+            w1 = u0 + h * volume_opacity_mean(double(alpha));  // E[u]
         }
         w1 = std::clamp(w1, 0.0, 1.0);
     }

@@ -138,6 +138,19 @@ std::array<double, 3> volume_opacity_moments(double alpha) {
     return {I[1] / I[0], I[2] / I[0], I[3] / I[0]};
 }
 
+double volume_opacity_mean(double alpha) {
+    if (!(alpha > 0.0)) return 0.5;
+    if (alpha >= 1.0) return 0.0;
+    const double tau = -std::log1p(-alpha);
+    // 1/tau - 1/expm1(tau) cancels for small tau: its series 1/2 - tau/12 + tau^3/720 - ...
+    // (Bernoulli numbers) leaves < 1e-13 below 0.25.
+    if (tau < 0.25) {
+        const double t2 = tau * tau;
+        return 0.5 - tau * (1.0 / 12 - t2 * (1.0 / 720 - t2 * (1.0 / 30240 - t2 / 1209600)));
+    }
+    return 1.0 / tau - 1.0 / std::expm1(tau);
+}
+
 CoincidentMerge merge_coincident(float a1f, float a2f) {
     double a1 = clamp01(a1f), a2 = clamp01(a2f);
     CoincidentMerge m;

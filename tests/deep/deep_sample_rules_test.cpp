@@ -93,6 +93,7 @@ TEST(SplitVolume, OpacityMomentsMatchTheSplitRule) {
             q[2] += sm * sm * sm * da;
         }
         for (int k = 0; k < 3; ++k) EXPECT_NEAR(m[size_t(k)], q[k], 1e-9) << a << " k " << k + 1;
+        EXPECT_NEAR(volume_opacity_mean(a), m[0], 1e-13) << a;
         EXPECT_GT(m[0], m[1]);  // s in [0, 1]: s > s^2 > s^3
         EXPECT_GT(m[1], m[2]);
     }
@@ -103,6 +104,13 @@ TEST(SplitVolume, OpacityMomentsMatchTheSplitRule) {
                     volume_opacity_moments(edge * (1 + 1e-15))[size_t(k)], 1e-14);
     EXPECT_EQ(volume_opacity_moments(0.0), (std::array<double, 3>{0.5, 1.0 / 3, 0.25}));
     EXPECT_EQ(volume_opacity_moments(1.0), (std::array<double, 3>{0.0, 0.0, 0.0}));
+    // The cheap mean agrees with the moments on both sides of its own switch (tau = 0.25).
+    for (double tau : {0.25 * (1 - 1e-12), 0.25, 0.25 * (1 + 1e-12), 0.1, 2.0, 30.0}) {
+        const double a = -std::expm1(-tau);
+        EXPECT_NEAR(volume_opacity_mean(a), volume_opacity_moments(a)[0], 1e-13) << tau;
+    }
+    EXPECT_EQ(volume_opacity_mean(0.0), 0.5);
+    EXPECT_EQ(volume_opacity_mean(1.0), 0.0);
     // Tiny alpha tends to the uniform spread (E[s] = 1/2 - tau/12 + ...).
     EXPECT_NEAR(volume_opacity_moments(1e-12)[0], 0.5, 1e-12);
 }

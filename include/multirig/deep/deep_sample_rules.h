@@ -54,6 +54,9 @@ SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1
 /// of these. alpha <= 0: uniform (1/2, 1/3, 1/4; colour without opacity spreads with thickness,
 /// as split_colour_scale); alpha >= 1: all at the front (0, 0, 0). Relative error < 1e-14.
 std::array<double, 3> volume_opacity_moments(double alpha);
+/// E[s] alone, as volume_opacity_moments(alpha)[0] but cheaper (one log1p and one expm1 or a
+/// short series: 1/tau - 1/(e^tau - 1)), for weights linear in depth.
+double volume_opacity_mean(double alpha);
 
 // ---- two coincident samples ----------------------------------------------------------------
 
