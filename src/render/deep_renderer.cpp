@@ -197,18 +197,19 @@ struct MergeScratch {
     std::vector<int> zcount;
     std::vector<int> group_of_object;
     std::vector<int> volume_of_object;  ///< index into volumes, -1 (no search per span)
-    std::vector<VolumeMerge> volumes;
-    std::vector<double> breaks, overlap;
-    std::vector<int> active;                  ///< volumes overlapping one cut interval
-    std::vector<int> ray_first, ray_count;    ///< [ray * volumes + v]: that ray's spans of v
+    std::vector<VolumeMerge> volumes;   ///< in object order
+    std::vector<int> ray_first, ray_count;  ///< [ray * volumes + v]: that ray's spans of v
+    std::vector<double> breaks, overlap;    ///< overlap: of one piece with each merged extent
+    std::vector<int> active;                ///< volumes whose merged extent overlaps that piece
     std::vector<float> transmittance;
     std::vector<int> order;
 };
 
-// Surface groups: one element per surface object at the mean depth of the rays that hit it (a
-// path hits each surface object at most once), one contribution per hit.
-void merge_surfaces(const Scene& scene, std::span<const Trace> rays, MergeScratch& s) {
-    for (int r = 0; r < int(rays.size()); ++r) {
+// Surface groups: one element per object (a path hits each surface object at most once) at the
+// mean depth of the rays that hit it, and each ray's contribution to it.
+void group_surfaces(const Scene& scene, std::span<const Trace> rays, MergeScratch& s) {
+    const int nrays = int(rays.size());
+    for (int r = 0; r < nrays; ++r) {
         for (const Hit& h : rays[size_t(r)].hits) {
             int& g = s.group_of_object[size_t(h.object)];
             if (g < 0) {
@@ -228,13 +229,10 @@ void merge_surfaces(const Scene& scene, std::span<const Trace> rays, MergeScratc
     }
 }
 
-// Volumes: the merged extent per volume object (mean entry and exit of the rays that cross it),
-// cut at every merged boundary and every merged surface depth inside a merged extent; each ray
-// spreads its own optical depth in a volume evenly over that volume's merged extent.
-void merge_volumes(const Scene& scene, std::span<const Trace> rays, MergeScratch& s) {
-    const int nrays = int(rays.size());
-    for (int r = 0; r < nrays; ++r) {
-        const auto& spans = rays[size_t(r)].spans;
+// The merged extent of each volume object: the means of the rays' entry and exit depths.
+void merge_volume_extents(std::span<const Trace> rays, MergeScratch& s) {
+    for (const Trace& ray : rays) {
+        const auto& spans = ray.spans;
         // spans are sorted by object; a ray's spans of one object count as one extent.
         for (size_t k = 0; k < spans.size();) {
             size_t e = k;
@@ -255,31 +253,38 @@ void merge_volumes(const Scene& scene, std::span<const Trace> rays, MergeScratch
             k = e;
         }
     }
-    // Volumes in object order (the order of each ray's spans), so that the optical depths below
-    // add up in span order; and each ray's spans per volume, so an interval visits only the
-    // volumes it overlaps.
+    for (auto& v : s.volumes) {
+        v.z0 = v.zsum0 / v.count;
+        v.z1 = std::max(v.zsum1 / v.count, v.z0);
+    }
+    // Volumes in object order (the order of each ray's spans, so that optical depths add up in
+    // span order) and each ray's spans per volume, so a piece visits only the volumes it overlaps
+    // (dense smoke: ~20 volumes per ray, ~3 at any depth).
     std::sort(s.volumes.begin(), s.volumes.end(),
               [](const VolumeMerge& a, const VolumeMerge& b) { return a.object < b.object; });
     const size_t nv = s.volumes.size();
     for (size_t v = 0; v < nv; ++v) s.volume_of_object[size_t(s.volumes[v].object)] = int(v);
-    s.ray_first.assign(size_t(nrays) * nv, -1);
-    s.ray_count.assign(size_t(nrays) * nv, 0);
-    for (int r = 0; r < nrays; ++r) {
-        const auto& spans = rays[size_t(r)].spans;
+    s.ray_first.assign(rays.size() * nv, -1);
+    s.ray_count.assign(rays.size() * nv, 0);
+    for (size_t r = 0; r < rays.size(); ++r) {
+        const auto& spans = rays[r].spans;
         for (size_t q = 0; q < spans.size(); ++q) {
-            const size_t i = size_t(r) * nv + size_t(s.volume_of_object[size_t(spans[q].object)]);
+            const size_t i = r * nv + size_t(s.volume_of_object[size_t(spans[q].object)]);
             if (s.ray_first[i] < 0) s.ray_first[i] = int(q);
             ++s.ray_count[i];
         }
     }
+}
+
+// The depths where volume pieces are cut (sorted, unique): every merged volume boundary and every
+// merged surface depth inside a merged extent.
+void volume_breaks(MergeScratch& s) {
     s.breaks.clear();
-    for (auto& v : s.volumes) {
-        v.z0 = v.zsum0 / v.count;
-        v.z1 = std::max(v.zsum1 / v.count, v.z0);
+    for (const auto& v : s.volumes) {
         s.breaks.push_back(v.z0);
         s.breaks.push_back(v.z1);
     }
-    const size_t nsurf = s.elements.size();
+    const size_t nsurf = s.elements.size();  // only surfaces so far
     for (size_t g = 0; g < nsurf; ++g) {
         double z = s.elements[g].z;
         for (const auto& v : s.volumes)
@@ -290,35 +295,50 @@ void merge_volumes(const Scene& scene, std::span<const Trace> rays, MergeScratch
     }
     std::sort(s.breaks.begin(), s.breaks.end());
     s.breaks.erase(std::unique(s.breaks.begin(), s.breaks.end()), s.breaks.end());
-    s.overlap.resize(nv);
-    for (size_t k = 0; k + 1 < s.breaks.size(); ++k) {
-        const double a = s.breaks[k], b = s.breaks[k + 1];
-        s.active.clear();
-        for (size_t v = 0; v < nv; ++v) {
-            s.overlap[v] = std::min(b, s.volumes[v].z1) - std::max(a, s.volumes[v].z0);
-            if (s.overlap[v] > 0 && s.volumes[v].z1 - s.volumes[v].z0 > 0) s.active.push_back(int(v));
+}
+
+// Ray r's optical depth tau in the current piece (s.active, s.overlap: each of its volume spans
+// spread over its object's merged extent) and tau-weighted colour; vol_object as
+// OutSample::object (-2: none yet).
+void ray_volume_piece(const Scene& scene, const Trace& ray, size_t r, const MergeScratch& s,
+                      double& tau, Imath::V3d& wc, int& vol_object) {
+    const size_t nv = s.volumes.size();
+    for (int v : s.active) {
+        const VolumeMerge& vm = s.volumes[size_t(v)];
+        const double len = vm.z1 - vm.z0, overlap = s.overlap[size_t(v)];
+        const SceneObject& o = scene.objects[size_t(vm.object)];
+        const size_t i = r * nv + size_t(v);
+        for (int q = s.ray_first[i]; q >= 0 && q < s.ray_first[i] + s.ray_count[i]; ++q) {
+            const Span& sp = ray.spans[size_t(q)];
+            // The ray's own optical depth in this volume, spread over the merged extent.
+            double t = o.density * (sp.z1 - sp.z0) * overlap / len;
+            tau += t;
+            vol_object = vol_object == -2 || vol_object == sp.object ? sp.object : -1;
+            wc += Imath::V3d(o.color.x, o.color.y, o.color.z) * t;
         }
-        const int element = int(s.elements.size());
+    }
+}
+
+// One volume element per interval between breaks in which some ray has optical depth, with each
+// such ray's contribution (alpha 1 - exp(-tau), colour premultiplied).
+void add_volume_pieces(const Scene& scene, std::span<const Trace> rays, MergeScratch& s) {
+    const int nrays = int(rays.size());
+    s.overlap.resize(s.volumes.size());
+    for (size_t k = 0; k + 1 < s.breaks.size(); ++k) {
+        double a = s.breaks[k], b = s.breaks[k + 1];
+        s.active.clear();
+        for (size_t v = 0; v < s.volumes.size(); ++v) {
+            const VolumeMerge& vm = s.volumes[v];
+            s.overlap[v] = std::min(b, vm.z1) - std::max(a, vm.z0);
+            if (s.overlap[v] > 0 && vm.z1 - vm.z0 > 0) s.active.push_back(int(v));
+        }
+        int element = int(s.elements.size());
         bool used = false;
         int vol_object = -2;
         for (int r = 0; r < nrays; ++r) {
             double tau = 0;
             Imath::V3d wc(0.0);
-            const auto& spans = rays[size_t(r)].spans;
-            for (int v : s.active) {
-                const size_t i = size_t(r) * nv + size_t(v);
-                const VolumeMerge& vm = s.volumes[size_t(v)];
-                const double len = vm.z1 - vm.z0, overlap = s.overlap[size_t(v)];
-                const SceneObject& o = scene.objects[size_t(vm.object)];
-                for (int q = s.ray_first[i]; q >= 0 && q < s.ray_first[i] + s.ray_count[i]; ++q) {
-                    const Span& sp = spans[size_t(q)];
-                    // The ray's own optical depth in this volume, spread over the merged extent.
-                    double t = o.density * (sp.z1 - sp.z0) * overlap / len;
-                    tau += t;
-                    vol_object = vol_object == -2 || vol_object == sp.object ? sp.object : -1;
-                    wc += Imath::V3d(o.color.x, o.color.y, o.color.z) * t;
-                }
-            }
+            ray_volume_piece(scene, rays[size_t(r)], size_t(r), s, tau, wc, vol_object);
             if (!(tau > 0)) continue;
             double alpha = -std::expm1(-tau);
             Imath::V3d c = wc * (alpha / tau);
@@ -330,35 +350,23 @@ void merge_volumes(const Scene& scene, std::span<const Trace> rays, MergeScratch
     }
 }
 
-// Groups the contributions by element, keeping ray order inside an element (a counting sort:
-// no allocation per pixel).
+// Contributions grouped by element into by_element, ray order kept inside an element (a counting
+// sort: no allocation per pixel, unlike stable_sort).
 void group_contributions(MergeScratch& s) {
     const size_t ne = s.elements.size();
     s.element_start.assign(ne + 1, 0);
     for (const Contribution& c : s.contribs) ++s.element_start[size_t(c.element) + 1];
     for (size_t e = 0; e < ne; ++e) s.element_start[e + 1] += s.element_start[e];
     s.by_element.resize(s.contribs.size());
-    s.order.assign(s.element_start.begin(), s.element_start.end() - 1);  // next slot per element
-    for (const Contribution& c : s.contribs) s.by_element[size_t(s.order[size_t(c.element)]++)] = c;
+    std::vector<size_t>& next = s.element_start;  // reused below: restored after the scatter
+    for (const Contribution& c : s.contribs) s.by_element[next[size_t(c.element)]++] = c;
+    for (size_t e = ne; e > 0; --e) next[e] = next[e - 1];
+    next[0] = 0;
 }
 
-void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& s,
-                 std::vector<OutSample>& out) {
-    const int nrays = int(rays.size());
-    s.elements.clear();
-    s.contribs.clear();
-    s.zsum.clear();
-    s.zcount.clear();
-    s.group_of_object.assign(scene.objects.size(), -1);
-    s.volume_of_object.assign(scene.objects.size(), -1);
-    s.volumes.clear();
-    merge_surfaces(scene, rays, s);
-    bool any_volume = false;
-    for (int r = 0; r < nrays; ++r) any_volume = any_volume || !rays[size_t(r)].spans.empty();
-    if (any_volume) merge_volumes(scene, rays, s);
-    group_contributions(s);
-
-    // Visit the elements in (Z, ZBack) order with each ray's transmittance.
+// Visits the elements in (Z, ZBack) order with each ray's transmittance and writes the samples
+// whose "over" gives the mean of the rays' own composites (see the header).
+void composite_elements(int nrays, MergeScratch& s, std::vector<OutSample>& out) {
     const size_t ne = s.elements.size();
     s.order.resize(ne);
     for (size_t k = 0; k < ne; ++k) s.order[k] = int(k);
@@ -369,6 +377,7 @@ void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& 
         if (ea.zback != eb.zback) return ea.zback < eb.zback;
         return a < b;
     });
+    group_contributions(s);
     s.transmittance.assign(size_t(nrays), 1.0f);
     double A = 0;
     const double inv_n = 1.0 / nrays;
@@ -393,6 +402,27 @@ void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& 
         out.push_back({el.z, el.zback, float(a), float(c.x), float(c.y), float(c.z), el.object});
         A += dA;
     }
+}
+
+// The tidy deep samples of one pixel from the traces of its rays (see the header).
+void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& s,
+                 std::vector<OutSample>& out) {
+    s.elements.clear();
+    s.contribs.clear();
+    s.zsum.clear();
+    s.zcount.clear();
+    s.group_of_object.assign(scene.objects.size(), -1);
+    s.volume_of_object.assign(scene.objects.size(), -1);
+    s.volumes.clear();
+    group_surfaces(scene, rays, s);
+    bool any_volume = false;
+    for (const Trace& ray : rays) any_volume = any_volume || !ray.spans.empty();
+    if (any_volume) {
+        merge_volume_extents(rays, s);
+        volume_breaks(s);
+        add_volume_pieces(scene, rays, s);
+    }
+    composite_elements(int(rays.size()), s, out);
 }
 
 // ---------------------------------------------------------------------------------------------
