@@ -191,12 +191,16 @@ struct VolumeMerge {
 
 struct MergeScratch {
     std::vector<Element> elements;
-    std::vector<Contribution> contribs;
+    std::vector<Contribution> contribs, by_element;
+    std::vector<size_t> element_start;  ///< by_element[element_start[e], element_start[e+1])
     std::vector<double> zsum;
     std::vector<int> zcount;
     std::vector<int> group_of_object;
-    std::vector<VolumeMerge> volumes;
-    std::vector<double> breaks;
+    std::vector<int> volume_of_object;  ///< index into volumes, -1 (no search per span)
+    std::vector<VolumeMerge> volumes;   ///< in object order
+    std::vector<int> ray_first, ray_count;  ///< [ray * volumes + v]: that ray's spans of v
+    std::vector<double> breaks, overlap;    ///< overlap: of one piece with each merged extent
+    std::vector<int> active;                ///< volumes whose merged extent overlaps that piece
     std::vector<float> transmittance;
     std::vector<int> order;
 };
@@ -237,22 +241,38 @@ void merge_volume_extents(std::span<const Trace> rays, MergeScratch& s) {
                 z1 = std::max(z1, spans[e].z1);
                 ++e;
             }
-            VolumeMerge* vm = nullptr;
-            for (auto& v : s.volumes)
-                if (v.object == spans[k].object) vm = &v;
-            if (!vm) {
+            int& vi = s.volume_of_object[size_t(spans[k].object)];
+            if (vi < 0) {
+                vi = int(s.volumes.size());
                 s.volumes.push_back({spans[k].object});
-                vm = &s.volumes.back();
             }
-            vm->zsum0 += z0;
-            vm->zsum1 += z1;
-            vm->count += 1;
+            VolumeMerge& vm = s.volumes[size_t(vi)];
+            vm.zsum0 += z0;
+            vm.zsum1 += z1;
+            vm.count += 1;
             k = e;
         }
     }
     for (auto& v : s.volumes) {
         v.z0 = v.zsum0 / v.count;
         v.z1 = std::max(v.zsum1 / v.count, v.z0);
+    }
+    // Volumes in object order (the order of each ray's spans, so that optical depths add up in
+    // span order) and each ray's spans per volume, so a piece visits only the volumes it overlaps
+    // (dense smoke: ~20 volumes per ray, ~3 at any depth).
+    std::sort(s.volumes.begin(), s.volumes.end(),
+              [](const VolumeMerge& a, const VolumeMerge& b) { return a.object < b.object; });
+    const size_t nv = s.volumes.size();
+    for (size_t v = 0; v < nv; ++v) s.volume_of_object[size_t(s.volumes[v].object)] = int(v);
+    s.ray_first.assign(rays.size() * nv, -1);
+    s.ray_count.assign(rays.size() * nv, 0);
+    for (size_t r = 0; r < rays.size(); ++r) {
+        const auto& spans = rays[r].spans;
+        for (size_t q = 0; q < spans.size(); ++q) {
+            const size_t i = r * nv + size_t(s.volume_of_object[size_t(spans[q].object)]);
+            if (s.ray_first[i] < 0) s.ray_first[i] = int(q);
+            ++s.ray_count[i];
+        }
     }
 }
 
@@ -277,24 +297,25 @@ void volume_breaks(MergeScratch& s) {
     s.breaks.erase(std::unique(s.breaks.begin(), s.breaks.end()), s.breaks.end());
 }
 
-// One ray's optical depth tau in the piece [a, b) (each of its volume spans spread over its
-// object's merged extent) and tau-weighted colour; vol_object as OutSample::object (-2: none yet).
-void ray_volume_piece(const Scene& scene, const Trace& ray, const MergeScratch& s, double a,
-                      double b, double& tau, Imath::V3d& wc, int& vol_object) {
-    for (const Span& sp : ray.spans) {
-        const VolumeMerge* vm = nullptr;
-        for (const auto& v : s.volumes)
-            if (v.object == sp.object) vm = &v;
-        assert(vm);
-        double len = vm->z1 - vm->z0;
-        double overlap = std::min(b, vm->z1) - std::max(a, vm->z0);
-        if (!(overlap > 0) || !(len > 0)) continue;
-        const SceneObject& o = scene.objects[size_t(sp.object)];
-        // The ray's own optical depth in this volume, spread over the merged extent.
-        double t = o.density * (sp.z1 - sp.z0) * overlap / len;
-        tau += t;
-        vol_object = vol_object == -2 || vol_object == sp.object ? sp.object : -1;
-        wc += Imath::V3d(o.color.x, o.color.y, o.color.z) * t;
+// Ray r's optical depth tau in the current piece (s.active, s.overlap: each of its volume spans
+// spread over its object's merged extent) and tau-weighted colour; vol_object as
+// OutSample::object (-2: none yet).
+void ray_volume_piece(const Scene& scene, const Trace& ray, size_t r, const MergeScratch& s,
+                      double& tau, Imath::V3d& wc, int& vol_object) {
+    const size_t nv = s.volumes.size();
+    for (int v : s.active) {
+        const VolumeMerge& vm = s.volumes[size_t(v)];
+        const double len = vm.z1 - vm.z0, overlap = s.overlap[size_t(v)];
+        const SceneObject& o = scene.objects[size_t(vm.object)];
+        const size_t i = r * nv + size_t(v);
+        for (int q = s.ray_first[i]; q >= 0 && q < s.ray_first[i] + s.ray_count[i]; ++q) {
+            const Span& sp = ray.spans[size_t(q)];
+            // The ray's own optical depth in this volume, spread over the merged extent.
+            double t = o.density * (sp.z1 - sp.z0) * overlap / len;
+            tau += t;
+            vol_object = vol_object == -2 || vol_object == sp.object ? sp.object : -1;
+            wc += Imath::V3d(o.color.x, o.color.y, o.color.z) * t;
+        }
     }
 }
 
@@ -302,15 +323,22 @@ void ray_volume_piece(const Scene& scene, const Trace& ray, const MergeScratch& 
 // such ray's contribution (alpha 1 - exp(-tau), colour premultiplied).
 void add_volume_pieces(const Scene& scene, std::span<const Trace> rays, MergeScratch& s) {
     const int nrays = int(rays.size());
+    s.overlap.resize(s.volumes.size());
     for (size_t k = 0; k + 1 < s.breaks.size(); ++k) {
         double a = s.breaks[k], b = s.breaks[k + 1];
+        s.active.clear();
+        for (size_t v = 0; v < s.volumes.size(); ++v) {
+            const VolumeMerge& vm = s.volumes[v];
+            s.overlap[v] = std::min(b, vm.z1) - std::max(a, vm.z0);
+            if (s.overlap[v] > 0 && vm.z1 - vm.z0 > 0) s.active.push_back(int(v));
+        }
         int element = int(s.elements.size());
         bool used = false;
         int vol_object = -2;
         for (int r = 0; r < nrays; ++r) {
             double tau = 0;
             Imath::V3d wc(0.0);
-            ray_volume_piece(scene, rays[size_t(r)], s, a, b, tau, wc, vol_object);
+            ray_volume_piece(scene, rays[size_t(r)], size_t(r), s, tau, wc, vol_object);
             if (!(tau > 0)) continue;
             double alpha = -std::expm1(-tau);
             Imath::V3d c = wc * (alpha / tau);
@@ -320,6 +348,20 @@ void add_volume_pieces(const Scene& scene, std::span<const Trace> rays, MergeScr
         }
         if (used) s.elements.push_back({a, b, vol_object});
     }
+}
+
+// Contributions grouped by element into by_element, ray order kept inside an element (a counting
+// sort: no allocation per pixel, unlike stable_sort).
+void group_contributions(MergeScratch& s) {
+    const size_t ne = s.elements.size();
+    s.element_start.assign(ne + 1, 0);
+    for (const Contribution& c : s.contribs) ++s.element_start[size_t(c.element) + 1];
+    for (size_t e = 0; e < ne; ++e) s.element_start[e + 1] += s.element_start[e];
+    s.by_element.resize(s.contribs.size());
+    std::vector<size_t>& next = s.element_start;  // reused below: restored after the scatter
+    for (const Contribution& c : s.contribs) s.by_element[next[size_t(c.element)]++] = c;
+    for (size_t e = ne; e > 0; --e) next[e] = next[e - 1];
+    next[0] = 0;
 }
 
 // Visits the elements in (Z, ZBack) order with each ray's transmittance and writes the samples
@@ -335,23 +377,19 @@ void composite_elements(int nrays, MergeScratch& s, std::vector<OutSample>& out)
         if (ea.zback != eb.zback) return ea.zback < eb.zback;
         return a < b;
     });
-    // Contributions grouped by element (stable keeps ray order inside an element).
-    std::stable_sort(
-        s.contribs.begin(), s.contribs.end(),
-        [](const Contribution& a, const Contribution& b) { return a.element < b.element; });
+    group_contributions(s);
     s.transmittance.assign(size_t(nrays), 1.0f);
     double A = 0;
     const double inv_n = 1.0 / nrays;
     for (int e : s.order) {
-        auto it = std::lower_bound(s.contribs.begin(), s.contribs.end(), e,
-                                   [](const Contribution& c, int el) { return c.element < el; });
         double dA = 0;
         Imath::V3d dC(0.0);
-        for (; it != s.contribs.end() && it->element == e; ++it) {
-            float& T = s.transmittance[size_t(it->ray)];
-            dA += double(T) * it->alpha;
-            dC += Imath::V3d(it->color.x, it->color.y, it->color.z) * double(T);
-            T *= 1.0f - it->alpha;
+        for (size_t q = s.element_start[size_t(e)]; q < s.element_start[size_t(e) + 1]; ++q) {
+            const Contribution& c = s.by_element[q];
+            float& T = s.transmittance[size_t(c.ray)];
+            dA += double(T) * c.alpha;
+            dC += Imath::V3d(c.color.x, c.color.y, c.color.z) * double(T);
+            T *= 1.0f - c.alpha;
         }
         dA *= inv_n;
         dC *= inv_n;
@@ -374,6 +412,7 @@ void merge_pixel(const Scene& scene, std::span<const Trace> rays, MergeScratch& 
     s.zsum.clear();
     s.zcount.clear();
     s.group_of_object.assign(scene.objects.size(), -1);
+    s.volume_of_object.assign(scene.objects.size(), -1);
     s.volumes.clear();
     group_surfaces(scene, rays, s);
     bool any_volume = false;
