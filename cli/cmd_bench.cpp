@@ -14,6 +14,7 @@
 #include "command.h"
 #include "multirig/app/benchmark_run.h"
 #include "multirig/base/error.h"
+#include "multirig/engines/engine.h"
 
 namespace multirig::cli {
 namespace {
@@ -109,7 +110,7 @@ void setup(CLI::App& app) {
         ->expected(2);
     cmd->add_option("--scratch", args->scratch, "Folder for outputs (default: TMP/multirig-bench)");
     cmd->add_option("--quadtree-depth", args->quadtree_depth, "Quadtree max depth")
-        ->check(CLI::Range(1, 16));
+        ->check(CLI::Range(1, kQuadtreeDepthMax));
     cmd->add_option("--child", args->child, "(internal) measure one configuration")->group("");
     cmd->callback([args] { run(*args); });
 }

@@ -48,7 +48,8 @@ CompositeArgs composite_args(const std::string& fn, py::handle shot, py::handle 
         a.job.engine = parse_engine_kind(str_arg(engine, fn + ": engine"), fn + ": engine");
     a.job.allow_inconsistent = bool_arg(allow_inconsistent, fn + ": allow_inconsistent");
     a.job.max_memory = bytes_arg(max_memory, fn + ": max_memory");
-    a.job.quadtree_depth = int_arg(quadtree_depth, fn + ": quadtree_depth", 1, 16);
+    a.job.engine_options.quadtree_depth =
+        int_arg(quadtree_depth, fn + ": quadtree_depth", 1, kQuadtreeDepthMax);
     return a;
 }
 

@@ -10,18 +10,9 @@
 namespace multirig::python {
 
 Shot PyShot::with_camera(int frame) const {
-    if (shot.camera) return shot;
-    // The rigs' HIT from `convergence` needs the focal length: parse again with the header's.
-    const Camera cam = shot_camera(shot, frame);
-    Shot s = parse_shot(source, shot.file, cam);
-    s.camera = cam;
+    Shot s = shot;
+    resolve_camera(s, frame);
     return s;
-}
-
-std::vector<Rig> PyShot::rigs(const Shot& s) {
-    std::vector<Rig> rigs;
-    for (const auto& r : s.rigs) rigs.push_back(r.rig);
-    return rigs;
 }
 
 std::shared_ptr<PyShot> shot_arg(py::handle h, const std::string& where) {
@@ -65,7 +56,7 @@ py::list validate(const PyShot& self, py::object frame, py::object allow_inconsi
         py::gil_scoped_release release;
         const Shot s = self.with_camera(f);
         // The compositor's own check, with its message ("<shot>: blends[0]: ...").
-        warnings = validate_blends(*s.camera, PyShot::rigs(s), s.blends,
+        warnings = validate_blends(*s.camera, s.rig_list(), s.blends,
                                    allow, s.file + ":");
     }
     warn_all(warnings);
@@ -84,7 +75,7 @@ py::object analyze(py::object shot_obj, py::object svg_obj) {
         // As `multirig analyze`: frame 0's headers give a missing camera; inconsistent blends are
         // reported (warnings), not refused, since showing them is what analyze is for.
         const Shot s = self->with_camera(0);
-        const std::vector<Rig> rigs = PyShot::rigs(s);
+        const std::vector<Rig> rigs = s.rig_list();
         warnings = validate_blends(*s.camera, rigs, s.blends, true, s.file + ":");
         const ShotAnalysis an = analyze_shot(*s.camera, rigs, s.blends);
         j = analysis_json(an);

@@ -17,7 +17,6 @@ struct PyShot {
     static std::shared_ptr<PyShot> load(const std::string& path);
     /// The shot with its camera: its own, or the one in `frame`'s first input header.
     Shot with_camera(int frame) const;
-    static std::vector<Rig> rigs(const Shot& s);
 };
 
 /// A Shot, or a shot file name (loaded).

@@ -146,7 +146,7 @@ def other_thread_ticks_during(call):
 def bigger_castle(tmp_path_factory):
     # Large enough that one composite takes well over 0.1 s (a few tenths).
     d = tmp_path_factory.mktemp("bigger")
-    run_cli("render", "--scene", "castle", "-o", d / "renders", "--size", "320x134", "--spp", "1")
+    run_cli("render", "--scene", "castle", "-o", d / "renders", "--size", "960x402", "--spp", "1")
     (d / "shot.json").write_text(json.dumps(demo_shot_dict()))
     return d
 
@@ -157,8 +157,10 @@ def test_gil_released_while_compositing_reading_flattening(bigger_castle):
     shot = multirig.Shot.load(bigger_castle / "shot.json")
     assert other_thread_ticks_during(lambda: multirig.composite(shot, threads=1)) >= 10
     images = []
-    assert other_thread_ticks_during(lambda: images.append(multirig.read_deep(DEEP_FILES[1]))) >= 10
-    assert other_thread_ticks_during(lambda: multirig.flatten(images * 3, threads=1)) >= 10
+    # One read of Leaves takes well under 0.1 s: read it five times in the call.
+    assert other_thread_ticks_during(
+        lambda: images.extend(multirig.read_deep(DEEP_FILES[1]) for _ in range(5))) >= 10
+    assert other_thread_ticks_during(lambda: multirig.flatten(images[:3], threads=1)) >= 10
 
 
 def test_stamps_and_skip_done(castle):

@@ -106,7 +106,7 @@ def composite_call(castle, **kwargs):
     ({"frames": [1, "2"]}, "composite: frames[1]: must be an int, not str"),
     ({"progress": 3}, "composite: progress: must be callable or None, not int"),
     ({"max_memory": "lots"}, None),
-    ({"quadtree_depth": 40}, "composite: quadtree_depth: must be in [1, 16]"),
+    ({"quadtree_depth": 40}, "composite: quadtree_depth: must be in [1, 30]"),
     ({"skip_done": None}, "composite: skip_done: must be a bool, not NoneType"),
     ({"allow_inconsistent": 1}, "composite: allow_inconsistent: must be a bool, not int"),
 ])

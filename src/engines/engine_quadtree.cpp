@@ -51,8 +51,9 @@ void nonempty_runs(const CurvilinearQuadtree& tree, const BlendGeometry& g, int 
 }  // namespace
 
 QuadtreeEngine::QuadtreeEngine(int max_depth) : max_depth_(max_depth) {
-    if (max_depth < 1 || max_depth > 30)
-        throw Error("quadtree_depth", "must be in [1, 30], got " + std::to_string(max_depth));
+    if (max_depth < 1 || max_depth > kQuadtreeDepthMax)
+        throw Error("quadtree_depth", "must be in [1, " + std::to_string(kQuadtreeDepthMax) +
+                                          "], got " + std::to_string(max_depth));
 }
 
 void QuadtreeEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,

@@ -157,7 +157,10 @@ std::vector<exr_chunk_info_t> DeepPartDecoder::chunk_infos(const Bounds& r) cons
             tiled_ ? exr_read_tile_chunk_info(file_.context(), part_, c.x, c.y, 0, 0, &ci)
                    : exr_read_scanline_chunk_info(file_.context(), part_, c.y, &ci);
         const int y = tiled_ ? data_.y0 + c.y * tile_h_ : c.y;
-        file_.check(rv, "cannot read " + rows_text({r.x0, y, r.x1, y + block_height()}));
+        // A cut file keeps its offset table, whose last entries then point past its end: the
+        // chunk's place is what fails, and its most common cause is a truncated copy.
+        file_.check(rv, "cannot read " + rows_text({r.x0, y, r.x1, y + block_height()}) +
+                            " (the file is truncated, or its chunk table damaged)");
         check_sizes(ci);
     });
     return infos;

@@ -178,8 +178,7 @@ void core_check(exr_result_t rv, const std::string& path, const std::string& doi
     message.swap(t_core_message);
     if (rv == EXR_ERR_SUCCESS) return;
     if (message.empty()) message = exr_get_default_error_message(rv);
-    for (char& c : message)
-        if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+    message = printable(message);
     throw Error(path, doing + ": " + message + suffix);
 }
 

@@ -47,7 +47,7 @@ TEST(ExrHeaderCheck, AttributeLargerThanTheFileIsRefusedByEveryReader) {
     test::TempDir dir;
     const std::string path = write_opaque_claim(dir, "big\x1b[2J");
     const std::string message = error_of([&] { check_exr_headers(path); });
-    EXPECT_EQ(message.rfind(path + ": cannot read: ", 0), 0u) << message;
+    EXPECT_EQ(message.rfind(path + ": cannot read the header: ", 0), 0u) << message;
     EXPECT_NE(message.find("big\\x1b[2J"), std::string::npos) << message;  // escaped
     EXPECT_EQ(message.find('\x1b'), std::string::npos) << message;
     EXPECT_NE(message.find("1634231040"), std::string::npos) << message;
@@ -68,7 +68,7 @@ TEST(ExrHeaderCheck, FuzzerFindingsAreRefusedQuickly) {
         const std::string message = error_of([&] { inspect_exr(corpus(name)); });
         const double seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        EXPECT_EQ(message.rfind(corpus(name) + ": cannot read: ", 0), 0u) << message;
+        EXPECT_EQ(message.rfind(corpus(name) + ": cannot read the header: ", 0), 0u) << message;
         EXPECT_LT(seconds, 1.0) << name;
     }
 }

@@ -8,8 +8,13 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace multirig {
+
+/// Bytes from a file, safe to print: every byte outside printable ASCII becomes \xNN, so that no
+/// control character (a terminal escape) in a name or attribute reaches the user's terminal.
+std::string printable(std::string_view bytes);
 
 class Error : public std::runtime_error {
 public:

@@ -45,8 +45,11 @@ const char* to_string(EngineKind k);
 /// "auto", "reference", "march", "quadtree", "splat"; anything else throws Error(where, ...).
 EngineKind parse_engine_kind(const std::string& name, const std::string& where = "engine");
 
+/// The one limit of EngineOptions::quadtree_depth, for every front end (CLI, bench, Python).
+constexpr int kQuadtreeDepthMax = 30;
+
 struct EngineOptions {
-    int quadtree_depth = 7;  ///< max_depth of the quadtree engine (DESIGN.md 4.3), in [1, 30]
+    int quadtree_depth = 7;  ///< max_depth of the quadtree engine (DESIGN.md 4.3), in [1, kQuadtreeDepthMax]
 };
 
 class Engine {

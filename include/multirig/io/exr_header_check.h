@@ -9,15 +9,18 @@
 // 116 s. Found by fuzz/reader_fuzzer.cpp; the inputs are fuzz/corpus/reader/found_*.exr. The
 // core's lenient mode lets some of them through (an empty type name, a duplicate attribute), the
 // strict one refuses them all; files written by OpenEXR pass it.
-// Every reader built on Imf::MultiPartInputFile calls this before opening the file.
+// The check is ExrCoreFile's opening (strict headers, chunk tables against the file size): the deep
+// reader and inspect open files through ExrCoreFile itself; readers built on OpenEXR's C++ library
+// (read_flat_exr) call this first.
 #pragma once
 
 #include <string>
 
 namespace multirig {
 
-/// Error(path, "cannot read: <the core library's first complaint>") when a header is invalid;
-/// bytes of the file in the message are escaped (\xNN). Reads the headers only.
+/// ExrCoreFile's Error, "<path>: cannot read the header: <the core library's first complaint>
+/// (damaged file?)", when a header is invalid; bytes of the file in the message are escaped
+/// (printable, \xNN). Reads the headers only.
 void check_exr_headers(const std::string& path);
 
 }  // namespace multirig
