@@ -20,4 +20,10 @@ std::string printable(std::string_view bytes) {
     return out;
 }
 
+std::string format_number(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
 }  // namespace multirig

@@ -71,10 +71,18 @@ std::string px(double v) {
     std::snprintf(buf, sizeof buf, "%.3f px", v);
     return buf;
 }
-std::string num(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
+std::string num(double v) { return format_number(v); }
+
+// A cast ray's cost follows its parallax (the columns it crosses); beyond kParallaxMaxWidths
+// image widths no real rig is meant and the work would be unbounded by the image.
+void check_parallax_bound(const Camera& camera, const Rig& rig, const char* end, double z,
+                          double p, const std::string& w) {
+    const double bound = kParallaxMaxWidths * camera.width;
+    if (std::abs(p) <= bound) return;
+    throw Error(w, "parallax of rig '" + rig.name + "' at " + end + " " + num(z) + " is " +
+                       num(p) + " px, beyond " + num(kParallaxMaxWidths) + " image widths (" +
+                       num(bound) + " px): check its interaxial (" + num(rig.interaxial) +
+                       ") and HIT (" + num(rig.hit_px) + " px)");
 }
 }  // namespace
 
@@ -104,10 +112,14 @@ std::vector<std::string> validate_blends(const Camera& camera, const std::vector
                                "): blends are listed near to far and must not overlap");
         if (!(b.tension > 0 && b.tension <= 1))
             throw Error(json_path(w, "tension"), "must be in (0, 1], got " + num(b.tension));
-        if (!(b.ratio > 0)) throw Error(json_path(w, "ratio"), "must be > 0, got " + num(b.ratio));
+        if (!(b.ratio >= 1 / kBlendRatioMax && b.ratio <= kBlendRatioMax))
+            throw Error(json_path(w, "ratio"), "must be in [" + num(1 / kBlendRatioMax) + ", " +
+                                                   num(kBlendRatioMax) + "], got " + num(b.ratio));
 
         double p_start = rigs[m].parallax(camera, b.start);
         double p_end = rigs[m + 1].parallax(camera, b.end);
+        check_parallax_bound(camera, rigs[m], "start", b.start, p_start, w);
+        check_parallax_bound(camera, rigs[m + 1], "end", b.end, p_end, w);
         if (!(p_start < p_end)) {
             std::string what = "not disparity-consistent: parallax of rig '" + rigs[m].name +
                                "' at start " + num(b.start) + " is " + px(p_start) +

@@ -8,6 +8,7 @@
 #include "multirig/base/error.h"
 #include "multirig/deep/deep_merge.h"
 #include "multirig/io/exr_writer.h"
+#include "multirig/io/output_file.h"
 #include "multirig/io/png_writer.h"
 
 namespace multirig {
@@ -15,12 +16,15 @@ namespace {
 
 enum class FlatOutput { Exr, Png };
 
-FlatOutput output_kind(const std::string& output) {
+// The output's name obeys the rules of every output (io/output_file.h) and names no input.
+FlatOutput output_kind(const std::vector<std::string>& inputs, const std::string& output) {
+    check_output_name(output, {".exr", ".png"}, "-o");
+    std::vector<NamedFile> in;
+    for (const std::string& path : inputs) in.push_back({printable(path), path, path});
+    check_distinct_files({{"-o", output, output}}, in);
     std::string ext = std::filesystem::path(output).extension().string();
     for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    if (ext == ".exr") return FlatOutput::Exr;
-    if (ext == ".png") return FlatOutput::Png;
-    throw Error(output, "output must end in .exr (flat EXR) or .png (preview)");
+    return ext == ".exr" ? FlatOutput::Exr : FlatOutput::Png;
 }
 
 // The views to write: the first input decides whether there are any.
@@ -241,7 +245,7 @@ FlattenJobResult run_flatten_job(const std::vector<std::string>& inputs, const s
                                  const FlattenJobOptions& options) {
     if (inputs.empty()) throw Error("flatten", "give at least one deep image");
     if (options.block_rows < 1) throw Error("--block-rows", "must be at least 1");
-    const FlatOutput kind = output_kind(output);
+    const FlatOutput kind = output_kind(inputs, output);
     const std::vector<std::string> views = views_to_write(inputs[0], options.view, kind, output);
     FlattenSource src(inputs, views, options);
     ExrAttributes attrs;

@@ -61,14 +61,13 @@ void check_render_camera(const DeepExrReader& reader, const Camera& cam) {
                               " (every rig must render the same resolution and framing)");
     float aspect = reader.header().pixelAspectRatio();
     if (std::abs(aspect - 1.0f) > 1e-6f)
-        throw Error(path, "pixel aspect ratio " + std::to_string(aspect) +
+        throw Error(path, "pixel aspect ratio " + format_number(aspect) +
                               "; multirig needs square pixels (1)");
     const std::optional<double> f = render_focal_px(reader.header());
     if (f && *f > 0 && std::abs(*f - cam.focal_px) > 1e-6 * cam.focal_px)
-        throw Error(path, "focal length " + std::to_string(*f) +
-                              " px (multirig:focal_px) differs "
-                              "from the shot camera's " +
-                              std::to_string(cam.focal_px) +
+        throw Error(path, "focal length " + format_number(*f) +
+                              " px (multirig:focal_px) differs from the shot camera's " +
+                              format_number(cam.focal_px) +
                               " px (every rig must share the focal length)");
 }
 

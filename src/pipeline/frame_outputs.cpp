@@ -8,6 +8,7 @@
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/stereo_preview.h"
+#include "multirig/stereo/rig_config.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -43,13 +44,6 @@ ExrAttributes output_attributes(const Shot& shot, const Imf::Header* pass_on,
     return a;
 }
 
-// Output folders are made as needed (as a Write node with "create directories" does).
-std::string prepare_output(const std::string& path) {
-    fs::path parent = fs::path(path).parent_path();
-    if (!parent.empty()) make_output_folder(parent);
-    return path;
-}
-
 std::string with_suffix(const std::string& path, const std::string& suffix) {
     fs::path p(path);
     return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
@@ -70,16 +64,56 @@ std::vector<std::string> OutputPlan::files() const {
     return out;
 }
 
-OutputPlan plan_outputs(const ShotOutput& output, int frame) {
+std::vector<std::string> OutputPlan::keys() const {
+    std::vector<std::string> out;
+    const char* eyes[2] = {"output.left", "output.right"};
+    for (size_t e = 0; e < 2; ++e) {
+        if (!flat[e].empty()) out.push_back(eyes[e]);
+        if (!deep[e].empty()) out.push_back(std::string(eyes[e]) + " (its deep file)");
+    }
+    if (!stereo.empty()) out.push_back("output.stereo");
+    if (!preview.empty()) {
+        out.push_back("output.preview (side by side)");
+        out.push_back("output.preview (anaglyph)");
+    }
+    return out;
+}
+
+ShotFiles shot_files(const Shot& shot, int frame) {
+    ShotFiles f;
+    const std::string root = shot.file + ":";
+    f.inputs.push_back({shot.file, shot.file, shot.file});
+    for (size_t k = 0; k < shot.rigs.size(); ++k) {
+        const std::string rig = "rigs[" + std::to_string(k) + "].";
+        for (size_t e = 0; e < 2; ++e) {
+            const EyeInputs& in = shot.rigs[k].eyes[e];
+            const std::string key = in.view.empty() ? (e == 0 ? "left" : "right") : "views";
+            for (const std::string& pass : in.passes)
+                f.inputs.push_back({json_path(root, rig + key), expand_frame(pass, frame), pass});
+        }
+    }
+    // The plan of the patterns themselves (no frame) names each file as the shot spells it.
+    const OutputPlan plan = plan_outputs(shot.output, frame);
+    const std::vector<std::string> files = plan.files(), keys = plan.keys(),
+                                   patterns = plan_outputs(shot.output, std::nullopt).files();
+    for (size_t i = 0; i < files.size(); ++i)
+        f.outputs.push_back({json_path(root, keys[i]), files[i], patterns[i]});
+    return f;
+}
+
+OutputPlan plan_outputs(const ShotOutput& output, std::optional<int> frame) {
+    auto name = [&](const std::string& pattern) {
+        return frame ? expand_frame(pattern, *frame) : pattern;
+    };
     OutputPlan plan;
     const std::string* flat_names[2] = {&output.left, &output.right};
     for (size_t e = 0; e < 2; ++e) {
         if (flat_names[e]->empty()) continue;
-        plan.flat[e] = expand_frame(*flat_names[e], frame);
+        plan.flat[e] = name(*flat_names[e]);
         if (output.deep) plan.deep[e] = with_suffix(plan.flat[e], ".deep");
     }
-    if (!output.stereo.empty()) plan.stereo = expand_frame(output.stereo, frame);
-    if (!output.preview.empty()) plan.preview = expand_frame(output.preview, frame);
+    if (!output.stereo.empty()) plan.stereo = name(output.stereo);
+    if (!output.preview.empty()) plan.preview = name(output.preview);
     return plan;
 }
 
@@ -89,14 +123,14 @@ FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot, const Frame
     for (size_t e = 0; e < 2; ++e) {
         if (plan.flat[e].empty()) continue;
         const ExrAttributes attrs = output_attributes(shot, pass_on[e], to_string(eye_at(int(e))));
-        flat_[e] = std::make_unique<FlatExrWriter>(prepare_output(plan.flat[e]), display, display,
+        flat_[e] = std::make_unique<FlatExrWriter>(plan.flat[e], display, display,
                                                    channels.flat, attrs, threads);
         if (!plan.deep[e].empty())
             deep_[e] = std::make_unique<DeepExrWriter>(plan.deep[e], display, display,
                                                        channels.deep, attrs, true);
     }
     if (!plan.stereo.empty())
-        stereo_ = std::make_unique<MultiViewExrWriter>(prepare_output(plan.stereo), display,
+        stereo_ = std::make_unique<MultiViewExrWriter>(plan.stereo, display,
                                                        display, channels.flat,
                                                        output_attributes(shot, pass_on[0], ""));
     if (!plan.preview.empty())

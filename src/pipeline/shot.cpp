@@ -10,6 +10,8 @@
 
 #include "multirig/base/error.h"
 #include "multirig/io/exr_reader.h"
+#include "multirig/io/output_file.h"
+#include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/stereo/rig_config.h"
 
@@ -83,6 +85,9 @@ std::vector<ShotRig> parse_rigs(const json& j, const Camera& camera, const fs::p
         throw Error(json_path(root, "rigs"), "must be an array of rigs, near to far");
     const json& rigs = j.at("rigs");
     if (rigs.size() < 2) throw Error(json_path(root, "rigs"), "needs at least two rigs");
+    if (rigs.size() > kRigsMax)
+        throw Error(json_path(root, "rigs"), "has " + std::to_string(rigs.size()) +
+                                                 " rigs, more than " + std::to_string(kRigsMax));
     std::vector<ShotRig> out;
     for (size_t k = 0; k < rigs.size(); ++k) {
         std::string w = json_path(root, "rigs[" + std::to_string(k) + "]");
@@ -121,9 +126,14 @@ ShotOutput parse_output(const json& j, const fs::path& base, const std::string& 
     const json& o = j.at("output");
     const std::string ow = json_path(root, "output");
     json_check_keys(o, {"left", "right", "stereo", "deep", "parallax", "preview"}, ow);
+    // A key given names a file: an empty name is an error, not "no output".
     auto out_path = [&](const char* key) {
-        std::string s = json_string_or(o, key, "", ow);
-        return s.empty() ? s : resolve(base, s);
+        if (!o.contains(key)) return std::string();
+        const std::string s = json_string(o, key, ow);
+        check_output_name(s, std::string_view(key) == "preview" ? std::initializer_list<const char*>{}
+                                                                : std::initializer_list{".exr"},
+                          json_path(ow, key));
+        return resolve(base, s);
     };
     ShotOutput out;
     out.left = out_path("left");
@@ -200,6 +210,10 @@ Shot parse_shot(const json& j, const std::string& file, std::optional<int> camer
     if (j.contains("engine"))
         shot.engine = parse_engine_kind(json_string(j, "engine", root), json_path(root, "engine"));
     shot.output = parse_output(j, base, root);
+    // Names compared with their frame patterns expanded at one frame: the same pattern given
+    // twice, or two spellings of it (#### and %04d), meet there.
+    const ShotFiles files = shot_files(shot, 1);
+    check_distinct_files(files.outputs, files.inputs);
     if (camera_frame) resolve_camera(shot, *camera_frame);
     return shot;
 }

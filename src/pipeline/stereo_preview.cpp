@@ -1,17 +1,12 @@
 #include "multirig/pipeline/stereo_preview.h"
 
-#include <filesystem>
-
 #include "multirig/base/error.h"
-#include "multirig/io/output_file.h"
 #include "multirig/io/png_writer.h"
 
 namespace multirig {
 
 StereoPreviewWriter::StereoPreviewWriter(const std::string& prefix, int width, int height)
     : width_(width) {
-    const std::filesystem::path parent = std::filesystem::path(prefix).parent_path();
-    if (!parent.empty()) make_output_folder(parent);
     sbs_ = std::make_unique<PngWriter>(sbs_path(prefix), 2 * width, height, false);
     anaglyph_ = std::make_unique<PngWriter>(anaglyph_path(prefix), width, height, false);
     for (auto& r : row_) r.assign(size_t(2 * width), 0.0f);

@@ -1,9 +1,11 @@
 #include "multirig/stereo/rig_config.h"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <set>
 
 #include "multirig/base/error.h"
 
@@ -24,25 +26,94 @@ namespace {
     if (what.rfind("[json.exception.", 0) == 0) what.erase(0, what.find("] ") + 2);
     throw Error(file, "invalid JSON: " + what);
 }
+
+// nlohmann keeps the last of duplicate keys; a config that says a thing twice is refused instead.
+// The parser's events are followed with a stack of open objects and arrays, to name the key's
+// JSON path ("rigs[1].name").
+class DuplicateKeyCheck {
+public:
+    explicit DuplicateKeyCheck(std::string file) : file_(std::move(file)) {}
+
+    bool operator()(int /*depth*/, json::parse_event_t event, const json& parsed) {
+        using E = json::parse_event_t;
+        switch (event) {
+            case E::object_start:
+            case E::array_start: open_.push_back({event == E::object_start, path(), 0, {}, {}}); break;
+            case E::object_end:
+            case E::array_end:
+                open_.pop_back();
+                next_element();
+                break;
+            case E::key: {
+                Open& o = open_.back();
+                o.key = parsed.get<std::string>();
+                if (!o.keys.insert(o.key).second) throw Error(path(), "duplicate key");
+                break;
+            }
+            case E::value: next_element(); break;
+        }
+        return true;
+    }
+
+private:
+    struct Open {
+        bool object;
+        std::string where;  // the JSON path of this object or array
+        size_t index;       // the current element of an array
+        std::set<std::string> keys;
+        std::string key;  // the current key of an object
+    };
+    // The JSON path of the current element or key.
+    std::string path() const {
+        if (open_.empty()) return file_ + ":";
+        const Open& o = open_.back();
+        if (o.object) return json_path(o.where, printable(o.key));
+        std::string item = o.where;
+        if (item.back() == ':') item += ' ';
+        return item.append("[").append(std::to_string(o.index)).append("]");
+    }
+    void next_element() {
+        if (!open_.empty() && !open_.back().object) ++open_.back().index;
+    }
+    std::string file_;
+    std::vector<Open> open_;
+};
+
+// The one parse of every config (shot, scene, rigs): syntax errors name the file, duplicate keys
+// their JSON path.
+json parse_config(std::string_view text, const std::string& file) {
+    try {
+        return json::parse(text, DuplicateKeyCheck(file));
+    } catch (const json::exception& e) {
+        throw_invalid_json(file, e);
+    }
+}
+
+std::string mib(uintmax_t bytes) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3g MiB", double(bytes) / (1 << 20));
+    return buf;
+}
 }  // namespace
 
 json load_json_file(const std::string& path) {
-    std::ifstream in(path);
+    std::ifstream in(path, std::ios::binary);
     if (!in) throw Error(path, "cannot open file");
-    try {
-        return json::parse(in);
-    } catch (const json::exception& e) {
-        throw_invalid_json(path, e);
-    }
+    // Read in pieces and stop past the cap: a huge file (or a pipe) is refused before it is held.
+    std::string text;
+    char piece[1 << 16];
+    while (text.size() <= kJsonFileMaxBytes && in.read(piece, sizeof piece).gcount() > 0)
+        text.append(piece, size_t(in.gcount()));
+    if (in.bad()) throw Error(path, "cannot read file");
+    if (text.size() > kJsonFileMaxBytes)
+        throw Error(path, "larger than " + mib(kJsonFileMaxBytes) +
+                              ", the most a shot, scene or rigs file may be");
+    return parse_config(text, path);
 }
 
 json parse_json_text(std::string_view text, std::string file) {
     if (!file.empty() && file.back() == ':') file.pop_back();
-    try {
-        return json::parse(text);
-    } catch (const json::exception& e) {
-        throw_invalid_json(file, e);
-    }
+    return parse_config(text, file);
 }
 
 void json_check_keys(const json& j, const std::vector<std::string>& allowed,
@@ -51,7 +122,7 @@ void json_check_keys(const json& j, const std::vector<std::string>& allowed,
     for (auto it = j.begin(); it != j.end(); ++it) {
         bool known = false;
         for (const auto& a : allowed) known = known || a == it.key();
-        if (!known) throw Error(json_path(where, it.key()), "unknown key");
+        if (!known) throw Error(json_path(where, printable(it.key())), "unknown key");
     }
 }
 
@@ -83,6 +154,18 @@ std::string json_string_or(const json& j, const std::string& key, const std::str
     return json_string(j, key, where);
 }
 
+namespace {
+// A principal point within one image size of the image ([-size, 2 size] pixels; default the centre).
+double principal_point(const json& j, const char* key, int size, const std::string& where) {
+    const double v = json_number_or(j, key, size / 2.0, where);
+    if (v < -size || v > 2.0 * size)
+        throw Error(json_path(where, key), "must be in [" + format_number(-size) + ", " +
+                                               format_number(2.0 * size) + "] (pixels), got " +
+                                               format_number(v));
+    return v;
+}
+}  // namespace
+
 Camera parse_camera(const json& j, const std::string& where) {
     json_check_keys(j, {"width", "height", "focal_px", "hfov_deg", "focal_mm", "aperture_mm", "cx",
                         "cy"},
@@ -113,8 +196,12 @@ Camera parse_camera(const json& j, const std::string& where) {
         if (amm <= 0) throw Error(json_path(where, "aperture_mm"), "must be > 0");
         cam.focal_px = fmm / amm * cam.width;
     }
-    cam.cx = json_number_or(j, "cx", cam.width / 2.0, where);
-    cam.cy = json_number_or(j, "cy", cam.height / 2.0, where);
+    // Beyond these no lens is real, and the cast rays' arithmetic would lose its precision.
+    if (!(cam.focal_px <= kFocalPxMax))
+        throw Error(where, "focal length " + format_number(cam.focal_px) + " px is more than " +
+                               format_number(kFocalPxMax) + " px");
+    cam.cx = principal_point(j, "cx", cam.width, where);
+    cam.cy = principal_point(j, "cy", cam.height, where);
     return cam;
 }
 
@@ -146,6 +233,9 @@ RigSet parse_rig_set(const json& j, const std::string& where) {
     if (!j.contains("rigs") || !j.at("rigs").is_array() || j.at("rigs").empty())
         throw Error(json_path(where, "rigs"), "must be a non-empty array");
     const json& rigs = j.at("rigs");
+    if (rigs.size() > kRigsMax)
+        throw Error(json_path(where, "rigs"), "has " + std::to_string(rigs.size()) +
+                                                  " rigs, more than " + std::to_string(kRigsMax));
     for (size_t k = 0; k < rigs.size(); ++k) {
         std::string w = json_path(where, "rigs[" + std::to_string(k) + "]");
         json_check_keys(rigs[k], {"name", "interaxial", "convergence", "hit_px"}, w);

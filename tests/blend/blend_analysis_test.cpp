@@ -249,7 +249,11 @@ TEST(ValidateBlends, RejectsEachViolation) {
               "shot.json: blends[0].tension: must be in (0, 1], got 1.5");
     b = ok;
     b.ratio = -1;
-    EXPECT_EQ(error_of({kFg, kBg}, {b}), "shot.json: blends[0].ratio: must be > 0, got -1");
+    EXPECT_EQ(error_of({kFg, kBg}, {b}),
+              "shot.json: blends[0].ratio: must be in [0.001, 1000], got -1");
+    b.ratio = 1e308;  // printed compactly (%g), not in 310 digits
+    EXPECT_EQ(error_of({kFg, kBg}, {b}),
+              "shot.json: blends[0].ratio: must be in [0.001, 1000], got 1e+308");
     b = ok;
     b.end = NAN;
     EXPECT_EQ(error_of({kFg, kBg}, {b}), "shot.json: blends[0].end: must be finite");
@@ -282,6 +286,36 @@ TEST(ValidateBlends, InconsistentRigsErrorOrWarn) {
     // Equal parallaxes are inconsistent too (p_m(za) < p_m+1(zb) is strict).
     Rig flat{"bg", 1.0, 48.0};  // p(60) = 48 - 30 = 18
     EXPECT_NE(error_of({kFg, flat}, {b}), "");
+}
+
+// A cast ray's work grows with its parallax: beyond 4 image widths at either end of a blend the
+// rigs are refused (even with allow_inconsistent), with the values in the message.
+TEST(ValidateBlends, RefusesParallaxBeyondFourWidths) {
+    const BlendSettings b = example(2.0 / 3.0);
+    for (const double interaxial : {1e6, 1e9, 1e308}) {
+        SCOPED_TRACE(interaxial);
+        const Rig bg{"bg", interaxial, 1800 * interaxial / 30};  // p(60) = -f b / 60
+        const double p_end = bg.parallax(kCam, 60);
+        const std::string want = "shot.json: blends[0]: parallax of rig 'bg' at end 60 is " +
+                                 format_number(p_end) +
+                                 " px, beyond 4 image widths (8192 px): check its interaxial (" +
+                                 format_number(interaxial) + ") and HIT (" +
+                                 format_number(bg.hit_px) + " px)";
+        try {
+            validate_blends(kCam, {kFg, bg}, {b}, true, "shot.json:");
+            ADD_FAILURE() << "no error";
+        } catch (const Error& e) {
+            EXPECT_EQ(std::string(e.what()), want);
+        }
+    }
+    // The near rig at the start: a HIT of 1e308 px.
+    const Rig fg{"fg", 0.2, 1e308};
+    EXPECT_NE(error_of({fg, kBg}, {b}).find("parallax of rig 'fg' at start 20 is 1e+308 px"),
+              std::string::npos)
+        << error_of({fg, kBg}, {b});
+    // Exactly at the bound is allowed: p_bg(60) = h - f b / 60 = 8192 with b = 0.
+    const Rig edge{"bg", 1e-300, 8192};
+    EXPECT_NO_THROW(validate_blends(kCam, {kFg, edge}, {b}, true, "shot.json:"));
 }
 
 TEST(BlendSettingsText, ParsesAndNamesShapes) {

@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "multirig/base/error.h"
+#include "multirig/stereo/rig_config.h"
+#include "support/test_support.h"
 
 namespace multirig {
 using nlohmann::json;
@@ -94,6 +97,86 @@ TEST(Shot, ErrorsNameTheFileAndJsonPath) {
     j = example();
     j["extra"] = 1;
     EXPECT_EQ(error_of(j), "/shots/a/shot.json: extra: unknown key");
+}
+
+// The rules every output name obeys (docs/shot-file.md, "Outputs"), each an error naming the
+// output's JSON path.
+TEST(Shot, OutputNamesFollowTheRules) {
+    const std::string f = "/shots/a/shot.json: ";
+    auto with_output = [](const char* key, const std::string& name) {
+        json j = example();
+        j["output"][key] = name;
+        return j;
+    };
+    EXPECT_EQ(error_of(with_output("left", "")), f + "output.left: must not be empty");
+    EXPECT_EQ(error_of(with_output("preview", "")), f + "output.preview: must not be empty");
+    EXPECT_EQ(error_of(with_output("left", std::string("comp/a\0b.exr", 12))),
+              f + "output.left: 'comp/a\\x00b.exr' holds a control character");
+    EXPECT_EQ(error_of(with_output("right", "comp/\x1b[2Jr.exr")),
+              f + "output.right: 'comp/\\x1b[2Jr.exr' holds a control character");
+    EXPECT_EQ(error_of(with_output("left", "comp/left.txt")),
+              f + "output.left: 'comp/left.txt' must end in .exr");
+    EXPECT_EQ(error_of(with_output("stereo", "comp/stereo.png")),
+              f + "output.stereo: 'comp/stereo.png' must end in .exr");
+    EXPECT_EQ(error_of(with_output("left", "comp/LEFT.####.EXR")), "");  // case-insensitive
+    json j = example();
+    j["output"]["left"] = 5;
+    EXPECT_EQ(error_of(j), f + "output.left: must be a string");
+}
+
+TEST(Shot, TwoOutputsOfOneFileAreAnError) {
+    const std::string f = "/shots/a/shot.json: ";
+    json j = example();
+    j["output"]["right"] = j["output"]["left"];
+    EXPECT_EQ(error_of(j), f + "output.right: '/shots/a/comp/left.####.exr' is the same file as "
+                               "output.left ('/shots/a/comp/left.####.exr'): one output would "
+                               "replace the other");
+    j["output"]["right"] = "comp/../comp/./left.%04d.exr";  // another spelling of the same names
+    EXPECT_NE(error_of(j).find("is the same file as output.left"), std::string::npos) << error_of(j);
+    j = example();
+    j["output"]["deep"] = true;
+    j["output"]["stereo"] = "comp/left.####.deep.exr";
+    EXPECT_NE(error_of(j).find("output.stereo: '/shots/a/comp/left.####.deep.exr' is the same "
+                               "file as output.left (its deep file)"),
+              std::string::npos)
+        << error_of(j);
+    j = example();
+    j["output"]["left"] = "renders/fg.left.####.exr";
+    EXPECT_EQ(error_of(j), f + "output.left: '/shots/a/renders/fg.left.####.exr' is the input "
+                               "rigs[0].left: an output never replaces an input");
+    j = example();
+    j["output"]["stereo"] = "renders/bg.####.exr";
+    EXPECT_NE(error_of(j).find("is the input rigs[1].views"), std::string::npos) << error_of(j);
+}
+
+// Through a symlinked folder: the names differ, the file is one.
+TEST(Shot, OutputsMeetingThroughASymlinkAreAnError) {
+    test::TempDir dir;
+    std::filesystem::create_directories(dir / "comp");
+    std::filesystem::create_directory_symlink(dir / "comp", dir / "link");
+    json j = example();
+    j["output"]["right"] = "link/left.####.exr";
+    const std::string file = (dir / "shot.json").string();
+    try {
+        parse_shot(j, file);
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_EQ(e.where(), file + ": output.right");
+        EXPECT_NE(e.problem().find("is the same file as output.left"), std::string::npos)
+            << e.what();
+    }
+}
+
+TEST(Shot, RigCountIsBounded) {
+    json j = example();
+    j["rigs"] = json::array();
+    j["blends"] = json::array();
+    for (size_t k = 0; k <= kRigsMax; ++k) {
+        j["rigs"].push_back({{"name", std::to_string(k)}, {"interaxial", 1}, {"hit_px", 0},
+                             {"views", "r.exr"}});
+        if (k > 0) j["blends"].push_back({{"start", 10.0 * double(k)}, {"end", 10.0 * double(k) + 5}});
+    }
+    EXPECT_EQ(error_of(j), "/shots/a/shot.json: rigs: has 65 rigs, more than 64");
 }
 
 }  // namespace multirig

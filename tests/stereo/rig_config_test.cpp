@@ -96,4 +96,92 @@ TEST(RigConfig, NumberBeyondDoubleIsAnErrorNamingTheFile) {
     }
 }
 
+// A key given twice is refused with its JSON path (nlohmann would keep the last silently).
+TEST(RigConfig, DuplicateKeysAreAnErrorNamingTheirPath) {
+    auto error_of_text = [](const std::string& text) -> std::string {
+        try {
+            parse_json_text(text, "shot.json:");
+        } catch (const Error& e) {
+            return e.what();
+        }
+        return "(no error)";
+    };
+    EXPECT_EQ(error_of_text(R"({"rigs": [], "rigs": []})"), "shot.json: rigs: duplicate key");
+    EXPECT_EQ(error_of_text(R"({"rigs": [{"name": "a"}, {"name": "b", "x": 1, "x": 2}]})"),
+              "shot.json: rigs[1].x: duplicate key");
+    EXPECT_EQ(error_of_text(R"({"a": [[1, 2], [3, {"k": 1, "k": 2}]]})"),
+              "shot.json: a[1][1].k: duplicate key");
+    EXPECT_EQ(error_of_text(R"({"o": {"left": 1}, "p": {"left": 2}})"), "(no error)");
+    // A key's bytes are escaped: no terminal escape reaches the message.
+    EXPECT_EQ(error_of_text("{\"\\u001b[2J\": 1, \"\\u001b[2J\": 2}"),
+              "shot.json: \\x1b[2J: duplicate key");
+    // Through a file too (shot, scene and rigs files are all read by load_json_file).
+    test::TempDir dir;
+    std::ofstream(dir / "rigs.json") << R"({"camera": {"width": 8, "width": 9}})";
+    try {
+        load_rig_set((dir / "rigs.json").string());
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()), (dir / "rigs.json").string() + ": camera.width: duplicate key");
+    }
+}
+
+// A file over 64 MiB is refused before it is read whole (a 100 MB shot cost 2.2 GB to refuse).
+TEST(RigConfig, FileOverTheCapIsRefusedBeforeParsing) {
+    test::TempDir dir;
+    const auto path = dir / "big.json";
+    {
+        std::ofstream f(path, std::ios::binary);
+        f << "{\"pad\": \"";
+        const std::string mib(size_t(1) << 20, 'x');
+        for (int i = 0; i < 65; ++i) f << mib;
+        f << "\"}";
+    }
+    try {
+        load_json_file(path.string());
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  path.string() + ": larger than 64 MiB, the most a shot, scene or rigs file may be");
+    }
+}
+
+TEST(RigConfig, AbsurdCameraValuesAreRefusedWithTheirPath) {
+    const json cam{{"width", 64}, {"height", 32}, {"focal_px", 50}};
+    auto error_of_camera = [](const json& c) -> std::string {
+        try {
+            parse_camera(c, "shot.json: camera");
+        } catch (const Error& e) {
+            return e.what();
+        }
+        return "(no error)";
+    };
+    json c = cam;
+    c["cx"] = 1e308;
+    EXPECT_EQ(error_of_camera(c), "shot.json: camera.cx: must be in [-64, 128] (pixels), got 1e+308");
+    c = cam;
+    c["cy"] = -33;
+    EXPECT_EQ(error_of_camera(c), "shot.json: camera.cy: must be in [-32, 64] (pixels), got -33");
+    c = cam;
+    c["cx"] = -64;  // the bounds themselves are allowed
+    c["cy"] = 64;
+    EXPECT_EQ(error_of_camera(c), "(no error)");
+    c = cam;
+    c["focal_px"] = 1e308;
+    EXPECT_EQ(error_of_camera(c), "shot.json: camera: focal length 1e+308 px is more than 1e+07 px");
+    c = cam;
+    c.erase("focal_px");
+    c["hfov_deg"] = 1e-300;
+    EXPECT_EQ(error_of_camera(c).rfind("shot.json: camera: focal length ", 0), 0u);
+}
+
+TEST(RigConfig, RigCountIsBounded) {
+    json j{{"camera", {{"width", 64}, {"height", 32}, {"focal_px", 50}}}, {"rigs", json::array()}};
+    for (size_t k = 0; k <= kRigsMax; ++k)
+        j["rigs"].push_back({{"name", std::to_string(k)}, {"interaxial", 1}, {"hit_px", 0}});
+    EXPECT_EQ(error_of(j), "rigs.json: rigs: has 65 rigs, more than 64");
+    j["rigs"].erase(0);
+    EXPECT_EQ(error_of(j), "");
+}
+
 }  // namespace multirig

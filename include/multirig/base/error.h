@@ -16,6 +16,9 @@ namespace multirig {
 /// control character (a terminal escape) in a name or attribute reaches the user's terminal.
 std::string printable(std::string_view bytes);
 
+/// A number for a message, compact (printf's %g: "1e+308", "0.25", "56.25"), never 310 digits.
+std::string format_number(double v);
+
 class Error : public std::runtime_error {
 public:
     Error(std::string where, std::string what)

@@ -56,9 +56,16 @@ AlphaMode parse_alpha_mode(const std::string& text, const std::string& where);
 /// "shot.json: blends[0]". Checks types and unknown keys only; ranges are validate_blends' job.
 BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where);
 
+/// The bounds validate_blends puts on a blend: ratio in [1/kBlendRatioMax, kBlendRatioMax]; the
+/// parallax of each rig at its end of the blend within kParallaxMaxWidths image widths.
+inline constexpr double kBlendRatioMax = 1000;
+inline constexpr double kParallaxMaxWidths = 4;
+
 /// Validates a blend list for `rigs` (near to far) on `camera`:
 ///   blends.size() == rigs.size() - 1; start > 0; start < end; end_m <= start_{m+1};
-///   0 < tension <= 1; ratio > 0; all values finite;
+///   0 < tension <= 1; ratio within the bound above; all values finite;
+///   |p_m(start_m)| and |p_{m+1}(end_m)| <= kParallaxMaxWidths * W (always an error: the work of
+///   a cast ray grows with its parallax);
 ///   disparity consistency p_m(start_m) < p_{m+1}(end_m) (DESIGN.md 2; one number for both eyes).
 /// Violations throw Error naming json_path(where, "blends[m]") (plus ".start", ".tension", ...
 /// where one field is at fault); an inconsistent blend's message gives both parallaxes in pixels.

@@ -15,9 +15,12 @@
 //         transparent; missing G, B are R), one view.
 // - Views: "" = each file's default view, a view name ("left", "right", ...), or "all" (left and
 //   right, which the first input must both have). The first input decides whether there are views.
+// - The output obeys the rules of every output (io/output_file.h): a name not empty, without
+//   control characters, ending in .exr or .png, and not one of the inputs (Error "-o: ..."); a
+//   missing folder is made.
 // Errors: Error naming the input file (also for merge errors, which the merge names by pass), the
-// output, or the option as the CLI spells it ("--view", "--block-rows"); the output is written
-// under a temporary name, so a failure leaves nothing at the output path.
+// output, or the option as the CLI spells it ("-o", "--view", "--block-rows"); the output is
+// written under a temporary name, so a failure leaves nothing at the output path.
 // Threads: options.threads (0: the process's CPU allowance); the pixels depend neither on it nor on
 // block_rows.
 #pragma once

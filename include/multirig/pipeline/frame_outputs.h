@@ -12,9 +12,11 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "multirig/io/output_file.h"
 #include "multirig/pipeline/compositor.h"
 #include "multirig/pipeline/shot.h"
 
@@ -33,9 +35,20 @@ struct OutputPlan {
     /// Every file, in the order FrameResult::written lists them: left (and its deep), right
     /// (and its deep), stereo, side-by-side, anaglyph.
     std::vector<std::string> files() const;
+    /// The JSON path of the key that names each of files() ("output.left (its deep file)").
+    std::vector<std::string> keys() const;
 };
 
-OutputPlan plan_outputs(const ShotOutput& output, int frame);
+/// The names at `frame` (frame patterns expanded), or the patterns themselves without one.
+OutputPlan plan_outputs(const ShotOutput& output, std::optional<int> frame);
+
+/// Every file a shot reads at `frame` (the shot file, each pass of each rig) and writes (the
+/// plan's files), each named by its JSON path ("shot.json: rigs[0].left", "shot.json:
+/// output.right"), for check_distinct_files (io/output_file.h).
+struct ShotFiles {
+    std::vector<NamedFile> inputs, outputs;
+};
+ShotFiles shot_files(const Shot& shot, int frame);
 
 /// The outputs' channels (Compositor::output_channels, deep_output_channels).
 struct FrameChannels {

@@ -7,6 +7,7 @@
 // Errors name the JSON path, e.g. "rigs[1].interaxial: must be > 0", prefixed by the file.
 #pragma once
 
+#include <cstddef>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <string_view>
@@ -20,11 +21,19 @@ namespace multirig {
 /// ends with ':' is a file's root object; json_path() appends a key to a `where`.
 std::string json_path(const std::string& where, const std::string& key);
 
-/// `where` is the JSON path of `j` including the file, e.g. "shot.json: camera".
+/// The longest focal length a camera may have (pixels): a 1-degree lens on a 65536-pixel image
+/// is 3.8e6 px.
+inline constexpr double kFocalPxMax = 1e7;
+
+/// `where` is the JSON path of `j` including the file, e.g. "shot.json: camera". The focal length
+/// is at most kFocalPxMax and cx, cy within one image size of the image ([-W, 2W], [-H, 2H]).
 Camera parse_camera(const nlohmann::json& j, const std::string& where);
 Rig parse_rig(const nlohmann::json& j, const Camera& camera, const std::string& where);
 
-/// A rigs file: {"camera": {...}, "rigs": [{...}, ...]}.
+/// The most rigs a shot or rigs file may list (real shots have two to five).
+inline constexpr size_t kRigsMax = 64;
+
+/// A rigs file: {"camera": {...}, "rigs": [{...}, ...]} (at most kRigsMax rigs).
 struct RigSet {
     Camera camera;
     std::vector<Rig> rigs;
@@ -32,8 +41,13 @@ struct RigSet {
 RigSet parse_rig_set(const nlohmann::json& j, const std::string& where);
 RigSet load_rig_set(const std::string& path);
 
-/// Reads and parses a JSON file; a missing file, a syntax error or a number beyond the range of
-/// double (1e999) is an Error naming the file.
+/// The largest shot, scene or rigs file read (64 MiB; real ones are a few KiB).
+inline constexpr size_t kJsonFileMaxBytes = size_t(64) << 20;
+
+/// Reads and parses a JSON file; a missing file, a file over kJsonFileMaxBytes (refused before it
+/// is read whole), a syntax error or a number beyond the range of double (1e999) is an Error
+/// naming the file; a key given twice in one object is an Error naming its JSON path
+/// ("shot.json: rigs[1].name: duplicate key").
 nlohmann::json load_json_file(const std::string& path);
 /// Parses JSON text, with the errors of load_json_file naming `file` (a trailing ':' is dropped).
 nlohmann::json parse_json_text(std::string_view text, std::string file);
