@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -99,15 +100,21 @@ std::string mib(uintmax_t bytes) {
 json load_json_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw Error(path, "cannot open file");
-    // Read in pieces and stop past the cap: a huge file (or a pipe) is refused before it is held.
+    const auto too_large = [&] {
+        return Error(path, "larger than " + mib(kJsonFileMaxBytes) +
+                               ", the most a shot, scene or rigs file may be");
+    };
+    // A file's size is known before it is read; a pipe is read in pieces, stopped past the cap.
+    std::error_code ec;
+    const uintmax_t size = std::filesystem::file_size(path, ec);
+    if (!ec && size > kJsonFileMaxBytes) throw too_large();
     std::string text;
+    if (!ec) text.reserve(size_t(size));
     char piece[1 << 16];
     while (text.size() <= kJsonFileMaxBytes && in.read(piece, sizeof piece).gcount() > 0)
         text.append(piece, size_t(in.gcount()));
     if (in.bad()) throw Error(path, "cannot read file");
-    if (text.size() > kJsonFileMaxBytes)
-        throw Error(path, "larger than " + mib(kJsonFileMaxBytes) +
-                              ", the most a shot, scene or rigs file may be");
+    if (text.size() > kJsonFileMaxBytes) throw too_large();
     return parse_config(text, path);
 }
 

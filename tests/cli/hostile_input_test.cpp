@@ -1,0 +1,195 @@
+// Hostile input to the CLI (issue 13's table): absurd values, huge files, output names that would
+// overwrite. Each is refused with exit code 2 and one line naming the file or JSON path, in bounded
+// time and memory (a child process measured with wait4), nothing written and nothing replaced.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "support/child_run.h"
+#include "support/frame_sequence.h"
+#include "support/test_support.h"
+
+namespace multirig {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using test::run_measured;
+
+namespace {
+
+// Generous bounds, the machine is shared: a refusal on the shot takes milliseconds and a few MiB.
+constexpr int kTimeout = 30;
+constexpr double kMaxSeconds = 10.0;
+constexpr double kMaxMiB = 100.0;
+
+class HostileInput : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        renders_ = new test::TempDir;
+        const auto r = test::run_cli("render --scene castle --size 64x28 --spp 1 -o " +
+                                     (renders_->path() / "r").string());
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+    }
+    static void TearDownTestSuite() {
+        delete renders_;
+        renders_ = nullptr;
+    }
+
+    static std::string render(const std::string& name) {
+        return (renders_->path() / "r" / name).string();
+    }
+
+    json shot() const {
+        return json{
+            {"rigs",
+             {{{"name", "fg"}, {"interaxial", 0.2}, {"convergence", 10.0},
+               {"left", render("fg.left.exr")}, {"right", render("fg.right.exr")}},
+              {{"name", "bg"}, {"interaxial", 1.0}, {"convergence", 30.0},
+               {"left", render("bg.left.exr")}, {"right", render("bg.right.exr")}}}},
+            {"blends", {{{"start", 20.0}, {"end", 60.0}}}},
+            {"output", {{"left", "comp/left.exr"}, {"right", "comp/right.exr"}}}};
+    }
+
+    std::string write_shot(const json& j) const {
+        const fs::path p = dir_ / "shot.json";
+        std::ofstream(p) << j.dump(2);
+        return p.string();
+    }
+
+    // Exit 2, one line starting "multirig: <where>: ", in bounded time and memory, and the shot's
+    // folder holds nothing but what it held before (no output, no temp file, no folder made).
+    void expect_refused(const std::vector<std::string>& args, const std::string& where) const {
+        std::string text;
+        for (const auto& a : args) text += a + " ";
+        SCOPED_TRACE(text);
+        const auto before = test::list_dir(dir_.path());
+        const test::ChildRun r = run_measured(args, kTimeout);
+        EXPECT_EQ(r.exit_code, 2) << r.err;
+        ASSERT_FALSE(r.err.empty());
+        EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "more than one line: " << r.err;
+        EXPECT_EQ(r.err.rfind("multirig: " + where + ": ", 0), 0u) << r.err;
+        EXPECT_LT(r.seconds, kMaxSeconds);
+        EXPECT_LT(r.peak_mib, kMaxMiB);
+        EXPECT_EQ(test::list_dir(dir_.path()), before);
+    }
+
+    void expect_shot_refused(const json& j, const std::string& key, const std::string& more = "") {
+        const std::string path = write_shot(j);
+        std::vector<std::string> args{"composite", path};
+        if (!more.empty()) args.push_back(more);
+        expect_refused(args, path + ": " + key);
+    }
+
+    test::TempDir dir_;
+    static test::TempDir* renders_;
+};
+test::TempDir* HostileInput::renders_ = nullptr;
+
+}  // namespace
+
+TEST_F(HostileInput, OutputNamesThatWouldOverwriteOrMislead) {
+    json j = shot();
+    j["output"]["right"] = "comp/left.exr";
+    expect_shot_refused(j, "output.right");
+    j["output"]["right"] = "comp/../comp/./left.exr";
+    expect_shot_refused(j, "output.right");
+    j = shot();
+    j["output"]["left"] = "";
+    expect_shot_refused(j, "output.left");
+    j["output"]["left"] = std::string("comp/a\0b.exr", 12);
+    expect_shot_refused(j, "output.left");
+    j["output"]["left"] = "comp/left.txt";
+    expect_shot_refused(j, "output.left");
+    j["output"]["left"] = "comp/left.png";
+    expect_shot_refused(j, "output.left");
+    j = shot();
+    j["output"]["stereo"] = render("bg.left.exr");  // an input of the shot
+    expect_shot_refused(j, "output.stereo");
+    j["output"]["stereo"] = "shot.json.exr";
+    j["output"]["left"] = "shot.json";
+    expect_shot_refused(j, "output.left");
+}
+
+// Through a symlinked folder the names differ but the file is one: refused, and what the folder
+// held before is untouched.
+TEST_F(HostileInput, OutputsMeetingThroughASymlinkReplaceNothing) {
+    fs::create_directories(dir_ / "comp");
+    fs::create_directory_symlink("comp", dir_ / "link");
+    std::ofstream(dir_ / "comp" / "left.exr") << "the user's file";
+    json j = shot();
+    j["output"]["right"] = "link/left.exr";
+    expect_shot_refused(j, "output.right");
+    EXPECT_EQ(test::file_bytes(dir_ / "comp" / "left.exr"), "the user's file");
+    EXPECT_EQ(test::list_dir(dir_ / "comp"), std::vector<std::string>{"left.exr"});
+}
+
+TEST_F(HostileInput, FlattenNeverReplacesItsInputAndMakesFoldersAsCompositeDoes) {
+    const std::string in = (dir_ / "in.exr").string();
+    fs::copy_file(render("fg.left.exr"), in);
+    const std::string bytes = test::file_bytes(in);
+    expect_refused({"flatten", in, "-o", in}, "-o");
+    expect_refused({"flatten", in, "-o", (dir_ / "." / "in.exr").string()}, "-o");
+    expect_refused({"flatten", in, "-o", ""}, "-o");
+    expect_refused({"flatten", in, "-o", (dir_ / "out.txt").string()}, "-o");
+    expect_refused({"flatten", in, "-o", (dir_ / "a\x1b[2J.exr").string()}, "-o");
+    EXPECT_EQ(test::file_bytes(in), bytes);
+    // A missing folder is made, by flatten as by composite and render.
+    const test::ChildRun r = run_measured({"flatten", in, "-o", (dir_ / "new/dir/x.exr").string()}, kTimeout);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(test::list_dir(dir_ / "new" / "dir"), std::vector<std::string>{"x.exr"});
+    json j = shot();
+    j["output"] = {{"left", "made/for/composite/left.exr"}};
+    const test::ChildRun c = run_measured({"composite", write_shot(j)}, kTimeout);
+    EXPECT_EQ(c.exit_code, 0) << c.err;
+    EXPECT_EQ(test::list_dir(dir_ / "made/for/composite"), std::vector<std::string>{"left.exr"});
+}
+
+// Interaxials whose parallax leaves the frame by far ran for minutes with growing memory, on
+// every engine; they are refused on the shot, even with --allow-inconsistent.
+TEST_F(HostileInput, AbsurdInteraxialIsRefusedFast) {
+    for (const double b : {1e6, 1e9, 1e308}) {
+        json j = shot();
+        j["rigs"][1]["interaxial"] = b;
+        expect_shot_refused(j, "blends[0]", "--allow-inconsistent");
+    }
+    json j = shot();
+    j["rigs"][0].erase("convergence");
+    j["rigs"][0]["hit_px"] = 1e308;
+    expect_shot_refused(j, "blends[0]", "--allow-inconsistent");
+}
+
+TEST_F(HostileInput, AbsurdNumbersAreRefusedWithTheirPath) {
+    json j = shot();
+    j["camera"] = {{"width", 64}, {"height", 28}, {"focal_px", 56.25}, {"cx", 1e308}};
+    expect_shot_refused(j, "camera.cx");
+    j = shot();
+    j["blends"][0]["ratio"] = 1e308;
+    expect_shot_refused(j, "blends[0].ratio");
+    j = shot();
+    j["rigs"][1]["name"] = "x";
+    std::string text = j.dump();
+    text.replace(text.find("\"name\":\"x\""), 10, "\"name\":\"x\",\"name\":\"y\"");
+    const std::string path = (dir_ / "shot.json").string();
+    std::ofstream(path) << text;
+    expect_refused({"composite", path}, path + ": rigs[1].name");
+    std::ofstream(path) << R"({"rigs": [], "blends": [{"start": 1, "end": 1e999}]})";
+    expect_refused({"composite", path}, path);
+}
+
+// A 100 MB shot used 2.2 GB to refuse; it is refused before it is read whole.
+TEST_F(HostileInput, HugeShotFileIsRefusedBeforeParsing) {
+    const std::string path = (dir_ / "shot.json").string();
+    {
+        std::string text = shot().dump();
+        text.pop_back();
+        std::ofstream f(path, std::ios::binary);
+        f << text << ", \"padding\": \"";
+        const std::string mib(size_t(1) << 20, ' ');
+        for (int i = 0; i < 100; ++i) f << mib;
+        f << "\"}";
+    }
+    expect_refused({"composite", path}, path);
+}
+
+}  // namespace multirig
