@@ -87,6 +87,7 @@ void run(const CompositeArgs& a) {
     o.threads = use_threads(a.job.threads);
     o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
     o.stamp = true;
+    o.cancel = stop_on_signals();
     std::vector<int> frames;
     const Shot shot = load_frames(a, frames);
 

@@ -28,6 +28,7 @@ void run(const FlattenArgs& a) {
     o.max_memory = parse_byte_size(a.max_memory, "--max-memory");
     o.view = a.view;
     o.block_rows = a.block_rows;
+    o.cancel = stop_on_signals();
     const FlattenJobResult r = run_flatten_job(a.inputs, a.output, o);
     for (const auto& per_view : r.reports)
         for (size_t k = 0; k < per_view.size(); ++k)

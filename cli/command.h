@@ -5,6 +5,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "multirig/base/cancel.h"
+
 namespace multirig::cli {
 
 using CommandSetup = void (*)(CLI::App& app);
@@ -15,6 +17,13 @@ struct CommandRegistration {
 
 /// Prints a warning line "multirig: warning: <text>" on stderr.
 void warn(const std::string& text);
+
+/// The flag a command's job checks between blocks of rows (base/cancel.h). A command that passes
+/// it on calls this first: from then on SIGINT and SIGTERM set it (to the signal's number)
+/// instead of ending the process, and main() reports the Cancelled job in one line and exits
+/// 128 + the signal (130, 143). A second signal ends the process at once. Commands that do not
+/// call it keep the signals' default action.
+const CancelFlag* stop_on_signals();
 
 /// The one place the CLI resolves `--threads` (`option` names it in errors): N > 0 as given, 0 the
 /// process's CPU allowance (affinity mask and cgroup quota, base/threads.h). As the application it

@@ -1,6 +1,9 @@
 // multirig: the command-line tool. Thin: parses arguments and calls the library.
 #include <ImfThreading.h>
 
+#include <signal.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
@@ -21,6 +24,22 @@ std::vector<std::pair<std::string, CommandSetup>>& registry() {
 
 CommandRegistration::CommandRegistration(const char* name, CommandSetup setup) {
     registry().emplace_back(name, setup);
+}
+
+namespace {
+CancelFlag stop_signal{0};
+
+extern "C" void on_stop_signal(int signal) {
+    if (stop_signal.exchange(signal) != 0) _exit(128 + signal);  // the second: now
+}
+}  // namespace
+
+const CancelFlag* stop_on_signals() {
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    for (const int signal : {SIGINT, SIGTERM}) sigaction(signal, &sa, nullptr);
+    return &stop_signal;
 }
 
 void warn(const std::string& text) { std::cerr << "multirig: warning: " << text << "\n"; }
@@ -53,6 +72,10 @@ int main(int argc, char** argv) {
     } catch (const Error& e) {
         std::cerr << "multirig: " << e.what() << "\n";
         return 2;
+    } catch (const Cancelled& c) {
+        std::cerr << "multirig: stopped by " << (c.reason() == SIGINT ? "SIGINT" : "SIGTERM")
+                  << "; the unfinished output's temporary files are removed\n";
+        return 128 + c.reason();
     } catch (const std::bad_alloc&) {
         std::cerr << "multirig: out of memory\n";
         return 2;

@@ -1,11 +1,13 @@
 #include "multirig/io/output_file.h"
 
-#include <fstream>
-
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <fstream>
 #include <system_error>
 
 #include "multirig/base/error.h"
@@ -14,16 +16,58 @@ namespace fs = std::filesystem;
 
 namespace multirig {
 
+namespace {
+std::string host_name() {
+    char name[256] = {};
+    if (gethostname(name, sizeof name - 1) != 0) return "host";
+    std::string s(name);
+    for (char& c : s)
+        if (c == '-' || c == '/') c = '_';  // the name's fields are split at '-'
+    return s;
+}
+
+// The temporary names of `final` are ".<stem>.tmp-<host>-<pid>-<n><ext>" beside it.
+std::string temp_prefix(const fs::path& final) {
+    std::string prefix(1, '.');
+    return prefix.append(final.stem().string()).append(".tmp-");
+}
+
+// Removes the temporary files of `final` left by processes of this host that are gone (killed,
+// out of memory): their pid no longer exists. Others' (a live process, another farm host
+// writing to a shared folder) are theirs.
+void remove_stale_temps(const fs::path& final, const std::string& host) {
+    const std::string prefix = temp_prefix(final) + host + "-";
+    const std::string ext = final.extension().string();
+    std::error_code ec;
+    for (fs::directory_iterator it(final.parent_path().empty() ? "." : final.parent_path(), ec), end;
+         !ec && it != end; it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        if (name.rfind(prefix, 0) != 0 || name.size() < prefix.size() + ext.size() ||
+            name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
+            continue;
+        const std::string fields = name.substr(prefix.size());  // "<pid>-<n><ext>"
+        char* end_pid = nullptr;
+        const long pid = std::strtol(fields.c_str(), &end_pid, 10);
+        if (pid <= 0 || *end_pid != '-' || pid == ::getpid()) continue;
+        if (::kill(pid_t(pid), 0) != 0 && errno == ESRCH) {
+            std::error_code rm;
+            fs::remove(it->path(), rm);
+        }
+    }
+}
+}  // namespace
+
 OutputFile::OutputFile(fs::path final_path) : final_(std::move(final_path)) {
     if (final_.empty()) throw Error("", "empty output file name");
     fs::path folder = final_.parent_path();
     std::error_code ec;
     if (!folder.empty()) make_output_folder(folder);
     if (fs::is_directory(final_, ec)) throw Error(final_.string(), "is a folder");
+    static const std::string host = host_name();
+    remove_stale_temps(final_, host);
     static std::atomic<unsigned> counter{0};
-    std::string name(1, '.');
-    name.append(final_.stem().string());
-    name.append(".tmp-").append(std::to_string(::getpid())).append("-");
+    std::string name = temp_prefix(final_);
+    name.append(host).append("-").append(std::to_string(::getpid())).append("-");
     name.append(std::to_string(counter++)).append(final_.extension().string());
     temp_ = folder / name;
 }
@@ -95,6 +139,12 @@ std::string seen_from(const std::string& other, const std::string& self) {
         return other.substr(colon + 2);
     return other;
 }
+
+// One file by name (after symlinks, "..") or, when both exist, by device and inode (hard links).
+bool same_file(const std::string& a, const std::string& b) {
+    std::error_code ec;
+    return a == b || fs::equivalent(a, b, ec);
+}
 }  // namespace
 
 void check_distinct_files(const std::vector<NamedFile>& outputs,
@@ -107,12 +157,12 @@ void check_distinct_files(const std::vector<NamedFile>& outputs,
     for (size_t i = 0; i < outputs.size(); ++i) {
         const std::string& w = outputs[i].where;
         for (size_t k = 0; k < i; ++k)
-            if (ids[k] == ids[i])
+            if (same_file(ids[k], ids[i]))
                 throw Error(w, shown(outputs[i]) + " is the same file as " +
                                    seen_from(outputs[k].where, w) + " (" + shown(outputs[k]) +
                                    "): one output would replace the other");
         for (const NamedFile& in : inputs)
-            if (file_identity(in.path) == ids[i])
+            if (same_file(file_identity(in.path), ids[i]))
                 throw Error(w, shown(outputs[i]) + " is the input " + seen_from(in.where, w) +
                                    ": an output never replaces an input");
     }

@@ -195,11 +195,13 @@ struct PngRow {
 };
 
 // A preview of the display window; pixels outside the data window are transparent.
-void write_png_preview(FlattenSource& src, const std::string& output, int block_rows) {
+void write_png_preview(FlattenSource& src, const std::string& output, int block_rows,
+                       const CancelFlag* cancel) {
     const Bounds display = src.display(), data_window = src.data_window();
     PngWriter png(output, display.width(), display.height(), /*keep_alpha=*/true);
     PngRow row(static_cast<size_t>(display.width()));
     for (int y0 = display.y0; y0 < display.y1; y0 += block_rows) {
+        check_cancel(cancel);
         const int y1 = std::min(display.y1, y0 + block_rows);
         const int ry0 = std::clamp(y0, data_window.y0, data_window.y1);
         const int ry1 = std::clamp(y1, data_window.y0, data_window.y1);
@@ -214,10 +216,11 @@ void write_png_preview(FlattenSource& src, const std::string& output, int block_
 }
 
 void write_flat(FlattenSource& src, const std::string& output, const ExrAttributes& attrs,
-                int block_rows, int threads) {
+                int block_rows, int threads, const CancelFlag* cancel) {
     const Bounds dw = src.data_window();
     FlatExrWriter w(output, src.display(), dw, src.channels(), attrs, threads);
     for (int y0 = dw.y0; y0 < dw.y1; y0 += block_rows) {
+        check_cancel(cancel);
         FlatImage block = src.block(y0, std::min(dw.y1, y0 + block_rows));
         src.flatten(0, block);
         w.write_rows(block);
@@ -226,10 +229,11 @@ void write_flat(FlattenSource& src, const std::string& output, const ExrAttribut
 }
 
 void write_left_right(FlattenSource& src, const std::string& output, const ExrAttributes& attrs,
-                      int block_rows) {
+                      int block_rows, const CancelFlag* cancel) {
     const Bounds dw = src.data_window();
     MultiViewExrWriter w(output, src.display(), dw, src.channels(), attrs);
     for (int y0 = dw.y0; y0 < dw.y1; y0 += block_rows) {
+        check_cancel(cancel);
         const int y1 = std::min(dw.y1, y0 + block_rows);
         FlatImage left = src.block(y0, y1), right = src.block(y0, y1);
         src.flatten(0, left);
@@ -237,6 +241,18 @@ void write_left_right(FlattenSource& src, const std::string& output, const ExrAt
         w.write_rows(left, right);
     }
     w.finish();
+}
+
+// The flat blocks obey max_memory as the reads do: a wide image gets fewer rows per block, and
+// one whose single row (of every view written) does not fit is refused before it is allocated.
+int flat_block_rows(const FlattenSource& src, size_t views, const FlattenJobOptions& o,
+                    const std::string& input) {
+    const uint64_t row_bytes = uint64_t(src.data_window().width()) * src.channels().size() *
+                               sizeof(float) * views;
+    if (row_bytes > o.max_memory)
+        throw Error(input, "a row of the flat output needs " + format_bytes(row_bytes) +
+                               ", more than the --max-memory cap of " + format_bytes(o.max_memory));
+    return int(std::min<uint64_t>(uint64_t(o.block_rows), o.max_memory / std::max<uint64_t>(row_bytes, 1)));
 }
 
 }  // namespace
@@ -251,12 +267,13 @@ FlattenJobResult run_flatten_job(const std::vector<std::string>& inputs, const s
     ExrAttributes attrs;
     attrs.pass_on = &src.header();
     attrs.strings["multirig:version"] = MULTIRIG_VERSION;
+    const int block_rows = flat_block_rows(src, views.size(), options, inputs[0]);
     if (kind == FlatOutput::Png)
-        write_png_preview(src, output, options.block_rows);
+        write_png_preview(src, output, block_rows, options.cancel);
     else if (views.size() == 1)
-        write_flat(src, output, attrs, options.block_rows, options.threads);
+        write_flat(src, output, attrs, block_rows, options.threads, options.cancel);
     else
-        write_left_right(src, output, attrs, options.block_rows);
+        write_left_right(src, output, attrs, block_rows, options.cancel);
     return std::move(src).result();
 }
 

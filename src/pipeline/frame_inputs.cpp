@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 
 #include "multirig/base/error.h"
 #include "multirig/base/parallel_rows.h"
@@ -12,7 +11,6 @@
 #include "multirig/deep/deep_sample_rules.h"
 
 namespace multirig {
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -92,16 +90,6 @@ FrameInputs::FrameInputs(const Shot& shot, int frame, size_t max_memory, int thr
                 sources_[k][size_t(e)].passes.push_back(std::move(reader));
             }
         }
-}
-
-bool FrameInputs::is_input(const std::string& path) const {
-    for (const auto& rig : sources_)
-        for (const auto& eye : rig)
-            for (const auto& pass : eye.passes) {
-                std::error_code ec;
-                if (fs::equivalent(path, pass->path(), ec)) return true;
-            }
-    return false;
 }
 
 const Imf::Header& FrameInputs::header(int eye) const {

@@ -28,15 +28,13 @@ FrameInputs open_inputs(const Shot& shot, int frame, const FrameJobOptions& opti
     return inputs;
 }
 
-// Plan outputs: every output name of the frame; none may be one of the frame's inputs.
-OutputPlan plan_frame_outputs(const Shot& shot, int frame, const FrameInputs& inputs,
-                              FrameResult& result) {
+// Plan outputs: every output name of the frame; none may be another or one of the frame's
+// inputs (parse_shot checked the patterns at one frame; this is the frame itself).
+OutputPlan plan_frame_outputs(const Shot& shot, int frame, FrameResult& result) {
     OutputPlan plan = plan_outputs(shot.output, frame);
     result.written = plan.files();
-    for (const auto& out : result.written)
-        if (inputs.is_input(out))
-            throw Error(shot.file + ": output",
-                        out + " is also an input; refusing to overwrite it");
+    const ShotFiles files = shot_files(shot, frame);
+    check_distinct_files(files.outputs, files.inputs);
     return plan;
 }
 
@@ -71,6 +69,7 @@ void composite_blocks(const Compositor& compositor, FrameInputs& inputs,
     const int H = compositor.camera().height;
     const int block = std::max(1, options.block_rows);
     for (int y0 = 0; y0 < H; y0 += block) {
+        check_cancel(options.cancel);
         const int y1 = std::min(H, y0 + block);
         const RigRows rows = inputs.read_block(y0, y1, options.threads, result.read);
         std::array<Compositor::EyeRows, 2> out;
@@ -116,7 +115,7 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
     FrameResult r =
         in_frame_arena(frame, job, [&](const FrameJobOptions& options, FrameResult& result) {
             FrameInputs inputs = open_inputs(shot, frame, options, result);
-            const OutputPlan plan = plan_frame_outputs(shot, frame, inputs, result);
+            const OutputPlan plan = plan_frame_outputs(shot, frame, result);
             const Compositor compositor = make_compositor(shot, options, shot.output.deep, result);
             const FrameChannels channels = output_channels(compositor, inputs, result);
             FrameOutputs outputs(plan, shot, channels, {&inputs.header(0), &inputs.header(1)},

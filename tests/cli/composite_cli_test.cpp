@@ -233,7 +233,7 @@ TEST_F(CompositeCli, BadInputFilesFailAndKeepWhatTheUserHad) {
     // An output that is one of the inputs.
     j = shot();
     j["output"]["left"] = render("fg.left.exr");
-    expect_bad(j, (dir_ / "shot.json").string() + ": output:");
+    expect_bad(j, (dir_ / "shot.json").string() + ": output.left: ");
     std::ifstream kept(dir_ / "comp/left.exr");
     std::string text((std::istreambuf_iterator<char>(kept)), {});
     EXPECT_EQ(text, "keep me");

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 #include <png.h>
 
+#include <fstream>
+
 #include <OpenEXR/ImfDoubleAttribute.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfInputPart.h>
@@ -132,15 +134,24 @@ TEST(ExrRoundTrip, WriterWithoutFinishLeavesNothing) {
         FlatExrWriter w((dir / "never_flat.exr").string(), to_bounds(kDisplay), rows.region, {{"R", SampleType::Half}});
     }
     EXPECT_TRUE(test::list_dir(dir.path()).empty());
-    EXPECT_THROW(DeepExrWriter((dir / "no_such_folder" / "x.exr").string(), to_bounds(kDisplay),
+    // A missing folder is made (every command alike); one that cannot be (under a file) is an
+    // Error naming it, before anything is written.
+    {
+        OutputFile f(dir / "made" / "x.exr");
+        EXPECT_TRUE(std::filesystem::is_directory(dir / "made"));
+    }
+    std::ofstream(dir / "a_file") << "x";
+    EXPECT_THROW(DeepExrWriter((dir / "a_file" / "x.exr").string(), to_bounds(kDisplay),
                                rows.region, rows.specs()),
                  Error);
     try {
-        OutputFile f(dir / "no_such_folder" / "x.exr");
+        OutputFile f(dir / "a_file" / "x.exr");
         FAIL();
     } catch (const Error& e) {
-        EXPECT_NE(e.where().find("no_such_folder"), std::string::npos) << e.what();
+        EXPECT_NE(e.where().find("a_file"), std::string::npos) << e.what();
     }
+    EXPECT_EQ(test::list_dir(dir.path()), (std::vector<std::string>{"a_file", "made"}));
+    EXPECT_TRUE(test::list_dir(dir / "made").empty());
 }
 
 TEST(ExrRoundTrip, DeepTiledWrittenByOpenEXRReads) {

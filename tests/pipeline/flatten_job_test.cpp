@@ -71,7 +71,7 @@ TEST(FlattenJob, BadOptionsFailBeforeWriting) {
         }
         return std::string("(no error)");
     };
-    EXPECT_EQ(where((tmp / "x.tif").string(), o), (tmp / "x.tif").string());
+    EXPECT_EQ(where((tmp / "x.tif").string(), o), "-o");
     o.view = "all";  // Balls.exr has one view
     EXPECT_EQ(where((tmp / "x.exr").string(), o), balls[0]);
     o.view = "";

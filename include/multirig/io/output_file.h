@@ -1,8 +1,11 @@
 // Outputs are written under a temporary name in the target folder and renamed on success, so that
 // a failed or interrupted run never leaves a partial file under the final name.
 //
-// The temporary name is `.<stem>.tmp-<pid>-<n><ext>` in the same folder (same file system, so
-// the rename is atomic on POSIX), keeping the extension. A missing target folder is made by the
+// The temporary name is `.<stem>.tmp-<host>-<pid>-<n><ext>` in the same folder (same file
+// system, so the rename is atomic on POSIX), keeping the extension. A process killed outright
+// (SIGKILL, out of memory) leaves its temporary files; the next OutputFile of the same final name
+// removes those of this host whose pid is gone (a live process's, or another host's writing to a
+// shared folder, are left alone). A missing target folder is made by the
 // constructor (as a Write node with "create directories" does), the same for every command; one
 // that cannot be made is an Error naming it, raised before any work is done.
 //
@@ -62,8 +65,9 @@ struct NamedFile {
 /// exists (std::filesystem::weakly_canonical), so that two names of one file compare equal.
 std::string file_identity(const std::string& path);
 
-/// Error(later output's where, ...) when two of `outputs` are one file (file_identity), or one of
-/// them is one of `inputs`: an output would silently replace the other, or what it is made of.
+/// Error(later output's where, ...) when two of `outputs` are one file (file_identity, or one
+/// inode: hard links), or one of them is one of `inputs`: an output would silently replace the
+/// other, or what it is made of.
 void check_distinct_files(const std::vector<NamedFile>& outputs,
                           const std::vector<NamedFile>& inputs);
 

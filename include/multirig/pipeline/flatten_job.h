@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "multirig/base/cancel.h"
 #include "multirig/deep/flatten.h"
 #include "multirig/io/exr_reader.h"
 
@@ -36,9 +37,15 @@ namespace multirig {
 
 struct FlattenJobOptions {
     std::string view;                     ///< "", a view name, or "all" (see above)
-    size_t max_memory = size_t(4) << 30;  ///< bytes one read of one input may hold (ReadOptions)
+    /// Bytes one read of one input may hold (ReadOptions), and one block of the flat output:
+    /// blocks have fewer than block_rows rows where the image is wide, and an image whose one row
+    /// exceeds it is an Error naming the first input.
+    size_t max_memory = size_t(4) << 30;
     int threads = 0;
     int block_rows = 64;  ///< rows read and flattened at a time (>= 1)
+    /// Checked before each block (base/cancel.h): once set, the job throws Cancelled and the
+    /// output's temporary file is removed. Null: never cancelled.
+    const CancelFlag* cancel = nullptr;
 };
 
 struct FlattenJobResult {

@@ -41,8 +41,6 @@ public:
 
     /// The readers' warnings, in input order (rig, eye, pass).
     const std::vector<std::string>& warnings() const { return warnings_; }
-    /// True when `path` is one of the opened files (the same file, by fs::equivalent).
-    bool is_input(const std::string& path) const;
     /// The header the outputs of eye `eye` (eye_index) pass on: rig 0's first pass of that eye.
     const Imf::Header& header(int eye) const;
     /// Every rig eye's channels (the union over its passes), without rows or samples: enough

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "multirig/base/cancel.h"
 #include "multirig/deep/flat_image.h"
 #include "multirig/engines/engine.h"
 #include "multirig/io/exr_reader.h"
@@ -40,6 +41,9 @@ struct FrameJobOptions {
     bool stamp = false;
     /// Called after each block with (rows done, rows in all).
     std::function<void(int, int)> progress;
+    /// Checked before each block (base/cancel.h): once set, run_frame throws Cancelled and the
+    /// frame's temporary files are removed. Null: never cancelled.
+    const CancelFlag* cancel = nullptr;
 };
 
 struct FrameResult {
