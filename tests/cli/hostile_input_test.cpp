@@ -2,7 +2,11 @@
 // overwrite. Each is refused with exit code 2 and one line naming the file or JSON path, in bounded
 // time and memory (a child process measured with wait4), nothing written and nothing replaced.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -190,6 +194,82 @@ TEST_F(HostileInput, HugeShotFileIsRefusedBeforeParsing) {
         f << "\"}";
     }
     expect_refused({"composite", path}, path);
+}
+
+// The issue's case: a valid render whose dataWindow is rewritten to (0,0)-(8000000,30). flatten
+// allocated 4.85 GB in 59 s before refusing; both commands refuse it on the header now.
+TEST_F(HostileInput, HugeDataWindowIsRefusedFastByFlattenAndComposite) {
+    std::string bytes = test::file_bytes(render("fg.left.exr"));
+    const std::string key("dataWindow\0box2i\0", 17);
+    const size_t at = bytes.find(key);
+    ASSERT_NE(at, std::string::npos);
+    const int32_t box[4] = {0, 0, 8000000, 30};
+    std::memcpy(&bytes[at + key.size() + 4], box, sizeof box);
+    const std::string wide = (dir_ / "wide.exr").string();
+    std::ofstream(wide, std::ios::binary) << bytes;
+    expect_refused({"flatten", wide, "-o", (dir_ / "out.exr").string(), "--max-memory", "256M"},
+                   wide);
+    json j = shot();
+    j["rigs"][0]["left"] = wide;
+    const std::string path = write_shot(j);
+    expect_refused({"composite", path}, wide);
+}
+
+// Farm preemption and Ctrl-C: the job stops at the next block of rows, removes its temporary
+// files and exits 128 + the signal with one line. A shot without frame patterns run over many
+// frames keeps it busy for seconds; the signal comes while it works.
+TEST_F(HostileInput, SigtermAndSigintStopCleanly) {
+    for (const int signal : {SIGTERM, SIGINT}) {
+        SCOPED_TRACE(signal);
+        const std::string path = write_shot(shot());
+        const test::ChildRun r =
+            run_measured({"composite", path, "--frames", "1-100000"}, kTimeout, signal, 1.0);
+        EXPECT_EQ(r.exit_code, 128 + signal) << r.err;
+        const size_t last = r.err.rfind("multirig: ");
+        ASSERT_NE(last, std::string::npos) << r.err;
+        EXPECT_EQ(r.err.substr(last), "multirig: stopped by " +
+                                          std::string(signal == SIGTERM ? "SIGTERM" : "SIGINT") +
+                                          "; the unfinished output's temporary files are removed\n");
+        EXPECT_LT(r.seconds, kMaxSeconds);
+        // The frames done before are in place; no temporary file is left anywhere.
+        for (const auto& entry : fs::recursive_directory_iterator(dir_.path()))
+            EXPECT_NE(entry.path().filename().string().rfind(".", 0), 0u) << entry.path();
+    }
+}
+
+namespace {
+std::string host_field() {
+    char name[256] = {};
+    gethostname(name, sizeof name - 1);
+    std::string s(name);
+    for (char& c : s)
+        if (c == '-' || c == '/') c = '_';
+    return s;
+}
+
+pid_t dead_pid() {
+    const pid_t pid = fork();
+    if (pid == 0) _exit(0);
+    waitpid(pid, nullptr, 0);
+    return pid;
+}
+}  // namespace
+
+// Temp files of a process killed outright (SIGKILL, OOM) are removed when the output is written
+// next; a live process's and another host's are theirs.
+TEST_F(HostileInput, StaleTempFilesOfDeadProcessesAreRemovedOnTheNextRun) {
+    fs::create_directories(dir_ / "comp");
+    const std::string host = host_field();
+    const std::string dead = ".left.tmp-" + host + "-" + std::to_string(dead_pid()) + "-0.exr";
+    const std::string live = ".left.tmp-" + host + "-" + std::to_string(getpid()) + "-0.exr";
+    const std::string other = ".left.tmp-elsewhere-" + std::to_string(dead_pid()) + "-0.exr";
+    const std::string unrelated = ".right.extra.tmp-" + host + "-1-0.exr";
+    for (const auto& name : {dead, live, other, unrelated}) std::ofstream(dir_ / "comp" / name) << "x";
+    const test::ChildRun r = run_measured({"composite", write_shot(shot())}, kTimeout);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::vector<std::string> want{live, other, unrelated, "left.exr", "right.exr"};
+    std::sort(want.begin(), want.end());
+    EXPECT_EQ(test::list_dir(dir_ / "comp"), want);
 }
 
 }  // namespace multirig

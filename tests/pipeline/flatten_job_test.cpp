@@ -6,10 +6,14 @@
 #include <Imath/half.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "multirig/base/error.h"
 #include "multirig/deep/deep_merge.h"
 #include "multirig/io/exr_reader.h"
+#include "multirig/io/exr_writer.h"
 #include "multirig/io/flat_exr_reader.h"
+#include "support/synthetic_deep.h"
 #include "support/test_support.h"
 
 namespace multirig {
@@ -80,6 +84,48 @@ TEST(FlattenJob, BadOptionsFailBeforeWriting) {
     o.block_rows = 64;
     o.max_memory = 1024;
     EXPECT_EQ(where((tmp / "x.png").string(), o), balls[0]);
+    EXPECT_TRUE(test::list_dir(tmp.path()).empty());
+}
+
+// The flat blocks obey --max-memory: a small cap gives blocks of fewer rows (the same pixels), a
+// cap below one row refuses the image before anything is written. A sparse image (one sample per
+// row) so that the flat rows, not the reads, meet the cap.
+TEST(FlattenJob, FlatBlocksObeyMaxMemory) {
+    test::TempDir tmp;
+    constexpr int W = 300, H = 20;
+    const DeepRows rows = test::make_deep_rows(
+        {0, 0, W, H}, {"R", "G", "B"}, false, [](int x, int y, std::vector<test::SyntheticSample>& s) {
+            if (x == (7 * y) % W) s.push_back({float(1 + y), 0, 0.5f, {0.1f, 0.2f, float(y)}});
+        });
+    const std::vector<std::string> in = {(tmp / "sparse.exr").string()};
+    write_deep_exr(in[0], rows, {0, 0, W, H});
+    FlattenJobOptions o;
+    o.threads = 1;
+    run_flatten_job(in, (tmp / "all.exr").string(), o);
+    const FlatImage all = read_flat_exr((tmp / "all.exr").string());
+    const size_t row = size_t(W) * all.channels.size() * sizeof(float);
+    o.max_memory = 3 * row;  // blocks of 3 rows instead of 64
+    run_flatten_job(in, (tmp / "small.exr").string(), o);
+    const FlatImage small = read_flat_exr((tmp / "small.exr").string());
+    for (size_t c = 0; c < all.channels.size(); ++c)
+        EXPECT_EQ(small.channels[c].values, all.channels[c].values) << all.channels[c].spec.name;
+    o.max_memory = row - 1;
+    try {
+        run_flatten_job(in, (tmp / "none.exr").string(), o);
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.where(), in[0]);
+        EXPECT_NE(e.problem().find("a row of the flat output needs"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(std::filesystem::exists(tmp / "none.exr"));
+}
+
+TEST(FlattenJob, CancelLeavesNoFile) {
+    test::TempDir tmp;
+    CancelFlag stop{2};  // set before the first block (SIGINT's number)
+    FlattenJobOptions o;
+    o.cancel = &stop;
+    EXPECT_THROW(run_flatten_job({data("Balls.exr")}, (tmp / "x.exr").string(), o), Cancelled);
     EXPECT_TRUE(test::list_dir(tmp.path()).empty());
 }
 

@@ -287,5 +287,34 @@ TEST_F(FrameJob, AFocalLengthMismatchIsRefused) {
     EXPECT_FALSE(std::filesystem::exists(dir_ / "out/left.exr"));
 }
 
+// A stop request (the CLI's SIGTERM handler sets the flag) ends the frame at the next block:
+// Cancelled, and none of its outputs or temporary files is left.
+TEST_F(FrameJob, CancelStopsAtTheNextBlockAndLeavesNoFile) {
+    DeepRows l = make_rows([](int x, int y) -> std::vector<S> {
+        return {{float(10 + x + y), float(10 + x + y), 0.4f, 0.1f}};
+    });
+    const std::string a = write("l.exr", l);
+    std::string p = (dir_ / "shot.json").string();
+    std::ofstream(p) << shot(a, a, a, a).dump();
+    CancelFlag stop{0};
+    FrameJobOptions o;
+    o.block_rows = 2;
+    o.threads = 1;
+    o.cancel = &stop;
+    int blocks = 0;
+    o.progress = [&](int, int) {
+        ++blocks;
+        stop = 15;  // after the first block (SIGTERM's number)
+    };
+    try {
+        run_frame(load_shot(p), 0, o);
+        ADD_FAILURE() << "not cancelled";
+    } catch (const Cancelled& c) {
+        EXPECT_EQ(c.reason(), 15);
+    }
+    EXPECT_EQ(blocks, 1);
+    EXPECT_TRUE(test::list_dir(dir_ / "out").empty()) << test::list_dir(dir_ / "out").size();
+}
+
 }  // namespace
 }  // namespace multirig
