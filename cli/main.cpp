@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
                   << "; the unfinished output's temporary files are removed\n";
         return 128 + c.reason();
     } catch (const std::bad_alloc&) {
-        std::cerr << "multirig: out of memory\n";
+        std::cerr << "multirig: out of memory; try fewer --threads or a lower --max-memory\n";
         return 2;
     } catch (const std::exception& e) {
         std::cerr << "multirig: " << e.what() << "\n";

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <new>
 #include <numeric>
 
 #include "multirig/base/error.h"
@@ -166,7 +167,7 @@ std::vector<exr_chunk_info_t> DeepPartDecoder::chunk_infos(const Bounds& r) cons
     return infos;
 }
 
-void DeepPartDecoder::check_memory(const std::vector<exr_chunk_info_t>& infos, const Bounds& region) const {
+uint64_t DeepPartDecoder::check_memory(const std::vector<exr_chunk_info_t>& infos, const Bounds& region) const {
     // Everything a read allocates, from the chunk headers alone: the offsets, every chunk's
     // buffers (all are held until the offsets are known), and the output samples.
     uint64_t bytes = (uint64_t(region.area()) + 1) * sizeof(uint64_t), samples = 0;
@@ -179,6 +180,7 @@ void DeepPartDecoder::check_memory(const std::vector<exr_chunk_info_t>& infos, c
     if (bytes > spec_.max_memory)
         throw Error(file_.path(), "needs " + format_bytes(bytes) + " for " + rows_text(region) +
                                       ", more than the --max-memory cap of " + format_bytes(spec_.max_memory));
+    return bytes;
 }
 
 DeepPartDecoder::Chunk DeepPartDecoder::decode(const exr_chunk_info_t& ci, bool counts_only) const {
@@ -386,7 +388,21 @@ DeepRows DeepPartDecoder::read(Bounds region, ReadReport* report) const {
         return out;
     }
     const std::vector<exr_chunk_info_t> infos = chunk_infos(r);
-    check_memory(infos, out.region);
+    const uint64_t bytes = check_memory(infos, out.region);
+    try {
+        read_chunks(infos, r, out, report);
+    } catch (const std::bad_alloc&) {
+        // Within --max-memory, yet the machine (ulimit, cgroup) has less: say how much, and the
+        // two knobs that lower it (every thread decodes its own chunks at once).
+        throw Error(file_.path(), "out of memory reading " + rows_text(r) + " (" +
+                                      format_bytes(bytes) +
+                                      " asked for); try fewer --threads or a lower --max-memory");
+    }
+    return out;
+}
+
+void DeepPartDecoder::read_chunks(const std::vector<exr_chunk_info_t>& infos, const Bounds& r,
+                                  DeepRows& out, ReadReport* report) const {
     const int n = int(infos.size());
     std::vector<Chunk> chunks(infos.size());
     parallel_rows(0, n, spec_.threads, [&](int i) { chunks[size_t(i)] = decode(infos[size_t(i)], false); });
@@ -423,7 +439,6 @@ DeepRows DeepPartDecoder::read(Bounds region, ReadReport* report) const {
     rep.samples_read = total;
     if (std::find(drops.begin(), drops.end(), 1) != drops.end()) drop_samples(out, rep);
     if (report) report->add(rep);
-    return out;
 }
 
 }  // namespace multirig

@@ -25,6 +25,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <new>
 #include <fstream>
 #include <memory>
 
@@ -177,6 +178,8 @@ void core_check(exr_result_t rv, const std::string& path, const std::string& doi
     std::string message;
     message.swap(t_core_message);
     if (rv == EXR_ERR_SUCCESS) return;
+    // Not damage: the caller that knows how much it asked for says so (DeepPartDecoder::read).
+    if (rv == EXR_ERR_OUT_OF_MEMORY) throw std::bad_alloc();
     if (message.empty()) message = exr_get_default_error_message(rv);
     message = printable(message);
     throw Error(path, doing + ": " + message + suffix);
