@@ -1,5 +1,6 @@
 // multirig: the command-line tool. Thin: parses arguments and calls the library.
 #include <ImfThreading.h>
+#include <malloc.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -32,10 +33,26 @@ int use_threads(int requested, const char* option) {
     return threads;
 }
 
+namespace {
+
+// A frame allocates its block buffers (rows of samples, decoded chunks, flat rows: MBs each) and
+// frees them once per block of rows. glibc's defaults give such buffers back to the kernel on
+// free (mmap/munmap, heap trimming), so every block faults its pages in and zeroes them again:
+// half of a whole castle composite's time at one thread (perf: memset + page faults, 2048x858).
+// Kept in the heap instead, the next block reuses them: 2x faster at the same peak RSS. The CLI is
+// the application, so it may set this; the library never does.
+void keep_freed_memory() {
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+}
+
+}  // namespace
+
 }  // namespace multirig::cli
 
 int main(int argc, char** argv) {
     using namespace multirig;
+    cli::keep_freed_memory();
     CLI::App app{"multirig: seamless stereo compositing of deep images from several camera rigs",
                  "multirig"};
     app.set_version_flag("--version", std::string(MULTIRIG_VERSION));
