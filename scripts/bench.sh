@@ -13,11 +13,12 @@ mkdir -p "$WORK"
 uptime  # other processes share the cores: record the load
 
 # Four deep inputs per scene (fg/bg x left/right), the paper's size.
-for scene in castle fog; do
+for scene in castle fog smoke; do
     [ -f "$WORK/$scene/bg.right.exr" ] || "$MR" render --scene "$scene" --size 2048x858 -o "$WORK/$scene"
 done
-# The same castle four times as tall, for the peak-memory comparison (streaming: should be flat).
+# The same castle four and eight times as tall, for the peak-memory comparison (streaming: flat).
 [ -f "$WORK/castle-tall/bg.right.exr" ] || "$MR" render --scene castle --size 2048x3432 -o "$WORK/castle-tall"
+[ -f "$WORK/castle-taller/bg.right.exr" ] || "$MR" render --scene castle --size 2048x6864 -o "$WORK/castle-taller"
 
 # Engines (composite only, inputs in memory), whole composites read to write, CompositeDeepScanLine
 # (each input alone, and both rigs of one eye), oiiotool --flatten; 1 and 2 threads. reference and
@@ -27,6 +28,26 @@ done
     --engines march,quadtree,splat,auto --frame-engines auto,quadtree,splat \
     --threads 1,2 --memory "$WORK/castle" "$WORK/castle-tall" \
     --scratch "$WORK/out" --json "$WORK/bench.json"
+# The dense smoke (~20 volume samples per pixel in the blend): the fast engines only.
+"$MR" bench "$WORK/smoke" --engines splat --frame-engines auto --threads 1,2 --no-oiiotool \
+    --memory "$WORK/castle" "$WORK/castle-taller" --scratch "$WORK/out"
+uptime
+
+# Whole processes: multirig composite against CompositeDeepScanLine flattening the four inputs.
+python3 bench/process_ratio.py "$BUILD" "$WORK/out/castle/frame-auto.shot.json" "$WORK/castle"
+# Flatten of the Weta passes against CompositeDeepScanLine, in one binary, then as processes.
+for t in 1 2; do
+    "$BUILD/bench/flatten_bench" --threads=$t --benchmark_min_time=0.5 --keep-padded="$WORK/padded" |
+        grep -E 'ratio|original_files'
+done
+for t in 1 2; do
+    /usr/bin/time -f "multirig flatten, threads $t: %e s, %M KiB" "$MR" flatten \
+        "$WORK"/padded/padded0.exr "$WORK"/padded/padded1.exr "$WORK"/padded/padded2.exr \
+        -o "$WORK/out/flatten.exr" --threads $t
+    /usr/bin/time -f "CompositeDeepScanLine, threads $t: %e s, %M KiB" \
+        "$BUILD/bench/cdsl_flatten_bench" "$WORK/out/cdsl.exr" "$WORK"/padded/padded0.exr \
+        "$WORK"/padded/padded1.exr "$WORK"/padded/padded2.exr --threads=$t
+done
 uptime
 
 # Profile (small size, one thread): where the time goes in the quadtree and splat engines.
