@@ -99,13 +99,24 @@ float split_colour_scale(float alpha, double fraction) {
     return float(fraction);
 }
 
+SamplePiece split_volume(float alpha, double fraction) {
+    if (fraction <= 0.0) return {0.0f, 0.0f};
+    if (fraction >= 1.0) return {alpha, 1.0f};
+    double a = clamp01(alpha);
+    if (a >= 1.0) return {1.0f, 1.0f};
+    if (a > kFloatMin) {
+        const double e = -std::expm1(fraction * std::log1p(-a));
+        return {float(e), float(e / a)};
+    }
+    return {float(a * fraction), float(fraction)};
+}
+
 SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1) {
     assert(z < zback);
     z0 = std::clamp(z0, z, zback);
     z1 = std::clamp(z1, z0, zback);
     if (z0 == z && z1 == zback) return {alpha, 1.0f};
-    double fraction = (z1 - z0) / (zback - z);
-    return {split_alpha(alpha, fraction), split_colour_scale(alpha, fraction)};
+    return split_volume(alpha, (z1 - z0) / (zback - z));
 }
 
 std::array<double, 3> volume_opacity_moments(double alpha) {

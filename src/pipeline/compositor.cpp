@@ -25,16 +25,6 @@ double seconds_since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// OpenEXR's split rule (deep_sample_rules.h) for the fraction x of a volume sample's thickness;
-// the whole sample (x >= 1) keeps its values exactly.
-struct Piece {
-    float alpha, colour_scale;
-};
-Piece piece_of(float a, double x) {
-    if (x >= 1.0) return {a, 1.0f};
-    return {split_alpha(a, x), split_colour_scale(a, x)};
-}
-
 std::string input_name(const std::vector<Rig>& rigs, size_t k, int eye) {
     return "rig '" + rigs[k].name + "' " + to_string(eye_at(eye));
 }
@@ -196,14 +186,14 @@ bool clip_segment(const EyeRow& r, size_t rig, int i, double lo, double hi, RayS
         RaySample s;
         s.rig = int32_t(rig);
         s.sample = k;
-        Piece piece{A[k], 1.0f};
+        SamplePiece piece{A[k], 1.0f};
         if (zb > z) {  // volume
             const double z0 = std::max(z, lo), z1 = std::min(zb, hi);
             if (!(z0 < z1)) continue;
             s.z = float(z0);
             s.zback = float(z1);
             clipped_front |= z0 > z;
-            if (z0 > z || z1 < zb) piece = piece_of(A[k], (z1 - z0) / (zb - z));
+            if (z0 > z || z1 < zb) piece = split_volume(A[k], (z1 - z0) / (zb - z));
         } else {
             if (!(z >= lo)) continue;
             s.z = s.zback = float(z);
@@ -277,8 +267,8 @@ void weigh_hits(const EyeRow& r, size_t m, int i, RayWork& w) {
         const double zb =
             map.zback >= 0 ? double(rows.channels[size_t(map.zback)].values[h.sample]) : z;
         const float a = rows.channels[size_t(map.alpha)].values[h.sample];
-        Piece piece{a, 1.0f};
-        if (zb > z) piece = piece_of(a, (double(h.z1) - double(h.z0)) / (zb - z));
+        SamplePiece piece{a, 1.0f};
+        if (zb > z) piece = split_volume(a, (double(h.z1) - double(h.z0)) / (zb - z));
         const double zr = 0.5 * (double(h.z0) + double(h.z1));
         const int other = g.column_of(1 - h.side, eye, s, zr);
         RaySample rs;

@@ -43,6 +43,10 @@ struct SamplePiece {
     float colour_scale = 0.0f;  ///< multiply every colour channel of the sample by this
 };
 
+/// split_alpha and split_colour_scale of the same fraction at once, with the bits of each: the
+/// compositor's hot path (one log1p and one expm1 per piece instead of two of each).
+SamplePiece split_volume(float alpha, double fraction);
+
 /// The piece [z0, z1) of the volume sample [z, zback) with alpha `alpha`. Requires
 /// z <= z0 <= z1 <= zback and z < zback (asserted); depths are clamped into [z, zback).
 SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1);
