@@ -162,6 +162,14 @@ std::vector<exr_chunk_info_t> DeepPartDecoder::chunk_infos(const Bounds& r) cons
         file_.check(rv, "cannot read " + rows_text({r.x0, y, r.x1, y + block_height()}) +
                             " (the file is truncated, or its chunk table damaged)");
         check_sizes(ci);
+        // Each chunk must be the one asked for: a damaged leader that names other pixels would
+        // make two chunks fill the same pixels' samples (and leave others to none).
+        const int x = tiled_ ? data_.x0 + c.x * tile_w_ : data_.x0;
+        const Bounds want{x, y, std::min(data_.x1, tiled_ ? x + tile_w_ : data_.x1),
+                          std::min(data_.y1, y + block_height())};
+        if (chunk_box(ci) != want)
+            throw Error(file_.path(), rows_text(want) + ": the chunk stored there holds " +
+                                          rows_text(chunk_box(ci)) + " (damaged file)");
     });
     return infos;
 }
@@ -198,7 +206,20 @@ DeepPartDecoder::Chunk DeepPartDecoder::decode(const exr_chunk_info_t& ci, bool 
     if (exr_zip_stage_handles(compression_)) d.decompress_fn = &exr_zip_decompress_stage;
     d.unpack_and_convert_fn = nullptr;  // unpack() writes the samples where they belong
     file_.check(exr_decoding_run(ctx, part_, &d), doing);
-    const int32_t total = d.sample_count_table[size_t(ci.width) * size_t(ci.height)];
+    // The counts are the file's: OpenEXR 3.1's core does not check that the stored cumulative
+    // table never decreases, so an individual count may be negative. Each must be >= 0 and they
+    // must add up to the chunk's total, else offsets built from them overrun the samples.
+    const size_t pixels = size_t(ci.width) * size_t(ci.height);
+    const int32_t total = d.sample_count_table[pixels];
+    uint64_t sum = 0;
+    bool negative = total < 0;
+    for (size_t i = 0; i < pixels; ++i) {
+        negative |= d.sample_count_table[i] < 0;
+        sum += uint64_t(std::max(d.sample_count_table[i], 0));
+    }
+    if (negative || sum != uint64_t(total))
+        throw Error(file_.path(), rows_text(c.box) + ": the sample-count table decreases "
+                                                     "(damaged file)");
     if (!counts_only && uint64_t(total) * file_sample_bytes_ != ci.unpacked_size)
         throw Error(file_.path(), rows_text(c.box) + ": the sample counts (" + std::to_string(total) +
                                       ") disagree with the chunk's size (damaged file)");

@@ -73,6 +73,15 @@ TEST(ExrHeaderCheck, FuzzerFindingsAreRefusedQuickly) {
     }
 }
 
+// Found by the reader fuzzer on the core-API reader: a chunk whose stored cumulative sample-count
+// table decreases (OpenEXR 3.1's core hands back a negative count) overran the samples.
+TEST(ExrHeaderCheck, DecreasingSampleCountTableIsRefused) {
+    const std::string path = corpus("found_decreasing_count_table.exr");
+    const std::string message = error_of([&] { inspect_exr(path); });
+    EXPECT_EQ(message, path + ": rows 1-1: the sample-count table decreases (damaged file)");
+    EXPECT_EQ(error_of([&] { read_deep_exr(path); }), message);
+}
+
 TEST(ExrHeaderCheck, ValidFilesPass) {
     std::vector<std::string> files;
     for (const char* name : {"Balls.exr", "composited.exr"})
