@@ -55,8 +55,10 @@ int main(int argc, char** argv) {
         const ptrdiff_t origin = ptrdiff_t(dw.min.x) + ptrdiff_t(dw.min.y) * ptrdiff_t(w);
         Imf::FrameBuffer in;
         for (int c = 0; c < 5; ++c)
-            in.insert(names[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[size_t(c)].data() - origin),
-                                           sizeof(float), sizeof(float) * w));
+            in.insert(
+                names[c],
+                Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[size_t(c)].data() - origin),
+                           sizeof(float), sizeof(float) * w));
         comp.setFrameBuffer(in);
         comp.readPixels(dw.min.y, dw.max.y);
 
@@ -68,12 +70,14 @@ int main(int argc, char** argv) {
         for (int c = 0; c < 4; ++c) {
             halves[size_t(c)].assign(planes[size_t(c)].begin(), planes[size_t(c)].end());
             header.channels().insert(names[c], Imf::Channel(Imf::HALF));
-            out.insert(names[c], Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves[size_t(c)].data() - origin),
-                                            sizeof(Imath::half), sizeof(Imath::half) * w));
+            out.insert(
+                names[c],
+                Imf::Slice(Imf::HALF, reinterpret_cast<char*>(halves[size_t(c)].data() - origin),
+                           sizeof(Imath::half), sizeof(Imath::half) * w));
         }
         header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
-        out.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[4].data() - origin), sizeof(float),
-                                   sizeof(float) * w));
+        out.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[4].data() - origin),
+                                   sizeof(float), sizeof(float) * w));
         Imf::OutputFile file(files[0].c_str(), header);
         file.setFrameBuffer(out);
         file.writePixels(int(h));

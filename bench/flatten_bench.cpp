@@ -10,7 +10,6 @@
 // (--keep-padded writes the padded passes to DIR and keeps them, for timing whole processes:
 // `multirig flatten` against bench/cdsl_flatten_bench on the same files.)
 #include <ImfCompositeDeepScanLine.h>
-#include <ImfThreading.h>
 #include <ImfDeepScanLineInputFile.h>
 #include <ImfFrameBuffer.h>
 #include <ImfThreading.h>
@@ -26,11 +25,11 @@
 #include <string>
 
 #include "multirig/app/benchmark_run.h"
+#include "multirig/base/threads.h"
 #include "multirig/deep/deep_merge.h"
+#include "multirig/deep/flatten.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/exr_writer.h"
-#include "multirig/deep/flatten.h"
-#include "multirig/base/threads.h"
 
 namespace {
 
@@ -141,7 +140,8 @@ int main(int argc, char** argv) {
     Imf::setGlobalThreadCount(g_threads);
 
     const fs::path data = fs::path(MULTIRIG_SHARED_DATA) / "openexr-images/LowResLeftView";
-    const fs::path tmp = keep.empty() ? fs::temp_directory_path() / ("multirig-flatten-bench-" + std::to_string(getpid()))
+    const fs::path tmp = keep.empty() ? fs::temp_directory_path() /
+                                            ("multirig-flatten-bench-" + std::to_string(getpid()))
                                       : fs::path(keep);
     fs::create_directories(tmp);
     Bounds u;
@@ -155,12 +155,24 @@ int main(int argc, char** argv) {
         write_deep_exr(g_padded.back(), in.read(u), in.display_window());
     }
 
-    benchmark::RegisterBenchmark("read+merge+flatten/multirig", BM_MultirigPadded)->Unit(benchmark::kMillisecond)->UseRealTime();
-    benchmark::RegisterBenchmark("read+composite/CompositeDeepScanLine", BM_CompositeDeepScanLine)->Unit(benchmark::kMillisecond)->UseRealTime();
-    benchmark::RegisterBenchmark("read+merge+flatten/multirig_original_files", BM_MultirigOriginal)->Unit(benchmark::kMillisecond)->UseRealTime();
-    benchmark::RegisterBenchmark("stage/read_only/multirig", BM_ReadOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
-    benchmark::RegisterBenchmark("stage/merge+flatten/multirig", BM_MergeFlattenOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
-    benchmark::RegisterBenchmark("stage/merge_passes(tidy)+flatten/multirig", BM_MergeTidyFlatten)->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark("read+merge+flatten/multirig", BM_MultirigPadded)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark("read+composite/CompositeDeepScanLine", BM_CompositeDeepScanLine)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark("read+merge+flatten/multirig_original_files", BM_MultirigOriginal)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark("stage/read_only/multirig", BM_ReadOnly)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark("stage/merge+flatten/multirig", BM_MergeFlattenOnly)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark("stage/merge_passes(tidy)+flatten/multirig", BM_MergeTidyFlatten)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
 

@@ -5,9 +5,8 @@
 //
 //   build/bench/inflate_bench [FILE.exr ...] [--benchmark_min_time=1]
 // (default files: the shipped Weta passes Balls, Leaves, Trunks)
-#include <benchmark/benchmark.h>
-
 #include <OpenEXR/openexr.h>
+#include <benchmark/benchmark.h>
 
 #include <chrono>
 #include <cstring>
@@ -29,7 +28,8 @@ struct File {
 
 File open_file(const std::string& path) {
     File f;
-    if (exr_start_read(&f.ctx, path.c_str(), nullptr) != EXR_ERR_SUCCESS) throw std::runtime_error("cannot open " + path);
+    if (exr_start_read(&f.ctx, path.c_str(), nullptr) != EXR_ERR_SUCCESS)
+        throw std::runtime_error("cannot open " + path);
     exr_storage_t storage;
     exr_get_storage(f.ctx, 0, &storage);
     exr_attr_box2i_t dw;
@@ -37,7 +37,8 @@ File open_file(const std::string& path) {
     if (storage == EXR_STORAGE_DEEP_SCANLINE) {
         for (int y = dw.min.y; y <= dw.max.y; ++y) {
             exr_chunk_info_t ci;
-            if (exr_read_scanline_chunk_info(f.ctx, 0, y, &ci) == EXR_ERR_SUCCESS) f.chunks.push_back(ci);
+            if (exr_read_scanline_chunk_info(f.ctx, 0, y, &ci) == EXR_ERR_SUCCESS)
+                f.chunks.push_back(ci);
         }
     } else if (storage == EXR_STORAGE_DEEP_TILED) {
         int32_t tw, th, lw, lh;
@@ -46,7 +47,8 @@ File open_file(const std::string& path) {
         for (int ty = 0; ty * th < lh; ++ty)
             for (int tx = 0; tx * tw < lw; ++tx) {
                 exr_chunk_info_t ci;
-                if (exr_read_tile_chunk_info(f.ctx, 0, tx, ty, 0, 0, &ci) == EXR_ERR_SUCCESS) f.chunks.push_back(ci);
+                if (exr_read_tile_chunk_info(f.ctx, 0, tx, ty, 0, 0, &ci) == EXR_ERR_SUCCESS)
+                    f.chunks.push_back(ci);
             }
     } else {
         throw std::runtime_error(path + " is not deep");
@@ -67,11 +69,13 @@ uint64_t decode_all(const File& f, bool libdeflate, std::vector<uint8_t>* bytes 
             exr_decoding_choose_default_routines(f.ctx, 0, &d);
             d.unpack_and_convert_fn = nullptr;
             // The library has no stage for uncompressed deep chunks (exr_zip.h): use ours there.
-            if (libdeflate || !d.decompress_fn) d.decompress_fn = &multirig::exr_zip_decompress_stage;
+            if (libdeflate || !d.decompress_fn)
+                d.decompress_fn = &multirig::exr_zip_decompress_stage;
         } else {
             exr_decoding_update(f.ctx, 0, &ci, &d);
         }
-        if (exr_decoding_run(f.ctx, 0, &d) != EXR_ERR_SUCCESS) throw std::runtime_error("decoding failed");
+        if (exr_decoding_run(f.ctx, 0, &d) != EXR_ERR_SUCCESS)
+            throw std::runtime_error("decoding failed");
         const auto* raw = static_cast<const uint8_t*>(d.unpacked_buffer);
         sum += ci.unpacked_size ? raw[ci.unpacked_size / 2] : 0;
         if (bytes) {
@@ -93,7 +97,8 @@ void BM_Decode(benchmark::State& state, const File* f, bool libdeflate, const st
         benchmark::DoNotOptimize(decode_all(*f, libdeflate));
         ++n;
     }
-    g_seconds[name] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / double(n);
+    g_seconds[name] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / double(n);
 }
 
 }  // namespace
@@ -102,8 +107,10 @@ int main(int argc, char** argv) {
     benchmark::Initialize(&argc, argv);
     std::vector<std::string> paths(argv + 1, argv + argc);
     if (paths.empty()) {
-        const std::filesystem::path data = std::filesystem::path(MULTIRIG_SHARED_DATA) / "openexr-images/LowResLeftView";
-        for (const char* n : {"Balls.exr", "Leaves.exr", "Trunks.exr"}) paths.push_back((data / n).string());
+        const std::filesystem::path data =
+            std::filesystem::path(MULTIRIG_SHARED_DATA) / "openexr-images/LowResLeftView";
+        for (const char* n : {"Balls.exr", "Leaves.exr", "Trunks.exr"})
+            paths.push_back((data / n).string());
     }
     std::vector<File> files;
     files.reserve(paths.size());
@@ -117,7 +124,8 @@ int main(int argc, char** argv) {
             return 1;
         }
         const std::string name = std::filesystem::path(p).filename().string();
-        benchmark::RegisterBenchmark(("zlib/" + name).c_str(), BM_Decode, &files.back(), false, "zlib/" + name)
+        benchmark::RegisterBenchmark(("zlib/" + name).c_str(), BM_Decode, &files.back(), false,
+                                     "zlib/" + name)
             ->Unit(benchmark::kMillisecond);
         benchmark::RegisterBenchmark(("libdeflate/" + name).c_str(), BM_Decode, &files.back(), true,
                                      "libdeflate/" + name)

@@ -28,7 +28,8 @@
 #include "multirig/io/exr_zip.h"
 
 // Chunks store the little-endian values as they are in memory.
-static_assert(std::endian::native == std::endian::little, "the flat writer assumes a little-endian host");
+static_assert(std::endian::native == std::endian::little,
+              "the flat writer assumes a little-endian host");
 
 namespace multirig {
 
@@ -44,12 +45,17 @@ const A* as(const Imf::Attribute& a) {
 
 // One attribute of a C++ header onto the core part, by type; nullopt when the core API has no
 // setter for it (the caller passes it on as the C++ library serialises it).
-std::optional<exr_result_t> set_typed(exr_context_t c, int p, const char* n, const Imf::Attribute& a) {
+std::optional<exr_result_t> set_typed(exr_context_t c, int p, const char* n,
+                                      const Imf::Attribute& a) {
     exr_result_t rv;
-    if (auto* x = as<Imf::StringAttribute>(a)) rv = exr_attr_set_string(c, p, n, x->value().c_str());
-    else if (auto* x = as<Imf::IntAttribute>(a)) rv = exr_attr_set_int(c, p, n, x->value());
-    else if (auto* x = as<Imf::FloatAttribute>(a)) rv = exr_attr_set_float(c, p, n, x->value());
-    else if (auto* x = as<Imf::DoubleAttribute>(a)) rv = exr_attr_set_double(c, p, n, x->value());
+    if (auto* x = as<Imf::StringAttribute>(a))
+        rv = exr_attr_set_string(c, p, n, x->value().c_str());
+    else if (auto* x = as<Imf::IntAttribute>(a))
+        rv = exr_attr_set_int(c, p, n, x->value());
+    else if (auto* x = as<Imf::FloatAttribute>(a))
+        rv = exr_attr_set_float(c, p, n, x->value());
+    else if (auto* x = as<Imf::DoubleAttribute>(a))
+        rv = exr_attr_set_double(c, p, n, x->value());
     else if (auto* x = as<Imf::V2iAttribute>(a)) {
         exr_attr_v2i_t v{{{x->value().x, x->value().y}}};
         rv = exr_attr_set_v2i(c, p, n, &v);
@@ -94,7 +100,8 @@ std::optional<exr_result_t> set_typed(exr_context_t c, int p, const char* n, con
         rv = exr_attr_set_m44d(c, p, n, &v);
     } else if (auto* x = as<Imf::ChromaticitiesAttribute>(a)) {
         const Imf::Chromaticities& k = x->value();
-        exr_attr_chromaticities_t v{k.red.x, k.red.y, k.green.x, k.green.y, k.blue.x, k.blue.y, k.white.x, k.white.y};
+        exr_attr_chromaticities_t v{k.red.x,  k.red.y,  k.green.x, k.green.y,
+                                    k.blue.x, k.blue.y, k.white.x, k.white.y};
         rv = exr_attr_set_chromaticities(c, p, n, &v);
     } else if (auto* x = as<Imf::RationalAttribute>(a)) {
         exr_attr_rational_t v{x->value().n, x->value().d};
@@ -104,8 +111,8 @@ std::optional<exr_result_t> set_typed(exr_context_t c, int p, const char* n, con
         rv = exr_attr_set_timecode(c, p, n, &v);
     } else if (auto* x = as<Imf::KeyCodeAttribute>(a)) {
         const Imf::KeyCode& k = x->value();
-        exr_attr_keycode_t v{k.filmMfcCode(), k.filmType(), k.prefix(), k.count(), k.perfOffset(), k.perfsPerFrame(),
-                             k.perfsPerCount()};
+        exr_attr_keycode_t v{k.filmMfcCode(), k.filmType(),      k.prefix(),       k.count(),
+                             k.perfOffset(),  k.perfsPerFrame(), k.perfsPerCount()};
         rv = exr_attr_set_keycode(c, p, n, &v);
     } else if (auto* x = as<Imf::StringVectorAttribute>(a)) {
         std::vector<const char*> v;
@@ -129,23 +136,30 @@ void pass_on(exr_context_t c, int p, const std::string& path, const Imf::Header&
         Imf::StdOSStream bytes;
         it.attribute().writeValueTo(bytes, 2);
         const std::string raw = bytes.str();
-        core_check(exr_attr_set_user(c, p, it.name(), it.attribute().typeName(), int32_t(raw.size()), raw.data()),
+        core_check(exr_attr_set_user(c, p, it.name(), it.attribute().typeName(),
+                                     int32_t(raw.size()), raw.data()),
                    path, std::string("cannot write attribute ") + it.name());
     }
 }
 
 }  // namespace
 
-CoreFlatWriter::CoreFlatWriter(const std::filesystem::path& file, const std::string& path, Bounds display,
-                               Bounds data_window, std::vector<ChannelSpec> channels,
-                               const ExrAttributes& attributes, int threads)
-    : path_(path), data_(data_window), channels_(std::move(channels)), threads_(threads),
+CoreFlatWriter::CoreFlatWriter(const std::filesystem::path& file, const std::string& path,
+                               Bounds display, Bounds data_window,
+                               std::vector<ChannelSpec> channels, const ExrAttributes& attributes,
+                               int threads)
+    : path_(path),
+      data_(data_window),
+      channels_(std::move(channels)),
+      threads_(threads),
       next_row_(data_window.y0) {
     std::sort(channels_.begin(), channels_.end(),
               [](const ChannelSpec& a, const ChannelSpec& b) { return a.name < b.name; });
-    for (const ChannelSpec& c : channels_) row_bytes_ += size_t(data_.width()) * (c.type == SampleType::Half ? 2 : 4);
+    for (const ChannelSpec& c : channels_)
+        row_bytes_ += size_t(data_.width()) * (c.type == SampleType::Half ? 2 : 4);
     const exr_context_initializer_t init = core_context_initializer();
-    core_check(exr_start_write(&ctx_, file.c_str(), EXR_WRITE_FILE_DIRECTLY, &init), path_, "cannot write");
+    core_check(exr_start_write(&ctx_, file.c_str(), EXR_WRITE_FILE_DIRECTLY, &init), path_,
+               "cannot write");
     try {
         define_part(display, attributes);
     } catch (...) {
@@ -169,13 +183,15 @@ void CoreFlatWriter::define_part(Bounds display, const ExrAttributes& attributes
                                             EXR_LINEORDER_INCREASING_Y, EXR_COMPRESSION_ZIP),
                path_, doing);
     for (const ChannelSpec& c : channels_)
-        core_check(exr_add_channel(ctx_, p, c.name.c_str(), c.type == SampleType::Half ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT,
+        core_check(exr_add_channel(ctx_, p, c.name.c_str(),
+                                   c.type == SampleType::Half ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT,
                                    EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1),
                    path_, doing);
     if (attributes.pass_on) pass_on(ctx_, p, path_, *attributes.pass_on);
     for (const auto& [k, s] : attributes.strings)
         core_check(exr_attr_set_string(ctx_, p, k.c_str(), s.c_str()), path_, doing);
-    for (const auto& [k, x] : attributes.numbers) core_check(exr_attr_set_double(ctx_, p, k.c_str(), x), path_, doing);
+    for (const auto& [k, x] : attributes.numbers)
+        core_check(exr_attr_set_double(ctx_, p, k.c_str(), x), path_, doing);
     core_check(exr_write_header(ctx_), path_, doing);
 }
 
@@ -186,10 +202,12 @@ void CoreFlatWriter::pack_row(const FlatImage& block, int y) {
         const int rows = std::min(kRowsPerChunk, data_.y1 - data_.y0 - c * kRowsPerChunk);
         chunks_.emplace_back(size_t(rows) * row_bytes_);
     }
-    uint8_t* out = chunks_[size_t(k - first_pending_)].data() + size_t((y - data_.y0) % kRowsPerChunk) * row_bytes_;
+    uint8_t* out = chunks_[size_t(k - first_pending_)].data() +
+                   size_t((y - data_.y0) % kRowsPerChunk) * row_bytes_;
     const size_t w = size_t(data_.width());
     for (const ChannelSpec& c : channels_) {
-        const float* v = block.channels[size_t(block.find(c.name))].values.data() + size_t(y - block.data_window.y0) * w;
+        const float* v = block.channels[size_t(block.find(c.name))].values.data() +
+                         size_t(y - block.data_window.y0) * w;
         if (c.type == SampleType::Half) {
             for (size_t x = 0; x < w; ++x) {
                 const uint16_t bits = Imath::half(v[x]).bits();
@@ -206,8 +224,8 @@ void CoreFlatWriter::pack_row(const FlatImage& block, int y) {
 void CoreFlatWriter::write_rows(const FlatImage& block) {
     const Bounds& b = block.data_window;
     if (b.x0 != data_.x0 || b.x1 != data_.x1 || b.y0 != next_row_ || b.y1 > data_.y1 || b.empty())
-        throw Error(path_, "row block " + b.to_string() + " does not continue data window " + data_.to_string() +
-                               " at row " + std::to_string(next_row_));
+        throw Error(path_, "row block " + b.to_string() + " does not continue data window " +
+                               data_.to_string() + " at row " + std::to_string(next_row_));
     for (const ChannelSpec& c : channels_) {
         const int i = block.find(c.name);
         if (i < 0) throw Error(path_, "row block has no channel " + c.name);
@@ -217,8 +235,9 @@ void CoreFlatWriter::write_rows(const FlatImage& block) {
     for (int y = b.y0; y < b.y1; ++y) pack_row(block, y);
     next_row_ = b.y1;
     // The chunks whose rows are all in: the block's whole chunks, and the last one at the end.
-    const int complete = next_row_ == data_.y1 ? int((data_.height() + kRowsPerChunk - 1) / kRowsPerChunk)
-                                                : (next_row_ - data_.y0) / kRowsPerChunk;
+    const int complete = next_row_ == data_.y1
+                             ? int((data_.height() + kRowsPerChunk - 1) / kRowsPerChunk)
+                             : (next_row_ - data_.y0) / kRowsPerChunk;
     if (complete > first_pending_) write_chunks(first_pending_, complete);
 }
 
@@ -230,8 +249,8 @@ void CoreFlatWriter::write_chunks(int first, int last) {
         exr_zip_compress(raw.data(), raw.size(), kZipLevel, coded[size_t(i)]);
     });
     for (int i = 0; i < n; ++i)
-        core_check(exr_write_scanline_chunk(ctx_, 0, data_.y0 + (first + i) * kRowsPerChunk, coded[size_t(i)].data(),
-                                            coded[size_t(i)].size()),
+        core_check(exr_write_scanline_chunk(ctx_, 0, data_.y0 + (first + i) * kRowsPerChunk,
+                                            coded[size_t(i)].data(), coded[size_t(i)].size()),
                    path_, "cannot write");
     chunks_.erase(chunks_.begin(), chunks_.begin() + n);
     first_pending_ = last;
@@ -240,7 +259,8 @@ void CoreFlatWriter::write_chunks(int first, int last) {
 void CoreFlatWriter::close() {
     if (!ctx_) return;
     if (next_row_ != data_.y1)
-        throw Error(path_, "finished after row " + std::to_string(next_row_) + " of data window " + data_.to_string());
+        throw Error(path_, "finished after row " + std::to_string(next_row_) + " of data window " +
+                               data_.to_string());
     const exr_result_t rv = exr_finish(&ctx_);
     ctx_ = nullptr;
     core_check(rv, path_, "cannot write");

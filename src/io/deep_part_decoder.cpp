@@ -16,7 +16,8 @@
 #include "multirig/io/exr_zip.h"
 
 // The decoded chunk bytes are the file's little-endian values, used as they are.
-static_assert(std::endian::native == std::endian::little, "the deep decoder assumes a little-endian host");
+static_assert(std::endian::native == std::endian::little,
+              "the deep decoder assumes a little-endian host");
 
 namespace multirig {
 
@@ -33,7 +34,8 @@ uint64_t max_expansion(exr_compression_t c) {
 
 bool can_expand(exr_compression_t c, uint64_t stored, uint64_t claimed) {
     if (stored == claimed) return true;
-    return stored < claimed && c != EXR_COMPRESSION_NONE && claimed <= stored * max_expansion(c) + 64;
+    return stored < claimed && c != EXR_COMPRESSION_NONE &&
+           claimed <= stored * max_expansion(c) + 64;
 }
 
 void widen_half(const uint8_t* src, float* dst, uint64_t n) {
@@ -47,14 +49,15 @@ void widen_half(const uint8_t* src, float* dst, uint64_t n) {
 }  // namespace
 
 struct DeepPartDecoder::Chunk {
-    Bounds box;                                  // the chunk's pixels
+    Bounds box;                                      // the chunk's pixels
     std::unique_ptr<int32_t[], FreeDeleter> counts;  // per pixel, then the total
     std::unique_ptr<uint8_t[], FreeDeleter> raw;     // the samples in file layout
 };
 
 DeepPartDecoder::DeepPartDecoder(const ExrCoreFile& file, int part, DeepDecodeSpec spec)
     : file_(file), part_(part), spec_(std::move(spec)) {
-    if (!is_deep_storage(file.storage(part))) throw Error(file.path(), "part " + std::to_string(part) + " is not deep");
+    if (!is_deep_storage(file.storage(part)))
+        throw Error(file.path(), "part " + std::to_string(part) + " is not deep");
     exr_const_context_t ctx = file.context();
     const std::string doing = "cannot read part " + std::to_string(part);
     exr_attr_box2i_t dw;
@@ -77,14 +80,16 @@ DeepPartDecoder::DeepPartDecoder(const ExrCoreFile& file, int part, DeepDecodeSp
         tile_w_ = int(tw), tile_h_ = int(th);
     } else {
         file.check(exr_get_scanlines_per_chunk(ctx, part, &lines_per_chunk_), doing);
-        if (lines_per_chunk_ < 1) throw Error(file.path(), "invalid scan lines per chunk (damaged file)");
+        if (lines_per_chunk_ < 1)
+            throw Error(file.path(), "invalid scan lines per chunk (damaged file)");
     }
     // Every pixel's count is stored (at most 1032:1 compressed): a data window far larger than
     // the file can describe is refused now, before any caller sizes buffers by it.
     const uint64_t least_stored = uint64_t(data_.area()) * 4 / max_expansion(compression_);
     if (least_stored > file.file_size())
         throw Error(file.path(), "a data window of " + std::to_string(data_.width()) + "x" +
-                                     std::to_string(data_.height()) + " pixels cannot be stored in a file of " +
+                                     std::to_string(data_.height()) +
+                                     " pixels cannot be stored in a file of " +
                                      format_bytes(file.file_size()) + " (damaged file)");
     const exr_attr_chlist_t* channels = nullptr;
     file.check(exr_get_channels(ctx, part, &channels), doing);
@@ -93,7 +98,8 @@ DeepPartDecoder::DeepPartDecoder(const ExrCoreFile& file, int part, DeepDecodeSp
         file_sample_bytes_ += size_t(file_bytes_.back());
     }
     for (int c : spec_.file_channel)
-        if (c < 0 || c >= int(file_bytes_.size())) throw Error(file.path(), "channel index out of range");
+        if (c < 0 || c >= int(file_bytes_.size()))
+            throw Error(file.path(), "channel index out of range");
     for (size_t c = 0; c < spec_.specs.size(); ++c)
         if (int(c) != spec_.z && int(c) != spec_.zback && int(c) != spec_.alpha &&
             spec_.specs[c].type != SampleType::Uint)
@@ -120,16 +126,20 @@ void DeepPartDecoder::check_sizes(const exr_chunk_info_t& ci) const {
         !data_.contains(box.x1 - 1, box.y1 - 1))
         throw damaged("a chunk outside the data window");
     const uint64_t size = file_.file_size();
-    if (ci.sample_count_data_offset > size || ci.sample_count_table_size > size - ci.sample_count_data_offset ||
-        ci.data_offset > size || ci.packed_size > size - ci.data_offset)
+    if (ci.sample_count_data_offset > size ||
+        ci.sample_count_table_size > size - ci.sample_count_data_offset || ci.data_offset > size ||
+        ci.packed_size > size - ci.data_offset)
         throw damaged("a chunk extends past the end of the file");
     const uint64_t table = uint64_t(ci.width) * uint64_t(ci.height) * 4;
-    const bool padded_table = compression_ == EXR_COMPRESSION_NONE && ci.sample_count_table_size > table;  // exr_zip.h
+    const bool padded_table =
+        compression_ == EXR_COMPRESSION_NONE && ci.sample_count_table_size > table;  // exr_zip.h
     if (!padded_table && !can_expand(compression_, ci.sample_count_table_size, table))
         throw damaged("a sample-count table of " + format_bytes(ci.sample_count_table_size) +
-                      " cannot hold " + std::to_string(ci.width) + "x" + std::to_string(ci.height) + " pixels");
+                      " cannot hold " + std::to_string(ci.width) + "x" + std::to_string(ci.height) +
+                      " pixels");
     if (ci.unpacked_size % file_sample_bytes_)
-        throw damaged(format_bytes(ci.unpacked_size) + " of samples is not a whole number of samples");
+        throw damaged(format_bytes(ci.unpacked_size) +
+                      " of samples is not a whole number of samples");
     if (!can_expand(compression_, ci.packed_size, ci.unpacked_size))
         throw damaged("a chunk claims " + format_bytes(ci.unpacked_size) + " of samples from " +
                       format_bytes(ci.packed_size) + " stored");
@@ -174,7 +184,8 @@ std::vector<exr_chunk_info_t> DeepPartDecoder::chunk_infos(const Bounds& r) cons
     return infos;
 }
 
-void DeepPartDecoder::check_memory(const std::vector<exr_chunk_info_t>& infos, const Bounds& region) const {
+void DeepPartDecoder::check_memory(const std::vector<exr_chunk_info_t>& infos,
+                                   const Bounds& region) const {
     // Everything a read allocates, from the chunk headers alone: the offsets, every chunk's
     // buffers (all are held until the offsets are known), and the output samples.
     uint64_t bytes = (uint64_t(region.area()) + 1) * sizeof(uint64_t), samples = 0;
@@ -186,7 +197,8 @@ void DeepPartDecoder::check_memory(const std::vector<exr_chunk_info_t>& infos, c
     bytes += samples * spec_.specs.size() * 4;
     if (bytes > spec_.max_memory)
         throw Error(file_.path(), "needs " + format_bytes(bytes) + " for " + rows_text(region) +
-                                      ", more than the --max-memory cap of " + format_bytes(spec_.max_memory));
+                                      ", more than the --max-memory cap of " +
+                                      format_bytes(spec_.max_memory));
 }
 
 DeepPartDecoder::Chunk DeepPartDecoder::decode(const exr_chunk_info_t& ci, bool counts_only) const {
@@ -201,7 +213,8 @@ DeepPartDecoder::Chunk DeepPartDecoder::decode(const exr_chunk_info_t& ci, bool 
         ~Destroy() { exr_decoding_destroy(ctx, d); }
     } destroy{ctx, &d};
     file_.check(exr_decoding_initialize(ctx, part_, &ci, &d), doing);
-    d.decode_flags = EXR_DECODE_SAMPLE_COUNTS_AS_INDIVIDUAL | (counts_only ? EXR_DECODE_SAMPLE_DATA_ONLY : 0);
+    d.decode_flags =
+        EXR_DECODE_SAMPLE_COUNTS_AS_INDIVIDUAL | (counts_only ? EXR_DECODE_SAMPLE_DATA_ONLY : 0);
     file_.check(exr_decoding_choose_default_routines(ctx, part_, &d), doing);
     if (exr_zip_stage_handles(compression_)) d.decompress_fn = &exr_zip_decompress_stage;
     d.unpack_and_convert_fn = nullptr;  // unpack() writes the samples where they belong
@@ -218,10 +231,12 @@ DeepPartDecoder::Chunk DeepPartDecoder::decode(const exr_chunk_info_t& ci, bool 
         sum += uint64_t(std::max(d.sample_count_table[i], 0));
     }
     if (negative || sum != uint64_t(total))
-        throw Error(file_.path(), rows_text(c.box) + ": the sample-count table decreases "
-                                                     "(damaged file)");
+        throw Error(file_.path(), rows_text(c.box) +
+                                      ": the sample-count table decreases "
+                                      "(damaged file)");
     if (!counts_only && uint64_t(total) * file_sample_bytes_ != ci.unpacked_size)
-        throw Error(file_.path(), rows_text(c.box) + ": the sample counts (" + std::to_string(total) +
+        throw Error(file_.path(), rows_text(c.box) + ": the sample counts (" +
+                                      std::to_string(total) +
                                       ") disagree with the chunk's size (damaged file)");
     // Adopt the count table and the decoded samples (the context allocates with std::malloc,
     // exr_core_file.cpp); where the library aliased a buffer, take it from both fields.
@@ -250,7 +265,9 @@ namespace {
 bool sort_pixel(DeepRows& out, int z, int zback, uint64_t s0, uint32_t n) {
     const float* zv = out.channels[size_t(z)].values.data() + s0;
     const float* zb = zback >= 0 ? out.channels[size_t(zback)].values.data() + s0 : zv;
-    auto less = [&](uint32_t i, uint32_t j) { return zv[i] < zv[j] || (zv[i] == zv[j] && zb[i] < zb[j]); };
+    auto less = [&](uint32_t i, uint32_t j) {
+        return zv[i] < zv[j] || (zv[i] == zv[j] && zb[i] < zb[j]);
+    };
     uint32_t k = 1;
     while (k < n && !less(k, k - 1)) ++k;
     if (k == n) return false;
@@ -262,7 +279,8 @@ bool sort_pixel(DeepRows& out, int z, int zback, uint64_t s0, uint32_t n) {
     moved.resize(n);
     for (DeepChannel& ch : out.channels) {
         // Floats and ids move alike, as 32-bit words.
-        uint32_t* v = ch.is_uint() ? ch.ids.data() + s0 : reinterpret_cast<uint32_t*>(ch.values.data() + s0);
+        uint32_t* v =
+            ch.is_uint() ? ch.ids.data() + s0 : reinterpret_cast<uint32_t*>(ch.values.data() + s0);
         for (uint32_t i = 0; i < n; ++i) moved[i] = v[order[i]];
         std::copy(moved.begin(), moved.end(), v);
     }
@@ -278,7 +296,8 @@ void DeepPartDecoder::unpack(const Chunk& c, const Bounds& r, DeepRows& out, Rea
     const size_t w = size_t(c.box.width());
     const uint8_t* line = c.raw.get();
     std::vector<size_t> channel_start(file_bytes_.size() + 1, 0);  // bytes per line sample, prefix
-    for (size_t k = 0; k < file_bytes_.size(); ++k) channel_start[k + 1] = channel_start[k] + size_t(file_bytes_[k]);
+    for (size_t k = 0; k < file_bytes_.size(); ++k)
+        channel_start[k + 1] = channel_start[k] + size_t(file_bytes_[k]);
     float* z = spec_.z >= 0 ? out.channels[size_t(spec_.z)].values.data() : nullptr;
     float* zb = spec_.zback >= 0 ? out.channels[size_t(spec_.zback)].values.data() : nullptr;
     float* a = spec_.alpha >= 0 ? out.channels[size_t(spec_.alpha)].values.data() : nullptr;
@@ -293,7 +312,8 @@ void DeepPartDecoder::unpack(const Chunk& c, const Bounds& r, DeepRows& out, Rea
             const uint64_t dst = out.offsets[out.pixel_index(in.x0, y)];
             for (size_t oc = 0; oc < spec_.file_channel.size(); ++oc) {
                 const auto fc = size_t(spec_.file_channel[oc]);
-                const uint8_t* src = line + channel_start[fc] * line_samples + skip * size_t(file_bytes_[fc]);
+                const uint8_t* src =
+                    line + channel_start[fc] * line_samples + skip * size_t(file_bytes_[fc]);
                 DeepChannel& ch = out.channels[oc];
                 if (ch.is_uint())
                     std::memcpy(ch.ids.data() + dst, src, run * 4);
@@ -385,13 +405,15 @@ uint64_t DeepPartDecoder::sample_count(Bounds region) const {
         const uint64_t table = (uint64_t(box.area()) + 1) * 4 + ci.sample_count_table_size;
         if (table > spec_.max_memory)
             throw Error(file_.path(), "the sample-count table of " + rows_text(box) + " needs " +
-                                          format_bytes(table) + ", more than the --max-memory cap of " +
+                                          format_bytes(table) +
+                                          ", more than the --max-memory cap of " +
                                           format_bytes(spec_.max_memory));
         const Chunk c = decode(ci, true);
         const Bounds in = box.intersect(r);
         for (int y = in.y0; y < in.y1; ++y)
             for (int x = in.x0; x < in.x1; ++x)
-                counted[size_t(i)] += uint64_t(c.counts[size_t(y - box.y0) * size_t(box.width()) + size_t(x - box.x0)]);
+                counted[size_t(i)] += uint64_t(
+                    c.counts[size_t(y - box.y0) * size_t(box.width()) + size_t(x - box.x0)]);
     });
     return std::accumulate(counted.begin(), counted.end(), uint64_t(0));
 }
@@ -410,7 +432,8 @@ DeepRows DeepPartDecoder::read(Bounds region, ReadReport* report) const {
     check_memory(infos, out.region);
     const int n = int(infos.size());
     std::vector<Chunk> chunks(infos.size());
-    parallel_rows(0, n, spec_.threads, [&](int i) { chunks[size_t(i)] = decode(infos[size_t(i)], false); });
+    parallel_rows(0, n, spec_.threads,
+                  [&](int i) { chunks[size_t(i)] = decode(infos[size_t(i)], false); });
 
     // Offsets: each pixel's count at p + 1, then one prefix sum.
     out.offsets.assign(out.region.area() + 1, 0);
@@ -419,8 +442,8 @@ DeepRows DeepPartDecoder::read(Bounds region, ReadReport* report) const {
         const Bounds in = c.box.intersect(r);
         for (int y = in.y0; y < in.y1; ++y)
             for (int x = in.x0; x < in.x1; ++x)
-                out.offsets[out.pixel_index(x, y) + 1] =
-                    uint64_t(c.counts[size_t(y - c.box.y0) * size_t(c.box.width()) + size_t(x - c.box.x0)]);
+                out.offsets[out.pixel_index(x, y) + 1] = uint64_t(
+                    c.counts[size_t(y - c.box.y0) * size_t(c.box.width()) + size_t(x - c.box.x0)]);
     });
     std::partial_sum(out.offsets.begin(), out.offsets.end(), out.offsets.begin());
     const uint64_t total = out.offsets.back();

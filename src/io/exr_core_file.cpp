@@ -88,71 +88,130 @@ void add_attribute(Imf::Header& h, const exr_attribute_t& a) {
     using namespace Imath;
     const char* n = a.name;
     switch (a.type) {
-        case EXR_ATTR_BOX2I: put<Box2i>(h, n, box(*a.box2i)); break;
-        case EXR_ATTR_BOX2F: put<Box2f>(h, n, Box2f(v2(a.box2f->min), v2(a.box2f->max))); break;
-        case EXR_ATTR_CHLIST: put<Imf::ChannelList>(h, n, channel_list(*a.chlist)); break;
+        case EXR_ATTR_BOX2I:
+            put<Box2i>(h, n, box(*a.box2i));
+            break;
+        case EXR_ATTR_BOX2F:
+            put<Box2f>(h, n, Box2f(v2(a.box2f->min), v2(a.box2f->max)));
+            break;
+        case EXR_ATTR_CHLIST:
+            put<Imf::ChannelList>(h, n, channel_list(*a.chlist));
+            break;
         case EXR_ATTR_CHROMATICITIES: {
             const auto& c = *a.chromaticities;
-            put<Imf::Chromaticities>(h, n, Imf::Chromaticities({c.red_x, c.red_y}, {c.green_x, c.green_y},
-                                                               {c.blue_x, c.blue_y}, {c.white_x, c.white_y}));
+            put<Imf::Chromaticities>(
+                h, n,
+                Imf::Chromaticities({c.red_x, c.red_y}, {c.green_x, c.green_y},
+                                    {c.blue_x, c.blue_y}, {c.white_x, c.white_y}));
             break;
         }
-        case EXR_ATTR_COMPRESSION: put<Imf::Compression>(h, n, Imf::Compression(a.uc)); break;
-        case EXR_ATTR_DOUBLE: put<double>(h, n, a.d); break;
-        case EXR_ATTR_ENVMAP: put<Imf::Envmap>(h, n, Imf::Envmap(a.uc)); break;
-        case EXR_ATTR_FLOAT: put<float>(h, n, a.f); break;
-        case EXR_ATTR_FLOAT_VECTOR:
-            put<std::vector<float>>(h, n, std::vector<float>(a.floatvector->arr,
-                                                             a.floatvector->arr + a.floatvector->length));
+        case EXR_ATTR_COMPRESSION:
+            put<Imf::Compression>(h, n, Imf::Compression(a.uc));
             break;
-        case EXR_ATTR_INT: put<int>(h, n, a.i); break;
+        case EXR_ATTR_DOUBLE:
+            put<double>(h, n, a.d);
+            break;
+        case EXR_ATTR_ENVMAP:
+            put<Imf::Envmap>(h, n, Imf::Envmap(a.uc));
+            break;
+        case EXR_ATTR_FLOAT:
+            put<float>(h, n, a.f);
+            break;
+        case EXR_ATTR_FLOAT_VECTOR:
+            put<std::vector<float>>(
+                h, n,
+                std::vector<float>(a.floatvector->arr, a.floatvector->arr + a.floatvector->length));
+            break;
+        case EXR_ATTR_INT:
+            put<int>(h, n, a.i);
+            break;
         case EXR_ATTR_KEYCODE: {
             const auto& k = *a.keycode;
-            put<Imf::KeyCode>(h, n, Imf::KeyCode(k.film_mfc_code, k.film_type, k.prefix, k.count,
-                                                 k.perf_offset, k.perfs_per_frame, k.perfs_per_count));
+            put<Imf::KeyCode>(h, n,
+                              Imf::KeyCode(k.film_mfc_code, k.film_type, k.prefix, k.count,
+                                           k.perf_offset, k.perfs_per_frame, k.perfs_per_count));
             break;
         }
-        case EXR_ATTR_LINEORDER: put<Imf::LineOrder>(h, n, Imf::LineOrder(a.uc)); break;
-        case EXR_ATTR_M33F: put<M33f>(h, n, *reinterpret_cast<const float(*)[3][3]>(a.m33f->m)); break;
-        case EXR_ATTR_M33D: put<M33d>(h, n, *reinterpret_cast<const double(*)[3][3]>(a.m33d->m)); break;
-        case EXR_ATTR_M44F: put<M44f>(h, n, *reinterpret_cast<const float(*)[4][4]>(a.m44f->m)); break;
-        case EXR_ATTR_M44D: put<M44d>(h, n, *reinterpret_cast<const double(*)[4][4]>(a.m44d->m)); break;
-        case EXR_ATTR_PREVIEW:
-            put<Imf::PreviewImage>(h, n, Imf::PreviewImage(a.preview->width, a.preview->height,
-                                                           reinterpret_cast<const Imf::PreviewRgba*>(a.preview->rgba)));
+        case EXR_ATTR_LINEORDER:
+            put<Imf::LineOrder>(h, n, Imf::LineOrder(a.uc));
             break;
-        case EXR_ATTR_RATIONAL: put<Imf::Rational>(h, n, Imf::Rational(a.rational->num, a.rational->denom)); break;
-        case EXR_ATTR_STRING: put<std::string>(h, n, text(*a.string)); break;
+        case EXR_ATTR_M33F:
+            put<M33f>(h, n, *reinterpret_cast<const float(*)[3][3]>(a.m33f->m));
+            break;
+        case EXR_ATTR_M33D:
+            put<M33d>(h, n, *reinterpret_cast<const double(*)[3][3]>(a.m33d->m));
+            break;
+        case EXR_ATTR_M44F:
+            put<M44f>(h, n, *reinterpret_cast<const float(*)[4][4]>(a.m44f->m));
+            break;
+        case EXR_ATTR_M44D:
+            put<M44d>(h, n, *reinterpret_cast<const double(*)[4][4]>(a.m44d->m));
+            break;
+        case EXR_ATTR_PREVIEW:
+            put<Imf::PreviewImage>(
+                h, n,
+                Imf::PreviewImage(a.preview->width, a.preview->height,
+                                  reinterpret_cast<const Imf::PreviewRgba*>(a.preview->rgba)));
+            break;
+        case EXR_ATTR_RATIONAL:
+            put<Imf::Rational>(h, n, Imf::Rational(a.rational->num, a.rational->denom));
+            break;
+        case EXR_ATTR_STRING:
+            put<std::string>(h, n, text(*a.string));
+            break;
         case EXR_ATTR_STRING_VECTOR: {
             std::vector<std::string> v;
-            for (int i = 0; i < a.stringvector->n_strings; ++i) v.push_back(text(a.stringvector->strings[i]));
+            for (int i = 0; i < a.stringvector->n_strings; ++i)
+                v.push_back(text(a.stringvector->strings[i]));
             put<std::vector<std::string>>(h, n, v);
             break;
         }
         case EXR_ATTR_TILEDESC: {
             const auto& t = *a.tiledesc;
-            put<Imf::TileDescription>(h, n, Imf::TileDescription(t.x_size, t.y_size,
-                                                                 Imf::LevelMode(EXR_GET_TILE_LEVEL_MODE(t)),
-                                                                 Imf::LevelRoundingMode(EXR_GET_TILE_ROUND_MODE(t))));
+            put<Imf::TileDescription>(
+                h, n,
+                Imf::TileDescription(t.x_size, t.y_size, Imf::LevelMode(EXR_GET_TILE_LEVEL_MODE(t)),
+                                     Imf::LevelRoundingMode(EXR_GET_TILE_ROUND_MODE(t))));
             break;
         }
-        case EXR_ATTR_TIMECODE: put<Imf::TimeCode>(h, n, Imf::TimeCode(a.timecode->time_and_flags, a.timecode->user_data)); break;
-        case EXR_ATTR_V2I: put<V2i>(h, n, v2(*a.v2i)); break;
-        case EXR_ATTR_V2F: put<V2f>(h, n, v2(*a.v2f)); break;
-        case EXR_ATTR_V2D: put<V2d>(h, n, V2d(a.v2d->x, a.v2d->y)); break;
-        case EXR_ATTR_V3I: put<V3i>(h, n, V3i(a.v3i->x, a.v3i->y, a.v3i->z)); break;
-        case EXR_ATTR_V3F: put<V3f>(h, n, V3f(a.v3f->x, a.v3f->y, a.v3f->z)); break;
-        case EXR_ATTR_V3D: put<V3d>(h, n, V3d(a.v3d->x, a.v3d->y, a.v3d->z)); break;
-        default: add_opaque(h, a); break;
+        case EXR_ATTR_TIMECODE:
+            put<Imf::TimeCode>(h, n,
+                               Imf::TimeCode(a.timecode->time_and_flags, a.timecode->user_data));
+            break;
+        case EXR_ATTR_V2I:
+            put<V2i>(h, n, v2(*a.v2i));
+            break;
+        case EXR_ATTR_V2F:
+            put<V2f>(h, n, v2(*a.v2f));
+            break;
+        case EXR_ATTR_V2D:
+            put<V2d>(h, n, V2d(a.v2d->x, a.v2d->y));
+            break;
+        case EXR_ATTR_V3I:
+            put<V3i>(h, n, V3i(a.v3i->x, a.v3i->y, a.v3i->z));
+            break;
+        case EXR_ATTR_V3F:
+            put<V3f>(h, n, V3f(a.v3f->x, a.v3f->y, a.v3f->z));
+            break;
+        case EXR_ATTR_V3D:
+            put<V3d>(h, n, V3d(a.v3d->x, a.v3d->y, a.v3d->z));
+            break;
+        default:
+            add_opaque(h, a);
+            break;
     }
 }
 
 const char* type_name(exr_storage_t s) {
     switch (s) {
-        case EXR_STORAGE_TILED: return Imf::TILEDIMAGE.c_str();
-        case EXR_STORAGE_DEEP_SCANLINE: return Imf::DEEPSCANLINE.c_str();
-        case EXR_STORAGE_DEEP_TILED: return Imf::DEEPTILE.c_str();
-        default: return Imf::SCANLINEIMAGE.c_str();
+        case EXR_STORAGE_TILED:
+            return Imf::TILEDIMAGE.c_str();
+        case EXR_STORAGE_DEEP_SCANLINE:
+            return Imf::DEEPSCANLINE.c_str();
+        case EXR_STORAGE_DEEP_TILED:
+            return Imf::DEEPTILE.c_str();
+        default:
+            return Imf::SCANLINEIMAGE.c_str();
     }
 }
 
@@ -173,7 +232,8 @@ exr_context_initializer_t core_context_initializer() {
     return init;
 }
 
-void core_check(exr_result_t rv, const std::string& path, const std::string& doing, const char* suffix) {
+void core_check(exr_result_t rv, const std::string& path, const std::string& doing,
+                const char* suffix) {
     std::string message;
     message.swap(t_core_message);
     if (rv == EXR_ERR_SUCCESS) return;
@@ -212,9 +272,9 @@ ExrCoreFile::ExrCoreFile(const std::string& path) : path_(path) {
             check(exr_get_chunk_count(ctx_, p, &chunks), "cannot read part " + std::to_string(p));
             const uint64_t table = uint64_t(std::max(chunks, 0)) * 8;
             if (table > file_size_)
-                throw Error(path, "part " + std::to_string(p) + " claims " + std::to_string(chunks) +
-                                      " chunks, more than a file of " + format_bytes(file_size_) +
-                                      " can hold (damaged file)");
+                throw Error(path, "part " + std::to_string(p) + " claims " +
+                                      std::to_string(chunks) + " chunks, more than a file of " +
+                                      format_bytes(file_size_) + " can hold (damaged file)");
             exr_storage_t storage = EXR_STORAGE_SCANLINE;
             check(exr_get_storage(ctx_, p, &storage), "cannot read part " + std::to_string(p));
             storage_.push_back(storage);

@@ -2,8 +2,8 @@
 
 #include <libdeflate.h>
 
-#include <cstdint>
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <vector>
@@ -80,7 +80,8 @@ void apply_predictor(uint8_t* t, size_t n) {
 
 struct Deflater {
     int level = -1;
-    std::unique_ptr<libdeflate_compressor, decltype(&libdeflate_free_compressor)> c{nullptr, &libdeflate_free_compressor};
+    std::unique_ptr<libdeflate_compressor, decltype(&libdeflate_free_compressor)> c{
+        nullptr, &libdeflate_free_compressor};
     std::vector<uint8_t> scratch;
 };
 
@@ -114,8 +115,9 @@ bool exr_zip_uncompress(const void* packed, size_t packed_size, void* out, size_
     std::vector<uint8_t>& scratch = inflater.scratch;
     if (scratch.size() < out_size) scratch.resize(out_size);
     // A null "actual size" asks libdeflate for exactly out_size bytes, no more, no fewer.
-    const bool ok = libdeflate_zlib_decompress(inflater.d.get(), packed, packed_size, scratch.data(),
-                                               out_size, nullptr) == LIBDEFLATE_SUCCESS;
+    const bool ok =
+        libdeflate_zlib_decompress(inflater.d.get(), packed, packed_size, scratch.data(), out_size,
+                                   nullptr) == LIBDEFLATE_SUCCESS;
     if (ok) {
         undo_predictor(scratch.data(), out_size);
         interleave(scratch.data(), out_size, static_cast<uint8_t*>(out));
@@ -129,7 +131,8 @@ namespace {
 
 // `stored` bytes become `size` bytes, by copy when they are equal (a writer stores a block raw
 // when compressing does not pay).
-bool uncompress_block(exr_compression_t c, const void* stored, size_t stored_size, void* out, size_t size) {
+bool uncompress_block(exr_compression_t c, const void* stored, size_t stored_size, void* out,
+                      size_t size) {
     if (stored_size == size) {
         if (out != stored && size) std::memcpy(out, stored, size);
         return true;
@@ -148,8 +151,9 @@ exr_result_t exr_zip_decompress_stage(exr_decode_pipeline_t* d) {
     const size_t table = size_t(d->chunk.width) * size_t(d->chunk.height) * 4;
     // OpenEXR's C++ writer stores an uncompressed edge tile's count table at the full tile size;
     // the table is its first width * height entries (as the C++ reader takes it).
-    const size_t stored = c == EXR_COMPRESSION_NONE ? std::min<size_t>(d->chunk.sample_count_table_size, table)
-                                                    : d->chunk.sample_count_table_size;
+    const size_t stored = c == EXR_COMPRESSION_NONE
+                              ? std::min<size_t>(d->chunk.sample_count_table_size, table)
+                              : d->chunk.sample_count_table_size;
     if (!uncompress_block(c, d->packed_sample_count_table, stored, d->sample_count_table, table))
         return EXR_ERR_CORRUPT_CHUNK;
     if (d->decode_flags & EXR_DECODE_SAMPLE_DATA_ONLY) return EXR_ERR_SUCCESS;

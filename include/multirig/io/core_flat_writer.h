@@ -18,11 +18,11 @@
 // Not thread-safe (one writer, one thread); its own chunk coding runs on `threads` (threads.h).
 #pragma once
 
+#include <OpenEXR/openexr.h>
+
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <OpenEXR/openexr.h>
 
 #include "multirig/base/bounds.h"
 #include "multirig/deep/deep_rows.h"
@@ -32,7 +32,7 @@
 namespace multirig {
 
 class CoreFlatWriter {
-public:
+  public:
     /// Writes to `file` (a temporary name); errors name `path` (the name the user gave).
     CoreFlatWriter(const std::filesystem::path& file, const std::string& path, Bounds display,
                    Bounds data_window, std::vector<ChannelSpec> channels,
@@ -45,7 +45,7 @@ public:
     /// Requires every row written; writes the chunk offset table and closes the file.
     void close();
 
-private:
+  private:
     void define_part(Bounds display, const ExrAttributes& attributes);
     void pack_row(const FlatImage& block, int y);
     void write_chunks(int first, int last);

@@ -42,11 +42,11 @@ struct DeepDecodeSpec {
     int z = -1, zback = -1, alpha = -1;  ///< output channel indices (-1: absent)
     bool check_order = true;             ///< sort pixels found out of (Z, ZBack) order
     size_t max_memory = size_t(4) << 30;
-    int threads = 0;                     ///< threads.h's knob
+    int threads = 0;  ///< threads.h's knob
 };
 
 class DeepPartDecoder {
-public:
+  public:
     /// `file` must outlive the decoder. Error when the part is not deep or its layout is damaged.
     DeepPartDecoder(const ExrCoreFile& file, int part, DeepDecodeSpec spec);
 
@@ -61,7 +61,7 @@ public:
     /// The pixels of `region` (any region: outside the data window they have no samples).
     DeepRows read(Bounds region, ReadReport* report) const;
 
-private:
+  private:
     struct Chunk;
     std::vector<exr_chunk_info_t> chunk_infos(const Bounds& r) const;
     Bounds chunk_box(const exr_chunk_info_t& ci) const;
@@ -79,9 +79,9 @@ private:
     bool tiled_ = false;
     int tile_w_ = 1, tile_h_ = 1, lines_per_chunk_ = 1;
     exr_compression_t compression_ = EXR_COMPRESSION_NONE;
-    std::vector<int> file_bytes_;     // bytes per sample of each channel in the file
-    size_t file_sample_bytes_ = 0;    // their sum
-    std::vector<int> colour_;         // output colour channels (divided when A > 1 is clamped)
+    std::vector<int> file_bytes_;   // bytes per sample of each channel in the file
+    size_t file_sample_bytes_ = 0;  // their sum
+    std::vector<int> colour_;       // output colour channels (divided when A > 1 is clamped)
 };
 
 }  // namespace multirig

@@ -19,18 +19,18 @@
 // of threads at once (the core API reads chunks with pread and is safe for concurrent readers).
 #pragma once
 
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/openexr.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include <OpenEXR/ImfHeader.h>
-#include <OpenEXR/openexr.h>
-
 namespace multirig {
 
 class ExrCoreFile {
-public:
+  public:
     explicit ExrCoreFile(const std::string& path);
     ~ExrCoreFile();
     ExrCoreFile(const ExrCoreFile&) = delete;
@@ -47,7 +47,7 @@ public:
     /// name) unless rv is EXR_ERR_SUCCESS.
     void check(exr_result_t rv, const std::string& doing) const;
 
-private:
+  private:
     Imf::Header convert_header(int part) const;
 
     std::string path_;

@@ -9,11 +9,11 @@
 // has its own libdeflate decompressor and scratch buffer).
 #pragma once
 
+#include <OpenEXR/openexr.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <vector>
-
-#include <OpenEXR/openexr.h>
 
 namespace multirig {
 
