@@ -1,6 +1,8 @@
 // Fuzzes the shot parser (pipeline/shot.h) from JSON text, through load_shot as `multirig
-// composite SHOT.json` calls it, then as the frame job does: a second parse with a camera taken
-// from the renders' headers, and the expansion of every file name for a few frames.
+// composite SHOT.json` calls it; then, for a shot complete with its camera, the checks of the whole
+// shot (validate_shot, as the compositor runs them), and the expansion of every file name for a
+// few frames. (A shot without a camera would take it from a render's header: files the harness
+// does not have.)
 #include <climits>
 #include <cstddef>
 #include <cstdint>
@@ -32,13 +34,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         Shot shot = load_shot(file);
         (void)shot.has_frame_patterns();
         expand_names(shot);
-        Camera header;
-        header.width = 64;
-        header.height = 36;
-        header.focal_px = 50;
-        header.cx = 32;
-        header.cy = 18;
-        (void)load_shot(file, header);
+        if (shot.camera) (void)validate_shot(shot, true);
     });
     return 0;
 }
