@@ -12,6 +12,7 @@
 #include "multirig/io/exr_inspect.h"
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_job.h"
+#include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/frame_stamp.h"
 
@@ -81,6 +82,14 @@ bool skip_if_done(const Shot& shot, int frame, const FrameJobOptions& o, nlohman
     return true;
 }
 
+// --stats is one more output: it may be none of a frame's inputs (the shot file itself) or outputs.
+void check_stats_file(const std::string& stats, const Shot& shot, int frame) {
+    if (stats.empty()) return;
+    ShotFiles files = shot_files(shot, frame);
+    files.outputs.push_back({"--stats", stats, stats});
+    check_distinct_files(files.outputs, files.inputs);
+}
+
 void run(const CompositeArgs& a) {
     FrameJobOptions o = a.job;
     if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
@@ -94,6 +103,7 @@ void run(const CompositeArgs& a) {
     Progress progress;
     nlohmann::json stats = nlohmann::json::array();
     for (size_t i = 0; i < frames.size(); ++i) {
+        check_stats_file(a.stats, shot, frames[i]);
         if (a.skip_done && skip_if_done(shot, frames[i], o, stats)) {
             progress.frame_skipped(frames[i], i, frames.size());
             continue;

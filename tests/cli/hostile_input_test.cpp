@@ -115,6 +115,17 @@ TEST_F(HostileInput, OutputNamesThatWouldOverwriteOrMislead) {
     expect_shot_refused(j, "output.left");
 }
 
+// --stats is an output too: naming the shot file or a frame's output with it is refused before
+// anything is written, and the shot file keeps its bytes.
+TEST_F(HostileInput, StatsFileThatIsTheShotOrAnOutputIsRefused) {
+    const std::string path = write_shot(shot());
+    const std::string shot_bytes = test::file_bytes(path);
+    expect_refused({"composite", path, "--stats", path}, "--stats");
+    EXPECT_EQ(test::file_bytes(path), shot_bytes);
+    expect_refused({"composite", path, "--stats", (dir_ / "comp" / "left.exr").string()},
+                   "--stats");
+}
+
 // Through a symlinked folder the names differ but the file is one: refused, and what the folder
 // held before is untouched.
 TEST_F(HostileInput, OutputsMeetingThroughASymlinkReplaceNothing) {
