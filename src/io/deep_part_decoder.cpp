@@ -312,7 +312,8 @@ void DeepPartDecoder::unpack(const Chunk& c, const Bounds& r, DeepRows& out, Rea
         if (y >= in.y0) {
             const uint64_t skip = sum(c.box.x0, in.x0), run = sum(in.x0, in.x1);
             const uint64_t dst = out.offsets[out.pixel_index(in.x0, y)];
-            for (size_t oc = 0; oc < spec_.file_channel.size(); ++oc) {
+            // (An empty run has no buffers to copy between: memcpy may not see their null.)
+            for (size_t oc = 0; run > 0 && oc < spec_.file_channel.size(); ++oc) {
                 const auto fc = size_t(spec_.file_channel[oc]);
                 const uint8_t* src =
                     line + channel_start[fc] * line_samples + skip * size_t(file_bytes_[fc]);

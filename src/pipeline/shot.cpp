@@ -130,9 +130,11 @@ ShotOutput parse_output(const json& j, const fs::path& base, const std::string& 
     auto out_path = [&](const char* key) {
         if (!o.contains(key)) return std::string();
         const std::string s = json_string(o, key, ow);
-        check_output_name(s, std::string_view(key) == "preview" ? std::initializer_list<const char*>{}
-                                                                : std::initializer_list{".exr"},
-                          json_path(ow, key));
+        // A preview is a prefix (".sbs.png" and ".anaglyph.png" are added): no extension.
+        if (std::string_view(key) == "preview")
+            check_output_name(s, {}, json_path(ow, key));
+        else
+            check_output_name(s, {".exr"}, json_path(ow, key));
         return resolve(base, s);
     };
     ShotOutput out;
