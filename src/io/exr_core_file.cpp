@@ -25,9 +25,9 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <new>
 #include <fstream>
 #include <memory>
+#include <new>
 
 #include "multirig/base/error.h"
 #include "multirig/io/exr_reader.h"
@@ -85,87 +85,116 @@ void put(Imf::Header& h, const char* name, const V& value) {
     h.insert(name, Imf::TypedAttribute<T>(T(value)));
 }
 
-void add_attribute(Imf::Header& h, const exr_attribute_t& a) {
+// Numbers, vectors, matrices and boxes: false for any other type.
+bool add_math_attribute(Imf::Header& h, const exr_attribute_t& a) {
     using namespace Imath;
     const char* n = a.name;
     switch (a.type) {
         case EXR_ATTR_BOX2I:
             put<Box2i>(h, n, box(*a.box2i));
-            break;
+            return true;
         case EXR_ATTR_BOX2F:
             put<Box2f>(h, n, Box2f(v2(a.box2f->min), v2(a.box2f->max)));
-            break;
+            return true;
+        case EXR_ATTR_DOUBLE:
+            put<double>(h, n, a.d);
+            return true;
+        case EXR_ATTR_FLOAT:
+            put<float>(h, n, a.f);
+            return true;
+        case EXR_ATTR_FLOAT_VECTOR:
+            put<std::vector<float>>(
+                h, n,
+                std::vector<float>(a.floatvector->arr, a.floatvector->arr + a.floatvector->length));
+            return true;
+        case EXR_ATTR_INT:
+            put<int>(h, n, a.i);
+            return true;
+        case EXR_ATTR_M33F:
+            put<M33f>(h, n, *reinterpret_cast<const float(*)[3][3]>(a.m33f->m));
+            return true;
+        case EXR_ATTR_M33D:
+            put<M33d>(h, n, *reinterpret_cast<const double(*)[3][3]>(a.m33d->m));
+            return true;
+        case EXR_ATTR_M44F:
+            put<M44f>(h, n, *reinterpret_cast<const float(*)[4][4]>(a.m44f->m));
+            return true;
+        case EXR_ATTR_M44D:
+            put<M44d>(h, n, *reinterpret_cast<const double(*)[4][4]>(a.m44d->m));
+            return true;
+        case EXR_ATTR_V2I:
+            put<V2i>(h, n, v2(*a.v2i));
+            return true;
+        case EXR_ATTR_V2F:
+            put<V2f>(h, n, v2(*a.v2f));
+            return true;
+        case EXR_ATTR_V2D:
+            put<V2d>(h, n, V2d(a.v2d->x, a.v2d->y));
+            return true;
+        case EXR_ATTR_V3I:
+            put<V3i>(h, n, V3i(a.v3i->x, a.v3i->y, a.v3i->z));
+            return true;
+        case EXR_ATTR_V3F:
+            put<V3f>(h, n, V3f(a.v3f->x, a.v3f->y, a.v3f->z));
+            return true;
+        case EXR_ATTR_V3D:
+            put<V3d>(h, n, V3d(a.v3d->x, a.v3d->y, a.v3d->z));
+            return true;
+        default:
+            return false;
+    }
+}
+
+// The image-description types of OpenEXR (channels, compression, tiles, time codes, strings...):
+// false for any other type.
+bool add_imf_attribute(Imf::Header& h, const exr_attribute_t& a) {
+    const char* n = a.name;
+    switch (a.type) {
         case EXR_ATTR_CHLIST:
             put<Imf::ChannelList>(h, n, channel_list(*a.chlist));
-            break;
+            return true;
         case EXR_ATTR_CHROMATICITIES: {
             const auto& c = *a.chromaticities;
             put<Imf::Chromaticities>(
                 h, n,
                 Imf::Chromaticities({c.red_x, c.red_y}, {c.green_x, c.green_y},
                                     {c.blue_x, c.blue_y}, {c.white_x, c.white_y}));
-            break;
+            return true;
         }
         case EXR_ATTR_COMPRESSION:
             put<Imf::Compression>(h, n, Imf::Compression(a.uc));
-            break;
-        case EXR_ATTR_DOUBLE:
-            put<double>(h, n, a.d);
-            break;
+            return true;
         case EXR_ATTR_ENVMAP:
             put<Imf::Envmap>(h, n, Imf::Envmap(a.uc));
-            break;
-        case EXR_ATTR_FLOAT:
-            put<float>(h, n, a.f);
-            break;
-        case EXR_ATTR_FLOAT_VECTOR:
-            put<std::vector<float>>(
-                h, n,
-                std::vector<float>(a.floatvector->arr, a.floatvector->arr + a.floatvector->length));
-            break;
-        case EXR_ATTR_INT:
-            put<int>(h, n, a.i);
-            break;
+            return true;
         case EXR_ATTR_KEYCODE: {
             const auto& k = *a.keycode;
             put<Imf::KeyCode>(h, n,
                               Imf::KeyCode(k.film_mfc_code, k.film_type, k.prefix, k.count,
                                            k.perf_offset, k.perfs_per_frame, k.perfs_per_count));
-            break;
+            return true;
         }
         case EXR_ATTR_LINEORDER:
             put<Imf::LineOrder>(h, n, Imf::LineOrder(a.uc));
-            break;
-        case EXR_ATTR_M33F:
-            put<M33f>(h, n, *reinterpret_cast<const float(*)[3][3]>(a.m33f->m));
-            break;
-        case EXR_ATTR_M33D:
-            put<M33d>(h, n, *reinterpret_cast<const double(*)[3][3]>(a.m33d->m));
-            break;
-        case EXR_ATTR_M44F:
-            put<M44f>(h, n, *reinterpret_cast<const float(*)[4][4]>(a.m44f->m));
-            break;
-        case EXR_ATTR_M44D:
-            put<M44d>(h, n, *reinterpret_cast<const double(*)[4][4]>(a.m44d->m));
-            break;
+            return true;
         case EXR_ATTR_PREVIEW:
             put<Imf::PreviewImage>(
                 h, n,
                 Imf::PreviewImage(a.preview->width, a.preview->height,
                                   reinterpret_cast<const Imf::PreviewRgba*>(a.preview->rgba)));
-            break;
+            return true;
         case EXR_ATTR_RATIONAL:
             put<Imf::Rational>(h, n, Imf::Rational(a.rational->num, a.rational->denom));
-            break;
+            return true;
         case EXR_ATTR_STRING:
             put<std::string>(h, n, text(*a.string));
-            break;
+            return true;
         case EXR_ATTR_STRING_VECTOR: {
             std::vector<std::string> v;
             for (int i = 0; i < a.stringvector->n_strings; ++i)
                 v.push_back(text(a.stringvector->strings[i]));
             put<std::vector<std::string>>(h, n, v);
-            break;
+            return true;
         }
         case EXR_ATTR_TILEDESC: {
             const auto& t = *a.tiledesc;
@@ -173,34 +202,19 @@ void add_attribute(Imf::Header& h, const exr_attribute_t& a) {
                 h, n,
                 Imf::TileDescription(t.x_size, t.y_size, Imf::LevelMode(EXR_GET_TILE_LEVEL_MODE(t)),
                                      Imf::LevelRoundingMode(EXR_GET_TILE_ROUND_MODE(t))));
-            break;
+            return true;
         }
         case EXR_ATTR_TIMECODE:
             put<Imf::TimeCode>(h, n,
                                Imf::TimeCode(a.timecode->time_and_flags, a.timecode->user_data));
-            break;
-        case EXR_ATTR_V2I:
-            put<V2i>(h, n, v2(*a.v2i));
-            break;
-        case EXR_ATTR_V2F:
-            put<V2f>(h, n, v2(*a.v2f));
-            break;
-        case EXR_ATTR_V2D:
-            put<V2d>(h, n, V2d(a.v2d->x, a.v2d->y));
-            break;
-        case EXR_ATTR_V3I:
-            put<V3i>(h, n, V3i(a.v3i->x, a.v3i->y, a.v3i->z));
-            break;
-        case EXR_ATTR_V3F:
-            put<V3f>(h, n, V3f(a.v3f->x, a.v3f->y, a.v3f->z));
-            break;
-        case EXR_ATTR_V3D:
-            put<V3d>(h, n, V3d(a.v3d->x, a.v3d->y, a.v3d->z));
-            break;
+            return true;
         default:
-            add_opaque(h, a);
-            break;
+            return false;
     }
+}
+
+void add_attribute(Imf::Header& h, const exr_attribute_t& a) {
+    if (!add_math_attribute(h, a) && !add_imf_attribute(h, a)) add_opaque(h, a);
 }
 
 const char* type_name(exr_storage_t s) {

@@ -44,6 +44,7 @@ static std::string one_line(std::string s, const std::string& path) {
     for (char& c : s)
         if (c == '\n' || c == '\r' || c == '\t') c = ' ';
     while (!s.empty() && s.back() == ' ') s.pop_back();
+    s = printable(s);  // the library quotes names from the file: no control byte may pass
     if (s.size() > 240) s = s.substr(0, 237) + "...";
     return s;
 }
