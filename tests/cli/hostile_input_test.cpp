@@ -283,4 +283,27 @@ TEST_F(HostileInput, StaleTempFilesOfDeadProcessesAreRemovedOnTheNextRun) {
     EXPECT_EQ(test::list_dir(dir_ / "comp"), want);
 }
 
+
+// The issue's `ulimit -v 200000` row: a valid file used to fail with "out of memory (damaged
+// file?)" at two threads (per-thread buffers of the C++ reader). The streaming reader keeps a
+// block's chunks only, so a composite and a flatten now run under that limit. ASan reserves
+// terabytes of address space, so the limit cannot apply there.
+TEST_F(HostileInput, ValidInputsRunUnderAVirtualMemoryLimit) {
+#if defined(__SANITIZE_ADDRESS__)
+    GTEST_SKIP() << "address-space limits do not apply under AddressSanitizer";
+#endif
+    const std::string limit = "ulimit -v 200000 && ";
+    const std::string shot = write_shot(this->shot());
+    const auto composite =
+        test::run_shell(limit + MULTIRIG_CLI + " composite " + shot + " --threads 2", 120);
+    EXPECT_EQ(composite.exit_code, 0) << composite.err;
+    EXPECT_TRUE(fs::exists(dir_ / "comp" / "left.exr"));
+    const fs::path trunks = test::shared_data() / "openexr-images" / "LowResLeftView" / "Trunks.exr";
+    const auto flatten = test::run_shell(limit + MULTIRIG_CLI + " flatten " + trunks.string() +
+                                             " -o " + (dir_ / "flat.exr").string() + " --threads 2",
+                                         120);
+    EXPECT_EQ(flatten.exit_code, 0) << flatten.err;
+    EXPECT_TRUE(fs::exists(dir_ / "flat.exr"));
+}
+
 }  // namespace multirig
