@@ -21,6 +21,7 @@ const char* to_string(RayShape s) {
 
 const char* to_string(WeightCurve w) { return w == WeightCurve::Linear ? "linear" : "smooth"; }
 const char* to_string(AlphaMode a) { return a == AlphaMode::Mix ? "mix" : "paper"; }
+const char* to_string(Resample r) { return r == Resample::Linear ? "linear" : "nearest"; }
 
 RayShape parse_ray_shape(const std::string& text, const std::string& where) {
     if (text == "linear") return RayShape::Linear;
@@ -41,17 +42,26 @@ AlphaMode parse_alpha_mode(const std::string& text, const std::string& where) {
     throw Error(where, "must be one of mix, paper");
 }
 
+Resample parse_resample(const std::string& text, const std::string& where) {
+    if (text == "linear") return Resample::Linear;
+    if (text == "nearest") return Resample::Nearest;
+    throw Error(where, "must be one of linear, nearest");
+}
+
 std::string BlendSettings::to_string() const {
     std::ostringstream s;
     s << "Blend{[" << start << ", " << end << "), " << multirig::to_string(shape)
       << ", ratio=" << ratio << ", tension=" << tension
       << ", weights=" << multirig::to_string(weights) << ", alpha=" << multirig::to_string(alpha)
-      << "}";
+      << ", resample=" << multirig::to_string(resample)
+      << ", visibility=" << (visibility ? "true" : "false") << "}";
     return s.str();
 }
 
 BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where) {
-    json_check_keys(j, {"start", "end", "shape", "ratio", "tension", "weights", "alpha"}, where);
+    json_check_keys(j, {"start", "end", "shape", "ratio", "tension", "weights", "alpha", "resample",
+                        "visibility"},
+                    where);
     BlendSettings b;
     b.start = json_number(j, "start", where);
     b.end = json_number(j, "end", where);
@@ -62,6 +72,9 @@ BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& w
     b.weights = parse_weight_curve(json_string_or(j, "weights", "linear", where),
                                    json_path(where, "weights"));
     b.alpha = parse_alpha_mode(json_string_or(j, "alpha", "mix", where), json_path(where, "alpha"));
+    b.resample = parse_resample(json_string_or(j, "resample", "linear", where),
+                                json_path(where, "resample"));
+    b.visibility = json_bool_or(j, "visibility", b.visibility, where);
     return b;
 }
 

@@ -40,6 +40,8 @@ ExrAttributes output_attributes(const Shot& shot, const Imf::Header* pass_on,
         a.numbers[p + "tension"] = b.tension;
         a.strings[p + "alpha"] = to_string(b.alpha);
         a.strings[p + "weights"] = to_string(b.weights);
+        a.strings[p + "resample"] = to_string(b.resample);
+        a.strings[p + "visibility"] = b.visibility ? "true" : "false";
     }
     return a;
 }

@@ -148,6 +148,13 @@ double json_number_or(const json& j, const std::string& key, double fallback,
     return json_number(j, key, where);
 }
 
+bool json_bool_or(const json& j, const std::string& key, bool fallback, const std::string& where) {
+    if (!j.is_object() || !j.contains(key)) return fallback;
+    const json& v = j.at(key);
+    if (!v.is_boolean()) throw Error(json_path(where, key), "must be true or false");
+    return v.get<bool>();
+}
+
 std::string json_string(const json& j, const std::string& key, const std::string& where) {
     if (!j.is_object() || !j.contains(key)) throw Error(json_path(where, key), "missing");
     const json& v = j.at(key);

@@ -28,6 +28,11 @@ enum class AlphaMode {
     Mix,    ///< depth-varying mix of the rigs' views, one transmittance per rig (default)
     Paper,  ///< the paper: a' = w a, c' = w c
 };
+/// How a blend curve reads a rig's columns (DESIGN.md 3.6).
+enum class Resample {
+    Linear,   ///< two-tap tent between the neighbouring pixel centres: sub-pixel parallax (default)
+    Nearest,  ///< whole samples of the column the curve lies in (DESIGN.md 3.2, the paper)
+};
 
 struct BlendSettings {
     double start = 0;  ///< za, scene units, > 0
@@ -37,6 +42,14 @@ struct BlendSettings {
     double tension = 2.0 / 3.0;    ///< in (0, 1]; l1 + l2 = tension (bezier only)
     WeightCurve weights = WeightCurve::Linear;
     AlphaMode alpha = AlphaMode::Mix;
+    Resample resample = Resample::Linear;
+    /// Renormalize the weights at each depth over the rig views that know it (DESIGN.md 3.6);
+    /// false: over the views whose column is in the frame (the frame-edge rule alone).
+    bool visibility = true;
+
+    /// `hard` has no blend curve: neither resample nor visibility applies to it (DESIGN.md 3.6).
+    bool linear_taps() const { return shape != RayShape::Hard && resample == Resample::Linear; }
+    bool view_visibility() const { return shape != RayShape::Hard && visibility; }
 
     std::string to_string() const;
 };
@@ -44,15 +57,18 @@ struct BlendSettings {
 const char* to_string(RayShape);
 const char* to_string(WeightCurve);
 const char* to_string(AlphaMode);
+const char* to_string(Resample);
 
-/// Parse the config spellings ("linear", "bezier", "hard"; "linear", "smooth"; "mix", "paper").
+/// Parse the config spellings ("linear", "bezier", "hard"; "linear", "smooth"; "mix", "paper";
+/// "linear", "nearest").
 /// Anything else throws Error(where, "must be one of linear, bezier, hard") (resp. the others).
 RayShape parse_ray_shape(const std::string& text, const std::string& where);
 WeightCurve parse_weight_curve(const std::string& text, const std::string& where);
 AlphaMode parse_alpha_mode(const std::string& text, const std::string& where);
+Resample parse_resample(const std::string& text, const std::string& where);
 
 /// One blend object of a config: {"start", "end", optional "shape", "ratio", "tension",
-/// "weights", "alpha"} (defaults as in BlendSettings). `where` is the JSON path of `j`, e.g.
+/// "weights", "alpha", "resample", "visibility"} (defaults as in BlendSettings). `where` is the JSON path of `j`, e.g.
 /// "shot.json: blends[0]". Checks types and unknown keys only; ranges are validate_blends' job.
 BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where);
 

@@ -56,6 +56,8 @@ nlohmann::json parse_json_text(std::string_view text, std::string file);
 double json_number(const nlohmann::json& j, const std::string& key, const std::string& where);
 double json_number_or(const nlohmann::json& j, const std::string& key, double fallback,
                       const std::string& where);
+bool json_bool_or(const nlohmann::json& j, const std::string& key, bool fallback,
+                  const std::string& where);
 std::string json_string(const nlohmann::json& j, const std::string& key, const std::string& where);
 std::string json_string_or(const nlohmann::json& j, const std::string& key,
                            const std::string& fallback, const std::string& where);
