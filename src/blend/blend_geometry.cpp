@@ -109,7 +109,13 @@ enum Branch { kNear, kCurve, kFar };
 
 BlendGeometry::BlendGeometry(const Camera& camera, const Rig& near, const Rig& far,
                              const BlendSettings& spec)
-    : camera_(camera), near_(near), far_(far), spec_(spec), za_(spec.start), zb_(spec.end) {
+    : camera_(camera),
+      near_(near),
+      far_(far),
+      spec_(spec),
+      linear_taps_(spec.linear_taps()),
+      za_(spec.start),
+      zb_(spec.end) {
     assert(za_ > 0 && za_ < zb_);
     assert(spec.shape != RayShape::Bezier || (spec.tension > 0 && spec.tension <= 1));
     assert(spec.shape != RayShape::Bezier || spec.ratio > 0);
@@ -315,6 +321,20 @@ int BlendGeometry::ray_of(int side, Eye e, int c, double z) const {
     if (column_of(side, e, i + 0.5, z) == c) return i;
     assert(false && "column_of and ray_of disagree");
     return kNoRay;
+}
+
+BlendGeometry::Taps BlendGeometry::taps(int side, Eye e, double z) const {
+    const double d = delta(side, e, z);
+    if (!linear_taps_) return {int(std::floor(0.5 + d)), 0.0};
+    const double n = std::floor(kTapSnap + d);
+    const double f = d - n;
+    return {int(n), f < kTapSnap ? 0.0 : f};
+}
+
+void BlendGeometry::tap_crossings(int side, Eye e, double z0, double z1,
+                                  std::vector<double>& out) const {
+    // The same offset as taps(), so that the crossings are where n changes.
+    crossings(side, e, linear_taps_ ? kTapSnap : 0.5, z0, z1, out);
 }
 
 void BlendGeometry::crossings(int side, Eye e, double offset, double z0, double z1,

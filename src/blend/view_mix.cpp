@@ -41,7 +41,7 @@ IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySam
         }
         return tot;
     }
-    double T[2] = {1.0, 1.0};
+    double T[2][2] = {{1.0, 1.0}, {1.0, 1.0}};  // [side][slot]
     // Contributions of hits with the same depth range (both rigs' samples of one surface at one
     // depth, coincident input samples) go into one equivalent sample, relative to the interval's
     // alpha before the group: exact for "over", and keeps the deep output free of coincident
@@ -51,9 +51,13 @@ IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySam
     for (size_t i = 0; i < hits.size(); ++i) {
         const RaySample& h = hits.samples[i];
         assert(h.side == 0 || h.side == 1);
+        assert(h.slot == 0 || h.slot == 1);
+        double* Tk = T[h.side];
+        if (h.tap_step > 0) Tk[0] = Tk[1];
+        if (h.tap_step < 0) Tk[1] = Tk[0];
         const double a = std::clamp(double(h.alpha), 0.0, 1.0);
-        const double f = double(h.weight) * T[h.side];
-        T[h.side] *= 1.0 - a;
+        const double f = double(h.weight) * Tk[h.slot];
+        Tk[h.slot] *= 1.0 - a;
         const double room = 1.0 - tot.alpha;
         if (f == 0.0 || room <= 0.0) continue;
         double dA = f * a;

@@ -54,10 +54,14 @@ uint64_t march_ray(const SlicePath& P, const SideRow& row, int i, const DepthRun
         if (runs[r][0] > b1) continue;  // the segment lies in empty space
         // The crossing at the segment's start is an explicit test when it lies inside a run.
         if (j > 0 && b0 >= runs[r][0]) ++tests;
-        const int c = i + P.segment_shift(j);
-        if (c >= 0 && c < W) march_pixel(P, row, i, c, b0, b1, volumes, out, stats);
-        const int cb = i + P.bound_shift(j);
-        if (cb != c && cb >= 0 && cb < W) march_pixel(P, row, i, cb, b0, b0, volumes, out, stats);
+        // Each slot's column over the segment, and at its start bound the bound's columns that
+        // the segment's do not cover (the slots read neighbouring columns: c, c + 1).
+        const int c = i + P.segment_shift(j), cb = i + P.bound_shift(j);
+        const int last = c + P.slots() - 1;
+        for (int k = std::max(c, 0); k <= std::min(last, W - 1); ++k)
+            march_pixel(P, row, i, k, b0, b1, volumes, out, stats);
+        for (int k = std::max(cb, 0); k <= std::min(cb + P.slots() - 1, W - 1); ++k)
+            if (k < c || k > last) march_pixel(P, row, i, k, b0, b0, volumes, out, stats);
     }
     return tests;
 }

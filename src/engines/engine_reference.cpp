@@ -7,13 +7,15 @@ namespace multirig {
 namespace {
 
 // Ray i's candidate columns in [0, W) on path P: every segment's and every boundary depth's
-// column (column_of there may be a neighbour of both segments), sorted, without duplicates.
+// columns through each slot (shift_at there may be a neighbour of both segments'), sorted,
+// without duplicates.
 void candidate_columns(const SlicePath& P, int i, std::vector<int>& out) {
     out.clear();
-    for (size_t j = 0; j < P.segments(); ++j) {
-        out.push_back(i + P.segment_shift(j));
-        out.push_back(i + P.bound_shift(j));
-    }
+    for (size_t j = 0; j < P.segments(); ++j)
+        for (int slot = 0; slot < P.slots(); ++slot) {
+            out.push_back(i + P.segment_shift(j) + slot);
+            out.push_back(i + P.bound_shift(j) + slot);
+        }
     std::erase_if(out, [&](int c) { return c < 0 || c >= P.width(); });
     std::sort(out.begin(), out.end());
     out.erase(std::unique(out.begin(), out.end()), out.end());

@@ -10,12 +10,12 @@ SideRow side_row(const SliceInputs& in, int side, int width) {
 }
 
 SlicePath::SlicePath(const BlendGeometry& g, int side, Eye eye)
-    : g_(&g), side_(side), eye_(eye), width_(g.camera().width) {
+    : g_(&g), side_(side), eye_(eye), width_(g.camera().width), slots_(g.slots()) {
     const double za = g.za(), zb = g.zb();
     assert(za < zb);
-    g.ray_crossings(side, eye, za, zb, bounds_);
+    g.tap_crossings(side, eye, za, zb, bounds_);
     // Hard shape: the weights jump at switch_depth() (w_0 = 1 before it, 0 from it), so a volume
-    // piece must end there even where the column does not jump (ray_crossings returns the switch
+    // piece must end there even where the column does not jump (tap_crossings returns the switch
     // only where it does), or one piece would straddle both weights.
     if (g.spec().shape == RayShape::Hard) {
         const double zs = g.switch_depth();
@@ -30,12 +30,19 @@ SlicePath::SlicePath(const BlendGeometry& g, int side, Eye eye)
     }
 }
 
+size_t SlicePath::segment_of(double z) const {
+    const auto it = std::upper_bound(bounds_.begin(), bounds_.end(), z);
+    const size_t j = size_t(it - bounds_.begin());
+    return std::clamp(j, size_t(1), segments()) - 1;
+}
+
 uint64_t SlicePath::columns_in_frame(int ray) const {
     uint64_t n = 0;
-    for (int shift : shifts_) {
-        const int c = ray + shift;
-        n += (c >= 0 && c < width_) ? 1 : 0;
-    }
+    for (int shift : shifts_)
+        for (int slot = 0; slot < slots_; ++slot) {
+            const int c = ray + shift + slot;
+            n += (c >= 0 && c < width_) ? 1 : 0;
+        }
     return n;
 }
 

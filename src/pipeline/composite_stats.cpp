@@ -8,6 +8,9 @@ void CompositeStats::add(const CompositeStats& o) {
     rays_blend_empty += o.rays_blend_empty;
     early_exits += o.early_exits;
     samples_composited += o.samples_composited;
+    for (int k = 0; k < 2; ++k) hits_slot[k] += o.hits_slot[k];
+    hits_reweighted += o.hits_reweighted;
+    rays_unknown_at_blend_end += o.rays_unknown_at_blend_end;
     engine.add(o.engine);
     engine_seconds += o.engine_seconds;
     composite_seconds += o.composite_seconds;
@@ -25,6 +28,10 @@ nlohmann::json CompositeStats::to_json() const {
     j["fraction_blend_empty_of_rest"] = ratio(double(rays_blend_empty), double(rest));
     j["early_exits"] = early_exits;
     j["samples_composited"] = samples_composited;
+    j["blend_hits"] = {{"slot0", hits_slot[0]},
+                       {"slot1", hits_slot[1]},
+                       {"reweighted", hits_reweighted},
+                       {"rays_unknown_at_blend_end", rays_unknown_at_blend_end}};
     j["engine"] = {
         {"rays", engine.rays},
         {"intersection_tests", engine.intersection_tests},

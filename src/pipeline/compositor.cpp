@@ -9,6 +9,7 @@
 #include "multirig/base/error.h"
 #include "multirig/base/parallel_rows.h"
 #include "multirig/blend/view_mix.h"
+#include "multirig/blend/view_weights.h"
 #include "multirig/deep/deep_sample_rules.h"
 #include "multirig/deep/flatten.h"
 #include "multirig/stereo/rig_config.h"
@@ -137,6 +138,8 @@ struct RayWork {
     std::vector<char> reached;        // rays active for the first blend
     std::vector<double> blend_alpha;  // sum of blend contributions' alpha per ray
     std::vector<std::vector<CastRayHit>> hits;
+    std::vector<float> known_until[2];  // per side of the current blend (visibility)
+    RowKnowledge knowledge;
     RaySamples blend_hits, equivalents, segment;
     std::vector<uint32_t> order;
     double engine_seconds = 0;
@@ -251,13 +254,48 @@ void find_hits(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
     w.engine_seconds += seconds_since(t0);
 }
 
+// What the columns of blend m's two sides know in this row (visibility; view_weights.h).
+void know_views(const EyeRow& r, size_t m, RayWork& w) {
+    w.knowledge = RowKnowledge{};
+    w.knowledge.width = r.width;
+    if (!r.comp.blends()[m].view_visibility()) return;
+    for (int side = 0; side < 2; ++side) {
+        known_until_row(r.rows(m + size_t(side)), r.y, r.width, w.known_until[side]);
+        w.knowledge.known_until[side] = w.known_until[side].data();
+    }
+}
+
+// The first step of P's tap shift after segment `from`, up to segment `to`: +1, -1 or 0.
+int first_tap_step(const SlicePath& P, size_t from, size_t to) {
+    for (size_t j = from; j < to; ++j) {
+        const int d = P.segment_shift(j + 1) - P.segment_shift(j);
+        if (d != 0) return d > 0 ? 1 : -1;
+    }
+    return 0;
+}
+
+// Follows each side's tap path along one ray's hits (depth order) from za: the step of a hit is
+// the first step of its side's shift since that side's previous hit (view_mix.h, tap_step).
+struct TapSteps {
+    const SlicePath* paths[2];
+    size_t segment[2] = {0, 0};
+
+    int16_t step(const CastRayHit& h) {
+        const SlicePath& P = *paths[h.side];
+        if (P.slots() < 2) return 0;
+        const size_t j = std::max(P.segment_of(0.5 * (double(h.z0) + double(h.z1))), segment[h.side]);
+        const int s = first_tap_step(P, segment[h.side], j);
+        segment[h.side] = j;
+        return int16_t(s);
+    }
+};
+
 // Weights: ray i's hits of blend m as samples (volume pieces split by OpenEXR's rule), each
-// weighted by BlendGeometry::framed_weight (a point at its depth, a volume piece averaged over
-// its opacity; the frame-edge rule at the piece's middle depth).
-void weigh_hits(const EyeRow& r, size_t m, int i, RayWork& w) {
+// weighted by hit_weight (view_weights.h), with its slot and tap step for the mix.
+void weigh_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st) {
     const BlendGeometry& g = r.comp.geometry(int(m));
     const Eye eye = eye_at(r.eye);
-    const double s = i + 0.5;
+    TapSteps steps{{&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
     w.blend_hits.reset(r.colours);
     for (const CastRayHit& h : w.hits[size_t(i)]) {
         const size_t k = m + size_t(h.side);
@@ -269,14 +307,17 @@ void weigh_hits(const EyeRow& r, size_t m, int i, RayWork& w) {
         const float a = rows.channels[size_t(map.alpha)].values[h.sample];
         SamplePiece piece{a, 1.0f};
         if (zb > z) piece = split_volume(a, (double(h.z1) - double(h.z0)) / (zb - z));
-        const double zr = 0.5 * (double(h.z0) + double(h.z1));
-        const int other = g.column_of(1 - h.side, eye, s, zr);
+        const HitWeight hw = hit_weight(g, eye, i, h, piece.alpha, w.knowledge);
+        ++st.hits_slot[h.slot];
+        st.hits_reweighted += hw.reweighted ? 1 : 0;
         RaySample rs;
         rs.z = h.z0;
         rs.zback = h.z1;
         rs.alpha = piece.alpha;
         rs.side = h.side;
-        rs.weight = g.framed_weight(h.side, h.z0, h.z1, piece.alpha, other >= 0 && other < r.width);
+        rs.slot = h.slot;
+        rs.tap_step = steps.step(h);
+        rs.weight = hw.weight;
         rs.rig = int32_t(k);
         rs.sample = h.sample;
         float* c = w.blend_hits.colour_of(w.blend_hits.push(rs));
@@ -305,10 +346,16 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
         w.reached = w.active;
     }
     find_hits(r, m, w, st);
+    know_views(r, m, w);
+    const BlendGeometry& g = r.comp.geometry(int(m));
+    const bool visibility = r.comp.blends()[m].view_visibility();
     for (int i = 0; i < r.width; ++i) {
         if (!w.active[size_t(i)]) continue;
-        weigh_hits(r, m, i, w);
+        weigh_hits(r, m, i, w, st);
         mix_and_composite(r, m, i, w);
+        if (visibility && !w.acc[size_t(i)].opaque() &&
+            !some_view_knows(g, eye_at(r.eye), i, g.zb(), w.knowledge))
+            ++st.rays_unknown_at_blend_end;
     }
 }
 
@@ -418,8 +465,12 @@ Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
     : camera_(camera), rigs_(std::move(rigs)), blends_(std::move(blends)), options_(options) {
     if (rigs_.empty()) throw Error(json_path(where, "rigs"), "at least one rig is needed");
     warnings_ = validate_blends(camera_, rigs_, blends_, options_.allow_inconsistent, where);
+    geometries_.reserve(blends_.size());
     for (size_t m = 0; m < blends_.size(); ++m)
         geometries_.emplace_back(camera_, rigs_[m], rigs_[m + 1], blends_[m]);
+    for (const BlendGeometry& g : geometries_)
+        for (Eye e : {Eye::Left, Eye::Right})
+            for (int side = 0; side < 2; ++side) paths_.emplace_back(g, side, e);
     engine_ = make_engine(options_.engine, options_.engine_options);
 }
 

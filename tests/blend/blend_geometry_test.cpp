@@ -421,8 +421,6 @@ TEST(BlendGeometry, WeightsFadeNearToFar) {
     EXPECT_DOUBLE_EQ(smooth.weight(0, 30), 0.84375);
     EXPECT_DOUBLE_EQ(lin.weight(1, 60), 1.0);
     EXPECT_DOUBLE_EQ(lin.weight(0, 70), 0.0);
-    EXPECT_DOUBLE_EQ(lin.framed_weight(0, 30, 30, 0.5f, false), 1.0);
-    EXPECT_DOUBLE_EQ(lin.framed_weight(0, 30, 30, 0.5f, true), 0.75);
 }
 
 // Sub-curve control values: ends exact, hull contains the curve (the quadtree's conservative bound).

@@ -2,7 +2,8 @@
 // identical hit lists"), and composites to bit-identical images, on random disparity-consistent
 // scenes: shapes linear/bezier/hard, random tension/ratio, W in [16, 96], point and volume
 // samples, samples at the blend ends and frame edges, tidy and messy pixels, data windows
-// narrower than the frame, samples outside [0, W).
+// narrower than the frame, samples outside [0, W), and every combination of resample (linear,
+// nearest) and visibility (true, false) (DESIGN.md 3.6), in mix and paper alpha.
 //
 // Adding an engine is one line in kEngines.
 #include <gtest/gtest.h>
@@ -34,6 +35,11 @@ Case random_case(uint64_t seed, int rig_count, int height) {
     Case c;
     c.scene = test::random_scene(rng, 0, height, rig_count,
                                  seed % 2 ? AlphaMode::Mix : AlphaMode::Paper);
+    // Every combination of the two options, in both alpha modes (seed % 2), over the seeds.
+    for (BlendSettings& b : c.scene.blends) {
+        b.resample = (seed / 2) % 2 ? Resample::Nearest : Resample::Linear;
+        b.visibility = (seed / 4) % 2 == 0;
+    }
     for (int k = 0; k < rig_count; ++k)
         c.rows.push_back({test::random_scene_rows(rng, c.scene, 0, height, seed % 3 == 0),
                           test::random_scene_rows(rng, c.scene, 0, height, seed % 3 == 0)});
@@ -98,13 +104,16 @@ TEST(EngineEquivalence, HitListsEqualReference) {
 }
 
 // The fact the shared path rests on (slice_path.h): every ray's path is ray 0's shifted by i
-// columns. For every ray i, BlendGeometry's own column_crossings at s = i + 0.5 are the path's
-// interior bounds (apart from the hard switch, which the path adds where the weights jump), and
-// column_of(side, e, i + 0.5, z) == i + shift_at(z) on every segment and at every bound.
+// columns. Nearest taps: for every ray i, BlendGeometry's own column_crossings at s = i + 0.5 are
+// the path's interior bounds (apart from the hard switch, which the path adds where the weights
+// jump), and column_of(side, e, i + 0.5, z) == i + shift_at(z) on every segment and at every
+// bound. Linear taps: taps(z).n is the segment's shift at depths through every segment, and
+// changes across every interior bound that is not the hard switch.
 TEST(EngineEquivalence, SlicePathIsEveryRaysPath) {
     for (uint64_t seed = 500; seed < 540; ++seed) {
         std::mt19937_64 rng(seed);
-        const test::SyntheticScene sc = test::random_scene(rng, 0, 2, 2);
+        test::SyntheticScene sc = test::random_scene(rng, 0, 2, 2);
+        sc.blends[0].resample = Resample::Nearest;
         const BlendGeometry g(sc.camera, sc.rigs[0], sc.rigs[1], sc.blends[0]);
         for (int e = 0; e < 2; ++e)
             for (int side = 0; side < 2; ++side) {
@@ -125,6 +134,22 @@ TEST(EngineEquivalence, SlicePathIsEveryRaysPath) {
                         ASSERT_EQ(g.column_of(side, eye_at(e), s, b[j]), i + P.bound_shift(j));
                         ASSERT_EQ(P.shift_at(b[j]), P.bound_shift(j));
                     }
+                }
+            }
+        sc.blends[0].resample = Resample::Linear;
+        const BlendGeometry lin(sc.camera, sc.rigs[0], sc.rigs[1], sc.blends[0]);
+        for (int e = 0; e < 2; ++e)
+            for (int side = 0; side < 2; ++side) {
+                const SlicePath P(lin, side, eye_at(e));
+                ASSERT_EQ(P.slots(), sc.blends[0].shape == RayShape::Hard ? 1 : 2);
+                const std::vector<double>& b = P.bounds();
+                for (size_t j = 0; j < P.segments(); ++j) {
+                    for (double u : {0.01, 0.25, 0.5, 0.75, 0.99})
+                        ASSERT_EQ(lin.taps(side, eye_at(e), b[j] + u * (b[j + 1] - b[j])).n,
+                                  P.segment_shift(j))
+                            << seed << " segment " << j;
+                    if (j > 0 && !(lin.spec().shape == RayShape::Hard && b[j] == lin.switch_depth()))
+                        EXPECT_NE(P.segment_shift(j), P.segment_shift(j - 1)) << seed << " " << j;
                 }
             }
     }

@@ -3,8 +3,10 @@
 // that ray_of names; dense (fog-like) and empty blends; frame edges.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
+#include <tuple>
 #include <set>
 #include <random>
 
@@ -40,6 +42,7 @@ test::SyntheticScene wide_drift_scene(RayShape shape) {
     bs.start = 20;
     bs.end = 60;
     bs.shape = shape;
+    bs.resample = Resample::Nearest;  // the oracles below are the nearest rule's (ray_of)
     s.blends = {bs};
     return s;
 }
@@ -190,10 +193,9 @@ TEST(SplatEngine, FrameEdgesDropRaysOutsideAndSamplesOutside) {
             const int i = g.ray_of(side, Eye::Right, c, z);
             if (i >= 0 && i < 64) {
                 ++want;
-                const CastRayHit h{int16_t(side), int32_t(c), 0, float(z), float(z)};
                 bool found = false;
                 for (const CastRayHit& x : hits[size_t(i)])
-                    found = found || (x.side == h.side && x.column == h.column);
+                    found = found || (x.side == side && x.column == c);
                 EXPECT_TRUE(found) << "side " << side << " column " << c << " ray " << i;
             } else {
                 ++dropped;
@@ -203,6 +205,58 @@ TEST(SplatEngine, FrameEdgesDropRaysOutsideAndSamplesOutside) {
     EXPECT_GT(dropped, 0u);  // the far rig's drift pushes some takers out of the frame
     for (const auto& hs : hits)
         for (const CastRayHit& h : hs) EXPECT_TRUE(h.column >= 0 && h.column < 64);
+}
+
+// Linear taps (DESIGN.md 3.6): every point sample of column c at depth z in the blend is taken by
+// exactly two rays, c - n through slot 0 and c - n - 1 through slot 1 (n = taps(z).n), those of
+// them inside [0, W), and by no other; the reference engine takes the same.
+TEST(SplatEngine, LinearTapsSendEachSampleToTwoRays) {
+    test::SyntheticScene scene = wide_drift_scene(RayShape::Bezier);
+    scene.blends[0].resample = Resample::Linear;
+    const BlendGeometry g(scene.camera, scene.rigs[0], scene.rigs[1], scene.blends[0]);
+    const Bounds region{-3, 0, 67, 1};
+    const float depths[] = {20.0f, 27.3f, 41.9f, 59.9f};
+    auto points = [&](int, int, std::vector<test::SyntheticSample>& out) {
+        for (float z : depths) out.push_back({z, z, 0.5f, {0.2f, 0.2f, 0.2f}});
+    };
+    const DeepRows near = test::make_deep_rows(region, {"R", "G", "B"}, false, points);
+    const DeepRows far = test::make_deep_rows(region, {"R", "G", "B"}, false, points);
+    for (Eye e : {Eye::Left, Eye::Right}) {
+        const SliceInputs in{&near, &far, 0, e};
+        expect_same_as_reference(g, in, std::vector<char>(64, 1), "linear taps");
+        SplatEngine splat;
+        std::vector<std::vector<CastRayHit>> hits;
+        EngineStats st;
+        splat.slice_hits(g, in, std::vector<char>(64, 1), hits, st);
+        // (side, column, depth index, slot) -> the ray that took it.
+        std::map<std::tuple<int, int, int, int>, int> taken;
+        for (int i = 0; i < 64; ++i)
+            for (const CastRayHit& h : hits[size_t(i)]) {
+                const int d = int(std::find(std::begin(depths), std::end(depths), h.z0) -
+                                  std::begin(depths));
+                ASSERT_LT(d, 4);
+                EXPECT_TRUE(taken.insert({{h.side, h.column, d, h.slot}, i}).second);
+            }
+        size_t want = 0;
+        for (int side = 0; side < 2; ++side)
+            for (int c = 0; c < 64; ++c)
+                for (int d = 0; d < 4; ++d) {
+                    const int n = g.taps(side, e, depths[d]).n;
+                    for (int slot = 0; slot < 2; ++slot) {
+                        const int i = c - n - slot;
+                        const auto it = taken.find({side, c, d, slot});
+                        if (i < 0 || i >= 64) {
+                            EXPECT_EQ(it, taken.end());
+                            continue;
+                        }
+                        ++want;
+                        ASSERT_NE(it, taken.end()) << side << " " << c << " " << d << " " << slot;
+                        EXPECT_EQ(it->second, i);
+                    }
+                }
+        EXPECT_EQ(taken.size(), want);
+        EXPECT_GT(want, 400u);
+    }
 }
 
 // `auto` is the measured rule (engine.h, docs/engines.md): the splat engine.

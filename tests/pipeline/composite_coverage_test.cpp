@@ -96,6 +96,8 @@ std::array<Compositor::EyeRows, 2> composite(const RigSet& rs, const Renders& r,
     b.start = kBuiltinBlendZa;
     b.end = kBuiltinBlendZb;
     b.alpha = alpha;
+    // Paper's dip is its two-sample (nearest-rule) defect; with linear taps it overs up to four.
+    if (alpha == AlphaMode::Paper) b.resample = Resample::Nearest;
     Compositor comp(rs.camera, rs.rigs, {b}, {});
     std::array<Compositor::EyeRows, 2> out;
     CompositeStats stats;

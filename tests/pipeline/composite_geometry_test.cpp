@@ -79,6 +79,7 @@ TEST(CompositeGeometry, SmallSphereHasTheCompositeParallax) {
             b.start = kBuiltinBlendZa;
             b.end = kBuiltinBlendZb;
             b.shape = shape;
+            b.resample = Resample::Nearest;  // the quantised model below is the nearest rule's
             CompositorOptions co;
             co.threads = 1;
             Compositor comp(cam, rs.rigs, {b}, co);

@@ -167,10 +167,15 @@ TEST(Compositor, IdenticalRigsPaperModeDiffers) {
     EXPECT_NEAR(f.at(f.find("A"), 32, 0), 0.75, 1e-6);
 }
 
+// Paper's 1 - w(1 - w) = 0.75 at mid-blend is its two-sample (nearest) defect; with linear taps
+// paper overs up to four views' samples and dips lower. Mix keeps coverage 1 either way.
 TEST(Compositor, OpaqueSurfaceCoverage) {
     for (RayShape shape : {RayShape::Linear, RayShape::Bezier}) {
-        for (AlphaMode mode : {AlphaMode::Mix, AlphaMode::Paper}) {
+        for (AlphaMode mode : {AlphaMode::Mix, AlphaMode::Paper})
+        for (Resample resample : {Resample::Linear, Resample::Nearest}) {
+            if (mode == AlphaMode::Paper && resample == Resample::Linear) continue;
             TwoRigs t(mode, shape);
+            t.blends[0].resample = resample;
             const DeepRows s = surface(64, 0, 2, 40, "R");
             const Inputs in = {{&s, &s}, {&s, &s}};
             for (EngineKind k : kEngines) {
@@ -202,6 +207,7 @@ TEST(Compositor, OpaqueSurfaceCoverage) {
 // weight is 1. The near rig carries only R, the far rig only G (output: the union R, G).
 TEST(Compositor, FrameEdgeWeights) {
     TwoRigs t(AlphaMode::Paper, RayShape::Linear);
+    t.blends[0].resample = Resample::Nearest;  // the oracle is column_of (nearest taps)
     // Rigs with very large interaxials (steep parallax, still disparity-consistent:
     // p_near(20) = 0 < p_far(60) = 1 px): at z = 40 the near rig's column is ~9 px to one side
     // of the ray and the far rig's ~6 px to the other, so the outer rays leave one frame or the
@@ -299,8 +305,10 @@ TEST(Compositor, VolumeStraddlingBlendStartIsSplit) {
 // different depths, so one rig's piece may span the whole blend while the other's are short;
 // mixing is exact only if a piece's weight is averaged over its opacity (blend_geometry.h). With
 // the weight at the piece's middle this was off by 0.07-0.085 (A 0.768-0.782 instead of 0.853).
-// Tolerance 2e-6: float pieces 1 - (1-a)^x recombined. Rays whose curve leaves either frame are
-// skipped (the frame-edge rule is applied per piece, at its middle: docs/quality.md).
+// Tolerance 4e-6: float pieces 1 - (1-a)^x recombined, through up to four views' equivalent
+// samples (linear taps). Rays whose taps leave either frame are skipped (the frame-edge rule is
+// applied per piece, at its middle: there a long piece's renormalization is approximate, 0.04 of
+// alpha at the outermost rays; docs/quality.md).
 TEST(Compositor, MixKeepsHomogeneousFogWhateverTheColumnCrossings) {
     const Camera cam = small_camera(384, 1);
     const std::vector<Rig> rigs = {Rig{"near", 0.2, cam.focal_px * 0.2 / 10},
@@ -330,20 +338,20 @@ TEST(Compositor, MixKeepsHomogeneousFogWhateverTheColumnCrossings) {
                         bool inside = true;
                         int crossings[2] = {0, 0};
                         for (int side = 0; side < 2; ++side) {
-                            int last = g.column_of(side, eye_at(e), x + 0.5, 20);
+                            int last = g.taps(side, eye_at(e), 20).n;
                             for (double z = 20; z < 60; z += 0.2) {
-                                const int c = g.column_of(side, eye_at(e), x + 0.5, z);
-                                inside = inside && c >= 0 && c < 384;
-                                crossings[side] += c != last;
-                                last = c;
+                                const int n = g.taps(side, eye_at(e), z).n;
+                                inside = inside && x + n >= 0 && x + n + 1 < 384;  // both taps
+                                crossings[side] += n != last;
+                                last = n;
                             }
                         }
                         if (!inside) continue;
                         ++checked;
                         uneven += crossings[0] != crossings[1];
-                        EXPECT_NEAR(img.at(img.find("A"), x, 0), a, 2e-6)
+                        EXPECT_NEAR(img.at(img.find("A"), x, 0), a, 4e-6)
                             << b.to_string() << " " << to_string(k) << " eye " << e << " x " << x;
-                        EXPECT_NEAR(img.at(img.find("R"), x, 0), a * col, 2e-6);
+                        EXPECT_NEAR(img.at(img.find("R"), x, 0), a * col, 4e-6);
                     }
                 }
                 EXPECT_GT(checked, 700);

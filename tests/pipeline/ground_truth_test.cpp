@@ -117,6 +117,12 @@ double measure(const Case& c) {
     b.end = kBuiltinBlendZb;
     b.alpha = c.alpha;
     b.shape = c.shape;
+    // Paper is measured as the paper's method whole: nearest taps, no visibility (with visibility
+    // its ground coverage recovers on jittered renders, see docs/quality.md).
+    if (c.alpha == AlphaMode::Paper) {
+        b.resample = Resample::Nearest;
+        b.visibility = false;
+    }
     return measure(builtin_shot(c.scene), b,
                    std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha))
         .mean();

@@ -15,9 +15,10 @@
 // Outside [za, zb] the functions continue with the straight rays (delta of the near rig is 0 before
 // za, of the far rig 0 after zb), so callers may evaluate them at the interval's ends safely.
 //
-// Shared decisions: column_of, ray_crossings and weight are THE functions the engines' decisions
-// rest on (through engines/slice_path.h), so that all engines take bit-identical hits. ray_of
-// and column_crossings are the same rules per column and per ray (tests use them as oracles).
+// Shared decisions: taps, tap_crossings and weight are THE functions the engines' decisions rest
+// on (through engines/slice_path.h and blend/view_weights.h), so that all engines take
+// bit-identical hits. column_of, ray_of, ray_crossings and column_crossings are the nearest rule
+// per column and per ray (tests use them as oracles).
 // All are pure functions of their arguments and of the constructor's inputs.
 //
 // Immutable after construction; all members are const and thread-safe to call concurrently.
@@ -84,6 +85,24 @@ public:
     /// asserted). May be outside [0, W): the caller drops it.
     int ray_of(int side, Eye e, int c, double z) const;
 
+    /// The taps of a cast ray in rig `side`'s camera e at depth z (DESIGN.md 3.6): ray i reads
+    /// column i + n with slot weight 1 - f (slot 0) and, with linear taps, column i + n + 1 with
+    /// slot weight f (slot 1). Linear: n = floor(delta + kTapSnap), f = delta - n, set to 0 below
+    /// kTapSnap (a delta within 1e-9 of an integer snaps to it, so identical rigs stay exact);
+    /// nearest (and hard): n = floor(0.5 + delta) (= column_of(side, e, 0.5, z) - 0), f = 0.
+    struct Taps {
+        int n = 0;
+        double f = 0.0;
+    };
+    static constexpr double kTapSnap = 1e-9;
+    Taps taps(int side, Eye e, double z) const;
+    /// 2 with linear taps (BlendSettings::linear_taps), else 1: the slots each ray reads per side.
+    int slots() const { return linear_taps_ ? 2 : 1; }
+    /// Depths in (z0, z1) where taps(side, e, .).n changes, ascending (for nearest taps the same
+    /// as ray_crossings; for linear the depths where delta + kTapSnap crosses an integer). The
+    /// engines' shared crossings (engines/slice_path.h).
+    void tap_crossings(int side, Eye e, double z0, double z1, std::vector<double>& out) const;
+
     /// Depths in the open range (z0, z1) where column_of(side, e, s, .) changes, ascending:
     /// the depths where s + delta crosses an integer (|s + delta - n| <= 1e-6 there; found by
     /// bracketing on monotone pieces of delta + safeguarded Newton, relative depth tolerance
@@ -94,8 +113,8 @@ public:
                           std::vector<double>& out) const;
     /// Depths in (z0, z1) where ray_of(side, e, c, .) changes for any c (c - 0.5 - delta crosses
     /// an integer; hard: plus the switch where the column jumps), ascending: the same depths for
-    /// every column c, and equal to column_crossings of every ray s = i + 0.5. The engines' shared
-    /// crossings (engines/slice_path.h).
+    /// every column c, and equal to column_crossings of every ray s = i + 0.5 (tap_crossings
+    /// for nearest taps).
     void ray_crossings(int side, Eye e, double z0, double z1, std::vector<double>& out) const;
 
     /// Blend weight of rig `side` at depth z (DESIGN.md 3.3, the text, not the paper's swapped
@@ -111,12 +130,6 @@ public:
     /// piece of one rig and short pieces of the other that lost 0.07 of alpha; docs/quality.md.)
     /// weight(0, ...) + weight(1, ...) == 1 for the same piece, as for points.
     double weight(int side, double z0, double z1, float alpha) const;
-    /// The frame-edge rule applied: 1 when the other rig's column at this depth is outside [0, W)
-    /// (other_in_frame == false), weight(side, z0, z1, alpha) otherwise.
-    double framed_weight(int side, double z0, double z1, float alpha, bool other_in_frame) const {
-        return other_in_frame ? weight(side, z0, z1, alpha) : 1.0;
-    }
-
     /// Parallax x_R - x_L of the composite at depth z (pixels): (b^L(t) - b^R(t)) / a(t) =
     /// -2 f G(t(z)) / z inside (za, zb); p_near(z) for z <= za, p_far(z) for z >= zb (hard:
     /// p_near before switch_depth(), p_far from it).
@@ -136,6 +149,7 @@ private:
     Camera camera_;
     Rig near_, far_;
     BlendSettings spec_;
+    bool linear_taps_ = false;
     double za_ = 0, zb_ = 0, zmid_ = 0;
     bool curved_ = false;            // bezier: z(t) and G(t) cubic; else z linear in t
     std::array<double, 4> zc_{};     // control values of z(t)

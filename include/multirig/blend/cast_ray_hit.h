@@ -2,13 +2,16 @@
 // blend interval (DESIGN.md 3.2). Engines produce them; the compositor weights and mixes them.
 //
 // Contract:
-// - `side` 0 is the blend's near rig m, 1 its far rig m+1.
+// - `side` 0 is the blend's near rig m, 1 its far rig m+1. `slot` is the tap through which the
+//   ray reads the column (DESIGN.md 3.6): 0 for column i + n, 1 for column i + n + 1 (linear
+//   taps only; nearest taps read slot 0 alone).
 // - `column` is the deep pixel column (display-window x, 0 <= column < W) of that rig-eye's image;
 //   the row is the slice's row. `sample` is the absolute sample index into that rig-eye's DeepRows
 //   (so channel values are channels[c].values[sample]).
 // - [z0, z1) is the piece of depth the ray takes, clipped to the blend interval [za, zb) and cut
 //   where the curve changes column; z0 == z1 for a point sample (and point samples have z0 == Z).
-// - Canonical order of a ray's hits: by (z0, z1, side, column, sample) ascending. Every engine
+// - Canonical order of a ray's hits: by (z0, z1, side, slot, column, sample) ascending (at equal
+//   depth: near rig first, then slot 0 before slot 1, the order DESIGN.md 3.6 fixes). Every engine
 //   returns its hits sorted this way, so that hit lists compare with operator==.
 #pragma once
 
@@ -20,6 +23,7 @@ namespace multirig {
 
 struct CastRayHit {
     int16_t side = 0;
+    int16_t slot = 0;
     int32_t column = 0;
     uint64_t sample = 0;
     float z0 = 0.0f, z1 = 0.0f;
@@ -29,7 +33,7 @@ struct CastRayHit {
     std::string to_string() const;
 };
 
-/// The canonical order: (z0, z1, side, column, sample).
+/// The canonical order: (z0, z1, side, slot, column, sample).
 bool canonical_less(const CastRayHit& a, const CastRayHit& b);
 /// Sorts a ray's hits into canonical order.
 void sort_canonical(std::vector<CastRayHit>& hits);

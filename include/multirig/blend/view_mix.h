@@ -21,6 +21,10 @@ struct RaySample {
     float z = 0.0f, zback = 0.0f;
     float alpha = 0.0f;
     int16_t side = -1;   ///< 0 near, 1 far rig of the blend; -1 outside a blend
+    int16_t slot = 0;    ///< the tap of the blend hit (CastRayHit::slot)
+    /// The first step of the side's tap shift n since its previous hit on this ray (from za for
+    /// its first): +1, -1 or 0 (mix_blend_interval's slot transmittances follow it).
+    int16_t tap_step = 0;
     double weight = 1.0;  // double: w and 1 - w must sum to 1 (identity property)
     int32_t rig = -1;    ///< index of the source rig, -1 when none
     uint64_t sample = 0; ///< sample index in that rig-eye's DeepRows
@@ -58,8 +62,11 @@ struct IntervalTotals {
 /// plain "over" to the interval's result:
 /// - Paper: a' = w*a, c' = w*c, one sample per hit (the paper's f1/f2 with the erratum applied:
 ///   the weights come from the caller).
-/// - Mix: per side transmittance T_k (1 at the interval start); a hit of side k adds
-///   dA = w*T_k*a, dC = w*T_k*c, then T_k *= 1 - a; dA is clamped so that the interval's alpha
+/// - Mix: per view transmittance T_{k,slot} (1 at the interval start); a hit of side k, slot q
+///   adds dA = w*T_{k,q}*a, dC = w*T_{k,q}*c, then T_{k,q} *= 1 - a. Where the side's tap shift
+///   stepped before the hit (tap_step, DESIGN.md 3.6) the slot that keeps its column keeps its
+///   transmittance and the other starts from it: +1: T_{k,0} <- T_{k,1}; -1: T_{k,1} <- T_{k,0}
+///   (after either, both are equal, so further steps change nothing); dA is clamped so that the interval's alpha
 ///   never exceeds 1 (dC scaled alike). Each contribution becomes a tidy-equivalent sample
 ///   a_eq = dA / (1 - A_before), c_eq = dC / (1 - A_before), A_before = the interval's alpha so
 ///   far. Contributions made when A_before is already 1 are dropped. Consecutive hits with the

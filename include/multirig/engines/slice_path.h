@@ -1,29 +1,24 @@
-// The shared decisions of every engine (DESIGN.md 3.2, 4): THE functions through which each engine
-// takes each hit, so that all engines return bit-identical hit lists. Engines differ only in how
-// they find candidate samples (every sample, a binary search along the path, a quadtree, a pass
-// over the row); every decision on a candidate is taken here:
-//  - the column of a depth: at depth z, ray i reads column i + shift_at(z) of a side, and column c
-//    is read by ray c - shift_at(z), where shift_at(z) = BlendGeometry::column_of(side, eye, 0.5, z)
-//    (column_of depends on s only through floor(s) and frac(s), and frac(s) = 0.5 for every ray,
-//    so column_of(side, eye, i + 0.5, z) == i + shift_at(z) exactly);
+// The shared decisions of every engine (DESIGN.md 3.2, 3.6, 4): THE functions through which each
+// engine takes each hit, so that all engines return bit-identical hit lists. Engines differ only in
+// how they find candidate samples (every sample, a binary search along the path, a quadtree, a
+// pass over the row); every decision on a candidate is taken here:
+//  - the columns of a depth: at depth z, ray i reads column i + shift_at(z) + slot of a side for
+//    each slot < slots(), and column c is read by ray c - shift_at(z) - slot, where shift_at(z) =
+//    BlendGeometry::taps(side, eye, z).n (linear taps: floor(delta), two slots; nearest:
+//    floor(0.5 + delta) = column_of(side, eye, 0.5, z), one slot);
 //  - the crossing depths: SlicePath::bounds() = za, the depths in (za, zb) where shift_at changes
-//    (BlendGeometry::ray_crossings) or, for the hard shape, where the weights jump, and zb. One
+//    (BlendGeometry::tap_crossings) or, for the hard shape, where the weights jump, and zb. One
 //    list per slice, eye and side, the same for every ray;
-//  - the point rule (take_point): the point sample at depth z of column c is taken by ray
-//    c - shift_at(z) when za <= z < zb;
+//  - the point rule (take_point): the point sample at depth z of column c is taken, when
+//    za <= z < zb, by ray c - shift_at(z) - slot through each slot;
 //  - the volume-piece cut (take_volume): a volume sample [Z, ZBack) is clipped to [za, zb) and cut
-//    at the bounds; each piece that is not empty in float is taken by the ray that reads its column
-//    at the piece's depth midpoint (not its start: a start is a crossing depth, where shift_at may
-//    fall on either side within the root finder's tolerance);
+//    at the bounds; each piece that is not empty in float is taken through each slot by the ray
+//    that reads its column there at the piece's depth midpoint (not its start: a start is a
+//    crossing depth, where shift_at may fall on either side within the root finder's tolerance);
 //  - the sample depths: SampleDepths (deep_rows.h), through SideRow.
 // A ray-driven engine keeps the hits of its ray (KeepRay); the splat engine sends each hit to the
-// ray named. Both go through the same calls.
-//
-// Where the next rules go (one place each): two-slot linear resampling (DESIGN.md 3.6) changes
-// shift_at to floor(delta), the crossings to the integers of delta (SlicePath's constructor), and
-// makes take_point / take_volume call `take` twice per sample or piece, ray c - n (slot 0) and
-// c - n - 1 (slot 1); per-view visibility is a weight after the engines. Compositing volume pieces
-// as they are produced per ray (in depth order) is a `take` that consumes instead of storing.
+// ray named. Both go through the same calls. The slot weights, the blend weights and visibility
+// are applied after the engines, by one shared rule (blend/view_weights.h).
 //
 // Thread safety: immutable after construction; concurrent reads are fine.
 #pragma once
@@ -51,8 +46,8 @@ SideRow side_row(const SliceInputs& in, int side, int width);
 
 /// The path of every ray of one slice (row), eye and side through that side's columns inside the
 /// blend [za, zb) (for both sides and every shape: in mix mode a hit of weight 0 still attenuates
-/// its rig's transmittance). Segment j = [bounds[j], bounds[j+1]) lies in column
-/// i + segment_shift(j) for ray i.
+/// its view's transmittance). Segment j = [bounds[j], bounds[j+1]) lies in columns
+/// i + segment_shift(j) + slot for ray i, slot < slots().
 class SlicePath {
 public:
     SlicePath(const BlendGeometry& g, int side, Eye eye);
@@ -60,6 +55,8 @@ public:
     int side() const { return side_; }
     Eye eye() const { return eye_; }
     int width() const { return width_; }
+    /// The taps per side: 2 (linear) or 1 (nearest, hard).
+    int slots() const { return slots_; }
     /// za, the crossing depths in (za, zb) ascending, zb.
     const std::vector<double>& bounds() const { return bounds_; }
     size_t segments() const { return shifts_.size(); }
@@ -72,8 +69,8 @@ public:
     /// put the column on either side, so a march visits this column there too.
     int bound_shift(size_t j) const { return bound_shifts_[j]; }
 
-    /// THE column of a depth (banner): ray i reads column i + shift_at(z).
-    int shift_at(double z) const { return g_->column_of(side_, eye_, 0.5, z); }
+    /// THE columns of a depth (banner): ray i reads columns i + shift_at(z) + slot.
+    int shift_at(double z) const { return g_->taps(side_, eye_, z).n; }
     /// The shift of the piece [p0, p1) of segment j (p0 < p1 inside it): shift_at its midpoint;
     /// a whole segment reuses segment_shift(j), the same arithmetic.
     int piece_shift(size_t j, double p0, double p1) const {
@@ -82,7 +79,9 @@ public:
     }
     /// za <= z < zb: the depths at which the blend's rays take samples.
     bool in_blend(double z) const { return z >= bounds_.front() && z < bounds_.back(); }
-    /// Columns in [0, W) among ray i's segments (EngineStats::deep_pixels_crossed).
+    /// The segment holding depth z in [za, zb): the last j with bounds()[j] <= z.
+    size_t segment_of(double z) const;
+    /// Columns in [0, W) among ray i's segments and slots (EngineStats::deep_pixels_crossed).
     uint64_t columns_in_frame(int ray) const;
 
 private:
@@ -90,23 +89,35 @@ private:
     int side_;
     Eye eye_;
     int width_;
+    int slots_;
     std::vector<double> bounds_;
     std::vector<int> shifts_, bound_shifts_;
 };
 
+/// Takes the hit [z0, z1) of the sample `sample` of column c through each slot: ray
+/// c - shift - slot (the ray may lie outside [0, W): the caller drops it).
+template <class Take>
+void take_slots(const SlicePath& P, int shift, int c, uint64_t sample, float z0, float z1,
+                Take&& take) {
+    for (int slot = 0; slot < P.slots(); ++slot)
+        take(c - shift - slot,
+             CastRayHit{int16_t(P.side()), int16_t(slot), int32_t(c), sample, z0, z1});
+}
+
 /// The point rule: the point sample `sample` at depth z of column c is taken, when
-/// P.in_blend(z), by ray c - P.shift_at(z): calls take(ray, hit) (the ray may lie outside
-/// [0, W): the caller drops it). Returns P.in_blend(z).
+/// P.in_blend(z), by ray c - P.shift_at(z) - slot through each slot: calls take(ray, hit).
+/// Returns P.in_blend(z).
 template <class Take>
 bool take_point(const SlicePath& P, int c, uint64_t sample, float z, Take&& take) {
     if (!P.in_blend(z)) return false;
-    take(c - P.shift_at(z), CastRayHit{int16_t(P.side()), int32_t(c), sample, z, z});
+    take_slots(P, P.shift_at(z), c, sample, z, z, take);
     return true;
 }
 
 /// The volume-piece cut of the volume sample `sample` = [z, zback) (zback > z) of column c: the
 /// sample clipped to [za, zb), cut at P.bounds(); each piece [p0, p1) with float(p0) <
-/// float(p1) is taken by ray c - P.piece_shift(...): take(ray, hit), pieces in depth order.
+/// float(p1) is taken through each slot by ray c - P.piece_shift(...) - slot: take(ray, hit),
+/// pieces in depth order.
 /// Returns whether the sample meets [za, zb).
 template <class Take>
 bool take_volume(const SlicePath& P, int c, uint64_t sample, double z, double zback,
@@ -121,9 +132,7 @@ bool take_volume(const SlicePath& P, int c, uint64_t sample, double z, double zb
         const double p1 = kb < b.size() && b[kb] < hi ? b[kb] : hi;
         if (p1 > p0) {
             const float f0 = float(p0), f1 = float(p1);
-            if (f0 < f1)
-                take(c - P.piece_shift(kb - 1, p0, p1),
-                     CastRayHit{int16_t(P.side()), int32_t(c), sample, f0, f1});
+            if (f0 < f1) take_slots(P, P.piece_shift(kb - 1, p0, p1), c, sample, f0, f1, take);
         }
         if (p1 >= hi) return true;
         p0 = p1;

@@ -23,6 +23,14 @@ struct CompositeStats {
     uint64_t rays_blend_empty = 0;          ///< reached za_1 but every blend contributed alpha 0
     uint64_t early_exits = 0;               ///< rays that stopped at A >= 1 - 1e-6 (anywhere)
     uint64_t samples_composited = 0;        ///< samples (and equivalent samples) composited
+    /// Blend hits taken through tap slot 0 and 1 (DESIGN.md 3.6; slot 1 only with linear taps).
+    uint64_t hits_slot[2] = {0, 0};
+    /// Blend hits whose weight was renormalized because a view carrying weight did not know the
+    /// depth (visibility, or a column outside the frame).
+    uint64_t hits_reweighted = 0;
+    /// Rays leaving a blend (at zb) not opaque, at a depth no view of theirs knew: what lies
+    /// there no rig saw (the holes left, DESIGN.md 3.6). Counted for blends with visibility.
+    uint64_t rays_unknown_at_blend_end = 0;
     EngineStats engine;                     ///< summed over blends, rows and eyes (with
                                             ///< the quadtree engine's figures)
     double engine_seconds = 0;              ///< finding hits (engine.slice_hits)
@@ -31,6 +39,7 @@ struct CompositeStats {
     void add(const CompositeStats& o);
     /// {"rays", "rays_opaque_before_blend", "fraction_opaque_before_blend", "rays_blend_empty",
     ///  "fraction_blend_empty_of_rest", "early_exits", "samples_composited",
+    ///  "blend_hits": {"slot0", "slot1", "reweighted", "rays_unknown_at_blend_end"},
     ///  "engine": {"rays", "intersection_tests", "tests_per_ray_mean", "tests_per_ray_max",
     ///             "deep_pixels_crossed", "pixels_per_ray_mean", "pixels_per_ray_max",
     ///             "samples_tested", "hits"},

@@ -3,9 +3,9 @@
 //
 // For output eye e, row y, column i (s = i + 0.5) the cast ray is, front to back:
 //   front   rig 1's pixel (i, y), depths < za_1 (a volume sample straddling za_1 is split there);
-//   blend m the hits of the blend curve (engine.h), weighted (BlendGeometry::framed_weight: a
-//           point's weight at its depth, a volume piece's averaged over its opacity; the frame
-//           edge rule at the piece's middle) and mixed by the blend's alpha mode (view_mix.h);
+//   blend m the hits of the blend curve (engine.h), weighted (hit_weight, view_weights.h: blend
+//           weight x tap slot weight, renormalized over the views that know the depth) and mixed
+//           by the blend's alpha mode (view_mix.h);
 //   middle  rig m+1's pixel (i, y), depths in [zb_m, za_{m+1}) (volumes split at both ends);
 //   back    the last rig's pixel (i, y), depths >= zb_last.
 // With one rig and no blend it is the plain flatten of that rig. Everything is composited with
@@ -45,6 +45,7 @@
 #include "multirig/deep/deep_rows.h"
 #include "multirig/deep/flat_image.h"
 #include "multirig/engines/engine.h"
+#include "multirig/engines/slice_path.h"
 #include "multirig/pipeline/composite_stats.h"
 #include "multirig/stereo/camera.h"
 
@@ -72,6 +73,10 @@ public:
     const std::vector<Rig>& rigs() const { return rigs_; }
     const std::vector<BlendSettings>& blends() const { return blends_; }
     const BlendGeometry& geometry(int blend) const { return geometries_[size_t(blend)]; }
+    /// The tap path of blend `blend`, eye e, side (the same for every row).
+    const SlicePath& path(int blend, Eye e, int side) const {
+        return paths_[size_t(blend) * 4 + size_t(eye_index(e)) * 2 + size_t(side)];
+    }
     const Engine& engine() const { return *engine_; }
     const CompositorOptions& options() const { return options_; }
 
@@ -106,7 +111,8 @@ private:
     std::vector<BlendSettings> blends_;
     CompositorOptions options_;
     std::vector<std::string> warnings_;
-    std::vector<BlendGeometry> geometries_;
+    std::vector<BlendGeometry> geometries_;  // never resized after construction: paths_ point in
+    std::vector<SlicePath> paths_;
     std::unique_ptr<Engine> engine_;
 };
 

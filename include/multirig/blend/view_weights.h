@@ -1,0 +1,61 @@
+// The weight of a blend hit (DESIGN.md 3.3, 3.6): THE rule every engine's hits go through, applied
+// after the engines (so that all engines, which return identical hits, composite identically).
+//
+// A ray of a blend reads four rig views (two with nearest taps): (side, slot) for the near and the
+// far rig, slot 0 the column i + n, slot 1 the column i + n + 1 (BlendGeometry::taps). At the
+// hit's depth each view v has the weight W_v = w_side * slot weight (1 - f, f) and knows that
+// depth (K_v = 1) when its column is inside [0, W) and, with visibility, when the depth is not
+// behind the back of its deep pixel's last sample while that pixel is opaque (a renderer stores
+// nothing behind an opaque surface). Where a view that carries weight does not know the depth,
+// the weights are renormalized over the views that know it: W'_v = W_v K_v / sum_u W_u K_u. Where
+// every view that carries weight knows the depth, or none that knows it carries weight (the depth
+// lies behind every weighted view's opaque pixel: DESIGN.md's "no view knows"), the weights are
+// left exactly as they are (so identical rigs stay exact). The hit's own view always knows its
+// depth: it holds the sample.
+//
+// A volume piece's blend weight is averaged over its opacity (BlendGeometry::weight); its slot
+// weights and the views' knowledge are taken at the piece's middle depth.
+//
+// Pure functions; thread-safe.
+#pragma once
+
+#include <vector>
+
+#include "multirig/blend/blend_geometry.h"
+#include "multirig/blend/cast_ray_hit.h"
+#include "multirig/deep/deep_rows.h"
+
+namespace multirig {
+
+/// known_until of the deep pixels (0, row) .. (width - 1, row) of `rows` (which must cover them)
+/// into `out` (width entries): the largest back (ZBack, or Z) of a pixel's samples when the
+/// pixel is opaque (its samples' alpha over one another >= 1 - 1e-6), else +inf. A view knows
+/// depth z iff z <= known_until. One pass over the row's samples, so a lookup is one comparison.
+void known_until_row(const DeepRows& rows, int row, int width, std::vector<float>& out);
+
+/// What the columns of one row of each side of a blend know. A null table: every column in the
+/// frame knows every depth (visibility off: the frame-edge rule alone).
+struct RowKnowledge {
+    const float* known_until[2] = {nullptr, nullptr};
+    int width = 0;
+
+    bool knows(int side, int column, double z) const {
+        if (column < 0 || column >= width) return false;
+        const float* k = known_until[side];
+        return !k || z <= double(k[column]);
+    }
+};
+
+struct HitWeight {
+    double weight = 0.0;
+    bool reweighted = false;  ///< a view carrying weight did not know the depth
+};
+
+/// THE weight of hit `h` (its piece's alpha `alpha`) on ray `ray` of eye e: the banner's rule.
+HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h, float alpha,
+                     const RowKnowledge& know);
+
+/// Whether some view of ray `ray` that carries weight at depth z knows it.
+bool some_view_knows(const BlendGeometry& g, Eye e, int ray, double z, const RowKnowledge& know);
+
+}  // namespace multirig

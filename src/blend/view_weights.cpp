@@ -1,0 +1,83 @@
+#include "multirig/blend/view_weights.h"
+
+#include <algorithm>
+#include <cassert>
+#include <limits>
+
+namespace multirig {
+
+void known_until_row(const DeepRows& rows, int row, int width, std::vector<float>& out) {
+    constexpr double kOpaque = 1.0 - 1e-6;  // OverAccumulator::kOpaque (DESIGN.md 3.5)
+    out.assign(size_t(std::max(width, 0)), std::numeric_limits<float>::infinity());
+    if (width <= 0) return;
+    assert(rows.region.contains(0, row) && rows.region.contains(width - 1, row));
+    const SampleDepths d = rows.depths();
+    const float* A = rows.channels[size_t(rows.alpha_channel())].values.data();
+    const uint64_t* offsets = rows.offsets.data() + rows.pixel_index(0, row);
+    for (int c = 0; c < width; ++c) {
+        double transparency = 1.0;
+        float back = -std::numeric_limits<float>::infinity();
+        for (uint64_t k = offsets[c]; k < offsets[c + 1]; ++k) {
+            transparency *= 1.0 - std::clamp(double(A[k]), 0.0, 1.0);
+            back = std::max({back, d.front(k), d.back(k)});
+        }
+        if (1.0 - transparency >= kOpaque) out[size_t(c)] = back;
+    }
+}
+
+namespace {
+
+// The four (two) views of a ray at one depth, with their weights and knowledge.
+struct Views {
+    double weight[2][2] = {};
+    bool knows[2][2] = {};
+};
+
+Views views_at(const BlendGeometry& g, Eye e, int ray, double z, const double blend_weight[2],
+               const RowKnowledge& know) {
+    Views v;
+    for (int side = 0; side < 2; ++side) {
+        const BlendGeometry::Taps t = g.taps(side, e, z);
+        for (int slot = 0; slot < g.slots(); ++slot) {
+            v.weight[side][slot] = blend_weight[side] * (slot == 0 ? 1.0 - t.f : t.f);
+            v.knows[side][slot] = know.knows(side, ray + t.n + slot, z);
+        }
+    }
+    return v;
+}
+
+}  // namespace
+
+HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h, float alpha,
+                     const RowKnowledge& know) {
+    const double zr = 0.5 * (double(h.z0) + double(h.z1));
+    double blend_weight[2];
+    for (int side = 0; side < 2; ++side) blend_weight[side] = g.weight(side, h.z0, h.z1, alpha);
+    Views v = views_at(g, e, ray, zr, blend_weight, know);
+    v.knows[h.side][h.slot] = true;  // it holds the sample (whatever float rounding of zr says)
+    const double own = v.weight[h.side][h.slot];
+    double known = 0.0;
+    bool reweighted = false;
+    for (int side = 0; side < 2; ++side)
+        for (int slot = 0; slot < g.slots(); ++slot) {
+            if (v.knows[side][slot])
+                known += v.weight[side][slot];
+            else if (v.weight[side][slot] > 0.0)
+                reweighted = true;
+        }
+    // No view that knows the depth carries weight (it lies behind every weighted view's opaque
+    // pixel): the weights stay as they are, as where no view knows it.
+    if (!reweighted || !(known > 0.0)) return {own, false};
+    return {own / known, true};
+}
+
+bool some_view_knows(const BlendGeometry& g, Eye e, int ray, double z, const RowKnowledge& know) {
+    const double blend_weight[2] = {g.weight(0, z), g.weight(1, z)};
+    const Views v = views_at(g, e, ray, z, blend_weight, know);
+    for (int side = 0; side < 2; ++side)
+        for (int slot = 0; slot < g.slots(); ++slot)
+            if (v.knows[side][slot] && v.weight[side][slot] > 0.0) return true;
+    return false;
+}
+
+}  // namespace multirig
