@@ -118,6 +118,7 @@ void run(const CompositeArgs& a) {
         nlohmann::json fj = r.stats.to_json();
         fj["frame"] = r.frame;
         fj["seconds"]["frame"] = r.seconds;  // beside the stages' times (CompositeStats)
+        for (const BlendSettings& b : shot.blends) fj["blends"].push_back(blend_settings_json(b));
         stats.push_back(fj);
     }
     if (!a.stats.empty()) write_text_file(a.stats, stats.dump(2) + "\n");

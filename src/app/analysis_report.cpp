@@ -34,7 +34,11 @@ std::string analysis_text(const ShotAnalysis& a, int rows) {
         const ParallaxCurve& c = a.curves[m];
         s << "blend " << m << ": " << g.rig(0).name << " -> " << g.rig(1).name << ", ["
           << g.za() << ", " << g.zb() << "), " << to_string(g.spec().shape) << " (ratio "
-          << g.spec().ratio << ", tension " << g.spec().tension << ")\n";
+          << g.spec().ratio << ", tension " << g.spec().tension << "), alpha "
+          << to_string(g.spec().alpha) << ", weights " << to_string(g.spec().weights)
+          << ", resample " << to_string(g.spec().resample) << ", visibility "
+          << (g.spec().visibility ? "true" : "false")
+          << (g.spec().shape == RayShape::Hard ? " (hard: neither applies)" : "") << "\n";
         s << "        z     p_" << g.rig(0).name << "     p_" << g.rig(1).name << "     p_c (px)\n";
         for (int r = 0; r < rows; ++r) {
             double z = g.za() + (g.zb() - g.za()) * r / (rows - 1);
@@ -71,6 +75,10 @@ nlohmann::json analysis_json(const ShotAnalysis& a) {
         b["shape"] = to_string(g.spec().shape);
         b["ratio"] = g.spec().ratio;
         b["tension"] = g.spec().tension;
+        b["alpha"] = to_string(g.spec().alpha);
+        b["weights"] = to_string(g.spec().weights);
+        b["resample"] = to_string(g.spec().resample);
+        b["visibility"] = g.spec().visibility;
         b["consistent"] = c.p_start < c.p_end;
         b["p_near_start"] = c.p_start;
         b["p_far_end"] = c.p_end;

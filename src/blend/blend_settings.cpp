@@ -78,6 +78,18 @@ BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& w
     return b;
 }
 
+nlohmann::json blend_settings_json(const BlendSettings& b) {
+    return {{"start", b.start},
+            {"end", b.end},
+            {"shape", to_string(b.shape)},
+            {"ratio", b.ratio},
+            {"tension", b.tension},
+            {"weights", to_string(b.weights)},
+            {"alpha", to_string(b.alpha)},
+            {"resample", to_string(b.resample)},
+            {"visibility", b.visibility}};
+}
+
 namespace {
 std::string px(double v) {
     char buf[64];

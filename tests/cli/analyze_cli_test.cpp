@@ -40,12 +40,16 @@ TEST(AnalyzeCli, ReportsTheReversalOfTensionOneAndTheMonotoneDefault) {
     EXPECT_NEAR(b["reversals"][0][0].get<double>(), 33.342, 0.01);
     EXPECT_NEAR(b["reversals"][0][1].get<double>(), 38.874, 0.01);
     EXPECT_LT(b["slope_jump_start"].get<double>(), 1e-6);  // bezier: C1
+    // The blend's options are reported (DESIGN.md 3.6: the defaults, as the shot gives none).
+    EXPECT_EQ(b["resample"], "linear");
+    EXPECT_EQ(b["visibility"], true);
 
     r = test::run_cli("analyze " + write_shot(dir, 2.0 / 3.0, "bezier") + " --svg " +
                       (dir.path() / "a.svg").string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.out.find("monotone: yes"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("(C1)"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("resample linear, visibility true"), std::string::npos) << r.out;
     // The table's p_c at z = 40 is DESIGN.md's 24.0 px.
     EXPECT_NE(r.out.find("   40.000"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("24.000\n"), std::string::npos) << r.out;

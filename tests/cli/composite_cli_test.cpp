@@ -118,6 +118,19 @@ TEST_F(CompositeCli, WritesEveryOutputWithAttributes) {
     // Their build time too, beside the other stages' times and the frame's total.
     EXPECT_TRUE(stats[0]["seconds"]["quadtree_build"].is_number());
     EXPECT_TRUE(stats[0]["seconds"]["frame"].is_number());
+    // The blend's options (DESIGN.md 3.6, the defaults here) and its hits per tap slot: linear
+    // taps take every blend sample through both slots, so the slots' counts are close (they
+    // differ only where a slot's ray falls outside the frame or was opaque before the blend).
+    ASSERT_EQ(stats[0]["blends"].size(), 1u);
+    EXPECT_EQ(stats[0]["blends"][0]["resample"], "linear");
+    EXPECT_EQ(stats[0]["blends"][0]["visibility"], true);
+    const json& bh = stats[0]["blend_hits"];
+    const double slot0 = bh["slot0"].get<double>(), slot1 = bh["slot1"].get<double>();
+    EXPECT_GT(slot0, 1000);
+    EXPECT_NEAR(slot1 / slot0, 1.0, 0.1);
+    EXPECT_EQ(slot0 + slot1, stats[0]["engine"]["hits"].get<double>());
+    EXPECT_TRUE(bh["reweighted"].is_number());
+    EXPECT_TRUE(bh["rays_unknown_at_blend_end"].is_number());
 }
 
 // --threads 0 is the process's CPU allowance: under `taskset -c 0` that is one thread, whatever

@@ -71,6 +71,8 @@ Resample parse_resample(const std::string& text, const std::string& where);
 /// "weights", "alpha", "resample", "visibility"} (defaults as in BlendSettings). `where` is the JSON path of `j`, e.g.
 /// "shot.json: blends[0]". Checks types and unknown keys only; ranges are validate_blends' job.
 BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where);
+/// The same object back, every key given (what --stats and the report print of a blend).
+nlohmann::json blend_settings_json(const BlendSettings& b);
 
 /// The bounds validate_blends puts on a blend: ratio in [1/kBlendRatioMax, kBlendRatioMax]; the
 /// parallax of each rig at its end of the blend within kParallaxMaxWidths image widths.
