@@ -1,4 +1,5 @@
-// multirig bench [DIR...] [--engines LIST] [--frame-engines LIST] [--threads LIST] [--no-oiiotool] [--json FILE]
+// multirig bench [DIR...] [--engines LIST] [--frame-engines LIST] [--threads LIST]
+//                [--blend-variants LIST] [--no-oiiotool] [--json FILE]
 //   [--memory SMALL_DIR TALL_DIR] [--scratch DIR] [--quadtree-depth N]
 // The benchmark of DESIGN.md 8 (benchmark_run.h): every configuration in its own child process;
 // tables of seconds, ratios, the paper's statistics and peak memory on stdout, JSON to --json.
@@ -30,6 +31,7 @@ struct BenchArgs {
     std::vector<std::string> memory;
     std::string scratch;
     int quadtree_depth = 7;
+    std::string blend_variants;
     std::string child;
 };
 
@@ -62,6 +64,10 @@ void run(const BenchArgs& a) {
     for (const std::string& e : split(a.frame_engines))
         plan.frame_engines.push_back(parse_engine_kind(e, "--frame-engines"));
     plan.slow_engines_every_thread_count = a.slow_everywhere;
+    for (const std::string& v : split(a.blend_variants)) {
+        parse_blend_variant(v, "--blend-variants");
+        plan.blend_variants.push_back(v);
+    }
     plan.threads.clear();
     for (const std::string& t : split(a.threads)) {
         try {
@@ -111,6 +117,9 @@ void setup(CLI::App& app) {
     cmd->add_option("--scratch", args->scratch, "Folder for outputs (default: TMP/multirig-bench)");
     cmd->add_option("--quadtree-depth", args->quadtree_depth, "Quadtree max depth")
         ->check(CLI::Range(1, kQuadtreeDepthMax));
+    cmd->add_option("--blend-variants", args->blend_variants,
+                    "Comma-separated blend options measured besides the defaults, "
+                    "RESAMPLE/VISIBILITY (e.g. nearest/false,linear/false)");
     cmd->add_option("--child", args->child, "(internal) measure one configuration")->group("");
     cmd->callback([args] { run(*args); });
 }

@@ -47,7 +47,8 @@ std::string input(const std::string& dir, int rig, int eye) {
 
 // The shot of a render folder: the built-in scenes' rigs (docs/scenes.md: fg b 0.2 zc 10,
 // bg b 1.0 zc 30) and blend [20, 60), camera from the headers, flat outputs to `scratch`.
-std::string write_shot(const std::string& dir, const std::string& scratch, const std::string& tag) {
+std::string write_shot(const std::string& dir, const std::string& scratch, const std::string& tag,
+                       const std::string& blend) {
     fs::create_directories(scratch);
     nlohmann::json j;
     j["rigs"] = nlohmann::json::array();
@@ -59,7 +60,13 @@ std::string write_shot(const std::string& dir, const std::string& scratch, const
                              {"convergence", zc[k]},
                              {"left", fs::absolute(input(dir, k, 0)).string()},
                              {"right", fs::absolute(input(dir, k, 1)).string()}});
-    j["blends"] = nlohmann::json::array({{{"start", 20.0}, {"end", 60.0}}});
+    nlohmann::json bl = {{"start", 20.0}, {"end", 60.0}};
+    if (!blend.empty()) {
+        const size_t slash = blend.find('/');
+        bl["resample"] = blend.substr(0, slash);
+        bl["visibility"] = blend.substr(slash + 1) == "true";
+    }
+    j["blends"] = nlohmann::json::array({bl});
     const fs::path out = fs::absolute(fs::path(scratch));
     j["output"] = {{"left", (out / (tag + ".left.exr")).string()},
                    {"right", (out / (tag + ".right.exr")).string()}};
@@ -69,7 +76,7 @@ std::string write_shot(const std::string& dir, const std::string& scratch, const
 }
 
 nlohmann::json run_engine(const BenchConfig& c) {
-    const std::string shot_file = write_shot(c.dir, c.scratch, "engine");
+    const std::string shot_file = write_shot(c.dir, c.scratch, "engine", c.blend);
     const Shot shot = load_shot(shot_file, 0);
     const Camera cam = *shot.camera;
     std::vector<Rig> rigs;
@@ -108,7 +115,7 @@ nlohmann::json run_engine(const BenchConfig& c) {
 
 nlohmann::json run_frame_config(const BenchConfig& c) {
     const std::string shot_file =
-        write_shot(c.dir, c.scratch, std::string("frame-") + to_string(c.engine));
+        write_shot(c.dir, c.scratch, std::string("frame-") + to_string(c.engine), c.blend);
     const auto t0 = Clock::now();
     const Shot shot = load_shot(shot_file, 0);
     FrameJobOptions o;
@@ -195,7 +202,15 @@ double composite_deep_scanline(const std::vector<std::string>& sources) {
 nlohmann::json BenchConfig::to_json() const {
     return {{"kind", kind},       {"dir", dir},         {"scratch", scratch},
             {"engine", multirig::to_string(engine)}, {"threads", threads},
-            {"quadtree_depth", quadtree_depth}};
+            {"quadtree_depth", quadtree_depth},      {"blend", blend}};
+}
+
+void parse_blend_variant(const std::string& text, const std::string& where) {
+    const size_t slash = text.find('/');
+    const std::string v = slash == std::string::npos ? "" : text.substr(slash + 1);
+    if (slash == std::string::npos || (v != "true" && v != "false"))
+        throw Error(where, "'" + text + "' must be RESAMPLE/VISIBILITY, e.g. nearest/false");
+    parse_resample(text.substr(0, slash), where);
 }
 
 BenchConfig BenchConfig::from_json(const nlohmann::json& j) {
@@ -206,6 +221,8 @@ BenchConfig BenchConfig::from_json(const nlohmann::json& j) {
     c.engine = parse_engine_kind(j.at("engine").get<std::string>());
     c.threads = j.at("threads").get<int>();
     c.quadtree_depth = j.at("quadtree_depth").get<int>();
+    c.blend = j.value("blend", "");
+    if (!c.blend.empty()) parse_blend_variant(c.blend, "bench --child: blend");
     return c;
 }
 
@@ -256,10 +273,23 @@ nlohmann::json run_child(const BenchPlan& plan, const BenchConfig& c, std::ostre
 }
 
 std::string label(const BenchConfig& c) {
+    const std::string variant = c.blend.empty() ? "" : "[" + c.blend + "]";
     if (c.kind == "engine" && c.engine == EngineKind::Quadtree && c.quadtree_depth == 1)
-        return "engine:quadtree@depth1";
-    if (c.kind == "engine" || c.kind == "frame") return c.kind + ":" + to_string(c.engine);
+        return "engine:quadtree@depth1" + variant;
+    if (c.kind == "engine" || c.kind == "frame") return c.kind + ":" + to_string(c.engine) + variant;
     return c.kind;
+}
+
+// The engine and frame configurations again for each blend variant.
+void add_blend_variants(const BenchPlan& plan, std::vector<BenchConfig>& configs) {
+    const size_t n = configs.size();
+    for (const std::string& v : plan.blend_variants)
+        for (size_t i = 0; i < n; ++i) {
+            if (configs[i].kind != "engine" && configs[i].kind != "frame") continue;
+            BenchConfig c = configs[i];
+            c.blend = v;
+            configs.push_back(c);
+        }
 }
 
 // The configurations measured on `dir` at one thread count, in the order they run.
@@ -288,6 +318,7 @@ std::vector<BenchConfig> configs_at(const BenchPlan& plan, const std::string& di
         c.engine = e;
         configs.push_back(c);
     }
+    add_blend_variants(plan, configs);
     for (const char* kind : {"openexr", "openexr-eye"}) {
         BenchConfig c;
         c.kind = kind;
@@ -345,12 +376,12 @@ FolderResults run_folder(const BenchPlan& plan, const std::string& dir, nlohmann
 // Seconds per thread count, peak memory and speed-up of every configuration.
 void print_seconds_table(const BenchPlan& plan, const FolderResults& r, std::ostream& out) {
     const int tmax = plan.threads.back(), tmin = plan.threads.front();
-    out << "\n" << std::left << std::setw(26) << "configuration";
+    out << "\n" << std::left << std::setw(40) << "configuration";
     for (int t : plan.threads) out << std::right << std::setw(12) << ("s @" + std::to_string(t));
     out << std::setw(14) << "peak MiB" << std::setw(14) << "speed-up"
         << "\n";
     for (const std::string& l : r.order) {
-        out << std::left << std::setw(26) << l;
+        out << std::left << std::setw(40) << l;
         for (int t : plan.threads)
             out << std::right << std::setw(12) << std::setprecision(3) << r.seconds(l, t);
         const nlohmann::json* j = r.find(l, tmax);
@@ -371,7 +402,7 @@ nlohmann::json print_ratios(const BenchPlan& plan, const FolderResults& r, std::
         const double n = r.seconds(num, t), d = r.seconds(den, t);
         if (n > 0 && d > 0) {
             ratios[what + " @" + std::to_string(t)] = n / d;
-            out << "  " << std::left << std::setw(58)
+            out << "  " << std::left << std::setw(72)
                 << (what + " (threads " + std::to_string(t) + ")") << std::right
                 << std::setprecision(2) << n / d << "\n";
         }
@@ -391,6 +422,12 @@ nlohmann::json print_ratios(const BenchPlan& plan, const FolderResults& r, std::
         ratio("whole composite auto / oiiotool --flatten x4", "frame:auto", "oiiotool", t);
         ratio("whole composite quadtree / whole composite auto", "frame:quadtree", "frame:auto", t);
         ratio("whole composite auto / its engine-only composite", "frame:auto", "engine:auto", t);
+        for (const std::string& v : plan.blend_variants) {
+            ratio("engine auto [" + v + "] / engine auto [defaults]", "engine:auto[" + v + "]",
+                  "engine:auto", t);
+            ratio("whole composite auto [" + v + "] / auto [defaults]", "frame:auto[" + v + "]",
+                  "frame:auto", t);
+        }
     }
     const int tmax = plan.threads.back(), tmin = plan.threads.front();
     for (const std::string& l : r.order) {
@@ -448,6 +485,37 @@ nlohmann::json print_paper_statistics(const BenchPlan& plan, const std::string& 
     return {{"quadtree", q}, {"march", m}};
 }
 
+// The cost per blend hit of every engine-kind configuration at the last thread count: CPU
+// nanoseconds of the engine (finding hits) and of the compositing after it (weights, mixing,
+// "over", output; it also holds the straight segments), per hit returned.
+nlohmann::json print_hit_costs(const BenchPlan& plan, const FolderResults& r, std::ostream& out) {
+    const int tmax = plan.threads.back();
+    nlohmann::json costs;
+    out << "\ncost per blend hit (CPU ns, threads " << tmax << "):\n  " << std::left
+        << std::setw(36) << "configuration" << std::right << std::setw(14) << "hits"
+        << std::setw(10) << "volume" << std::setw(12) << "engine" << std::setw(12)
+        << "composite\n";
+    for (const std::string& l : r.order) {
+        const nlohmann::json* j = r.find(l, tmax);
+        if (l.rfind("engine:", 0) != 0 || !j || !j->contains("stats")) continue;
+        const nlohmann::json& st = (*j)["stats"];
+        const double hits = st["engine"].value("hits", 0.0);
+        if (!(hits > 0)) continue;
+        const double volume = st["engine"].value("volume_hits", 0.0) / hits;
+        const double engine_ns = 1e9 * st["seconds"].value("engine", 0.0) / hits;
+        const double composite_ns = 1e9 * st["seconds"].value("composite", 0.0) / hits;
+        costs[l] = {{"hits", hits},
+                    {"volume_fraction", volume},
+                    {"engine_ns_per_hit", engine_ns},
+                    {"composite_ns_per_hit", composite_ns}};
+        out << "  " << std::left << std::setw(36) << l << std::right << std::setw(14)
+            << std::setprecision(0) << hits << std::setw(9) << std::setprecision(0)
+            << 100 * volume << "%" << std::setw(12) << std::setprecision(1) << engine_ns
+            << std::setw(12) << composite_ns << "\n";
+    }
+    return costs;
+}
+
 // Peak memory of the whole composite on a small and a tall render folder.
 nlohmann::json measure_memory(const BenchPlan& plan, std::ostream& out) {
     out << "== peak memory, whole composite (auto), " << plan.memory_small << " vs "
@@ -485,6 +553,7 @@ nlohmann::json run_benchmark(const BenchPlan& plan, std::ostream& out) {
         const FolderResults r = run_folder(plan, dir, all["runs"], out);
         print_seconds_table(plan, r, out);
         all["ratios"][name] = print_ratios(plan, r, out);
+        all["hit_costs"][name] = print_hit_costs(plan, r, out);
         nlohmann::json stats = print_paper_statistics(plan, name, r, out);
         if (!stats.is_null()) all["statistics"][name] = std::move(stats);
         out << "\n";

@@ -1,6 +1,7 @@
 #include "multirig/blend/view_weights.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <limits>
 
@@ -36,8 +37,9 @@ struct Views {
 Views views_at(const BlendGeometry& g, Eye e, int ray, double z, const double blend_weight[2],
                const RowKnowledge& know) {
     Views v;
+    const std::array<BlendGeometry::Taps, 2> taps = g.taps_both(e, z);
     for (int side = 0; side < 2; ++side) {
-        const BlendGeometry::Taps t = g.taps(side, e, z);
+        const BlendGeometry::Taps& t = taps[size_t(side)];
         for (int slot = 0; slot < g.slots(); ++slot) {
             v.weight[side][slot] = blend_weight[side] * (slot == 0 ? 1.0 - t.f : t.f);
             v.knows[side][slot] = know.knows(side, ray + t.n + slot, z);
@@ -51,8 +53,9 @@ Views views_at(const BlendGeometry& g, Eye e, int ray, double z, const double bl
 HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h, float alpha,
                      const RowKnowledge& know) {
     const double zr = 0.5 * (double(h.z0) + double(h.z1));
-    double blend_weight[2];
-    for (int side = 0; side < 2; ++side) blend_weight[side] = g.weight(side, h.z0, h.z1, alpha);
+    // weight(0, ...) is 1 - weight(1, ...) exactly (blend_geometry.h): one evaluation.
+    const double w1 = g.weight(1, h.z0, h.z1, alpha);
+    const double blend_weight[2] = {1.0 - w1, w1};
     Views v = views_at(g, e, ray, zr, blend_weight, know);
     v.knows[h.side][h.slot] = true;  // it holds the sample (whatever float rounding of zr says)
     const double own = v.weight[h.side][h.slot];

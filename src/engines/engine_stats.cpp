@@ -22,6 +22,7 @@ void EngineStats::add(const EngineStats& o) {
     max_pixels_per_ray = std::max(max_pixels_per_ray, o.max_pixels_per_ray);
     samples_tested += o.samples_tested;
     hits += o.hits;
+    volume_hits += o.volume_hits;
     quadtree.add(o.quadtree);
 }
 

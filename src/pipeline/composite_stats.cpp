@@ -42,6 +42,7 @@ nlohmann::json CompositeStats::to_json() const {
         {"pixels_per_ray_max", engine.max_pixels_per_ray},
         {"samples_tested", engine.samples_tested},
         {"hits", engine.hits},
+        {"volume_hits", engine.volume_hits},
     };
     const QuadtreeStats& q = engine.quadtree;
     j["seconds"] = {{"engine", engine_seconds},

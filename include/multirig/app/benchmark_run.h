@@ -18,6 +18,10 @@
 //               straight-ray deep merge + flatten of the two rigs), for both eyes;
 //   "oiiotool"  `oiiotool IN --flatten -o OUT.exr` as four whole processes (std::system, timed
 //               with std::chrono around each).
+// Blend variants (BenchPlan::blend_variants) repeat the engine and frame kinds with other blend
+// options; their labels carry the variant ("engine:auto[nearest/false]"). The engine kind's
+// "ns per blend hit" splits its time into the engine's and the compositing's, per hit returned
+// (the scene decides the share of volume pieces among them: castle has none, fog and smoke most).
 // Thread counts: the child (the CLI's `bench --child`) resolves its count once, sizes OpenEXR's pool
 // to it and passes it to the compositor; oiiotool gets --threads.
 #pragma once
@@ -38,6 +42,9 @@ struct BenchConfig {
     EngineKind engine = EngineKind::Auto;
     int threads = 0;
     int quadtree_depth = 7;
+    /// The blend's options (engine and frame kinds): "" for the shot file's defaults, else
+    /// "RESAMPLE/VISIBILITY" (e.g. "nearest/false"; DESIGN.md 3.6).
+    std::string blend;
     nlohmann::json to_json() const;
     static BenchConfig from_json(const nlohmann::json& j);
 };
@@ -46,6 +53,9 @@ struct BenchConfig {
 /// window) into R, G, B, A float planes: the straight-ray floor both benchmarks compare against.
 /// Returns the centre pixel's A so that the work cannot be optimised away.
 double composite_deep_scanline(const std::vector<std::string>& sources);
+
+/// Checks a BenchConfig::blend spelling ("linear|nearest/true|false"); throws Error(where, ...).
+void parse_blend_variant(const std::string& text, const std::string& where);
 
 /// Measures `config` in this process (the child's work). Throws Error on bad input.
 nlohmann::json run_bench_config(const BenchConfig& config);
@@ -61,6 +71,9 @@ struct BenchPlan {
     /// crossings, no skipping), which isolates what the tree itself saves.
     bool quadtree_depth1 = true;
     std::vector<int> threads{1, 2};
+    /// Blend options measured besides the defaults, for every engine and frame engine
+    /// (BenchConfig::blend spellings; checked by parse_blend_variant).
+    std::vector<std::string> blend_variants;
     int quadtree_depth = 7;
     bool oiiotool = true;
     std::string memory_small, memory_tall;  ///< optional: two folders, peak memory compared

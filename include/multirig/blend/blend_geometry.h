@@ -96,6 +96,9 @@ public:
     };
     static constexpr double kTapSnap = 1e-9;
     Taps taps(int side, Eye e, double z) const;
+    /// taps(0, e, z) and taps(1, e, z) at once (the composite parallax evaluated once): the same
+    /// values, bit for bit.
+    std::array<Taps, 2> taps_both(Eye e, double z) const;
     /// 2 with linear taps (BlendSettings::linear_taps), else 1: the slots each ray reads per side.
     int slots() const { return linear_taps_ ? 2 : 1; }
     /// Depths in (z0, z1) where taps(side, e, .).n changes, ascending (for nearest taps the same
@@ -140,6 +143,7 @@ public:
     const std::vector<double>& parallax_extrema() const { return pc_extrema_; }
 
 private:
+    Taps taps_of_delta(double d) const;
     double G_at(double t) const;
     double dG_dt(double t) const;
     double dz_dt(double t) const;

@@ -31,6 +31,7 @@ struct EngineStats {
     uint64_t max_pixels_per_ray = 0;
     uint64_t samples_tested = 0;       ///< samples whose depth/column was examined
     uint64_t hits = 0;                 ///< CastRayHits returned
+    uint64_t volume_hits = 0;          ///< of them, volume pieces (the rest are point samples)
     QuadtreeStats quadtree;
 
     void add(const EngineStats& o);

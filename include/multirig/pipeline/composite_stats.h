@@ -42,7 +42,7 @@ struct CompositeStats {
     ///  "blend_hits": {"slot0", "slot1", "reweighted", "rays_unknown_at_blend_end"},
     ///  "engine": {"rays", "intersection_tests", "tests_per_ray_mean", "tests_per_ray_max",
     ///             "deep_pixels_crossed", "pixels_per_ray_mean", "pixels_per_ray_max",
-    ///             "samples_tested", "hits"},
+    ///             "samples_tested", "hits", "volume_hits"},
     ///  "seconds": {"engine", "composite", "quadtree_build"},
     ///  "quadtree": {"trees", "leaves", "empty_leaves", "depth_histogram"}}
     nlohmann::json to_json() const;

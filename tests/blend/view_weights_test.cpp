@@ -1,0 +1,137 @@
+// The shared weight rule of blend hits (blend/view_weights.h, DESIGN.md 3.6), against values
+// computed by hand from BlendGeometry's taps and weights: known_until per column, the weights left
+// bit-exact where every weighted view knows the depth, renormalized over the views that know it
+// otherwise, and the frame edge per slot.
+#include "multirig/blend/view_weights.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "support/synthetic_deep.h"
+
+namespace multirig {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+TEST(ViewWeights, KnownUntilIsTheBackOfAnOpaquePixelElseInfinity) {
+    // Pixel 0: opaque point at 10 then a sample behind at 12; 1: half-transparent volume [5, 8);
+    // 2: empty; 3: two half-transparent samples whose over is 0.75; 4: alpha 1 - 1e-7 (opaque).
+    const DeepRows rows = test::make_deep_rows({0, 0, 5, 1}, {"R"}, true, [](int x, int, auto& px) {
+        if (x == 0) {
+            px.push_back({10.0f, 10.0f, 1.0f, {0.1f}});
+            px.push_back({12.0f, 12.0f, 0.5f, {0.1f}});
+        } else if (x == 1) {
+            px.push_back({5.0f, 8.0f, 0.5f, {0.1f}});
+        } else if (x == 3) {
+            px.push_back({5.0f, 5.0f, 0.5f, {0.1f}});
+            px.push_back({6.0f, 6.0f, 0.5f, {0.1f}});
+        } else if (x == 4) {
+            px.push_back({7.0f, 9.0f, 1.0f - 1e-7f, {0.1f}});
+        }
+    });
+    std::vector<float> k;
+    known_until_row(rows, 0, 5, k);
+    EXPECT_EQ(k, (std::vector<float>{12.0f, kInf, kInf, kInf, 9.0f}));
+}
+
+struct Fixture {
+    Camera cam;
+    std::vector<Rig> rigs;
+    BlendSettings b;
+    Fixture() {
+        cam.width = 64;
+        cam.height = 1;
+        cam.focal_px = 200;
+        cam.cx = 32;
+        cam.cy = 0.5;
+        rigs = {Rig{"near", 0.2, 200 * 0.2 / 10}, Rig{"far", 4, 200 * 4.0 / 40}};
+        b.start = 20;
+        b.end = 60;
+    }
+};
+
+TEST(ViewWeights, EveryViewKnowsTheDepthGivesBlendTimesSlotWeightExactly) {
+    Fixture fx;
+    const BlendGeometry g(fx.cam, fx.rigs[0], fx.rigs[1], fx.b);
+    const RowKnowledge all{{nullptr, nullptr}, 64};
+    for (double z : {20.0, 27.5, 40.0, 59.0})
+        for (int side = 0; side < 2; ++side)
+            for (int slot = 0; slot < 2; ++slot) {
+                const BlendGeometry::Taps t = g.taps(side, Eye::Right, z);
+                CastRayHit h;
+                h.side = int16_t(side);
+                h.slot = int16_t(slot);
+                h.z0 = h.z1 = float(z);
+                const HitWeight w = hit_weight(g, Eye::Right, 32, h, 1.0f, all);
+                EXPECT_FALSE(w.reweighted);
+                EXPECT_EQ(w.weight, g.weight(side, double(h.z0)) * (slot ? t.f : 1.0 - t.f));
+            }
+}
+
+TEST(ViewWeights, ViewsThatDoNotKnowTheDepthLoseTheirWeightToTheOthers) {
+    Fixture fx;
+    const BlendGeometry g(fx.cam, fx.rigs[0], fx.rigs[1], fx.b);
+    const float z = 40.0f;
+    const auto taps = g.taps_both(Eye::Right, z);
+    ASSERT_GT(taps[0].f, 0.05);  // both near slots carry weight
+    // The near rig's slot-0 column is opaque in front of z (it saw something nearer): K = 0.
+    std::vector<float> near_k(64, kInf), far_k(64, kInf);
+    const int ray = 30, blocked = ray + taps[0].n;
+    near_k[size_t(blocked)] = 30.0f;
+    const RowKnowledge know{{near_k.data(), far_k.data()}, 64};
+    double W[2][2];
+    for (int side = 0; side < 2; ++side)
+        for (int slot = 0; slot < 2; ++slot)
+            W[side][slot] = g.weight(side, double(z)) *
+                            (slot ? taps[size_t(side)].f : 1.0 - taps[size_t(side)].f);
+    const double known = W[0][1] + W[1][0] + W[1][1];
+    double sum = 0;
+    for (int side = 0; side < 2; ++side)
+        for (int slot = 0; slot < 2; ++slot) {
+            if (side == 0 && slot == 0) continue;  // that view has no sample at z to weigh
+            CastRayHit h;
+            h.side = int16_t(side);
+            h.slot = int16_t(slot);
+            h.z0 = h.z1 = z;
+            const HitWeight w = hit_weight(g, Eye::Right, ray, h, 1.0f, know);
+            EXPECT_TRUE(w.reweighted);
+            EXPECT_NEAR(w.weight, W[side][slot] / known, 1e-15);
+            sum += w.weight;
+        }
+    EXPECT_NEAR(sum, 1.0, 1e-15);  // renormalized: the knowing views carry the whole weight
+    // Visibility off is the frame-edge rule alone: the same column knows (it is in the frame).
+    CastRayHit h;
+    h.side = 1;
+    h.z0 = h.z1 = z;
+    EXPECT_FALSE(
+        hit_weight(g, Eye::Right, ray, h, 1.0f, RowKnowledge{{nullptr, nullptr}, 64}).reweighted);
+    // ... and a slot whose column is outside the frame knows nothing: at the last ray, the
+    // near slot-1 column is W when n = 0 (or beyond).
+    const int last = 63 - taps[0].n;
+    const HitWeight edge =
+        hit_weight(g, Eye::Right, last, h, 1.0f, RowKnowledge{{nullptr, nullptr}, 64});
+    EXPECT_TRUE(edge.reweighted);
+    EXPECT_NEAR(edge.weight, W[1][0] / (W[0][0] + W[1][0] + W[1][1]), 1e-15);
+}
+
+TEST(ViewWeights, TapsBothEqualsTapsOfEachSide) {
+    Fixture fx;
+    for (RayShape shape : {RayShape::Bezier, RayShape::Linear, RayShape::Hard}) {
+        fx.b.shape = shape;
+        const BlendGeometry g(fx.cam, fx.rigs[0], fx.rigs[1], fx.b);
+        for (Eye e : {Eye::Left, Eye::Right})
+            for (double z = 15; z < 65; z += 0.37) {
+                const auto both = g.taps_both(e, z);
+                for (int side = 0; side < 2; ++side) {
+                    EXPECT_EQ(both[size_t(side)].n, g.taps(side, e, z).n);
+                    EXPECT_EQ(both[size_t(side)].f, g.taps(side, e, z).f);
+                }
+            }
+    }
+}
+
+}  // namespace
+}  // namespace multirig
