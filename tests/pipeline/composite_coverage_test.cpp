@@ -8,8 +8,8 @@
 #include <cmath>
 #include <iostream>
 
-#include "multirig/render/builtin_scenes.h"
 #include "multirig/pipeline/compositor.h"
+#include "multirig/render/builtin_scenes.h"
 #include "multirig/render/deep_renderer.h"
 
 namespace multirig {
@@ -68,8 +68,10 @@ Renders render_castle(const RigSet& rs, const RenderOptions& ro) {
     return r;
 }
 
+// With `beside_occluders`, condition (2) is dropped: every pixel whose composite Z is the
+// ground's, including those beside the rock and the post where one rig's column holds no ground.
 GroundPixels ground_pixels(const Camera& cam, const FlatImage& img, const Renders& renders,
-                           double z_lo, double z_hi) {
+                           double z_lo, double z_hi, bool beside_occluders = false) {
     GroundPixels g;
     const int zc = img.find("Z");
     for (int y = 0; y < cam.height; ++y) {
@@ -83,7 +85,7 @@ GroundPixels ground_pixels(const Camera& cam, const FlatImage& img, const Render
             bool pure = true;
             for (const auto& rig : renders.rows)
                 for (const auto& eye : rig)
-                    for (int c = x - kReach; c <= x + kReach && pure; ++c)
+                    for (int c = x - kReach; c <= x + kReach && pure && !beside_occluders; ++c)
                         pure = pure_ground(eye, c, y, lo, hi);
             if (pure) g.xy.emplace_back(x, y);
         }
@@ -91,19 +93,31 @@ GroundPixels ground_pixels(const Camera& cam, const FlatImage& img, const Render
     return g;
 }
 
-std::array<Compositor::EyeRows, 2> composite(const RigSet& rs, const Renders& r, AlphaMode alpha) {
+// resample / visibility: DESIGN.md 3.6; nearest without visibility is the paper's taking (3.2).
+std::array<Compositor::EyeRows, 2> composite(const RigSet& rs, const Renders& r, AlphaMode alpha,
+                                             Resample resample, bool visibility) {
     BlendSettings b;
     b.start = kBuiltinBlendZa;
     b.end = kBuiltinBlendZb;
     b.alpha = alpha;
+    b.resample = resample;
+    b.visibility = visibility;
     Compositor comp(rs.camera, rs.rigs, {b}, {});
     std::array<Compositor::EyeRows, 2> out;
     CompositeStats stats;
     comp.composite_rows(r.inputs, 0, rs.camera.height, out, stats);
     return out;
 }
-
-
+// The two takings every mix coverage test runs: the paper's (nearest, no visibility) and
+// DESIGN.md 3.6's defaults (linear, visibility), whose slots keep one transmittance each so that
+// an opaque surface in both neighbouring columns keeps coverage 1.
+struct Taking {
+    Resample resample;
+    bool visibility;
+    const char* name;
+};
+constexpr Taking kTakings[] = {{Resample::Nearest, false, "nearest, no visibility"},
+                               {Resample::Linear, true, "linear, visibility"}};
 
 // Renders on a regular grid of rays (2x2): both rigs' ground samples of a row then have exactly
 // the same depth (the mean of the same rays' depths, which depend on the row only), so `mix` must
@@ -116,42 +130,47 @@ TEST(CompositeCoverage, MixKeepsTheGroundOpaqueAndPaperDips) {
     ro.spp = 4;
     ro.jitter = false;
     const Renders r = render_castle(rs, ro);
-    const auto mix = composite(rs, r, AlphaMode::Mix);
-    const auto paper = composite(rs, r, AlphaMode::Paper);
-    const double za = kBuiltinBlendZa, zb = kBuiltinBlendZb, zm = 0.5 * (za + zb);
-    for (int e = 0; e < 2; ++e) {
-        const FlatImage& m = mix[size_t(e)].flat;
-        const FlatImage& p = paper[size_t(e)].flat;
-        const int am = m.find("A"), ap = p.find("A");
-        // Mix: through the whole blend.
-        const GroundPixels all = ground_pixels(rs.camera, m, r, za, zb);
-        ASSERT_GT(all.xy.size(), 1000u);
-        double min_a = 1;
-        for (auto [x, y] : all.xy) min_a = std::min(min_a, double(m.at(am, x, y)));
-        std::cout << to_string(eye_at(e)) << ": mix, " << all.xy.size()
-                  << " ground pixels in the blend, min alpha " << min_a << "\n";
-        EXPECT_GE(min_a, 0.999);
-        // Paper: the rows at mid-blend (|z - 40| <= 2, so u = 0.5 +- 0.05 and
-        // 1 - w(1-w) = 0.75 + (u - 0.5)^2 in [0.75, 0.7525]).
-        const GroundPixels mid = ground_pixels(rs.camera, p, r, zm - 2, zm + 2);
-        ASSERT_GT(mid.xy.size(), 100u);
-        double lo = 1, hi = 0, sum = 0;
-        for (auto [x, y] : mid.xy) {
-            const double a = p.at(ap, x, y);
-            lo = std::min(lo, a);
-            hi = std::max(hi, a);
-            sum += a;
+    // The paper's dip is a property of its taking: one sample per rig with weight w.
+    const auto paper = composite(rs, r, AlphaMode::Paper, Resample::Nearest, false);
+    for (const Taking& taking : kTakings) {
+        const auto mix = composite(rs, r, AlphaMode::Mix, taking.resample, taking.visibility);
+        const double za = kBuiltinBlendZa, zb = kBuiltinBlendZb, zm = 0.5 * (za + zb);
+        for (int e = 0; e < 2; ++e) {
+            const FlatImage& m = mix[size_t(e)].flat;
+            const FlatImage& p = paper[size_t(e)].flat;
+            const int am = m.find("A"), ap = p.find("A");
+            // Mix: through the whole blend.
+            const GroundPixels all = ground_pixels(rs.camera, m, r, za, zb);
+            ASSERT_GT(all.xy.size(), 1000u);
+            double min_a = 1;
+            for (auto [x, y] : all.xy) min_a = std::min(min_a, double(m.at(am, x, y)));
+            std::cout << to_string(eye_at(e)) << ": mix (" << taking.name << "), " << all.xy.size()
+                      << " ground pixels in the blend, min alpha " << min_a << "\n";
+            EXPECT_GE(min_a, 0.999);
+            // Paper: the rows at mid-blend (|z - 40| <= 2, so u = 0.5 +- 0.05 and
+            // 1 - w(1-w) = 0.75 + (u - 0.5)^2 in [0.75, 0.7525]).
+            const GroundPixels mid = ground_pixels(rs.camera, p, r, zm - 2, zm + 2);
+            ASSERT_GT(mid.xy.size(), 100u);
+            double lo = 1, hi = 0, sum = 0;
+            for (auto [x, y] : mid.xy) {
+                const double a = p.at(ap, x, y);
+                lo = std::min(lo, a);
+                hi = std::max(hi, a);
+                sum += a;
+            }
+            std::cout << to_string(eye_at(e)) << ": paper, " << mid.xy.size()
+                      << " ground pixels at mid-blend, alpha in [" << lo << ", " << hi << "], mean "
+                      << sum / double(mid.xy.size()) << "\n";
+            EXPECT_NEAR(lo, 0.75, 0.02);
+            EXPECT_NEAR(hi, 0.75, 0.02);
+            // And mix at the same pixels is opaque (the same pixels, not just some others).
+            for (auto [x, y] : mid.xy) EXPECT_GE(m.at(am, x, y), 0.999) << x << "," << y;
+            RecordProperty(std::string("mix_min_alpha_") + to_string(eye_at(e)) + "_" +
+                               to_string(taking.resample),
+                           std::to_string(min_a));
+            RecordProperty(std::string("paper_mid_alpha_mean_") + to_string(eye_at(e)),
+                           std::to_string(sum / double(mid.xy.size())));
         }
-        std::cout << to_string(eye_at(e)) << ": paper, " << mid.xy.size()
-                  << " ground pixels at mid-blend, alpha in [" << lo << ", " << hi << "], mean "
-                  << sum / double(mid.xy.size()) << "\n";
-        EXPECT_NEAR(lo, 0.75, 0.02);
-        EXPECT_NEAR(hi, 0.75, 0.02);
-        // And mix at the same pixels is opaque (the same pixels, not just some others).
-        for (auto [x, y] : mid.xy) EXPECT_GE(m.at(am, x, y), 0.999) << x << "," << y;
-        RecordProperty(std::string("mix_min_alpha_") + to_string(eye_at(e)), std::to_string(min_a));
-        RecordProperty(std::string("paper_mid_alpha_mean_") + to_string(eye_at(e)),
-                       std::to_string(sum / double(mid.xy.size())));
     }
 }
 
@@ -166,22 +185,64 @@ TEST(CompositeCoverage, MixWithJitteredRendersLosesAtMostTheDepthMismatch) {
     RenderOptions ro;
     ro.spp = 4;
     const Renders r = render_castle(rs, ro);
-    const auto mix = composite(rs, r, AlphaMode::Mix);
-    for (int e = 0; e < 2; ++e) {
-        const FlatImage& m = mix[size_t(e)].flat;
-        const int am = m.find("A");
-        const GroundPixels all = ground_pixels(rs.camera, m, r, kBuiltinBlendZa, kBuiltinBlendZb);
-        ASSERT_GT(all.xy.size(), 1000u);
-        double min_a = 1, sum = 0;
-        for (auto [x, y] : all.xy) {
-            min_a = std::min(min_a, double(m.at(am, x, y)));
-            sum += m.at(am, x, y);
+    for (const Taking& taking : kTakings) {
+        const auto mix = composite(rs, r, AlphaMode::Mix, taking.resample, taking.visibility);
+        for (int e = 0; e < 2; ++e) {
+            const FlatImage& m = mix[size_t(e)].flat;
+            const int am = m.find("A");
+            const GroundPixels all =
+                ground_pixels(rs.camera, m, r, kBuiltinBlendZa, kBuiltinBlendZb);
+            ASSERT_GT(all.xy.size(), 1000u);
+            double min_a = 1, sum = 0;
+            for (auto [x, y] : all.xy) {
+                min_a = std::min(min_a, double(m.at(am, x, y)));
+                sum += m.at(am, x, y);
+            }
+            std::cout << to_string(eye_at(e)) << ": mix (jittered renders, " << taking.name
+                      << "), min alpha " << min_a << ", mean " << sum / double(all.xy.size())
+                      << "\n";
+            EXPECT_GE(min_a, 0.97);
+            EXPECT_GE(sum / double(all.xy.size()), 0.997);
         }
-        std::cout << to_string(eye_at(e)) << ": mix (jittered renders), min alpha " << min_a
-                  << ", mean " << sum / double(all.xy.size()) << "\n";
-        EXPECT_GE(min_a, 0.97);
-        EXPECT_GE(sum / double(all.xy.size()), 0.997);
     }
+}
+
+// The ground beside the rock and the post (DESIGN.md 3.6): a curved ray passing beside an
+// occluder reads, at the ground's depth, a column of one rig whose straight ray ended on the
+// occluder. Without visibility that rig's weight is lost there (a hole: the ground's alpha drops
+// to the other rig's weight); with it the ground is taken whole from the rig that saw it.
+// Regular-grid renders as in the first test, so that the only loss is the holes'.
+TEST(CompositeCoverage, VisibilityKeepsTheGroundBesideOccluders) {
+    const RigSet rs = scale_rig_set(builtin_rigs("castle"), 512, 215);
+    RenderOptions ro;
+    ro.spp = 4;
+    ro.jitter = false;
+    const Renders r = render_castle(rs, ro);
+    size_t low[2] = {0, 0};  // ground pixels with alpha < 0.999, left eye, per taking
+    for (size_t t = 0; t < 2; ++t) {
+        const auto mix =
+            composite(rs, r, AlphaMode::Mix, kTakings[t].resample, kTakings[t].visibility);
+        for (int e = 0; e < 2; ++e) {
+            const FlatImage& m = mix[size_t(e)].flat;
+            const int am = m.find("A");
+            const GroundPixels all =
+                ground_pixels(rs.camera, m, r, kBuiltinBlendZa, kBuiltinBlendZb, true);
+            ASSERT_GT(all.xy.size(), 1000u);
+            double min_a = 1;
+            size_t n_low = 0;
+            for (auto [x, y] : all.xy) {
+                min_a = std::min(min_a, double(m.at(am, x, y)));
+                n_low += m.at(am, x, y) < 0.999f;
+            }
+            std::cout << to_string(eye_at(e)) << ": mix (" << kTakings[t].name << "), "
+                      << all.xy.size() << " ground pixels in the blend (beside occluders too), min "
+                      << "alpha " << min_a << ", " << n_low << " below 0.999\n";
+            if (e == 0) low[t] = n_low;
+        }
+    }
+    // Not vacuous: the paper's taking has holes on this ground.
+    EXPECT_GT(low[0], 20u);
+    EXPECT_LE(10 * low[1], low[0]);
 }
 
 }  // namespace

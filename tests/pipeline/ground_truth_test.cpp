@@ -11,8 +11,8 @@
 #include <iostream>
 #include <map>
 
-#include "multirig/render/builtin_scenes.h"
 #include "multirig/pipeline/compositor.h"
+#include "multirig/render/builtin_scenes.h"
 #include "multirig/render/curved_truth.h"
 #include "multirig/render/deep_renderer.h"
 
@@ -41,53 +41,96 @@ Shot builtin_shot(const char* name) {
     return {builtin_scene(name), scale_rig_set(builtin_rigs(name), kW, kH)};
 }
 
+// Holes (truth A > 0.99, composite A < 0.9, left eye) by the depth z of the truth's first surface
+// (truth Z): in front of the blend (z < za), inside it [za, zb) (what visibility fixes: a view
+// that could not see z is reweighted away, DESIGN.md 3.6) and behind it (z >= zb: hidden from
+// the far rig by its own occluders, so no render holds it).
+struct Holes {
+    uint64_t in_front = 0, inside = 0, behind = 0;
+    uint64_t total() const { return in_front + inside + behind; }
+};
+
 struct Measured {
     double mean_abs_rgba[2] = {0, 0};  // per eye
+    Holes holes;                       // left eye
     double mean() const { return 0.5 * (mean_abs_rgba[0] + mean_abs_rgba[1]); }
 };
 
-// Renders, composites (auto engine) and compares with render_curved; prints one line per eye.
-Measured measure(const Shot& su, const BlendSettings& b, const std::string& label) {
-    RigSet rs = su.rigs;
+// The deep renders of a shot (rig k, eye e): they do not depend on the blend settings, so one set
+// serves every option combination.
+struct Renders {
+    std::vector<std::array<DeepRows, 2>> rows{2};
+    std::vector<std::array<const DeepRows*, 2>> inputs{2};
+    RigSet rigs;
+};
+
+Renders render_shot(const Shot& su) {
+    Renders r;
+    r.rigs = su.rigs;
     if (su.identical_rigs) {
-        rs.rigs[1] = rs.rigs[0];
-        rs.rigs[1].name = rs.rigs[0].name + "_copy";
+        r.rigs.rigs[1] = r.rigs.rigs[0];
+        r.rigs.rigs[1].name = r.rigs.rigs[0].name + "_copy";
     }
-    const Bounds frame{0, 0, kW, kH};
     RenderOptions ro;
     ro.spp = su.spp;
     ro.seed = 1;
     ro.jitter = su.jitter;
-    std::vector<std::array<DeepRows, 2>> rows(2);
-    std::vector<std::array<const DeepRows*, 2>> inputs(2);
     for (int k = 0; k < 2; ++k)
         for (int e = 0; e < 2; ++e) {
             // Identical rigs: the same renders (rig 0's jitter) for both.
-            const Rig& rig = rs.rigs[su.identical_rigs ? 0 : size_t(k)];
-            rows[size_t(k)][size_t(e)] = render_deep(su.scene, rs.camera, rig, eye_at(e), frame, ro);
-            inputs[size_t(k)][size_t(e)] = &rows[size_t(k)][size_t(e)];
+            const Rig& rig = r.rigs.rigs[su.identical_rigs ? 0 : size_t(k)];
+            r.rows[size_t(k)][size_t(e)] =
+                render_deep(su.scene, r.rigs.camera, rig, eye_at(e), {0, 0, kW, kH}, ro);
+            r.inputs[size_t(k)][size_t(e)] = &r.rows[size_t(k)][size_t(e)];
         }
-    Compositor comp(rs.camera, rs.rigs, {b}, {});
-    std::array<Compositor::EyeRows, 2> out;
-    CompositeStats stats;
-    comp.composite_rows(inputs, 0, kH, out, stats);
+    return r;
+}
+
+// The truth of both eyes: it depends on the blend's curve only (no weights, no resampling), so
+// one pair serves every alpha mode and option of a shape.
+std::array<FlatImage, 2> render_truth(const Shot& su, const Renders& r, const BlendSettings& b) {
     CurvedRenderOptions co;
     co.spp = su.spp;
     co.seed = 1;
     co.jitter = su.jitter;
+    std::array<FlatImage, 2> t;
+    for (int e = 0; e < 2; ++e)
+        t[size_t(e)] =
+            render_curved(su.scene, r.rigs.camera, r.rigs.rigs, {b}, eye_at(e), {0, 0, kW, kH}, co);
+    return t;
+}
+
+Holes count_holes(const FlatImage& truth, const FlatImage& comp, const BlendSettings& b) {
+    Holes h;
+    const int ta = truth.find("A"), tz = truth.find("Z"), ca = comp.find("A");
+    for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            if (!(truth.at(ta, x, y) > 0.99f && comp.at(ca, x, y) < 0.9f)) continue;
+            const double z = truth.at(tz, x, y);
+            (z < b.start ? h.in_front : z < b.end ? h.inside : h.behind) += 1;
+        }
+    return h;
+}
+
+// Composites (auto engine) and compares with the truth; prints one line per eye.
+Measured measure(const Renders& r, const std::array<FlatImage, 2>& truths, const BlendSettings& b,
+                 const std::string& label, bool print = true) {
+    Compositor comp(r.rigs.camera, r.rigs.rigs, {b}, {});
+    std::array<Compositor::EyeRows, 2> out;
+    CompositeStats stats;
+    comp.composite_rows(r.inputs, 0, kH, out, stats);
     Measured m;
     for (int e = 0; e < 2; ++e) {
-        const FlatImage truth =
-            render_curved(su.scene, rs.camera, rs.rigs, {b}, eye_at(e), frame, co);
+        const FlatImage& truth = truths[size_t(e)];
         const FlatImage& comp_img = out[size_t(e)].flat;
         const ImageError err = compare_rgba(truth, comp_img);
+        m.mean_abs_rgba[e] = err.mean_abs_rgba;
+        const Holes holes = count_holes(truth, comp_img, b);
+        if (e == 0) m.holes = holes;
+        if (!print) continue;
         // Where the error is: pixels whose first visible surface (truth Z) is in the blend.
         double in_blend = 0;
-        uint64_t n_in = 0, holes = 0;
-        for (int y = 0; y < kH; ++y)
-            for (int x = 0; x < kW; ++x)
-                holes += truth.at(truth.find("A"), x, y) > 0.99f &&
-                         comp_img.at(comp_img.find("A"), x, y) < 0.9f;
+        uint64_t n_in = 0;
         for (int y = 0; y < kH; ++y)
             for (int x = 0; x < kW; ++x) {
                 const double z = truth.at(truth.find("Z"), x, y);
@@ -100,23 +143,42 @@ Measured measure(const Shot& su, const BlendSettings& b, const std::string& labe
         const std::string name = label + "_" + to_string(eye_at(e));
         std::printf(
             "%-28s mean |d| RGBA %.5f  alpha %.5f  max %.3f  pixels > 0.1: %.2f%%  share of the "
-            "error at pixels whose first surface is in the blend (%.0f%% of the pixels): %.0f%%; holes "
-            "(truth A > 0.99, composite A < 0.9): %llu px\n",
+            "error at pixels whose first surface is in the blend (%.0f%% of the pixels): %.0f%%; "
+            "holes "
+            "(truth A > 0.99, composite A < 0.9): %llu px (in front of za %llu, inside the blend "
+            "%llu, behind zb %llu)\n",
             name.c_str(), err.mean_abs_rgba, err.mean_abs_alpha, err.max_abs_rgba,
             100 * err.fraction_over_0_1, 100.0 * double(n_in) / double(err.pixels),
             100.0 * in_blend / (4.0 * err.mean_abs_rgba * double(err.pixels)),
-            (unsigned long long)holes);
-        m.mean_abs_rgba[e] = err.mean_abs_rgba;
+            (unsigned long long)holes.total(), (unsigned long long)holes.in_front,
+            (unsigned long long)holes.inside, (unsigned long long)holes.behind);
     }
     return m;
 }
 
-double measure(const Case& c) {
+Measured measure(const Shot& su, const BlendSettings& b, const std::string& label) {
+    const Renders r = render_shot(su);
+    return measure(r, render_truth(su, r, b), b, label);
+}
+
+BlendSettings builtin_blend(RayShape shape = RayShape::Bezier, AlphaMode alpha = AlphaMode::Mix) {
     BlendSettings b;
     b.start = kBuiltinBlendZa;
     b.end = kBuiltinBlendZb;
-    b.alpha = c.alpha;
-    b.shape = c.shape;
+    b.alpha = alpha;
+    b.shape = shape;
+    return b;
+}
+
+// DESIGN.md 3.6's defaults against the paper's taking (nearest, visibility off).
+BlendSettings with_options(BlendSettings b, Resample resample, bool visibility) {
+    b.resample = resample;
+    b.visibility = visibility;
+    return b;
+}
+
+double measure(const Case& c) {
+    const BlendSettings b = builtin_blend(c.shape, c.alpha);
     return measure(builtin_shot(c.scene), b,
                    std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha))
         .mean();
@@ -137,7 +199,8 @@ TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
     std::map<std::string, double> means;
     for (const Case& c : cases) {
         const double m = measure(c);
-        std::string key = std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha);
+        std::string key =
+            std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha);
         means[key] = m;
         RecordProperty(key, std::to_string(m));
         EXPECT_LE(m, c.bound) << key;
@@ -150,9 +213,88 @@ TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
     EXPECT_LT(means["lines_bezier_mix"], 0.5 * means["lines_bezier_paper"]);
     EXPECT_LT(means["fog_bezier_mix"], 0.5 * means["fog_bezier_paper"]);
     for (const Case& c : cases) {
-        std::string key = std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha);
+        std::string key =
+            std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha);
         std::printf("%-22s %.5f\n", key.c_str(), means[key]);
     }
+}
+
+// Holes per cause (DESIGN.md 3.6, 7): with the defaults (linear, visibility) against the paper's
+// taking (nearest, no visibility), from the same renders and truth. Visibility takes a surface
+// one rig could not see whole from the other, so the holes inside the blend must fall by >= 90%
+// on castle (the issue's target); the holes behind zb are unknowable (no render holds what the
+// far rig's own occluders hide) and are only counted. Bounds on the remaining holes: the
+// measured figures with a margin (docs/quality.md).
+TEST(GroundTruth, HolesPerCause) {
+    std::map<std::string, std::array<Holes, 2>> holes;  // [0] nearest/false, [1] defaults
+    for (const char* scene : {"castle", "lines", "fog"}) {
+        const Shot su = builtin_shot(scene);
+        const Renders r = render_shot(su);
+        const BlendSettings b = builtin_blend();
+        const auto truth = render_truth(su, r, b);
+        const BlendSettings before = with_options(b, Resample::Nearest, false);
+        holes[scene][0] =
+            measure(r, truth, before, std::string(scene) + "_nearest_novisibility").holes;
+        holes[scene][1] = measure(r, truth, b, std::string(scene) + "_linear_visibility").holes;
+        for (int k = 0; k < 2; ++k) {
+            const Holes& h = holes[scene][size_t(k)];
+            std::printf(
+                "%-7s %-26s holes: in front of za %4llu, inside [za, zb) %4llu, behind zb "
+                "%4llu\n",
+                scene, k == 0 ? "nearest, visibility false" : "linear, visibility true",
+                (unsigned long long)h.in_front, (unsigned long long)h.inside,
+                (unsigned long long)h.behind);
+            RecordProperty(std::string(scene) + (k == 0 ? "_before" : "_after") + "_inside",
+                           std::to_string(h.inside));
+        }
+    }
+    const Holes &castle_before = holes["castle"][0], &castle_after = holes["castle"][1];
+    // Not vacuous: the paper's taking has the holes the issue measured (about 400 on castle).
+    EXPECT_GT(castle_before.inside, 200u);
+    EXPECT_LE(10 * castle_after.inside, castle_before.inside);
+    // lines has no occluder: no hole with either taking.
+    EXPECT_EQ(holes["lines"][0].total(), 0u);
+    EXPECT_EQ(holes["lines"][1].total(), 0u);
+    // Visibility never adds holes inside the blend.
+    EXPECT_LE(holes["fog"][1].inside, holes["fog"][0].inside);
+}
+
+// The error table of docs/quality.md ("Options: before and after"): mean |d| RGBA (both eyes)
+// against the curved-ray truth per scene x spp (8: the demo's; 1: an aliased truth) x shape x
+// alpha x resample x visibility, at 384x161. About 96 composites and 12 truths: a measurement,
+// not a check, so it does not run with the suite. Run it with
+//   build/tests/ground_truth_test --gtest_also_run_disabled_tests
+//     --gtest_filter=GroundTruth.DISABLED_ErrorTable
+TEST(GroundTruth, DISABLED_ErrorTable) {
+    std::printf(
+        "| scene | spp | shape | alpha | nearest, vis. false (before) | nearest, vis. true | "
+        "linear, vis. false | linear, vis. true (after) | holes in blend before / after |\n"
+        "|---|---|---|---|---|---|---|---|---|\n");
+    for (const char* scene : {"castle", "lines", "fog"})
+        for (int spp : {8, 1}) {
+            Shot su = builtin_shot(scene);
+            su.spp = spp;
+            const Renders r = render_shot(su);
+            for (RayShape shape : {RayShape::Bezier, RayShape::Linear}) {
+                const auto truth = render_truth(su, r, builtin_blend(shape));
+                for (AlphaMode alpha : {AlphaMode::Mix, AlphaMode::Paper}) {
+                    std::printf("| %s | %d | %s | %s |", scene, spp, to_string(shape),
+                                to_string(alpha));
+                    Holes first, last;
+                    for (Resample rs : {Resample::Nearest, Resample::Linear})
+                        for (bool vis : {false, true}) {
+                            const Measured m = measure(
+                                r, truth, with_options(builtin_blend(shape, alpha), rs, vis), "",
+                                false);
+                            std::printf(" %.5f |", m.mean());
+                            (rs == Resample::Nearest && !vis ? first : last) = m.holes;
+                        }
+                    std::printf(" %llu / %llu |\n", (unsigned long long)first.inside,
+                                (unsigned long long)last.inside);
+                    std::fflush(stdout);
+                }
+            }
+        }
 }
 
 // Where fog's error comes from (docs/quality.md, item 6), one cause at a time, bezier / mix:
@@ -169,9 +311,7 @@ TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
 //   jitter; docs/quality.md 2-5), which the fog in front partly hides.
 // Bounds about 1.5-2x the measured figures.
 TEST(GroundTruth, FogErrorByCause) {
-    BlendSettings b;
-    b.start = kBuiltinBlendZa;
-    b.end = kBuiltinBlendZb;
+    const BlendSettings b = builtin_blend();
     const Shot fog = builtin_shot("fog");
     auto only = [&](bool volumes, bool slab) {
         Shot su = fog;
