@@ -1,6 +1,8 @@
 #include "multirig/app/demo.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -9,25 +11,27 @@
 #include <sstream>
 
 #include "multirig/app/analysis_report.h"
+#include "multirig/base/error.h"
+#include "multirig/io/exr_writer.h"
+#include "multirig/io/flat_exr_reader.h"
+#include "multirig/io/output_file.h"
+#include "multirig/io/png_writer.h"
+#include "multirig/pipeline/frame_job.h"
+#include "multirig/pipeline/shot.h"
+#include "multirig/pipeline/stereo_preview.h"
 #include "multirig/render/builtin_scenes.h"
 #include "multirig/render/deep_renderer.h"
 #include "multirig/render/render_job.h"
-#include "multirig/base/error.h"
-#include "multirig/io/flat_exr_reader.h"
-#include "multirig/io/exr_writer.h"
-#include "multirig/pipeline/frame_job.h"
-#include "multirig/io/output_file.h"
-#include "multirig/pipeline/shot.h"
-#include "multirig/pipeline/stereo_preview.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-
 namespace {
 
 constexpr const char* kScene = "castle";
+constexpr const char* kHolesCrop = "holes.crop.png";
+constexpr int kHolesCropScale = 4;
 
 std::string hash_text(std::string_view s) {
     uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a: stable across runs and builds
@@ -74,6 +78,10 @@ struct VariantDef {
     AlphaMode alpha;
     const char* prefix;  // output name prefix ("" for the main shot)
     const char* what;
+    // DESIGN.md 3.6; written into the shot file only when not the defaults (so the other shots'
+    // texts, and with them their stamps, stay as they were).
+    Resample resample = Resample::Linear;
+    bool visibility = true;
 };
 
 const VariantDef kVariants[] = {
@@ -85,7 +93,12 @@ const VariantDef kVariants[] = {
      "linear rays: monotone parallax, but kinks (seams) at the blend ends"},
     {"paper", "shot-paper.json", RayShape::Bezier, AlphaMode::Paper, "paper.",
      "the paper's alpha (a' = w a): the ground thins to 75% coverage at mid-blend"},
+    {"before", "shot-before.json", RayShape::Bezier, AlphaMode::Mix, "before.",
+     "the main shot with the paper's taking (resample nearest, visibility false): black slivers "
+     "(holes) beside the trunk, the rock and the post",
+     Resample::Nearest, false},
 };
+constexpr size_t kBeforeVariant = 4;  // kVariants[kBeforeVariant]: the holes crop's "before"
 
 std::string out_name(const VariantDef& v, const char* what) {
     // Main shot: left.exr, right.exr, preview.*; others: <v>.left.exr, <v>.sbs.png, ...
@@ -96,7 +109,10 @@ std::string out_name(const VariantDef& v, const char* what) {
 }
 
 json camera_json(const Camera& c) {
-    return {{"width", c.width}, {"height", c.height}, {"focal_px", c.focal_px}, {"cx", c.cx},
+    return {{"width", c.width},
+            {"height", c.height},
+            {"focal_px", c.focal_px},
+            {"cx", c.cx},
             {"cy", c.cy}};
 }
 
@@ -110,10 +126,14 @@ json shot_json(const RigSet& rs, const VariantDef& v) {
                              {"hit_px", r.hit_px},
                              {"left", "renders/" + r.name + ".left.exr"},
                              {"right", "renders/" + r.name + ".right.exr"}});
-    j["blends"] = json::array({{{"start", kBuiltinBlendZa},
-                                {"end", kBuiltinBlendZb},
-                                {"shape", to_string(v.shape)},
-                                {"alpha", to_string(v.alpha)}}});
+    json blend = {{"start", kBuiltinBlendZa},
+                  {"end", kBuiltinBlendZb},
+                  {"shape", to_string(v.shape)},
+                  {"alpha", to_string(v.alpha)}};
+    const BlendSettings defaults;
+    if (v.resample != defaults.resample) blend["resample"] = to_string(v.resample);
+    if (v.visibility != defaults.visibility) blend["visibility"] = v.visibility;
+    j["blends"] = json::array({blend});
     std::string preview = out_name(v, "sbs.png");
     preview.resize(preview.size() - std::string(".sbs.png").size());
     j["output"] = {{"left", out_name(v, "left.exr")},
@@ -136,9 +156,9 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
       << o.height << ", " << o.spp << " rays per pixel, rendered by two stereo rigs and\n"
       << "composited into one stereo pair with curved rays over the blend interval z in ["
       << kBuiltinBlendZa << ", " << kBuiltinBlendZb << ").\n"
-      << "Rigs (near to far): " << fg.name << " (interaxial " << fg.interaxial
-      << ", convergence " << fg.convergence(rs.camera) << ") for the sack and the tree, " << bg.name
-      << " (interaxial " << bg.interaxial << ", convergence " << bg.convergence(rs.camera)
+      << "Rigs (near to far): " << fg.name << " (interaxial " << fg.interaxial << ", convergence "
+      << fg.convergence(rs.camera) << ") for the sack and the tree, " << bg.name << " (interaxial "
+      << bg.interaxial << ", convergence " << bg.convergence(rs.camera)
       << ") for the house and the castle.\n"
       << "Rerun the main composite with:  multirig composite shot.json   (paths are relative)\n"
       << "Rerunning `multirig demo` with the same options skips every stage whose files exist\n"
@@ -157,6 +177,12 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
         line(out_name(v, "anaglyph.png"),
              std::string("red/cyan anaglyph preview (red = left eye), ") + v.name);
     }
+    line(kHolesCrop,
+         "the hole fix (DESIGN.md 3.6), left eye, beside the tree trunk, scaled up " +
+             std::to_string(kHolesCropScale) +
+             "x: before (left half: resample nearest, visibility false, before.left.exr) and "
+             "after (right half: the defaults, left.exr); the black slivers of the ground the "
+             "curved rays see beside the trunk are gone after");
     line("truth.left.exr",
          "ground truth, left eye: the main shot's curved rays cast against the analytic scene "
          "(what a perfect compositor would give; no weights)");
@@ -184,6 +210,7 @@ struct DemoRun {
     RigSet rs;
     json stamps;        // DIR/stamps.json: what each stage's files were made from
     json render_stamp;  // the renders' parameters (the later stages depend on them)
+    json holes_crop;    // what write_holes_crop made (for stats.json)
     DemoResult result;
 };
 
@@ -300,7 +327,61 @@ void measure_errors(DemoRun& run) {
         }
 }
 
-// 5. Analysis of the main shot.
+// The holes crop's window in the left eye: beside the tree trunk (centred on its projection, a
+// tenth of the frame wide), over the rows whose ground lies in the blend (where the curved rays
+// pass beside the trunk and read columns of a rig whose straight ray ended on it), plus a margin.
+Bounds holes_crop_window(const Scene& scene, const RigSet& rs) {
+    const Camera& cam = rs.camera;
+    const auto trunk = std::find_if(scene.objects.begin(), scene.objects.end(),
+                                    [](const SceneObject& o) { return o.name == "trunk"; });
+    if (trunk == scene.objects.end()) throw Error(kScene, "has no object named trunk");
+    const double x = rs.rigs[0].project(cam, Eye::Left, 0.5 * (trunk->min.x + trunk->max.x),
+                                        0.5 * (trunk->min.z + trunk->max.z));
+    const double ground = trunk->min.y;  // the trunk stands on the ground
+    auto row_of = [&](double z) { return cam.cy - cam.focal_px * ground / z; };
+    const int half = std::max(4, cam.width / 20), margin = std::max(1, cam.width / 256);
+    const Bounds w{int(std::floor(x)) - half, int(std::floor(row_of(kBuiltinBlendZb))) - margin,
+                   int(std::floor(x)) + half, int(std::ceil(row_of(kBuiltinBlendZa))) + margin};
+    return w.intersect({0, 0, cam.width, cam.height});
+}
+
+// 5. DIR/holes.crop.png: the window of before.left.exr | left.exr, each pixel repeated
+// kHolesCropScale times in x and y (nearest neighbour, so that one-pixel slivers stay visible);
+// colour over black, as the previews. Made from the files every run (cheap, like the errors).
+json write_holes_crop(DemoRun& run) {
+    const Bounds w = holes_crop_window(run.scene, run.rs);
+    const FlatImage halves[2] = {
+        read_flat_exr((run.dir / out_name(kVariants[kBeforeVariant], "left.exr")).string()),
+        read_flat_exr((run.dir / out_name(kVariants[0], "left.exr")).string())};
+    const int s = kHolesCropScale, out_w = 2 * w.width() * s;
+    PngWriter png((run.dir / kHolesCrop).string(), out_w, w.height() * s, false);
+    std::vector<float> rgb[3];
+    for (auto& c : rgb) c.resize(size_t(out_w));
+    for (int y = w.y0; y < w.y1; ++y) {
+        for (int h = 0; h < 2; ++h)
+            for (int c = 0; c < 3; ++c) {
+                const int ch = halves[h].find(std::string(1, "RGB"[c]));
+                for (int x = w.x0; x < w.x1; ++x)
+                    for (int r = 0; r < s; ++r)
+                        rgb[c][size_t((h * w.width() + x - w.x0) * s + r)] =
+                            ch >= 0 ? halves[h].at(ch, x, y) : 0.f;
+            }
+        for (int r = 0; r < s; ++r)
+            png.write_row(rgb[0].data(), rgb[1].data(), rgb[2].data(), nullptr);
+    }
+    png.finish();
+    return {{"file", kHolesCrop},
+            {"eye", "left"},
+            {"x0", w.x0},
+            {"y0", w.y0},
+            {"x1", w.x1},
+            {"y1", w.y1},
+            {"scale", s},
+            {"before", kVariants[kBeforeVariant].name},
+            {"after", kVariants[0].name}};
+}
+
+// 6. Analysis of the main shot.
 void write_analysis(const fs::path& dir) {
     Shot shot = load_shot((dir / kVariants[0].shot).string());
     std::vector<Rig> rigs;
@@ -323,7 +404,7 @@ json variant_json(const DemoVariant& v) {
     return vj;
 }
 
-// 6. DIR/stats.json.
+// 7. DIR/stats.json.
 json stats_json(const DemoRun& run) {
     const DemoOptions& o = run.o;
     const DemoResult& result = run.result;
@@ -342,6 +423,7 @@ json stats_json(const DemoRun& run) {
     stats["truth"] = "curved rays of shot.json (bezier) cast against the scene: truth.*.exr";
     stats["variants"] = json::array();
     for (const auto& v : result.variants) stats["variants"].push_back(variant_json(v));
+    stats["holes_crop"] = run.holes_crop;
     return stats;
 }
 
@@ -361,7 +443,7 @@ DemoResult run_demo(const DemoOptions& o) {
     const auto t_start = std::chrono::steady_clock::now();
     if (o.width < 1 || o.height < 1) throw Error("--size", "must be at least 1x1");
     if (o.spp < 1) throw Error("--spp", "must be >= 1");
-    DemoRun run{o, fs::path(o.dir), {}, {}, {}, {}, {}};
+    DemoRun run{o, fs::path(o.dir), {}, {}, {}, {}, {}, {}};
     make_output_folder(run.dir / "renders", o.dir);
     run.scene = builtin_scene(kScene);
     run.rs = scale_rig_set(builtin_rigs(kScene), o.width, o.height);
@@ -373,6 +455,7 @@ DemoResult run_demo(const DemoOptions& o) {
     for (const VariantDef& v : kVariants) run.result.variants.push_back(stage_variant(run, v));
     stage_truth(run);
     measure_errors(run);
+    run.holes_crop = write_holes_crop(run);
     write_analysis(run.dir);
 
     // Statistics, README, stamps (last: an interrupted run redoes what is not stamped).

@@ -8,10 +8,12 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 
+#include "multirig/io/png_reader.h"
 #include "support/test_support.h"
 
 namespace multirig {
@@ -47,6 +49,37 @@ std::vector<std::string> readme_files(const fs::path& readme) {
     return files;
 }
 
+// holes.crop.png: before | after, the window stats.json names, each pixel scaled up; the two
+// halves differ, and the after half (the defaults) has fewer pixels of low alpha than the before
+// half (resample nearest, visibility false) in the left-eye EXRs it was made from.
+void check_holes_crop(const fs::path& dir, const nlohmann::json& crop) {
+    ASSERT_TRUE(crop.is_object()) << crop;
+    const int x0 = crop["x0"], y0 = crop["y0"], x1 = crop["x1"], y1 = crop["y1"];
+    const int s = crop["scale"];
+    ASSERT_EQ(s, 4);
+    ASSERT_GT(x1 - x0, 0);
+    ASSERT_GT(y1 - y0, 0);
+    const Rgba8Image png = read_png((dir / "holes.crop.png").string());
+    ASSERT_EQ(png.width, 2 * (x1 - x0) * s);
+    ASSERT_EQ(png.height, (y1 - y0) * s);
+    const int half = png.width / 2;
+    size_t differ = 0;
+    for (int y = 0; y < png.height; ++y)
+        for (int x = 0; x < half; ++x)
+            differ += !std::equal(png.pixel(x, y), png.pixel(x, y) + 3, png.pixel(x + half, y));
+    EXPECT_GT(differ, 0u);
+    const Pixels before = read_rgba(dir / "before.left.exr"), after = read_rgba(dir / "left.exr");
+    size_t low[2] = {0, 0};
+    for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+            low[0] += float(before.px[size_t(y * before.w + x)].a) < 0.9f;
+            low[1] += float(after.px[size_t(y * after.w + x)].a) < 0.9f;
+        }
+    std::cout << "holes crop [" << x0 << ", " << x1 << ") x [" << y0 << ", " << y1
+              << "): pixels with alpha < 0.9 before " << low[0] << ", after " << low[1] << "\n";
+    EXPECT_LT(low[1], low[0]);
+}
+
 TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     TempDir tmp;
     const fs::path dir = tmp / "demo";
@@ -55,23 +88,37 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     EXPECT_NE(r.out.find("bezier"), std::string::npos) << r.out;
 
     const auto files = readme_files(dir / "README.txt");
-    // 4 renders, 4 variants x 5 files, 4 truth files, stats, analyze x2, stamps, README.
-    EXPECT_EQ(files.size(), 4u + 20u + 4u + 5u);
+    // 4 renders, 5 variants x 5 files, the holes crop, 4 truth files, stats, analyze x2, stamps,
+    // README.
+    EXPECT_EQ(files.size(), 4u + 25u + 1u + 4u + 5u);
     for (const auto& f : files) EXPECT_TRUE(fs::is_regular_file(dir / f)) << f;
     for (const char* f : {"shot.json", "shot-hard.json", "shot-linear.json", "shot-paper.json",
-                          "left.exr", "right.exr", "truth.left.exr", "analyze.svg",
-                          "renders/fg.left.exr", "renders/bg.right.exr"})
+                          "shot-before.json", "before.left.exr", "holes.crop.png", "left.exr",
+                          "right.exr", "truth.left.exr", "analyze.svg", "renders/fg.left.exr",
+                          "renders/bg.right.exr"})
         EXPECT_NE(std::find(files.begin(), files.end(), f), files.end()) << f;
 
     // Stats: every variant has an error against the truth, mix better than paper.
     std::ifstream sf(dir / "stats.json");
     const auto stats = nlohmann::json::parse(sf);
-    ASSERT_EQ(stats["variants"].size(), 4u);
+    ASSERT_EQ(stats["variants"].size(), 5u);
     std::map<std::string, double> err;
     for (const auto& v : stats["variants"])
         err[v["name"]] = v["error_vs_truth"]["left"]["mean_abs_rgba"].get<double>();
     EXPECT_GT(err["paper"], err["bezier"]);
     EXPECT_GT(err["bezier"], 0.0);
+
+    // The "before" shot is the main one with the paper's taking (DESIGN.md 3.6), nothing else.
+    {
+        std::ifstream a(dir / "shot.json"), b(dir / "shot-before.json");
+        auto main_blend = nlohmann::json::parse(a)["blends"][0];
+        const auto before_blend = nlohmann::json::parse(b)["blends"][0];
+        EXPECT_FALSE(main_blend.contains("resample"));  // the main shot keeps its text
+        main_blend["resample"] = "nearest";
+        main_blend["visibility"] = false;
+        EXPECT_EQ(before_blend, main_blend);
+    }
+    check_holes_crop(dir, stats["holes_crop"]);
 
     // The shot reruns from anywhere and gives the same pixels.
     fs::copy_file(dir / "left.exr", tmp / "left.orig.exr");

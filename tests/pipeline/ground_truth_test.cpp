@@ -41,13 +41,25 @@ Shot builtin_shot(const char* name) {
     return {builtin_scene(name), scale_rig_set(builtin_rigs(name), kW, kH)};
 }
 
-// Holes (truth A > 0.99, composite A < 0.9, left eye) by the depth z of the truth's first surface
-// (truth Z): in front of the blend (z < za), inside it [za, zb) (what visibility fixes: a view
-// that could not see z is reweighted away, DESIGN.md 3.6) and behind it (z >= zb: hidden from
-// the far rig by its own occluders, so no render holds it).
-struct Holes {
+// Holes (truth A > 0.99, composite A < 0.9, left eye), classified two ways by depth: in front of
+// the blend (z < za), inside it [za, zb) (what visibility fixes: a view that could not see z is
+// reweighted away, DESIGN.md 3.6) and behind it (z >= zb: hidden from the far rig by its own
+// occluders, so no render holds it).
+// - by_first: z = the truth's Z, its first visible surface (the classification of the issue);
+// - by_end: z = the farthest depth at which the truth's cast rays end (on an opaque surface or
+//   the last piece of their path), over a 4x4 grid of rays in the pixel: the surface the hole
+//   misses. A pixel at the trunk's edge has its first surface on the trunk (z 12, "in front") but
+//   misses the ground beside it; a pixel of fog (which starts at z 16) misses what is behind it.
+struct HoleCount {
     uint64_t in_front = 0, inside = 0, behind = 0;
     uint64_t total() const { return in_front + inside + behind; }
+    void add(double z, const BlendSettings& b) {
+        (z < b.start ? in_front : z < b.end ? inside : behind) += 1;
+    }
+};
+struct Holes {
+    HoleCount by_first, by_end;
+    uint64_t total() const { return by_first.total(); }
 };
 
 struct Measured {
@@ -100,21 +112,46 @@ std::array<FlatImage, 2> render_truth(const Shot& su, const Renders& r, const Bl
     return t;
 }
 
-Holes count_holes(const FlatImage& truth, const FlatImage& comp, const BlendSettings& b) {
+std::string holes_text(const Holes& h) {
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "holes (truth A > 0.99, composite A < 0.9) %llu px: by first surface %llu in "
+                  "front of za / %llu inside / %llu behind zb, by ray end %llu / %llu / %llu",
+                  (unsigned long long)h.total(), (unsigned long long)h.by_first.in_front,
+                  (unsigned long long)h.by_first.inside, (unsigned long long)h.by_first.behind,
+                  (unsigned long long)h.by_end.in_front, (unsigned long long)h.by_end.inside,
+                  (unsigned long long)h.by_end.behind);
+    return text;
+}
+
+double farthest_ray_end(const Shot& su, const RigSet& rs, const BlendGeometry& g, int points, int x,
+                        int y) {
+    double z_end = 0;
+    for (int k = 0; k < 16; ++k) {
+        const auto samples = trace_cast_ray(su.scene, rs.camera, rs.rigs, {g}, Eye::Left,
+                                            x + (k % 4 + 0.5) / 4, y + (k / 4 + 0.5) / 4, points);
+        if (!samples.empty()) z_end = std::max(z_end, samples.back().zback);
+    }
+    return z_end;
+}
+
+Holes count_holes(const Shot& su, const RigSet& rs, const BlendGeometry& g, const FlatImage& truth,
+                  const FlatImage& comp, const BlendSettings& b) {
     Holes h;
+    const int points = auto_points_per_blend({g}, 0.01);
     const int ta = truth.find("A"), tz = truth.find("Z"), ca = comp.find("A");
     for (int y = 0; y < kH; ++y)
         for (int x = 0; x < kW; ++x) {
             if (!(truth.at(ta, x, y) > 0.99f && comp.at(ca, x, y) < 0.9f)) continue;
-            const double z = truth.at(tz, x, y);
-            (z < b.start ? h.in_front : z < b.end ? h.inside : h.behind) += 1;
+            h.by_first.add(truth.at(tz, x, y), b);
+            h.by_end.add(farthest_ray_end(su, rs, g, points, x, y), b);
         }
     return h;
 }
 
 // Composites (auto engine) and compares with the truth; prints one line per eye.
-Measured measure(const Renders& r, const std::array<FlatImage, 2>& truths, const BlendSettings& b,
-                 const std::string& label, bool print = true) {
+Measured measure(const Shot& su, const Renders& r, const std::array<FlatImage, 2>& truths,
+                 const BlendSettings& b, const std::string& label, bool print = true) {
     Compositor comp(r.rigs.camera, r.rigs.rigs, {b}, {});
     std::array<Compositor::EyeRows, 2> out;
     CompositeStats stats;
@@ -125,8 +162,7 @@ Measured measure(const Renders& r, const std::array<FlatImage, 2>& truths, const
         const FlatImage& comp_img = out[size_t(e)].flat;
         const ImageError err = compare_rgba(truth, comp_img);
         m.mean_abs_rgba[e] = err.mean_abs_rgba;
-        const Holes holes = count_holes(truth, comp_img, b);
-        if (e == 0) m.holes = holes;
+        if (e == 0) m.holes = count_holes(su, r.rigs, comp.geometry(0), truth, comp_img, b);
         if (!print) continue;
         // Where the error is: pixels whose first visible surface (truth Z) is in the blend.
         double in_blend = 0;
@@ -143,22 +179,19 @@ Measured measure(const Renders& r, const std::array<FlatImage, 2>& truths, const
         const std::string name = label + "_" + to_string(eye_at(e));
         std::printf(
             "%-28s mean |d| RGBA %.5f  alpha %.5f  max %.3f  pixels > 0.1: %.2f%%  share of the "
-            "error at pixels whose first surface is in the blend (%.0f%% of the pixels): %.0f%%; "
-            "holes "
-            "(truth A > 0.99, composite A < 0.9): %llu px (in front of za %llu, inside the blend "
-            "%llu, behind zb %llu)\n",
+            "error at pixels whose first surface is in the blend (%.0f%% of the pixels): "
+            "%.0f%%%s\n",
             name.c_str(), err.mean_abs_rgba, err.mean_abs_alpha, err.max_abs_rgba,
             100 * err.fraction_over_0_1, 100.0 * double(n_in) / double(err.pixels),
             100.0 * in_blend / (4.0 * err.mean_abs_rgba * double(err.pixels)),
-            (unsigned long long)holes.total(), (unsigned long long)holes.in_front,
-            (unsigned long long)holes.inside, (unsigned long long)holes.behind);
+            e == 0 ? ("; " + holes_text(m.holes)).c_str() : "");
     }
     return m;
 }
 
 Measured measure(const Shot& su, const BlendSettings& b, const std::string& label) {
     const Renders r = render_shot(su);
-    return measure(r, render_truth(su, r, b), b, label);
+    return measure(su, r, render_truth(su, r, b), b, label);
 }
 
 BlendSettings builtin_blend(RayShape shape = RayShape::Bezier, AlphaMode alpha = AlphaMode::Mix) {
@@ -234,29 +267,30 @@ TEST(GroundTruth, HolesPerCause) {
         const auto truth = render_truth(su, r, b);
         const BlendSettings before = with_options(b, Resample::Nearest, false);
         holes[scene][0] =
-            measure(r, truth, before, std::string(scene) + "_nearest_novisibility").holes;
-        holes[scene][1] = measure(r, truth, b, std::string(scene) + "_linear_visibility").holes;
+            measure(su, r, truth, before, std::string(scene) + "_nearest_novisibility").holes;
+        holes[scene][1] = measure(su, r, truth, b, std::string(scene) + "_linear_visibility").holes;
         for (int k = 0; k < 2; ++k) {
             const Holes& h = holes[scene][size_t(k)];
-            std::printf(
-                "%-7s %-26s holes: in front of za %4llu, inside [za, zb) %4llu, behind zb "
-                "%4llu\n",
-                scene, k == 0 ? "nearest, visibility false" : "linear, visibility true",
-                (unsigned long long)h.in_front, (unsigned long long)h.inside,
-                (unsigned long long)h.behind);
-            RecordProperty(std::string(scene) + (k == 0 ? "_before" : "_after") + "_inside",
-                           std::to_string(h.inside));
+            std::printf("%-7s %-26s %s\n", scene,
+                        k == 0 ? "nearest, visibility false" : "linear, visibility true",
+                        holes_text(h).c_str());
+            const std::string key = std::string(scene) + (k == 0 ? "_before" : "_after");
+            RecordProperty(key + "_inside_by_first", std::to_string(h.by_first.inside));
+            RecordProperty(key + "_inside_by_end", std::to_string(h.by_end.inside));
         }
     }
     const Holes &castle_before = holes["castle"][0], &castle_after = holes["castle"][1];
-    // Not vacuous: the paper's taking has the holes the issue measured (about 400 on castle).
-    EXPECT_GT(castle_before.inside, 200u);
-    EXPECT_LE(10 * castle_after.inside, castle_before.inside);
+    // Not vacuous: the paper's taking has the holes the issue measured (403 on castle).
+    EXPECT_GT(castle_before.by_first.inside, 100u);
+    EXPECT_GT(castle_before.by_end.inside, 100u);
+    EXPECT_LE(10 * castle_after.by_first.inside, castle_before.by_first.inside);
+    EXPECT_LE(10 * castle_after.by_end.inside, castle_before.by_end.inside);
     // lines has no occluder: no hole with either taking.
     EXPECT_EQ(holes["lines"][0].total(), 0u);
     EXPECT_EQ(holes["lines"][1].total(), 0u);
     // Visibility never adds holes inside the blend.
-    EXPECT_LE(holes["fog"][1].inside, holes["fog"][0].inside);
+    for (const char* scene : {"castle", "fog"})
+        EXPECT_LE(holes[scene][1].by_end.inside, holes[scene][0].by_end.inside) << scene;
 }
 
 // The error table of docs/quality.md ("Options: before and after"): mean |d| RGBA (both eyes)
@@ -268,7 +302,8 @@ TEST(GroundTruth, HolesPerCause) {
 TEST(GroundTruth, DISABLED_ErrorTable) {
     std::printf(
         "| scene | spp | shape | alpha | nearest, vis. false (before) | nearest, vis. true | "
-        "linear, vis. false | linear, vis. true (after) | holes in blend before / after |\n"
+        "linear, vis. false | linear, vis. true (after) | holes in blend (by ray end) before / "
+        "after |\n"
         "|---|---|---|---|---|---|---|---|---|\n");
     for (const char* scene : {"castle", "lines", "fog"})
         for (int spp : {8, 1}) {
@@ -284,13 +319,13 @@ TEST(GroundTruth, DISABLED_ErrorTable) {
                     for (Resample rs : {Resample::Nearest, Resample::Linear})
                         for (bool vis : {false, true}) {
                             const Measured m = measure(
-                                r, truth, with_options(builtin_blend(shape, alpha), rs, vis), "",
-                                false);
+                                su, r, truth, with_options(builtin_blend(shape, alpha), rs, vis),
+                                "", false);
                             std::printf(" %.5f |", m.mean());
                             (rs == Resample::Nearest && !vis ? first : last) = m.holes;
                         }
-                    std::printf(" %llu / %llu |\n", (unsigned long long)first.inside,
-                                (unsigned long long)last.inside);
+                    std::printf(" %llu / %llu |\n", (unsigned long long)first.by_end.inside,
+                                (unsigned long long)last.by_end.inside);
                     std::fflush(stdout);
                 }
             }
