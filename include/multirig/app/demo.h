@@ -2,16 +2,19 @@
 //
 // Renders the built-in `castle` scene (DESIGN.md 6) from its two rigs, composites it with the
 // default bezier shape and `mix` alpha (the main result, DIR/shot.json), and, for comparison,
-// with `hard` (traditional multi-rigging), `linear` and the `paper` alpha mode; renders the
-// curved-ray ground truth of the main shot (curved_truth.h) and measures every variant's error
-// against it; writes previews, statistics, the `analyze` report and a README.txt that says what
-// each file shows.
+// with `hard` (traditional multi-rigging), `linear`, the `paper` alpha mode and `before` (the main
+// shot with resample nearest and visibility false: the paper's taking, DESIGN.md 3.6); renders
+// the curved-ray ground truth of the main shot (curved_truth.h) and measures every variant's error
+// against it; writes previews, a crop beside the tree trunk showing the hole fix (before | after),
+// statistics, the `analyze` report and a README.txt that says what each file shows.
 //
 // Layout of DIR (every shot uses paths relative to DIR, so `multirig composite DIR/shot.json`
 // reruns the main composite from anywhere):
 //   renders/<rig>.<eye>.exr        deep renders (4 files)
 //   shot.json, left.exr, right.exr, preview.sbs.png, preview.anaglyph.png      bezier / mix
-//   shot-<v>.json, <v>.left.exr, <v>.right.exr, <v>.sbs.png, <v>.anaglyph.png  v = hard, linear, paper
+//   shot-<v>.json, <v>.left.exr, <v>.right.exr, <v>.sbs.png, <v>.anaglyph.png
+//                                  v = hard, linear, paper, before
+//   holes.crop.png                 left eye beside the trunk: before.left.exr | left.exr, 4x
 //   truth.left.exr, truth.right.exr, truth.sbs.png, truth.anaglyph.png          ground truth
 //   stats.json, analyze.svg, analyze.txt, README.txt, stamps.json
 //
@@ -47,7 +50,7 @@ struct DemoOptions {
 };
 
 struct DemoVariant {
-    std::string name;        ///< "bezier" (main), "hard", "linear", "paper"
+    std::string name;        ///< "bezier" (main), "hard", "linear", "paper", "before"
     std::string shot;        ///< shot file name in DIR
     std::string shape, alpha;
     bool reused = false;     ///< skipped: stamp unchanged
