@@ -180,9 +180,10 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
     line(kHolesCrop,
          "the hole fix (DESIGN.md 3.6), left eye, beside the tree trunk, scaled up " +
              std::to_string(kHolesCropScale) +
-             "x: before (left half: resample nearest, visibility false, before.left.exr) and "
-             "after (right half: the defaults, left.exr); the black slivers of the ground the "
-             "curved rays see beside the trunk are gone after");
+             "x: before (left of the white bar: resample nearest, visibility false, "
+             "before.left.exr) and after (right: the defaults, left.exr); the black slivers of "
+             "ground the curved rays see beside the trunk (inside the blend) are gone after; the "
+             "black above them, behind the blend, no rig saw (the trunk hid it from bg)");
     line("truth.left.exr",
          "ground truth, left eye: the main shot's curved rays cast against the analytic scene "
          "(what a perfect compositor would give; no weights)");
@@ -346,25 +347,25 @@ Bounds holes_crop_window(const Scene& scene, const RigSet& rs) {
 }
 
 // 5. DIR/holes.crop.png: the window of before.left.exr | left.exr, each pixel repeated
-// kHolesCropScale times in x and y (nearest neighbour, so that one-pixel slivers stay visible);
-// colour over black, as the previews. Made from the files every run (cheap, like the errors).
+// kHolesCropScale times in x and y (nearest neighbour, so that one-pixel slivers stay visible),
+// with a white bar of kHolesCropScale columns between the halves; colour over black, as the
+// previews. Made from the files every run (cheap, like the errors).
 json write_holes_crop(DemoRun& run) {
     const Bounds w = holes_crop_window(run.scene, run.rs);
     const FlatImage halves[2] = {
         read_flat_exr((run.dir / out_name(kVariants[kBeforeVariant], "left.exr")).string()),
         read_flat_exr((run.dir / out_name(kVariants[0], "left.exr")).string())};
-    const int s = kHolesCropScale, out_w = 2 * w.width() * s;
+    const int s = kHolesCropScale, half_w = w.width() * s, out_w = 2 * half_w + s;
     PngWriter png((run.dir / kHolesCrop).string(), out_w, w.height() * s, false);
     std::vector<float> rgb[3];
-    for (auto& c : rgb) c.resize(size_t(out_w));
+    for (auto& c : rgb) c.assign(size_t(out_w), 1.f);  // the bar stays white
     for (int y = w.y0; y < w.y1; ++y) {
         for (int h = 0; h < 2; ++h)
             for (int c = 0; c < 3; ++c) {
                 const int ch = halves[h].find(std::string(1, "RGB"[c]));
+                float* out = rgb[c].data() + h * (half_w + s);
                 for (int x = w.x0; x < w.x1; ++x)
-                    for (int r = 0; r < s; ++r)
-                        rgb[c][size_t((h * w.width() + x - w.x0) * s + r)] =
-                            ch >= 0 ? halves[h].at(ch, x, y) : 0.f;
+                    std::fill_n(out + (x - w.x0) * s, s, ch >= 0 ? halves[h].at(ch, x, y) : 0.f);
             }
         for (int r = 0; r < s; ++r)
             png.write_row(rgb[0].data(), rgb[1].data(), rgb[2].data(), nullptr);

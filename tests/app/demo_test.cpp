@@ -49,7 +49,7 @@ std::vector<std::string> readme_files(const fs::path& readme) {
     return files;
 }
 
-// holes.crop.png: before | after, the window stats.json names, each pixel scaled up; the two
+// holes.crop.png: before | bar | after, the window stats.json names, each pixel scaled up; the two
 // halves differ, and the after half (the defaults) has fewer pixels of low alpha than the before
 // half (resample nearest, visibility false) in the left-eye EXRs it was made from.
 void check_holes_crop(const fs::path& dir, const nlohmann::json& crop) {
@@ -60,13 +60,13 @@ void check_holes_crop(const fs::path& dir, const nlohmann::json& crop) {
     ASSERT_GT(x1 - x0, 0);
     ASSERT_GT(y1 - y0, 0);
     const Rgba8Image png = read_png((dir / "holes.crop.png").string());
-    ASSERT_EQ(png.width, 2 * (x1 - x0) * s);
+    ASSERT_EQ(png.width, 2 * (x1 - x0) * s + s);  // the halves and a bar of s columns
     ASSERT_EQ(png.height, (y1 - y0) * s);
-    const int half = png.width / 2;
+    const int half = (x1 - x0) * s;
     size_t differ = 0;
     for (int y = 0; y < png.height; ++y)
         for (int x = 0; x < half; ++x)
-            differ += !std::equal(png.pixel(x, y), png.pixel(x, y) + 3, png.pixel(x + half, y));
+            differ += !std::equal(png.pixel(x, y), png.pixel(x, y) + 3, png.pixel(x + half + s, y));
     EXPECT_GT(differ, 0u);
     const Pixels before = read_rgba(dir / "before.left.exr"), after = read_rgba(dir / "left.exr");
     size_t low[2] = {0, 0};
@@ -92,10 +92,10 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     // README.
     EXPECT_EQ(files.size(), 4u + 25u + 1u + 4u + 5u);
     for (const auto& f : files) EXPECT_TRUE(fs::is_regular_file(dir / f)) << f;
-    for (const char* f : {"shot.json", "shot-hard.json", "shot-linear.json", "shot-paper.json",
-                          "shot-before.json", "before.left.exr", "holes.crop.png", "left.exr",
-                          "right.exr", "truth.left.exr", "analyze.svg", "renders/fg.left.exr",
-                          "renders/bg.right.exr"})
+    for (const char* f :
+         {"shot.json", "shot-hard.json", "shot-linear.json", "shot-paper.json", "shot-before.json",
+          "before.left.exr", "holes.crop.png", "left.exr", "right.exr", "truth.left.exr",
+          "analyze.svg", "renders/fg.left.exr", "renders/bg.right.exr"})
         EXPECT_NE(std::find(files.begin(), files.end(), f), files.end()) << f;
 
     // Stats: every variant has an error against the truth, mix better than paper.
@@ -145,8 +145,9 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     }
 
     // `multirig render --curved` on the demo's shot gives the demo's truth (same spp and seed).
-    r = run_cli("render --curved '" + (dir / "shot.json").string() + "' --scene castle --spp 2 -o '" +
-                (tmp / "curved").string() + "'", 120);
+    r = run_cli("render --curved '" + (dir / "shot.json").string() +
+                    "' --scene castle --spp 2 -o '" + (tmp / "curved").string() + "'",
+                120);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     for (const char* eye : {"left", "right"}) {
         const Pixels a = read_rgba(dir / ("truth." + std::string(eye) + ".exr"));
@@ -158,7 +159,8 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
         EXPECT_EQ(diff, 0u) << eye;
     }
     r = run_cli("render --curved '" + (dir / "shot.json").string() +
-                "' --scene castle --size 10x10 -o '" + (tmp / "curved2").string() + "'", 30);
+                    "' --scene castle --size 10x10 -o '" + (tmp / "curved2").string() + "'",
+                30);
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_NE(r.err.find("--curved"), std::string::npos) << r.err;
 
