@@ -130,7 +130,8 @@ TEST(CompositeCoverage, MixKeepsTheGroundOpaqueAndPaperDips) {
     ro.spp = 4;
     ro.jitter = false;
     const Renders r = render_castle(rs, ro);
-    // The paper's dip is a property of its taking: one sample per rig with weight w.
+    // The paper's dip is a property of its taking: one sample per rig with weight w (with linear
+    // taps paper overs up to four views' samples and dips lower).
     const auto paper = composite(rs, r, AlphaMode::Paper, Resample::Nearest, false);
     for (const Taking& taking : kTakings) {
         const auto mix = composite(rs, r, AlphaMode::Mix, taking.resample, taking.visibility);

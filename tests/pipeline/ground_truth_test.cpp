@@ -211,7 +211,10 @@ BlendSettings with_options(BlendSettings b, Resample resample, bool visibility) 
 }
 
 double measure(const Case& c) {
-    const BlendSettings b = builtin_blend(c.shape, c.alpha);
+    BlendSettings b = builtin_blend(c.shape, c.alpha);
+    // Paper is measured as the paper's method whole: nearest taps, no visibility (with visibility
+    // its ground coverage recovers on jittered renders, see docs/quality.md).
+    if (c.alpha == AlphaMode::Paper) b = with_options(b, Resample::Nearest, false);
     return measure(builtin_shot(c.scene), b,
                    std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha))
         .mean();
