@@ -180,7 +180,7 @@ TEST(CompositeCoverage, MixKeepsTheGroundOpaqueAndPaperDips) {
 // 3.3). Bound: the row's depth span at mid-blend is about z^2 / (f * 1.5) = 2.4 scene units here,
 // the rigs' mean depths differ by well under half of it, so coverage >= 1 - 1.2/40 = 0.97; the
 // mean over the ground pixels must stay >= 0.997 (measured: min 0.983, mean 0.9990 at 4 rays per
-// pixel).
+// pixel with the paper's taking; min 1 with both options on, asserted >= 0.999).
 TEST(CompositeCoverage, MixWithJitteredRendersLosesAtMostTheDepthMismatch) {
     const RigSet rs = scale_rig_set(builtin_rigs("castle"), 512, 215);
     RenderOptions ro;
@@ -204,6 +204,12 @@ TEST(CompositeCoverage, MixWithJitteredRendersLosesAtMostTheDepthMismatch) {
                       << "\n";
             EXPECT_GE(min_a, 0.97);
             EXPECT_GE(sum / double(all.xy.size()), 0.997);
+            // With visibility a view whose opaque ground sample lies in front of a depth does not
+            // know that depth, so the other view's sample behind it is taken whole: no mismatch
+            // loss (measured: min 1).
+            if (taking.visibility) {
+                EXPECT_GE(min_a, 0.999);
+            }
         }
     }
 }
@@ -239,10 +245,15 @@ TEST(CompositeCoverage, VisibilityKeepsTheGroundBesideOccluders) {
                       << all.xy.size() << " ground pixels in the blend (beside occluders too), min "
                       << "alpha " << min_a << ", " << n_low << " below 0.999\n";
             if (e == 0) low[t] = n_low;
+            // Both options on: the ground stays opaque beside the occluders too (measured: 1).
+            if (kTakings[t].visibility) {
+                EXPECT_GE(min_a, 0.999) << to_string(eye_at(e));
+            }
         }
     }
     // Not vacuous: the paper's taking has holes on this ground.
-    EXPECT_GT(low[0], 20u);
+    // (measured: 198 of 6952 pixels below 0.999, min alpha 0.09; with both options none).
+    EXPECT_GT(low[0], 100u);
     EXPECT_LE(10 * low[1], low[0]);
 }
 

@@ -3,7 +3,9 @@
 // scene), per built-in scene, alpha mode and ray shape; printed (stdout and RecordProperty) and
 // bounded. Bounds are the measured figures (384x161, 4 rays per pixel, seed 1) with a margin of
 // about 1.5x, so that a regression of the compositor (or of the truth) shows; docs/quality.md
-// gives the figures and where the residual comes from.
+// gives the figures and where the residual comes from. `mix` runs with DESIGN.md 3.6's defaults
+// (resample linear, visibility true), `paper` as the paper's method whole (nearest, no
+// visibility).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -222,14 +224,19 @@ double measure(const Case& c) {
 
 TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
     const Case cases[] = {
-        // Measured (both eyes' mean): 0.0027, 0.0089, 0.0027, 0.0018, 0.0267, 0.0019, 0.0151
-        // (fog before volume pieces were weighted over their opacity: 0.0192, 0.0243).
-        {"castle", AlphaMode::Mix, RayShape::Bezier, 0.0045},
+        // Measured (both eyes' mean): 0.0023, 0.0089, 0.0023, 0.0019, 0.0267, 0.0009, 0.0151.
+        // Mix with nearest taps and no visibility (before DESIGN.md 3.6): 0.0027, 0.0027,
+        // 0.0018, 0.0019; the castle and fog bounds were 0.0045 and 0.003 then, tightened to
+        // 1.5x of the defaults' figures, since visibility fills the holes inside the blend that
+        // carried much of that error (docs/quality.md). Lines (no holes) keeps its bound: linear
+        // taps against a truth of 4 rays per pixel are no better there. (Fog before volume
+        // pieces were weighted over their opacity: 0.0192, 0.0243.)
+        {"castle", AlphaMode::Mix, RayShape::Bezier, 0.0035},
         {"castle", AlphaMode::Paper, RayShape::Bezier, 0.0135},
-        {"castle", AlphaMode::Mix, RayShape::Linear, 0.0045},
+        {"castle", AlphaMode::Mix, RayShape::Linear, 0.0035},
         {"lines", AlphaMode::Mix, RayShape::Bezier, 0.003},
         {"lines", AlphaMode::Paper, RayShape::Bezier, 0.04},
-        {"fog", AlphaMode::Mix, RayShape::Bezier, 0.003},
+        {"fog", AlphaMode::Mix, RayShape::Bezier, 0.0015},
         {"fog", AlphaMode::Paper, RayShape::Bezier, 0.023},
     };
     std::map<std::string, double> means;
@@ -263,15 +270,20 @@ TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
 // measured figures with a margin (docs/quality.md).
 TEST(GroundTruth, HolesPerCause) {
     std::map<std::string, std::array<Holes, 2>> holes;  // [0] nearest/false, [1] defaults
+    std::map<std::string, std::array<double, 2>> error;
     for (const char* scene : {"castle", "lines", "fog"}) {
         const Shot su = builtin_shot(scene);
         const Renders r = render_shot(su);
         const BlendSettings b = builtin_blend();
         const auto truth = render_truth(su, r, b);
         const BlendSettings before = with_options(b, Resample::Nearest, false);
-        holes[scene][0] =
-            measure(su, r, truth, before, std::string(scene) + "_nearest_novisibility").holes;
-        holes[scene][1] = measure(su, r, truth, b, std::string(scene) + "_linear_visibility").holes;
+        const Measured m[2] = {
+            measure(su, r, truth, before, std::string(scene) + "_nearest_novisibility"),
+            measure(su, r, truth, b, std::string(scene) + "_linear_visibility")};
+        for (int k = 0; k < 2; ++k) {
+            holes[scene][size_t(k)] = m[k].holes;
+            error[scene][size_t(k)] = m[k].mean();
+        }
         for (int k = 0; k < 2; ++k) {
             const Holes& h = holes[scene][size_t(k)];
             std::printf("%-7s %-26s %s\n", scene,
@@ -291,9 +303,17 @@ TEST(GroundTruth, HolesPerCause) {
     // lines has no occluder: no hole with either taking.
     EXPECT_EQ(holes["lines"][0].total(), 0u);
     EXPECT_EQ(holes["lines"][1].total(), 0u);
-    // Visibility never adds holes inside the blend.
-    for (const char* scene : {"castle", "fog"})
+    // Visibility never adds holes inside the blend. What is left of the holes is behind zb
+    // (unknowable) and the few by_end counts in front of za (measured castle 7 in front, 1 inside,
+    // 275 behind; fog 0, 0, 278).
+    for (const char* scene : {"castle", "fog"}) {
         EXPECT_LE(holes[scene][1].by_end.inside, holes[scene][0].by_end.inside) << scene;
+        EXPECT_LE(holes[scene][1].by_end.inside, 5u) << scene;
+        EXPECT_LE(holes[scene][1].total(), holes[scene][0].total()) << scene;
+        // Visibility lowers the error where there are holes (measured castle 0.0027 -> 0.0023,
+        // fog 0.0019 -> 0.0009).
+        EXPECT_LT(error[scene][1], 0.9 * error[scene][0]) << scene;
+    }
 }
 
 // The error table of docs/quality.md ("Options: before and after"): mean |d| RGBA (both eyes)
@@ -342,11 +362,12 @@ TEST(GroundTruth, DISABLED_ErrorTable) {
 // - one ray per pixel at its centre (no sub-pixel merging at all), fog alone (the fog box without
 //   any surface), an infinite fog slab (no box edges either): what is left is the compositor's.
 //   Before volume pieces were weighted over their opacity these were 0.0193, 0.0256, 0.0582:
-//   the whole fog error, and none of it from the renderer; now 0.0017, 0.0003, 0.0007, the slab's
-//   all in the 4 columns at each frame edge (the frame-edge rule is decided per piece);
+//   the whole fog error, and none of it from the renderer; then 0.0017, 0.0003, 0.0007 with
+//   nearest taps and no visibility, and with DESIGN.md 3.6's defaults 0.0007, 0.0003, 0.0006,
+//   the slab's all in the 4 columns at each frame edge (the frame-edge rule is decided per piece);
 // - fog alone with 4 jittered rays: + 0.0001 over one ray (merged extents at the box's edges);
-// - the fog scene without its fog: 0.0032, the surfaces' error (holes, column quantisation,
-//   jitter; docs/quality.md 2-5), which the fog in front partly hides.
+// - the fog scene without its fog: 0.0026 (0.0032 before 3.6), the surfaces' error (holes behind
+//   zb, jitter; docs/quality.md 2-5), which the fog in front partly hides.
 // Bounds about 1.5-2x the measured figures.
 TEST(GroundTruth, FogErrorByCause) {
     const BlendSettings b = builtin_blend();
@@ -373,7 +394,7 @@ TEST(GroundTruth, FogErrorByCause) {
     Shot identical = fog;
     identical.identical_rigs = true;
     EXPECT_LT(measure(identical, b, "fog_identical_rigs").mean(), 1e-4);
-    EXPECT_LT(measure(centre_ray(fog), b, "fog_centre_ray").mean(), 0.003);
+    EXPECT_LT(measure(centre_ray(fog), b, "fog_centre_ray").mean(), 0.0015);
     EXPECT_LT(measure(centre_ray(only(true, false)), b, "fog_alone_centre_ray").mean(), 0.0006);
     EXPECT_LT(measure(only(true, false), b, "fog_alone_4_rays").mean(), 0.0008);
     EXPECT_LT(measure(centre_ray(only(true, true)), b, "fog_slab_centre_ray").mean(), 0.0012);
