@@ -91,8 +91,12 @@ const VariantDef kVariants[] = {
      "traditional multi-rigging: cut at mid-blend (z 40); the ground breaks there"},
     {"linear", "shot-linear.json", RayShape::Linear, AlphaMode::Mix, "linear.",
      "linear rays: monotone parallax, but kinks (seams) at the blend ends"},
+    // The paper's method whole (its alpha and its whole-column taking): with the defaults'
+    // visibility the dip mostly goes, with linear taps paper overs up to four samples.
     {"paper", "shot-paper.json", RayShape::Bezier, AlphaMode::Paper, "paper.",
-     "the paper's alpha (a' = w a): the ground thins to 75% coverage at mid-blend"},
+     "the paper's method (alpha a' = w a, resample nearest, visibility false): the ground thins "
+     "to 75% coverage at mid-blend",
+     Resample::Nearest, false},
     {"before", "shot-before.json", RayShape::Bezier, AlphaMode::Mix, "before.",
      "the main shot with the paper's taking (resample nearest, visibility false): black slivers "
      "(holes) beside the trunk, the rock and the post",
