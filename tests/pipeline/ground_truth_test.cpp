@@ -3,7 +3,9 @@
 // scene), per built-in scene, alpha mode and ray shape; printed (stdout and RecordProperty) and
 // bounded. Bounds are the measured figures (384x161, 4 rays per pixel, seed 1) with a margin of
 // about 1.5x, so that a regression of the compositor (or of the truth) shows; docs/quality.md
-// gives the figures and where the residual comes from.
+// gives the figures and where the residual comes from. `mix` runs with DESIGN.md 3.6's defaults
+// (resample linear, visibility true), `paper` as the paper's method whole (nearest, no
+// visibility).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,8 +13,8 @@
 #include <iostream>
 #include <map>
 
-#include "multirig/render/builtin_scenes.h"
 #include "multirig/pipeline/compositor.h"
+#include "multirig/render/builtin_scenes.h"
 #include "multirig/render/curved_truth.h"
 #include "multirig/render/deep_renderer.h"
 
@@ -41,53 +43,132 @@ Shot builtin_shot(const char* name) {
     return {builtin_scene(name), scale_rig_set(builtin_rigs(name), kW, kH)};
 }
 
+// Holes (truth A > 0.99, composite A < 0.9, left eye), classified two ways by depth: in front of
+// the blend (z < za), inside it [za, zb) (what visibility fixes: a view that could not see z is
+// reweighted away, DESIGN.md 3.6) and behind it (z >= zb: hidden from the far rig by its own
+// occluders, so no render holds it).
+// - by_first: z = the truth's Z, its first visible surface (the classification of the issue);
+// - by_end: z = the farthest depth at which the truth's cast rays end (on an opaque surface or
+//   the last piece of their path), over a 4x4 grid of rays in the pixel: the surface the hole
+//   misses. A pixel at the trunk's edge has its first surface on the trunk (z 12, "in front") but
+//   misses the ground beside it; a pixel of fog (which starts at z 16) misses what is behind it.
+struct HoleCount {
+    uint64_t in_front = 0, inside = 0, behind = 0;
+    uint64_t total() const { return in_front + inside + behind; }
+    void add(double z, const BlendSettings& b) {
+        (z < b.start ? in_front : z < b.end ? inside : behind) += 1;
+    }
+};
+struct Holes {
+    HoleCount by_first, by_end;
+    uint64_t total() const { return by_first.total(); }
+};
+
 struct Measured {
     double mean_abs_rgba[2] = {0, 0};  // per eye
+    Holes holes;                       // left eye
     double mean() const { return 0.5 * (mean_abs_rgba[0] + mean_abs_rgba[1]); }
 };
 
-// Renders, composites (auto engine) and compares with render_curved; prints one line per eye.
-Measured measure(const Shot& su, const BlendSettings& b, const std::string& label) {
-    RigSet rs = su.rigs;
+// The deep renders of a shot (rig k, eye e): they do not depend on the blend settings, so one set
+// serves every option combination.
+struct Renders {
+    std::vector<std::array<DeepRows, 2>> rows{2};
+    std::vector<std::array<const DeepRows*, 2>> inputs{2};
+    RigSet rigs;
+};
+
+Renders render_shot(const Shot& su) {
+    Renders r;
+    r.rigs = su.rigs;
     if (su.identical_rigs) {
-        rs.rigs[1] = rs.rigs[0];
-        rs.rigs[1].name = rs.rigs[0].name + "_copy";
+        r.rigs.rigs[1] = r.rigs.rigs[0];
+        r.rigs.rigs[1].name = r.rigs.rigs[0].name + "_copy";
     }
-    const Bounds frame{0, 0, kW, kH};
     RenderOptions ro;
     ro.spp = su.spp;
     ro.seed = 1;
     ro.jitter = su.jitter;
-    std::vector<std::array<DeepRows, 2>> rows(2);
-    std::vector<std::array<const DeepRows*, 2>> inputs(2);
     for (int k = 0; k < 2; ++k)
         for (int e = 0; e < 2; ++e) {
             // Identical rigs: the same renders (rig 0's jitter) for both.
-            const Rig& rig = rs.rigs[su.identical_rigs ? 0 : size_t(k)];
-            rows[size_t(k)][size_t(e)] = render_deep(su.scene, rs.camera, rig, eye_at(e), frame, ro);
-            inputs[size_t(k)][size_t(e)] = &rows[size_t(k)][size_t(e)];
+            const Rig& rig = r.rigs.rigs[su.identical_rigs ? 0 : size_t(k)];
+            r.rows[size_t(k)][size_t(e)] =
+                render_deep(su.scene, r.rigs.camera, rig, eye_at(e), {0, 0, kW, kH}, ro);
+            r.inputs[size_t(k)][size_t(e)] = &r.rows[size_t(k)][size_t(e)];
         }
-    Compositor comp(rs.camera, rs.rigs, {b}, {});
-    std::array<Compositor::EyeRows, 2> out;
-    CompositeStats stats;
-    comp.composite_rows(inputs, 0, kH, out, stats);
+    return r;
+}
+
+// The truth of both eyes: it depends on the blend's curve only (no weights, no resampling), so
+// one pair serves every alpha mode and option of a shape.
+std::array<FlatImage, 2> render_truth(const Shot& su, const Renders& r, const BlendSettings& b) {
     CurvedRenderOptions co;
     co.spp = su.spp;
     co.seed = 1;
     co.jitter = su.jitter;
+    std::array<FlatImage, 2> t;
+    for (int e = 0; e < 2; ++e)
+        t[size_t(e)] =
+            render_curved(su.scene, r.rigs.camera, r.rigs.rigs, {b}, eye_at(e), {0, 0, kW, kH}, co);
+    return t;
+}
+
+std::string holes_text(const Holes& h) {
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "holes (truth A > 0.99, composite A < 0.9) %llu px: by first surface %llu in "
+                  "front of za / %llu inside / %llu behind zb, by ray end %llu / %llu / %llu",
+                  (unsigned long long)h.total(), (unsigned long long)h.by_first.in_front,
+                  (unsigned long long)h.by_first.inside, (unsigned long long)h.by_first.behind,
+                  (unsigned long long)h.by_end.in_front, (unsigned long long)h.by_end.inside,
+                  (unsigned long long)h.by_end.behind);
+    return text;
+}
+
+double farthest_ray_end(const Shot& su, const RigSet& rs, const BlendGeometry& g, int points, int x,
+                        int y) {
+    double z_end = 0;
+    for (int k = 0; k < 16; ++k) {
+        const auto samples = trace_cast_ray(su.scene, rs.camera, rs.rigs, {g}, Eye::Left,
+                                            x + (k % 4 + 0.5) / 4, y + (k / 4 + 0.5) / 4, points);
+        if (!samples.empty()) z_end = std::max(z_end, samples.back().zback);
+    }
+    return z_end;
+}
+
+Holes count_holes(const Shot& su, const RigSet& rs, const BlendGeometry& g, const FlatImage& truth,
+                  const FlatImage& comp, const BlendSettings& b) {
+    Holes h;
+    const int points = auto_points_per_blend({g}, 0.01);
+    const int ta = truth.find("A"), tz = truth.find("Z"), ca = comp.find("A");
+    for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            if (!(truth.at(ta, x, y) > 0.99f && comp.at(ca, x, y) < 0.9f)) continue;
+            h.by_first.add(truth.at(tz, x, y), b);
+            h.by_end.add(farthest_ray_end(su, rs, g, points, x, y), b);
+        }
+    return h;
+}
+
+// Composites (auto engine) and compares with the truth; prints one line per eye.
+Measured measure(const Shot& su, const Renders& r, const std::array<FlatImage, 2>& truths,
+                 const BlendSettings& b, const std::string& label, bool print = true) {
+    Compositor comp(r.rigs.camera, r.rigs.rigs, {b}, {});
+    std::array<Compositor::EyeRows, 2> out;
+    CompositeStats stats;
+    comp.composite_rows(r.inputs, 0, kH, out, stats);
     Measured m;
     for (int e = 0; e < 2; ++e) {
-        const FlatImage truth =
-            render_curved(su.scene, rs.camera, rs.rigs, {b}, eye_at(e), frame, co);
+        const FlatImage& truth = truths[size_t(e)];
         const FlatImage& comp_img = out[size_t(e)].flat;
         const ImageError err = compare_rgba(truth, comp_img);
+        m.mean_abs_rgba[e] = err.mean_abs_rgba;
+        if (e == 0) m.holes = count_holes(su, r.rigs, comp.geometry(0), truth, comp_img, b);
+        if (!print) continue;
         // Where the error is: pixels whose first visible surface (truth Z) is in the blend.
         double in_blend = 0;
-        uint64_t n_in = 0, holes = 0;
-        for (int y = 0; y < kH; ++y)
-            for (int x = 0; x < kW; ++x)
-                holes += truth.at(truth.find("A"), x, y) > 0.99f &&
-                         comp_img.at(comp_img.find("A"), x, y) < 0.9f;
+        uint64_t n_in = 0;
         for (int y = 0; y < kH; ++y)
             for (int x = 0; x < kW; ++x) {
                 const double z = truth.at(truth.find("Z"), x, y);
@@ -100,29 +181,42 @@ Measured measure(const Shot& su, const BlendSettings& b, const std::string& labe
         const std::string name = label + "_" + to_string(eye_at(e));
         std::printf(
             "%-28s mean |d| RGBA %.5f  alpha %.5f  max %.3f  pixels > 0.1: %.2f%%  share of the "
-            "error at pixels whose first surface is in the blend (%.0f%% of the pixels): %.0f%%; holes "
-            "(truth A > 0.99, composite A < 0.9): %llu px\n",
+            "error at pixels whose first surface is in the blend (%.0f%% of the pixels): "
+            "%.0f%%%s\n",
             name.c_str(), err.mean_abs_rgba, err.mean_abs_alpha, err.max_abs_rgba,
             100 * err.fraction_over_0_1, 100.0 * double(n_in) / double(err.pixels),
             100.0 * in_blend / (4.0 * err.mean_abs_rgba * double(err.pixels)),
-            (unsigned long long)holes);
-        m.mean_abs_rgba[e] = err.mean_abs_rgba;
+            e == 0 ? ("; " + holes_text(m.holes)).c_str() : "");
     }
     return m;
 }
 
-double measure(const Case& c) {
+Measured measure(const Shot& su, const BlendSettings& b, const std::string& label) {
+    const Renders r = render_shot(su);
+    return measure(su, r, render_truth(su, r, b), b, label);
+}
+
+BlendSettings builtin_blend(RayShape shape = RayShape::Bezier, AlphaMode alpha = AlphaMode::Mix) {
     BlendSettings b;
     b.start = kBuiltinBlendZa;
     b.end = kBuiltinBlendZb;
-    b.alpha = c.alpha;
-    b.shape = c.shape;
+    b.alpha = alpha;
+    b.shape = shape;
+    return b;
+}
+
+// DESIGN.md 3.6's defaults against the paper's taking (nearest, visibility off).
+BlendSettings with_options(BlendSettings b, Resample resample, bool visibility) {
+    b.resample = resample;
+    b.visibility = visibility;
+    return b;
+}
+
+double measure(const Case& c) {
+    BlendSettings b = builtin_blend(c.shape, c.alpha);
     // Paper is measured as the paper's method whole: nearest taps, no visibility (with visibility
     // its ground coverage recovers on jittered renders, see docs/quality.md).
-    if (c.alpha == AlphaMode::Paper) {
-        b.resample = Resample::Nearest;
-        b.visibility = false;
-    }
+    if (c.alpha == AlphaMode::Paper) b = with_options(b, Resample::Nearest, false);
     return measure(builtin_shot(c.scene), b,
                    std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha))
         .mean();
@@ -130,20 +224,26 @@ double measure(const Case& c) {
 
 TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
     const Case cases[] = {
-        // Measured (both eyes' mean): 0.0027, 0.0089, 0.0027, 0.0018, 0.0267, 0.0019, 0.0151
-        // (fog before volume pieces were weighted over their opacity: 0.0192, 0.0243).
-        {"castle", AlphaMode::Mix, RayShape::Bezier, 0.0045},
+        // Measured (both eyes' mean): 0.0023, 0.0089, 0.0023, 0.0019, 0.0267, 0.0009, 0.0151.
+        // Mix with nearest taps and no visibility (before DESIGN.md 3.6): 0.0027, 0.0027,
+        // 0.0018, 0.0019; the castle and fog bounds were 0.0045 and 0.003 then, tightened to
+        // 1.5x of the defaults' figures, since visibility fills the holes inside the blend that
+        // carried much of that error (docs/quality.md). Lines (no holes) keeps its bound: linear
+        // taps against a truth of 4 rays per pixel are no better there. (Fog before volume
+        // pieces were weighted over their opacity: 0.0192, 0.0243.)
+        {"castle", AlphaMode::Mix, RayShape::Bezier, 0.0035},
         {"castle", AlphaMode::Paper, RayShape::Bezier, 0.0135},
-        {"castle", AlphaMode::Mix, RayShape::Linear, 0.0045},
+        {"castle", AlphaMode::Mix, RayShape::Linear, 0.0035},
         {"lines", AlphaMode::Mix, RayShape::Bezier, 0.003},
         {"lines", AlphaMode::Paper, RayShape::Bezier, 0.04},
-        {"fog", AlphaMode::Mix, RayShape::Bezier, 0.003},
+        {"fog", AlphaMode::Mix, RayShape::Bezier, 0.0015},
         {"fog", AlphaMode::Paper, RayShape::Bezier, 0.023},
     };
     std::map<std::string, double> means;
     for (const Case& c : cases) {
         const double m = measure(c);
-        std::string key = std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha);
+        std::string key =
+            std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha);
         means[key] = m;
         RecordProperty(key, std::to_string(m));
         EXPECT_LE(m, c.bound) << key;
@@ -156,9 +256,103 @@ TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
     EXPECT_LT(means["lines_bezier_mix"], 0.5 * means["lines_bezier_paper"]);
     EXPECT_LT(means["fog_bezier_mix"], 0.5 * means["fog_bezier_paper"]);
     for (const Case& c : cases) {
-        std::string key = std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha);
+        std::string key =
+            std::string(c.scene) + "_" + to_string(c.shape) + "_" + to_string(c.alpha);
         std::printf("%-22s %.5f\n", key.c_str(), means[key]);
     }
+}
+
+// Holes per cause (DESIGN.md 3.6, 7): with the defaults (linear, visibility) against the paper's
+// taking (nearest, no visibility), from the same renders and truth. Visibility takes a surface
+// one rig could not see whole from the other, so the holes inside the blend must fall by >= 90%
+// on castle (the issue's target); the holes behind zb are unknowable (no render holds what the
+// far rig's own occluders hide) and are only counted. Bounds on the remaining holes: the
+// measured figures with a margin (docs/quality.md).
+TEST(GroundTruth, HolesPerCause) {
+    std::map<std::string, std::array<Holes, 2>> holes;  // [0] nearest/false, [1] defaults
+    std::map<std::string, std::array<double, 2>> error;
+    for (const char* scene : {"castle", "lines", "fog"}) {
+        const Shot su = builtin_shot(scene);
+        const Renders r = render_shot(su);
+        const BlendSettings b = builtin_blend();
+        const auto truth = render_truth(su, r, b);
+        const BlendSettings before = with_options(b, Resample::Nearest, false);
+        const Measured m[2] = {
+            measure(su, r, truth, before, std::string(scene) + "_nearest_novisibility"),
+            measure(su, r, truth, b, std::string(scene) + "_linear_visibility")};
+        for (int k = 0; k < 2; ++k) {
+            holes[scene][size_t(k)] = m[k].holes;
+            error[scene][size_t(k)] = m[k].mean();
+        }
+        for (int k = 0; k < 2; ++k) {
+            const Holes& h = holes[scene][size_t(k)];
+            std::printf("%-7s %-26s %s\n", scene,
+                        k == 0 ? "nearest, visibility false" : "linear, visibility true",
+                        holes_text(h).c_str());
+            const std::string key = std::string(scene) + (k == 0 ? "_before" : "_after");
+            RecordProperty(key + "_inside_by_first", std::to_string(h.by_first.inside));
+            RecordProperty(key + "_inside_by_end", std::to_string(h.by_end.inside));
+        }
+    }
+    const Holes &castle_before = holes["castle"][0], &castle_after = holes["castle"][1];
+    // Not vacuous: the paper's taking has the holes the issue measured (403 on castle).
+    EXPECT_GT(castle_before.by_first.inside, 100u);
+    EXPECT_GT(castle_before.by_end.inside, 100u);
+    EXPECT_LE(10 * castle_after.by_first.inside, castle_before.by_first.inside);
+    EXPECT_LE(10 * castle_after.by_end.inside, castle_before.by_end.inside);
+    // lines has no occluder: no hole with either taking.
+    EXPECT_EQ(holes["lines"][0].total(), 0u);
+    EXPECT_EQ(holes["lines"][1].total(), 0u);
+    // Visibility never adds holes inside the blend. What is left of the holes is behind zb
+    // (unknowable) and the few by_end counts in front of za (measured castle 7 in front, 1 inside,
+    // 275 behind; fog 0, 0, 278).
+    for (const char* scene : {"castle", "fog"}) {
+        EXPECT_LE(holes[scene][1].by_end.inside, holes[scene][0].by_end.inside) << scene;
+        EXPECT_LE(holes[scene][1].by_end.inside, 5u) << scene;
+        EXPECT_LE(holes[scene][1].total(), holes[scene][0].total()) << scene;
+        // Visibility lowers the error where there are holes (measured castle 0.0027 -> 0.0023,
+        // fog 0.0019 -> 0.0009).
+        EXPECT_LT(error[scene][1], 0.9 * error[scene][0]) << scene;
+    }
+}
+
+// The error table of docs/quality.md ("Options: before and after"): mean |d| RGBA (both eyes)
+// against the curved-ray truth per scene x spp (8: the demo's; 1: an aliased truth) x shape x
+// alpha x resample x visibility, at 384x161. About 96 composites and 12 truths: a measurement,
+// not a check, so it does not run with the suite. Run it with
+//   build/tests/ground_truth_test --gtest_also_run_disabled_tests
+//     --gtest_filter=GroundTruth.DISABLED_ErrorTable
+TEST(GroundTruth, DISABLED_ErrorTable) {
+    std::printf(
+        "| scene | spp | shape | alpha | nearest, vis. false (before) | nearest, vis. true | "
+        "linear, vis. false | linear, vis. true (after) | holes in blend (by ray end) before / "
+        "after |\n"
+        "|---|---|---|---|---|---|---|---|---|\n");
+    for (const char* scene : {"castle", "lines", "fog"})
+        for (int spp : {8, 1}) {
+            Shot su = builtin_shot(scene);
+            su.spp = spp;
+            const Renders r = render_shot(su);
+            for (RayShape shape : {RayShape::Bezier, RayShape::Linear}) {
+                const auto truth = render_truth(su, r, builtin_blend(shape));
+                for (AlphaMode alpha : {AlphaMode::Mix, AlphaMode::Paper}) {
+                    std::printf("| %s | %d | %s | %s |", scene, spp, to_string(shape),
+                                to_string(alpha));
+                    Holes first, last;
+                    for (Resample rs : {Resample::Nearest, Resample::Linear})
+                        for (bool vis : {false, true}) {
+                            const Measured m = measure(
+                                su, r, truth, with_options(builtin_blend(shape, alpha), rs, vis),
+                                "", false);
+                            std::printf(" %.5f |", m.mean());
+                            (rs == Resample::Nearest && !vis ? first : last) = m.holes;
+                        }
+                    std::printf(" %llu / %llu |\n", (unsigned long long)first.by_end.inside,
+                                (unsigned long long)last.by_end.inside);
+                    std::fflush(stdout);
+                }
+            }
+        }
 }
 
 // Where fog's error comes from (docs/quality.md, item 6), one cause at a time, bezier / mix:
@@ -168,16 +362,15 @@ TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
 // - one ray per pixel at its centre (no sub-pixel merging at all), fog alone (the fog box without
 //   any surface), an infinite fog slab (no box edges either): what is left is the compositor's.
 //   Before volume pieces were weighted over their opacity these were 0.0193, 0.0256, 0.0582:
-//   the whole fog error, and none of it from the renderer; now 0.0017, 0.0003, 0.0007, the slab's
-//   all in the 4 columns at each frame edge (the frame-edge rule is decided per piece);
+//   the whole fog error, and none of it from the renderer; then 0.0017, 0.0003, 0.0007 with
+//   nearest taps and no visibility, and with DESIGN.md 3.6's defaults 0.0007, 0.0003, 0.0006,
+//   the slab's all in the 4 columns at each frame edge (the frame-edge rule is decided per piece);
 // - fog alone with 4 jittered rays: + 0.0001 over one ray (merged extents at the box's edges);
-// - the fog scene without its fog: 0.0032, the surfaces' error (holes, column quantisation,
-//   jitter; docs/quality.md 2-5), which the fog in front partly hides.
+// - the fog scene without its fog: 0.0026 (0.0032 before 3.6), the surfaces' error (holes behind
+//   zb, jitter; docs/quality.md 2-5), which the fog in front partly hides.
 // Bounds about 1.5-2x the measured figures.
 TEST(GroundTruth, FogErrorByCause) {
-    BlendSettings b;
-    b.start = kBuiltinBlendZa;
-    b.end = kBuiltinBlendZb;
+    const BlendSettings b = builtin_blend();
     const Shot fog = builtin_shot("fog");
     auto only = [&](bool volumes, bool slab) {
         Shot su = fog;
@@ -201,7 +394,7 @@ TEST(GroundTruth, FogErrorByCause) {
     Shot identical = fog;
     identical.identical_rigs = true;
     EXPECT_LT(measure(identical, b, "fog_identical_rigs").mean(), 1e-4);
-    EXPECT_LT(measure(centre_ray(fog), b, "fog_centre_ray").mean(), 0.003);
+    EXPECT_LT(measure(centre_ray(fog), b, "fog_centre_ray").mean(), 0.0015);
     EXPECT_LT(measure(centre_ray(only(true, false)), b, "fog_alone_centre_ray").mean(), 0.0006);
     EXPECT_LT(measure(only(true, false), b, "fog_alone_4_rays").mean(), 0.0008);
     EXPECT_LT(measure(centre_ray(only(true, true)), b, "fog_slab_centre_ray").mean(), 0.0012);
