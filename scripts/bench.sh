@@ -28,6 +28,10 @@ done
     --engines march,quadtree,splat,auto --frame-engines auto,quadtree,splat \
     --threads 1,2 --memory "$WORK/castle" "$WORK/castle-tall" \
     --scratch "$WORK/out" --json "$WORK/bench.json"
+# What the blend options cost (DESIGN.md 3.6), each against the defaults in the same run.
+"$MR" bench "$WORK/castle" "$WORK/fog" --engines quadtree,auto --frame-engines auto \
+    --threads 1,2 --no-oiiotool --blend-variants nearest/false,linear/false,nearest/true \
+    --scratch "$WORK/out"
 # The dense smoke (~20 volume samples per pixel in the blend): the fast engines only.
 "$MR" bench "$WORK/smoke" --engines splat --frame-engines auto --threads 1,2 --no-oiiotool \
     --memory "$WORK/castle" "$WORK/castle-taller" --scratch "$WORK/out"
