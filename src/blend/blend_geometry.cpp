@@ -447,8 +447,14 @@ double BlendGeometry::weight(int side, double z) const {
 }
 
 double BlendGeometry::weight(int side, double z0, double z1, float alpha) const {
+    const double a = std::clamp(double(alpha), 0.0, 1.0);
+    return weight(side, z0, z1, PieceOpacity{a, a < 1.0 ? -std::log1p(-a) : INFINITY});
+}
+
+double BlendGeometry::weight(int side, double z0, double z1, const PieceOpacity& piece) const {
     assert(z0 <= z1);
     if (!(z1 > z0)) return weight(side, z0);
+    const float alpha = float(piece.alpha);
     double w1;
     if (spec_.shape == RayShape::Hard) {
         // A step at the switch: the share of the piece's opacity behind it (engines cut there,
@@ -463,13 +469,13 @@ double BlendGeometry::weight(int side, double z0, double z1, float alpha) const 
         const double h = std::clamp((z1 - za_) / D, 0.0, 1.0) - u0;
         if (spec_.weights == WeightCurve::Smooth) {
             // E[3u^2 - 2u^3] with E[u^2], E[u^3] expanded in powers of s.
-            const auto [m1, m2, m3] = volume_opacity_moments(double(alpha));
+            const auto [m1, m2, m3] = volume_opacity_moments(piece);
             const double eu2 = u0 * u0 + 2 * u0 * h * m1 + h * h * m2;
             const double eu3 = u0 * u0 * u0 + 3 * u0 * u0 * h * m1 + 3 * u0 * h * h * m2 +
                                h * h * h * m3;
             w1 = 3 * eu2 - 2 * eu3;
         } else {
-            w1 = u0 + h * volume_opacity_mean(double(alpha));  // E[u]
+            w1 = u0 + h * volume_opacity_mean(piece);  // E[u]
         }
         w1 = std::clamp(w1, 0.0, 1.0);
     }

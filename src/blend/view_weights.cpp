@@ -50,11 +50,11 @@ Views views_at(const BlendGeometry& g, Eye e, int ray, double z, const double bl
 
 }  // namespace
 
-HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h, float alpha,
-                     const RowKnowledge& know) {
+HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h,
+                     const PieceOpacity& piece, const RowKnowledge& know) {
     const double zr = 0.5 * (double(h.z0) + double(h.z1));
     // weight(0, ...) is 1 - weight(1, ...) exactly (blend_geometry.h): one evaluation.
-    const double w1 = g.weight(1, h.z0, h.z1, alpha);
+    const double w1 = g.weight(1, h.z0, h.z1, piece);
     const double blend_weight[2] = {1.0 - w1, w1};
     Views v = views_at(g, e, ray, zr, blend_weight, know);
     v.knows[h.side][h.slot] = true;  // it holds the sample (whatever float rounding of zr says)

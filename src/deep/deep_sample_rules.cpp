@@ -111,6 +111,25 @@ SamplePiece split_volume(float alpha, double fraction) {
     return {float(a * fraction), float(fraction)};
 }
 
+double optical_depth(float alpha) {
+    const double a = clamp01(alpha);
+    return a >= 1.0 ? std::numeric_limits<double>::infinity() : -std::log1p(-a);
+}
+
+SamplePiece split_volume(float alpha, double tau, double fraction, PieceOpacity& piece) {
+    const double a = clamp01(alpha);
+    if (fraction > 0.0 && fraction < 1.0 && a > kFloatMin && a < 1.0) {
+        piece.tau = fraction * tau;
+        piece.alpha = -std::expm1(-piece.tau);
+        return {float(piece.alpha), float(piece.alpha / a)};
+    }
+    // Empty, whole, opaque, or too thin for the logarithm: split_volume's own cases.
+    const SamplePiece s = split_volume(alpha, fraction);
+    piece.alpha = fraction >= 1.0 ? a : double(s.alpha);
+    piece.tau = fraction >= 1.0 ? tau : -std::log1p(-std::min(piece.alpha, 1.0));
+    return s;
+}
+
 SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1) {
     assert(z < zback);
     z0 = std::clamp(z0, z, zback);
@@ -120,11 +139,16 @@ SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1
 }
 
 std::array<double, 3> volume_opacity_moments(double alpha) {
+    return volume_opacity_moments(
+        PieceOpacity{alpha, alpha > 0.0 && alpha < 1.0 ? -std::log1p(-alpha) : 0.0});
+}
+
+std::array<double, 3> volume_opacity_moments(const PieceOpacity& p) {
+    const double alpha = p.alpha, tau = p.tau;
     if (!(alpha > 0.0)) return {1.0 / 2, 1.0 / 3, 1.0 / 4};
     if (alpha >= 1.0) return {0.0, 0.0, 0.0};
     // Density of s: tau e^(-tau s) / alpha, tau = optical depth. With I_k = int_0^1 s^k e^(-tau s)
     // ds, E[s^k] = I_k / I_0.
-    const double tau = -std::log1p(-alpha);
     std::array<double, 4> I{};
     if (tau <= 1.0) {
         // Series I_k = sum_n (-tau)^n / (n! (n + k + 1)): alternating with falling terms, no
@@ -145,16 +169,21 @@ std::array<double, 3> volume_opacity_moments(double alpha) {
 }
 
 double volume_opacity_mean(double alpha) {
+    return volume_opacity_mean(
+        PieceOpacity{alpha, alpha > 0.0 && alpha < 1.0 ? -std::log1p(-alpha) : 0.0});
+}
+
+double volume_opacity_mean(const PieceOpacity& p) {
+    const double alpha = p.alpha, tau = p.tau;
     if (!(alpha > 0.0)) return 0.5;
     if (alpha >= 1.0) return 0.0;
-    const double tau = -std::log1p(-alpha);
     // 1/tau - 1/expm1(tau) cancels for small tau: its series 1/2 - tau/12 + tau^3/720 - ...
     // (Bernoulli numbers) leaves < 1e-13 below 0.25.
     if (tau < 0.25) {
         const double t2 = tau * tau;
         return 0.5 - tau * (1.0 / 12 - t2 * (1.0 / 720 - t2 * (1.0 / 30240 - t2 / 1209600)));
     }
-    return 1.0 / tau - 1.0 / std::expm1(tau);
+    return 1.0 / tau - (1.0 - alpha) / alpha;  // 1 / (e^tau - 1), tau >= 0.25: no cancellation
 }
 
 CoincidentMerge merge_coincident(float a1f, float a2f) {

@@ -140,6 +140,9 @@ struct RayWork {
     std::vector<std::vector<CastRayHit>> hits;
     std::vector<float> known_until[2];  // per side of the current blend (visibility)
     RowKnowledge knowledge;
+    // Per side of the current blend: optical_depth of the row's samples, from sample tau_first.
+    std::vector<double> tau[2];
+    uint64_t tau_first[2] = {0, 0};
     RaySamples blend_hits, equivalents, segment;
     std::vector<uint32_t> order;
     double engine_seconds = 0;
@@ -254,6 +257,24 @@ void find_hits(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
     w.engine_seconds += seconds_since(t0);
 }
 
+// The optical depth of every volume sample of blend m's two sides in this row (columns [0, W)),
+// once: each of the sample's pieces then splits and weighs without a logarithm.
+void optical_depths(const EyeRow& r, size_t m, RayWork& w) {
+    for (int side = 0; side < 2; ++side) {
+        const DeepRows& rows = r.rows(m + size_t(side));
+        const ChannelMap& map = r.map(m + size_t(side));
+        const SampleDepths d = rows.depths(map.z, map.zback);
+        const float* A = rows.channels[size_t(map.alpha)].values.data();
+        const uint64_t first = rows.first_sample(0, r.y);
+        const uint64_t end = rows.offsets[rows.pixel_index(r.width - 1, r.y) + 1];
+        std::vector<double>& tau = w.tau[side];
+        tau.resize(size_t(end - first));
+        for (uint64_t k = first; k < end; ++k)
+            tau[size_t(k - first)] = d.is_volume(k) ? optical_depth(A[k]) : 0.0;
+        w.tau_first[side] = first;
+    }
+}
+
 // What the columns of blend m's two sides know in this row (visibility; view_weights.h).
 void know_views(const EyeRow& r, size_t m, RayWork& w) {
     w.knowledge = RowKnowledge{};
@@ -306,8 +327,11 @@ void weigh_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st
             map.zback >= 0 ? double(rows.channels[size_t(map.zback)].values[h.sample]) : z;
         const float a = rows.channels[size_t(map.alpha)].values[h.sample];
         SamplePiece piece{a, 1.0f};
-        if (zb > z) piece = split_volume(a, (double(h.z1) - double(h.z0)) / (zb - z));
-        const HitWeight hw = hit_weight(g, eye, i, h, piece.alpha, w.knowledge);
+        PieceOpacity opacity{double(a), 0.0};  // a point's weight needs its alpha alone
+        if (zb > z)
+            piece = split_volume(a, w.tau[h.side][size_t(h.sample - w.tau_first[h.side])],
+                                 (double(h.z1) - double(h.z0)) / (zb - z), opacity);
+        const HitWeight hw = hit_weight(g, eye, i, h, opacity, w.knowledge);
         ++st.hits_slot[h.slot];
         st.hits_reweighted += hw.reweighted ? 1 : 0;
         RaySample rs;
@@ -347,6 +371,7 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     }
     find_hits(r, m, w, st);
     know_views(r, m, w);
+    optical_depths(r, m, w);
     const BlendGeometry& g = r.comp.geometry(int(m));
     const bool visibility = r.comp.blends()[m].view_visibility();
     for (int i = 0; i < r.width; ++i) {

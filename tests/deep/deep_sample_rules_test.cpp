@@ -115,6 +115,29 @@ TEST(SplitVolume, OpacityMomentsMatchTheSplitRule) {
     EXPECT_NEAR(volume_opacity_moments(1e-12)[0], 0.5, 1e-12);
 }
 
+// The optical-depth path (one log per sample, one expm1 per piece) computes the same rule as the
+// alpha path: pieces within a float rounding (relative 2^-23) of split_volume's, the piece's
+// opacity exact in double, and the opacity moments within 1e-12, over alphas from 1e-7 to 1 and
+// fractions from 0 to 1 (the edge cases included: empty, whole, opaque, tiny).
+TEST(SplitVolume, OpticalDepthPathEqualsTheAlphaPath) {
+    for (float a : {0.0f, 1e-7f, 1e-3f, 0.05f, 0.3f, 0.8534f, 0.999f, 1.0f})
+        for (double x : {0.0, 1e-6, 0.01, 0.25, 0.5, 0.99, 1.0}) {
+            PieceOpacity p;
+            const SamplePiece fast = split_volume(a, optical_depth(a), x, p);
+            const SamplePiece ref = split_volume(a, x);
+            EXPECT_NEAR(fast.alpha, ref.alpha, 1.2e-7 * ref.alpha) << a << " " << x;
+            EXPECT_NEAR(fast.colour_scale, ref.colour_scale, 1.2e-7 * ref.colour_scale)
+                << a << " " << x;
+            EXPECT_NEAR(p.alpha, double(ref.alpha), 1.2e-7 * double(ref.alpha)) << a << " " << x;
+            if (p.alpha > 0.0 && p.alpha < 1.0) {
+                EXPECT_NEAR(p.tau, -std::log1p(-p.alpha), 1e-12 * p.tau) << a << " " << x;
+                EXPECT_NEAR(volume_opacity_mean(p), volume_opacity_mean(p.alpha), 1e-12);
+                const auto m = volume_opacity_moments(p), want = volume_opacity_moments(p.alpha);
+                for (int k = 0; k < 3; ++k) EXPECT_NEAR(m[size_t(k)], want[size_t(k)], 1e-12);
+            }
+        }
+}
+
 TEST(MergeCoincident, DocumentCases) {
     // a1 = a2 = 0.5: alpha = 1 - 0.5*0.5 = 0.75; u = ln 2 each, v = ln2/0.5 = 2 ln 2,
     // w = 0.75 / (2 ln 2), so w1 = w2 = 2 ln2 * 0.75 / (2 ln2) = 0.75.

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "multirig/blend/blend_settings.h"
+#include "multirig/deep/deep_sample_rules.h"
 #include "multirig/stereo/camera.h"
 
 namespace multirig {
@@ -133,6 +134,9 @@ public:
     /// piece of one rig and short pieces of the other that lost 0.07 of alpha; docs/quality.md.)
     /// weight(0, ...) + weight(1, ...) == 1 for the same piece, as for points.
     double weight(int side, double z0, double z1, float alpha) const;
+    /// The same from the piece's opacity in double with its optical depth (no logarithm: the
+    /// compositor's hot path, split_volume with tau).
+    double weight(int side, double z0, double z1, const PieceOpacity& piece) const;
     /// Parallax x_R - x_L of the composite at depth z (pixels): (b^L(t) - b^R(t)) / a(t) =
     /// -2 f G(t(z)) / z inside (za, zb); p_near(z) for z <= za, p_far(z) for z >= zb (hard:
     /// p_near before switch_depth(), p_far from it).

@@ -51,9 +51,10 @@ struct HitWeight {
     bool reweighted = false;  ///< a view carrying weight did not know the depth
 };
 
-/// THE weight of hit `h` (its piece's alpha `alpha`) on ray `ray` of eye e: the banner's rule.
-HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h, float alpha,
-                     const RowKnowledge& know);
+/// THE weight of hit `h` (its piece's opacity: for a point sample only `alpha` matters) on ray
+/// `ray` of eye e: the banner's rule.
+HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h,
+                     const PieceOpacity& piece, const RowKnowledge& know);
 
 /// Whether some view of ray `ray` that carries weight at depth z knows it.
 bool some_view_knows(const BlendGeometry& g, Eye e, int ray, double z, const RowKnowledge& know);

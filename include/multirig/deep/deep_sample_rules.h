@@ -47,6 +47,21 @@ struct SamplePiece {
 /// compositor's hot path (one log1p and one expm1 per piece instead of two of each).
 SamplePiece split_volume(float alpha, double fraction);
 
+/// A volume sample's opacity as its optical depth tau = -log(1 - alpha) (alpha clamped to [0, 1];
+/// +inf at 1): computed once per sample, it makes every piece's split and weight free of
+/// logarithms (the blend compositing's hot path, issue 10).
+double optical_depth(float alpha);
+
+/// A piece's opacity in double, with its optical depth (volume_opacity_mean's argument).
+struct PieceOpacity {
+    double alpha = 0.0;
+    double tau = 0.0;  ///< -log(1 - alpha); +inf when alpha == 1
+};
+
+/// split_volume from the sample's optical_depth(alpha) `tau` (one expm1): alpha' =
+/// 1 - e^(-fraction tau), the same rule, and the piece's opacity for its weight.
+SamplePiece split_volume(float alpha, double tau, double fraction, PieceOpacity& piece);
+
 /// The piece [z0, z1) of the volume sample [z, zback) with alpha `alpha`. Requires
 /// z <= z0 <= z1 <= zback and z < zback (asserted); depths are clamped into [z, zback).
 SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1);
@@ -61,6 +76,10 @@ std::array<double, 3> volume_opacity_moments(double alpha);
 /// E[s] alone, as volume_opacity_moments(alpha)[0] but cheaper (one log1p and one expm1 or a
 /// short series: 1/tau - 1/(e^tau - 1)), for weights linear in depth.
 double volume_opacity_mean(double alpha);
+/// The same two from a piece's opacity and optical depth (no logarithm; no exponential either:
+/// e^tau - 1 = alpha / (1 - alpha)).
+std::array<double, 3> volume_opacity_moments(const PieceOpacity& p);
+double volume_opacity_mean(const PieceOpacity& p);
 
 // ---- two coincident samples ----------------------------------------------------------------
 
