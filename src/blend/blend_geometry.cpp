@@ -121,22 +121,25 @@ BlendGeometry::BlendGeometry(const Camera& camera, const Rig& near, const Rig& f
     assert(spec.shape != RayShape::Bezier || spec.ratio > 0);
     const double f = camera.focal_px, D = zb_ - za_;
     zmid_ = spec.shape == RayShape::Hard ? 0.5 * (za_ + zb_) : zb_;
-    curved_ = spec.shape == RayShape::Bezier;
+    const double l1 = spec.tension * spec.ratio / (1 + spec.ratio);
+    const double l2 = spec.tension / (1 + spec.ratio);
+    // z(t) is linear when l1 = l2 = 1/3 (the default tension 2/3 and ratio 1): t(z) needs no
+    // Newton steps then (they cost 6% of a dense blend's compositing: benchmarks.md).
+    curved_ = spec.shape == RayShape::Bezier &&
+              !(std::abs(l1 - 1.0 / 3) <= 1e-12 && std::abs(l2 - 1.0 / 3) <= 1e-12);
 
     // G's control values (docs/ray-shapes.md): the ray of rig k is
     // X = (s - cx) z/f + e (b_k/2 - h_k z/(2f)), so the s-independent part per eye is e*gamma.
     const double g0 = near.interaxial / 2 - near.hit_px * za_ / (2 * f);
     const double g3 = far.interaxial / 2 - far.hit_px * zb_ / (2 * f);
-    if (curved_) {
-        const double l1 = spec.tension * spec.ratio / (1 + spec.ratio);
-        const double l2 = spec.tension / (1 + spec.ratio);
-        zc_ = {za_, za_ + l1 * D, zb_ - l2 * D, zb_};
+    // Degree-elevated straight segments where a control polygon is straight, so that one
+    // Bernstein evaluator serves all shapes.
+    zc_ = curved_ ? std::array<double, 4>{za_, za_ + l1 * D, zb_ - l2 * D, zb_}
+                  : std::array<double, 4>{za_, za_ + D / 3, zb_ - D / 3, zb_};
+    if (spec.shape == RayShape::Bezier)
         gc_ = {g0, g0 - near.hit_px * l1 * D / (2 * f), g3 + far.hit_px * l2 * D / (2 * f), g3};
-    } else {
-        // Degree-elevated straight segments, so that one Bernstein evaluator serves all shapes.
-        zc_ = {za_, za_ + D / 3, zb_ - D / 3, zb_};
+    else
         gc_ = {g0, g0 + (g3 - g0) / 3, g3 - (g3 - g0) / 3, g3};
-    }
 
     if (curved_) {
         t_table_.resize(kTableIntervals + 1);

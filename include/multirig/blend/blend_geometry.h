@@ -159,7 +159,7 @@ private:
     BlendSettings spec_;
     bool linear_taps_ = false;
     double za_ = 0, zb_ = 0, zmid_ = 0;
-    bool curved_ = false;            // bezier: z(t) and G(t) cubic; else z linear in t
+    bool curved_ = false;            // z(t) cubic (bezier unless l1 = l2 = 1/3); else linear in t
     std::array<double, 4> zc_{};     // control values of z(t)
     std::array<double, 4> gc_{};     // control values of G(t) (linear: gc_[0], gc_[3] used)
     std::vector<double> t_table_;    // t at uniformly spaced z in [za, zb]
