@@ -44,9 +44,10 @@ void run(const DemoArgs& a) {
 void setup(CLI::App& app) {
     auto args = std::make_shared<DemoArgs>();
     CLI::App* cmd = app.add_subcommand(
-        "demo", "Render castle with two rigs, composite it (bezier/mix, hard, linear, paper, "
-                "before: nearest without visibility), "
-                "compare with the curved-ray ground truth");
+        "demo",
+        "Render castle with two rigs, composite it (bezier/mix, hard, linear, paper, "
+        "before: nearest without visibility), "
+        "compare with the curved-ray ground truth");
     cmd->add_option("-o,--output", args->out, "Output folder (default multirig-demo)");
     cmd->add_option("--size", args->size, "Image size WxH (default 1024x429)");
     cmd->add_option("--spp", args->spp, "Rays per pixel of renders and truth (default 8)")

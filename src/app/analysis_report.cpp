@@ -32,11 +32,11 @@ std::string analysis_text(const ShotAnalysis& a, int rows) {
     for (size_t m = 0; m < a.blends.size(); ++m) {
         const BlendGeometry& g = a.blends[m];
         const ParallaxCurve& c = a.curves[m];
-        s << "blend " << m << ": " << g.rig(0).name << " -> " << g.rig(1).name << ", ["
-          << g.za() << ", " << g.zb() << "), " << to_string(g.spec().shape) << " (ratio "
-          << g.spec().ratio << ", tension " << g.spec().tension << "), alpha "
-          << to_string(g.spec().alpha) << ", weights " << to_string(g.spec().weights)
-          << ", resample " << to_string(g.spec().resample) << ", visibility "
+        s << "blend " << m << ": " << g.rig(0).name << " -> " << g.rig(1).name << ", [" << g.za()
+          << ", " << g.zb() << "), " << to_string(g.spec().shape) << " (ratio " << g.spec().ratio
+          << ", tension " << g.spec().tension << "), alpha " << to_string(g.spec().alpha)
+          << ", weights " << to_string(g.spec().weights) << ", resample "
+          << to_string(g.spec().resample) << ", visibility "
           << (g.spec().visibility ? "true" : "false")
           << (g.spec().shape == RayShape::Hard ? " (hard: neither applies)" : "") << "\n";
         s << "        z     p_" << g.rig(0).name << "     p_" << g.rig(1).name << "     p_c (px)\n";

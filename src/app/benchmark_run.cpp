@@ -200,9 +200,10 @@ double composite_deep_scanline(const std::vector<std::string>& sources) {
 }
 
 nlohmann::json BenchConfig::to_json() const {
-    return {{"kind", kind},       {"dir", dir},         {"scratch", scratch},
-            {"engine", multirig::to_string(engine)}, {"threads", threads},
-            {"quadtree_depth", quadtree_depth},      {"blend", blend}};
+    return {{"kind", kind},       {"dir", dir},
+            {"scratch", scratch}, {"engine", multirig::to_string(engine)},
+            {"threads", threads}, {"quadtree_depth", quadtree_depth},
+            {"blend", blend}};
 }
 
 void parse_blend_variant(const std::string& text, const std::string& where) {
@@ -276,7 +277,8 @@ std::string label(const BenchConfig& c) {
     const std::string variant = c.blend.empty() ? "" : "[" + c.blend + "]";
     if (c.kind == "engine" && c.engine == EngineKind::Quadtree && c.quadtree_depth == 1)
         return "engine:quadtree@depth1" + variant;
-    if (c.kind == "engine" || c.kind == "frame") return c.kind + ":" + to_string(c.engine) + variant;
+    if (c.kind == "engine" || c.kind == "frame")
+        return c.kind + ":" + to_string(c.engine) + variant;
     return c.kind;
 }
 
@@ -493,8 +495,7 @@ nlohmann::json print_hit_costs(const BenchPlan& plan, const FolderResults& r, st
     nlohmann::json costs;
     out << "\ncost per blend hit (CPU ns, threads " << tmax << "):\n  " << std::left
         << std::setw(36) << "configuration" << std::right << std::setw(14) << "hits"
-        << std::setw(10) << "volume" << std::setw(12) << "engine" << std::setw(12)
-        << "composite\n";
+        << std::setw(10) << "volume" << std::setw(12) << "engine" << std::setw(12) << "composite\n";
     for (const std::string& l : r.order) {
         const nlohmann::json* j = r.find(l, tmax);
         if (l.rfind("engine:", 0) != 0 || !j || !j->contains("stats")) continue;
@@ -509,9 +510,9 @@ nlohmann::json print_hit_costs(const BenchPlan& plan, const FolderResults& r, st
                     {"engine_ns_per_hit", engine_ns},
                     {"composite_ns_per_hit", composite_ns}};
         out << "  " << std::left << std::setw(36) << l << std::right << std::setw(14)
-            << std::setprecision(0) << hits << std::setw(9) << std::setprecision(0)
-            << 100 * volume << "%" << std::setw(12) << std::setprecision(1) << engine_ns
-            << std::setw(12) << composite_ns << "\n";
+            << std::setprecision(0) << hits << std::setw(9) << std::setprecision(0) << 100 * volume
+            << "%" << std::setw(12) << std::setprecision(1) << engine_ns << std::setw(12)
+            << composite_ns << "\n";
     }
     return costs;
 }

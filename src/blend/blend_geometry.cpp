@@ -340,13 +340,14 @@ BlendGeometry::Taps BlendGeometry::taps(int side, Eye e, double z) const {
 std::array<BlendGeometry::Taps, 2> BlendGeometry::taps_both(Eye e, double z) const {
     // DeltaEval::value for both sides, with the composite's parallax computed once.
     const Branch b = branch_of(spec_.shape, z, za_, zb_, zmid_);
-    const double pc = b == kNear ? near_.parallax(camera_, z)
+    const double pc = b == kNear  ? near_.parallax(camera_, z)
                       : b == kFar ? far_.parallax(camera_, z)
                                   : composite_parallax(z);
     std::array<Taps, 2> out;
     for (int side = 0; side < 2; ++side) {
         const bool straight = (b == kNear && side == 0) || (b == kFar && side == 1);
-        const double d = straight ? 0.0 : double(sign(e)) * (rig(side).parallax(camera_, z) - pc) / 2;
+        const double d =
+            straight ? 0.0 : double(sign(e)) * (rig(side).parallax(camera_, z) - pc) / 2;
         out[size_t(side)] = taps_of_delta(d);
     }
     return out;

@@ -59,9 +59,10 @@ std::string BlendSettings::to_string() const {
 }
 
 BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where) {
-    json_check_keys(j, {"start", "end", "shape", "ratio", "tension", "weights", "alpha", "resample",
-                        "visibility"},
-                    where);
+    json_check_keys(
+        j,
+        {"start", "end", "shape", "ratio", "tension", "weights", "alpha", "resample", "visibility"},
+        where);
     BlendSettings b;
     b.start = json_number(j, "start", where);
     b.end = json_number(j, "end", where);

@@ -60,8 +60,8 @@ void finish_ray(std::vector<CastRayHit>& hits, uint64_t tests, uint64_t pixels,
     sort_canonical(hits);
     hits.erase(std::unique(hits.begin(), hits.end()), hits.end());
     stats.hits += hits.size();
-    stats.volume_hits +=
-        uint64_t(std::count_if(hits.begin(), hits.end(), [](const CastRayHit& h) { return !h.is_point(); }));
+    stats.volume_hits += uint64_t(
+        std::count_if(hits.begin(), hits.end(), [](const CastRayHit& h) { return !h.is_point(); }));
     stats.add_ray(tests, pixels);
 }
 

@@ -304,7 +304,8 @@ struct TapSteps {
     int16_t step(const CastRayHit& h) {
         const SlicePath& P = *paths[h.side];
         if (P.slots() < 2) return 0;
-        const size_t j = std::max(P.segment_of(0.5 * (double(h.z0) + double(h.z1))), segment[h.side]);
+        const size_t j =
+            std::max(P.segment_of(0.5 * (double(h.z0) + double(h.z1))), segment[h.side]);
         const int s = first_tap_step(P, segment[h.side], j);
         segment[h.side] = j;
         return int16_t(s);

@@ -65,7 +65,8 @@ TEST(ViewWeights, EveryViewKnowsTheDepthGivesBlendTimesSlotWeightExactly) {
                 h.side = int16_t(side);
                 h.slot = int16_t(slot);
                 h.z0 = h.z1 = float(z);
-                const HitWeight w = hit_weight(g, Eye::Right, 32, h, PieceOpacity{1.0, INFINITY}, all);
+                const HitWeight w =
+                    hit_weight(g, Eye::Right, 32, h, PieceOpacity{1.0, INFINITY}, all);
                 EXPECT_FALSE(w.reweighted);
                 EXPECT_EQ(w.weight, g.weight(side, double(h.z0)) * (slot ? t.f : 1.0 - t.f));
             }
@@ -96,7 +97,8 @@ TEST(ViewWeights, ViewsThatDoNotKnowTheDepthLoseTheirWeightToTheOthers) {
             h.side = int16_t(side);
             h.slot = int16_t(slot);
             h.z0 = h.z1 = z;
-            const HitWeight w = hit_weight(g, Eye::Right, ray, h, PieceOpacity{1.0, INFINITY}, know);
+            const HitWeight w =
+                hit_weight(g, Eye::Right, ray, h, PieceOpacity{1.0, INFINITY}, know);
             EXPECT_TRUE(w.reweighted);
             EXPECT_NEAR(w.weight, W[side][slot] / known, 1e-15);
             sum += w.weight;
@@ -106,13 +108,14 @@ TEST(ViewWeights, ViewsThatDoNotKnowTheDepthLoseTheirWeightToTheOthers) {
     CastRayHit h;
     h.side = 1;
     h.z0 = h.z1 = z;
-    EXPECT_FALSE(
-        hit_weight(g, Eye::Right, ray, h, PieceOpacity{1.0, INFINITY}, RowKnowledge{{nullptr, nullptr}, 64}).reweighted);
+    EXPECT_FALSE(hit_weight(g, Eye::Right, ray, h, PieceOpacity{1.0, INFINITY},
+                            RowKnowledge{{nullptr, nullptr}, 64})
+                     .reweighted);
     // ... and a slot whose column is outside the frame knows nothing: at the last ray, the
     // near slot-1 column is W when n = 0 (or beyond).
     const int last = 63 - taps[0].n;
-    const HitWeight edge =
-        hit_weight(g, Eye::Right, last, h, PieceOpacity{1.0, INFINITY}, RowKnowledge{{nullptr, nullptr}, 64});
+    const HitWeight edge = hit_weight(g, Eye::Right, last, h, PieceOpacity{1.0, INFINITY},
+                                      RowKnowledge{{nullptr, nullptr}, 64});
     EXPECT_TRUE(edge.reweighted);
     EXPECT_NEAR(edge.weight, W[1][0] / (W[0][0] + W[1][0] + W[1][1]), 1e-15);
 }

@@ -148,7 +148,8 @@ TEST(EngineEquivalence, SlicePathIsEveryRaysPath) {
                         ASSERT_EQ(lin.taps(side, eye_at(e), b[j] + u * (b[j + 1] - b[j])).n,
                                   P.segment_shift(j))
                             << seed << " segment " << j;
-                    if (j > 0 && !(lin.spec().shape == RayShape::Hard && b[j] == lin.switch_depth()))
+                    if (j > 0 &&
+                        !(lin.spec().shape == RayShape::Hard && b[j] == lin.switch_depth()))
                         EXPECT_NE(P.segment_shift(j), P.segment_shift(j - 1)) << seed << " " << j;
                 }
             }

@@ -1,18 +1,19 @@
 // The splat engine (DESIGN.md 4.4) against the reference engine and against geometry computed in
 // the test: a volume sample crossing many rays is cut into pieces that tile it, each at the ray
 // that ray_of names; dense (fog-like) and empty blends; frame edges.
+#include "multirig/engines/engine_splat.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <tuple>
-#include <set>
 #include <random>
+#include <set>
+#include <tuple>
 
 #include "multirig/blend/blend_geometry.h"
 #include "multirig/engines/engine.h"
-#include "multirig/engines/engine_splat.h"
 #include "support/synthetic_deep.h"
 
 namespace multirig {
@@ -232,8 +233,8 @@ TEST(SplatEngine, LinearTapsSendEachSampleToTwoRays) {
         std::map<std::tuple<int, int, int, int>, int> taken;
         for (int i = 0; i < 64; ++i)
             for (const CastRayHit& h : hits[size_t(i)]) {
-                const int d = int(std::find(std::begin(depths), std::end(depths), h.z0) -
-                                  std::begin(depths));
+                const int d =
+                    int(std::find(std::begin(depths), std::end(depths), h.z0) - std::begin(depths));
                 ASSERT_LT(d, 4);
                 EXPECT_TRUE(taken.insert({{h.side, h.column, d, h.slot}, i}).second);
             }

@@ -172,34 +172,34 @@ TEST(Compositor, IdenticalRigsPaperModeDiffers) {
 TEST(Compositor, OpaqueSurfaceCoverage) {
     for (RayShape shape : {RayShape::Linear, RayShape::Bezier}) {
         for (AlphaMode mode : {AlphaMode::Mix, AlphaMode::Paper})
-        for (Resample resample : {Resample::Linear, Resample::Nearest}) {
-            if (mode == AlphaMode::Paper && resample == Resample::Linear) continue;
-            TwoRigs t(mode, shape);
-            t.blends[0].resample = resample;
-            const DeepRows s = surface(64, 0, 2, 40, "R");
-            const Inputs in = {{&s, &s}, {&s, &s}};
-            for (EngineKind k : kEngines) {
-                CompositorOptions o;
-                o.engine = k;
-                o.parallax_channel = true;
-                const Compositor comp(t.camera, t.rigs, t.blends, o);
-                const auto out = run(comp, in, 0, 2);
-                for (int e = 0; e < 2; ++e) {
-                    const FlatImage& f = out[size_t(e)].flat;
-                    for (int x = 0; x < 64; ++x) {
-                        const double A = f.at(f.find("A"), x, 1);
-                        if (mode == AlphaMode::Mix) {
-                            EXPECT_GE(A, 0.999) << x;
-                        } else if (x >= 16 && x < 48) {  // both rigs' columns in the frame
-                            EXPECT_NEAR(A, 0.75, 0.02) << x;
+            for (Resample resample : {Resample::Linear, Resample::Nearest}) {
+                if (mode == AlphaMode::Paper && resample == Resample::Linear) continue;
+                TwoRigs t(mode, shape);
+                t.blends[0].resample = resample;
+                const DeepRows s = surface(64, 0, 2, 40, "R");
+                const Inputs in = {{&s, &s}, {&s, &s}};
+                for (EngineKind k : kEngines) {
+                    CompositorOptions o;
+                    o.engine = k;
+                    o.parallax_channel = true;
+                    const Compositor comp(t.camera, t.rigs, t.blends, o);
+                    const auto out = run(comp, in, 0, 2);
+                    for (int e = 0; e < 2; ++e) {
+                        const FlatImage& f = out[size_t(e)].flat;
+                        for (int x = 0; x < 64; ++x) {
+                            const double A = f.at(f.find("A"), x, 1);
+                            if (mode == AlphaMode::Mix) {
+                                EXPECT_GE(A, 0.999) << x;
+                            } else if (x >= 16 && x < 48) {  // both rigs' columns in the frame
+                                EXPECT_NEAR(A, 0.75, 0.02) << x;
+                            }
                         }
+                        EXPECT_EQ(f.at(f.find("Z"), 32, 1), 40.0f);
+                        EXPECT_NEAR(f.at(f.find("parallax"), 32, 1),
+                                    comp.geometry(0).composite_parallax(40), 1e-4);
                     }
-                    EXPECT_EQ(f.at(f.find("Z"), 32, 1), 40.0f);
-                    EXPECT_NEAR(f.at(f.find("parallax"), 32, 1),
-                                comp.geometry(0).composite_parallax(40), 1e-4);
                 }
             }
-        }
     }
 }
 
@@ -259,19 +259,20 @@ TEST(Compositor, FrameEdgeWeights) {
 // Visibility (DESIGN.md 3.6): the near rig has a post at z = 25 in columns [30, 34) with nothing
 // stored behind it (opaque), and an opaque ground at z = 55 elsewhere; the far rig has the ground
 // everywhere. The near rig's delta goes from 0.003 px at z = 25 to -1.15 px at 55 (f = 200, rigs
-// b 0.2 zc 10 and b 4 zc 40), so some rays pass beside the post and read, at the ground's depth, a near column
-// whose camera saw only the post. With visibility their weight goes to the views that saw the
-// ground: every ray ends opaque. Without, those rays have a hole (the test is not vacuous).
+// b 0.2 zc 10 and b 4 zc 40), so some rays pass beside the post and read, at the ground's depth, a
+// near column whose camera saw only the post. With visibility their weight goes to the views that
+// saw the ground: every ray ends opaque. Without, those rays have a hole (the test is not vacuous).
 TEST(Compositor, VisibilityTakesAnOccludedSurfaceFromTheViewsThatSawIt) {
     Camera cam = small_camera(64, 1);
     cam.focal_px = 200;
     const std::vector<Rig> rigs = {Rig{"near", 0.2, 200 * 0.2 / 10}, Rig{"far", 4, 200 * 4.0 / 40}};
-    const DeepRows near = test::make_deep_rows({0, 0, 64, 1}, {"R"}, false, [](int x, int, auto& px) {
-        if (x >= 30 && x < 34)
-            px.push_back({25.0f, 25.0f, 1.0f, {0.9f}});
-        else
-            px.push_back({55.0f, 55.0f, 1.0f, {0.5f}});
-    });
+    const DeepRows near =
+        test::make_deep_rows({0, 0, 64, 1}, {"R"}, false, [](int x, int, auto& px) {
+            if (x >= 30 && x < 34)
+                px.push_back({25.0f, 25.0f, 1.0f, {0.9f}});
+            else
+                px.push_back({55.0f, 55.0f, 1.0f, {0.5f}});
+        });
     const DeepRows far = surface(64, 0, 1, 55, "R", 0.5f);
     const Inputs in = {{&near, &near}, {&far, &far}};
     for (Resample resample : {Resample::Linear, Resample::Nearest})
@@ -289,7 +290,8 @@ TEST(Compositor, VisibilityTakesAnOccludedSurfaceFromTheViewsThatSawIt) {
                 const auto out = run(Compositor(cam, rigs, {b}, o), in, 0, 1, &st);
                 for (int e = 0; e < 2; ++e)
                     for (int x = 0; x < 64; ++x) {
-                        const double A = out[size_t(e)].flat.at(out[size_t(e)].flat.find("A"), x, 0);
+                        const double A =
+                            out[size_t(e)].flat.at(out[size_t(e)].flat.find("A"), x, 0);
                         holes[visibility] += A < 0.999;
                     }
                 if (visibility) EXPECT_GT(st.hits_reweighted, 0u);

@@ -22,8 +22,8 @@
 // options; their labels carry the variant ("engine:auto[nearest/false]"). The engine kind's
 // "ns per blend hit" splits its time into the engine's and the compositing's, per hit returned
 // (the scene decides the share of volume pieces among them: castle has none, fog and smoke most).
-// Thread counts: the child (the CLI's `bench --child`) resolves its count once, sizes OpenEXR's pool
-// to it and passes it to the compositor; oiiotool gets --threads.
+// Thread counts: the child (the CLI's `bench --child`) resolves its count once, sizes OpenEXR's
+// pool to it and passes it to the compositor; oiiotool gets --threads.
 #pragma once
 
 #include <nlohmann/json.hpp>

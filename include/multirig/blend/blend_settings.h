@@ -68,8 +68,9 @@ AlphaMode parse_alpha_mode(const std::string& text, const std::string& where);
 Resample parse_resample(const std::string& text, const std::string& where);
 
 /// One blend object of a config: {"start", "end", optional "shape", "ratio", "tension",
-/// "weights", "alpha", "resample", "visibility"} (defaults as in BlendSettings). `where` is the JSON path of `j`, e.g.
-/// "shot.json: blends[0]". Checks types and unknown keys only; ranges are validate_blends' job.
+/// "weights", "alpha", "resample", "visibility"} (defaults as in BlendSettings). `where` is the
+/// JSON path of `j`, e.g. "shot.json: blends[0]". Checks types and unknown keys only; ranges are
+/// validate_blends' job.
 BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where);
 /// The same object back, every key given (what --stats and the report print of a blend).
 nlohmann::json blend_settings_json(const BlendSettings& b);

@@ -66,12 +66,13 @@ struct IntervalTotals {
 ///   adds dA = w*T_{k,q}*a, dC = w*T_{k,q}*c, then T_{k,q} *= 1 - a. Where the side's tap shift
 ///   stepped before the hit (tap_step, DESIGN.md 3.6) the slot that keeps its column keeps its
 ///   transmittance and the other starts from it: +1: T_{k,0} <- T_{k,1}; -1: T_{k,1} <- T_{k,0}
-///   (after either, both are equal, so further steps change nothing); dA is clamped so that the interval's alpha
-///   never exceeds 1 (dC scaled alike). Each contribution becomes a tidy-equivalent sample
-///   a_eq = dA / (1 - A_before), c_eq = dC / (1 - A_before), A_before = the interval's alpha so
-///   far. Contributions made when A_before is already 1 are dropped. Consecutive hits with the
-///   same [z, zback) give one equivalent sample (their contributions summed over the alpha
-///   before the first of them), which is exact for "over" and avoids coincident samples.
+///   (after either, both are equal, so further steps change nothing); dA is clamped so that the
+///   interval's alpha never exceeds 1 (dC scaled alike). Each contribution becomes a
+///   tidy-equivalent sample a_eq = dA / (1 - A_before), c_eq = dC / (1 - A_before), A_before = the
+///   interval's alpha so far. Contributions made when A_before is already 1 are dropped.
+///   Consecutive hits with the same [z, zback) give one equivalent sample (their contributions
+///   summed over the alpha before the first of them), which is exact for "over" and avoids
+///   coincident samples.
 /// Returns the interval's totals (mix: the sums of dA and dC; paper: the over of the samples).
 IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySamples& out);
 
