@@ -56,3 +56,18 @@ def test_analyze_equals_cli(castle, make):
     assert ours == cli
     assert by_name == cli
     assert (castle / "py.svg").read_bytes() == (castle / "cli.svg").read_bytes()
+
+
+def test_blend_options_reach_analyze(castle):
+    """The DESIGN.md 3.6 options of a blend dict are parsed and reported, as by the CLI."""
+    d = demo_shot_dict()
+    d["blends"][0]["resample"] = "nearest"
+    d["blends"][0]["visibility"] = False
+    path = castle / "options.json"
+    path.write_text(json.dumps(d))
+    blend = multirig.analyze(multirig.Shot.load(path))["blends"][0]
+    assert (blend["resample"], blend["visibility"]) == ("nearest", False)
+    d["blends"][0]["resample"] = "cubic"
+    with pytest.raises(multirig.Error) as e:
+        multirig.Shot.from_dict(d)
+    assert "resample" in str(e.value) and "linear, nearest" in str(e.value)

@@ -149,8 +149,9 @@ TEST(EngineEquivalence, SlicePathIsEveryRaysPath) {
                                   P.segment_shift(j))
                             << seed << " segment " << j;
                     if (j > 0 &&
-                        !(lin.spec().shape == RayShape::Hard && b[j] == lin.switch_depth()))
+                        !(lin.spec().shape == RayShape::Hard && b[j] == lin.switch_depth())) {
                         EXPECT_NE(P.segment_shift(j), P.segment_shift(j - 1)) << seed << " " << j;
+                    }
                 }
             }
     }
