@@ -47,7 +47,7 @@ Camera small_camera(int W, int H) {
 }
 
 // Rig 2 identical to rig 1 (same rows, b, h): mix equals the plain flatten of rig 1, in every row
-// and eye, with every engine and shape. Tolerance 2e-6: float colour/alpha per sample, volume
+// and eye, with every engine and shape, and every combination of resample and visibility. Tolerance 2e-6: float colour/alpha per sample, volume
 // samples cut at za, zb (1 - (1-a)^x pieces recombine to a up to float rounding) and the early
 // exit at A >= 1 - 1e-6.
 TEST(Compositor, IdenticalRigsGiveThePlainFlatten) {
@@ -65,6 +65,11 @@ TEST(Compositor, IdenticalRigsGiveThePlainFlatten) {
         const std::array<DeepRows, 2> rows = {test::random_scene_rows(rng, sc, 0, 3, false, 4),
                                               test::random_scene_rows(rng, sc, 0, 3, false, 4)};
         const Inputs in(size_t(rig_count), {&rows[0], &rows[1]});
+        // Every combination of the DESIGN.md 3.6 options, over the seeds and engines.
+        for (BlendSettings& b : sc.blends) {
+            b.resample = seed % 2 ? Resample::Nearest : Resample::Linear;
+            b.visibility = (seed / 2) % 2 == 0;
+        }
         for (EngineKind k : kEngines) {
             CompositorOptions o;
             o.engine = k;
@@ -294,7 +299,9 @@ TEST(Compositor, VisibilityTakesAnOccludedSurfaceFromTheViewsThatSawIt) {
                             out[size_t(e)].flat.at(out[size_t(e)].flat.find("A"), x, 0);
                         holes[visibility] += A < 0.999;
                     }
-                if (visibility) EXPECT_GT(st.hits_reweighted, 0u);
+                if (visibility) {
+                    EXPECT_GT(st.hits_reweighted, 0u);
+                }
             }
             EXPECT_GT(holes[0], 0) << to_string(resample) << " " << to_string(k);
             EXPECT_EQ(holes[1], 0) << to_string(resample) << " " << to_string(k);
