@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "command.h"
@@ -95,6 +96,15 @@ int main(int argc, char** argv) {
         return 128 + c.reason();
     } catch (const std::bad_alloc&) {
         std::cerr << "multirig: out of memory; try fewer --threads or a lower --max-memory\n";
+        return 2;
+    } catch (const std::system_error& e) {
+        // A thread that could not start (EAGAIN: address space or process limits, `ulimit`).
+        if (e.code() != std::errc::resource_unavailable_try_again) {
+            std::cerr << "multirig: " << e.what() << "\n";
+            return 2;
+        }
+        std::cerr << "multirig: cannot start a thread (" << e.what()
+                  << "): the process's memory or thread limit is too low; try fewer --threads\n";
         return 2;
     } catch (const std::exception& e) {
         std::cerr << "multirig: " << e.what() << "\n";

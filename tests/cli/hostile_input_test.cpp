@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -304,6 +305,24 @@ TEST_F(HostileInput, ValidInputsRunUnderAVirtualMemoryLimit) {
                                          120);
     EXPECT_EQ(flatten.exit_code, 0) << flatten.err;
     EXPECT_TRUE(fs::exists(dir_ / "flat.exr"));
+}
+
+// Below what two threads need (`ulimit -v 30000`: a worker thread cannot get its stack), the
+// error is one line that says which knob to turn, exit 2, and no output is left behind.
+TEST_F(HostileInput, AThreadThatCannotStartNamesTheThreadsOption) {
+#if defined(__SANITIZE_ADDRESS__)
+    GTEST_SKIP() << "address-space limits do not apply under AddressSanitizer";
+#endif
+    const std::string shot = write_shot(this->shot());
+    const auto r = test::run_shell("ulimit -v 30000 && " + std::string(MULTIRIG_CLI) +
+                                       " composite " + shot + " --threads 2",
+                                   120);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    const bool thread = r.err.find("try fewer --threads") != std::string::npos;
+    const bool memory = r.err.find("out of memory") != std::string::npos;
+    EXPECT_TRUE(thread || memory) << r.err;  // which allocation fails first depends on the libc
+    EXPECT_FALSE(fs::exists(dir_ / "comp" / "left.exr"));
 }
 
 }  // namespace multirig
