@@ -34,10 +34,17 @@ struct Views {
     bool knows[2][2] = {};
 };
 
+// `hit` (may be null): the hit whose side's taps are taken from the engine's decision, its
+// column, rather than from z (see hit_weight).
 Views views_at(const BlendGeometry& g, Eye e, int ray, double z, const double blend_weight[2],
-               const RowKnowledge& know) {
+               const RowKnowledge& know, const CastRayHit* hit = nullptr) {
     Views v;
-    const std::array<BlendGeometry::Taps, 2> taps = g.taps_both(e, z);
+    std::array<BlendGeometry::Taps, 2> taps = g.taps_both(e, z);
+    if (hit) {
+        BlendGeometry::Taps& t = taps[size_t(hit->side)];
+        const int n = hit->column - ray - hit->slot;
+        if (n != t.n) t = {n, std::clamp(t.f + double(t.n - n), 0.0, 1.0)};
+    }
     for (int side = 0; side < 2; ++side) {
         const BlendGeometry::Taps& t = taps[size_t(side)];
         for (int slot = 0; slot < g.slots(); ++slot) {
@@ -56,7 +63,10 @@ HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h
     // weight(0, ...) is 1 - weight(1, ...) exactly (blend_geometry.h): one evaluation.
     const double w1 = g.weight(1, h.z0, h.z1, piece);
     const double blend_weight[2] = {1.0 - w1, w1};
-    Views v = views_at(g, e, ray, zr, blend_weight, know);
+    // The engine chose the hit's column at the piece's midpoint in double (or a point's depth);
+    // the float midpoint here may fall across a crossing within a rounding, so the hit's own
+    // side reads the engine's shift (its column), with f continued across the crossing.
+    Views v = views_at(g, e, ray, zr, blend_weight, know, &h);
     v.knows[h.side][h.slot] = true;  // it holds the sample (whatever float rounding of zr says)
     const double own = v.weight[h.side][h.slot];
     double known = 0.0;

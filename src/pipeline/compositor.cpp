@@ -260,6 +260,7 @@ void find_hits(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
 // The optical depth of every volume sample of blend m's two sides in this row (columns [0, W)),
 // once: each of the sample's pieces then splits and weighs without a logarithm.
 void optical_depths(const EyeRow& r, size_t m, RayWork& w) {
+    if (r.width <= 0) return;
     for (int side = 0; side < 2; ++side) {
         const DeepRows& rows = r.rows(m + size_t(side));
         const ChannelMap& map = r.map(m + size_t(side));

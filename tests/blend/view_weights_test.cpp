@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -64,6 +65,7 @@ TEST(ViewWeights, EveryViewKnowsTheDepthGivesBlendTimesSlotWeightExactly) {
                 CastRayHit h;
                 h.side = int16_t(side);
                 h.slot = int16_t(slot);
+                h.column = 32 + t.n + slot;  // the column the engines give ray 32's hit
                 h.z0 = h.z1 = float(z);
                 const HitWeight w =
                     hit_weight(g, Eye::Right, 32, h, PieceOpacity{1.0, INFINITY}, all);
@@ -96,6 +98,7 @@ TEST(ViewWeights, ViewsThatDoNotKnowTheDepthLoseTheirWeightToTheOthers) {
             CastRayHit h;
             h.side = int16_t(side);
             h.slot = int16_t(slot);
+            h.column = ray + taps[size_t(side)].n + slot;
             h.z0 = h.z1 = z;
             const HitWeight w =
                 hit_weight(g, Eye::Right, ray, h, PieceOpacity{1.0, INFINITY}, know);
@@ -107,6 +110,7 @@ TEST(ViewWeights, ViewsThatDoNotKnowTheDepthLoseTheirWeightToTheOthers) {
     // Visibility off is the frame-edge rule alone: the same column knows (it is in the frame).
     CastRayHit h;
     h.side = 1;
+    h.column = ray + taps[1].n;
     h.z0 = h.z1 = z;
     EXPECT_FALSE(hit_weight(g, Eye::Right, ray, h, PieceOpacity{1.0, INFINITY},
                             RowKnowledge{{nullptr, nullptr}, 64})
@@ -114,10 +118,29 @@ TEST(ViewWeights, ViewsThatDoNotKnowTheDepthLoseTheirWeightToTheOthers) {
     // ... and a slot whose column is outside the frame knows nothing: at the last ray, the
     // near slot-1 column is W when n = 0 (or beyond).
     const int last = 63 - taps[0].n;
+    h.column = last + taps[1].n;
     const HitWeight edge = hit_weight(g, Eye::Right, last, h, PieceOpacity{1.0, INFINITY},
                                       RowKnowledge{{nullptr, nullptr}, 64});
     EXPECT_TRUE(edge.reweighted);
     EXPECT_NEAR(edge.weight, W[1][0] / (W[0][0] + W[1][0] + W[1][1]), 1e-15);
+}
+
+// The hit's own side reads the shift the engine chose (its column): a hit whose column says
+// n - 1 where taps(z) says n (a float midpoint rounded across a crossing) keeps the slot weight
+// of its column, continued across the crossing (f + 1, clamped), not the other side of it.
+TEST(ViewWeights, TheHitsOwnSideReadsTheEnginesShift) {
+    Fixture fx;
+    const BlendGeometry g(fx.cam, fx.rigs[0], fx.rigs[1], fx.b);
+    const float z = 40.0f;
+    const auto taps = g.taps_both(Eye::Right, z);
+    const RowKnowledge all{{nullptr, nullptr}, 64};
+    CastRayHit h;
+    h.side = 0;
+    h.slot = 1;
+    h.column = 30 + (taps[0].n - 1) + 1;  // slot 1 of shift n - 1: the column slot 0 reads at n
+    h.z0 = h.z1 = z;
+    const HitWeight w = hit_weight(g, Eye::Right, 30, h, PieceOpacity{1.0, INFINITY}, all);
+    EXPECT_EQ(w.weight, g.weight(0, double(z)) * std::min(1.0, taps[0].f + 1.0));
 }
 
 TEST(ViewWeights, TapsBothEqualsTapsOfEachSide) {
