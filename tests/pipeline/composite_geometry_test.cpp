@@ -15,21 +15,10 @@
 #include "multirig/render/builtin_scenes.h"
 #include "multirig/render/deep_renderer.h"
 #include "multirig/render/scene_file.h"
+#include "support/image_measures.h"
 
 namespace multirig {
 namespace {
-
-double centroid_x(const FlatImage& img) {
-    const int a = img.find("A");
-    double sw = 0, sx = 0;
-    for (int y = img.data_window.y0; y < img.data_window.y1; ++y)
-        for (int x = img.data_window.x0; x < img.data_window.x1; ++x) {
-            const double w = img.at(a, x, y);
-            sw += w;
-            sx += w * (x + 0.5);
-        }
-    return sw > 0 ? sx / sw : NAN;
-}
 
 // Camera 512x215 (f = 450 px): the sphere (radius 0.15, about 60 px right of the centre, on the
 // middle row) is 0.9 to 5.6 px in radius. The renders use an 8x8 grid of rays per pixel (no
@@ -101,7 +90,8 @@ TEST(CompositeGeometry, SmallSphereHasTheCompositeParallax) {
                 std::array<Compositor::EyeRows, 2> out;
                 CompositeStats stats;
                 comp.composite_rows(inputs, y0, y1, out, stats);
-                const double p = centroid_x(out[1].flat) - centroid_x(out[0].flat);
+                const double p =
+                    test::alpha_centroid_x(out[1].flat) - test::alpha_centroid_x(out[0].flat);
                 const double expected = comp.geometry(0).composite_parallax(z);
                 // Which formula applies where: in front p_1, behind p_2 (straight segments).
                 if (z < b.start) {

@@ -26,6 +26,7 @@
 #include "multirig/render/builtin_scenes.h"
 #include "multirig/render/deep_renderer.h"
 #include "multirig/render/scene_file.h"
+#include "support/image_measures.h"
 
 namespace multirig {
 namespace {
@@ -40,18 +41,6 @@ constexpr int kWidth = 512, kHeight = 215, kHalfRows = 20;
 constexpr double kRadius = 0.5, kOffsetPx = 40, kZ0 = 18, kZ1 = 62;
 
 double frame_depth(int t) { return kZ0 + (kZ1 - kZ0) * t / (kFrames - 1); }
-
-double centroid_x(const FlatImage& img) {
-    const int a = img.find("A");
-    double sw = 0, sx = 0;
-    for (int y = img.data_window.y0; y < img.data_window.y1; ++y)
-        for (int x = img.data_window.x0; x < img.data_window.x1; ++x) {
-            const double w = img.at(a, x, y);
-            sw += w;
-            sx += w * (x + 0.5);
-        }
-    return sw > 0 ? sx / sw : NAN;
-}
 
 // Largest |r(t) - c(t)| over the frames, c the least-squares cubic in t (t scaled to [-1, 1]; 4x4
 // normal equations solved by Gaussian elimination with partial pivoting).
@@ -137,9 +126,9 @@ TEST(Motion, SphereMovingInDepthThroughTheBlendTracksSmoothly) {
     for (int e = 0; e < 2; ++e) {
         std::vector<double> r;
         for (const Frame& f : frames)
-            r.push_back(
-                centroid_x(flatten(f.renders[0][size_t(e)], {0, 0, kWidth, kHeight}, nullptr, 1)) -
-                rs.rigs[0].project(rs.camera, eye_at(e), f.X, f.z));
+            r.push_back(test::alpha_centroid_x(
+                            flatten(f.renders[0][size_t(e)], {0, 0, kWidth, kHeight}, nullptr, 1)) -
+                        rs.rigs[0].project(rs.camera, eye_at(e), f.X, f.z));
         const double dev = cubic_fit_deviation(r);
         std::printf("straight render (rig %s), %s eye: largest deviation from a cubic %.4f px\n",
                     rs.rigs[0].name.c_str(), to_string(eye_at(e)), dev);
@@ -162,7 +151,7 @@ TEST(Motion, SphereMovingInDepthThroughTheBlendTracksSmoothly) {
                 CompositeStats stats;
                 comp.composite_rows(f.inputs, band.y0, band.y1, out, stats);
                 for (int e = 0; e < 2; ++e)
-                    r[size_t(e)].push_back(centroid_x(out[size_t(e)].flat) -
+                    r[size_t(e)].push_back(test::alpha_centroid_x(out[size_t(e)].flat) -
                                            expected_x(rs, comp.geometry(0), eye_at(e), f.X, f.z));
             }
             for (int e = 0; e < 2; ++e) {
