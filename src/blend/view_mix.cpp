@@ -6,41 +6,43 @@
 
 namespace multirig {
 
-IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySamples& out) {
-    assert(out.colours == hits.colours);
+namespace {
+
+// Paper mode: a' = w*a, c' = w*c, one sample per hit.
+void mix_paper(const RaySamples& hits, RaySamples& out, IntervalTotals& tot) {
     const int nc = hits.colours;
-    IntervalTotals tot;
-    tot.colour.assign(size_t(nc), 0.0);
-    if (mode == AlphaMode::Paper) {
-        // Hits with the same depth range (both rigs' samples of one surface) are folded into one
-        // sample by "over" in hit order, so that the deep output (made tidy, where coincident
-        // samples merge by OpenEXR's rule, which is not "over") flattens like the flat output.
-        const size_t first_out = out.size();
-        for (size_t i = 0; i < hits.size(); ++i) {
-            const RaySample& h = hits.samples[i];
-            const double w = h.weight;
-            const float a = float(w * h.alpha);
-            const float* c = hits.colour_of(i);
-            const double t = 1.0 - tot.alpha;
-            for (int k = 0; k < nc; ++k) tot.colour[size_t(k)] += t * w * c[k];
-            tot.alpha += t * a;
-            const size_t last = out.size() - 1;
-            if (out.size() > first_out && out.samples[last].z == h.z &&
-                out.samples[last].zback == h.zback) {
-                float* oc = out.colour_of(last);
-                const float keep = 1.0f - out.samples[last].alpha;
-                for (int k = 0; k < nc; ++k) oc[k] += keep * float(w * c[k]);
-                out.samples[last].alpha += keep * a;
-                continue;
-            }
-            RaySample s = h;
-            s.alpha = a;
-            const size_t o = out.push(s);
-            float* oc = out.colour_of(o);
-            for (int k = 0; k < nc; ++k) oc[k] = float(w * c[k]);
+    // Hits with the same depth range (both rigs' samples of one surface) are folded into one
+    // sample by "over" in hit order, so that the deep output (made tidy, where coincident
+    // samples merge by OpenEXR's rule, which is not "over") flattens like the flat output.
+    const size_t first_out = out.size();
+    for (size_t i = 0; i < hits.size(); ++i) {
+        const RaySample& h = hits.samples[i];
+        const double w = h.weight;
+        const float a = float(w * h.alpha);
+        const float* c = hits.colour_of(i);
+        const double t = 1.0 - tot.alpha;
+        for (int k = 0; k < nc; ++k) tot.colour[size_t(k)] += t * w * c[k];
+        tot.alpha += t * a;
+        const size_t last = out.size() - 1;
+        if (out.size() > first_out && out.samples[last].z == h.z &&
+            out.samples[last].zback == h.zback) {
+            float* oc = out.colour_of(last);
+            const float keep = 1.0f - out.samples[last].alpha;
+            for (int k = 0; k < nc; ++k) oc[k] += keep * float(w * c[k]);
+            out.samples[last].alpha += keep * a;
+            continue;
         }
-        return tot;
+        RaySample s = h;
+        s.alpha = a;
+        const size_t o = out.push(s);
+        float* oc = out.colour_of(o);
+        for (int k = 0; k < nc; ++k) oc[k] = float(w * c[k]);
     }
+}
+
+// Mix mode: one transmittance per view (side, slot), contributions as equivalent samples.
+void mix_views(const RaySamples& hits, RaySamples& out, IntervalTotals& tot) {
+    const int nc = hits.colours;
     double T[2][2] = {{1.0, 1.0}, {1.0, 1.0}};  // [side][slot]
     // Contributions of hits with the same depth range (both rigs' samples of one surface at one
     // depth, coincident input samples) go into one equivalent sample, relative to the interval's
@@ -85,6 +87,18 @@ IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySam
         }
         tot.alpha += dA;
     }
+}
+
+}  // namespace
+
+IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySamples& out) {
+    assert(out.colours == hits.colours);
+    IntervalTotals tot;
+    tot.colour.assign(size_t(hits.colours), 0.0);
+    if (mode == AlphaMode::Paper)
+        mix_paper(hits, out, tot);
+    else
+        mix_views(hits, out, tot);
     return tot;
 }
 
