@@ -451,8 +451,7 @@ double BlendGeometry::weight(int side, double z) const {
 }
 
 double BlendGeometry::weight(int side, double z0, double z1, float alpha) const {
-    const double a = std::clamp(double(alpha), 0.0, 1.0);
-    return weight(side, z0, z1, PieceOpacity{a, a < 1.0 ? -std::log1p(-a) : INFINITY});
+    return weight(side, z0, z1, piece_opacity(std::clamp(double(alpha), 0.0, 1.0)));
 }
 
 double BlendGeometry::weight(int side, double z0, double z1, const PieceOpacity& piece) const {

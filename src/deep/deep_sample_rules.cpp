@@ -111,10 +111,13 @@ SamplePiece split_volume(float alpha, double fraction) {
     return {float(a * fraction), float(fraction)};
 }
 
-double optical_depth(float alpha) {
-    const double a = clamp01(alpha);
-    return a >= 1.0 ? std::numeric_limits<double>::infinity() : -std::log1p(-a);
+PieceOpacity piece_opacity(double alpha) {
+    if (!(alpha > 0.0)) return {alpha, 0.0};
+    if (alpha >= 1.0) return {alpha, std::numeric_limits<double>::infinity()};
+    return {alpha, -std::log1p(-alpha)};
 }
+
+double optical_depth(float alpha) { return piece_opacity(clamp01(alpha)).tau; }
 
 SamplePiece split_volume(float alpha, double tau, double fraction, PieceOpacity& piece) {
     const double a = clamp01(alpha);
@@ -125,8 +128,7 @@ SamplePiece split_volume(float alpha, double tau, double fraction, PieceOpacity&
     }
     // Empty, whole, opaque, or too thin for the logarithm: split_volume's own cases.
     const SamplePiece s = split_volume(alpha, fraction);
-    piece.alpha = fraction >= 1.0 ? a : double(s.alpha);
-    piece.tau = fraction >= 1.0 ? tau : -std::log1p(-std::min(piece.alpha, 1.0));
+    piece = fraction >= 1.0 ? PieceOpacity{a, tau} : piece_opacity(double(s.alpha));
     return s;
 }
 
@@ -139,8 +141,7 @@ SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1
 }
 
 std::array<double, 3> volume_opacity_moments(double alpha) {
-    return volume_opacity_moments(
-        PieceOpacity{alpha, alpha > 0.0 && alpha < 1.0 ? -std::log1p(-alpha) : 0.0});
+    return volume_opacity_moments(piece_opacity(alpha));
 }
 
 std::array<double, 3> volume_opacity_moments(const PieceOpacity& p) {
@@ -168,10 +169,7 @@ std::array<double, 3> volume_opacity_moments(const PieceOpacity& p) {
     return {I[1] / I[0], I[2] / I[0], I[3] / I[0]};
 }
 
-double volume_opacity_mean(double alpha) {
-    return volume_opacity_mean(
-        PieceOpacity{alpha, alpha > 0.0 && alpha < 1.0 ? -std::log1p(-alpha) : 0.0});
-}
+double volume_opacity_mean(double alpha) { return volume_opacity_mean(piece_opacity(alpha)); }
 
 double volume_opacity_mean(const PieceOpacity& p) {
     const double alpha = p.alpha, tau = p.tau;

@@ -57,6 +57,9 @@ struct PieceOpacity {
     double alpha = 0.0;
     double tau = 0.0;  ///< -log(1 - alpha); +inf when alpha == 1
 };
+/// The opacity `alpha` with its optical depth (0 for alpha <= 0, +inf for alpha >= 1; alpha is
+/// kept as given).
+PieceOpacity piece_opacity(double alpha);
 
 /// split_volume from the sample's optical_depth(alpha) `tau` (one expm1): alpha' =
 /// 1 - e^(-fraction tau), the same rule, and the piece's opacity for its weight.
