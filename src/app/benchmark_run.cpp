@@ -62,9 +62,9 @@ std::string write_shot(const std::string& dir, const std::string& scratch, const
                              {"right", fs::absolute(input(dir, k, 1)).string()}});
     nlohmann::json bl = {{"start", 20.0}, {"end", 60.0}};
     if (!blend.empty()) {
-        const size_t slash = blend.find('/');
-        bl["resample"] = blend.substr(0, slash);
-        bl["visibility"] = blend.substr(slash + 1) == "true";
+        const BlendVariant v = parse_blend_variant(blend, "bench: blend");
+        bl["resample"] = to_string(v.resample);
+        bl["visibility"] = v.visibility;
     }
     j["blends"] = nlohmann::json::array({bl});
     const fs::path out = fs::absolute(fs::path(scratch));
@@ -206,12 +206,12 @@ nlohmann::json BenchConfig::to_json() const {
             {"blend", blend}};
 }
 
-void parse_blend_variant(const std::string& text, const std::string& where) {
+BlendVariant parse_blend_variant(const std::string& text, const std::string& where) {
     const size_t slash = text.find('/');
     const std::string v = slash == std::string::npos ? "" : text.substr(slash + 1);
     if (slash == std::string::npos || (v != "true" && v != "false"))
         throw Error(where, "'" + text + "' must be RESAMPLE/VISIBILITY, e.g. nearest/false");
-    parse_resample(text.substr(0, slash), where);
+    return {parse_resample(text.substr(0, slash), where), v == "true"};
 }
 
 BenchConfig BenchConfig::from_json(const nlohmann::json& j) {

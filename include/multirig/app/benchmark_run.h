@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "multirig/blend/blend_settings.h"
 #include "multirig/engines/engine.h"
 
 namespace multirig {
@@ -54,8 +55,12 @@ struct BenchConfig {
 /// Returns the centre pixel's A so that the work cannot be optimised away.
 double composite_deep_scanline(const std::vector<std::string>& sources);
 
-/// Checks a BenchConfig::blend spelling ("linear|nearest/true|false"); throws Error(where, ...).
-void parse_blend_variant(const std::string& text, const std::string& where);
+/// A BenchConfig::blend spelling ("linear|nearest/true|false"), parsed; throws Error(where, ...).
+struct BlendVariant {
+    Resample resample = Resample::Linear;
+    bool visibility = true;
+};
+BlendVariant parse_blend_variant(const std::string& text, const std::string& where);
 
 /// Measures `config` in this process (the child's work). Throws Error on bad input.
 nlohmann::json run_bench_config(const BenchConfig& config);
