@@ -5,10 +5,11 @@
 #include <cassert>
 #include <limits>
 
+#include "multirig/blend/view_mix.h"
+
 namespace multirig {
 
 void known_until_row(const DeepRows& rows, int row, int width, std::vector<float>& out) {
-    constexpr double kOpaque = 1.0 - 1e-6;  // OverAccumulator::kOpaque (DESIGN.md 3.5)
     out.assign(size_t(std::max(width, 0)), std::numeric_limits<float>::infinity());
     if (width <= 0) return;
     assert(rows.region.contains(0, row) && rows.region.contains(width - 1, row));
@@ -22,7 +23,8 @@ void known_until_row(const DeepRows& rows, int row, int width, std::vector<float
             transparency *= 1.0 - std::clamp(double(A[k]), 0.0, 1.0);
             back = std::max({back, d.front(k), d.back(k)});
         }
-        if (1.0 - transparency >= kOpaque) out[size_t(c)] = back;
+        if (1.0 - transparency >= OverAccumulator::kOpaque)  // DESIGN.md 3.5
+            out[size_t(c)] = back;
     }
 }
 

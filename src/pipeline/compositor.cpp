@@ -371,6 +371,7 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
         st.rays_opaque_before_blend += uint64_t(r.width) - active;
         w.reached = w.active;
     }
+    if (active == 0) return;  // every ray opaque before za: no hits, no views to know or weigh
     find_hits(r, m, w, st);
     know_views(r, m, w);
     optical_depths(r, m, w);
