@@ -14,13 +14,10 @@ std::string CastRayHit::to_string() const {
     return buf;
 }
 
-bool canonical_less(const CastRayHit& a, const CastRayHit& b) {
-    return std::tie(a.z0, a.z1, a.side, a.slot, a.column, a.sample) <
-           std::tie(b.z0, b.z1, b.side, b.slot, b.column, b.sample);
-}
-
 void sort_canonical(std::vector<CastRayHit>& hits) {
-    std::sort(hits.begin(), hits.end(), canonical_less);
+    // A lambda, not the function's address, so that std::sort inlines the comparison.
+    std::sort(hits.begin(), hits.end(),
+              [](const CastRayHit& a, const CastRayHit& b) { return canonical_less(a, b); });
 }
 
 }  // namespace multirig

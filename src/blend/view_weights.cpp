@@ -36,19 +36,11 @@ struct Views {
     bool knows[2][2] = {};
 };
 
-// `hit` (may be null): the hit whose side's taps are taken from the engine's decision, its
-// column, rather than from z (see hit_weight).
-Views views_at(const BlendGeometry& g, Eye e, int ray, double z, const double blend_weight[2],
-               const RowKnowledge& know, const CastRayHit* hit = nullptr) {
+Views views_at(const BlendGeometry& g, int ray, double z, const double blend_weight[2],
+               const BlendGeometry::Taps taps[2], const RowKnowledge& know) {
     Views v;
-    std::array<BlendGeometry::Taps, 2> taps = g.taps_both(e, z);
-    if (hit) {
-        BlendGeometry::Taps& t = taps[size_t(hit->side)];
-        const int n = hit->column - ray - hit->slot;
-        if (n != t.n) t = {n, std::clamp(t.f + double(t.n - n), 0.0, 1.0)};
-    }
     for (int side = 0; side < 2; ++side) {
-        const BlendGeometry::Taps& t = taps[size_t(side)];
+        const BlendGeometry::Taps& t = taps[side];
         for (int slot = 0; slot < g.slots(); ++slot) {
             v.weight[side][slot] = blend_weight[side] * (slot == 0 ? 1.0 - t.f : t.f);
             v.knows[side][slot] = know.knows(side, ray + t.n + slot, z);
@@ -59,16 +51,32 @@ Views views_at(const BlendGeometry& g, Eye e, int ray, double z, const double bl
 
 }  // namespace
 
-HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h,
-                     const PieceOpacity& piece, const RowKnowledge& know) {
-    const double zr = 0.5 * (double(h.z0) + double(h.z1));
+PieceViews piece_views(const BlendGeometry& g, Eye e, const CastRayHit& h, int shift,
+                       const PieceOpacity& piece) {
+    return piece_views(g, h, shift, piece, g.taps_both(e, piece_middle(h)));
+}
+
+PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
+                       const PieceOpacity& piece,
+                       const std::array<BlendGeometry::Taps, 2>& middle_taps) {
+    PieceViews v;
     // weight(0, ...) is 1 - weight(1, ...) exactly (blend_geometry.h): one evaluation.
     const double w1 = g.weight(1, h.z0, h.z1, piece);
-    const double blend_weight[2] = {1.0 - w1, w1};
+    v.blend_weight[0] = 1.0 - w1;
+    v.blend_weight[1] = w1;
+    v.taps[0] = middle_taps[0];
+    v.taps[1] = middle_taps[1];
     // The engine chose the hit's column at the piece's midpoint in double (or a point's depth);
     // the float midpoint here may fall across a crossing within a rounding, so the hit's own
-    // side reads the engine's shift (its column), with f continued across the crossing.
-    Views v = views_at(g, e, ray, zr, blend_weight, know, &h);
+    // side reads the engine's shift, with f continued across the crossing.
+    BlendGeometry::Taps& t = v.taps[h.side];
+    if (shift != t.n) t = {shift, std::clamp(t.f + double(t.n - shift), 0.0, 1.0)};
+    return v;
+}
+
+HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const PieceViews& pv,
+                     const RowKnowledge& know) {
+    Views v = views_at(g, ray, piece_middle(h), pv.blend_weight, pv.taps, know);
     v.knows[h.side][h.slot] = true;  // it holds the sample (whatever float rounding of zr says)
     const double own = v.weight[h.side][h.slot];
     double known = 0.0;
@@ -86,9 +94,15 @@ HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h
     return {own / known, true};
 }
 
+HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h,
+                     const PieceOpacity& piece, const RowKnowledge& know) {
+    return hit_weight(g, ray, h, piece_views(g, e, h, h.column - ray - h.slot, piece), know);
+}
+
 bool some_view_knows(const BlendGeometry& g, Eye e, int ray, double z, const RowKnowledge& know) {
     const double blend_weight[2] = {g.weight(0, z), g.weight(1, z)};
-    const Views v = views_at(g, e, ray, z, blend_weight, know);
+    const std::array<BlendGeometry::Taps, 2> taps = g.taps_both(e, z);
+    const Views v = views_at(g, ray, z, blend_weight, taps.data(), know);
     for (int side = 0; side < 2; ++side)
         for (int slot = 0; slot < g.slots(); ++slot)
             if (v.knows[side][slot] && v.weight[side][slot] > 0.0) return true;

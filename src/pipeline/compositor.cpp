@@ -130,6 +130,41 @@ struct EyeRow {
     const ChannelMap& map(size_t rig) const { return layout.maps[rig][size_t(eye)]; }
 };
 
+// What a blend hit takes from its piece alone (not from the ray). Ray i's slot-1 hits of a side
+// are ray i + 1's slot-0 hits, in the same (canonical) order, so each piece is split and its
+// views found once: the first ray keeps them in `for_next`, the second reads them in order.
+struct PieceMemo {
+    uint64_t sample = 0;
+    float z0 = 0.0f, z1 = 0.0f;
+    SamplePiece piece;
+    PieceViews views;
+    size_t segment = 0;  // of its side's tap path, at the piece's middle (TapSteps)
+};
+
+struct PieceMemos {
+    std::vector<PieceMemo> from_previous, for_next;
+    size_t next_read = 0;
+
+    void forget() {
+        from_previous.clear();
+        for_next.clear();
+        next_read = 0;
+    }
+    void next_ray() {
+        from_previous.swap(for_next);
+        for_next.clear();
+        next_read = 0;
+    }
+    // The previous ray's piece of slot-0 hit `h`, or null.
+    const PieceMemo* find(const CastRayHit& h) {
+        if (next_read == from_previous.size()) return nullptr;
+        const PieceMemo& p = from_previous[next_read];
+        if (p.sample != h.sample || p.z0 != h.z0 || p.z1 != h.z1) return nullptr;
+        ++next_read;
+        return &p;
+    }
+};
+
 // Per-row work buffers (one set per row task, reused for both eyes).
 struct RayWork {
     std::vector<OverAccumulator> acc;
@@ -143,7 +178,14 @@ struct RayWork {
     // Per side of the current blend: optical_depth of the row's samples, from sample tau_first.
     std::vector<double> tau[2];
     uint64_t tau_first[2] = {0, 0};
-    RaySamples blend_hits, equivalents, segment;
+    PieceMemos memo[2];  // per side of the current blend
+    // Per side of the current blend and eye: taps_both at the middle of each whole tap-path
+    // segment (float ends), the taps of most volume pieces.
+    std::vector<std::array<BlendGeometry::Taps, 2>> segment_taps[2];
+    IntervalMixer mixer;
+    // Per side: a hit's colour in output channels; the channels its rig lacks stay 0.
+    std::vector<float> hit_colour[2];
+    RaySamples segment;
     std::vector<uint32_t> order;
     double engine_seconds = 0;
 
@@ -302,67 +344,122 @@ struct TapSteps {
     const SlicePath* paths[2];
     size_t segment[2] = {0, 0};
 
-    int16_t step(const CastRayHit& h) {
+    // `at`: the segment of the hit's middle depth.
+    int16_t step(const CastRayHit& h, size_t at) {
         const SlicePath& P = *paths[h.side];
         if (P.slots() < 2) return 0;
-        const size_t j =
-            std::max(P.segment_of(0.5 * (double(h.z0) + double(h.z1))), segment[h.side]);
+        const size_t j = std::max(at, segment[h.side]);
         const int s = first_tap_step(P, segment[h.side], j);
         segment[h.side] = j;
         return int16_t(s);
     }
 };
 
-// Weights: ray i's hits of blend m as samples (volume pieces split by OpenEXR's rule), each
-// weighted by hit_weight (view_weights.h), with its slot and tap step for the mix.
-void weigh_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st) {
-    const BlendGeometry& g = r.comp.geometry(int(m));
-    const Eye eye = eye_at(r.eye);
-    TapSteps steps{{&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
-    w.blend_hits.reset(r.colours);
-    for (const CastRayHit& h : w.hits[size_t(i)]) {
-        const size_t k = m + size_t(h.side);
-        const DeepRows& rows = r.rows(k);
-        const ChannelMap& map = r.map(k);
-        const double z = rows.channels[size_t(map.z)].values[h.sample];
-        const double zb =
-            map.zback >= 0 ? double(rows.channels[size_t(map.zback)].values[h.sample]) : z;
-        const float a = rows.channels[size_t(map.alpha)].values[h.sample];
-        SamplePiece piece{a, 1.0f};
-        PieceOpacity opacity{double(a), 0.0};  // a point's weight needs its alpha alone
-        if (zb > z)
-            piece = split_volume(a, w.tau[h.side][size_t(h.sample - w.tau_first[h.side])],
+// The piece of hit `h` of ray i (blend m): the sample split by OpenEXR's rule (volume pieces)
+// and its views (piece_views), into `out`.
+void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, const RayWork& w,
+                PieceMemo& out) {
+    const size_t k = m + size_t(h.side);
+    const DeepRows& rows = r.rows(k);
+    const ChannelMap& map = r.map(k);
+    const double z = rows.channels[size_t(map.z)].values[h.sample];
+    const double zb = map.zback >= 0 ? double(rows.channels[size_t(map.zback)].values[h.sample]) : z;
+    const float a = rows.channels[size_t(map.alpha)].values[h.sample];
+    out.sample = h.sample;
+    out.z0 = h.z0;
+    out.z1 = h.z1;
+    out.piece = SamplePiece{a, 1.0f};
+    PieceOpacity opacity{double(a), 0.0};  // a point's weight needs its alpha alone
+    if (zb > z)
+        out.piece = split_volume(a, w.tau[h.side][size_t(h.sample - w.tau_first[h.side])],
                                  (double(h.z1) - double(h.z0)) / (zb - z), opacity);
-        const HitWeight hw = hit_weight(g, eye, i, h, opacity, w.knowledge);
-        ++st.hits_slot[h.slot];
-        st.hits_reweighted += hw.reweighted ? 1 : 0;
-        RaySample rs;
-        rs.z = h.z0;
-        rs.zback = h.z1;
-        rs.alpha = piece.alpha;
-        rs.side = h.side;
-        rs.slot = h.slot;
-        rs.tap_step = steps.step(h);
-        rs.weight = hw.weight;
-        rs.rig = int32_t(k);
-        rs.sample = h.sample;
-        float* c = w.blend_hits.colour_of(w.blend_hits.push(rs));
-        for (auto [ic, oc] : map.colour)
-            c[oc] = rows.channels[size_t(ic)].values[h.sample] * piece.colour_scale;
+    const Eye eye = eye_at(r.eye);
+    const BlendGeometry& g = r.comp.geometry(int(m));
+    const SlicePath& P = r.comp.path(int(m), eye, h.side);
+    const double middle = piece_middle(h);
+    out.segment = P.segment_of(middle);
+    const std::vector<double>& b = P.bounds();
+    const bool whole = h.z0 == float(b[out.segment]) && h.z1 == float(b[out.segment + 1]);
+    out.views = piece_views(g, h, h.column - i - h.slot, opacity,
+                            whole ? w.segment_taps[h.side][out.segment] : g.taps_both(eye, middle));
+}
+
+// The taps at the middle of each whole segment of blend m's tap paths (find_piece).
+void segment_taps(const EyeRow& r, size_t m, RayWork& w) {
+    const Eye eye = eye_at(r.eye);
+    for (int side = 0; side < 2; ++side) {
+        const std::vector<double>& b = r.comp.path(int(m), eye, side).bounds();
+        std::vector<std::array<BlendGeometry::Taps, 2>>& taps = w.segment_taps[side];
+        taps.clear();
+        for (size_t j = 0; j + 1 < b.size(); ++j)
+            taps.push_back(r.comp.geometry(int(m)).taps_both(
+                eye, 0.5 * (double(float(b[j])) + double(float(b[j + 1])))));
     }
 }
 
-// Mixing and compositing: the weighted hits become the interval's equivalent samples by the
-// blend's alpha mode (view_mix.h), composited onto ray i after what lies in front.
-void mix_and_composite(const EyeRow& r, size_t m, int i, RayWork& w) {
-    w.equivalents.reset(r.colours);
-    const IntervalTotals tot =
-        mix_blend_interval(r.comp.blends()[m].alpha, w.blend_hits, w.equivalents);
-    w.blend_alpha[size_t(i)] += tot.alpha;
-    for (size_t q = 0; q < w.equivalents.size(); ++q)
-        if (!composite_sample(w.acc[size_t(i)], w.deep_of(r, i), w.equivalents.samples[q],
-                              w.equivalents.colour_of(q)))
-            break;
+// The piece of hit `h` of ray i: the previous ray's when it found it, else found here (and kept
+// for the next ray when `h` is a slot-1 hit).
+const PieceMemo& piece_of(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& w,
+                          PieceMemo& scratch) {
+    PieceMemos& memo = w.memo[h.side];
+    if (h.slot == 0) {
+        if (const PieceMemo* p = memo.find(h)) return *p;
+        find_piece(r, m, i, h, w, scratch);
+        return scratch;
+    }
+    find_piece(r, m, i, h, w, memo.for_next.emplace_back());
+    return memo.for_next.back();
+}
+
+// Weights: hit `h` of ray i as a sample, weighted by hit_weight (view_weights.h), with its slot
+// and tap step for the mix; its colour (scaled like its alpha) into w.hit_colour[its side].
+RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, TapSteps& steps,
+                    RayWork& w, CompositeStats& st) {
+    PieceMemo scratch;
+    const PieceMemo& p = piece_of(r, m, i, h, w, scratch);
+    const HitWeight hw = hit_weight(r.comp.geometry(int(m)), i, h, p.views, w.knowledge);
+    st.hits_reweighted += hw.reweighted ? 1 : 0;
+    const size_t k = m + size_t(h.side);
+    RaySample rs;
+    rs.z = h.z0;
+    rs.zback = h.z1;
+    rs.alpha = p.piece.alpha;
+    rs.side = h.side;
+    rs.slot = h.slot;
+    rs.tap_step = steps.step(h, p.segment);
+    rs.weight = hw.weight;
+    rs.rig = int32_t(k);
+    rs.sample = h.sample;
+    const DeepRows& rows = r.rows(k);
+    float* c = w.hit_colour[h.side].data();
+    for (auto [ic, oc] : r.map(k).colour)
+        c[oc] = rows.channels[size_t(ic)].values[h.sample] * p.piece.colour_scale;
+    return rs;
+}
+
+// Weights, mixing and compositing of ray i's hits of blend m, one hit at a time: each equivalent
+// sample of the mix (view_mix.h) is composited as soon as it is complete, and the ray stops once
+// it is opaque (what lies behind would be ignored by "over": skipping it changes nothing).
+void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st) {
+    const std::vector<CastRayHit>& hits = w.hits[size_t(i)];
+    for (const CastRayHit& h : hits) ++st.hits_slot[h.slot];
+    const Eye eye = eye_at(r.eye);
+    TapSteps steps{{&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
+    OverAccumulator& acc = w.acc[size_t(i)];
+    RaySamples* deep = w.deep_of(r, i);
+    IntervalMixer& mixer = w.mixer;
+    mixer.reset(r.comp.blends()[m].alpha, r.colours);
+    for (auto& memo : w.memo) memo.next_ray();
+    bool opaque = false;
+    for (const CastRayHit& h : hits) {
+        const RaySample s = weigh_hit(r, m, i, h, steps, w, st);
+        if (mixer.add(s, w.hit_colour[h.side].data())) {
+            composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
+            if ((opaque = acc.opaque())) break;
+        }
+    }
+    if (!opaque && mixer.finish()) composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
+    w.blend_alpha[size_t(i)] += mixer.totals().alpha;
 }
 
 void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
@@ -375,12 +472,17 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     find_hits(r, m, w, st);
     know_views(r, m, w);
     optical_depths(r, m, w);
+    segment_taps(r, m, w);
+    for (auto& c : w.hit_colour) c.assign(size_t(r.colours), 0.0f);
     const BlendGeometry& g = r.comp.geometry(int(m));
     const bool visibility = r.comp.blends()[m].view_visibility();
+    for (auto& memo : w.memo) memo.forget();
     for (int i = 0; i < r.width; ++i) {
-        if (!w.active[size_t(i)]) continue;
-        weigh_hits(r, m, i, w, st);
-        mix_and_composite(r, m, i, w);
+        if (!w.active[size_t(i)]) {
+            for (auto& memo : w.memo) memo.forget();  // the next ray has no previous ray's pieces
+            continue;
+        }
+        composite_ray_hits(r, m, i, w, st);
         if (visibility && !w.acc[size_t(i)].opaque() &&
             !some_view_knows(g, eye_at(r.eye), i, g.zb(), w.knowledge))
             ++st.rays_unknown_at_blend_end;

@@ -33,8 +33,16 @@ struct CastRayHit {
     std::string to_string() const;
 };
 
-/// The canonical order: (z0, z1, side, slot, column, sample).
-bool canonical_less(const CastRayHit& a, const CastRayHit& b);
+/// The canonical order: (z0, z1, side, slot, column, sample). Inline: a ray's sort calls it
+/// most (5% of a dense blend's compositing as a call).
+inline bool canonical_less(const CastRayHit& a, const CastRayHit& b) {
+    if (a.z0 != b.z0) return a.z0 < b.z0;
+    if (a.z1 != b.z1) return a.z1 < b.z1;
+    if (a.side != b.side) return a.side < b.side;
+    if (a.slot != b.slot) return a.slot < b.slot;
+    if (a.column != b.column) return a.column < b.column;
+    return a.sample < b.sample;
+}
 /// Sorts a ray's hits into canonical order.
 void sort_canonical(std::vector<CastRayHit>& hits);
 

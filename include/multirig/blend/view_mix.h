@@ -76,6 +76,43 @@ struct IntervalTotals {
 /// Returns the interval's totals (mix: the sums of dA and dC; paper: the over of the samples).
 IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySamples& out);
 
+/// mix_blend_interval one hit at a time, so that the compositor can composite each equivalent
+/// sample as soon as it is complete and stop at the ray's opacity without weighing the hits
+/// behind (mix_blend_interval is this over a list: the same arithmetic, bit for bit). An
+/// equivalent sample is complete when a hit does not join it, or at finish().
+class IntervalMixer {
+public:
+    /// Starts an interval: transmittances 1, totals 0, no equivalent sample.
+    void reset(AlphaMode mode, int colours);
+    /// Adds the next hit (canonical order; side, slot, tap_step, weight, alpha set; `colour`
+    /// its `colours` values). True when it completed the previous equivalent sample: ready().
+    bool add(const RaySample& hit, const float* colour);
+    /// Completes the last equivalent sample: true when there is one (ready()).
+    bool finish();
+    const RaySample& ready() const { return ready_; }
+    const float* ready_colour() const { return ready_colour_.data(); }
+    /// The interval's totals over the hits added so far.
+    const IntervalTotals& totals() const { return tot_; }
+
+private:
+    bool add_paper(const RaySample& h, const float* c);
+    bool add_mix(const RaySample& h, const float* c);
+    // Opens a new equivalent sample from `h` (alpha and colour 0); true when that completed one.
+    bool open(const RaySample& h);
+    bool joins(const RaySample& h) const {
+        return open_ && group_.z == h.z && group_.zback == h.zback;
+    }
+
+    AlphaMode mode_ = AlphaMode::Mix;
+    int colours_ = 0;
+    double T_[2][2] = {{1.0, 1.0}, {1.0, 1.0}};  // mix: [side][slot]
+    IntervalTotals tot_;
+    bool open_ = false;
+    double group_room_ = 0.0;  // mix: 1 - the interval's alpha before the open sample
+    RaySample group_, ready_;
+    std::vector<float> group_colour_, ready_colour_;
+};
+
 /// Front-to-back "over" with early exit (DESIGN.md 3.5): C += (1-A)*c, A += (1-A)*a; once
 /// A >= 1 - 1e-6 further samples are ignored. Accumulates in double.
 struct OverAccumulator {

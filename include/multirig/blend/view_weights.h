@@ -19,6 +19,7 @@
 // Pure functions; thread-safe.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "multirig/blend/blend_geometry.h"
@@ -51,8 +52,28 @@ struct HitWeight {
     bool reweighted = false;  ///< a view carrying weight did not know the depth
 };
 
-/// THE weight of hit `h` (its piece's opacity: for a point sample only `alpha` matters) on ray
-/// `ray` of eye e: the banner's rule.
+/// What the weight of a piece takes from the piece alone: its blend weights and both sides' taps
+/// at its middle depth, the piece's own side with the shift its engine took (`shift` = column -
+/// ray - slot). Both slots' rays of one piece share it (their shifts are equal), so the
+/// compositor computes it once per piece.
+struct PieceViews {
+    double blend_weight[2] = {1.0, 0.0};
+    BlendGeometry::Taps taps[2];
+};
+PieceViews piece_views(const BlendGeometry& g, Eye e, const CastRayHit& h, int shift,
+                       const PieceOpacity& piece);
+/// The same with `middle_taps` = g.taps_both(e, the piece's middle depth), known to the caller
+/// (the compositor keeps them per tap-path segment: most pieces are whole segments).
+PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
+                       const PieceOpacity& piece,
+                       const std::array<BlendGeometry::Taps, 2>& middle_taps);
+/// The middle depth of a hit, at which its piece's views are taken: (z0 + z1) / 2 in double.
+inline double piece_middle(const CastRayHit& h) { return 0.5 * (double(h.z0) + double(h.z1)); }
+
+/// THE weight of hit `h` on ray `ray`, from its piece's views: the banner's rule.
+HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const PieceViews& views,
+                     const RowKnowledge& know);
+/// The same from the piece's opacity (for a point sample only `alpha` matters), eye e.
 HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h,
                      const PieceOpacity& piece, const RowKnowledge& know);
 
