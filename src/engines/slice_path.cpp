@@ -28,6 +28,10 @@ SlicePath::SlicePath(const BlendGeometry& g, int side, Eye eye)
         shifts_.push_back(shift_at(0.5 * (bounds_[j] + bounds_[j + 1])));
         bound_shifts_.push_back(shift_at(bounds_[j]));
     }
+    if (!shifts_.empty()) {
+        min_shift_ = *std::min_element(shifts_.begin(), shifts_.end());
+        max_shift_ = *std::max_element(shifts_.begin(), shifts_.end());
+    }
 }
 
 size_t SlicePath::segment_of(double z) const {
@@ -37,6 +41,9 @@ size_t SlicePath::segment_of(double z) const {
 }
 
 uint64_t SlicePath::columns_in_frame(int ray) const {
+    // Most rays are inside the frame at every depth: no need to look at each segment.
+    if (ray + min_shift_ >= 0 && ray + max_shift_ + slots_ - 1 < width_)
+        return uint64_t(shifts_.size()) * uint64_t(slots_);
     uint64_t n = 0;
     for (int shift : shifts_)
         for (int slot = 0; slot < slots_; ++slot) {

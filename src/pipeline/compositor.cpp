@@ -131,8 +131,9 @@ struct EyeRow {
 };
 
 // What a blend hit takes from its piece alone (not from the ray). Ray i's slot-1 hits of a side
-// are ray i + 1's slot-0 hits, in the same (canonical) order, so each piece is split and its
-// views found once: the first ray keeps them in `for_next`, the second reads them in order.
+// are ray i + 1's slot-0 hits, in the same (canonical) order, so each piece is split, coloured
+// and its views found once: the first ray keeps them in `for_next`, the second reads them in
+// order.
 struct PieceMemo {
     uint64_t sample = 0;
     float z0 = 0.0f, z1 = 0.0f;
@@ -141,9 +142,24 @@ struct PieceMemo {
     size_t segment = 0;  // of its side's tap path, at the piece's middle (TapSteps)
 };
 
+// A piece and its colour (output channels, scaled like its alpha; 0 where its rig has none).
+struct PieceRef {
+    const PieceMemo* piece = nullptr;
+    const float* colour = nullptr;
+};
+
 struct PieceMemos {
-    std::vector<PieceMemo> from_previous, for_next;
+    struct Pieces {
+        std::vector<PieceMemo> pieces;
+        std::vector<float> colours;  // pieces.size() x colours
+        void clear() {
+            pieces.clear();
+            colours.clear();
+        }
+    };
+    Pieces from_previous, for_next;
     size_t next_read = 0;
+    size_t colours = 0;
 
     void forget() {
         from_previous.clear();
@@ -151,17 +167,22 @@ struct PieceMemos {
         next_read = 0;
     }
     void next_ray() {
-        from_previous.swap(for_next);
+        std::swap(from_previous, for_next);
         for_next.clear();
         next_read = 0;
     }
-    // The previous ray's piece of slot-0 hit `h`, or null.
-    const PieceMemo* find(const CastRayHit& h) {
-        if (next_read == from_previous.size()) return nullptr;
-        const PieceMemo& p = from_previous[next_read];
-        if (p.sample != h.sample || p.z0 != h.z0 || p.z1 != h.z1) return nullptr;
-        ++next_read;
-        return &p;
+    // The previous ray's piece of slot-0 hit `h`, or none.
+    PieceRef find(const CastRayHit& h) {
+        if (next_read == from_previous.pieces.size()) return {};
+        const PieceMemo& p = from_previous.pieces[next_read];
+        if (p.sample != h.sample || p.z0 != h.z0 || p.z1 != h.z1) return {};
+        return {&p, from_previous.colours.data() + colours * next_read++};
+    }
+    // A new piece kept for the next ray, its colour all 0.
+    std::pair<PieceMemo*, float*> keep() {
+        for_next.pieces.emplace_back();
+        for_next.colours.resize(for_next.colours.size() + colours, 0.0f);
+        return {&for_next.pieces.back(), for_next.colours.data() + for_next.colours.size() - colours};
     }
 };
 
@@ -185,6 +206,7 @@ struct RayWork {
     IntervalMixer mixer;
     // Per side: a hit's colour in output channels; the channels its rig lacks stay 0.
     std::vector<float> hit_colour[2];
+    PieceMemo scratch_piece;  // a slot-0 piece the previous ray did not find
     RaySamples segment;
     std::vector<uint32_t> order;
     double engine_seconds = 0;
@@ -397,29 +419,41 @@ void segment_taps(const EyeRow& r, size_t m, RayWork& w) {
     }
 }
 
+// The colour of hit `h`'s piece into its output channels (`out`: the others are left as they are).
+void piece_colour(const EyeRow& r, size_t m, const CastRayHit& h, const SamplePiece& piece,
+                  float* out) {
+    const size_t k = m + size_t(h.side);
+    const DeepRows& rows = r.rows(k);
+    for (auto [ic, oc] : r.map(k).colour)
+        out[oc] = rows.channels[size_t(ic)].values[h.sample] * piece.colour_scale;
+}
+
 // The piece of hit `h` of ray i: the previous ray's when it found it, else found here (and kept
 // for the next ray when `h` is a slot-1 hit).
-const PieceMemo& piece_of(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& w,
-                          PieceMemo& scratch) {
+PieceRef piece_of(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& w) {
     PieceMemos& memo = w.memo[h.side];
     if (h.slot == 0) {
-        if (const PieceMemo* p = memo.find(h)) return *p;
-        find_piece(r, m, i, h, w, scratch);
-        return scratch;
+        if (const PieceRef p = memo.find(h); p.piece) return p;
+        find_piece(r, m, i, h, w, w.scratch_piece);
+        float* c = w.hit_colour[h.side].data();  // only this side's rig's channels are written
+        piece_colour(r, m, h, w.scratch_piece.piece, c);
+        return {&w.scratch_piece, c};
     }
-    find_piece(r, m, i, h, w, memo.for_next.emplace_back());
-    return memo.for_next.back();
+    const auto [p, c] = memo.keep();
+    find_piece(r, m, i, h, w, *p);
+    piece_colour(r, m, h, p->piece, c);
+    return {p, c};
 }
 
 // Weights: hit `h` of ray i as a sample, weighted by hit_weight (view_weights.h), with its slot
-// and tap step for the mix; its colour (scaled like its alpha) into w.hit_colour[its side].
+// and tap step for the mix; `colour` is set to its colour (valid until the next hit).
 RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, TapSteps& steps,
-                    RayWork& w, CompositeStats& st) {
-    PieceMemo scratch;
-    const PieceMemo& p = piece_of(r, m, i, h, w, scratch);
+                    RayWork& w, CompositeStats& st, const float*& colour) {
+    const PieceRef ref = piece_of(r, m, i, h, w);
+    const PieceMemo& p = *ref.piece;
+    colour = ref.colour;
     const HitWeight hw = hit_weight(r.comp.geometry(int(m)), i, h, p.views, w.knowledge);
     st.hits_reweighted += hw.reweighted ? 1 : 0;
-    const size_t k = m + size_t(h.side);
     RaySample rs;
     rs.z = h.z0;
     rs.zback = h.z1;
@@ -428,12 +462,8 @@ RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, TapSt
     rs.slot = h.slot;
     rs.tap_step = steps.step(h, p.segment);
     rs.weight = hw.weight;
-    rs.rig = int32_t(k);
+    rs.rig = int32_t(m + size_t(h.side));
     rs.sample = h.sample;
-    const DeepRows& rows = r.rows(k);
-    float* c = w.hit_colour[h.side].data();
-    for (auto [ic, oc] : r.map(k).colour)
-        c[oc] = rows.channels[size_t(ic)].values[h.sample] * p.piece.colour_scale;
     return rs;
 }
 
@@ -452,8 +482,9 @@ void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeS
     for (auto& memo : w.memo) memo.next_ray();
     bool opaque = false;
     for (const CastRayHit& h : hits) {
-        const RaySample s = weigh_hit(r, m, i, h, steps, w, st);
-        if (mixer.add(s, w.hit_colour[h.side].data())) {
+        const float* colour = nullptr;
+        const RaySample s = weigh_hit(r, m, i, h, steps, w, st, colour);
+        if (mixer.add(s, colour)) {
             composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
             if ((opaque = acc.opaque())) break;
         }
@@ -474,6 +505,7 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     optical_depths(r, m, w);
     segment_taps(r, m, w);
     for (auto& c : w.hit_colour) c.assign(size_t(r.colours), 0.0f);
+    for (auto& memo : w.memo) memo.colours = size_t(r.colours);
     const BlendGeometry& g = r.comp.geometry(int(m));
     const bool visibility = r.comp.blends()[m].view_visibility();
     for (auto& memo : w.memo) memo.forget();

@@ -92,6 +92,7 @@ private:
     int slots_;
     std::vector<double> bounds_;
     std::vector<int> shifts_, bound_shifts_;
+    int min_shift_ = 0, max_shift_ = 0;  // over shifts_
 };
 
 /// Takes the hit [z0, z1) of the sample `sample` of column c through each slot: ray
