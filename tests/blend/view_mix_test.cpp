@@ -186,6 +186,58 @@ TEST(ViewMix, SingleRigObjectFades) {
     }
 }
 
+// The compositor mixes one hit at a time (IntervalMixer) and stops once the ray is opaque. That
+// must composite exactly (bit for bit) what the whole list's equivalents composite, and hits at
+// one depth (both rigs' samples of one surface) must still give one equivalent sample.
+TEST(ViewMix, OneHitAtATimeStoppingAtOpacityIsTheWholeList) {
+    const BlendGeometry g = design_geometry();
+    std::mt19937_64 rng(23);
+    std::uniform_real_distribution<double> U(0, 1);
+    int stopped_early = 0;
+    for (int trial = 0; trial < 400; ++trial) {
+        std::vector<Hit> hs;
+        const int n = 2 + int(rng() % 10);
+        for (int k = 0; k < n; ++k) {
+            const double a = U(rng) < 0.3 ? 1.0 : U(rng);
+            // Depths on a coarse grid, so that some hits share a depth.
+            hs.push_back({int(rng() % 2), 20 + 4 * double(rng() % 10), a, a * U(rng)});
+        }
+        std::sort(hs.begin(), hs.end(),
+                  [](const Hit& x, const Hit& y) { return x.z != y.z ? x.z < y.z : x.side < y.side; });
+        const RaySamples hits = hits_of(g, hs);
+        for (AlphaMode mode : {AlphaMode::Mix, AlphaMode::Paper}) {
+            RaySamples list;
+            list.reset(1);
+            mix_blend_interval(mode, hits, list);
+            for (size_t q = 1; q < list.size(); ++q)  // one equivalent per depth
+                ASSERT_FALSE(list.samples[q].z == list.samples[q - 1].z) << trial;
+            OverAccumulator whole;
+            whole.reset(1);
+            whole.add_all(list);
+
+            OverAccumulator acc;
+            acc.reset(1);
+            IntervalMixer mixer;
+            mixer.reset(mode, 1);
+            size_t taken = 0;
+            bool opaque = false;
+            for (size_t i = 0; i < hits.size() && !opaque; ++i) {
+                taken = i + 1;
+                if (mixer.add(hits.samples[i], hits.colour_of(i))) {
+                    acc.add(mixer.ready(), mixer.ready_colour());
+                    opaque = acc.opaque();
+                }
+            }
+            if (!opaque && mixer.finish()) acc.add(mixer.ready(), mixer.ready_colour());
+            stopped_early += taken < hits.size() ? 1 : 0;
+            ASSERT_EQ(acc.alpha, whole.alpha) << trial;
+            ASSERT_EQ(acc.colour[0], whole.colour[0]) << trial;
+            ASSERT_EQ(acc.taken, whole.taken) << trial;
+        }
+    }
+    EXPECT_GT(stopped_early, 20);  // the stop itself was exercised (45 of 800 runs)
+}
+
 TEST(ViewMix, OverAccumulatorStopsAtOpacity) {
     RaySamples s;
     s.reset(1);

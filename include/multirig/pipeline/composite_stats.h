@@ -26,7 +26,8 @@ struct CompositeStats {
     /// Blend hits taken through tap slot 0 and 1 (DESIGN.md 3.6; slot 1 only with linear taps).
     uint64_t hits_slot[2] = {0, 0};
     /// Blend hits whose weight was renormalized because a view carrying weight did not know the
-    /// depth (visibility, or a column outside the frame).
+    /// depth (visibility, or a column outside the frame), of those weighed: a ray's hits behind
+    /// the depth where it became opaque are not weighed.
     uint64_t hits_reweighted = 0;
     /// Rays leaving a blend (at zb) not opaque, at a depth no view of theirs knew: what lies
     /// there no rig saw (the holes left, DESIGN.md 3.6). Counted for blends with visibility.
