@@ -65,6 +65,12 @@ bool begin_slice(const BlendGeometry& g, const std::vector<char>& active,
 void finish_ray(std::vector<CastRayHit>& hits, uint64_t tests, uint64_t pixels,
                 EngineStats& stats) {
     sort_canonical(hits);
+    finish_sorted_ray(hits, tests, pixels, stats);
+}
+
+void finish_sorted_ray(std::vector<CastRayHit>& hits, uint64_t tests, uint64_t pixels,
+                       EngineStats& stats) {
+    assert(std::is_sorted(hits.begin(), hits.end(), canonical_less));
     hits.erase(std::unique(hits.begin(), hits.end()), hits.end());
     stats.hits += hits.size();
     stats.volume_hits += uint64_t(

@@ -182,7 +182,8 @@ struct PieceMemos {
     std::pair<PieceMemo*, float*> keep() {
         for_next.pieces.emplace_back();
         for_next.colours.resize(for_next.colours.size() + colours, 0.0f);
-        return {&for_next.pieces.back(), for_next.colours.data() + for_next.colours.size() - colours};
+        return {&for_next.pieces.back(),
+                for_next.colours.data() + for_next.colours.size() - colours};
     }
 };
 
@@ -385,7 +386,8 @@ void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, const Ray
     const DeepRows& rows = r.rows(k);
     const ChannelMap& map = r.map(k);
     const double z = rows.channels[size_t(map.z)].values[h.sample];
-    const double zb = map.zback >= 0 ? double(rows.channels[size_t(map.zback)].values[h.sample]) : z;
+    const double zb =
+        map.zback >= 0 ? double(rows.channels[size_t(map.zback)].values[h.sample]) : z;
     const float a = rows.channels[size_t(map.alpha)].values[h.sample];
     out.sample = h.sample;
     out.z0 = h.z0;

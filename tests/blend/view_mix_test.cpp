@@ -4,6 +4,7 @@
 // 1e-9 elsewhere (double accumulation of a handful of float values).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "multirig/blend/blend_geometry.h"
@@ -46,6 +47,12 @@ RaySamples hits_of(const BlendGeometry& g, const std::vector<Hit>& hits) {
         r.colour_of(r.push(s))[0] = float(h.colour);
     }
     return r;
+}
+
+// Depth order, the near rig first at one depth (the canonical order of hits).
+void sort_by_depth(std::vector<Hit>& hs) {
+    std::sort(hs.begin(), hs.end(),
+              [](const Hit& x, const Hit& y) { return x.z != y.z ? x.z < y.z : x.side < y.side; });
 }
 
 // Plain front-to-back over, written out here as the oracle (no early exit).
@@ -123,8 +130,7 @@ TEST(ViewMix, EquivalentsFlattenToTheDefinition) {
             const double a = U(rng) < 0.2 ? 1.0 : U(rng);
             hs.push_back({int(rng() % 2), 20 + 40 * U(rng), a, a * U(rng)});
         }
-        std::sort(hs.begin(), hs.end(),
-                  [](const Hit& x, const Hit& y) { return x.z != y.z ? x.z < y.z : x.side < y.side; });
+        sort_by_depth(hs);
         const RaySamples hits = hits_of(g, hs);
         // Definition: dA = w T_k a, dC = w T_k c, T_k *= 1 - a, clamp so A <= 1.
         double T[2] = {1, 1}, A = 0, C = 0;
@@ -202,8 +208,7 @@ TEST(ViewMix, OneHitAtATimeStoppingAtOpacityIsTheWholeList) {
             // Depths on a coarse grid, so that some hits share a depth.
             hs.push_back({int(rng() % 2), 20 + 4 * double(rng() % 10), a, a * U(rng)});
         }
-        std::sort(hs.begin(), hs.end(),
-                  [](const Hit& x, const Hit& y) { return x.z != y.z ? x.z < y.z : x.side < y.side; });
+        sort_by_depth(hs);
         const RaySamples hits = hits_of(g, hs);
         for (AlphaMode mode : {AlphaMode::Mix, AlphaMode::Paper}) {
             RaySamples list;

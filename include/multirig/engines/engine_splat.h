@@ -8,11 +8,13 @@
 // - a volume sample [Z, ZBack) is clipped to [za, zb) and cut at the slice's path bounds (the same
 //   bounds the other engines cut with), and each piece goes to the ray of its midpoint
 //   (take_volume).
-// Hits for rays outside [0, W) or inactive rays are dropped; each ray's list is then sorted into
-// canonical order (finish_ray). Cost: one pass over the row's samples of both sides (a binary
-// search per pixel skips those at or behind zb, and, without volume samples, those in front of
-// za), plus the sorts: proportional to the samples in the blend interval, however empty or dense
-// the space is.
+// Hits for rays outside [0, W) or inactive rays are dropped. A ray's hits of one view (side, slot)
+// arrive in canonical order when the side's columns are walked the way its tap shift moves with
+// depth, so each ray's list is a merge of its four views' runs (a run is sorted only where it is
+// not in order: the shift turns back inside the blend, or a pixel's volumes overlap). Cost: one
+// pass over the row's samples of both sides (a binary search per pixel skips those at or behind
+// zb, and, without volume samples, those in front of za), plus the merges: proportional to the
+// samples in the blend interval, however empty or dense the space is.
 //
 // Stats: intersection_tests 0 (none are made); deep_pixels_crossed counts the in-frame columns of
 // each active ray's path (the march engine's figure); samples_tested = samples that meet the blend.
