@@ -50,8 +50,8 @@ struct ViewRuns {
 };
 
 // Sends every sample of one side's row that meets the blend to its ray (the shared rules); `send`
-// drops rays outside [0, W) and inactive ones. Columns are walked against the direction of the
-// side's tap shift when it decreases with depth (ViewRuns).
+// drops rays outside [0, W) and inactive ones. Columns are walked the way the side's tap shift
+// moves with depth: right to left where it decreases (ViewRuns).
 template <class Send>
 void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Send&& send,
                 EngineStats& stats) {

@@ -471,7 +471,8 @@ RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, TapSt
 
 // Weights, mixing and compositing of ray i's hits of blend m, one hit at a time: each equivalent
 // sample of the mix (view_mix.h) is composited as soon as it is complete, and the ray stops once
-// it is opaque (what lies behind would be ignored by "over": skipping it changes nothing).
+// it is opaque (what lies behind would be ignored by "over": skipping it changes no output; the
+// statistics of weighing, hits_reweighted, count only the hits weighed).
 void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st) {
     const std::vector<CastRayHit>& hits = w.hits[size_t(i)];
     for (const CastRayHit& h : hits) ++st.hits_slot[h.slot];
