@@ -14,9 +14,7 @@ std::string CastRayHit::to_string() const {
 }
 
 void sort_canonical(std::vector<CastRayHit>& hits) {
-    // A lambda, not the function's address, so that std::sort inlines the comparison.
-    std::sort(hits.begin(), hits.end(),
-              [](const CastRayHit& a, const CastRayHit& b) { return canonical_less(a, b); });
+    std::sort(hits.begin(), hits.end(), CanonicalLess{});
 }
 
 }  // namespace multirig

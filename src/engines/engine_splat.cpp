@@ -28,9 +28,7 @@ struct ViewRuns {
     }
     // Ray i's hits of every view, in canonical order, into `out`.
     void merge(int i, std::vector<CastRayHit>& out) {
-        const auto less = [](const CastRayHit& a, const CastRayHit& b) {
-            return canonical_less(a, b);
-        };
+        const CanonicalLess less;
         std::vector<CastRayHit>* run[4];
         for (size_t v = 0; v < 4; ++v) {
             run[v] = &runs[v][size_t(i)];

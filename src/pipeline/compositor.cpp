@@ -201,9 +201,6 @@ struct RayWork {
     std::vector<double> tau[2];
     uint64_t tau_first[2] = {0, 0};
     PieceMemos memo[2];  // per side of the current blend
-    // Per side of the current blend and eye: taps_both at the middle of each whole tap-path
-    // segment (float ends), the taps of most volume pieces.
-    std::vector<std::array<BlendGeometry::Taps, 2>> segment_taps[2];
     IntervalMixer mixer;
     // Per side: a hit's colour in output channels; the channels its rig lacks stay 0.
     std::vector<float> hit_colour[2];
@@ -404,21 +401,9 @@ void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, const Ray
     out.segment = P.segment_of(middle);
     const std::vector<double>& b = P.bounds();
     const bool whole = h.z0 == float(b[out.segment]) && h.z1 == float(b[out.segment + 1]);
-    out.views = piece_views(g, h, h.column - i - h.slot, opacity,
-                            whole ? w.segment_taps[h.side][out.segment] : g.taps_both(eye, middle));
-}
-
-// The taps at the middle of each whole segment of blend m's tap paths (find_piece).
-void segment_taps(const EyeRow& r, size_t m, RayWork& w) {
-    const Eye eye = eye_at(r.eye);
-    for (int side = 0; side < 2; ++side) {
-        const std::vector<double>& b = r.comp.path(int(m), eye, side).bounds();
-        std::vector<std::array<BlendGeometry::Taps, 2>>& taps = w.segment_taps[side];
-        taps.clear();
-        for (size_t j = 0; j + 1 < b.size(); ++j)
-            taps.push_back(r.comp.geometry(int(m)).taps_both(
-                eye, 0.5 * (double(float(b[j])) + double(float(b[j + 1])))));
-    }
+    out.views = piece_views(
+        g, h, h.column - i - h.slot, opacity,
+        whole ? r.comp.segment_taps(int(m), eye, h.side)[out.segment] : g.taps_both(eye, middle));
 }
 
 // The colour of hit `h`'s piece into its output channels (`out`: the others are left as they are).
@@ -506,7 +491,6 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     find_hits(r, m, w, st);
     know_views(r, m, w);
     optical_depths(r, m, w);
-    segment_taps(r, m, w);
     for (auto& c : w.hit_colour) c.assign(size_t(r.colours), 0.0f);
     for (auto& memo : w.memo) memo.colours = size_t(r.colours);
     const BlendGeometry& g = r.comp.geometry(int(m));
@@ -635,7 +619,14 @@ Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
         geometries_.emplace_back(camera_, rigs_[m], rigs_[m + 1], blends_[m]);
     for (const BlendGeometry& g : geometries_)
         for (Eye e : {Eye::Left, Eye::Right})
-            for (int side = 0; side < 2; ++side) paths_.emplace_back(g, side, e);
+            for (int side = 0; side < 2; ++side) {
+                const SlicePath& P = paths_.emplace_back(g, side, e);
+                const std::vector<double>& b = P.bounds();
+                auto& taps = segment_taps_.emplace_back();
+                for (size_t j = 0; j + 1 < b.size(); ++j)
+                    taps.push_back(
+                        g.taps_both(e, 0.5 * (double(float(b[j])) + double(float(b[j + 1])))));
+            }
     engine_ = make_engine(options_.engine, options_.engine_options);
 }
 

@@ -86,9 +86,11 @@ TEST(EngineEquivalence, HitListsEqualReference) {
                     for (int i = 0; i < W; ++i) {
                         if (got[size_t(i)] == want[size_t(i)]) continue;
                         std::string msg;
-                        for (const auto& h : want[size_t(i)]) msg += " " + h.to_string();
+                        // Appended piece by piece: `" " + h.to_string()` trips GCC 12's false
+                        // -Wrestrict inside libstdc++.
+                        for (const auto& h : want[size_t(i)]) msg.append(" ").append(h.to_string());
                         msg += "\n got:";
-                        for (const auto& h : got[size_t(i)]) msg += " " + h.to_string();
+                        for (const auto& h : got[size_t(i)]) msg.append(" ").append(h.to_string());
                         ADD_FAILURE() << engine->name() << " seed " << seed << " row " << row
                                       << " eye " << e << " ray " << i << " "
                                       << c.scene.to_string() << "\n want:" << msg;

@@ -43,6 +43,11 @@ inline bool canonical_less(const CastRayHit& a, const CastRayHit& b) {
     if (a.column != b.column) return a.column < b.column;
     return a.sample < b.sample;
 }
+/// canonical_less as a function object, for the standard algorithms: std::sort inlines it, where
+/// a function's address stays a call.
+struct CanonicalLess {
+    bool operator()(const CastRayHit& a, const CastRayHit& b) const { return canonical_less(a, b); }
+};
 /// Sorts a ray's hits into canonical order.
 void sort_canonical(std::vector<CastRayHit>& hits);
 

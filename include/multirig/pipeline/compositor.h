@@ -78,7 +78,13 @@ public:
     const BlendGeometry& geometry(int blend) const { return geometries_[size_t(blend)]; }
     /// The tap path of blend `blend`, eye e, side (the same for every row).
     const SlicePath& path(int blend, Eye e, int side) const {
-        return paths_[size_t(blend) * 4 + size_t(eye_index(e)) * 2 + size_t(side)];
+        return paths_[path_index(blend, e, side)];
+    }
+    /// BlendGeometry::taps_both at the middle (float ends) of each segment of path(blend, e, side):
+    /// the taps of a volume piece that fills its segment, most of a dense blend's pieces.
+    const std::vector<std::array<BlendGeometry::Taps, 2>>& segment_taps(int blend, Eye e,
+                                                                        int side) const {
+        return segment_taps_[path_index(blend, e, side)];
     }
     const Engine& engine() const { return *engine_; }
     const CompositorOptions& options() const { return options_; }
@@ -109,6 +115,10 @@ public:
                         std::array<EyeRows, 2>& out, CompositeStats& stats) const;
 
 private:
+    static size_t path_index(int blend, Eye e, int side) {
+        return size_t(blend) * 4 + size_t(eye_index(e)) * 2 + size_t(side);
+    }
+
     Camera camera_;
     std::vector<Rig> rigs_;
     std::vector<BlendSettings> blends_;
@@ -116,6 +126,7 @@ private:
     std::vector<std::string> warnings_;
     std::vector<BlendGeometry> geometries_;  // never resized after construction: paths_ point in
     std::vector<SlicePath> paths_;
+    std::vector<std::vector<std::array<BlendGeometry::Taps, 2>>> segment_taps_;  // as paths_
     std::unique_ptr<Engine> engine_;
 };
 
