@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <iterator>
 #include <vector>
 
 #include "multirig/engines/slice_path.h"
@@ -11,45 +10,87 @@ namespace multirig {
 
 namespace {
 
-// A ray's hits of one view (side, slot) come out of the side's columns in canonical order when
-// the columns are walked the way the side's tap shift moves with depth (each column's samples are
-// in depth order), so a ray's list is a merge of four sorted runs rather than a sort (10% of a
-// dense blend's frame). A run that is not sorted (the shift turns back inside the blend, volumes
-// of one pixel overlap) is sorted first.
-struct ViewRuns {
-    std::array<std::vector<std::vector<CastRayHit>>, 4> runs;  // [side * 2 + slot][ray]
-    std::vector<CastRayHit> front, back;                        // merge buffers
+// A ray's hits of one side through one slot, as they come out of the side's columns.
+struct Run {
+    const CastRayHit* next = nullptr;
+    const CastRayHit* end = nullptr;
+    int16_t slot = 0;  // the run's hits are stored as slot 0; this is the slot they are taken by
+
+    bool empty() const { return next == end; }
+    CastRayHit head() const {
+        CastRayHit h = *next;
+        h.slot = slot;
+        return h;
+    }
+};
+
+// Whether run a's head comes before run b's (a first at a tie; an empty run comes last).
+bool head_first(const Run& a, const Run& b) {
+    if (a.empty()) return false;
+    return b.empty() || !canonical_less(b.head(), a.head());
+}
+
+// The pieces each ray takes through slot 0 of each side: ray i's slot-1 hits are ray i + 1's
+// slot-0 pieces taken through slot 1 (take_slots), so each piece is kept once and a ray's list is
+// a merge of four runs: (side 0, ray i), (side 0, ray i + 1), (side 1, ray i), (side 1, ray i + 1).
+// A piece's run comes out of the side's columns in canonical order when the columns are walked the
+// way the side's tap shift moves with depth (each column's samples are in depth order), so the
+// merge replaces a sort (10% of a dense blend's frame); a run that is not sorted (the shift turns
+// back inside the blend, volumes of one pixel overlap) is sorted first.
+struct SlotZeroPieces {
+    std::array<std::vector<std::vector<CastRayHit>>, 2> side;  // [side][ray 0..W]
 
     void begin(int width) {
-        for (auto& view : runs) {
-            view.resize(size_t(width));
-            for (auto& ray : view) ray.clear();
+        for (auto& rays : side) {
+            rays.resize(size_t(width) + 1);  // ray W's pieces are ray W - 1's slot-1 hits
+            for (auto& ray : rays) ray.clear();
         }
     }
-    // Ray i's hits of every view, in canonical order, into `out`.
-    void merge(int i, std::vector<CastRayHit>& out) {
+    void sort_runs() {
         const CanonicalLess less;
-        std::vector<CastRayHit>* run[4];
-        for (size_t v = 0; v < 4; ++v) {
-            run[v] = &runs[v][size_t(i)];
-            if (!std::is_sorted(run[v]->begin(), run[v]->end(), less))
-                std::sort(run[v]->begin(), run[v]->end(), less);
+        for (auto& rays : side)
+            for (auto& run : rays)
+                if (!std::is_sorted(run.begin(), run.end(), less))
+                    std::sort(run.begin(), run.end(), less);
+    }
+    Run run(int s, int ray, int16_t slot) const {
+        const std::vector<CastRayHit>& r = side[size_t(s)][size_t(ray)];
+        return {r.data(), r.data() + r.size(), slot};
+    }
+    // Ray i's hits through `slots` slots, in canonical order without duplicates, into `out`;
+    // returns how many are volume pieces.
+    uint64_t merge(int i, int slots, std::vector<CastRayHit>& out) const {
+        Run runs[4] = {run(0, i, 0), run(1, i, 0), {}, {}};
+        if (slots > 1) {
+            runs[2] = run(0, i + 1, 1);
+            runs[3] = run(1, i + 1, 1);
         }
-        front.clear();
-        std::merge(run[0]->begin(), run[0]->end(), run[1]->begin(), run[1]->end(),
-                   std::back_inserter(front), less);
-        back.clear();
-        std::merge(run[2]->begin(), run[2]->end(), run[3]->begin(), run[3]->end(),
-                   std::back_inserter(back), less);
-        out.clear();
-        std::merge(front.begin(), front.end(), back.begin(), back.end(), std::back_inserter(out),
-                   less);
+        size_t total = 0;
+        for (const Run& r : runs) total += size_t(r.end - r.next);
+        out.resize(total);
+        // A two-level tournament: the better of each side's two runs, then of the two sides.
+        Run* best[2];
+        for (int s = 0; s < 2; ++s)
+            best[s] = head_first(runs[s], runs[s + 2]) ? &runs[s] : &runs[s + 2];
+        size_t n = 0;
+        uint64_t volumes = 0;
+        for (size_t k = 0; k < total; ++k) {
+            const int s = head_first(*best[0], *best[1]) ? 0 : 1;
+            const CastRayHit h = best[s]->head();
+            ++best[s]->next;
+            best[s] = head_first(runs[s], runs[s + 2]) ? &runs[s] : &runs[s + 2];
+            if (n > 0 && out[n - 1] == h) continue;  // a sample found twice (finish_sorted_ray)
+            out[n++] = h;
+            volumes += h.is_point() ? 0 : 1;
+        }
+        out.resize(n);
+        return volumes;
     }
 };
 
 // Sends every sample of one side's row that meets the blend to its ray (the shared rules); `send`
-// drops rays outside [0, W) and inactive ones. Columns are walked the way the side's tap shift
-// moves with depth: right to left where it decreases (ViewRuns).
+// drops rays outside [0, W] and slot-1 hits (SlotZeroPieces). Columns are walked the way the
+// side's tap shift moves with depth: right to left where it decreases.
 template <class Send>
 void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Send&& send,
                 EngineStats& stats) {
@@ -86,20 +127,23 @@ void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
     if (!begin_slice(g, active, hits)) return;
     const int W = g.camera().width;
     const SlicePath paths[2] = {SlicePath(g, 0, in.eye), SlicePath(g, 1, in.eye)};
-    thread_local ViewRuns views;  // reused by the thread's slices: no allocation per row
-    views.begin(W);
+    thread_local SlotZeroPieces pieces;  // reused by the thread's slices: no allocation per row
+    pieces.begin(W);
     for (int side = 0; side < 2; ++side) {
+        auto& rays = pieces.side[size_t(side)];
         auto send = [&](int i, const CastRayHit& h) {
-            if (i >= 0 && i < W && active[size_t(i)])
-                views.runs[size_t(side * 2 + h.slot)][size_t(i)].push_back(h);
+            if (h.slot == 0 && i >= 0 && i <= W) rays[size_t(i)].push_back(h);
         };
         splat_side(paths[side], side_row(in, side, W), g.za(), g.zb(), send, stats);
     }
+    pieces.sort_runs();
     for (int i = 0; i < W; ++i) {
         if (!active[size_t(i)]) continue;
-        views.merge(i, hits[size_t(i)]);
-        finish_sorted_ray(hits[size_t(i)], 0,
-                          paths[0].columns_in_frame(i) + paths[1].columns_in_frame(i), stats);
+        std::vector<CastRayHit>& ray = hits[size_t(i)];
+        const uint64_t volumes = pieces.merge(i, g.slots(), ray);
+        stats.hits += ray.size();
+        stats.volume_hits += volumes;
+        stats.add_ray(0, paths[0].columns_in_frame(i) + paths[1].columns_in_frame(i));
     }
 }
 
