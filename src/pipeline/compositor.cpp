@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <numeric>
 
 #include "multirig/base/error.h"
@@ -608,6 +609,27 @@ DeepRows join_rows(std::vector<DeepRows>& parts, const std::vector<ChannelSpec>&
 
 }  // namespace
 
+struct Compositor::WorkPool {
+    std::mutex mutex;
+    std::vector<std::unique_ptr<RayWork>> idle;
+
+    std::unique_ptr<RayWork> take() {
+        const std::lock_guard<std::mutex> lock(mutex);
+        if (idle.empty()) return std::make_unique<RayWork>();
+        std::unique_ptr<RayWork> w = std::move(idle.back());
+        idle.pop_back();
+        return w;
+    }
+    void give(std::unique_ptr<RayWork> w) {
+        const std::lock_guard<std::mutex> lock(mutex);
+        idle.push_back(std::move(w));
+    }
+};
+
+Compositor::~Compositor() = default;
+Compositor::Compositor(Compositor&&) noexcept = default;
+Compositor& Compositor::operator=(Compositor&&) noexcept = default;
+
 Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
                        std::vector<BlendSettings> blends, CompositorOptions options,
                        const std::string& where)
@@ -628,6 +650,7 @@ Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
                         g.taps_both(e, 0.5 * (double(float(b[j])) + double(float(b[j + 1])))));
             }
     engine_ = make_engine(options_.engine, options_.engine_options);
+    work_pool_ = std::make_unique<WorkPool>();
 }
 
 std::vector<ChannelSpec> Compositor::output_channels(const Inputs& inputs) const {
@@ -668,12 +691,14 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
     if (options_.deep_output)
         for (auto& d : deep_parts) d.resize(size_t(y1 - y0));
     parallel_rows(y0, y1, options_.threads, [&](int y) {
-        RayWork w;
+        std::unique_ptr<RayWork> work = work_pool_->take();
+        RayWork& w = *work;
         for (int e = 0; e < 2; ++e) {
             const EyeRow r{*this, L, inputs, y, e, W, int(L.colours.size()), options_.deep_output};
             composite_eye_row(r, w, out[size_t(e)].flat, row_stats[size_t(y - y0)]);
             if (r.deep) deep_parts[size_t(e)][size_t(y - y0)] = deep_row(r, w, deep_specs);
         }
+        work_pool_->give(std::move(work));
     });
     for (const CompositeStats& rs : row_stats) stats.add(rs);
     if (options_.deep_output)

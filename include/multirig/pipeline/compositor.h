@@ -69,6 +69,9 @@ public:
     /// BlendGeometry per blend and the engine (make_engine throws for options out of range).
     Compositor(const Camera& camera, std::vector<Rig> rigs, std::vector<BlendSettings> blends,
                CompositorOptions options, const std::string& where = "");
+    ~Compositor();
+    Compositor(Compositor&&) noexcept;
+    Compositor& operator=(Compositor&&) noexcept;
 
     /// Warnings of construction (inconsistent blends allowed by allow_inconsistent).
     const std::vector<std::string>& warnings() const { return warnings_; }
@@ -128,6 +131,10 @@ private:
     std::vector<SlicePath> paths_;
     std::vector<std::vector<std::array<BlendGeometry::Taps, 2>>> segment_taps_;  // as paths_
     std::unique_ptr<Engine> engine_;
+    // The per-row work buffers of finished row tasks, for the next ones (one set per concurrent
+    // task; allocating them per row was 3% of a dense frame). Guarded by its own mutex.
+    struct WorkPool;
+    std::unique_ptr<WorkPool> work_pool_;
 };
 
 }  // namespace multirig
