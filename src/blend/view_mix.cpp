@@ -91,11 +91,15 @@ bool IntervalMixer::add_mix(const RaySample& h, const float* c) {
         completed = open(h);
         group_room_ = room;
     }
-    group_.alpha = float(std::min(1.0, double(group_.alpha) + dA / group_room_));
+    const double group_room = group_room_;
+    group_.alpha = float(std::min(1.0, double(group_.alpha) + dA / group_room));
+    // Plain pointers: the stores would otherwise make the loop reload the vectors' buffers.
+    double* total = tot_.colour.data();
+    float* group = group_colour_.data();
     for (int k = 0; k < colours_; ++k) {
         const double dC = scale * c[k];
-        tot_.colour[size_t(k)] += dC;
-        group_colour_[size_t(k)] = float(double(group_colour_[size_t(k)]) + dC / group_room_);
+        total[k] += dC;
+        group[k] = float(double(group[k]) + dC / group_room);
     }
     tot_.alpha += dA;
     return completed;

@@ -76,18 +76,26 @@ PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
 
 HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const PieceViews& pv,
                      const RowKnowledge& know) {
-    Views v = views_at(g, ray, piece_middle(h), pv.blend_weight, pv.taps, know);
-    v.knows[h.side][h.slot] = true;  // it holds the sample (whatever float rounding of zr says)
-    const double own = v.weight[h.side][h.slot];
-    double known = 0.0;
+    // views_at's weights and knowledge, summed as they are found (the same order and arithmetic:
+    // 1% of a dense blend's frame went to filling the Views table first).
+    const double z = piece_middle(h);
+    const int slots = g.slots();
+    double own = 0.0, known = 0.0;
     bool reweighted = false;
-    for (int side = 0; side < 2; ++side)
-        for (int slot = 0; slot < g.slots(); ++slot) {
-            if (v.knows[side][slot])
-                known += v.weight[side][slot];
-            else if (v.weight[side][slot] > 0.0)
+    for (int side = 0; side < 2; ++side) {
+        const BlendGeometry::Taps& t = pv.taps[side];
+        for (int slot = 0; slot < slots; ++slot) {
+            const double w = pv.blend_weight[side] * (slot == 0 ? 1.0 - t.f : t.f);
+            // The hit's own view knows its depth: it holds the sample (whatever float rounding
+            // of the middle says).
+            const bool mine = side == h.side && slot == h.slot;
+            if (mine) own = w;
+            if (mine || know.knows(side, ray + t.n + slot, z))
+                known += w;
+            else if (w > 0.0)
                 reweighted = true;
         }
+    }
     // No view that knows the depth carries weight (it lies behind every weighted view's opaque
     // pixel): the weights stay as they are, as where no view knows it.
     if (!reweighted || !(known > 0.0)) return {own, false};
