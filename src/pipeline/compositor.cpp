@@ -188,7 +188,17 @@ struct PieceMemos {
     }
 };
 
-// Per-row work buffers (one set per row task, reused for both eyes).
+// One side of the current blend, as find_piece reads it for every piece: its samples' channels
+// looked up once per row and eye, and its tap path.
+struct BlendSide {
+    SampleDepths depths;
+    const float* alpha = nullptr;
+    std::vector<std::pair<const float*, int>> colour;  // (input values, output colour index)
+    const SlicePath* path = nullptr;
+    size_t segment = 0;  // the segment of the side's last piece: the next one lies near it
+};
+
+// Per-row work buffers (one set per row task, reused by later rows).
 struct RayWork {
     std::vector<OverAccumulator> acc;
     std::vector<RaySamples> deep;     // composited samples per ray (deep output)
@@ -201,6 +211,7 @@ struct RayWork {
     // Per side of the current blend: optical_depth of the row's samples, from sample tau_first.
     std::vector<double> tau[2];
     uint64_t tau_first[2] = {0, 0};
+    BlendSide sides[2];  // of the current blend
     PieceMemos memo[2];  // per side of the current blend
     IntervalMixer mixer;
     // Per side: a hit's colour in output channels; the channels its rig lacks stay 0.
@@ -320,15 +331,30 @@ void find_hits(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
     w.engine_seconds += seconds_since(t0);
 }
 
+// Blend m's two sides for this row and eye (BlendSide).
+void blend_sides(const EyeRow& r, size_t m, RayWork& w) {
+    for (int side = 0; side < 2; ++side) {
+        const DeepRows& rows = r.rows(m + size_t(side));
+        const ChannelMap& map = r.map(m + size_t(side));
+        BlendSide& s = w.sides[side];
+        s.depths = rows.depths(map.z, map.zback);
+        s.alpha = rows.channels[size_t(map.alpha)].values.data();
+        s.colour.clear();
+        for (auto [ic, oc] : map.colour)
+            s.colour.push_back({rows.channels[size_t(ic)].values.data(), oc});
+        s.path = &r.comp.path(int(m), eye_at(r.eye), side);
+        s.segment = 0;
+    }
+}
+
 // The optical depth of every volume sample of blend m's two sides in this row (columns [0, W)),
 // once: each of the sample's pieces then splits and weighs without a logarithm.
 void optical_depths(const EyeRow& r, size_t m, RayWork& w) {
     if (r.width <= 0) return;
     for (int side = 0; side < 2; ++side) {
         const DeepRows& rows = r.rows(m + size_t(side));
-        const ChannelMap& map = r.map(m + size_t(side));
-        const SampleDepths d = rows.depths(map.z, map.zback);
-        const float* A = rows.channels[size_t(map.alpha)].values.data();
+        const SampleDepths& d = w.sides[side].depths;
+        const float* A = w.sides[side].alpha;
         const uint64_t first = rows.first_sample(0, r.y);
         const uint64_t end = rows.offsets[rows.pixel_index(r.width - 1, r.y) + 1];
         std::vector<double>& tau = w.tau[side];
@@ -378,15 +404,11 @@ struct TapSteps {
 
 // The piece of hit `h` of ray i (blend m): the sample split by OpenEXR's rule (volume pieces)
 // and its views (piece_views), into `out`.
-void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, const RayWork& w,
-                PieceMemo& out) {
-    const size_t k = m + size_t(h.side);
-    const DeepRows& rows = r.rows(k);
-    const ChannelMap& map = r.map(k);
-    const double z = rows.channels[size_t(map.z)].values[h.sample];
-    const double zb =
-        map.zback >= 0 ? double(rows.channels[size_t(map.zback)].values[h.sample]) : z;
-    const float a = rows.channels[size_t(map.alpha)].values[h.sample];
+void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& w, PieceMemo& out) {
+    BlendSide& side = w.sides[h.side];
+    const double z = side.depths.z[h.sample];
+    const double zb = side.depths.zback ? double(side.depths.zback[h.sample]) : z;
+    const float a = side.alpha[h.sample];
     out.sample = h.sample;
     out.z0 = h.z0;
     out.z1 = h.z1;
@@ -397,9 +419,9 @@ void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, const Ray
                                  (double(h.z1) - double(h.z0)) / (zb - z), opacity);
     const Eye eye = eye_at(r.eye);
     const BlendGeometry& g = r.comp.geometry(int(m));
-    const SlicePath& P = r.comp.path(int(m), eye, h.side);
+    const SlicePath& P = *side.path;
     const double middle = piece_middle(h);
-    out.segment = P.segment_of(middle);
+    out.segment = side.segment = P.segment_near(middle, side.segment);
     const std::vector<double>& b = P.bounds();
     const bool whole = h.z0 == float(b[out.segment]) && h.z1 == float(b[out.segment + 1]);
     out.views = piece_views(
@@ -408,12 +430,9 @@ void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, const Ray
 }
 
 // The colour of hit `h`'s piece into its output channels (`out`: the others are left as they are).
-void piece_colour(const EyeRow& r, size_t m, const CastRayHit& h, const SamplePiece& piece,
-                  float* out) {
-    const size_t k = m + size_t(h.side);
-    const DeepRows& rows = r.rows(k);
-    for (auto [ic, oc] : r.map(k).colour)
-        out[oc] = rows.channels[size_t(ic)].values[h.sample] * piece.colour_scale;
+void piece_colour(const RayWork& w, const CastRayHit& h, const SamplePiece& piece, float* out) {
+    for (auto [values, oc] : w.sides[h.side].colour)
+        out[oc] = values[h.sample] * piece.colour_scale;
 }
 
 // The piece of hit `h` of ray i: the previous ray's when it found it, else found here (and kept
@@ -424,12 +443,12 @@ PieceRef piece_of(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork
         if (const PieceRef p = memo.find(h); p.piece) return p;
         find_piece(r, m, i, h, w, w.scratch_piece);
         float* c = w.hit_colour[h.side].data();  // only this side's rig's channels are written
-        piece_colour(r, m, h, w.scratch_piece.piece, c);
+        piece_colour(w, h, w.scratch_piece.piece, c);
         return {&w.scratch_piece, c};
     }
     const auto [p, c] = memo.keep();
     find_piece(r, m, i, h, w, *p);
-    piece_colour(r, m, h, p->piece, c);
+    piece_colour(w, h, p->piece, c);
     return {p, c};
 }
 
@@ -491,6 +510,7 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     if (active == 0) return;  // every ray opaque before za: no hits, no views to know or weigh
     find_hits(r, m, w, st);
     know_views(r, m, w);
+    blend_sides(r, m, w);
     optical_depths(r, m, w);
     for (auto& c : w.hit_colour) c.assign(size_t(r.colours), 0.0f);
     for (auto& memo : w.memo) memo.colours = size_t(r.colours);

@@ -14,6 +14,7 @@
 
 #include "multirig/blend/blend_geometry.h"
 #include "multirig/engines/engine.h"
+#include "multirig/engines/slice_path.h"
 #include "support/synthetic_deep.h"
 
 namespace multirig {
@@ -258,6 +259,30 @@ TEST(SplatEngine, LinearTapsSendEachSampleToTwoRays) {
         EXPECT_EQ(taken.size(), want);
         EXPECT_GT(want, 400u);
     }
+}
+
+// The compositor finds a piece's segment from the last one's (segment_near): from any hint, at
+// and between every bound and outside the blend, it is segment_of's answer.
+TEST(SlicePath, SegmentNearAnyHintIsSegmentOf) {
+    test::SyntheticScene s = wide_drift_scene(RayShape::Bezier);
+    s.blends[0].resample = Resample::Linear;
+    const BlendGeometry g(s.camera, s.rigs[0], s.rigs[1], s.blends[0]);
+    size_t segments = 0;
+    for (Eye e : {Eye::Left, Eye::Right})
+        for (int side = 0; side < 2; ++side) {
+            const SlicePath P(g, side, e);
+            const std::vector<double>& b = P.bounds();
+            segments += P.segments();
+            std::vector<double> depths = {b.front() - 1.0, b.back() + 1.0};
+            for (size_t j = 0; j + 1 < b.size(); ++j)
+                depths.insert(depths.end(), {b[j], std::nextafter(b[j], b[j + 1]),
+                                             0.5 * (b[j] + b[j + 1]),
+                                             std::nextafter(b[j + 1], b[j])});
+            for (double z : depths)
+                for (size_t hint = 0; hint <= P.segments() + 1; ++hint)
+                    ASSERT_EQ(P.segment_near(z, hint), P.segment_of(z)) << z << " from " << hint;
+        }
+    EXPECT_GT(segments, 20u);  // the far rig drifts by 11 columns: many crossings
 }
 
 // `auto` is the measured rule (engine.h, docs/engines.md): the splat engine.

@@ -81,6 +81,15 @@ public:
     bool in_blend(double z) const { return z >= bounds_.front() && z < bounds_.back(); }
     /// The segment holding depth z in [za, zb): the last j with bounds()[j] <= z.
     size_t segment_of(double z) const;
+    /// segment_of(z), searched from segment `hint` outwards: a caller meeting depths in about
+    /// increasing order finds each in a step or two instead of a binary search.
+    size_t segment_near(double z, size_t hint) const {
+        assert(segments() > 0);
+        size_t j = std::min(hint, segments() - 1);
+        while (j > 0 && z < bounds_[j]) --j;
+        while (j + 1 < segments() && z >= bounds_[j + 1]) ++j;
+        return j;
+    }
     /// Columns in [0, W) among ray i's segments and slots (EngineStats::deep_pixels_crossed).
     uint64_t columns_in_frame(int ray) const;
 
