@@ -76,6 +76,7 @@ PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
 
 HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const PieceViews& pv,
                      const RowKnowledge& know) {
+    if (know.knows_blend && know.knows_blend[ray]) return {own_view_weight(h, pv), false};
     // views_at's weights and knowledge, summed as they are found (the same order and arithmetic:
     // 1% of a dense blend's frame went to filling the Views table first).
     const double z = piece_middle(h);
@@ -85,7 +86,7 @@ HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const
     for (int side = 0; side < 2; ++side) {
         const BlendGeometry::Taps& t = pv.taps[side];
         for (int slot = 0; slot < slots; ++slot) {
-            const double w = pv.blend_weight[side] * (slot == 0 ? 1.0 - t.f : t.f);
+            const double w = view_weight(pv, side, slot);
             // The hit's own view knows its depth: it holds the sample (whatever float rounding
             // of the middle says).
             const bool mine = side == h.side && slot == h.slot;
@@ -105,6 +106,23 @@ HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const
 HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h,
                      const PieceOpacity& piece, const RowKnowledge& know) {
     return hit_weight(g, ray, h, piece_views(g, e, h, h.column - ray - h.slot, piece), know);
+}
+
+void rays_knowing_blend(const RowKnowledge& know, const int shifts[2][2], int slots, float zb,
+                        int width, std::vector<char>& out) {
+    out.assign(size_t(std::max(width, 0)), 1);
+    std::vector<int> unknowing(size_t(std::max(width, 0)) + 1);  // prefix counts
+    for (int side = 0; side < 2; ++side) {
+        const float* k = know.known_until[side];
+        for (int c = 0; c < width; ++c)
+            unknowing[size_t(c) + 1] = unknowing[size_t(c)] + (k && !(double(zb) <= k[c]) ? 1 : 0);
+        const int lo = shifts[side][0] - 1, hi = shifts[side][1] + 1 + slots - 1;
+        for (int i = 0; i < width; ++i) {
+            const int c0 = i + lo, c1 = i + hi;  // the columns [c0, c1]
+            if (c0 < 0 || c1 >= width || unknowing[size_t(c1) + 1] != unknowing[size_t(c0)])
+                out[size_t(i)] = 0;
+        }
+    }
 }
 
 bool some_view_knows(const BlendGeometry& g, Eye e, int ray, double z, const RowKnowledge& know) {

@@ -208,6 +208,7 @@ struct RayWork {
     std::vector<std::vector<CastRayHit>> hits;
     std::vector<float> known_until[2];  // per side of the current blend (visibility)
     RowKnowledge knowledge;
+    std::vector<char> knows_blend;  // knowledge.knows_blend
     // Per side of the current blend: optical_depth of the row's samples, from sample tau_first.
     std::vector<double> tau[2];
     uint64_t tau_first[2] = {0, 0};
@@ -366,14 +367,21 @@ void optical_depths(const EyeRow& r, size_t m, RayWork& w) {
 }
 
 // What the columns of blend m's two sides know in this row (visibility; view_weights.h).
+// Also which rays no weight can reweight (rays_knowing_blend), after blend_sides.
 void know_views(const EyeRow& r, size_t m, RayWork& w) {
     w.knowledge = RowKnowledge{};
     w.knowledge.width = r.width;
-    if (!r.comp.blends()[m].view_visibility()) return;
-    for (int side = 0; side < 2; ++side) {
-        known_until_row(r.rows(m + size_t(side)), r.y, r.width, w.known_until[side]);
-        w.knowledge.known_until[side] = w.known_until[side].data();
-    }
+    if (r.comp.blends()[m].view_visibility())
+        for (int side = 0; side < 2; ++side) {
+            known_until_row(r.rows(m + size_t(side)), r.y, r.width, w.known_until[side]);
+            w.knowledge.known_until[side] = w.known_until[side].data();
+        }
+    const SlicePath &near = *w.sides[0].path, &far = *w.sides[1].path;
+    const int shifts[2][2] = {{near.min_shift(), near.max_shift()},
+                              {far.min_shift(), far.max_shift()}};
+    rays_knowing_blend(w.knowledge, shifts, near.slots(), float(r.comp.geometry(int(m)).zb()),
+                       r.width, w.knows_blend);
+    w.knowledge.knows_blend = w.knows_blend.data();
 }
 
 // The first step of P's tap shift after segment `from`, up to segment `to`: +1, -1 or 0.
@@ -509,8 +517,8 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     }
     if (active == 0) return;  // every ray opaque before za: no hits, no views to know or weigh
     find_hits(r, m, w, st);
-    know_views(r, m, w);
     blend_sides(r, m, w);
+    know_views(r, m, w);
     optical_depths(r, m, w);
     for (auto& c : w.hit_colour) c.assign(size_t(r.colours), 0.0f);
     for (auto& memo : w.memo) memo.colours = size_t(r.colours);

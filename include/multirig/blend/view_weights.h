@@ -39,6 +39,9 @@ void known_until_row(const DeepRows& rows, int row, int width, std::vector<float
 struct RowKnowledge {
     const float* known_until[2] = {nullptr, nullptr};
     int width = 0;
+    /// Optional, per ray of the row: rays_knowing_blend's answer (hit_weight then skips the
+    /// lookups). Null: every ray is looked up.
+    const char* knows_blend = nullptr;
 
     bool knows(int side, int column, double z) const {
         if (column < 0 || column >= width) return false;
@@ -46,6 +49,15 @@ struct RowKnowledge {
         return !k || z <= double(k[column]);
     }
 };
+
+/// Which rays of a row no hit_weight can reweight: out[i] when every column ray i may read at any
+/// depth of the blend, i + shift + slot for each side's shift in [shifts[side][0] - 1,
+/// shifts[side][1] + 1] (one beyond the side's tap path either way: a float middle may fall
+/// across a crossing) and each slot < slots, is inside [0, W) and knows every depth up to zb
+/// (float: a hit ends by float(zb)). There every view knows its hit's depth, and hit_weight is
+/// own_view_weight. One pass over the row's columns; `know.knows_blend` is not read.
+void rays_knowing_blend(const RowKnowledge& know, const int shifts[2][2], int slots, float zb,
+                        int width, std::vector<char>& out);
 
 struct HitWeight {
     double weight = 0.0;
@@ -69,6 +81,15 @@ PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
                        const std::array<BlendGeometry::Taps, 2>& middle_taps);
 /// The middle depth of a hit, at which its piece's views are taken: (z0 + z1) / 2 in double.
 inline double piece_middle(const CastRayHit& h) { return 0.5 * (double(h.z0) + double(h.z1)); }
+
+/// The weight of view (side, slot) before renormalization: W_v = w_side x slot weight.
+inline double view_weight(const PieceViews& pv, int side, int slot) {
+    return pv.blend_weight[side] * (slot == 0 ? 1.0 - pv.taps[side].f : pv.taps[side].f);
+}
+/// The weight of hit `h`'s own view (the whole rule where every view knows its depth).
+inline double own_view_weight(const CastRayHit& h, const PieceViews& pv) {
+    return view_weight(pv, h.side, h.slot);
+}
 
 /// THE weight of hit `h` on ray `ray`, from its piece's views: the banner's rule.
 HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const PieceViews& views,

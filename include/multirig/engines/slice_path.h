@@ -77,6 +77,9 @@ public:
         const bool whole = j + 1 < bounds_.size() && p0 == bounds_[j] && p1 == bounds_[j + 1];
         return whole ? shifts_[j] : shift_at(0.5 * (p0 + p1));
     }
+    /// The least and the greatest segment_shift (0 when there is no segment).
+    int min_shift() const { return min_shift_; }
+    int max_shift() const { return max_shift_; }
     /// za <= z < zb: the depths at which the blend's rays take samples.
     bool in_blend(double z) const { return z >= bounds_.front() && z < bounds_.back(); }
     /// The segment holding depth z in [za, zb): the last j with bounds()[j] <= z.
