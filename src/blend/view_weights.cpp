@@ -125,10 +125,18 @@ void rays_knowing_blend(const RowKnowledge& know, const int shifts[2][2], int sl
     }
 }
 
-bool some_view_knows(const BlendGeometry& g, Eye e, int ray, double z, const RowKnowledge& know) {
-    const double blend_weight[2] = {g.weight(0, z), g.weight(1, z)};
-    const std::array<BlendGeometry::Taps, 2> taps = g.taps_both(e, z);
-    const Views v = views_at(g, ray, z, blend_weight, taps.data(), know);
+DepthViews depth_views(const BlendGeometry& g, Eye e, double z) {
+    DepthViews d;
+    d.z = z;
+    d.blend_weight[0] = g.weight(0, z);
+    d.blend_weight[1] = g.weight(1, z);
+    d.taps = g.taps_both(e, z);
+    return d;
+}
+
+bool some_view_knows(const BlendGeometry& g, int ray, const DepthViews& d,
+                     const RowKnowledge& know) {
+    const Views v = views_at(g, ray, d.z, d.blend_weight, d.taps.data(), know);
     for (int side = 0; side < 2; ++side)
         for (int slot = 0; slot < g.slots(); ++slot)
             if (v.knows[side][slot] && v.weight[side][slot] > 0.0) return true;

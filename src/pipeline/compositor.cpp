@@ -217,8 +217,9 @@ struct RayWork {
     IntervalMixer mixer;
     // Per side: a hit's colour in output channels; the channels its rig lacks stay 0.
     std::vector<float> hit_colour[2];
-    PieceMemo scratch_piece;  // a slot-0 piece the previous ray did not find
-    RaySamples segment;
+    PieceMemo scratch_piece;            // a slot-0 piece the previous ray did not find
+    RaySamples segment;                 // a straight segment's pixel, when its pieces need sorting
+    std::vector<float> segment_colour;  // a straight segment's sample in output channels
     std::vector<uint32_t> order;
     double engine_seconds = 0;
 
@@ -249,42 +250,71 @@ bool composite_sample(OverAccumulator& acc, RaySamples* deep, const RaySample& s
     return true;
 }
 
-// The samples of pixel (i, y) of rig `rig` in the depth range [lo, hi), clipped to it, into
-// `out` in file order; true when a volume's front was clipped (the order may then change).
-bool clip_segment(const EyeRow& r, size_t rig, int i, double lo, double hi, RaySamples& out) {
-    const DeepRows& rows = r.rows(rig);
-    const ChannelMap& map = r.map(rig);
-    const size_t p = rows.pixel_index(i, r.y);
-    const float* Z = rows.channels[size_t(map.z)].values.data();
-    const float* ZB = map.zback >= 0 ? rows.channels[size_t(map.zback)].values.data() : nullptr;
-    const float* A = rows.channels[size_t(map.alpha)].values.data();
-    out.reset(r.colours);
-    bool clipped_front = false;
-    for (uint64_t k = rows.offsets[p]; k < rows.offsets[p + 1]; ++k) {
+// The samples of rig `rig`'s row in a straight segment's depth range [lo, hi).
+struct SegmentSamples {
+    const DeepRows& rows;
+    const ChannelMap& map;
+    const float* Z;
+    const float* ZB;  // null: no ZBack channel
+    const float* A;
+    int32_t rig;
+
+    SegmentSamples(const EyeRow& r, size_t k)
+        : rows(r.rows(k)),
+          map(r.map(k)),
+          Z(rows.channels[size_t(map.z)].values.data()),
+          ZB(map.zback >= 0 ? rows.channels[size_t(map.zback)].values.data() : nullptr),
+          A(rows.channels[size_t(map.alpha)].values.data()),
+          rig(int32_t(k)) {}
+
+    // Sample k (Z < hi) clipped to [lo, hi) into `s` and its colour into `c` (output channels; the
+    // others are left as they are); false when nothing of it lies in the range.
+    bool clip(uint64_t k, double lo, double hi, RaySample& s, float* c) const {
         const double z = Z[k];
-        if (z >= hi) break;  // sorted by Z
         const double zb = ZB ? double(ZB[k]) : z;
-        RaySample s;
-        s.rig = int32_t(rig);
+        s.rig = rig;
         s.sample = k;
         SamplePiece piece{A[k], 1.0f};
         if (zb > z) {  // volume
             const double z0 = std::max(z, lo), z1 = std::min(zb, hi);
-            if (!(z0 < z1)) continue;
+            if (!(z0 < z1)) return false;
             s.z = float(z0);
             s.zback = float(z1);
-            clipped_front |= z0 > z;
             if (z0 > z || z1 < zb) piece = split_volume(A[k], (z1 - z0) / (zb - z));
         } else {
-            if (!(z >= lo)) continue;
+            if (!(z >= lo)) return false;
             s.z = s.zback = float(z);
         }
         s.alpha = piece.alpha;
-        float* c = out.colour_of(out.push(s));
         for (auto [ic, oc] : map.colour)
             c[oc] = rows.channels[size_t(ic)].values[k] * piece.colour_scale;
+        return true;
     }
-    return clipped_front;
+    // Whether a volume among samples [first, last) is clipped at its front by lo: its piece may
+    // then belong behind a point sample at lo, so the pixel's pieces need sorting.
+    bool front_clipped(uint64_t first, uint64_t last, double lo, double hi) const {
+        if (!ZB) return false;
+        for (uint64_t k = first; k < last; ++k) {
+            const double z = Z[k], zb = ZB[k];
+            if (z >= hi) break;  // sorted by Z
+            if (zb > z && lo > z && std::min(zb, hi) > lo) return true;
+        }
+        return false;
+    }
+};
+
+// The samples of pixel p clipped to [lo, hi), into `out` in file order.
+void clip_segment(const SegmentSamples& src, size_t p, int colours, double lo, double hi,
+                  RaySamples& out) {
+    out.reset(colours);
+    for (uint64_t k = src.rows.offsets[p]; k < src.rows.offsets[p + 1]; ++k) {
+        if (src.Z[k] >= hi) break;  // sorted by Z
+        RaySample s;
+        const size_t o = out.push(s);
+        if (src.clip(k, lo, hi, out.samples[o], out.colour_of(o))) continue;
+        out.samples.pop_back();
+        out.colour.resize(out.colour.size() - size_t(colours));
+    }
 }
 
 // Indices 0..n-1 of `samples`, stably sorted by (Z, ZBack) when `sort`.
@@ -299,18 +329,30 @@ void depth_order(const RaySamples& samples, bool sort, std::vector<uint32_t>& or
 }
 
 // A straight segment: every ray takes its own pixel of rig `rig` in [lo, hi), composited in
-// (Z, ZBack) order of the clipped pieces: clipping a volume's front to lo can move it behind a
-// point sample at lo, which then comes first (OpenEXR: a point at a volume's front goes first).
+// (Z, ZBack) order of the clipped pieces, which is the file order unless a volume's front is
+// clipped to lo: that can move it behind a point sample at lo, which then comes first (OpenEXR:
+// a point at a volume's front goes first).
 void composite_segment(const EyeRow& r, RayWork& w, size_t rig, double lo, double hi) {
-    const DeepRows& rows = r.rows(rig);
+    const SegmentSamples src(r, rig);
+    w.segment_colour.assign(size_t(r.colours), 0.0f);  // the channels the rig lacks stay 0
     for (int i = 0; i < r.width; ++i) {
         OverAccumulator& acc = w.acc[size_t(i)];
-        if (acc.opaque() || !rows.region.contains(i, r.y)) continue;
-        depth_order(w.segment, clip_segment(r, rig, i, lo, hi, w.segment), w.order);
+        if (acc.opaque() || !src.rows.region.contains(i, r.y)) continue;
+        const size_t p = src.rows.pixel_index(i, r.y);
+        const uint64_t first = src.rows.offsets[p], last = src.rows.offsets[p + 1];
+        RaySamples* deep = w.deep_of(r, i);
+        if (!src.front_clipped(first, last, lo, hi)) {
+            float* c = w.segment_colour.data();
+            for (uint64_t k = first; k < last && src.Z[k] < hi; ++k) {
+                RaySample s;
+                if (src.clip(k, lo, hi, s, c) && !composite_sample(acc, deep, s, c)) break;
+            }
+            continue;
+        }
+        clip_segment(src, p, r.colours, lo, hi, w.segment);
+        depth_order(w.segment, true, w.order);
         for (uint32_t q : w.order)
-            if (!composite_sample(acc, w.deep_of(r, i), w.segment.samples[q],
-                                  w.segment.colour_of(q)))
-                break;
+            if (!composite_sample(acc, deep, w.segment.samples[q], w.segment.colour_of(q))) break;
     }
 }
 
@@ -524,6 +566,7 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     for (auto& memo : w.memo) memo.colours = size_t(r.colours);
     const BlendGeometry& g = r.comp.geometry(int(m));
     const bool visibility = r.comp.blends()[m].view_visibility();
+    const DepthViews at_end = depth_views(g, eye_at(r.eye), g.zb());  // the same for every ray
     for (auto& memo : w.memo) memo.forget();
     for (int i = 0; i < r.width; ++i) {
         if (!w.active[size_t(i)]) {
@@ -531,8 +574,7 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
             continue;
         }
         composite_ray_hits(r, m, i, w, st);
-        if (visibility && !w.acc[size_t(i)].opaque() &&
-            !some_view_knows(g, eye_at(r.eye), i, g.zb(), w.knowledge))
+        if (visibility && !w.acc[size_t(i)].opaque() && !some_view_knows(g, i, at_end, w.knowledge))
             ++st.rays_unknown_at_blend_end;
     }
 }

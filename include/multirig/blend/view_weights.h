@@ -98,7 +98,16 @@ HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const
 HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h,
                      const PieceOpacity& piece, const RowKnowledge& know);
 
-/// Whether some view of ray `ray` that carries weight at depth z knows it.
-bool some_view_knows(const BlendGeometry& g, Eye e, int ray, double z, const RowKnowledge& know);
+/// What every ray's views have at one depth z, before the ray's columns: the blend weights and
+/// both sides' taps there (the same for every ray of a row and eye).
+struct DepthViews {
+    double z = 0.0;
+    double blend_weight[2] = {1.0, 0.0};
+    std::array<BlendGeometry::Taps, 2> taps;
+};
+DepthViews depth_views(const BlendGeometry& g, Eye e, double z);
+/// Whether some view of ray `ray` that carries weight at depth d.z knows it.
+bool some_view_knows(const BlendGeometry& g, int ray, const DepthViews& d,
+                     const RowKnowledge& know);
 
 }  // namespace multirig
