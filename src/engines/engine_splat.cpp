@@ -27,7 +27,7 @@ struct Run {
 // Whether run a's head comes before run b's (a first at a tie; an empty run comes last).
 bool head_first(const Run& a, const Run& b) {
     if (a.empty()) return false;
-    return b.empty() || !canonical_less_through(*b.next, b.slot, *a.next, a.slot);
+    return b.empty() || !canonical_less(b.head(), a.head());
 }
 
 // The pieces each ray takes through slot 0 of each side: ray i's slot-1 hits are ray i + 1's
@@ -79,8 +79,7 @@ struct SlotZeroPieces {
             const CastRayHit h = best[s]->head();
             ++best[s]->next;
             best[s] = head_first(runs[s], runs[s + 2]) ? &runs[s] : &runs[s + 2];
-            // A sample found twice (finish_sorted_ray); depths first, where hits differ most.
-            if (n > 0 && out[n - 1].z0 == h.z0 && out[n - 1] == h) continue;
+            if (n > 0 && out[n - 1] == h) continue;  // a sample found twice (finish_sorted_ray)
             out[n++] = h;
             volumes += h.is_point() ? 0 : 1;
         }
@@ -106,11 +105,9 @@ void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Se
         if (first == last) continue;
         // Samples starting at or behind zb are never taken; without volume samples neither are
         // those in front of za.
-        const float* end =
-            std::lower_bound(first, last, zb, [](float v, double x) { return v < x; });
+        const float* end = std::lower_bound(first, last, zb, [](float v, double x) { return v < x; });
         const float* begin =
-            volumes ? first
-                    : std::lower_bound(first, end, za, [](float v, double x) { return v < x; });
+            volumes ? first : std::lower_bound(first, end, za, [](float v, double x) { return v < x; });
         for (const float* s = begin; s != end; ++s) {
             const uint64_t sample = uint64_t(s - Z);
             const bool met = row.depths.is_volume(sample)
@@ -125,7 +122,8 @@ void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Se
 
 void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                              const std::vector<char>& active,
-                             std::vector<std::vector<CastRayHit>>& hits, EngineStats& stats) const {
+                             std::vector<std::vector<CastRayHit>>& hits,
+                             EngineStats& stats) const {
     if (!begin_slice(g, active, hits)) return;
     const int W = g.camera().width;
     const SlicePath paths[2] = {SlicePath(g, 0, in.eye), SlicePath(g, 1, in.eye)};

@@ -33,21 +33,15 @@ struct CastRayHit {
     std::string to_string() const;
 };
 
-/// The canonical order of a taken through slot a_slot and b through b_slot (their own `slot`
-/// ignored): the splat engine keeps a piece once and compares it under either slot.
-inline bool canonical_less_through(const CastRayHit& a, int a_slot, const CastRayHit& b,
-                                   int b_slot) {
-    if (a.z0 != b.z0) return a.z0 < b.z0;
-    if (a.z1 != b.z1) return a.z1 < b.z1;
-    if (a.side != b.side) return a.side < b.side;
-    if (a_slot != b_slot) return a_slot < b_slot;
-    if (a.column != b.column) return a.column < b.column;
-    return a.sample < b.sample;
-}
 /// The canonical order: (z0, z1, side, slot, column, sample). Inline: a ray's sort calls it
 /// most (5% of a dense blend's compositing as a call).
 inline bool canonical_less(const CastRayHit& a, const CastRayHit& b) {
-    return canonical_less_through(a, a.slot, b, b.slot);
+    if (a.z0 != b.z0) return a.z0 < b.z0;
+    if (a.z1 != b.z1) return a.z1 < b.z1;
+    if (a.side != b.side) return a.side < b.side;
+    if (a.slot != b.slot) return a.slot < b.slot;
+    if (a.column != b.column) return a.column < b.column;
+    return a.sample < b.sample;
 }
 /// canonical_less as a function object, for the standard algorithms: std::sort inlines it, where
 /// a function's address stays a call.
