@@ -79,7 +79,7 @@ struct SlotZeroPieces {
             const CastRayHit h = best[s]->head();
             ++best[s]->next;
             best[s] = head_first(runs[s], runs[s + 2]) ? &runs[s] : &runs[s + 2];
-            if (n > 0 && out[n - 1] == h) continue;  // a sample found twice (finish_sorted_ray)
+            if (n > 0 && out[n - 1] == h) continue;  // a sample found twice, as finish_ray drops
             out[n++] = h;
             volumes += h.is_point() ? 0 : 1;
         }
@@ -89,8 +89,8 @@ struct SlotZeroPieces {
 };
 
 // Sends every sample of one side's row that meets the blend to its ray (the shared rules); `send`
-// drops rays outside [0, W] and slot-1 hits (SlotZeroPieces). Columns are walked the way the
-// side's tap shift moves with depth: right to left where it decreases.
+// drops rays outside [0, W], pieces no active ray reads, and slot-1 hits (SlotZeroPieces). Columns
+// are walked the way the side's tap shift moves with depth: right to left where it decreases.
 template <class Send>
 void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Send&& send,
                 EngineStats& stats) {
@@ -105,9 +105,11 @@ void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Se
         if (first == last) continue;
         // Samples starting at or behind zb are never taken; without volume samples neither are
         // those in front of za.
-        const float* end = std::lower_bound(first, last, zb, [](float v, double x) { return v < x; });
+        const float* end =
+            std::lower_bound(first, last, zb, [](float v, double x) { return v < x; });
         const float* begin =
-            volumes ? first : std::lower_bound(first, end, za, [](float v, double x) { return v < x; });
+            volumes ? first
+                    : std::lower_bound(first, end, za, [](float v, double x) { return v < x; });
         for (const float* s = begin; s != end; ++s) {
             const uint64_t sample = uint64_t(s - Z);
             const bool met = row.depths.is_volume(sample)
@@ -122,8 +124,7 @@ void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Se
 
 void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                              const std::vector<char>& active,
-                             std::vector<std::vector<CastRayHit>>& hits,
-                             EngineStats& stats) const {
+                             std::vector<std::vector<CastRayHit>>& hits, EngineStats& stats) const {
     if (!begin_slice(g, active, hits)) return;
     const int W = g.camera().width;
     const SlicePath paths[2] = {SlicePath(g, 0, in.eye), SlicePath(g, 1, in.eye)};
@@ -131,8 +132,12 @@ void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
     pieces.begin(W);
     for (int side = 0; side < 2; ++side) {
         auto& rays = pieces.side[size_t(side)];
+        // Ray i's pieces are read by ray i (slot 0) and ray i - 1 (slot 1): kept when either is
+        // active.
         auto send = [&](int i, const CastRayHit& h) {
-            if (h.slot == 0 && i >= 0 && i <= W) rays[size_t(i)].push_back(h);
+            if (h.slot == 0 && i >= 0 && i <= W &&
+                ((i < W && active[size_t(i)]) || (i > 0 && active[size_t(i) - 1])))
+                rays[size_t(i)].push_back(h);
         };
         splat_side(paths[side], side_row(in, side, W), g.za(), g.zb(), send, stats);
     }

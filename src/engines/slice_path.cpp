@@ -5,7 +5,8 @@ namespace multirig {
 SideRow side_row(const SliceInputs& in, int side, int width) {
     const DeepRows& rows = *in.side(side);
     assert(rows.sorted);
-    assert(width <= 0 || (rows.region.contains(0, in.row) && rows.region.contains(width - 1, in.row)));
+    assert(width <= 0 ||
+           (rows.region.contains(0, in.row) && rows.region.contains(width - 1, in.row)));
     return {rows.depths(), rows.offsets.data() + rows.pixel_index(0, in.row)};
 }
 
@@ -65,12 +66,6 @@ bool begin_slice(const BlendGeometry& g, const std::vector<char>& active,
 void finish_ray(std::vector<CastRayHit>& hits, uint64_t tests, uint64_t pixels,
                 EngineStats& stats) {
     sort_canonical(hits);
-    finish_sorted_ray(hits, tests, pixels, stats);
-}
-
-void finish_sorted_ray(std::vector<CastRayHit>& hits, uint64_t tests, uint64_t pixels,
-                       EngineStats& stats) {
-    assert(std::is_sorted(hits.begin(), hits.end(), canonical_less));
     hits.erase(std::unique(hits.begin(), hits.end()), hits.end());
     stats.hits += hits.size();
     stats.volume_hits += uint64_t(

@@ -189,7 +189,7 @@ struct PieceMemos {
 };
 
 // One side of the current blend, as find_piece reads it for every piece: its samples' channels
-// looked up once per row and eye, and its tap path.
+// looked up once per row, eye and blend, and its tap path.
 struct BlendSide {
     SampleDepths depths;
     const float* alpha = nullptr;
@@ -566,7 +566,8 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     for (auto& memo : w.memo) memo.colours = size_t(r.colours);
     const BlendGeometry& g = r.comp.geometry(int(m));
     const bool visibility = r.comp.blends()[m].view_visibility();
-    const DepthViews at_end = depth_views(g, eye_at(r.eye), g.zb());  // the same for every ray
+    // For rays_unknown_at_blend_end (visibility only): the same for every ray.
+    const DepthViews at_end = depth_views(g, eye_at(r.eye), g.zb());
     for (auto& memo : w.memo) memo.forget();
     for (int i = 0; i < r.width; ++i) {
         if (!w.active[size_t(i)]) {

@@ -146,47 +146,53 @@ TEST(ViewWeights, TheHitsOwnSideReadsTheEnginesShift) {
 
 // rays_knowing_blend flags a ray only where the full rule would reweight none of its hits: for
 // every flagged ray, at depths across the whole blend (to float(zb)), every view's hit gets its own
-// view's weight from hit_weight with the lookups, exactly what the flag gives without them.
-TEST(ViewWeights, RaysKnowingTheBlendAreThoseNoHitIsReweightedOn) {
+// view's weight from hit_weight with the lookups, exactly what the flag gives without them. Linear
+// and nearest taps; a column that knows all but float(zb) itself is not known to the blend's end.
+TEST(ViewWeights, FlaggedRaysHaveNoHitReweighted) {
     Fixture fx;
-    const BlendGeometry g(fx.cam, fx.rigs[0], fx.rigs[1], fx.b);
-    for (Eye e : {Eye::Left, Eye::Right}) {
-        const SlicePath near(g, 0, e), far(g, 1, e);
-        const int shifts[2][2] = {{near.min_shift(), near.max_shift()},
-                                  {far.min_shift(), far.max_shift()}};
-        // Opaque pixels: one in front of the blend, one inside it, one behind zb.
-        std::vector<float> near_k(64, kInf), far_k(64, kInf);
-        near_k[10] = 15.0f;
-        far_k[40] = 45.0f;
-        far_k[50] = 61.0f;
-        const RowKnowledge know{{near_k.data(), far_k.data()}, 64};
-        std::vector<char> flags;
-        rays_knowing_blend(know, shifts, 2, float(g.zb()), 64, flags);
-        RowKnowledge flagged_know = know;
-        flagged_know.knows_blend = flags.data();
-        const int flagged = int(std::count(flags.begin(), flags.end(), 1));
-        EXPECT_GT(flagged, 5);
-        EXPECT_LT(flagged, 40);  // the frame edges and the two opaque pixels in front of zb
-        EXPECT_EQ(flags[size_t(10 - near.min_shift())], 0);
-        for (int ray = 0; ray < 64; ++ray) {
-            if (!flags[size_t(ray)]) continue;
-            for (int k = 0; k <= 400; ++k) {
-                const float z =
-                    k < 400 ? float(g.za() + (g.zb() - g.za()) * k / 400.0) : float(g.zb());
-                const auto taps = g.taps_both(e, z);
-                for (int side = 0; side < 2; ++side)
-                    for (int slot = 0; slot < 2; ++slot) {
-                        CastRayHit h;
-                        h.side = int16_t(side);
-                        h.slot = int16_t(slot);
-                        h.column = ray + taps[size_t(side)].n + slot;
-                        h.z0 = h.z1 = z;
-                        const PieceOpacity point{1.0, INFINITY};
-                        const HitWeight full = hit_weight(g, e, ray, h, point, know);
-                        const HitWeight fast = hit_weight(g, e, ray, h, point, flagged_know);
-                        ASSERT_FALSE(full.reweighted) << ray << " " << z;
-                        ASSERT_EQ(full.weight, fast.weight);
-                    }
+    for (Resample resample : {Resample::Linear, Resample::Nearest}) {
+        fx.b.resample = resample;
+        const BlendGeometry g(fx.cam, fx.rigs[0], fx.rigs[1], fx.b);
+        for (Eye e : {Eye::Left, Eye::Right}) {
+            const SlicePath near(g, 0, e), far(g, 1, e);
+            const int shifts[2][2] = {{near.min_shift(), near.max_shift()},
+                                      {far.min_shift(), far.max_shift()}};
+            // Opaque pixels: in front of the blend, inside it, just before float(zb), behind zb.
+            std::vector<float> near_k(64, kInf), far_k(64, kInf);
+            near_k[10] = 15.0f;
+            far_k[20] = std::nextafter(float(g.zb()), 0.0f);
+            far_k[40] = 45.0f;
+            far_k[50] = 61.0f;
+            const RowKnowledge know{{near_k.data(), far_k.data()}, 64};
+            std::vector<char> flags;
+            rays_knowing_blend(know, shifts, g.slots(), float(g.zb()), 64, flags);
+            RowKnowledge flagged_know = know;
+            flagged_know.knows_blend = flags.data();
+            const int flagged = int(std::count(flags.begin(), flags.end(), 1));
+            EXPECT_GT(flagged, 5);
+            EXPECT_LT(flagged, 40);  // the frame edges and the three pixels opaque before zb
+            EXPECT_EQ(flags[size_t(10 - near.min_shift())], 0);
+            EXPECT_EQ(flags[size_t(20 - far.min_shift())], 0);
+            for (int ray = 0; ray < 64; ++ray) {
+                if (!flags[size_t(ray)]) continue;
+                for (int k = 0; k <= 400; ++k) {
+                    const float z =
+                        k < 400 ? float(g.za() + (g.zb() - g.za()) * k / 400.0) : float(g.zb());
+                    const auto taps = g.taps_both(e, z);
+                    for (int side = 0; side < 2; ++side)
+                        for (int slot = 0; slot < g.slots(); ++slot) {
+                            CastRayHit h;
+                            h.side = int16_t(side);
+                            h.slot = int16_t(slot);
+                            h.column = ray + taps[size_t(side)].n + slot;
+                            h.z0 = h.z1 = z;
+                            const PieceOpacity point{1.0, INFINITY};
+                            const HitWeight full = hit_weight(g, e, ray, h, point, know);
+                            const HitWeight fast = hit_weight(g, e, ray, h, point, flagged_know);
+                            ASSERT_FALSE(full.reweighted) << ray << " " << z;
+                            ASSERT_EQ(full.weight, fast.weight);
+                        }
+                }
             }
         }
     }

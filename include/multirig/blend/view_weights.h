@@ -52,8 +52,10 @@ struct RowKnowledge {
 
 /// Which rays of a row no hit_weight can reweight: out[i] when every column ray i may read at any
 /// depth of the blend, i + shift + slot for each side's shift in [shifts[side][0] - 1,
-/// shifts[side][1] + 1] (one beyond the side's tap path either way: a float middle may fall
-/// across a crossing) and each slot < slots, is inside [0, W) and knows every depth up to zb
+/// shifts[side][1] + 1] (one beyond the side's segment shifts either way: at a crossing within
+/// the root finder's tolerance of za or zb, or at a middle on zb, the shift may be one step past
+/// the first or last segment's, and never more, since it changes by one at a crossing) and each
+/// slot < slots, is inside [0, W) and knows every depth up to zb
 /// (float: a hit ends by float(zb)). There every view knows its hit's depth, and hit_weight is
 /// own_view_weight. One pass over the row's columns; `know.knows_blend` is not read.
 void rays_knowing_blend(const RowKnowledge& know, const int shifts[2][2], int slots, float zb,

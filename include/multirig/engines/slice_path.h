@@ -171,8 +171,5 @@ bool begin_slice(const BlendGeometry& g, const std::vector<char>& active,
 /// intersection tests and deep pixels crossed.
 void finish_ray(std::vector<CastRayHit>& hits, uint64_t tests, uint64_t pixels,
                 EngineStats& stats);
-/// finish_ray for hits already in canonical order (the splat engine merges sorted runs).
-void finish_sorted_ray(std::vector<CastRayHit>& hits, uint64_t tests, uint64_t pixels,
-                       EngineStats& stats);
 
 }  // namespace multirig

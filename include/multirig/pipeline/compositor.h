@@ -32,8 +32,9 @@
 // by both rigs): those stay separate samples in compositing order (sorted, not tidy; the
 // pipeline may pass them through make_tidy, which changes the flatten by OpenEXR's merge rule).
 //
-// Thread safety: a Compositor is immutable after construction; composite_rows may be called
-// concurrently. Rows are processed in parallel (parallel_rows); results do not depend on the
+// Thread safety: a Compositor's settings, geometry and paths are immutable after construction;
+// its one mutable part is a pool of per-row work buffers under its own mutex (results never
+// depend on which buffers a row gets). composite_rows may be called concurrently. Rows are processed in parallel (parallel_rows); results do not depend on the
 // thread count.
 #pragma once
 
