@@ -89,7 +89,7 @@ struct SlotZeroPieces {
 };
 
 // Sends every sample of one side's row that meets the blend to its ray (the shared rules); `send`
-// drops rays outside [0, W], pieces no active ray reads, and slot-1 hits (SlotZeroPieces). Columns
+// drops rays outside [0, W] and slot-1 hits (SlotZeroPieces). Columns
 // are walked the way the side's tap shift moves with depth: right to left where it decreases.
 template <class Send>
 void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Send&& send,
@@ -132,12 +132,10 @@ void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
     pieces.begin(W);
     for (int side = 0; side < 2; ++side) {
         auto& rays = pieces.side[size_t(side)];
-        // Ray i's pieces are read by ray i (slot 0) and ray i - 1 (slot 1): kept when either is
-        // active.
+        // Every ray's pieces are kept, also those only inactive rays read: filtering them cost
+        // more instructions than it saved on fog and castle (callgrind, 0.3-1%).
         auto send = [&](int i, const CastRayHit& h) {
-            if (h.slot == 0 && i >= 0 && i <= W &&
-                ((i < W && active[size_t(i)]) || (i > 0 && active[size_t(i) - 1])))
-                rays[size_t(i)].push_back(h);
+            if (h.slot == 0 && i >= 0 && i <= W) rays[size_t(i)].push_back(h);
         };
         splat_side(paths[side], side_row(in, side, W), g.za(), g.zb(), send, stats);
     }
