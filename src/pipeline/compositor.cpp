@@ -188,12 +188,69 @@ struct PieceMemos {
     }
 };
 
-// One side of the current blend, as find_piece reads it for every piece: its samples' channels
-// looked up once per row, eye and blend, and its tap path.
-struct BlendSide {
+// A rig's samples in this row and eye, as the per-sample loops read them (the straight
+// segments' clipping, a blend side's pieces): its channels looked up once, not per sample.
+struct RigSamples {
+    const DeepRows* rows = nullptr;
     SampleDepths depths;
     const float* alpha = nullptr;
     std::vector<std::pair<const float*, int>> colour;  // (input values, output colour index)
+    int32_t rig = -1;
+
+    void bind(const EyeRow& r, size_t k) {
+        rows = &r.rows(k);
+        const ChannelMap& map = r.map(k);
+        depths = rows->depths(map.z, map.zback);
+        alpha = rows->channels[size_t(map.alpha)].values.data();
+        colour.clear();
+        for (auto [ic, oc] : map.colour)
+            colour.push_back({rows->channels[size_t(ic)].values.data(), oc});
+        rig = int32_t(k);
+    }
+    // Sample k's colour scaled by `scale` into its output channels of `out` (the others are left
+    // as they are).
+    void colour_of(uint64_t k, float scale, float* out) const {
+        for (auto [values, oc] : colour) out[oc] = values[k] * scale;
+    }
+    // Sample k (Z < hi) clipped to [lo, hi) into `s` and its colour into `c` (colour_of); false
+    // when nothing of it lies in the range.
+    bool clip(uint64_t k, double lo, double hi, RaySample& s, float* c) const {
+        const double z = depths.z[k];
+        const double zb = depths.back(k);
+        s.rig = rig;
+        s.sample = k;
+        SamplePiece piece{alpha[k], 1.0f};
+        if (zb > z) {  // volume
+            const double z0 = std::max(z, lo), z1 = std::min(zb, hi);
+            if (!(z0 < z1)) return false;
+            s.z = float(z0);
+            s.zback = float(z1);
+            if (z0 > z || z1 < zb) piece = split_volume(alpha[k], (z1 - z0) / (zb - z));
+        } else {
+            if (!(z >= lo)) return false;
+            s.z = s.zback = float(z);
+        }
+        s.alpha = piece.alpha;
+        colour_of(k, piece.colour_scale, c);
+        return true;
+    }
+    // Whether a volume among samples [first, last) is clipped at its front by lo: its piece may
+    // then belong behind a point sample at lo, so the pixel's pieces need sorting.
+    bool front_clipped(uint64_t first, uint64_t last, double lo, double hi) const {
+        if (!depths.zback) return false;
+        for (uint64_t k = first; k < last; ++k) {
+            const double z = depths.z[k], zb = depths.zback[k];
+            if (z >= hi) break;  // sorted by Z
+            if (zb > z && lo > z && std::min(zb, hi) > lo) return true;
+        }
+        return false;
+    }
+};
+
+// One side of the current blend, as find_piece reads it for every piece: its samples (bound
+// once per row, eye and blend) and its tap path.
+struct BlendSide {
+    RigSamples samples;
     const SlicePath* path = nullptr;
     size_t segment = 0;  // the segment of the side's last piece: the next one lies near it
 };
@@ -218,6 +275,7 @@ struct RayWork {
     // Per side: a hit's colour in output channels; the channels its rig lacks stay 0.
     std::vector<float> hit_colour[2];
     PieceMemo scratch_piece;            // a slot-0 piece the previous ray did not find
+    RigSamples segment_rig;             // the rig of the straight segment being composited
     RaySamples segment;                 // a straight segment's pixel, when its pieces need sorting
     std::vector<float> segment_colour;  // a straight segment's sample in output channels
     std::vector<uint32_t> order;
@@ -250,65 +308,12 @@ bool composite_sample(OverAccumulator& acc, RaySamples* deep, const RaySample& s
     return true;
 }
 
-// The samples of rig `rig`'s row in a straight segment's depth range [lo, hi).
-struct SegmentSamples {
-    const DeepRows& rows;
-    const ChannelMap& map;
-    const float* Z;
-    const float* ZB;  // null: no ZBack channel
-    const float* A;
-    int32_t rig;
-
-    SegmentSamples(const EyeRow& r, size_t k)
-        : rows(r.rows(k)),
-          map(r.map(k)),
-          Z(rows.channels[size_t(map.z)].values.data()),
-          ZB(map.zback >= 0 ? rows.channels[size_t(map.zback)].values.data() : nullptr),
-          A(rows.channels[size_t(map.alpha)].values.data()),
-          rig(int32_t(k)) {}
-
-    // Sample k (Z < hi) clipped to [lo, hi) into `s` and its colour into `c` (output channels; the
-    // others are left as they are); false when nothing of it lies in the range.
-    bool clip(uint64_t k, double lo, double hi, RaySample& s, float* c) const {
-        const double z = Z[k];
-        const double zb = ZB ? double(ZB[k]) : z;
-        s.rig = rig;
-        s.sample = k;
-        SamplePiece piece{A[k], 1.0f};
-        if (zb > z) {  // volume
-            const double z0 = std::max(z, lo), z1 = std::min(zb, hi);
-            if (!(z0 < z1)) return false;
-            s.z = float(z0);
-            s.zback = float(z1);
-            if (z0 > z || z1 < zb) piece = split_volume(A[k], (z1 - z0) / (zb - z));
-        } else {
-            if (!(z >= lo)) return false;
-            s.z = s.zback = float(z);
-        }
-        s.alpha = piece.alpha;
-        for (auto [ic, oc] : map.colour)
-            c[oc] = rows.channels[size_t(ic)].values[k] * piece.colour_scale;
-        return true;
-    }
-    // Whether a volume among samples [first, last) is clipped at its front by lo: its piece may
-    // then belong behind a point sample at lo, so the pixel's pieces need sorting.
-    bool front_clipped(uint64_t first, uint64_t last, double lo, double hi) const {
-        if (!ZB) return false;
-        for (uint64_t k = first; k < last; ++k) {
-            const double z = Z[k], zb = ZB[k];
-            if (z >= hi) break;  // sorted by Z
-            if (zb > z && lo > z && std::min(zb, hi) > lo) return true;
-        }
-        return false;
-    }
-};
-
 // The samples of pixel p clipped to [lo, hi), into `out` in file order.
-void clip_segment(const SegmentSamples& src, size_t p, int colours, double lo, double hi,
+void clip_segment(const RigSamples& src, size_t p, int colours, double lo, double hi,
                   RaySamples& out) {
     out.reset(colours);
-    for (uint64_t k = src.rows.offsets[p]; k < src.rows.offsets[p + 1]; ++k) {
-        if (src.Z[k] >= hi) break;  // sorted by Z
+    for (uint64_t k = src.rows->offsets[p]; k < src.rows->offsets[p + 1]; ++k) {
+        if (src.depths.z[k] >= hi) break;  // sorted by Z
         RaySample s;
         const size_t o = out.push(s);
         if (src.clip(k, lo, hi, out.samples[o], out.colour_of(o))) continue;
@@ -333,17 +338,19 @@ void depth_order(const RaySamples& samples, bool sort, std::vector<uint32_t>& or
 // clipped to lo: that can move it behind a point sample at lo, which then comes first (OpenEXR:
 // a point at a volume's front goes first).
 void composite_segment(const EyeRow& r, RayWork& w, size_t rig, double lo, double hi) {
-    const SegmentSamples src(r, rig);
+    RigSamples& src = w.segment_rig;
+    src.bind(r, rig);
+    const DeepRows& rows = *src.rows;
     w.segment_colour.assign(size_t(r.colours), 0.0f);  // the channels the rig lacks stay 0
     for (int i = 0; i < r.width; ++i) {
         OverAccumulator& acc = w.acc[size_t(i)];
-        if (acc.opaque() || !src.rows.region.contains(i, r.y)) continue;
-        const size_t p = src.rows.pixel_index(i, r.y);
-        const uint64_t first = src.rows.offsets[p], last = src.rows.offsets[p + 1];
+        if (acc.opaque() || !rows.region.contains(i, r.y)) continue;
+        const size_t p = rows.pixel_index(i, r.y);
+        const uint64_t first = rows.offsets[p], last = rows.offsets[p + 1];
         RaySamples* deep = w.deep_of(r, i);
         if (!src.front_clipped(first, last, lo, hi)) {
             float* c = w.segment_colour.data();
-            for (uint64_t k = first; k < last && src.Z[k] < hi; ++k) {
+            for (uint64_t k = first; k < last && src.depths.z[k] < hi; ++k) {
                 RaySample s;
                 if (src.clip(k, lo, hi, s, c) && !composite_sample(acc, deep, s, c)) break;
             }
@@ -377,14 +384,8 @@ void find_hits(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
 // Blend m's two sides for this row and eye (BlendSide).
 void blend_sides(const EyeRow& r, size_t m, RayWork& w) {
     for (int side = 0; side < 2; ++side) {
-        const DeepRows& rows = r.rows(m + size_t(side));
-        const ChannelMap& map = r.map(m + size_t(side));
         BlendSide& s = w.sides[side];
-        s.depths = rows.depths(map.z, map.zback);
-        s.alpha = rows.channels[size_t(map.alpha)].values.data();
-        s.colour.clear();
-        for (auto [ic, oc] : map.colour)
-            s.colour.push_back({rows.channels[size_t(ic)].values.data(), oc});
+        s.samples.bind(r, m + size_t(side));
         s.path = &r.comp.path(int(m), eye_at(r.eye), side);
         s.segment = 0;
     }
@@ -396,8 +397,8 @@ void optical_depths(const EyeRow& r, size_t m, RayWork& w) {
     if (r.width <= 0) return;
     for (int side = 0; side < 2; ++side) {
         const DeepRows& rows = r.rows(m + size_t(side));
-        const SampleDepths& d = w.sides[side].depths;
-        const float* A = w.sides[side].alpha;
+        const SampleDepths& d = w.sides[side].samples.depths;
+        const float* A = w.sides[side].samples.alpha;
         const uint64_t first = rows.first_sample(0, r.y);
         const uint64_t end = rows.offsets[rows.pixel_index(r.width - 1, r.y) + 1];
         std::vector<double>& tau = w.tau[side];
@@ -456,9 +457,9 @@ struct TapSteps {
 // and its views (piece_views), into `out`.
 void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& w, PieceMemo& out) {
     BlendSide& side = w.sides[h.side];
-    const double z = side.depths.z[h.sample];
-    const double zb = side.depths.zback ? double(side.depths.zback[h.sample]) : z;
-    const float a = side.alpha[h.sample];
+    const double z = side.samples.depths.z[h.sample];
+    const double zb = side.samples.depths.back(h.sample);
+    const float a = side.samples.alpha[h.sample];
     out.sample = h.sample;
     out.z0 = h.z0;
     out.z1 = h.z1;
@@ -481,8 +482,7 @@ void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& 
 
 // The colour of hit `h`'s piece into its output channels (`out`: the others are left as they are).
 void piece_colour(const RayWork& w, const CastRayHit& h, const SamplePiece& piece, float* out) {
-    for (auto [values, oc] : w.sides[h.side].colour)
-        out[oc] = values[h.sample] * piece.colour_scale;
+    w.sides[h.side].samples.colour_of(h.sample, piece.colour_scale, out);
 }
 
 // The piece of hit `h` of ray i: the previous ray's when it found it, else found here (and kept

@@ -8,10 +8,12 @@
 // - a volume sample [Z, ZBack) is clipped to [za, zb) and cut at the slice's path bounds (the same
 //   bounds the other engines cut with), and each piece goes to the ray of its midpoint
 //   (take_volume).
-// Hits for rays outside [0, W) or inactive rays are dropped. A ray's hits of one view (side, slot)
-// arrive in canonical order when the side's columns are walked the way its tap shift moves with
-// depth, so each ray's list is a merge of its four views' runs (a run is sorted only where it is
-// not in order: the shift turns back inside the blend, or a pixel's volumes overlap). Cost: one
+// Hits for rays outside [0, W) or inactive rays are dropped. Each piece is kept once, as its
+// slot-0 ray's hit: ray i's slot-1 hits are ray i + 1's pieces. A ray's pieces of one side arrive
+// in canonical order when the side's columns are walked the way its tap shift moves with depth,
+// so each ray's list is a merge of four runs, its own and the next ray's of each side (a run is
+// sorted only where it is not in order: the shift turns back inside the blend, or a pixel's
+// volumes overlap). Cost: one
 // pass over the row's samples of both sides (a binary search per pixel skips those at or behind
 // zb, and, without volume samples, those in front of za), plus the merges: proportional to the
 // samples in the blend interval, however empty or dense the space is.

@@ -34,8 +34,8 @@
 //
 // Thread safety: a Compositor's settings, geometry and paths are immutable after construction;
 // its one mutable part is a pool of per-row work buffers under its own mutex (results never
-// depend on which buffers a row gets). composite_rows may be called concurrently. Rows are processed in parallel (parallel_rows); results do not depend on the
-// thread count.
+// depend on which buffers a row gets). composite_rows may be called concurrently. Rows are
+// processed in parallel (parallel_rows); results do not depend on the thread count.
 #pragma once
 
 #include <array>
