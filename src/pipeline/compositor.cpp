@@ -150,12 +150,24 @@ struct PieceRef {
 };
 
 struct PieceMemos {
+    // Pieces in order. The buffers only grow: pieces are not constructed again for every ray
+    // (1.4% of fog's instructions).
     struct Pieces {
-        std::vector<PieceMemo> pieces;
-        std::vector<float> colours;  // pieces.size() x colours
-        void clear() {
-            pieces.clear();
-            colours.clear();
+        std::vector<PieceMemo> pieces;  // the first `size` are this ray's (find_piece sets all)
+        std::vector<float> colours;     // size x colours
+        size_t size = 0;
+
+        void clear() { size = 0; }
+        // `n` more pieces, their colours all 0.
+        void grow(size_t n, size_t colour_count) {
+            const size_t end = size + n;
+            if (pieces.size() < end) pieces.resize(end);
+            if (colours.size() < end * colour_count) colours.resize(end * colour_count);
+            for (size_t k = size * colour_count; k < end * colour_count; ++k) colours[k] = 0.0f;
+            size = end;
+        }
+        float* colour_of(size_t k, size_t colour_count) {
+            return colours.data() + colour_count * k;
         }
     };
     Pieces from_previous, for_next;
@@ -174,17 +186,10 @@ struct PieceMemos {
     }
     // The previous ray's piece of slot-0 hit `h`, or none.
     PieceRef find(const CastRayHit& h) {
-        if (next_read == from_previous.pieces.size()) return {};
+        if (next_read == from_previous.size) return {};
         const PieceMemo& p = from_previous.pieces[next_read];
         if (p.sample != h.sample || p.z0 != h.z0 || p.z1 != h.z1) return {};
-        return {&p, from_previous.colours.data() + colours * next_read++};
-    }
-    // A new piece kept for the next ray, its colour all 0.
-    std::pair<PieceMemo*, float*> keep() {
-        for_next.pieces.emplace_back();
-        for_next.colours.resize(for_next.colours.size() + colours, 0.0f);
-        return {&for_next.pieces.back(),
-                for_next.colours.data() + for_next.colours.size() - colours};
+        return {&p, from_previous.colour_of(next_read++, colours)};
     }
 };
 
@@ -271,10 +276,9 @@ struct RayWork {
     uint64_t tau_first[2] = {0, 0};
     BlendSide sides[2];  // of the current blend
     PieceMemos memo[2];  // per side of the current blend
+    PieceMemos::Pieces ray_own;    // the current chunk's slot-0 pieces the previous ray lacked
+    std::vector<PieceRef> pieces;  // the current chunk's hits' pieces (find_chunk_pieces)
     IntervalMixer mixer;
-    // Per side: a hit's colour in output channels; the channels its rig lacks stay 0.
-    std::vector<float> hit_colour[2];
-    PieceMemo scratch_piece;            // a slot-0 piece the previous ray did not find
     RigSamples segment_rig;             // the rig of the straight segment being composited
     RaySamples segment;                 // a straight segment's pixel, when its pieces need sorting
     std::vector<float> segment_colour;  // a straight segment's sample in output channels
@@ -480,35 +484,48 @@ void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& 
         whole ? r.comp.segment_taps(int(m), eye, h.side)[out.segment] : g.taps_both(eye, middle));
 }
 
-// The colour of hit `h`'s piece into its output channels (`out`: the others are left as they are).
-void piece_colour(const RayWork& w, const CastRayHit& h, const SamplePiece& piece, float* out) {
-    w.sides[h.side].samples.colour_of(h.sample, piece.colour_scale, out);
-}
-
-// The piece of hit `h` of ray i: the previous ray's when it found it, else found here (and kept
-// for the next ray when `h` is a slot-1 hit).
-PieceRef piece_of(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& w) {
-    PieceMemos& memo = w.memo[h.side];
-    if (h.slot == 0) {
-        if (const PieceRef p = memo.find(h); p.piece) return p;
-        find_piece(r, m, i, h, w, w.scratch_piece);
-        float* c = w.hit_colour[h.side].data();  // only this side's rig's channels are written
-        piece_colour(w, h, w.scratch_piece.piece, c);
-        return {&w.scratch_piece, c};
+// The pieces of hits [first, last) of ray i (blend m) into w.pieces: the previous ray's where it
+// found them (PieceMemos), else found here; slot-1 pieces are kept for the next ray. The new
+// pieces are found in one loop, before the chunk is weighed and mixed: each split's long chain of
+// dependent operations (a division, expm1, a division) then overlaps the next piece's instead of
+// the mixer's (fog's compositing 3% faster, interleaved best of 8).
+void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first,
+                       const CastRayHit* last, RayWork& w) {
+    const size_t n = size_t(last - first), nc = size_t(r.colours);
+    w.pieces.assign(n, PieceRef{});
+    size_t own = 0;           // new slot-0 pieces
+    size_t kept[2] = {0, 0};  // new slot-1 pieces, per side
+    for (size_t k = 0; k < n; ++k) {
+        const CastRayHit& h = first[k];
+        if (h.slot == 0 && (w.pieces[k] = w.memo[h.side].find(h)).piece) continue;
+        ++(h.slot == 0 ? own : kept[h.side]);
     }
-    const auto [p, c] = memo.keep();
-    find_piece(r, m, i, h, w, *p);
-    piece_colour(w, h, p->piece, c);
-    return {p, c};
+    w.ray_own.clear();
+    w.ray_own.grow(own, nc);
+    size_t next_kept[2];
+    for (int s = 0; s < 2; ++s) {
+        PieceMemos::Pieces& keep = w.memo[s].for_next;
+        next_kept[s] = keep.size;
+        keep.grow(kept[s], nc);
+    }
+    size_t next_own = 0;
+    for (size_t k = 0; k < n; ++k) {
+        if (w.pieces[k].piece) continue;
+        const CastRayHit& h = first[k];
+        PieceMemos::Pieces& to = h.slot == 0 ? w.ray_own : w.memo[h.side].for_next;
+        const size_t at = h.slot == 0 ? next_own++ : next_kept[h.side]++;
+        PieceMemo& p = to.pieces[at];
+        float* c = to.colour_of(at, nc);
+        find_piece(r, m, i, h, w, p);
+        w.sides[h.side].samples.colour_of(h.sample, p.piece.colour_scale, c);  // others stay 0
+        w.pieces[k] = {&p, c};
+    }
 }
 
-// Weights: hit `h` of ray i as a sample, weighted by hit_weight (view_weights.h), with its slot
-// and tap step for the mix; `colour` is set to its colour (valid until the next hit).
-RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, TapSteps& steps,
-                    RayWork& w, CompositeStats& st, const float*& colour) {
-    const PieceRef ref = piece_of(r, m, i, h, w);
-    const PieceMemo& p = *ref.piece;
-    colour = ref.colour;
+// Weights: hit `h` of ray i, of piece `p`, as a sample, weighted by hit_weight (view_weights.h),
+// with its slot and tap step for the mix.
+RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, const PieceMemo& p,
+                    TapSteps& steps, RayWork& w, CompositeStats& st) {
     const HitWeight hw = hit_weight(r.comp.geometry(int(m)), i, h, p.views, w.knowledge);
     st.hits_reweighted += hw.reweighted ? 1 : 0;
     RaySample rs;
@@ -527,8 +544,11 @@ RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, TapSt
 // Weights, mixing and compositing of ray i's hits of blend m, one hit at a time: each equivalent
 // sample of the mix (view_mix.h) is composited as soon as it is complete, and the ray stops once
 // it is opaque (what lies behind would be ignored by "over": skipping it changes no output; the
-// statistics of weighing, hits_reweighted, count only the hits weighed).
+// statistics of weighing, hits_reweighted, count only the hits weighed). The hits' pieces are
+// found a chunk ahead (find_chunk_pieces): a ray that turns opaque has found at most a chunk's
+// pieces it does not use.
 void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st) {
+    constexpr size_t kChunk = 16;
     const std::vector<CastRayHit>& hits = w.hits[size_t(i)];
     for (const CastRayHit& h : hits) ++st.hits_slot[h.slot];
     const Eye eye = eye_at(r.eye);
@@ -539,12 +559,16 @@ void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeS
     mixer.reset(r.comp.blends()[m].alpha, r.colours);
     for (auto& memo : w.memo) memo.next_ray();
     bool opaque = false;
-    for (const CastRayHit& h : hits) {
-        const float* colour = nullptr;
-        const RaySample s = weigh_hit(r, m, i, h, steps, w, st, colour);
-        if (mixer.add(s, colour)) {
-            composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
-            if ((opaque = acc.opaque())) break;
+    for (size_t first = 0; first < hits.size() && !opaque; first += kChunk) {
+        const size_t last = std::min(hits.size(), first + kChunk);
+        find_chunk_pieces(r, m, i, hits.data() + first, hits.data() + last, w);
+        for (size_t k = first; k < last; ++k) {
+            const PieceRef ref = w.pieces[k - first];
+            const RaySample s = weigh_hit(r, m, i, hits[k], *ref.piece, steps, w, st);
+            if (mixer.add(s, ref.colour)) {
+                composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
+                if ((opaque = acc.opaque())) break;
+            }
         }
     }
     if (!opaque && mixer.finish()) composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
@@ -562,7 +586,6 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     blend_sides(r, m, w);
     know_views(r, m, w);
     optical_depths(r, m, w);
-    for (auto& c : w.hit_colour) c.assign(size_t(r.colours), 0.0f);
     for (auto& memo : w.memo) memo.colours = size_t(r.colours);
     const BlendGeometry& g = r.comp.geometry(int(m));
     const bool visibility = r.comp.blends()[m].view_visibility();
