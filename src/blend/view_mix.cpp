@@ -43,6 +43,31 @@ bool IntervalMixer::add(const RaySample& h, const float* c) {
     return mode_ == AlphaMode::Paper ? add_paper(h, c) : add_mix(h, c);
 }
 
+// The mix's arithmetic of one hit, shared by add_mix and add_to_totals: the view's transmittance
+// (after the side's tap step) gives f = w * T, then T *= 1 - a; dA = f * a, clamped to the room
+// the interval has left (dC scaled alike).
+IntervalMixer::Contribution IntervalMixer::contribution(const RaySample& h) {
+    assert(h.side == 0 || h.side == 1);
+    assert(h.slot == 0 || h.slot == 1);
+    double* Tk = T_[h.side];
+    if (h.tap_step > 0) Tk[0] = Tk[1];
+    if (h.tap_step < 0) Tk[1] = Tk[0];
+    const double a = std::clamp(double(h.alpha), 0.0, 1.0);
+    const double f = double(h.weight) * Tk[h.slot];
+    Tk[h.slot] *= 1.0 - a;
+    Contribution k;
+    k.room = 1.0 - tot_.alpha;
+    if (f == 0.0 || k.room <= 0.0) return k;
+    k.contributes = true;
+    k.dA = f * a;
+    k.scale = f;
+    if (k.dA > k.room) {  // clamp: the interval's alpha never exceeds 1
+        k.scale *= k.room / k.dA;
+        k.dA = k.room;
+    }
+    return k;
+}
+
 // Paper mode: a' = w*a, c' = w*c, one sample per hit. Hits with the same depth range (both rigs'
 // samples of one surface) are folded into one sample by "over" in hit order, so that the deep
 // output (made tidy, where coincident samples merge by OpenEXR's rule, which is not "over")
@@ -70,39 +95,45 @@ bool IntervalMixer::add_paper(const RaySample& h, const float* c) {
 // depth, coincident input samples) go into one equivalent sample, relative to the interval's alpha
 // before the group: exact for "over", and keeps the deep output free of coincident samples (tidy).
 bool IntervalMixer::add_mix(const RaySample& h, const float* c) {
-    assert(h.side == 0 || h.side == 1);
-    assert(h.slot == 0 || h.slot == 1);
-    double* Tk = T_[h.side];
-    if (h.tap_step > 0) Tk[0] = Tk[1];
-    if (h.tap_step < 0) Tk[1] = Tk[0];
-    const double a = std::clamp(double(h.alpha), 0.0, 1.0);
-    const double f = double(h.weight) * Tk[h.slot];
-    Tk[h.slot] *= 1.0 - a;
-    const double room = 1.0 - tot_.alpha;
-    if (f == 0.0 || room <= 0.0) return false;
-    double dA = f * a;
-    double scale = f;
-    if (dA > room) {  // clamp: the interval's alpha never exceeds 1
-        scale *= room / dA;
-        dA = room;
-    }
+    const Contribution k = contribution(h);
+    if (!k.contributes) return false;
     bool completed = false;
     if (!joins(h)) {
         completed = open(h);
-        group_room_ = room;
+        group_room_ = k.room;
     }
     const double group_room = group_room_;
-    group_.alpha = float(std::min(1.0, double(group_.alpha) + dA / group_room));
+    group_.alpha = float(std::min(1.0, double(group_.alpha) + k.dA / group_room));
     // Plain pointers: the stores would otherwise make the loop reload the vectors' buffers.
     double* total = tot_.colour.data();
     float* group = group_colour_.data();
-    for (int k = 0; k < colours_; ++k) {
-        const double dC = scale * c[k];
-        total[k] += dC;
-        group[k] = float(double(group[k]) + dC / group_room);
+    for (int j = 0; j < colours_; ++j) {
+        const double dC = k.scale * c[j];
+        total[j] += dC;
+        group[j] = float(double(group[j]) + dC / group_room);
     }
-    tot_.alpha += dA;
+    tot_.alpha += k.dA;
     return completed;
+}
+
+IntervalMixer::TotalsStep IntervalMixer::add_to_totals(const RaySample& h, const float* c,
+                                                       const OverAccumulator& front) {
+    const Contribution k = contribution(h);
+    if (!k.contributes) return {};
+    const bool opens = !joins(h);
+    // Where add() would complete an equivalent sample, "over" stops if the ray is opaque by then.
+    if (opens && front.alpha + (1.0 - front.alpha) * tot_.alpha >= OverAccumulator::kOpaque)
+        return {.stopped = true};
+    if (opens) {
+        open_ = true;
+        group_.z = h.z;
+        group_.zback = h.zback;
+        group_room_ = k.room;
+    }
+    double* total = tot_.colour.data();
+    for (int j = 0; j < colours_; ++j) total[j] += k.scale * c[j];
+    tot_.alpha += k.dA;
+    return {.contributes = true, .opens = opens, .dA = k.dA, .group_room = group_room_};
 }
 
 IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySamples& out) {
@@ -138,6 +169,13 @@ bool OverAccumulator::add(const RaySample& s, const float* c) {
     }
     ++taken;
     return true;
+}
+
+void OverAccumulator::add_interval(const IntervalTotals& interval, uint64_t samples) {
+    const double t = 1.0 - alpha;
+    for (size_t k = 0; k < colour.size(); ++k) colour[k] += t * interval.colour[k];
+    alpha += t * interval.alpha;
+    taken += samples;
 }
 
 size_t OverAccumulator::add_all(const RaySamples& samples) {

@@ -541,37 +541,63 @@ RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, const
     return rs;
 }
 
-// Weights, mixing and compositing of ray i's hits of blend m, one hit at a time: each equivalent
-// sample of the mix (view_mix.h) is composited as soon as it is complete, and the ray stops once
-// it is opaque (what lies behind would be ignored by "over": skipping it changes no output; the
-// statistics of weighing, hits_reweighted, count only the hits weighed). The hits' pieces are
-// found a chunk ahead (find_chunk_pieces): a ray that turns opaque has found at most a chunk's
-// pieces it does not use.
-void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st) {
+// Weights: ray i's hits of blend m weighed in order and handed with their colours to
+// `take(sample, colour)` until it returns false. The hits' pieces are found a chunk ahead
+// (find_chunk_pieces): a ray that stops has found at most a chunk's pieces it does not use.
+template <class Take>
+void weigh_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st,
+                    Take&& take) {
     constexpr size_t kChunk = 16;
     const std::vector<CastRayHit>& hits = w.hits[size_t(i)];
     for (const CastRayHit& h : hits) ++st.hits_slot[h.slot];
     const Eye eye = eye_at(r.eye);
     TapSteps steps{{&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
-    OverAccumulator& acc = w.acc[size_t(i)];
-    RaySamples* deep = w.deep_of(r, i);
-    IntervalMixer& mixer = w.mixer;
-    mixer.reset(r.comp.blends()[m].alpha, r.colours);
     for (auto& memo : w.memo) memo.next_ray();
-    bool opaque = false;
-    for (size_t first = 0; first < hits.size() && !opaque; first += kChunk) {
+    for (size_t first = 0; first < hits.size(); first += kChunk) {
         const size_t last = std::min(hits.size(), first + kChunk);
         find_chunk_pieces(r, m, i, hits.data() + first, hits.data() + last, w);
         for (size_t k = first; k < last; ++k) {
             const PieceRef ref = w.pieces[k - first];
-            const RaySample s = weigh_hit(r, m, i, hits[k], *ref.piece, steps, w, st);
-            if (mixer.add(s, ref.colour)) {
-                composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
-                if ((opaque = acc.opaque())) break;
-            }
+            if (!take(weigh_hit(r, m, i, hits[k], *ref.piece, steps, w, st), ref.colour)) return;
         }
     }
-    if (!opaque && mixer.finish()) composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
+}
+
+// Weights, mixing and compositing of ray i's hits of blend m, one hit at a time. Each equivalent
+// sample of the mix (view_mix.h) is composited as soon as it is complete, and the ray stops once
+// it is opaque (what lies behind would be ignored by "over": skipping it changes no output; the
+// statistics of weighing, hits_reweighted, count only the hits weighed). For flat output in mix
+// mode the equivalent samples are not needed: the interval's totals are composited behind the
+// front segment (DESIGN.md 3.3), the samples counted, and the ray stops where it would (forming
+// the samples was 12% of fog's compositing instructions).
+void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st) {
+    OverAccumulator& acc = w.acc[size_t(i)];
+    IntervalMixer& mixer = w.mixer;
+    mixer.reset(r.comp.blends()[m].alpha, r.colours);
+    if (!r.deep && r.comp.blends()[m].alpha == AlphaMode::Mix) {
+        uint64_t samples = 0;
+        weigh_ray_hits(r, m, i, w, st, [&](const RaySample& s, const float* colour) {
+            const IntervalMixer::TotalsStep t = mixer.add_to_totals(s, colour, acc);
+            samples += t.opens ? 1 : 0;
+            // The depth of the first equivalent sample whose (float) alpha is not 0, as "over".
+            if (t.contributes && !acc.has_first &&
+                float(std::min(1.0, t.dA / t.group_room)) != 0.0f) {
+                acc.has_first = true;
+                acc.first_z = s.z;
+            }
+            return !t.stopped;
+        });
+        acc.add_interval(mixer.totals(), samples);
+    } else {
+        RaySamples* deep = w.deep_of(r, i);
+        weigh_ray_hits(r, m, i, w, st, [&](const RaySample& s, const float* colour) {
+            if (!mixer.add(s, colour)) return true;
+            composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
+            return !acc.opaque();
+        });
+        if (!acc.opaque() && mixer.finish())
+            composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
+    }
     w.blend_alpha[size_t(i)] += mixer.totals().alpha;
 }
 

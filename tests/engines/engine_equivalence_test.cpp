@@ -159,44 +159,50 @@ TEST(EngineEquivalence, SlicePathIsEveryRaysPath) {
     }
 }
 
+// Every engine composites bit for bit like the reference, with deep output (equivalent samples
+// composited one by one) and with flat output alone (the intervals' totals, Compositor).
 TEST(EngineEquivalence, CompositesBitIdentical) {
     for (uint64_t seed = 1000; seed < 1040; ++seed) {
         const int rig_count = 2 + int(seed % 2);
         const Case c = random_case(seed, rig_count, 3);
         std::vector<std::array<const DeepRows*, 2>> inputs;
         for (const auto& r : c.rows) inputs.push_back({&r[0], &r[1]});
-        CompositorOptions ro;
-        ro.engine = EngineKind::Reference;
-        ro.threads = 1;
-        ro.parallax_channel = true;
-        ro.deep_output = true;
-        const Compositor ref(c.scene.camera, c.scene.rigs, c.scene.blends, ro);
-        std::array<Compositor::EyeRows, 2> want;
-        CompositeStats ws;
-        ref.composite_rows(inputs, 0, 3, want, ws);
-        for (EngineKind k : kEngines) {
-            CompositorOptions o = ro;
-            o.engine = k;
-            const Compositor comp(c.scene.camera, c.scene.rigs, c.scene.blends, o);
-            std::array<Compositor::EyeRows, 2> got;
-            CompositeStats gs;
-            comp.composite_rows(inputs, 0, 3, got, gs);
-            for (int e = 0; e < 2; ++e) {
-                const FlatImage &a = want[size_t(e)].flat, &b = got[size_t(e)].flat;
-                ASSERT_EQ(a.channels.size(), b.channels.size());
-                for (size_t ch = 0; ch < a.channels.size(); ++ch)
-                    for (size_t p = 0; p < a.channels[ch].values.size(); ++p)
-                        ASSERT_EQ(a.channels[ch].values[p], b.channels[ch].values[p])
-                            << to_string(k) << " seed " << seed << " channel "
-                            << a.channels[ch].spec.name << " pixel " << p;
-                const DeepRows &da = *want[size_t(e)].deep, &db = *got[size_t(e)].deep;
-                EXPECT_EQ(da.offsets, db.offsets);
-                for (size_t ch = 0; ch < da.channels.size(); ++ch)
-                    EXPECT_EQ(da.channels[ch].values, db.channels[ch].values);
+        for (const bool deep : {true, false}) {
+            CompositorOptions ro;
+            ro.engine = EngineKind::Reference;
+            ro.threads = 1;
+            ro.parallax_channel = true;
+            ro.deep_output = deep;
+            const Compositor ref(c.scene.camera, c.scene.rigs, c.scene.blends, ro);
+            std::array<Compositor::EyeRows, 2> want;
+            CompositeStats ws;
+            ref.composite_rows(inputs, 0, 3, want, ws);
+            for (EngineKind k : kEngines) {
+                CompositorOptions o = ro;
+                o.engine = k;
+                const Compositor comp(c.scene.camera, c.scene.rigs, c.scene.blends, o);
+                std::array<Compositor::EyeRows, 2> got;
+                CompositeStats gs;
+                comp.composite_rows(inputs, 0, 3, got, gs);
+                for (int e = 0; e < 2; ++e) {
+                    const FlatImage &a = want[size_t(e)].flat, &b = got[size_t(e)].flat;
+                    ASSERT_EQ(a.channels.size(), b.channels.size());
+                    for (size_t ch = 0; ch < a.channels.size(); ++ch)
+                        for (size_t p = 0; p < a.channels[ch].values.size(); ++p)
+                            ASSERT_EQ(a.channels[ch].values[p], b.channels[ch].values[p])
+                                << to_string(k) << " seed " << seed << " deep " << deep
+                                << " channel " << a.channels[ch].spec.name << " pixel " << p;
+                    if (!deep) continue;
+                    const DeepRows &da = *want[size_t(e)].deep, &db = *got[size_t(e)].deep;
+                    EXPECT_EQ(da.offsets, db.offsets);
+                    for (size_t ch = 0; ch < da.channels.size(); ++ch)
+                        EXPECT_EQ(da.channels[ch].values, db.channels[ch].values);
+                }
+                EXPECT_EQ(gs.rays, ws.rays);
+                EXPECT_EQ(gs.engine.hits, ws.engine.hits);
+                EXPECT_EQ(gs.rays_blend_empty, ws.rays_blend_empty);
+                EXPECT_EQ(gs.samples_composited, ws.samples_composited);
             }
-            EXPECT_EQ(gs.rays, ws.rays);
-            EXPECT_EQ(gs.engine.hits, ws.engine.hits);
-            EXPECT_EQ(gs.rays_blend_empty, ws.rays_blend_empty);
         }
     }
 }

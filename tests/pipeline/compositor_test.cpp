@@ -476,6 +476,52 @@ TEST(Compositor, DeepOutputFlattensToFlatOutput) {
     }
 }
 
+// Flat output in mix mode composites each blend interval's totals behind its front segment
+// (DESIGN.md 3.3); with deep output on, the same hits become equivalent samples composited one by
+// one. The two flat outputs agree to 2e-6: float equivalent samples against double totals, and a
+// ray's early exit at A >= 1 - 1e-6 that falls one sample apart adds less than 1e-6. Z and the
+// parallax, the first visible sample's, agree exactly.
+TEST(Compositor, FlatTotalsAgreeWithEquivalentSamples) {
+    for (uint64_t seed = 20; seed < 36; ++seed) {
+        std::mt19937_64 rng(seed);
+        test::SyntheticScene sc = test::random_scene(rng, 0, 4, 2 + int(seed % 2), AlphaMode::Mix);
+        for (BlendSettings& b : sc.blends) {
+            b.resample = seed % 2 ? Resample::Nearest : Resample::Linear;
+            b.visibility = (seed / 2) % 2 == 0;
+        }
+        const auto rows = random_inputs(rng, sc, 4, seed % 3 == 0);
+        Inputs in;
+        for (const auto& r : rows) in.push_back({&r[0], &r[1]});
+        CompositorOptions o;
+        o.parallax_channel = true;
+        CompositeStats totals_stats, samples_stats;
+        const auto totals = run(Compositor(sc.camera, sc.rigs, sc.blends, o), in, 0, 4,
+                                &totals_stats);
+        o.deep_output = true;
+        const auto samples = run(Compositor(sc.camera, sc.rigs, sc.blends, o), in, 0, 4,
+                                 &samples_stats);
+        int visible = 0;
+        for (int e = 0; e < 2; ++e) {
+            const FlatImage &t = totals[size_t(e)].flat, &s = samples[size_t(e)].flat;
+            for (int y = 0; y < 4; ++y)
+                for (int x = 0; x < sc.camera.width; ++x) {
+                    for (const char* ch : {"R", "G", "B", "A"})
+                        ASSERT_NEAR(t.at(t.find(ch), x, y), s.at(s.find(ch), x, y), 2e-6)
+                            << "seed " << seed << " eye " << e << " " << x << "," << y << " " << ch;
+                    for (const char* ch : {"Z", "parallax"})
+                        ASSERT_EQ(t.at(t.find(ch), x, y), s.at(s.find(ch), x, y))
+                            << "seed " << seed << " eye " << e << " " << x << "," << y << " " << ch;
+                    visible += t.at(t.find("A"), x, y) > 0.0f ? 1 : 0;
+                }
+        }
+        EXPECT_GT(visible, 0) << seed;
+        // The samples the totals stand for are counted as the samples composited.
+        EXPECT_NEAR(double(totals_stats.samples_composited), double(samples_stats.samples_composited),
+                    4.0) << seed;
+        EXPECT_GT(totals_stats.engine.hits, 0u) << seed;
+    }
+}
+
 // Mix mode merges the contributions of hits with the same depth range into one equivalent sample,
 // so tidy inputs seen identically by both rigs give tidy deep output (checked with
 // deep_sample_rules' is_tidy), which still flattens to the flat output.

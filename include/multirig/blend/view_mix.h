@@ -76,6 +76,8 @@ struct IntervalTotals {
 /// Returns the interval's totals (mix: the sums of dA and dC; paper: the over of the samples).
 IntervalTotals mix_blend_interval(AlphaMode mode, const RaySamples& hits, RaySamples& out);
 
+struct OverAccumulator;
+
 /// mix_blend_interval one hit at a time, so that the compositor can composite each equivalent
 /// sample as soon as it is complete and stop at the ray's opacity without weighing the hits
 /// behind (mix_blend_interval is this over a list: the same arithmetic, bit for bit). An
@@ -87,6 +89,20 @@ public:
     /// Adds the next hit (canonical order; side, slot, tap_step, weight, alpha set; `colour`
     /// its `colours` values). True when it completed the previous equivalent sample: ready().
     bool add(const RaySample& hit, const float* colour);
+    /// Mix mode, for a ray that needs the interval's totals alone (flat output; DESIGN.md 3.3:
+    /// the interval's (C, A) is composited after the front segment): the same transmittances,
+    /// clamp and totals as add(), without forming the equivalent samples. `front` is the ray
+    /// before the interval; a hit that would start a new equivalent sample once the ray with the
+    /// interval so far is opaque is not added (stopped: "over" would ignore it and what follows).
+    struct TotalsStep {
+        bool stopped = false;
+        bool contributes = false;  // the hit added to the totals
+        bool opens = false;        // it starts an equivalent sample (a new depth range)
+        double dA = 0.0;           // its alpha contribution
+        double group_room = 0.0;   // 1 - the interval's alpha before its equivalent sample
+    };
+    TotalsStep add_to_totals(const RaySample& hit, const float* colour,
+                             const OverAccumulator& front);
     /// Completes the last equivalent sample: true when there is one (ready()).
     bool finish();
     const RaySample& ready() const { return ready_; }
@@ -95,6 +111,12 @@ public:
     const IntervalTotals& totals() const { return tot_; }
 
 private:
+    struct Contribution {
+        bool contributes = false;  // false: no weight or no room left; the hit adds nothing
+        double room = 0.0;         // 1 - the interval's alpha before the hit
+        double dA = 0.0, scale = 0.0;
+    };
+    Contribution contribution(const RaySample& h);
     bool add_paper(const RaySample& h, const float* c);
     bool add_mix(const RaySample& h, const float* c);
     // Opens a new equivalent sample from `h` (alpha and colour 0); true when that completed one.
@@ -127,6 +149,9 @@ struct OverAccumulator {
     bool opaque() const { return alpha >= kOpaque; }
     /// Composites one sample; returns false (and does nothing) when already opaque.
     bool add(const RaySample& s, const float* sample_colour);
+    /// Composites an interval's totals behind what is composited so far, as its equivalent samples
+    /// would (`samples` of them): C += (1-A)*C_interval, A += (1-A)*A_interval.
+    void add_interval(const IntervalTotals& interval, uint64_t samples);
     /// Composites every sample of `samples` in order (stops at opacity); returns samples taken.
     size_t add_all(const RaySamples& samples);
 };
