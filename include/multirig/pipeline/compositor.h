@@ -13,9 +13,11 @@
 // blend m's engine. In compositor.cpp each row and eye runs these steps as named functions:
 // composite_segment (front), then per blend find_hits and, per ray, composite_ray_hits (each hit
 // weighed by weigh_hit, mixed by IntervalMixer, each equivalent sample composited as soon as it
-// is complete, the ray stopping once opaque), then composite_segment (middle / back), then
-// write_flat_row (and deep_row). A piece's split, colour and views, which do not depend on the
-// ray, are computed once for the two rays that take it through their two tap slots (PieceMemos).
+// is complete, the ray stopping once opaque; for flat output in mix mode the interval's totals
+// are composited instead, DESIGN.md 3.3, with the same stop), then composite_segment (middle /
+// back), then write_flat_row (and deep_row). A piece's split, colour and views, which do not
+// depend on the ray, are computed once for the two rays that take it through their two tap slots
+// (PieceMemos).
 //
 // Volume pieces (segments' clipped samples and engines' pieces) get alpha 1 - (1-a)^x and colour
 // scaled by a'/a (x when a = 0), x = piece thickness / sample thickness (OpenEXR's rule).
