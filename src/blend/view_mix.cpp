@@ -118,10 +118,12 @@ bool IntervalMixer::add_mix(const RaySample& h, const float* c) {
 
 IntervalMixer::TotalsStep IntervalMixer::add_to_totals(const RaySample& h, const float* c,
                                                        const OverAccumulator& front) {
+    assert(mode_ == AlphaMode::Mix);
     const Contribution k = contribution(h);
     if (!k.contributes) return {};
     const bool opens = !joins(h);
-    // Where add() would complete an equivalent sample, "over" stops if the ray is opaque by then.
+    // Where add() would open a new equivalent sample (completing the last), "over" of the
+    // equivalent samples stops if the ray is opaque by then.
     if (opens && front.alpha + (1.0 - front.alpha) * tot_.alpha >= OverAccumulator::kOpaque)
         return {.stopped = true};
     if (opens) {

@@ -72,7 +72,7 @@ void MarchEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                              EngineStats& stats) const {
     if (!begin_slice(g, active, hits)) return;
     const int W = g.camera().width;
-    const SlicePath paths[2] = {SlicePath(g, 0, in.eye), SlicePath(g, 1, in.eye)};
+    const SlicePaths paths(g, in);
     const SideRow rows[2] = {side_row(in, 0, W), side_row(in, 1, W)};
     const DepthRuns whole{{g.za(), g.zb()}};
     std::vector<uint64_t> volumes;

@@ -69,7 +69,7 @@ void QuadtreeEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count(),
                    stats.quadtree);
 
-    const SlicePath paths[2] = {SlicePath(g, 0, in.eye), SlicePath(g, 1, in.eye)};
+    const SlicePaths paths(g, in);
     const SideRow rows[2] = {side_row(in, 0, W), side_row(in, 1, W)};
     const double eps = 1e-6 * std::abs(g.zb());
     std::vector<uint64_t> volumes;

@@ -127,7 +127,7 @@ void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                              std::vector<std::vector<CastRayHit>>& hits, EngineStats& stats) const {
     if (!begin_slice(g, active, hits)) return;
     const int W = g.camera().width;
-    const SlicePath paths[2] = {SlicePath(g, 0, in.eye), SlicePath(g, 1, in.eye)};
+    const SlicePaths paths(g, in);
     thread_local SlotZeroPieces pieces;  // reused by the thread's slices: no allocation per row
     pieces.begin(W);
     for (int side = 0; side < 2; ++side) {

@@ -10,6 +10,11 @@ SideRow side_row(const SliceInputs& in, int side, int width) {
     return {rows.depths(), rows.offsets.data() + rows.pixel_index(0, in.row)};
 }
 
+SlicePaths::SlicePaths(const BlendGeometry& g, const SliceInputs& in) {
+    for (int side = 0; side < 2; ++side)
+        path_[side] = in.paths[side] ? in.paths[side] : &own_[side].emplace(g, side, in.eye);
+}
+
 SlicePath::SlicePath(const BlendGeometry& g, int side, Eye eye)
     : g_(&g), side_(side), eye_(eye), width_(g.camera().width), slots_(g.slots()) {
     const double za = g.za(), zb = g.zb();

@@ -154,7 +154,7 @@ struct PieceMemos {
     // (1.4% of fog's instructions).
     struct Pieces {
         std::vector<PieceMemo> pieces;  // the first `size` are this ray's (find_piece sets all)
-        std::vector<float> colours;     // size x colours
+        std::vector<float> colours;     // at least size x colours
         size_t size = 0;
 
         void clear() { size = 0; }
@@ -379,7 +379,9 @@ uint64_t mark_active(const EyeRow& r, RayWork& w) {
 
 // Hits: the engine finds what blend m's curves take, for every active ray of the row.
 void find_hits(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
-    const SliceInputs si{&r.rows(m), &r.rows(m + 1), r.y, eye_at(r.eye)};
+    const Eye eye = eye_at(r.eye);
+    const SliceInputs si{&r.rows(m), &r.rows(m + 1), r.y, eye,
+                         {&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
     const auto t0 = Clock::now();
     r.comp.engine().slice_hits(r.comp.geometry(int(m)), si, w.active, w.hits, st.engine);
     w.engine_seconds += seconds_since(t0);
@@ -568,8 +570,8 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats
 // it is opaque (what lies behind would be ignored by "over": skipping it changes no output; the
 // statistics of weighing, hits_reweighted, count only the hits weighed). For flat output in mix
 // mode the equivalent samples are not needed: the interval's totals are composited behind the
-// front segment (DESIGN.md 3.3), the samples counted, and the ray stops where it would (forming
-// the samples was 12% of fog's compositing instructions).
+// front segment (DESIGN.md 3.3), the samples counted, and the ray stops where it would up to a
+// rounding (add_to_totals; forming the samples was 6% of fog's instructions).
 void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st) {
     OverAccumulator& acc = w.acc[size_t(i)];
     IntervalMixer& mixer = w.mixer;
@@ -579,9 +581,7 @@ void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeS
         weigh_ray_hits(r, m, i, w, st, [&](const RaySample& s, const float* colour) {
             const IntervalMixer::TotalsStep t = mixer.add_to_totals(s, colour, acc);
             samples += t.opens ? 1 : 0;
-            // The depth of the first equivalent sample whose (float) alpha is not 0, as "over".
-            if (t.contributes && !acc.has_first &&
-                float(std::min(1.0, t.dA / t.group_room)) != 0.0f) {
+            if (!acc.has_first && t.shows()) {  // Z: the first visible equivalent sample's
                 acc.has_first = true;
                 acc.first_z = s.z;
             }

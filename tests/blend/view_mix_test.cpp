@@ -243,6 +243,80 @@ TEST(ViewMix, OneHitAtATimeStoppingAtOpacityIsTheWholeList) {
     EXPECT_GT(stopped_early, 20);  // the stop itself was exercised (45 of 800 runs)
 }
 
+// add_to_totals (flat output) against add() with "over" of each equivalent sample behind a front
+// (the deep path), hit by hit: the same hits weighed before the stop, the same samples counted,
+// the same Z; A and C within 1e-6 (float equivalent samples against double totals). Exact stop
+// equality assumes no ray ends within ~1e-7 of the threshold (none of these do).
+TEST(ViewMix, TotalsStopWhereTheEquivalentSamplesStop) {
+    const BlendGeometry g = design_geometry();
+    std::mt19937_64 rng(29);
+    std::uniform_real_distribution<double> U(0, 1);
+    int stopped_early = 0, late_first = 0;
+    for (int trial = 0; trial < 600; ++trial) {
+        std::vector<Hit> hs;
+        const int n = 2 + int(rng() % 12);
+        for (int k = 0; k < n; ++k) {
+            // Opaque, nearly opaque, empty (alpha 0, colour: emission) or partial. In mix mode
+            // an interval whose alpha reaches 1 takes no more hits, so the stop needs a front
+            // and an interval short of 1 by less than the threshold: nearly opaque hits.
+            const double r = U(rng);
+            const double a = r < 0.15 ? 1.0 : r < 0.4 ? 1.0 - 1e-6 : r < 0.5 ? 0.0 : U(rng);
+            hs.push_back({int(rng() % 2), 20 + 4 * double(rng() % 10), a, U(rng) * (a + 0.1)});
+        }
+        sort_by_depth(hs);
+        const RaySamples hits = hits_of(g, hs);
+        OverAccumulator front;  // what the front segment left
+        front.reset(1);
+        if (trial % 3 != 0) {
+            RaySample f;
+            f.z = f.zback = 10.0f;
+            f.alpha = float(0.9 * U(rng));
+            const float c = float(U(rng));
+            front.add(f, &c);
+        }
+
+        OverAccumulator samples = front;
+        IntervalMixer mixer;
+        mixer.reset(AlphaMode::Mix, 1);
+        size_t weighed = 0;
+        for (size_t i = 0; i < hits.size() && !samples.opaque(); ++i) {
+            weighed = i + 1;
+            if (mixer.add(hits.samples[i], hits.colour_of(i)))
+                samples.add(mixer.ready(), mixer.ready_colour());
+        }
+        if (!samples.opaque() && mixer.finish()) samples.add(mixer.ready(), mixer.ready_colour());
+
+        OverAccumulator totals = front;
+        IntervalMixer tmixer;
+        tmixer.reset(AlphaMode::Mix, 1);
+        size_t tweighed = 0;
+        uint64_t opened = 0;
+        for (size_t i = 0; i < hits.size(); ++i) {
+            tweighed = i + 1;
+            const IntervalMixer::TotalsStep t =
+                tmixer.add_to_totals(hits.samples[i], hits.colour_of(i), front);
+            if (t.stopped) break;
+            opened += t.opens ? 1 : 0;
+            if (!totals.has_first && t.shows()) {
+                totals.has_first = true;
+                totals.first_z = hits.samples[i].z;
+                late_first += front.has_first ? 0 : 1;
+            }
+        }
+        totals.add_interval(tmixer.totals(), opened);
+
+        stopped_early += weighed < hits.size() ? 1 : 0;
+        ASSERT_EQ(tweighed, weighed) << trial;
+        ASSERT_EQ(totals.taken, samples.taken) << trial;
+        ASSERT_EQ(totals.has_first, samples.has_first) << trial;
+        ASSERT_EQ(totals.first_z, samples.first_z) << trial;
+        ASSERT_NEAR(totals.alpha, samples.alpha, 1e-6) << trial;
+        ASSERT_NEAR(totals.colour[0], samples.colour[0], 1e-6) << trial;
+    }
+    EXPECT_GT(stopped_early, 30);  // the stop was exercised (46 of 600 runs)
+    EXPECT_GT(late_first, 30);     // and Z found inside the interval (200)
+}
+
 TEST(ViewMix, OverAccumulatorStopsAtOpacity) {
     RaySamples s;
     s.reset(1);

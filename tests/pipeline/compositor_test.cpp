@@ -478,15 +478,16 @@ TEST(Compositor, DeepOutputFlattensToFlatOutput) {
 
 // Flat output in mix mode composites each blend interval's totals behind its front segment
 // (DESIGN.md 3.3); with deep output on, the same hits become equivalent samples composited one by
-// one. The two flat outputs agree to 2e-6: float equivalent samples against double totals, and a
-// ray's early exit at A >= 1 - 1e-6 that falls one sample apart adds less than 1e-6. Z and the
-// parallax, the first visible sample's, agree exactly.
+// one. The two flat outputs agree to 2e-6 (float equivalent samples against double totals). Z and
+// the parallax, the first visible sample's, agree exactly, and so do the counts of the stop (the
+// hits weighed, samples composited, early exits): a ray within ~1e-7 of the threshold could stop
+// one sample apart, and none of these does.
 TEST(Compositor, FlatTotalsAgreeWithEquivalentSamples) {
     for (uint64_t seed = 20; seed < 36; ++seed) {
         std::mt19937_64 rng(seed);
         test::SyntheticScene sc = test::random_scene(rng, 0, 4, 2 + int(seed % 2), AlphaMode::Mix);
         for (BlendSettings& b : sc.blends) {
-            b.resample = seed % 2 ? Resample::Nearest : Resample::Linear;
+            b.resample = (seed / 4) % 2 ? Resample::Nearest : Resample::Linear;
             b.visibility = (seed / 2) % 2 == 0;
         }
         const auto rows = random_inputs(rng, sc, 4, seed % 3 == 0);
@@ -515,9 +516,10 @@ TEST(Compositor, FlatTotalsAgreeWithEquivalentSamples) {
                 }
         }
         EXPECT_GT(visible, 0) << seed;
-        // The samples the totals stand for are counted as the samples composited.
-        EXPECT_NEAR(double(totals_stats.samples_composited), double(samples_stats.samples_composited),
-                    4.0) << seed;
+        EXPECT_EQ(totals_stats.samples_composited, samples_stats.samples_composited) << seed;
+        EXPECT_EQ(totals_stats.hits_reweighted, samples_stats.hits_reweighted) << seed;
+        EXPECT_EQ(totals_stats.early_exits, samples_stats.early_exits) << seed;
+        EXPECT_EQ(totals_stats.rays_blend_empty, samples_stats.rays_blend_empty) << seed;
         EXPECT_GT(totals_stats.engine.hits, 0u) << seed;
     }
 }

@@ -6,6 +6,7 @@
 // channel order.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -92,14 +93,21 @@ public:
     /// Mix mode, for a ray that needs the interval's totals alone (flat output; DESIGN.md 3.3:
     /// the interval's (C, A) is composited after the front segment): the same transmittances,
     /// clamp and totals as add(), without forming the equivalent samples. `front` is the ray
-    /// before the interval; a hit that would start a new equivalent sample once the ray with the
-    /// interval so far is opaque is not added (stopped: "over" would ignore it and what follows).
+    /// before the interval. A contributing hit that starts a new equivalent sample once the ray
+    /// with the interval so far is opaque is not added to the totals (stopped: "over" of the
+    /// equivalent samples stops there). The test is on the totals in double, where "over" sums
+    /// float equivalent samples: a ray within about 1e-7 of the threshold may stop one sample
+    /// apart. An interval is mixed with add() or with add_to_totals(), not both (ready() and
+    /// finish() mean nothing after add_to_totals).
     struct TotalsStep {
         bool stopped = false;
         bool contributes = false;  // the hit added to the totals
         bool opens = false;        // it starts an equivalent sample (a new depth range)
         double dA = 0.0;           // its alpha contribution
         double group_room = 0.0;   // 1 - the interval's alpha before its equivalent sample
+        /// Whether the hit makes its equivalent sample's float alpha non-zero, as add() would:
+        /// its depth is the composite's Z when no visible sample came before.
+        bool shows() const { return contributes && float(std::min(1.0, dA / group_room)) != 0.0f; }
     };
     TotalsStep add_to_totals(const RaySample& hit, const float* colour,
                              const OverAccumulator& front);

@@ -26,6 +26,7 @@
 namespace multirig {
 
 class BlendGeometry;
+class SlicePath;
 
 /// One slice of one eye: the blend's two rig-eye images. Both cover row `row` and columns [0, W)
 /// at least (pixels outside a file's data window are present with no samples), and every pixel is
@@ -35,6 +36,9 @@ struct SliceInputs {
     const DeepRows* far = nullptr;   ///< side 1: rig m+1, camera `eye`
     int row = 0;                     ///< absolute y
     Eye eye = Eye::Left;
+    /// The blend's tap paths of this eye (side 0, 1) when the caller keeps them (the compositor
+    /// does, per blend and eye); when null, the engine builds them (SlicePaths).
+    const SlicePath* paths[2] = {nullptr, nullptr};
 
     const DeepRows* side(int k) const { return k == 0 ? near : far; }
 };

@@ -26,6 +26,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "multirig/blend/blend_geometry.h"
@@ -105,6 +106,17 @@ private:
     std::vector<double> bounds_;
     std::vector<int> shifts_, bound_shifts_;
     int min_shift_ = 0, max_shift_ = 0;  // over shifts_
+};
+
+/// A slice's two tap paths: the caller's (SliceInputs::paths), or built here when it keeps none.
+class SlicePaths {
+public:
+    SlicePaths(const BlendGeometry& g, const SliceInputs& in);
+    const SlicePath& operator[](int side) const { return *path_[side]; }
+
+private:
+    std::optional<SlicePath> own_[2];
+    const SlicePath* path_[2] = {nullptr, nullptr};
 };
 
 /// Takes the hit [z0, z1) of the sample `sample` of column c through each slot: ray
