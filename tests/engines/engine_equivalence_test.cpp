@@ -163,7 +163,9 @@ TEST(EngineEquivalence, SlicePathIsEveryRaysPath) {
 // composited one by one) and with flat output alone (the intervals' totals, Compositor).
 TEST(EngineEquivalence, CompositesBitIdentical) {
     for (uint64_t seed = 1000; seed < 1040; ++seed) {
-        const int rig_count = 2 + int(seed % 2);
+        // Seed bit 3: random_case takes bits 0-2 for the alpha mode and the options, so that
+        // both alpha modes meet both one and two blends.
+        const int rig_count = 2 + int((seed / 8) % 2);
         const Case c = random_case(seed, rig_count, 3);
         std::vector<std::array<const DeepRows*, 2>> inputs;
         for (const auto& r : c.rows) inputs.push_back({&r[0], &r[1]});
