@@ -192,6 +192,22 @@ TEST(ViewMix, SingleRigObjectFades) {
     }
 }
 
+// The compositor's way with one interval (deep output): hits mixed one at a time, each equivalent
+// sample composited onto `acc` as it completes, stopping once `acc` is opaque. Returns the hits
+// weighed (mixed), the stopping one included.
+size_t composite_one_at_a_time(AlphaMode mode, const RaySamples& hits, OverAccumulator& acc) {
+    IntervalMixer mixer;
+    mixer.reset(mode, hits.colours);
+    size_t weighed = 0;
+    for (size_t i = 0; i < hits.size() && !acc.opaque(); ++i) {
+        weighed = i + 1;
+        if (mixer.add(hits.samples[i], hits.colour_of(i)))
+            acc.add(mixer.ready(), mixer.ready_colour());
+    }
+    if (!acc.opaque() && mixer.finish()) acc.add(mixer.ready(), mixer.ready_colour());
+    return weighed;
+}
+
 // The compositor mixes one hit at a time (IntervalMixer) and stops once the ray is opaque. That
 // must composite exactly (bit for bit) what the whole list's equivalents composite, and hits at
 // one depth (both rigs' samples of one surface) must still give one equivalent sample.
@@ -222,18 +238,7 @@ TEST(ViewMix, OneHitAtATimeStoppingAtOpacityIsTheWholeList) {
 
             OverAccumulator acc;
             acc.reset(1);
-            IntervalMixer mixer;
-            mixer.reset(mode, 1);
-            size_t taken = 0;
-            bool opaque = false;
-            for (size_t i = 0; i < hits.size() && !opaque; ++i) {
-                taken = i + 1;
-                if (mixer.add(hits.samples[i], hits.colour_of(i))) {
-                    acc.add(mixer.ready(), mixer.ready_colour());
-                    opaque = acc.opaque();
-                }
-            }
-            if (!opaque && mixer.finish()) acc.add(mixer.ready(), mixer.ready_colour());
+            const size_t taken = composite_one_at_a_time(mode, hits, acc);
             stopped_early += taken < hits.size() ? 1 : 0;
             ASSERT_EQ(acc.alpha, whole.alpha) << trial;
             ASSERT_EQ(acc.colour[0], whole.colour[0]) << trial;
@@ -276,15 +281,7 @@ TEST(ViewMix, TotalsStopWhereTheEquivalentSamplesStop) {
         }
 
         OverAccumulator samples = front;
-        IntervalMixer mixer;
-        mixer.reset(AlphaMode::Mix, 1);
-        size_t weighed = 0;
-        for (size_t i = 0; i < hits.size() && !samples.opaque(); ++i) {
-            weighed = i + 1;
-            if (mixer.add(hits.samples[i], hits.colour_of(i)))
-                samples.add(mixer.ready(), mixer.ready_colour());
-        }
-        if (!samples.opaque() && mixer.finish()) samples.add(mixer.ready(), mixer.ready_colour());
+        const size_t weighed = composite_one_at_a_time(AlphaMode::Mix, hits, samples);
 
         OverAccumulator totals = front;
         IntervalMixer tmixer;
