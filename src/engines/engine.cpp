@@ -10,6 +10,13 @@ namespace multirig {
 
 Engine::~Engine() = default;
 
+void Engine::slice_rays(const BlendGeometry& geometry, const SliceInputs& in,
+                        const std::vector<char>& active, std::vector<std::vector<CastRayHit>>& work,
+                        RayBlockSink& sink, EngineStats& stats) const {
+    slice_hits(geometry, in, active, work, stats);
+    sink.rays(0, int(work.size()), work.data());
+}
+
 const char* to_string(EngineKind k) {
     switch (k) {
         case EngineKind::Auto: return "auto";

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <vector>
 
 #include "multirig/engines/slice_path.h"
@@ -120,15 +121,12 @@ void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Se
     }
 }
 
-}  // namespace
-
-void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
-                             const std::vector<char>& active,
-                             std::vector<std::vector<CastRayHit>>& hits, EngineStats& stats) const {
-    if (!begin_slice(g, active, hits)) return;
+// Splats both sides' rows of the slice into the thread's SlotZeroPieces (reused by its slices: no
+// allocation per row), its runs sorted.
+const SlotZeroPieces& splat_slice(const BlendGeometry& g, const SliceInputs& in,
+                                  const SlicePaths& paths, EngineStats& stats) {
     const int W = g.camera().width;
-    const SlicePaths paths(g, in);
-    thread_local SlotZeroPieces pieces;  // reused by the thread's slices: no allocation per row
+    thread_local SlotZeroPieces pieces;
     pieces.begin(W);
     for (int side = 0; side < 2; ++side) {
         auto& rays = pieces.side[size_t(side)];
@@ -140,13 +138,54 @@ void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
         splat_side(paths[side], side_row(in, side, W), g.za(), g.zb(), send, stats);
     }
     pieces.sort_runs();
-    for (int i = 0; i < W; ++i) {
-        if (!active[size_t(i)]) continue;
-        std::vector<CastRayHit>& ray = hits[size_t(i)];
-        const uint64_t volumes = pieces.merge(i, g.slots(), ray);
-        stats.hits += ray.size();
-        stats.volume_hits += volumes;
-        stats.add_ray(0, paths[0].columns_in_frame(i) + paths[1].columns_in_frame(i));
+    return pieces;
+}
+
+// Active ray i's hits, merged from the splatted pieces into `ray`, and counted.
+void take_ray(const SlotZeroPieces& pieces, const SlicePaths& paths, int i, int slots,
+              std::vector<CastRayHit>& ray, EngineStats& stats) {
+    const uint64_t volumes = pieces.merge(i, slots, ray);
+    stats.hits += ray.size();
+    stats.volume_hits += volumes;
+    stats.add_ray(0, paths[0].columns_in_frame(i) + paths[1].columns_in_frame(i));
+}
+
+}  // namespace
+
+void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
+                             const std::vector<char>& active,
+                             std::vector<std::vector<CastRayHit>>& hits, EngineStats& stats) const {
+    if (!begin_slice(g, active, hits)) return;
+    const SlicePaths paths(g, in);
+    const SlotZeroPieces& pieces = splat_slice(g, in, paths, stats);
+    for (int i = 0; i < g.camera().width; ++i)
+        if (active[size_t(i)]) take_ray(pieces, paths, i, g.slots(), hits[size_t(i)], stats);
+}
+
+void SplatEngine::slice_rays(const BlendGeometry& g, const SliceInputs& in,
+                             const std::vector<char>& active,
+                             std::vector<std::vector<CastRayHit>>& work, RayBlockSink& sink,
+                             EngineStats& stats) const {
+    // A block's lists (about 1.2 kB a ray on fog) stay in cache until the sink reads them, where
+    // a whole row's (1.5 MB) are written out and read back (fog's compositing 6% faster).
+    constexpr int kBlock = 8;
+    const int W = g.camera().width;
+    assert(int(active.size()) == W);
+    if (std::none_of(active.begin(), active.end(), [](char a) { return a != 0; })) return;
+    const SlicePaths paths(g, in);
+    const SlotZeroPieces& pieces = splat_slice(g, in, paths, stats);
+    work.resize(kBlock);
+    for (int first = 0; first < W; first += kBlock) {
+        const int count = std::min(kBlock, W - first);
+        bool any = false;
+        for (int k = 0; k < count; ++k) {
+            std::vector<CastRayHit>& ray = work[size_t(k)];
+            ray.clear();
+            if (!active[size_t(first + k)]) continue;
+            take_ray(pieces, paths, first + k, g.slots(), ray, stats);
+            any = true;
+        }
+        if (any) sink.rays(first, count, work.data());
     }
 }
 

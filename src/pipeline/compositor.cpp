@@ -377,16 +377,6 @@ uint64_t mark_active(const EyeRow& r, RayWork& w) {
     return count;
 }
 
-// Hits: the engine finds what blend m's curves take, for every active ray of the row.
-void find_hits(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
-    const Eye eye = eye_at(r.eye);
-    const SliceInputs si{&r.rows(m), &r.rows(m + 1), r.y, eye,
-                         {&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
-    const auto t0 = Clock::now();
-    r.comp.engine().slice_hits(r.comp.geometry(int(m)), si, w.active, w.hits, st.engine);
-    w.engine_seconds += seconds_since(t0);
-}
-
 // Blend m's two sides for this row and eye (BlendSide).
 void blend_sides(const EyeRow& r, size_t m, RayWork& w) {
     for (int side = 0; side < 2; ++side) {
@@ -547,10 +537,9 @@ RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, const
 // `take(sample, colour)` until it returns false. The hits' pieces are found a chunk ahead
 // (find_chunk_pieces): a ray that stops has found at most a chunk's pieces it does not use.
 template <class Take>
-void weigh_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st,
-                    Take&& take) {
+void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayHit>& hits,
+                    RayWork& w, CompositeStats& st, Take&& take) {
     constexpr size_t kChunk = 16;
-    const std::vector<CastRayHit>& hits = w.hits[size_t(i)];
     for (const CastRayHit& h : hits) ++st.hits_slot[h.slot];
     const Eye eye = eye_at(r.eye);
     TapSteps steps{{&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
@@ -572,13 +561,14 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats
 // mode the equivalent samples are not needed: the interval's totals are composited behind the
 // front segment (DESIGN.md 3.3), the samples counted, and the ray stops where it would up to a
 // rounding (add_to_totals; forming the samples was 6% of fog's instructions).
-void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeStats& st) {
+void composite_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayHit>& hits,
+                        RayWork& w, CompositeStats& st) {
     OverAccumulator& acc = w.acc[size_t(i)];
     IntervalMixer& mixer = w.mixer;
     mixer.reset(r.comp.blends()[m].alpha, r.colours);
     if (!r.deep && r.comp.blends()[m].alpha == AlphaMode::Mix) {
         uint64_t samples = 0;
-        weigh_ray_hits(r, m, i, w, st, [&](const RaySample& s, const float* colour) {
+        weigh_ray_hits(r, m, i, hits, w, st, [&](const RaySample& s, const float* colour) {
             const IntervalMixer::TotalsStep t = mixer.add_to_totals(s, colour, acc);
             samples += t.opens ? 1 : 0;
             if (!acc.has_first && t.shows()) {  // Z: the first visible equivalent sample's
@@ -590,7 +580,7 @@ void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeS
         acc.add_interval(mixer.totals(), samples);
     } else {
         RaySamples* deep = w.deep_of(r, i);
-        weigh_ray_hits(r, m, i, w, st, [&](const RaySample& s, const float* colour) {
+        weigh_ray_hits(r, m, i, hits, w, st, [&](const RaySample& s, const float* colour) {
             if (!mixer.add(s, colour)) return true;
             composite_sample(acc, deep, mixer.ready(), mixer.ready_colour());
             return !acc.opaque();
@@ -601,6 +591,48 @@ void composite_ray_hits(const EyeRow& r, size_t m, int i, RayWork& w, CompositeS
     w.blend_alpha[size_t(i)] += mixer.totals().alpha;
 }
 
+// Hits, then weights, mixing and compositing, ray by ray: the engine hands the active rays' hits
+// over a block at a time (Engine::slice_rays), and each ray is composited before the engine forms
+// the next block's lists. The engine's time is the call's, less the time spent here.
+class BlendRays final : public RayBlockSink {
+public:
+    BlendRays(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st)
+        : r_(r), m_(m), w_(w), st_(st), g_(r.comp.geometry(int(m))),
+          visibility_(r.comp.blends()[m].view_visibility()),
+          at_end_(depth_views(g_, eye_at(r.eye), g_.zb())) {}
+
+    void rays(int first, int count, const std::vector<CastRayHit>* hits) override {
+        const auto t0 = Clock::now();
+        for (int k = 0; k < count; ++k) ray(first + k, hits[k]);
+        seconds_ += seconds_since(t0);
+    }
+    double seconds() const { return seconds_; }
+
+private:
+    void ray(int i, const std::vector<CastRayHit>& hits) {
+        // A ray reuses the pieces of the ray just before it (PieceMemos), if that one was composited.
+        if (!w_.active[size_t(i)] || i != next_)
+            for (auto& memo : w_.memo) memo.forget();
+        next_ = i + 1;
+        if (!w_.active[size_t(i)]) return;
+        composite_ray_hits(r_, m_, i, hits, w_, st_);
+        // rays_unknown_at_blend_end (visibility only): at_end_ is the same for every ray.
+        if (visibility_ && !w_.acc[size_t(i)].opaque() &&
+            !some_view_knows(g_, i, at_end_, w_.knowledge))
+            ++st_.rays_unknown_at_blend_end;
+    }
+
+    const EyeRow& r_;
+    size_t m_;
+    RayWork& w_;
+    CompositeStats& st_;
+    const BlendGeometry& g_;
+    bool visibility_;
+    DepthViews at_end_;
+    int next_ = 0;  // the ray after the last one composited
+    double seconds_ = 0;
+};
+
 void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) {
     const uint64_t active = mark_active(r, w);
     if (m == 0) {
@@ -608,25 +640,20 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
         w.reached = w.active;
     }
     if (active == 0) return;  // every ray opaque before za: no hits, no views to know or weigh
-    find_hits(r, m, w, st);
     blend_sides(r, m, w);
     know_views(r, m, w);
     optical_depths(r, m, w);
-    for (auto& memo : w.memo) memo.colours = size_t(r.colours);
-    const BlendGeometry& g = r.comp.geometry(int(m));
-    const bool visibility = r.comp.blends()[m].view_visibility();
-    // For rays_unknown_at_blend_end (visibility only): the same for every ray.
-    const DepthViews at_end = depth_views(g, eye_at(r.eye), g.zb());
-    for (auto& memo : w.memo) memo.forget();
-    for (int i = 0; i < r.width; ++i) {
-        if (!w.active[size_t(i)]) {
-            for (auto& memo : w.memo) memo.forget();  // the next ray has no previous ray's pieces
-            continue;
-        }
-        composite_ray_hits(r, m, i, w, st);
-        if (visibility && !w.acc[size_t(i)].opaque() && !some_view_knows(g, i, at_end, w.knowledge))
-            ++st.rays_unknown_at_blend_end;
+    for (auto& memo : w.memo) {
+        memo.colours = size_t(r.colours);
+        memo.forget();
     }
+    const Eye eye = eye_at(r.eye);
+    const SliceInputs si{&r.rows(m), &r.rows(m + 1), r.y, eye,
+                         {&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
+    BlendRays rays(r, m, w, st);
+    const auto t0 = Clock::now();
+    r.comp.engine().slice_rays(r.comp.geometry(int(m)), si, w.active, w.hits, rays, st.engine);
+    w.engine_seconds += seconds_since(t0) - rays.seconds();
 }
 
 // The composite's parallax at depth z: p_1 before za_1, p_c in a blend, p_{m+1} behind it.

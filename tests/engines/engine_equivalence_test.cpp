@@ -30,6 +30,25 @@ struct Case {
     std::vector<std::array<DeepRows, 2>> rows;  // per rig, per eye
 };
 
+// Records what Engine::slice_rays hands over: every ray's hits, how often each ray came, and
+// whether the blocks came in increasing ray order.
+struct RecordingSink final : RayBlockSink {
+    std::vector<std::vector<CastRayHit>> hits;
+    std::vector<int> times;
+    int next = 0;
+    bool in_order = true;
+
+    explicit RecordingSink(int width) : hits(size_t(width)), times(size_t(width), 0) {}
+    void rays(int first, int count, const std::vector<CastRayHit>* block) override {
+        in_order = in_order && first >= next && count > 0 && first + count <= int(hits.size());
+        next = first + count;
+        for (int k = 0; k < count && in_order; ++k) {
+            hits[size_t(first + k)] = block[k];
+            ++times[size_t(first + k)];
+        }
+    }
+};
+
 Case random_case(uint64_t seed, int rig_count, int height) {
     std::mt19937_64 rng(seed);
     Case c;
@@ -95,6 +114,24 @@ TEST(EngineEquivalence, HitListsEqualReference) {
                                       << " eye " << e << " ray " << i << " "
                                       << c.scene.to_string() << "\n want:" << msg;
                         return;
+                    }
+                    // The compositor's path: the same hits and counts, each active ray once.
+                    RecordingSink sink(W);
+                    EngineStats ss;
+                    std::vector<std::vector<CastRayHit>> work;
+                    engine->slice_rays(g, in, active, work, sink, ss);
+                    ASSERT_TRUE(sink.in_order) << engine->name() << " seed " << seed;
+                    EXPECT_EQ(ss.rays, st.rays);
+                    EXPECT_EQ(ss.hits, st.hits);
+                    EXPECT_EQ(ss.volume_hits, st.volume_hits);
+                    EXPECT_EQ(ss.deep_pixels_crossed, st.deep_pixels_crossed);
+                    for (int i = 0; i < W; ++i) {
+                        if (active[size_t(i)]) {
+                            EXPECT_EQ(sink.times[size_t(i)], 1);
+                        }
+                        ASSERT_EQ(sink.hits[size_t(i)], want[size_t(i)])
+                            << engine->name() << " seed " << seed << " row " << row << " eye "
+                            << e << " ray " << i << " (slice_rays)";
                     }
                 }
             }

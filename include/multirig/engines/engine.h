@@ -10,8 +10,8 @@
 // the candidate samples. Adding an engine: one class implementing slice_hits, one line in
 // make_engine, one line in engine_equivalence_test's list.
 //
-// Thread safety: slice_hits is const and may be called concurrently from many threads; each call
-// writes only its own `hits` and `stats`.
+// Thread safety: slice_hits and slice_rays are const and may be called concurrently from many
+// threads; each call writes only its own `hits` (`work`), `sink` and `stats`.
 #pragma once
 
 #include <memory>
@@ -56,6 +56,18 @@ struct EngineOptions {
     int quadtree_depth = 7;  ///< max_depth of the quadtree engine (DESIGN.md 4.3), in [1, kQuadtreeDepthMax]
 };
 
+/// What Engine::slice_rays hands a slice's hits to, a block of consecutive rays at a time.
+class RayBlockSink {
+public:
+    /// hits[k] holds ray first + k's hits in canonical order, for k < count (empty for a ray that
+    /// is not active), valid during the call only. Every active ray comes in exactly one block,
+    /// blocks in increasing ray order.
+    virtual void rays(int first, int count, const std::vector<CastRayHit>* hits) = 0;
+
+protected:
+    ~RayBlockSink() = default;
+};
+
 class Engine {
 public:
     virtual ~Engine();
@@ -70,6 +82,16 @@ public:
                             const std::vector<char>& active,
                             std::vector<std::vector<CastRayHit>>& hits,
                             EngineStats& stats) const = 0;
+    /// The hits of slice_hits, handed to `sink` a block of rays at a time, for a caller that is
+    /// done with a ray's hits before it needs the next ray's (the compositor). `work` is the
+    /// caller's buffer (its contents are unspecified afterwards); counts go to `stats` as in
+    /// slice_hits. The default calls slice_hits and hands over one block; an engine that finds
+    /// every ray's hits at once (splat) forms a block's lists only when the block is due, so
+    /// that they are still in cache when they are read.
+    virtual void slice_rays(const BlendGeometry& geometry, const SliceInputs& in,
+                            const std::vector<char>& active,
+                            std::vector<std::vector<CastRayHit>>& work, RayBlockSink& sink,
+                            EngineStats& stats) const;
 };
 
 /// The one factory. `auto` (DESIGN.md 4.5) is the measured rule: the splat engine for every slice

@@ -32,6 +32,10 @@ public:
     void slice_hits(const BlendGeometry& geometry, const SliceInputs& in,
                     const std::vector<char>& active, std::vector<std::vector<CastRayHit>>& hits,
                     EngineStats& stats) const override;
+    /// Splats the row as slice_hits does, then merges each block's rays when it is due.
+    void slice_rays(const BlendGeometry& geometry, const SliceInputs& in,
+                    const std::vector<char>& active, std::vector<std::vector<CastRayHit>>& work,
+                    RayBlockSink& sink, EngineStats& stats) const override;
 };
 
 }  // namespace multirig

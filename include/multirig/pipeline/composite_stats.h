@@ -34,7 +34,7 @@ struct CompositeStats {
     uint64_t rays_unknown_at_blend_end = 0;
     EngineStats engine;                     ///< summed over blends, rows and eyes (with
                                             ///< the quadtree engine's figures)
-    double engine_seconds = 0;              ///< finding hits (engine.slice_hits)
+    double engine_seconds = 0;              ///< finding hits (Engine::slice_rays)
     double composite_seconds = 0;           ///< weights, mixing, over, output
 
     void add(const CompositeStats& o);
