@@ -68,23 +68,24 @@ struct SlotZeroPieces {
         }
         size_t total = 0;
         for (const Run& r : runs) total += size_t(r.end - r.next);
-        out.resize(total);
+        // Reserved, not resized: resizing would first zero every hit (6% of fog's compositing).
+        out.clear();
+        out.reserve(total);
         // A two-level tournament: the better of each side's two runs, then of the two sides.
         Run* best[2];
         for (int s = 0; s < 2; ++s)
             best[s] = head_first(runs[s], runs[s + 2]) ? &runs[s] : &runs[s + 2];
-        size_t n = 0;
         uint64_t volumes = 0;
         for (size_t k = 0; k < total; ++k) {
             const int s = head_first(*best[0], *best[1]) ? 0 : 1;
             const CastRayHit h = best[s]->head();
             ++best[s]->next;
             best[s] = head_first(runs[s], runs[s + 2]) ? &runs[s] : &runs[s + 2];
-            if (n > 0 && out[n - 1] == h) continue;  // a sample found twice, as finish_ray drops
-            out[n++] = h;
+            // A sample found twice (from both sides of a bound) is kept once, as finish_ray does.
+            if (!out.empty() && out.back() == h) continue;
+            out.push_back(h);
             volumes += h.is_point() ? 0 : 1;
         }
-        out.resize(n);
         return volumes;
     }
 };
