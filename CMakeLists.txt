@@ -12,6 +12,7 @@ option(MULTIRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(MULTIRIG_TESTS "Build the tests" ON)
 option(MULTIRIG_BENCH "Build the benchmarks" ON)
 option(MULTIRIG_PYTHON "Build the Python module (import multirig) when pybind11 is found" ON)
+option(MULTIRIG_LTO "Release: link-time optimisation of the CLI and the Python module" ON)
 
 find_package(OpenEXR 3.1 REQUIRED CONFIG)
 find_package(Imath REQUIRED CONFIG)
@@ -54,6 +55,27 @@ file(GLOB MULTIRIG_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp
 add_executable(multirig_cli ${MULTIRIG_CLI_SOURCES})
 set_target_properties(multirig_cli PROPERTIES OUTPUT_NAME multirig)
 target_link_libraries(multirig_cli PRIVATE multirig CLI11::CLI11 multirig_warnings)
+
+# Link-time optimisation: a blend hit passes through functions of several files (the split, the
+# weights, the mix), which only the link can inline into one another (fog's compositing 17%
+# faster, docs/benchmarks.md). Release only: the sanitizer and fuzzing builds keep their plain
+# code. The library's objects are fat (plain code beside the optimiser's), so the test programs
+# link the plain code as before, without an optimising link each.
+set(MULTIRIG_USE_LTO OFF)
+if(MULTIRIG_LTO AND CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT MULTIRIG_SANITIZE
+   AND NOT MULTIRIG_FUZZ)
+    include(CheckIPOSupported)
+    check_ipo_supported(RESULT MULTIRIG_USE_LTO OUTPUT ipo_message LANGUAGES CXX)
+    if(NOT MULTIRIG_USE_LTO)
+        message(STATUS "multirig: no link-time optimisation (${ipo_message})")
+    endif()
+endif()
+if(MULTIRIG_USE_LTO)
+    set_target_properties(multirig multirig_cli PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+        target_compile_options(multirig PRIVATE -ffat-lto-objects)
+    endif()
+endif()
 
 if(MULTIRIG_TESTS)
     enable_testing()

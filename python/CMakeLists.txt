@@ -22,11 +22,13 @@ message(STATUS "multirig: Python module for ${Python3_EXECUTABLE} (${Python3_VER
 
 set(MULTIRIG_PYTHON_PACKAGE ${CMAKE_BINARY_DIR}/python/multirig)
 file(GLOB MULTIRIG_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-# NO_EXTRAS: no link-time optimisation of the module (the library it links is not built for it).
+# NO_EXTRAS: pybind11's own flags left out; the module's link-time optimisation is the
+# project's (MULTIRIG_USE_LTO, the top CMakeLists.txt).
 pybind11_add_module(multirig_python MODULE NO_EXTRAS ${MULTIRIG_PYTHON_SOURCES})
 set_target_properties(multirig_python PROPERTIES
     OUTPUT_NAME _multirig
-    LIBRARY_OUTPUT_DIRECTORY ${MULTIRIG_PYTHON_PACKAGE})
+    LIBRARY_OUTPUT_DIRECTORY ${MULTIRIG_PYTHON_PACKAGE}
+    INTERPROCEDURAL_OPTIMIZATION ${MULTIRIG_USE_LTO})
 target_link_libraries(multirig_python PRIVATE multirig multirig_warnings)
 
 # The pure-Python part of the package, copied beside the extension (re-copied when edited).
