@@ -610,7 +610,8 @@ public:
 
 private:
     void ray(int i, const std::vector<CastRayHit>& hits) {
-        // A ray reuses the pieces of the ray just before it (PieceMemos), if that one was composited.
+        // A ray reuses the pieces of the ray just before it (PieceMemos), if that one was
+        // composited.
         if (!w_.active[size_t(i)] || i != next_)
             for (auto& memo : w_.memo) memo.forget();
         next_ = i + 1;

@@ -11,11 +11,12 @@
 // With one rig and no blend it is the plain flatten of that rig. Everything is composited with
 // "over", stopping at A >= 1 - 1e-6 (OverAccumulator); a ray opaque before za_m is not handed to
 // blend m's engine. In compositor.cpp each row and eye runs these steps as named functions:
-// composite_segment (front), then per blend find_hits and, per ray, composite_ray_hits (each hit
-// weighed by weigh_hit, mixed by IntervalMixer, each equivalent sample composited as soon as it
-// is complete, the ray stopping once opaque; for flat output in mix mode the interval's totals
-// are composited instead, DESIGN.md 3.3, with the same stop), then composite_segment (middle /
-// back), then write_flat_row (and deep_row). A piece's split, colour and views, which do not
+// composite_segment (front), then per blend the engine's slice_rays, which hands the rays' hits
+// a block at a time to BlendRays, and per ray composite_ray_hits (each hit weighed by weigh_hit,
+// mixed by IntervalMixer, each equivalent sample composited as soon as it is complete, the ray
+// stopping once opaque; for flat output in mix mode the interval's totals are composited
+// instead, DESIGN.md 3.3, with the same stop), then composite_segment (middle / back), then
+// write_flat_row (and deep_row). A piece's split, colour and views, which do not
 // depend on the ray, are computed once for the two rays that take it through their two tap slots
 // (PieceMemos).
 //
