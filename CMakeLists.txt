@@ -59,22 +59,21 @@ target_link_libraries(multirig_cli PRIVATE multirig CLI11::CLI11 multirig_warnin
 # Link-time optimisation: a blend hit passes through functions of several files (the split, the
 # weights, the mix), which only the link can inline into one another (fog's compositing 17%
 # faster, docs/benchmarks.md). Release only: the sanitizer and fuzzing builds keep their plain
-# code. The library's objects are fat (plain code beside the optimiser's), so the test programs
-# link the plain code as before, without an optimising link each.
+# code. GCC only: its objects can be fat (plain code beside the optimiser's), so the test
+# programs link the plain code as before, without an optimising link each (Clang's cannot, here).
 set(MULTIRIG_USE_LTO OFF)
 if(MULTIRIG_LTO AND CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT MULTIRIG_SANITIZE
-   AND NOT MULTIRIG_FUZZ)
+   AND NOT MULTIRIG_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     include(CheckIPOSupported)
     check_ipo_supported(RESULT MULTIRIG_USE_LTO OUTPUT ipo_message LANGUAGES CXX)
     if(NOT MULTIRIG_USE_LTO)
         message(STATUS "multirig: no link-time optimisation (${ipo_message})")
     endif()
 endif()
+message(STATUS "multirig: link-time optimisation ${MULTIRIG_USE_LTO} (Release builds with GCC)")
 if(MULTIRIG_USE_LTO)
     set_target_properties(multirig multirig_cli PROPERTIES INTERPROCEDURAL_OPTIMIZATION ON)
-    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-        target_compile_options(multirig PRIVATE -ffat-lto-objects)
-    endif()
+    target_compile_options(multirig PRIVATE -ffat-lto-objects)
 endif()
 
 if(MULTIRIG_TESTS)

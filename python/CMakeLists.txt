@@ -28,7 +28,7 @@ pybind11_add_module(multirig_python MODULE NO_EXTRAS ${MULTIRIG_PYTHON_SOURCES})
 set_target_properties(multirig_python PROPERTIES
     OUTPUT_NAME _multirig
     LIBRARY_OUTPUT_DIRECTORY ${MULTIRIG_PYTHON_PACKAGE}
-    INTERPROCEDURAL_OPTIMIZATION ${MULTIRIG_USE_LTO})
+    INTERPROCEDURAL_OPTIMIZATION "${MULTIRIG_USE_LTO}")
 target_link_libraries(multirig_python PRIVATE multirig multirig_warnings)
 
 # The pure-Python part of the package, copied beside the extension (re-copied when edited).

@@ -81,7 +81,8 @@ struct SlotZeroPieces {
             const CastRayHit h = best[s]->head();
             ++best[s]->next;
             best[s] = head_first(runs[s], runs[s + 2]) ? &runs[s] : &runs[s + 2];
-            // A sample found twice (from both sides of a bound) is kept once, as finish_ray does.
+            // A sample found twice (from the two segments meeting at a bound) is kept once, as
+            // finish_ray does.
             if (!out.empty() && out.back() == h) continue;
             out.push_back(h);
             volumes += h.is_point() ? 0 : 1;

@@ -630,7 +630,7 @@ private:
     const BlendGeometry& g_;
     bool visibility_;
     DepthViews at_end_;
-    int next_ = 0;  // the ray after the last one composited
+    int next_ = 0;  // the ray after the last one handed over
     double seconds_ = 0;
 };
 

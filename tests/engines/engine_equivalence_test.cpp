@@ -67,6 +67,7 @@ Case random_case(uint64_t seed, int rig_count, int height) {
 
 TEST(EngineEquivalence, HitListsEqualReference) {
     auto reference = make_engine(EngineKind::Reference);
+    std::vector<std::vector<CastRayHit>> work;  // slice_rays' buffer, reused as the compositor does
     uint64_t total_hits = 0, volume_hits = 0, slices = 0;
     for (uint64_t seed = 1; seed <= 120; ++seed) {
         const Case c = random_case(seed, 2, 2);
@@ -76,6 +77,8 @@ TEST(EngineEquivalence, HitListsEqualReference) {
         std::mt19937_64 rng(seed * 7919);
         std::vector<char> active(static_cast<size_t>(W));
         for (auto& a : active) a = rng() % 8 != 0;  // some rays opaque before za
+        // Half the seeds: a whole block of slice_rays (rays 8-15) and the ray after it opaque.
+        if (seed % 2 == 0) std::fill(active.begin() + 8, active.begin() + std::min(W, 17), 0);
         for (int row = 0; row < 2; ++row)
             for (int e = 0; e < 2; ++e) {
                 const SliceInputs in{&c.rows[0][size_t(e)], &c.rows[1][size_t(e)], row, eye_at(e)};
@@ -118,7 +121,6 @@ TEST(EngineEquivalence, HitListsEqualReference) {
                     // The compositor's path: the same hits and counts, each active ray once.
                     RecordingSink sink(W);
                     EngineStats ss;
-                    std::vector<std::vector<CastRayHit>> work;
                     engine->slice_rays(g, in, active, work, sink, ss);
                     ASSERT_TRUE(sink.in_order) << engine->name() << " seed " << seed;
                     EXPECT_EQ(ss.rays, st.rays);

@@ -61,7 +61,9 @@ class RayBlockSink {
 public:
     /// hits[k] holds ray first + k's hits in canonical order, for k < count (empty for a ray that
     /// is not active), valid during the call only. Every active ray comes in exactly one block,
-    /// blocks in increasing ray order.
+    /// blocks in increasing ray order without overlap; rays of a block with no active ray may
+    /// be left out. The engine's per-thread state is in use during the call, so the sink must
+    /// not call an engine, nor wait on parallel work (the thread could run another slice there).
     virtual void rays(int first, int count, const std::vector<CastRayHit>* hits) = 0;
 
 protected:
@@ -97,7 +99,8 @@ public:
 /// The one factory. `auto` (DESIGN.md 4.5) is the measured rule: the splat engine for every slice
 /// (docs/engines.md gives the measurement: no input was found where another engine is faster);
 /// hits are identical whichever engine runs, so the rule affects time only. A per-slice rule
-/// (a cost model) would be an engine of its own that holds the candidates and picks in slice_hits.
+/// (a cost model) would be an engine of its own that holds the candidates and picks in slice_hits
+/// and slice_rays (both: a slice_rays left to the default loses the splat engine's blocks).
 /// Throws Error for options out of range (quadtree_depth).
 std::unique_ptr<Engine> make_engine(EngineKind kind, const EngineOptions& options = {});
 
