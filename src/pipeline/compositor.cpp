@@ -611,7 +611,7 @@ public:
 private:
     void ray(int i, const std::vector<CastRayHit>& hits) {
         // A ray reuses the pieces of the ray just before it (PieceMemos), if that one was
-        // composited.
+        // composited in this call of the engine (the first ray forgets an earlier blend's).
         if (!w_.active[size_t(i)] || i != next_)
             for (auto& memo : w_.memo) memo.forget();
         next_ = i + 1;
@@ -630,7 +630,7 @@ private:
     const BlendGeometry& g_;
     bool visibility_;
     DepthViews at_end_;
-    int next_ = 0;  // the ray after the last one handed over
+    int next_ = -1;  // the ray after the last one handed over; none yet
     double seconds_ = 0;
 };
 
@@ -644,10 +644,7 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     blend_sides(r, m, w);
     know_views(r, m, w);
     optical_depths(r, m, w);
-    for (auto& memo : w.memo) {
-        memo.colours = size_t(r.colours);
-        memo.forget();
-    }
+    for (auto& memo : w.memo) memo.colours = size_t(r.colours);
     const Eye eye = eye_at(r.eye);
     const SliceInputs si{&r.rows(m), &r.rows(m + 1), r.y, eye,
                          {&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
