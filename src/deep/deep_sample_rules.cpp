@@ -119,17 +119,28 @@ PieceOpacity piece_opacity(double alpha) {
 
 double optical_depth(float alpha) { return piece_opacity(clamp01(alpha)).tau; }
 
-SamplePiece split_volume(float alpha, double tau, double fraction, PieceOpacity& piece) {
+SplitPlan plan_split(float alpha, double tau, double fraction) {
     const double a = clamp01(alpha);
-    if (fraction > 0.0 && fraction < 1.0 && a > kFloatMin && a < 1.0) {
-        piece.tau = fraction * tau;
-        piece.alpha = -std::expm1(-piece.tau);
-        return {float(piece.alpha), float(piece.alpha / a)};
+    const bool exponential = fraction > 0.0 && fraction < 1.0 && a > kFloatMin && a < 1.0;
+    return {fraction, exponential ? fraction * tau : std::numeric_limits<double>::quiet_NaN()};
+}
+
+SamplePiece finish_split(float alpha, double tau, const SplitPlan& plan, double e,
+                         PieceOpacity& piece) {
+    const double a = clamp01(alpha);
+    if (plan.exponential()) {
+        piece = {e, plan.exponent};
+        return {float(e), float(e / a)};
     }
     // Empty, whole, opaque, or too thin for the logarithm: split_volume's own cases.
-    const SamplePiece s = split_volume(alpha, fraction);
-    piece = fraction >= 1.0 ? PieceOpacity{a, tau} : piece_opacity(double(s.alpha));
+    const SamplePiece s = split_volume(alpha, plan.fraction);
+    piece = plan.fraction >= 1.0 ? PieceOpacity{a, tau} : piece_opacity(double(s.alpha));
     return s;
+}
+
+SamplePiece split_volume(float alpha, double tau, double fraction, PieceOpacity& piece) {
+    const SplitPlan plan = plan_split(alpha, tau, fraction);
+    return finish_split(alpha, tau, plan, split_exponential(plan), piece);
 }
 
 SamplePiece cut_volume(float alpha, double z, double zback, double z0, double z1) {

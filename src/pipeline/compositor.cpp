@@ -1,6 +1,7 @@
 #include "multirig/pipeline/compositor.h"
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -260,6 +261,17 @@ struct BlendSide {
     size_t segment = 0;  // the segment of the side's last piece: the next one lies near it
 };
 
+// A piece found in this chunk: where it goes, and its sample's split (plan_split), taken in
+// steps so that the chunk's expm1 calls run one after another.
+struct NewPiece {
+    const CastRayHit* hit = nullptr;
+    PieceMemo* memo = nullptr;
+    float* colour = nullptr;
+    bool volume = false;
+    SplitPlan split;
+    double e = 0.0;  // split_exponential(split), for a volume piece
+};
+
 // Per-row work buffers (one set per row task, reused by later rows).
 struct RayWork {
     std::vector<OverAccumulator> acc;
@@ -278,6 +290,9 @@ struct RayWork {
     PieceMemos memo[2];  // per side of the current blend
     PieceMemos::Pieces ray_own;    // the current chunk's slot-0 pieces the previous ray lacked
     std::vector<PieceRef> pieces;  // the current chunk's hits' pieces (find_chunk_pieces)
+    // The current chunk's new pieces: kept here, as a local array they were zeroed for every
+    // chunk (1.5% of fog's frame).
+    std::vector<NewPiece> fresh;
     IntervalMixer mixer;
     RigSamples segment_rig;             // the rig of the straight segment being composited
     RaySamples segment;                 // a straight segment's pixel, when its pieces need sorting
@@ -432,6 +447,10 @@ int first_tap_step(const SlicePath& P, size_t from, size_t to) {
     return 0;
 }
 
+// A ray's hits are weighed in chunks of this many: their pieces are found a chunk at a time
+// (find_chunk_pieces).
+constexpr size_t kChunk = 16;
+
 // Follows each side's tap path along one ray's hits (depth order) from za: the step of a hit is
 // the first step of its side's shift since that side's previous hit (view_mix.h, tap_step).
 struct TapSteps {
@@ -449,21 +468,34 @@ struct TapSteps {
     }
 };
 
-// The piece of hit `h` of ray i (blend m): the sample split by OpenEXR's rule (volume pieces)
-// and its views (piece_views), into `out`.
-void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& w, PieceMemo& out) {
-    BlendSide& side = w.sides[h.side];
+// The first step of hit h's piece: its sample's split planned (volume pieces).
+void plan_piece(const RayWork& w, NewPiece& p) {
+    const CastRayHit& h = *p.hit;
+    const BlendSide& side = w.sides[h.side];
     const double z = side.samples.depths.z[h.sample];
     const double zb = side.samples.depths.back(h.sample);
+    p.volume = zb > z;
+    if (p.volume)
+        p.split = plan_split(side.samples.alpha[h.sample],
+                             w.tau[h.side][size_t(h.sample - w.tau_first[h.side])],
+                             (double(h.z1) - double(h.z0)) / (zb - z));
+}
+
+// The piece of hit `h` of ray i (blend m): the sample split by OpenEXR's rule (volume pieces)
+// and its views (piece_views), into p.memo, its colour into p.colour.
+void find_piece(const EyeRow& r, size_t m, int i, const NewPiece& p, RayWork& w) {
+    const CastRayHit& h = *p.hit;
+    BlendSide& side = w.sides[h.side];
     const float a = side.samples.alpha[h.sample];
+    PieceMemo& out = *p.memo;
     out.sample = h.sample;
     out.z0 = h.z0;
     out.z1 = h.z1;
     out.piece = SamplePiece{a, 1.0f};
     PieceOpacity opacity{double(a), 0.0};  // a point's weight needs its alpha alone
-    if (zb > z)
-        out.piece = split_volume(a, w.tau[h.side][size_t(h.sample - w.tau_first[h.side])],
-                                 (double(h.z1) - double(h.z0)) / (zb - z), opacity);
+    if (p.volume)
+        out.piece = finish_split(a, w.tau[h.side][size_t(h.sample - w.tau_first[h.side])],
+                                 p.split, p.e, opacity);
     const Eye eye = eye_at(r.eye);
     const BlendGeometry& g = r.comp.geometry(int(m));
     const SlicePath& P = *side.path;
@@ -474,16 +506,19 @@ void find_piece(const EyeRow& r, size_t m, int i, const CastRayHit& h, RayWork& 
     out.views = piece_views(
         g, h, h.column - i - h.slot, opacity,
         whole ? r.comp.segment_taps(int(m), eye, h.side)[out.segment] : g.taps_both(eye, middle));
+    side.samples.colour_of(h.sample, out.piece.colour_scale, p.colour);  // others stay 0
 }
 
-// The pieces of hits [first, last) of ray i (blend m) into w.pieces: the previous ray's where it
-// found them (PieceMemos), else found here; slot-1 pieces are kept for the next ray. The new
-// pieces are found in one loop, before the chunk is weighed and mixed: each split's long chain of
-// dependent operations (a division, expm1, a division) then overlaps the next piece's instead of
-// the mixer's (fog's compositing 3% faster, interleaved best of 8).
+// The pieces of hits [first, last) of ray i (blend m, at most kChunk) into w.pieces: the previous
+// ray's where it found them (PieceMemos), else found here; slot-1 pieces are kept for the next
+// ray. The new pieces are found in steps over the chunk, before it is weighed and mixed: each
+// split's long chain of dependent operations (a division, expm1, a division) then overlaps the
+// next piece's instead of the mixer's (fog's compositing 3% faster, interleaved best of 8), and
+// the expm1 calls each other's.
 void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first,
                        const CastRayHit* last, RayWork& w) {
     const size_t n = size_t(last - first), nc = size_t(r.colours);
+    assert(n <= kChunk);
     w.pieces.assign(n, PieceRef{});
     size_t own = 0;           // new slot-0 pieces
     size_t kept[2] = {0, 0};  // new slot-1 pieces, per side
@@ -500,18 +535,24 @@ void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first
         next_kept[s] = keep.size;
         keep.grow(kept[s], nc);
     }
-    size_t next_own = 0;
+    w.fresh.resize(kChunk);
+    NewPiece* fresh = w.fresh.data();
+    size_t count = 0, next_own = 0;
     for (size_t k = 0; k < n; ++k) {
         if (w.pieces[k].piece) continue;
         const CastRayHit& h = first[k];
         PieceMemos::Pieces& to = h.slot == 0 ? w.ray_own : w.memo[h.side].for_next;
         const size_t at = h.slot == 0 ? next_own++ : next_kept[h.side]++;
-        PieceMemo& p = to.pieces[at];
-        float* c = to.colour_of(at, nc);
-        find_piece(r, m, i, h, w, p);
-        w.sides[h.side].samples.colour_of(h.sample, p.piece.colour_scale, c);  // others stay 0
-        w.pieces[k] = {&p, c};
+        NewPiece& p = fresh[count++];
+        p.hit = &h;
+        p.memo = &to.pieces[at];
+        p.colour = to.colour_of(at, nc);
+        plan_piece(w, p);
+        w.pieces[k] = {p.memo, p.colour};
     }
+    for (size_t k = 0; k < count; ++k)
+        if (fresh[k].volume) fresh[k].e = split_exponential(fresh[k].split);
+    for (size_t k = 0; k < count; ++k) find_piece(r, m, i, fresh[k], w);
 }
 
 // Weights: hit `h` of ray i, of piece `p`, as a sample, weighted by hit_weight (view_weights.h),
@@ -539,8 +580,12 @@ RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, const
 template <class Take>
 void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayHit>& hits,
                     RayWork& w, CompositeStats& st, Take&& take) {
-    constexpr size_t kChunk = 16;
-    for (const CastRayHit& h : hits) ++st.hits_slot[h.slot];
+    // Counted in a register: incrementing hits_slot[h.slot] in memory chained every hit's
+    // increment to the last one's store (1.5% of fog's frame).
+    uint64_t slot1 = 0;
+    for (const CastRayHit& h : hits) slot1 += h.slot == 1 ? 1 : 0;
+    st.hits_slot[0] += hits.size() - slot1;
+    st.hits_slot[1] += slot1;
     const Eye eye = eye_at(r.eye);
     TapSteps steps{{&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
     for (auto& memo : w.memo) memo.next_ray();

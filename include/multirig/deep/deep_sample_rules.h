@@ -17,6 +17,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -64,6 +65,23 @@ PieceOpacity piece_opacity(double alpha);
 /// split_volume from the sample's optical_depth(alpha) `tau` (one expm1): alpha' =
 /// 1 - e^(-fraction tau), the same rule, and the piece's opacity for its weight.
 SamplePiece split_volume(float alpha, double tau, double fraction, PieceOpacity& piece);
+
+/// split_volume(alpha, tau, fraction, piece) in three steps, for a caller that splits several
+/// pieces at once: their expm1 calls, issued one after another, then overlap (each is a long
+/// chain of dependent operations). plan_split's exponent is the piece's optical depth when the
+/// split takes expm1 of it, and NaN when it does not; split_exponential(plan) is then the
+/// piece's alpha, which finish_split takes as `e`.
+struct SplitPlan {
+    double fraction = 0.0;
+    double exponent = 0.0;
+    bool exponential() const { return exponent == exponent; }
+};
+SplitPlan plan_split(float alpha, double tau, double fraction);
+inline double split_exponential(const SplitPlan& plan) {
+    return plan.exponential() ? -std::expm1(-plan.exponent) : 0.0;
+}
+SamplePiece finish_split(float alpha, double tau, const SplitPlan& plan, double e,
+                         PieceOpacity& piece);
 
 /// The piece [z0, z1) of the volume sample [z, zback) with alpha `alpha`. Requires
 /// z <= z0 <= z1 <= zback and z < zback (asserted); depths are clamped into [z, zback).
