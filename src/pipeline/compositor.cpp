@@ -557,10 +557,11 @@ void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first
 
 // Weights: hit `h` of ray i, of piece `p`, as a sample, weighted by hit_weight (view_weights.h),
 // with its slot and tap step for the mix.
+// `reweighted` counts the hits hit_weight reweighted.
 RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, const PieceMemo& p,
-                    TapSteps& steps, RayWork& w, CompositeStats& st) {
+                    TapSteps& steps, RayWork& w, uint64_t& reweighted) {
     const HitWeight hw = hit_weight(r.comp.geometry(int(m)), i, h, p.views, w.knowledge);
-    st.hits_reweighted += hw.reweighted ? 1 : 0;
+    reweighted += hw.reweighted ? 1 : 0;
     RaySample rs;
     rs.z = h.z0;
     rs.zback = h.z1;
@@ -580,9 +581,9 @@ RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, const
 template <class Take>
 void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayHit>& hits,
                     RayWork& w, CompositeStats& st, Take&& take) {
-    // Counted in a register: incrementing hits_slot[h.slot] in memory chained every hit's
-    // increment to the last one's store (1.5% of fog's frame).
-    uint64_t slot1 = 0;
+    // The statistics are counted in registers: incrementing hits_slot[h.slot] in memory chained
+    // every hit's increment to the last one's store (1.5% of fog's frame).
+    uint64_t slot1 = 0, reweighted = 0;
     for (const CastRayHit& h : hits) slot1 += h.slot == 1 ? 1 : 0;
     st.hits_slot[0] += hits.size() - slot1;
     st.hits_slot[1] += slot1;
@@ -594,9 +595,13 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayH
         find_chunk_pieces(r, m, i, hits.data() + first, hits.data() + last, w);
         for (size_t k = first; k < last; ++k) {
             const PieceRef ref = w.pieces[k - first];
-            if (!take(weigh_hit(r, m, i, hits[k], *ref.piece, steps, w, st), ref.colour)) return;
+            if (!take(weigh_hit(r, m, i, hits[k], *ref.piece, steps, w, reweighted), ref.colour)) {
+                st.hits_reweighted += reweighted;
+                return;
+            }
         }
     }
+    st.hits_reweighted += reweighted;
 }
 
 // Weights, mixing and compositing of ray i's hits of blend m, one hit at a time. Each equivalent
