@@ -46,7 +46,10 @@ bool IntervalMixer::add(const RaySample& h, const float* c) {
 // The mix's arithmetic of one hit, shared by add_mix and add_to_totals: the view's transmittance
 // (after the side's tap step) gives f = w * T, then T *= 1 - a; dA = f * a, clamped to the room
 // the interval has left (dC scaled alike).
-IntervalMixer::Contribution IntervalMixer::contribution(const RaySample& h) {
+// Inlined into its two callers: as a call it was 6% of fog's frame, its result passed through
+// memory.
+[[gnu::always_inline]] inline IntervalMixer::Contribution IntervalMixer::contribution(
+    const RaySample& h) {
     assert(h.side == 0 || h.side == 1);
     assert(h.slot == 0 || h.slot == 1);
     double* Tk = T_[h.side];
