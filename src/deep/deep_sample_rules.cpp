@@ -122,13 +122,13 @@ double optical_depth(float alpha) { return piece_opacity(clamp01(alpha)).tau; }
 SplitPlan plan_split(float alpha, double tau, double fraction) {
     const double a = clamp01(alpha);
     const bool exponential = fraction > 0.0 && fraction < 1.0 && a > kFloatMin && a < 1.0;
-    return {fraction, exponential ? fraction * tau : std::numeric_limits<double>::quiet_NaN()};
+    return {fraction, exponential ? fraction * tau : 0.0, exponential};
 }
 
 SamplePiece finish_split(float alpha, double tau, const SplitPlan& plan, double e,
                          PieceOpacity& piece) {
     const double a = clamp01(alpha);
-    if (plan.exponential()) {
+    if (plan.exponential) {
         piece = {e, plan.exponent};
         return {float(e), float(e / a)};
     }

@@ -1,6 +1,7 @@
 #include "multirig/pipeline/compositor.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <chrono>
 #include <cmath>
@@ -261,6 +262,10 @@ struct BlendSide {
     size_t segment = 0;  // the segment of the side's last piece: the next one lies near it
 };
 
+// A ray's hits are weighed in chunks of this many: their pieces are found a chunk at a time
+// (find_chunk_pieces).
+constexpr size_t kChunk = 16;
+
 // A piece found in this chunk: where it goes, and its sample's split (plan_split), taken in
 // steps so that the chunk's expm1 calls run one after another.
 struct NewPiece {
@@ -292,7 +297,7 @@ struct RayWork {
     std::vector<PieceRef> pieces;  // the current chunk's hits' pieces (find_chunk_pieces)
     // The current chunk's new pieces: kept here, as a local array they were zeroed for every
     // chunk (1.5% of fog's frame).
-    std::vector<NewPiece> fresh;
+    std::array<NewPiece, kChunk> fresh;
     IntervalMixer mixer;
     RigSamples segment_rig;             // the rig of the straight segment being composited
     RaySamples segment;                 // a straight segment's pixel, when its pieces need sorting
@@ -447,10 +452,6 @@ int first_tap_step(const SlicePath& P, size_t from, size_t to) {
     return 0;
 }
 
-// A ray's hits are weighed in chunks of this many: their pieces are found a chunk at a time
-// (find_chunk_pieces).
-constexpr size_t kChunk = 16;
-
 // Follows each side's tap path along one ray's hits (depth order) from za: the step of a hit is
 // the first step of its side's shift since that side's previous hit (view_mix.h, tap_step).
 struct TapSteps {
@@ -481,8 +482,9 @@ void plan_piece(const RayWork& w, NewPiece& p) {
                              (double(h.z1) - double(h.z0)) / (zb - z));
 }
 
-// The piece of hit `h` of ray i (blend m): the sample split by OpenEXR's rule (volume pieces)
-// and its views (piece_views), into p.memo, its colour into p.colour.
+// The piece of hit p.hit of ray i (blend m), planned (plan_piece, with p.e set for a volume
+// piece): the sample split by OpenEXR's rule (volume pieces) and its views (piece_views), into
+// p.memo, its colour into p.colour.
 void find_piece(const EyeRow& r, size_t m, int i, const NewPiece& p, RayWork& w) {
     const CastRayHit& h = *p.hit;
     BlendSide& side = w.sides[h.side];
@@ -511,10 +513,11 @@ void find_piece(const EyeRow& r, size_t m, int i, const NewPiece& p, RayWork& w)
 
 // The pieces of hits [first, last) of ray i (blend m, at most kChunk) into w.pieces: the previous
 // ray's where it found them (PieceMemos), else found here; slot-1 pieces are kept for the next
-// ray. The new pieces are found in steps over the chunk, before it is weighed and mixed: each
-// split's long chain of dependent operations (a division, expm1, a division) then overlaps the
-// next piece's instead of the mixer's (fog's compositing 3% faster, interleaved best of 8), and
-// the expm1 calls each other's.
+// ray. The new pieces are found before the chunk is weighed and mixed, and in steps over the
+// chunk (plan_piece, split_exponential, find_piece): each split's long chain of dependent
+// operations (a division, expm1, a division) then overlaps the other pieces' instead of the
+// mixer's (fog's compositing 3% faster for the chunk, interleaved best of 8, and 9% more for the
+// steps, docs/benchmarks.md's sixth step).
 void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first,
                        const CastRayHit* last, RayWork& w) {
     const size_t n = size_t(last - first), nc = size_t(r.colours);
@@ -535,8 +538,7 @@ void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first
         next_kept[s] = keep.size;
         keep.grow(kept[s], nc);
     }
-    w.fresh.resize(kChunk);
-    NewPiece* fresh = w.fresh.data();
+    std::array<NewPiece, kChunk>& fresh = w.fresh;
     size_t count = 0, next_own = 0;
     for (size_t k = 0; k < n; ++k) {
         if (w.pieces[k].piece) continue;
@@ -582,9 +584,12 @@ template <class Take>
 void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayHit>& hits,
                     RayWork& w, CompositeStats& st, Take&& take) {
     // The statistics are counted in registers: incrementing hits_slot[h.slot] in memory chained
-    // every hit's increment to the last one's store (1.5% of fog's frame).
+    // every hit's increment to the last one's store (a tenth of the ray loop in the profile).
     uint64_t slot1 = 0, reweighted = 0;
-    for (const CastRayHit& h : hits) slot1 += h.slot == 1 ? 1 : 0;
+    for (const CastRayHit& h : hits) {
+        assert(h.slot == 0 || h.slot == 1);
+        slot1 += h.slot == 1 ? 1 : 0;
+    }
     st.hits_slot[0] += hits.size() - slot1;
     st.hits_slot[1] += slot1;
     const Eye eye = eye_at(r.eye);

@@ -124,7 +124,7 @@ private:
         double room = 0.0;         // 1 - the interval's alpha before the hit
         double dA = 0.0, scale = 0.0;
     };
-    Contribution contribution(const RaySample& h);
+    inline Contribution contribution(const RaySample& h);  // defined and used in view_mix.cpp
     bool add_paper(const RaySample& h, const float* c);
     bool add_mix(const RaySample& h, const float* c);
     // Opens a new equivalent sample from `h` (alpha and colour 0); true when that completed one.

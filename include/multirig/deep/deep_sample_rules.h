@@ -68,17 +68,17 @@ SamplePiece split_volume(float alpha, double tau, double fraction, PieceOpacity&
 
 /// split_volume(alpha, tau, fraction, piece) in three steps, for a caller that splits several
 /// pieces at once: their expm1 calls, issued one after another, then overlap (each is a long
-/// chain of dependent operations). plan_split's exponent is the piece's optical depth when the
-/// split takes expm1 of it, and NaN when it does not; split_exponential(plan) is then the
-/// piece's alpha, which finish_split takes as `e`.
+/// chain of dependent operations). plan_split tells whether the split takes expm1 of the
+/// piece's optical depth `exponent`; split_exponential(plan) is then the piece's alpha (else 0,
+/// which finish_split ignores), which finish_split takes as `e`.
 struct SplitPlan {
     double fraction = 0.0;
     double exponent = 0.0;
-    bool exponential() const { return exponent == exponent; }
+    bool exponential = false;
 };
 SplitPlan plan_split(float alpha, double tau, double fraction);
 inline double split_exponential(const SplitPlan& plan) {
-    return plan.exponential() ? -std::expm1(-plan.exponent) : 0.0;
+    return plan.exponential ? -std::expm1(-plan.exponent) : 0.0;
 }
 SamplePiece finish_split(float alpha, double tau, const SplitPlan& plan, double e,
                          PieceOpacity& piece);
