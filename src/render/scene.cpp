@@ -13,6 +13,10 @@ double distance_sq_to_segment(const Imath::V2d& p, const LineSegment& s) {
     t = std::clamp(t, 0.0, 1.0);
     return (p - (s.a + d * t)).length2();
 }
+// Whether floor(x) is odd, for every double: casting floor(x) to an integer to test its low bit
+// is undefined past 2^63 (a scene's far-off plane point), and a NaN or infinite x (a size of 0)
+// counts as odd.
+bool floor_is_odd(double x) { return std::fmod(std::floor(x), 2.0) != 0.0; }
 }  // namespace
 
 Imath::V3f Texture::at(double u, double v) const {
@@ -20,12 +24,10 @@ Imath::V3f Texture::at(double u, double v) const {
         case Kind::Solid:
             return color;
         case Kind::Checker: {
-            long long k = (long long)std::floor(u / size) + (long long)std::floor(v / size);
-            return (k & 1) ? color2 : color;
+            return floor_is_odd(u / size) != floor_is_odd(v / size) ? color2 : color;
         }
         case Kind::Stripes: {
-            long long k = (long long)std::floor((stripes_along_v ? v : u) / size);
-            return (k & 1) ? color2 : color;
+            return floor_is_odd((stripes_along_v ? v : u) / size) ? color2 : color;
         }
         case Kind::Lines: {
             double r2 = line_width * line_width / 4;

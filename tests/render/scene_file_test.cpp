@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "multirig/render/builtin_scenes.h"
@@ -216,5 +218,26 @@ TEST(BuiltinScenes, EmbeddedTextMatchesScenesFolderAndBlendIsConsistent) {
     }
 }
 
+// Checker and stripe parity far from the plane's point: beyond 2^63 plane units a cast of the
+// square's index to an integer was undefined (found by fuzz_scene); every double now has a parity
+// (past 2^53 a double is even), and an infinite or NaN coordinate takes the second colour.
+TEST(SceneFile, TextureParityIsDefinedForEveryCoordinate) {
+    Texture t;
+    t.kind = Texture::Kind::Checker;
+    t.color = Imath::V3f(1, 0, 0);
+    t.color2 = Imath::V3f(0, 1, 0);
+    t.size = 1;
+    EXPECT_EQ(t.at(-1.5, 0.5), t.color);   // squares (-2, 0)
+    EXPECT_EQ(t.at(-0.5, 0.5), t.color2);  // squares (-1, 0)
+    EXPECT_EQ(t.at(1e67, 0.5), t.color);   // even square, far off
+    EXPECT_EQ(t.at(1e67, 1.5), t.color2);
+    EXPECT_EQ(t.at(std::numeric_limits<double>::infinity(), 0.5), t.color2);
+    t.kind = Texture::Kind::Stripes;
+    EXPECT_EQ(t.at(-9.75833e+66, 0), t.color);
+    EXPECT_EQ(t.at(3.5, 0), t.color2);
+    EXPECT_EQ(t.at(std::nan(""), 0), t.color2);
+}
+
 }  // namespace
 }  // namespace multirig
+
