@@ -306,6 +306,10 @@ struct RayWork {
     double engine_seconds = 0;
 
     RaySamples* deep_of(const EyeRow& r, int i) { return r.deep ? &deep[size_t(i)] : nullptr; }
+    // The optical depth of hit h's sample (optical_depths).
+    double tau_of(const CastRayHit& h) const {
+        return tau[h.side][size_t(h.sample - tau_first[h.side])];
+    }
 };
 
 void begin_eye(const EyeRow& r, RayWork& w) {
@@ -477,8 +481,7 @@ void plan_piece(const RayWork& w, NewPiece& p) {
     const double zb = side.samples.depths.back(h.sample);
     p.volume = zb > z;
     if (p.volume)
-        p.split = plan_split(side.samples.alpha[h.sample],
-                             w.tau[h.side][size_t(h.sample - w.tau_first[h.side])],
+        p.split = plan_split(side.samples.alpha[h.sample], w.tau_of(h),
                              (double(h.z1) - double(h.z0)) / (zb - z));
 }
 
@@ -496,8 +499,7 @@ void find_piece(const EyeRow& r, size_t m, int i, const NewPiece& p, RayWork& w)
     out.piece = SamplePiece{a, 1.0f};
     PieceOpacity opacity{double(a), 0.0};  // a point's weight needs its alpha alone
     if (p.volume)
-        out.piece = finish_split(a, w.tau[h.side][size_t(h.sample - w.tau_first[h.side])],
-                                 p.split, p.e, opacity);
+        out.piece = finish_split(a, w.tau_of(h), p.split, p.e, opacity);
     const Eye eye = eye_at(r.eye);
     const BlendGeometry& g = r.comp.geometry(int(m));
     const SlicePath& P = *side.path;
@@ -595,17 +597,19 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayH
     const Eye eye = eye_at(r.eye);
     TapSteps steps{{&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
     for (auto& memo : w.memo) memo.next_ray();
-    for (size_t first = 0; first < hits.size(); first += kChunk) {
-        const size_t last = std::min(hits.size(), first + kChunk);
-        find_chunk_pieces(r, m, i, hits.data() + first, hits.data() + last, w);
-        for (size_t k = first; k < last; ++k) {
-            const PieceRef ref = w.pieces[k - first];
-            if (!take(weigh_hit(r, m, i, hits[k], *ref.piece, steps, w, reweighted), ref.colour)) {
-                st.hits_reweighted += reweighted;
-                return;
+    auto weigh_until_stopped = [&] {
+        for (size_t first = 0; first < hits.size(); first += kChunk) {
+            const size_t last = std::min(hits.size(), first + kChunk);
+            find_chunk_pieces(r, m, i, hits.data() + first, hits.data() + last, w);
+            for (size_t k = first; k < last; ++k) {
+                const PieceRef ref = w.pieces[k - first];
+                if (!take(weigh_hit(r, m, i, hits[k], *ref.piece, steps, w, reweighted),
+                          ref.colour))
+                    return;
             }
         }
-    }
+    };
+    weigh_until_stopped();
     st.hits_reweighted += reweighted;
 }
 
