@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cassert>
+#include <limits>
 #include <vector>
 
 #include "multirig/engines/slice_path.h"
@@ -11,24 +12,33 @@ namespace multirig {
 
 namespace {
 
-// A ray's hits of one side through one slot, as they come out of the side's columns.
+// A ray's hits of one side through one slot, as they come out of the side's columns, up to the
+// end sentinel (kEndOfRun).
 struct Run {
     const CastRayHit* next = nullptr;
-    const CastRayHit* end = nullptr;
+    size_t size = 0;
     int16_t slot = 0;  // the run's hits are stored as slot 0; this is the slot they are taken by
-
-    bool empty() const { return next == end; }
-    CastRayHit head() const {
-        CastRayHit h = *next;
-        h.slot = slot;
-        return h;
-    }
 };
 
-// Whether run a's head comes before run b's (a first at a tie; an empty run comes last).
-bool head_first(const Run& a, const Run& b) {
-    if (a.empty()) return false;
-    return b.empty() || !canonical_less(b.head(), a.head());
+// Every run ends with this hit, which comes after every real one in depth (a hit's z0 is finite:
+// tidy drops NaN depths, and hits lie in front of the blend's end): the merge then takes heads
+// without asking which runs are empty.
+constexpr float kInf = std::numeric_limits<float>::infinity();
+const CastRayHit kEndOfRun{0, 0, 0, 0, kInf, kInf};
+const CastRayHit* const kNoRun = &kEndOfRun;
+
+// Whether head b of a later run comes before head a of an earlier one, the runs in (side, slot)
+// order: canonical_less(b, a), since at equal (z0, z1) canonical_less orders by side and slot,
+// which is the runs' own order; the column and sample are never compared.
+bool later_run_first(const CastRayHit& b, const CastRayHit& a) {
+    if (b.z0 != a.z0) return b.z0 < a.z0;
+    return b.z1 < a.z1;
+}
+
+// Whether `h` is run hit `r` taken through `slot`.
+bool same_hit(const CastRayHit& h, const CastRayHit& r, int16_t slot) {
+    return h.z0 == r.z0 && h.z1 == r.z1 && h.sample == r.sample && h.column == r.column &&
+           h.side == r.side && h.slot == slot;
 }
 
 // The pieces each ray takes through slot 0 of each side: ray i's slot-1 hits are ray i + 1's
@@ -47,45 +57,65 @@ struct SlotZeroPieces {
             for (auto& ray : rays) ray.clear();
         }
     }
-    void sort_runs() {
+    // Sorts the runs that are not sorted, and ends each with kEndOfRun.
+    void finish_runs() {
         const CanonicalLess less;
         for (auto& rays : side)
-            for (auto& run : rays)
+            for (auto& run : rays) {
                 if (!std::is_sorted(run.begin(), run.end(), less))
                     std::sort(run.begin(), run.end(), less);
+                run.push_back(kEndOfRun);
+            }
     }
     Run run(int s, int ray, int16_t slot) const {
         const std::vector<CastRayHit>& r = side[size_t(s)][size_t(ray)];
-        return {r.data(), r.data() + r.size(), slot};
+        return {r.data(), r.size() - 1, slot};
     }
     // Ray i's hits through `slots` slots, in canonical order without duplicates, into `out`;
     // returns how many are volume pieces.
     uint64_t merge(int i, int slots, std::vector<CastRayHit>& out) const {
-        Run runs[4] = {run(0, i, 0), run(1, i, 0), {}, {}};
+        // [side][slot]; a ray of one slot takes nothing through slot 1.
+        Run runs[2][2] = {{run(0, i, 0), {kNoRun, 0, 1}}, {run(1, i, 0), {kNoRun, 0, 1}}};
         if (slots > 1) {
-            runs[2] = run(0, i + 1, 1);
-            runs[3] = run(1, i + 1, 1);
+            runs[0][1] = run(0, i + 1, 1);
+            runs[1][1] = run(1, i + 1, 1);
         }
-        size_t total = 0;
-        for (const Run& r : runs) total += size_t(r.end - r.next);
+        const size_t total = runs[0][0].size + runs[0][1].size + runs[1][0].size + runs[1][1].size;
         // Reserved, not resized: resizing would first zero every hit (fog's engine 4% faster).
         out.clear();
         out.reserve(total);
-        // A two-level tournament: the better of each side's two runs, then of the two sides.
-        Run* best[2];
-        for (int s = 0; s < 2; ++s)
-            best[s] = head_first(runs[s], runs[s + 2]) ? &runs[s] : &runs[s + 2];
+        // The four heads in registers (a0, a1: side 0 through slot 0 and 1; b0, b1: side 1): as
+        // an array of runs indexed by the run taken, every head went through memory (fog's
+        // engine at 1 thread: 1.14 s with the earlier merge, 2.3 s with the runs in an array,
+        // 0.72 s with the heads in registers).
+        const CastRayHit *a0 = runs[0][0].next, *a1 = runs[0][1].next;
+        const CastRayHit *b0 = runs[1][0].next, *b1 = runs[1][1].next;
+        const int16_t a1_slot = runs[0][1].slot, b1_slot = runs[1][1].slot;
         uint64_t volumes = 0;
         for (size_t k = 0; k < total; ++k) {
-            const int s = head_first(*best[0], *best[1]) ? 0 : 1;
-            const CastRayHit h = best[s]->head();
-            ++best[s]->next;
-            best[s] = head_first(runs[s], runs[s + 2]) ? &runs[s] : &runs[s + 2];
+            // A two-level tournament: the better of each side's two runs, then of the two sides.
+            const bool a_late = later_run_first(*a1, *a0), b_late = later_run_first(*b1, *b0);
+            const CastRayHit* a = a_late ? a1 : a0;
+            const CastRayHit* b = b_late ? b1 : b0;
+            const CastRayHit* h;
+            int16_t slot;
+            if (later_run_first(*b, *a)) {
+                h = b;
+                slot = b_late ? b1_slot : 0;
+                (b_late ? b1 : b0) += 1;
+            } else {
+                h = a;
+                slot = a_late ? a1_slot : 0;
+                (a_late ? a1 : a0) += 1;
+            }
             // A sample found twice (from the two segments meeting at a bound) is kept once, as
             // finish_ray does.
-            if (!out.empty() && out.back() == h) continue;
-            out.push_back(h);
-            volumes += h.is_point() ? 0 : 1;
+            if (!out.empty() && same_hit(out.back(), *h, slot)) continue;
+            // The hit is copied whole and its slot set in place: a copy with its slot changed
+            // first was read back whole from the two stores, which the processor cannot forward.
+            out.push_back(*h);
+            out.back().slot = slot;
+            volumes += h->is_point() ? 0 : 1;
         }
         return volumes;
     }
@@ -135,11 +165,12 @@ const SlotZeroPieces& splat_slice(const BlendGeometry& g, const SliceInputs& in,
         // Every ray's pieces are kept, also those only inactive rays read: filtering them cost
         // more instructions than it saved on fog and castle (callgrind, 0.3-1%).
         auto send = [&](int i, const CastRayHit& h) {
+            assert(h.z0 < kInf);  // kEndOfRun comes after it
             if (h.slot == 0 && i >= 0 && i <= W) rays[size_t(i)].push_back(h);
         };
         splat_side(paths[side], side_row(in, side, W), g.za(), g.zb(), send, stats);
     }
-    pieces.sort_runs();
+    pieces.finish_runs();
     return pieces;
 }
 

@@ -548,11 +548,15 @@ void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first
         PieceMemos::Pieces& to = h.slot == 0 ? w.ray_own : w.memo[h.side].for_next;
         const size_t at = h.slot == 0 ? next_own++ : next_kept[h.side]++;
         NewPiece& p = fresh[count++];
+        PieceMemo* memo = &to.pieces[at];
+        float* colour = to.colour_of(at, nc);
         p.hit = &h;
-        p.memo = &to.pieces[at];
-        p.colour = to.colour_of(at, nc);
+        p.memo = memo;
+        p.colour = colour;
         plan_piece(w, p);
-        w.pieces[k] = {p.memo, p.colour};
+        // From the registers: read back from p, the two stores could not be forwarded to one
+        // load (a stall of 7% of this function, perf).
+        w.pieces[k] = {memo, colour};
     }
     for (size_t k = 0; k < count; ++k)
         if (fresh[k].volume) fresh[k].e = split_exponential(fresh[k].split);
