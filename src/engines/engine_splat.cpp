@@ -12,38 +12,32 @@ namespace multirig {
 
 namespace {
 
-// A ray's hits of one side through one slot, as they come out of the side's columns, up to the
-// end sentinel (kEndOfRun).
-struct Run {
-    const CastRayHit* next = nullptr;
-    size_t size = 0;
-    int16_t slot = 0;  // the run's hits are stored as slot 0; this is the slot they are taken by
-};
-
-// Every run ends with this hit, which comes after every real one in depth (a hit's z0 is finite:
-// tidy drops NaN depths, and hits lie in front of the blend's end): the merge then takes heads
-// without asking which runs are empty.
+// Every run and merged list ends with this hit, which comes after every real one in depth (a
+// hit's z0 is finite: tidy drops NaN depths, and hits lie in front of the blend's end): the
+// merges then take heads without asking which lists are empty.
 constexpr float kInf = std::numeric_limits<float>::infinity();
 const CastRayHit kEndOfRun{0, 0, 0, 0, kInf, kInf};
-const CastRayHit* const kNoRun = &kEndOfRun;
 
-// Whether head b of a later run comes before head a of an earlier one, the runs in (side, slot)
-// order: canonical_less(b, a), since at equal (z0, z1) canonical_less orders by side and slot,
-// which is the runs' own order; the column and sample are never compared.
-bool later_run_first(const CastRayHit& b, const CastRayHit& a) {
+// Whether hit b of side 1 comes before hit a of side 0, both through slot 0: canonical_less(b, a),
+// since at equal (z0, z1) canonical_less orders by side first; the column and sample are never
+// compared.
+bool side_one_first(const CastRayHit& b, const CastRayHit& a) {
     if (b.z0 != a.z0) return b.z0 < a.z0;
     return b.z1 < a.z1;
 }
 
-// Whether `h` is run hit `r` taken through `slot`.
-bool same_hit(const CastRayHit& h, const CastRayHit& r, int16_t slot) {
-    return h.z0 == r.z0 && h.z1 == r.z1 && h.sample == r.sample && h.column == r.column &&
-           h.side == r.side && h.slot == slot;
+// Whether hit b, taken through slot 1, comes before hit a taken through slot 0:
+// canonical_less(b, a) with their slots, which decide only at equal depths and sides.
+bool slot_one_first(const CastRayHit& b, const CastRayHit& a) {
+    if (b.z0 != a.z0) return b.z0 < a.z0;
+    if (b.z1 != a.z1) return b.z1 < a.z1;
+    return b.side < a.side;
 }
 
 // The pieces each ray takes through slot 0 of each side: ray i's slot-1 hits are ray i + 1's
 // slot-0 pieces taken through slot 1 (take_slots), so each piece is kept once and a ray's list is
-// a merge of four runs: (side 0, ray i), (side 0, ray i + 1), (side 1, ray i), (side 1, ray i + 1).
+// a merge of four runs: (side 0, ray i), (side 0, ray i + 1), (side 1, ray i), (side 1, ray i + 1),
+// done as the merge of ray i's two sides with ray i + 1's two sides (merge).
 // A piece's run comes out of the side's columns in canonical order when the columns are walked the
 // way the side's tap shift moves with depth (each column's samples are in depth order), so the
 // merge replaces a sort (10% of a dense blend's frame); a run that is not sorted (the shift turns
@@ -56,6 +50,7 @@ struct SlotZeroPieces {
             rays.resize(size_t(width) + 1);  // ray W's pieces are ray W - 1's slot-1 hits
             for (auto& ray : rays) ray.clear();
         }
+        both_ray_ = {-1, -1};
     }
     // Sorts the runs that are not sorted, and ends each with kEndOfRun.
     void finish_runs() {
@@ -67,57 +62,59 @@ struct SlotZeroPieces {
                 run.push_back(kEndOfRun);
             }
     }
-    Run run(int s, int ray, int16_t slot) const {
-        const std::vector<CastRayHit>& r = side[size_t(s)][size_t(ray)];
-        return {r.data(), r.size() - 1, slot};
-    }
     // Ray i's hits through `slots` slots, in canonical order without duplicates, into `out`;
-    // returns how many are volume pieces.
-    uint64_t merge(int i, int slots, std::vector<CastRayHit>& out) const {
-        // [side][slot]; a ray of one slot takes nothing through slot 1.
-        Run runs[2][2] = {{run(0, i, 0), {kNoRun, 0, 1}}, {run(1, i, 0), {kNoRun, 0, 1}}};
-        if (slots > 1) {
-            runs[0][1] = run(0, i + 1, 1);
-            runs[1][1] = run(1, i + 1, 1);
-        }
-        const size_t total = runs[0][0].size + runs[0][1].size + runs[1][0].size + runs[1][1].size;
+    // returns how many are volume pieces. Ray i's slot-0 hits are both_sides(i), its slot-1 hits
+    // both_sides(i + 1), which ray i + 1 then takes through slot 0: each merge of two sides is
+    // done once (fog's engine at 1 thread 0.74 s -> 0.70 s, against a merge of the four runs).
+    uint64_t merge(int i, int slots, std::vector<CastRayHit>& out) {
+        const std::vector<CastRayHit>& own = both_sides(i);
+        const std::vector<CastRayHit>* next = slots > 1 ? &both_sides(i + 1) : nullptr;
+        const CastRayHit* a = own.data();
+        const CastRayHit* b = next ? next->data() : &kEndOfRun;
+        const size_t total = own.size() - 1 + (next ? next->size() - 1 : 0);  // less kEndOfRun
         // Reserved, not resized: resizing would first zero every hit (fog's engine 4% faster).
         out.clear();
         out.reserve(total);
-        // The four heads in registers (a0, a1: side 0 through slot 0 and 1; b0, b1: side 1): as
-        // an array of runs indexed by the run taken, every head went through memory (fog's
-        // engine at 1 thread: 1.14 s with the earlier merge, 2.3 s with the runs in an array,
-        // 0.72 s with the heads in registers).
-        const CastRayHit *a0 = runs[0][0].next, *a1 = runs[0][1].next;
-        const CastRayHit *b0 = runs[1][0].next, *b1 = runs[1][1].next;
-        const int16_t a1_slot = runs[0][1].slot, b1_slot = runs[1][1].slot;
         uint64_t volumes = 0;
         for (size_t k = 0; k < total; ++k) {
-            // A two-level tournament: the better of each side's two runs, then of the two sides.
-            const bool a_late = later_run_first(*a1, *a0), b_late = later_run_first(*b1, *b0);
-            const CastRayHit* a = a_late ? a1 : a0;
-            const CastRayHit* b = b_late ? b1 : b0;
-            const CastRayHit* h;
-            int16_t slot;
-            if (later_run_first(*b, *a)) {
-                h = b;
-                slot = b_late ? b1_slot : 0;
-                (b_late ? b1 : b0) += 1;
-            } else {
-                h = a;
-                slot = a_late ? a1_slot : 0;
-                (a_late ? a1 : a0) += 1;
-            }
-            // A sample found twice (from the two segments meeting at a bound) is kept once, as
-            // finish_ray does.
-            if (!out.empty() && same_hit(out.back(), *h, slot)) continue;
             // The hit is copied whole and its slot set in place: a copy with its slot changed
             // first was read back whole from the two stores, which the processor cannot forward.
-            out.push_back(*h);
-            out.back().slot = slot;
-            volumes += h->is_point() ? 0 : 1;
+            if (slot_one_first(*b, *a)) {
+                out.push_back(*b++);
+                out.back().slot = 1;
+            } else {
+                out.push_back(*a++);
+            }
+            volumes += out.back().is_point() ? 0 : 1;
         }
         return volumes;
+    }
+
+private:
+    // Both sides' slot-0 runs of ray j merged in canonical order, duplicates dropped, ended by
+    // kEndOfRun; rays j and j + 1 keep theirs in the two lists by parity.
+    std::array<std::vector<CastRayHit>, 2> both_;
+    std::array<int, 2> both_ray_ = {-1, -1};
+
+    const std::vector<CastRayHit>& both_sides(int j) {
+        std::vector<CastRayHit>& out = both_[size_t(j & 1)];
+        if (both_ray_[size_t(j & 1)] == j) return out;
+        both_ray_[size_t(j & 1)] = j;
+        const std::vector<CastRayHit>& r0 = side[0][size_t(j)];
+        const std::vector<CastRayHit>& r1 = side[1][size_t(j)];
+        const CastRayHit *a = r0.data(), *b = r1.data();
+        const size_t total = r0.size() - 1 + r1.size() - 1;
+        out.clear();
+        out.reserve(total + 1);
+        for (size_t k = 0; k < total; ++k) {
+            const CastRayHit* h = side_one_first(*b, *a) ? b++ : a++;
+            // A sample found twice (from the two segments meeting at a bound) is kept once, as
+            // finish_ray does.
+            if (!out.empty() && out.back() == *h) continue;
+            out.push_back(*h);
+        }
+        out.push_back(kEndOfRun);
+        return out;
     }
 };
 
@@ -155,8 +152,8 @@ void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Se
 
 // Splats both sides' rows of the slice into the thread's SlotZeroPieces (reused by its slices: no
 // allocation per row), its runs sorted.
-const SlotZeroPieces& splat_slice(const BlendGeometry& g, const SliceInputs& in,
-                                  const SlicePaths& paths, EngineStats& stats) {
+SlotZeroPieces& splat_slice(const BlendGeometry& g, const SliceInputs& in, const SlicePaths& paths,
+                            EngineStats& stats) {
     const int W = g.camera().width;
     thread_local SlotZeroPieces pieces;
     pieces.begin(W);
@@ -175,7 +172,7 @@ const SlotZeroPieces& splat_slice(const BlendGeometry& g, const SliceInputs& in,
 }
 
 // Active ray i's hits, merged from the splatted pieces into `ray`, and counted.
-void take_ray(const SlotZeroPieces& pieces, const SlicePaths& paths, int i, int slots,
+void take_ray(SlotZeroPieces& pieces, const SlicePaths& paths, int i, int slots,
               std::vector<CastRayHit>& ray, EngineStats& stats) {
     const uint64_t volumes = pieces.merge(i, slots, ray);
     stats.hits += ray.size();
@@ -190,7 +187,7 @@ void SplatEngine::slice_hits(const BlendGeometry& g, const SliceInputs& in,
                              std::vector<std::vector<CastRayHit>>& hits, EngineStats& stats) const {
     if (!begin_slice(g, active, hits)) return;
     const SlicePaths paths(g, in);
-    const SlotZeroPieces& pieces = splat_slice(g, in, paths, stats);
+    SlotZeroPieces& pieces = splat_slice(g, in, paths, stats);
     for (int i = 0; i < g.camera().width; ++i)
         if (active[size_t(i)]) take_ray(pieces, paths, i, g.slots(), hits[size_t(i)], stats);
 }
@@ -206,7 +203,7 @@ void SplatEngine::slice_rays(const BlendGeometry& g, const SliceInputs& in,
     assert(int(active.size()) == W);
     if (std::none_of(active.begin(), active.end(), [](char a) { return a != 0; })) return;
     const SlicePaths paths(g, in);
-    const SlotZeroPieces& pieces = splat_slice(g, in, paths, stats);
+    SlotZeroPieces& pieces = splat_slice(g, in, paths, stats);
     work.resize(kBlock);
     for (int first = 0; first < W; first += kBlock) {
         const int count = std::min(kBlock, W - first);
