@@ -65,7 +65,10 @@ struct SlotZeroPieces {
     // Ray i's hits through `slots` slots, in canonical order without duplicates, into `out`;
     // returns how many are volume pieces. Ray i's slot-0 hits are both_sides(i), its slot-1 hits
     // both_sides(i + 1), which ray i + 1 then takes through slot 0: each merge of two sides is
-    // done once (fog's engine at 1 thread 0.74 s -> 0.70 s, against a merge of the four runs).
+    // done once (fog's engine at 1 thread 0.74 s -> 0.70 s, against one merge of the four runs).
+    // Heads compare by depth and side alone, and a hit is copied whole before its slot is set
+    // (a tournament over copies of the heads with their slots set, canonical_less between them,
+    // held fog's engine at 1.14 s).
     uint64_t merge(int i, int slots, std::vector<CastRayHit>& out) {
         const std::vector<CastRayHit>& own = both_sides(i);
         const std::vector<CastRayHit>* next = slots > 1 ? &both_sides(i + 1) : nullptr;
