@@ -13,7 +13,7 @@ namespace multirig {
 namespace {
 
 // Every run and merged list ends with this hit, which comes after every real one in depth (a
-// hit's z0 is finite: tidy drops NaN depths, and hits lie in front of the blend's end): the
+// hit's z0 is finite: take_point and take_volume keep only hits that start in [za, zb)): the
 // merges then take heads without asking which lists are empty.
 constexpr float kInf = std::numeric_limits<float>::infinity();
 const CastRayHit kEndOfRun{0, 0, 0, 0, kInf, kInf};
