@@ -18,21 +18,18 @@ namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
 const CastRayHit kEndOfRun{0, 0, 0, 0, kInf, kInf};
 
-// Whether hit b of side 1 comes before hit a of side 0, both through slot 0: canonical_less(b, a),
-// since at equal (z0, z1) canonical_less orders by side first; the column and sample are never
-// compared.
-bool side_one_first(const CastRayHit& b, const CastRayHit& a) {
-    if (b.z0 != a.z0) return b.z0 < a.z0;
-    return b.z1 < a.z1;
-}
-
-// Whether hit b, taken through slot 1, comes before hit a taken through slot 0:
-// canonical_less(b, a) with their slots, which decide only at equal depths and sides.
-bool slot_one_first(const CastRayHit& b, const CastRayHit& a) {
+// Whether hit b of a later list comes before hit a of an earlier one in both merges (side 1
+// against side 0, then slot 1 against slot 0): canonical_less(b, a), since within a list the side
+// and slot are fixed and at equal (z0, z1) canonical_less orders by side and then slot (a tie of
+// both keeps a, the earlier list's); the column and sample are never compared.
+bool later_list_first(const CastRayHit& b, const CastRayHit& a) {
     if (b.z0 != a.z0) return b.z0 < a.z0;
     if (b.z1 != a.z1) return b.z1 < a.z1;
     return b.side < a.side;
 }
+
+// The hits of a run or merged list, less its kEndOfRun.
+size_t hits_in(const std::vector<CastRayHit>& list) { return list.size() - 1; }
 
 // The pieces each ray takes through slot 0 of each side: ray i's slot-1 hits are ray i + 1's
 // slot-0 pieces taken through slot 1 (take_slots), so each piece is kept once and a ray's list is
@@ -66,7 +63,7 @@ struct SlotZeroPieces {
     // returns how many are volume pieces. Ray i's slot-0 hits are both_sides(i), its slot-1 hits
     // both_sides(i + 1), which ray i + 1 then takes through slot 0: each merge of two sides is
     // done once (fog's engine at 1 thread 0.74 s -> 0.70 s, against one merge of the four runs).
-    // Heads compare by depth and side alone, and a hit is copied whole before its slot is set
+    // Heads compare by depth and side alone (later_list_first), and a hit is copied whole before its slot is set
     // (a tournament over copies of the heads with their slots set, canonical_less between them,
     // held fog's engine at 1.14 s).
     uint64_t merge(int i, int slots, std::vector<CastRayHit>& out) {
@@ -74,7 +71,7 @@ struct SlotZeroPieces {
         const std::vector<CastRayHit>* next = slots > 1 ? &both_sides(i + 1) : nullptr;
         const CastRayHit* a = own.data();
         const CastRayHit* b = next ? next->data() : &kEndOfRun;
-        const size_t total = own.size() - 1 + (next ? next->size() - 1 : 0);  // less kEndOfRun
+        const size_t total = hits_in(own) + (next ? hits_in(*next) : 0);
         // Reserved, not resized: resizing would first zero every hit (fog's engine 4% faster).
         out.clear();
         out.reserve(total);
@@ -82,7 +79,7 @@ struct SlotZeroPieces {
         for (size_t k = 0; k < total; ++k) {
             // The hit is copied whole and its slot set in place: a copy with its slot changed
             // first was read back whole from the two stores, which the processor cannot forward.
-            if (slot_one_first(*b, *a)) {
+            if (later_list_first(*b, *a)) {
                 out.push_back(*b++);
                 out.back().slot = 1;
             } else {
@@ -106,11 +103,11 @@ private:
         const std::vector<CastRayHit>& r0 = side[0][size_t(j)];
         const std::vector<CastRayHit>& r1 = side[1][size_t(j)];
         const CastRayHit *a = r0.data(), *b = r1.data();
-        const size_t total = r0.size() - 1 + r1.size() - 1;
+        const size_t total = hits_in(r0) + hits_in(r1);
         out.clear();
         out.reserve(total + 1);
         for (size_t k = 0; k < total; ++k) {
-            const CastRayHit* h = side_one_first(*b, *a) ? b++ : a++;
+            const CastRayHit* h = later_list_first(*b, *a) ? b++ : a++;
             // A sample found twice (from the two segments meeting at a bound) is kept once, as
             // finish_ray does.
             if (!out.empty() && out.back() == *h) continue;
