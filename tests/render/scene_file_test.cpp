@@ -240,4 +240,3 @@ TEST(SceneFile, TextureParityIsDefinedForEveryCoordinate) {
 
 }  // namespace
 }  // namespace multirig
-
