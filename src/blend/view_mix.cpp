@@ -6,6 +6,23 @@
 
 namespace multirig {
 
+namespace {
+
+// total[j] += scale * c[j] for the n channels. n is known only at run time, and the loop's own
+// instructions were most of a hit's colour work; RGB, the common case, is written out with the
+// same arithmetic per channel (fog: 17 fewer instructions a hit, callgrind).
+[[gnu::always_inline]] inline void add_scaled(double* total, const float* c, double scale, int n) {
+    if (n == 3) {
+        total[0] += scale * c[0];
+        total[1] += scale * c[1];
+        total[2] += scale * c[2];
+        return;
+    }
+    for (int j = 0; j < n; ++j) total[j] += scale * c[j];
+}
+
+}  // namespace
+
 void IntervalMixer::reset(AlphaMode mode, int colours) {
     mode_ = mode;
     colours_ = colours;
@@ -135,8 +152,7 @@ IntervalMixer::TotalsStep IntervalMixer::add_to_totals(const RaySample& h, const
         group_.zback = h.zback;
         group_room_ = k.room;
     }
-    double* total = tot_.colour.data();
-    for (int j = 0; j < colours_; ++j) total[j] += k.scale * c[j];
+    add_scaled(tot_.colour.data(), c, k.scale, colours_);
     tot_.alpha += k.dA;
     return {.contributes = true, .opens = opens, .dA = k.dA, .group_room = group_room_};
 }

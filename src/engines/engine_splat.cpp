@@ -69,13 +69,14 @@ struct SlotZeroPieces {
     uint64_t merge(int i, int slots, std::vector<CastRayHit>& out) {
         const std::vector<CastRayHit>& own = both_sides(i);
         const std::vector<CastRayHit>* next = slots > 1 ? &both_sides(i + 1) : nullptr;
+        const uint64_t volumes = both_volumes_[size_t(i & 1)] +
+                                 (next ? both_volumes_[size_t((i + 1) & 1)] : 0);
         const CastRayHit* a = own.data();
         const CastRayHit* b = next ? next->data() : &kEndOfRun;
         const size_t total = hits_in(own) + (next ? hits_in(*next) : 0);
         // Reserved, not resized: resizing would first zero every hit (fog's engine 4% faster).
         out.clear();
         out.reserve(total);
-        uint64_t volumes = 0;
         for (size_t k = 0; k < total; ++k) {
             // The hit is copied whole and its slot set in place: a copy with its slot changed
             // first was read back whole from the two stores, which the processor cannot forward.
@@ -85,7 +86,6 @@ struct SlotZeroPieces {
             } else {
                 out.push_back(*a++);
             }
-            volumes += out.back().is_point() ? 0 : 1;
         }
         return volumes;
     }
@@ -95,6 +95,7 @@ private:
     // kEndOfRun; rays j and j + 1 keep theirs in the two lists by parity.
     std::array<std::vector<CastRayHit>, 2> both_;
     std::array<int, 2> both_ray_ = {-1, -1};
+    std::array<uint64_t, 2> both_volumes_ = {0, 0};  // the lists' volume pieces, counted once
 
     const std::vector<CastRayHit>& both_sides(int j) {
         std::vector<CastRayHit>& out = both_[size_t(j & 1)];
@@ -106,21 +107,24 @@ private:
         const size_t total = hits_in(r0) + hits_in(r1);
         out.clear();
         out.reserve(total + 1);
+        uint64_t volumes = 0;
         for (size_t k = 0; k < total; ++k) {
             const CastRayHit* h = later_list_first(*b, *a) ? b++ : a++;
             // A sample found twice (from the two segments meeting at a bound) is kept once, as
             // finish_ray does.
             if (!out.empty() && out.back() == *h) continue;
             out.push_back(*h);
+            volumes += h->is_point() ? 0 : 1;
         }
         out.push_back(kEndOfRun);
+        both_volumes_[size_t(j & 1)] = volumes;
         return out;
     }
 };
 
-// Sends every sample of one side's row that meets the blend to its ray (the shared rules); `send`
-// drops rays outside [0, W] and slot-1 hits (SlotZeroPieces). Columns
-// are walked the way the side's tap shift moves with depth: right to left where it decreases.
+// Sends every sample of one side's row that meets the blend to its ray (the shared rules) through
+// SendSlotZero. Columns are walked the way the side's tap shift moves with depth: right to left
+// where it decreases.
 template <class Send>
 void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Send&& send,
                 EngineStats& stats) {
@@ -150,6 +154,19 @@ void splat_side(const SlicePath& P, const SideRow& row, double za, double zb, Se
     }
 }
 
+// Keeps each slot-0 hit of rays [0, W] in its ray's run (SlotZeroPieces); take_slots hands it no
+// slot-1 hits (SlotZeroTake).
+struct SendSlotZero {
+    static constexpr bool kSlotZeroOnly = true;
+    std::vector<std::vector<CastRayHit>>* rays;
+    int W;
+
+    void operator()(int i, const CastRayHit& h) const {
+        assert(h.slot == 0 && h.z0 < kInf);  // kEndOfRun comes after it
+        if (i >= 0 && i <= W) (*rays)[size_t(i)].push_back(h);
+    }
+};
+
 // Splats both sides' rows of the slice into the thread's SlotZeroPieces (reused by its slices: no
 // allocation per row), its runs sorted.
 SlotZeroPieces& splat_slice(const BlendGeometry& g, const SliceInputs& in, const SlicePaths& paths,
@@ -158,13 +175,9 @@ SlotZeroPieces& splat_slice(const BlendGeometry& g, const SliceInputs& in, const
     thread_local SlotZeroPieces pieces;
     pieces.begin(W);
     for (int side = 0; side < 2; ++side) {
-        auto& rays = pieces.side[size_t(side)];
         // Every ray's pieces are kept, also those only inactive rays read: filtering them cost
         // more instructions than it saved on fog and castle (callgrind, 0.3-1%).
-        auto send = [&](int i, const CastRayHit& h) {
-            assert(h.z0 < kInf);  // kEndOfRun comes after it
-            if (h.slot == 0 && i >= 0 && i <= W) rays[size_t(i)].push_back(h);
-        };
+        SendSlotZero send{&pieces.side[size_t(side)], W};
         splat_side(paths[side], side_row(in, side, W), g.za(), g.zb(), send, stats);
     }
     pieces.finish_runs();

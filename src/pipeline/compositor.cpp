@@ -160,13 +160,11 @@ struct PieceMemos {
         size_t size = 0;
 
         void clear() { size = 0; }
-        // `n` more pieces, their colours all 0.
-        void grow(size_t n, size_t colour_count) {
+        // Room for `n` more pieces.
+        void make_room(size_t n, size_t colour_count) {
             const size_t end = size + n;
             if (pieces.size() < end) pieces.resize(end);
             if (colours.size() < end * colour_count) colours.resize(end * colour_count);
-            for (size_t k = size * colour_count; k < end * colour_count; ++k) colours[k] = 0.0f;
-            size = end;
         }
         float* colour_of(size_t k, size_t colour_count) {
             return colours.data() + colour_count * k;
@@ -202,6 +200,10 @@ struct RigSamples {
     SampleDepths depths;
     const float* alpha = nullptr;
     std::vector<std::pair<const float*, int>> colour;  // (input values, output colour index)
+    // The rig's channels are the output's three, in order: colour_of writes them out (the loop
+    // over `colour` was most of a piece's colour instructions, callgrind).
+    std::array<const float*, 3> rgb{};
+    bool is_rgb = false;
     int32_t rig = -1;
 
     void bind(const EyeRow& r, size_t k) {
@@ -212,11 +214,24 @@ struct RigSamples {
         colour.clear();
         for (auto [ic, oc] : map.colour)
             colour.push_back({rows->channels[size_t(ic)].values.data(), oc});
+        is_rgb = r.colours == 3 && colour.size() == 3;
+        for (size_t c = 0; c < colour.size() && is_rgb; ++c) {
+            is_rgb = colour[c].second == int(c);
+            rgb[c] = colour[c].first;
+        }
         rig = int32_t(k);
     }
+    // Whether colour_of writes every output channel.
+    bool fills(size_t colours) const { return colour.size() == colours; }
     // Sample k's colour scaled by `scale` into its output channels of `out` (the others are left
     // as they are).
     void colour_of(uint64_t k, float scale, float* out) const {
+        if (is_rgb) {
+            out[0] = rgb[0][k] * scale;
+            out[1] = rgb[1][k] * scale;
+            out[2] = rgb[2][k] * scale;
+            return;
+        }
         for (auto [values, oc] : colour) out[oc] = values[k] * scale;
     }
     // Sample k (Z < hi) clipped to [lo, hi) into `s` and its colour into `c` (colour_of); false
@@ -294,7 +309,7 @@ struct RayWork {
     BlendSide sides[2];  // of the current blend
     PieceMemos memo[2];  // per side of the current blend
     PieceMemos::Pieces ray_own;    // the current chunk's slot-0 pieces the previous ray lacked
-    std::vector<PieceRef> pieces;  // the current chunk's hits' pieces (find_chunk_pieces)
+    std::array<PieceRef, kChunk> pieces;  // the current chunk's hits' pieces (find_chunk_pieces)
     // The current chunk's new pieces: kept here, as a local array they were zeroed for every
     // chunk (1.5% of fog's frame).
     std::array<NewPiece, kChunk> fresh;
@@ -524,32 +539,23 @@ void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first
                        const CastRayHit* last, RayWork& w) {
     const size_t n = size_t(last - first), nc = size_t(r.colours);
     assert(n <= kChunk);
-    w.pieces.assign(n, PieceRef{});
-    size_t own = 0;           // new slot-0 pieces
-    size_t kept[2] = {0, 0};  // new slot-1 pieces, per side
+    // Room for the whole chunk in each list a new piece may go to: the pieces are then placed in
+    // one pass over the hits, not counted first.
+    w.ray_own.clear();
+    w.ray_own.make_room(n, nc);
+    for (auto& memo : w.memo) memo.for_next.make_room(n, nc);
+    const bool filled[2] = {w.sides[0].samples.fills(nc), w.sides[1].samples.fills(nc)};
+    std::array<NewPiece, kChunk>& fresh = w.fresh;
+    size_t count = 0;
     for (size_t k = 0; k < n; ++k) {
         const CastRayHit& h = first[k];
         if (h.slot == 0 && (w.pieces[k] = w.memo[h.side].find(h)).piece) continue;
-        ++(h.slot == 0 ? own : kept[h.side]);
-    }
-    w.ray_own.clear();
-    w.ray_own.grow(own, nc);
-    size_t next_kept[2];
-    for (int s = 0; s < 2; ++s) {
-        PieceMemos::Pieces& keep = w.memo[s].for_next;
-        next_kept[s] = keep.size;
-        keep.grow(kept[s], nc);
-    }
-    std::array<NewPiece, kChunk>& fresh = w.fresh;
-    size_t count = 0, next_own = 0;
-    for (size_t k = 0; k < n; ++k) {
-        if (w.pieces[k].piece) continue;
-        const CastRayHit& h = first[k];
         PieceMemos::Pieces& to = h.slot == 0 ? w.ray_own : w.memo[h.side].for_next;
-        const size_t at = h.slot == 0 ? next_own++ : next_kept[h.side]++;
+        const size_t at = to.size++;
         NewPiece& p = fresh[count++];
         PieceMemo* memo = &to.pieces[at];
         float* colour = to.colour_of(at, nc);
+        if (!filled[h.side]) std::fill_n(colour, nc, 0.0f);  // the channels its rig lacks
         p.hit = &h;
         p.memo = memo;
         p.colour = colour;
@@ -591,29 +597,30 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayH
                     RayWork& w, CompositeStats& st, Take&& take) {
     // The statistics are counted in registers: incrementing hits_slot[h.slot] in memory chained
     // every hit's increment to the last one's store (a tenth of the ray loop in the profile).
+    // Each hit's slot is counted where it is weighed, the hits after a stop afterwards.
     uint64_t slot1 = 0, reweighted = 0;
-    for (const CastRayHit& h : hits) {
-        assert(h.slot == 0 || h.slot == 1);
-        slot1 += h.slot == 1 ? 1 : 0;
-    }
-    st.hits_slot[0] += hits.size() - slot1;
-    st.hits_slot[1] += slot1;
     const Eye eye = eye_at(r.eye);
     TapSteps steps{{&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
     for (auto& memo : w.memo) memo.next_ray();
-    auto weigh_until_stopped = [&] {
+    // The index of the hit after the last one weighed.
+    auto weigh_until_stopped = [&]() -> size_t {
         for (size_t first = 0; first < hits.size(); first += kChunk) {
             const size_t last = std::min(hits.size(), first + kChunk);
             find_chunk_pieces(r, m, i, hits.data() + first, hits.data() + last, w);
             for (size_t k = first; k < last; ++k) {
+                const CastRayHit& h = hits[k];
+                assert(h.slot == 0 || h.slot == 1);
+                slot1 += size_t(h.slot);
                 const PieceRef ref = w.pieces[k - first];
-                if (!take(weigh_hit(r, m, i, hits[k], *ref.piece, steps, w, reweighted),
-                          ref.colour))
-                    return;
+                if (!take(weigh_hit(r, m, i, h, *ref.piece, steps, w, reweighted), ref.colour))
+                    return k + 1;
             }
         }
+        return hits.size();
     };
-    weigh_until_stopped();
+    for (size_t k = weigh_until_stopped(); k < hits.size(); ++k) slot1 += size_t(hits[k].slot);
+    st.hits_slot[0] += hits.size() - slot1;
+    st.hits_slot[1] += slot1;
     st.hits_reweighted += reweighted;
 }
 

@@ -27,6 +27,7 @@
 #include <cassert>
 #include <cstdint>
 #include <optional>
+#include <type_traits>
 #include <vector>
 
 #include "multirig/blend/blend_geometry.h"
@@ -119,12 +120,18 @@ private:
     const SlicePath* path_[2] = {nullptr, nullptr};
 };
 
+/// A take that keeps slot 0's hits alone (its kSlotZeroOnly is true) is handed no others: the
+/// splat engine's, whose rays take their slot-1 hits from the next ray's slot-0 ones.
+template <class Take>
+concept SlotZeroTake = requires { requires std::remove_cvref_t<Take>::kSlotZeroOnly; };
+
 /// Takes the hit [z0, z1) of the sample `sample` of column c through each slot: ray
 /// c - shift - slot (the ray may lie outside [0, W): the caller drops it).
 template <class Take>
 void take_slots(const SlicePath& P, int shift, int c, uint64_t sample, float z0, float z1,
                 Take&& take) {
-    for (int slot = 0; slot < P.slots(); ++slot)
+    const int slots = SlotZeroTake<Take> ? 1 : P.slots();
+    for (int slot = 0; slot < slots; ++slot)
         take(c - shift - slot,
              CastRayHit{int16_t(P.side()), int16_t(slot), int32_t(c), sample, z0, z1});
 }
