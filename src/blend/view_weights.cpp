@@ -76,7 +76,7 @@ PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
 
 HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const PieceViews& pv,
                      const RowKnowledge& know) {
-    if (know.knows_blend && know.knows_blend[ray]) return {own_view_weight(h, pv), false};
+    if (know.ray_knows_blend(ray)) return {own_view_weight(h, pv), false};
     // views_at's weights and knowledge, summed as they are found (the same order and arithmetic:
     // 1% of a dense blend's frame went to filling the Views table first).
     const double z = piece_middle(h);

@@ -63,9 +63,9 @@ struct SlotZeroPieces {
     // returns how many are volume pieces. Ray i's slot-0 hits are both_sides(i), its slot-1 hits
     // both_sides(i + 1), which ray i + 1 then takes through slot 0: each merge of two sides is
     // done once (fog's engine at 1 thread 0.74 s -> 0.70 s, against one merge of the four runs).
-    // Heads compare by depth and side alone (later_list_first), and a hit is copied whole before its slot is set
-    // (a tournament over copies of the heads with their slots set, canonical_less between them,
-    // held fog's engine at 1.14 s).
+    // Heads compare by depth and side alone (later_list_first), and a hit is copied whole before
+    // its slot is set (a tournament over copies of the heads with their slots set,
+    // canonical_less between them, held fog's engine at 1.14 s).
     uint64_t merge(int i, int slots, std::vector<CastRayHit>& out) {
         const std::vector<CastRayHit>& own = both_sides(i);
         const std::vector<CastRayHit>* next = slots > 1 ? &both_sides(i + 1) : nullptr;
@@ -74,17 +74,18 @@ struct SlotZeroPieces {
         const CastRayHit* a = own.data();
         const CastRayHit* b = next ? next->data() : &kEndOfRun;
         const size_t total = hits_in(own) + (next ? hits_in(*next) : 0);
-        // Reserved, not resized: resizing would first zero every hit (fog's engine 4% faster).
-        out.clear();
-        out.reserve(total);
-        for (size_t k = 0; k < total; ++k) {
+        // Resized, not cleared: `out` still holds an earlier ray's list, so only the hits beyond
+        // its length are zeroed before they are written (zeroing them all cost fog's engine 4%).
+        out.resize(total);
+        CastRayHit* o = out.data();
+        for (size_t k = 0; k < total; ++k, ++o) {
             // The hit is copied whole and its slot set in place: a copy with its slot changed
             // first was read back whole from the two stores, which the processor cannot forward.
             if (later_list_first(*b, *a)) {
-                out.push_back(*b++);
-                out.back().slot = 1;
+                *o = *b++;
+                o->slot = 1;
             } else {
-                out.push_back(*a++);
+                *o = *a++;
             }
         }
         return volumes;
@@ -105,18 +106,21 @@ private:
         const std::vector<CastRayHit>& r1 = side[1][size_t(j)];
         const CastRayHit *a = r0.data(), *b = r1.data();
         const size_t total = hits_in(r0) + hits_in(r1);
-        out.clear();
-        out.reserve(total + 1);
+        // Room for every hit, written in place and cut to those kept (as merge's `out`).
+        out.resize(total + 1);
+        CastRayHit* const start = out.data();
+        CastRayHit* o = start;
         uint64_t volumes = 0;
         for (size_t k = 0; k < total; ++k) {
             const CastRayHit* h = later_list_first(*b, *a) ? b++ : a++;
             // A sample found twice (from the two segments meeting at a bound) is kept once, as
             // finish_ray does.
-            if (!out.empty() && out.back() == *h) continue;
-            out.push_back(*h);
+            if (o != start && o[-1] == *h) continue;
+            *o++ = *h;
             volumes += h->is_point() ? 0 : 1;
         }
-        out.push_back(kEndOfRun);
+        *o++ = kEndOfRun;
+        out.resize(size_t(o - start));
         both_volumes_[size_t(j & 1)] = volumes;
         return out;
     }
@@ -223,8 +227,10 @@ void SplatEngine::slice_rays(const BlendGeometry& g, const SliceInputs& in,
         bool any = false;
         for (int k = 0; k < count; ++k) {
             std::vector<CastRayHit>& ray = work[size_t(k)];
-            ray.clear();
-            if (!active[size_t(first + k)]) continue;
+            if (!active[size_t(first + k)]) {
+                ray.clear();
+                continue;
+            }
             take_ray(pieces, paths, first + k, g.slots(), ray, stats);
             any = true;
         }

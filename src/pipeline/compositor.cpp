@@ -571,10 +571,12 @@ void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first
 
 // Weights: hit `h` of ray i, of piece `p`, as a sample, weighted by hit_weight (view_weights.h),
 // with its slot and tap step for the mix.
-// `reweighted` counts the hits hit_weight reweighted.
-RaySample weigh_hit(const EyeRow& r, size_t m, int i, const CastRayHit& h, const PieceMemo& p,
-                    TapSteps& steps, RayWork& w, uint64_t& reweighted) {
-    const HitWeight hw = hit_weight(r.comp.geometry(int(m)), i, h, p.views, w.knowledge);
+// `reweighted` counts the hits hit_weight reweighted; `knows_blend` is
+// w.knowledge.ray_knows_blend(i).
+RaySample weigh_hit(const EyeRow& r, size_t m, int i, bool knows_blend, const CastRayHit& h,
+                    const PieceMemo& p, TapSteps& steps, RayWork& w, uint64_t& reweighted) {
+    const HitWeight hw =
+        hit_weight(r.comp.geometry(int(m)), i, knows_blend, h, p.views, w.knowledge);
     reweighted += hw.reweighted ? 1 : 0;
     RaySample rs;
     rs.z = h.z0;
@@ -602,6 +604,7 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayH
     const Eye eye = eye_at(r.eye);
     TapSteps steps{{&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
     for (auto& memo : w.memo) memo.next_ray();
+    const bool knows_blend = w.knowledge.ray_knows_blend(i);
     // The index of the hit after the last one weighed.
     auto weigh_until_stopped = [&]() -> size_t {
         for (size_t first = 0; first < hits.size(); first += kChunk) {
@@ -612,7 +615,8 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayH
                 assert(h.slot == 0 || h.slot == 1);
                 slot1 += size_t(h.slot);
                 const PieceRef ref = w.pieces[k - first];
-                if (!take(weigh_hit(r, m, i, h, *ref.piece, steps, w, reweighted), ref.colour))
+                if (!take(weigh_hit(r, m, i, knows_blend, h, *ref.piece, steps, w, reweighted),
+                          ref.colour))
                     return k + 1;
             }
         }

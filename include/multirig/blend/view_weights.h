@@ -43,6 +43,7 @@ struct RowKnowledge {
     /// lookups). Null: every ray is looked up.
     const char* knows_blend = nullptr;
 
+    bool ray_knows_blend(int ray) const { return knows_blend && knows_blend[ray]; }
     bool knows(int side, int column, double z) const {
         if (column < 0 || column >= width) return false;
         const float* k = known_until[side];
@@ -99,6 +100,14 @@ HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const
 /// The same from the piece's opacity (for a point sample only `alpha` matters), eye e.
 HitWeight hit_weight(const BlendGeometry& g, Eye e, int ray, const CastRayHit& h,
                      const PieceOpacity& piece, const RowKnowledge& know);
+/// hit_weight on a ray whose know.ray_knows_blend(ray) the caller read once for all its hits
+/// (`ray_knows_blend`): the same weight, without a look-up for every hit.
+inline HitWeight hit_weight(const BlendGeometry& g, int ray, bool ray_knows_blend,
+                            const CastRayHit& h, const PieceViews& views,
+                            const RowKnowledge& know) {
+    if (ray_knows_blend) return {own_view_weight(h, views), false};
+    return hit_weight(g, ray, h, views, know);
+}
 
 /// What every ray's views have at one depth z, before the ray's columns: the blend weights and
 /// both sides' taps there (the same for every ray of a row and eye).
