@@ -74,8 +74,9 @@ struct SlotZeroPieces {
         const CastRayHit* a = own.data();
         const CastRayHit* b = next ? next->data() : &kEndOfRun;
         const size_t total = hits_in(own) + (next ? hits_in(*next) : 0);
-        // Resized, not cleared: `out` still holds an earlier ray's list, so only the hits beyond
-        // its length are zeroed before they are written (zeroing them all cost fog's engine 4%).
+        // Resized, not cleared: where `out` holds an earlier ray's list (slice_rays' lists of an
+        // active ray), only the hits beyond its length are zeroed before they are written
+        // (zeroing them all cost fog's engine 4%).
         out.resize(total);
         CastRayHit* o = out.data();
         for (size_t k = 0; k < total; ++k, ++o) {
@@ -106,7 +107,8 @@ private:
         const std::vector<CastRayHit>& r1 = side[1][size_t(j)];
         const CastRayHit *a = r0.data(), *b = r1.data();
         const size_t total = hits_in(r0) + hits_in(r1);
-        // Room for every hit, written in place and cut to those kept (as merge's `out`).
+        // Room for every hit, resized as merge's `out` is, written in place and cut to those
+        // kept.
         out.resize(total + 1);
         CastRayHit* const start = out.data();
         CastRayHit* o = start;

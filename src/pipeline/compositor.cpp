@@ -308,7 +308,7 @@ struct RayWork {
     uint64_t tau_first[2] = {0, 0};
     BlendSide sides[2];  // of the current blend
     PieceMemos memo[2];  // per side of the current blend
-    PieceMemos::Pieces ray_own;    // the current chunk's slot-0 pieces the previous ray lacked
+    PieceMemos::Pieces ray_own;  // the current chunk's slot-0 pieces the previous ray lacked
     std::array<PieceRef, kChunk> pieces;  // the current chunk's hits' pieces (find_chunk_pieces)
     // The current chunk's new pieces: kept here, as a local array they were zeroed for every
     // chunk (1.5% of fog's frame).
@@ -622,7 +622,10 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayH
         }
         return hits.size();
     };
-    for (size_t k = weigh_until_stopped(); k < hits.size(); ++k) slot1 += size_t(hits[k].slot);
+    for (size_t k = weigh_until_stopped(); k < hits.size(); ++k) {
+        assert(hits[k].slot == 0 || hits[k].slot == 1);
+        slot1 += size_t(hits[k].slot);
+    }
     st.hits_slot[0] += hits.size() - slot1;
     st.hits_slot[1] += slot1;
     st.hits_reweighted += reweighted;

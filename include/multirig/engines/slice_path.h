@@ -125,8 +125,9 @@ private:
 template <class Take>
 concept SlotZeroTake = requires { requires std::remove_cvref_t<Take>::kSlotZeroOnly; };
 
-/// Takes the hit [z0, z1) of the sample `sample` of column c through each slot: ray
-/// c - shift - slot (the ray may lie outside [0, W): the caller drops it).
+/// Takes the hit [z0, z1) of the sample `sample` of column c through each slot (slot 0 alone for
+/// a SlotZeroTake, here and in take_point and take_volume): ray c - shift - slot (the ray may
+/// lie outside [0, W): the caller drops it).
 template <class Take>
 void take_slots(const SlicePath& P, int shift, int c, uint64_t sample, float z0, float z1,
                 Take&& take) {
