@@ -439,12 +439,16 @@ void BlendGeometry::ray_crossings(int side, Eye e, double z0, double z1,
     crossings(side, e, 0.5, z0, z1, out);
 }
 
+double BlendGeometry::blend_u(double z) const {
+    return std::clamp((z - za_) / (zb_ - za_), 0.0, 1.0);
+}
+
 double BlendGeometry::weight(int side, double z) const {
     double w1;
     if (spec_.shape == RayShape::Hard) {
         w1 = z < zmid_ ? 0.0 : 1.0;
     } else {
-        double u = std::clamp((z - za_) / (zb_ - za_), 0.0, 1.0);
+        const double u = blend_u(z);
         w1 = spec_.weights == WeightCurve::Smooth ? u * u * (3 - 2 * u) : u;
     }
     return side == 0 ? 1 - w1 : w1;
@@ -455,8 +459,16 @@ double BlendGeometry::weight(int side, double z0, double z1, float alpha) const 
 }
 
 double BlendGeometry::weight(int side, double z0, double z1, const PieceOpacity& piece) const {
+    if (!(z1 > z0) || spec_.shape == RayShape::Hard) return weight(side, z0, z1, piece, 0.0, 0.0);
+    // (Hits are clipped to the blend, but as floats: blend_u clamps the rounding.)
+    return weight(side, z0, z1, piece, blend_u(z0), blend_u(z1));
+}
+
+double BlendGeometry::weight(int side, double z0, double z1, const PieceOpacity& piece, double u0,
+                             double u1) const {
     assert(z0 <= z1);
     if (!(z1 > z0)) return weight(side, z0);
+    assert(spec_.shape == RayShape::Hard || (u0 == blend_u(z0) && u1 == blend_u(z1)));
     const float alpha = float(piece.alpha);
     double w1;
     if (spec_.shape == RayShape::Hard) {
@@ -466,10 +478,7 @@ double BlendGeometry::weight(int side, double z0, double z1, const PieceOpacity&
         w1 = alpha > 0.0f ? 1.0 - double(split_alpha(alpha, x)) / double(alpha) : 1.0 - x;
     } else {
         // u = u0 + h s over the piece, s in [0, 1]; E[w(u)] from the moments of s.
-        // (Hits are clipped to the blend, but as floats: clamp the rounding.)
-        const double D = zb_ - za_;
-        const double u0 = std::clamp((z0 - za_) / D, 0.0, 1.0);
-        const double h = std::clamp((z1 - za_) / D, 0.0, 1.0) - u0;
+        const double h = u1 - u0;
         if (spec_.weights == WeightCurve::Smooth) {
             // E[3u^2 - 2u^3] with E[u^2], E[u^3] expanded in powers of s.
             const auto [m1, m2, m3] = volume_opacity_moments(piece);

@@ -56,12 +56,13 @@ PieceViews piece_views(const BlendGeometry& g, Eye e, const CastRayHit& h, int s
     return piece_views(g, h, shift, piece, g.taps_both(e, piece_middle(h)));
 }
 
-PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
-                       const PieceOpacity& piece,
-                       const std::array<BlendGeometry::Taps, 2>& middle_taps) {
+namespace {
+
+// piece_views with the piece's blend weight w1 = g.weight(1, ...) found.
+PieceViews piece_views_weighed(const CastRayHit& h, int shift, double w1,
+                               const std::array<BlendGeometry::Taps, 2>& middle_taps) {
     PieceViews v;
     // weight(0, ...) is 1 - weight(1, ...) exactly (blend_geometry.h): one evaluation.
-    const double w1 = g.weight(1, h.z0, h.z1, piece);
     v.blend_weight[0] = 1.0 - w1;
     v.blend_weight[1] = w1;
     v.taps[0] = middle_taps[0];
@@ -72,6 +73,21 @@ PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
     BlendGeometry::Taps& t = v.taps[h.side];
     if (shift != t.n) t = {shift, std::clamp(t.f + double(t.n - shift), 0.0, 1.0)};
     return v;
+}
+
+}  // namespace
+
+PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
+                       const PieceOpacity& piece,
+                       const std::array<BlendGeometry::Taps, 2>& middle_taps) {
+    return piece_views_weighed(h, shift, g.weight(1, h.z0, h.z1, piece), middle_taps);
+}
+
+PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
+                       const PieceOpacity& piece,
+                       const std::array<BlendGeometry::Taps, 2>& middle_taps, double u0,
+                       double u1) {
+    return piece_views_weighed(h, shift, g.weight(1, h.z0, h.z1, piece, u0, u1), middle_taps);
 }
 
 HitWeight hit_weight(const BlendGeometry& g, int ray, const CastRayHit& h, const PieceViews& pv,

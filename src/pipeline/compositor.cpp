@@ -365,15 +365,29 @@ void clip_segment(const RigSamples& src, size_t p, int colours, double lo, doubl
     }
 }
 
-// Indices 0..n-1 of `samples`, stably sorted by (Z, ZBack) when `sort`.
+// Indices 0..n-1 of `samples`, stably sorted by (Z, ZBack) when `sort`. A pixel's samples are
+// few and nearly in order: an insertion sort (stable) takes them without the buffer
+// std::stable_sort allocates for every pixel (1.8% of fog's instructions), which sorts the long
+// ones (an insertion sort is quadratic).
 void depth_order(const RaySamples& samples, bool sort, std::vector<uint32_t>& order) {
+    constexpr size_t kInsertionSortMax = 32;
     order.resize(samples.size());
     std::iota(order.begin(), order.end(), 0u);
-    if (sort)
-        std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
-            const RaySample &sa = samples.samples[a], &sb = samples.samples[b];
-            return sa.z != sb.z ? sa.z < sb.z : sa.zback < sb.zback;
-        });
+    if (!sort) return;
+    const auto before = [&](uint32_t a, uint32_t b) {
+        const RaySample &sa = samples.samples[a], &sb = samples.samples[b];
+        return sa.z != sb.z ? sa.z < sb.z : sa.zback < sb.zback;
+    };
+    if (order.size() > kInsertionSortMax) {
+        std::stable_sort(order.begin(), order.end(), before);
+        return;
+    }
+    for (size_t k = 1; k < order.size(); ++k) {
+        const uint32_t q = order[k];
+        size_t j = k;
+        for (; j > 0 && before(q, order[j - 1]); --j) order[j] = order[j - 1];
+        order[j] = q;
+    }
 }
 
 // A straight segment: every ray takes its own pixel of rig `rig` in [lo, hi), composited in
@@ -522,9 +536,13 @@ void find_piece(const EyeRow& r, size_t m, int i, const NewPiece& p, RayWork& w)
     out.segment = side.segment = P.segment_near(middle, side.segment);
     const std::vector<double>& b = P.bounds();
     const bool whole = h.z0 == float(b[out.segment]) && h.z1 == float(b[out.segment + 1]);
-    out.views = piece_views(
-        g, h, h.column - i - h.slot, opacity,
-        whole ? r.comp.segment_taps(int(m), eye, h.side)[out.segment] : g.taps_both(eye, middle));
+    const int shift = h.column - i - h.slot;
+    if (whole) {
+        const Compositor::SegmentViews& s = r.comp.segment_views(int(m), eye, h.side)[out.segment];
+        out.views = piece_views(g, h, shift, opacity, s.taps, s.u0, s.u1);
+    } else {
+        out.views = piece_views(g, h, shift, opacity, g.taps_both(eye, middle));
+    }
     side.samples.colour_of(h.sample, out.piece.colour_scale, p.colour);  // others stay 0
 }
 
@@ -866,10 +884,11 @@ Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
             for (int side = 0; side < 2; ++side) {
                 const SlicePath& P = paths_.emplace_back(g, side, e);
                 const std::vector<double>& b = P.bounds();
-                auto& taps = segment_taps_.emplace_back();
-                for (size_t j = 0; j + 1 < b.size(); ++j)
-                    taps.push_back(
-                        g.taps_both(e, 0.5 * (double(float(b[j])) + double(float(b[j + 1])))));
+                auto& views = segment_views_.emplace_back();
+                for (size_t j = 0; j + 1 < b.size(); ++j) {
+                    const double z0 = double(float(b[j])), z1 = double(float(b[j + 1]));
+                    views.push_back({g.taps_both(e, 0.5 * (z0 + z1)), g.blend_u(z0), g.blend_u(z1)});
+                }
             }
     engine_ = make_engine(options_.engine, options_.engine_options);
     work_pool_ = std::make_unique<WorkPool>();

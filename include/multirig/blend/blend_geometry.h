@@ -137,6 +137,13 @@ public:
     /// The same from the piece's opacity in double with its optical depth (no logarithm: the
     /// compositor's hot path, split_volume with tau).
     double weight(int side, double z0, double z1, const PieceOpacity& piece) const;
+    /// The u of weight(side, z), clamp((z - za)/(zb - za), 0, 1): what a volume piece's weight
+    /// reads of its two ends.
+    double blend_u(double z) const;
+    /// weight(side, z0, z1, piece) with u0 = blend_u(z0) and u1 = blend_u(z1) given, bit for bit
+    /// the same (the compositor keeps them per tap-path segment: two divisions less a piece).
+    double weight(int side, double z0, double z1, const PieceOpacity& piece, double u0,
+                  double u1) const;
     /// Parallax x_R - x_L of the composite at depth z (pixels): (b^L(t) - b^R(t)) / a(t) =
     /// -2 f G(t(z)) / z inside (za, zb); p_near(z) for z <= za, p_far(z) for z >= zb (hard:
     /// p_near before switch_depth(), p_far from it).

@@ -82,6 +82,12 @@ PieceViews piece_views(const BlendGeometry& g, Eye e, const CastRayHit& h, int s
 PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
                        const PieceOpacity& piece,
                        const std::array<BlendGeometry::Taps, 2>& middle_taps);
+/// The same with u0, u1 = g.blend_u of the piece's two ends, known to the caller (kept per
+/// tap-path segment bound with the segment's taps).
+PieceViews piece_views(const BlendGeometry& g, const CastRayHit& h, int shift,
+                       const PieceOpacity& piece,
+                       const std::array<BlendGeometry::Taps, 2>& middle_taps, double u0,
+                       double u1);
 /// The middle depth of a hit, at which its piece's views are taken: (z0 + z1) / 2 in double.
 inline double piece_middle(const CastRayHit& h) { return 0.5 * (double(h.z0) + double(h.z1)); }
 

@@ -87,11 +87,15 @@ public:
     const SlicePath& path(int blend, Eye e, int side) const {
         return paths_[path_index(blend, e, side)];
     }
-    /// BlendGeometry::taps_both at the middle (float ends) of each segment of path(blend, e, side):
-    /// the taps of a volume piece that fills its segment, most of a dense blend's pieces.
-    const std::vector<std::array<BlendGeometry::Taps, 2>>& segment_taps(int blend, Eye e,
-                                                                        int side) const {
-        return segment_taps_[path_index(blend, e, side)];
+    /// What a volume piece that fills a segment of path(blend, e, side) (most of a dense blend's
+    /// pieces) takes from the segment alone: BlendGeometry::taps_both at its middle and
+    /// BlendGeometry::blend_u at its two ends (the segment's bounds as floats, as hits have them).
+    struct SegmentViews {
+        std::array<BlendGeometry::Taps, 2> taps;
+        double u0 = 0.0, u1 = 0.0;
+    };
+    const std::vector<SegmentViews>& segment_views(int blend, Eye e, int side) const {
+        return segment_views_[path_index(blend, e, side)];
     }
     const Engine& engine() const { return *engine_; }
     const CompositorOptions& options() const { return options_; }
@@ -133,7 +137,7 @@ private:
     std::vector<std::string> warnings_;
     std::vector<BlendGeometry> geometries_;  // never resized after construction: paths_ point in
     std::vector<SlicePath> paths_;
-    std::vector<std::vector<std::array<BlendGeometry::Taps, 2>>> segment_taps_;  // as paths_
+    std::vector<std::vector<SegmentViews>> segment_views_;  // as paths_
     std::unique_ptr<Engine> engine_;
     // The per-row work buffers of finished row tasks, for the next ones (one set per concurrent
     // task; allocating them per row was 3% of a dense frame). Guarded by its own mutex.
