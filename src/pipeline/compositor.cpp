@@ -887,7 +887,8 @@ Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
                 auto& views = segment_views_.emplace_back();
                 for (size_t j = 0; j + 1 < b.size(); ++j) {
                     const double z0 = double(float(b[j])), z1 = double(float(b[j + 1]));
-                    views.push_back({g.taps_both(e, 0.5 * (z0 + z1)), g.blend_u(z0), g.blend_u(z1)});
+                    views.push_back(
+                        {g.taps_both(e, 0.5 * (z0 + z1)), g.blend_u(z0), g.blend_u(z1)});
                 }
             }
     engine_ = make_engine(options_.engine, options_.engine_options);

@@ -83,7 +83,8 @@ public:
         assert(j + 1 < bounds_.size());
         const bool whole = p0 == bounds_[j] && p1 == bounds_[j + 1];
         const double middle = 0.5 * (p0 + p1);
-        const bool inside = middle - bounds_[j] > bound_band_ && bounds_[j + 1] - middle > bound_band_;
+        const bool inside =
+            middle - bounds_[j] > bound_band_ && bounds_[j + 1] - middle > bound_band_;
         return whole || inside ? shifts_[j] : shift_at(middle);
     }
     /// 1e-9 of the blend's depth scale: ten thousand times the crossings' tolerance.
