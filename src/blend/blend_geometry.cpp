@@ -459,6 +459,7 @@ double BlendGeometry::weight(int side, double z0, double z1, float alpha) const 
 }
 
 double BlendGeometry::weight(int side, double z0, double z1, const PieceOpacity& piece) const {
+    // A point and the hard step do not read u.
     if (!(z1 > z0) || spec_.shape == RayShape::Hard) return weight(side, z0, z1, piece, 0.0, 0.0);
     // (Hits are clipped to the blend, but as floats: blend_u clamps the rounding.)
     return weight(side, z0, z1, piece, blend_u(z0), blend_u(z1));

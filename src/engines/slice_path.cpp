@@ -1,7 +1,5 @@
 #include "multirig/engines/slice_path.h"
 
-#include <cmath>
-
 namespace multirig {
 
 SideRow side_row(const SliceInputs& in, int side, int width) {
@@ -32,7 +30,6 @@ SlicePath::SlicePath(const BlendGeometry& g, int side, Eye eye)
     }
     bounds_.insert(bounds_.begin(), za);
     bounds_.push_back(zb);
-    bound_band_ = 1e-9 * std::max(std::abs(za), std::abs(zb));
     for (size_t j = 0; j + 1 < bounds_.size(); ++j) {
         shifts_.push_back(shift_at(0.5 * (bounds_[j] + bounds_[j + 1])));
         bound_shifts_.push_back(shift_at(bounds_[j]));

@@ -365,10 +365,10 @@ void clip_segment(const RigSamples& src, size_t p, int colours, double lo, doubl
     }
 }
 
-// Indices 0..n-1 of `samples`, stably sorted by (Z, ZBack) when `sort`. A pixel's samples are
-// few and nearly in order: an insertion sort (stable) takes them without the buffer
-// std::stable_sort allocates for every pixel (1.8% of fog's instructions), which sorts the long
-// ones (an insertion sort is quadratic).
+// Indices 0..n-1 of `samples`, stably sorted by (Z, ZBack) when `sort` (a straight segment's
+// pixel, a deep output pixel). Most are short and nearly in order: an insertion sort (stable)
+// orders them without the buffer std::stable_sort allocates for every call (1.8% of fog's
+// instructions); std::stable_sort still takes the long ones, where insertion is quadratic.
 void depth_order(const RaySamples& samples, bool sort, std::vector<uint32_t>& order) {
     constexpr size_t kInsertionSortMax = 32;
     order.resize(samples.size());

@@ -463,7 +463,8 @@ TEST(BlendGeometry, VolumePieceWeightIsTheOpacityWeightedMean) {
                 EXPECT_NEAR(g.weight(1, z0, z1, a), q, shape == RayShape::Hard ? 1e-4 : 1e-7)
                     << what;  // (the step inside a cell: error up to 1/n)
                 EXPECT_EQ(g.weight(0, z0, z1, a) + g.weight(1, z0, z1, a), 1.0) << what;
-                // The ends' u given (the compositor's per-segment table): the same, bit for bit.
+                // The ends' u given (as the compositor's per-segment table gives them, checked in
+                // Compositor.SegmentViewsAreThePiecesOwn): the same, bit for bit.
                 const PieceOpacity po = piece_opacity(double(a));
                 for (int side = 0; side < 2; ++side)
                     EXPECT_EQ(g.weight(side, z0, z1, po, g.blend_u(z0), g.blend_u(z1)),

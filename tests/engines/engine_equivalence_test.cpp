@@ -174,12 +174,6 @@ TEST(EngineEquivalence, SlicePathIsEveryRaysPath) {
                         ASSERT_EQ(g.column_of(side, eye_at(e), s, mid), i + P.segment_shift(j));
                         ASSERT_EQ(g.column_of(side, eye_at(e), s, b[j]), i + P.bound_shift(j));
                         ASSERT_EQ(P.shift_at(b[j]), P.bound_shift(j));
-                        const double band = 1.01 * P.bound_band();  // as for linear taps below
-                        for (double z : {b[j] + band, b[j + 1] - band})
-                            if (z > b[j] && z < b[j + 1])
-                                ASSERT_EQ(g.column_of(side, eye_at(e), s, z),
-                                          i + P.segment_shift(j))
-                                    << seed << " " << i << " at " << z;
                     }
                 }
             }
@@ -195,13 +189,6 @@ TEST(EngineEquivalence, SlicePathIsEveryRaysPath) {
                         ASSERT_EQ(lin.taps(side, eye_at(e), b[j] + u * (b[j + 1] - b[j])).n,
                                   P.segment_shift(j))
                             << seed << " segment " << j;
-                    // Just beyond bound_band() of either bound too: piece_shift takes the
-                    // segment's shift there without evaluating the taps.
-                    const double band = 1.01 * P.bound_band();
-                    for (double z : {b[j] + band, b[j + 1] - band})
-                        if (z > b[j] && z < b[j + 1])
-                            ASSERT_EQ(P.shift_at(z), P.segment_shift(j))
-                                << seed << " segment " << j << " at " << z;
                     if (j > 0 &&
                         !(lin.spec().shape == RayShape::Hard && b[j] == lin.switch_depth())) {
                         EXPECT_NE(P.segment_shift(j), P.segment_shift(j - 1)) << seed << " " << j;

@@ -4,6 +4,7 @@
 #include <random>
 
 #include "multirig/pipeline/compositor.h"
+#include "multirig/blend/view_weights.h"
 #include "multirig/deep/deep_sample_rules.h"
 #include "multirig/base/error.h"
 #include "support/synthetic_deep.h"
@@ -409,6 +410,56 @@ TEST(Compositor, MixKeepsHomogeneousFogWhateverTheColumnCrossings) {
                 EXPECT_GT(checked, 700);
                 EXPECT_GT(uneven, 300);  // the case is not the trivial one
             }
+}
+
+// A piece that fills a tap-path segment takes its views from the compositor's per-segment table
+// (Compositor::segment_views): they are the views piece_views finds from the piece alone (taps at
+// its middle, blend weight from its depths), bit for bit, for every segment of every path, shape
+// and weight curve, at opacities from none to opaque. The hits carry float depths, so a table
+// built from the bounds in double would fail here.
+TEST(Compositor, SegmentViewsAreThePiecesOwn) {
+    const Camera cam = small_camera(384, 1);
+    const std::vector<Rig> rigs = {Rig{"near", 0.2, cam.focal_px * 0.2 / 10},
+                                   Rig{"far", 1.0, cam.focal_px * 1.0 / 30}};
+    int segments = 0;
+    for (RayShape shape : {RayShape::Bezier, RayShape::Linear, RayShape::Hard})
+        for (WeightCurve curve : {WeightCurve::Linear, WeightCurve::Smooth}) {
+            BlendSettings b;
+            b.start = 20.3;
+            b.end = 59.7;
+            b.shape = shape;
+            b.weights = curve;
+            const Compositor comp(cam, rigs, {b}, CompositorOptions{});
+            const BlendGeometry& g = comp.geometry(0);
+            for (Eye e : {Eye::Left, Eye::Right})
+                for (int side = 0; side < 2; ++side) {
+                    const std::vector<double>& bounds = comp.path(0, e, side).bounds();
+                    const auto& views = comp.segment_views(0, e, side);
+                    ASSERT_EQ(views.size() + 1, bounds.size());
+                    for (size_t j = 0; j < views.size(); ++j) {
+                        CastRayHit h;
+                        h.side = int16_t(side);
+                        h.z0 = float(bounds[j]);
+                        h.z1 = float(bounds[j + 1]);
+                        if (!(h.z0 < h.z1)) continue;
+                        const int shift = views[j].taps[size_t(side)].n;
+                        for (double a : {0.0, 0.3, 0.97, 1.0}) {
+                            const PieceOpacity op = piece_opacity(a);
+                            const PieceViews table = piece_views(g, h, shift, op, views[j].taps,
+                                                                 views[j].u0, views[j].u1);
+                            const PieceViews own = piece_views(g, e, h, shift, op);
+                            for (int k = 0; k < 2; ++k) {
+                                ASSERT_EQ(table.blend_weight[k], own.blend_weight[k])
+                                    << b.to_string() << " segment " << j << " a " << a;
+                                ASSERT_EQ(table.taps[k].n, own.taps[k].n);
+                                ASSERT_EQ(table.taps[k].f, own.taps[k].f);
+                            }
+                        }
+                        ++segments;
+                    }
+                }
+        }
+    EXPECT_GT(segments, 4 * 24);  // the paths cross columns: several segments each, not one
 }
 
 std::vector<std::array<DeepRows, 2>> random_inputs(std::mt19937_64& rng,

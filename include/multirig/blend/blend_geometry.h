@@ -141,7 +141,8 @@ public:
     /// reads of its two ends.
     double blend_u(double z) const;
     /// weight(side, z0, z1, piece) with u0 = blend_u(z0) and u1 = blend_u(z1) given, bit for bit
-    /// the same (the compositor keeps them per tap-path segment: two divisions less a piece).
+    /// the same (the compositor keeps them per tap-path segment: two divisions less a piece). A
+    /// point (z0 == z1) and the hard shape do not read them.
     double weight(int side, double z0, double z1, const PieceOpacity& piece, double u0,
                   double u1) const;
     /// Parallax x_R - x_L of the composite at depth z (pixels): (b^L(t) - b^R(t)) / a(t) =

@@ -73,22 +73,12 @@ public:
 
     /// THE columns of a depth (banner): ray i reads columns i + shift_at(z) + slot.
     int shift_at(double z) const { return g_->taps(side_, eye_, z).n; }
-    /// The shift of the piece [p0, p1) of segment j (p0 < p1 inside it): shift_at its midpoint.
-    /// A whole segment reuses segment_shift(j), the same arithmetic. So does a piece whose
-    /// midpoint lies farther than bound_band() from the segment's bounds: the shift is constant
-    /// between crossings, which tap_crossings finds to 1e-13 relative (the taps' evaluation for
-    /// a sample's end pieces was 1.6% of fog's instructions). Nearer, where the root finder's
-    /// tolerance may put the column on either side, shift_at is evaluated.
+    /// The shift of the piece [p0, p1) of segment j (p0 < p1 inside it): shift_at its midpoint;
+    /// a whole segment reuses segment_shift(j), the same arithmetic.
     int piece_shift(size_t j, double p0, double p1) const {
-        assert(j + 1 < bounds_.size());
-        const bool whole = p0 == bounds_[j] && p1 == bounds_[j + 1];
-        const double middle = 0.5 * (p0 + p1);
-        const bool inside =
-            middle - bounds_[j] > bound_band_ && bounds_[j + 1] - middle > bound_band_;
-        return whole || inside ? shifts_[j] : shift_at(middle);
+        const bool whole = j + 1 < bounds_.size() && p0 == bounds_[j] && p1 == bounds_[j + 1];
+        return whole ? shifts_[j] : shift_at(0.5 * (p0 + p1));
     }
-    /// 1e-9 of the blend's depth scale: ten thousand times the crossings' tolerance.
-    double bound_band() const { return bound_band_; }
     /// The least and the greatest segment_shift (0 when there is no segment).
     int min_shift() const { return min_shift_; }
     int max_shift() const { return max_shift_; }
@@ -117,7 +107,6 @@ private:
     std::vector<double> bounds_;
     std::vector<int> shifts_, bound_shifts_;
     int min_shift_ = 0, max_shift_ = 0;  // over shifts_
-    double bound_band_ = 0.0;
 };
 
 /// A slice's two tap paths: the caller's (SliceInputs::paths), or built here when it keeps none.
