@@ -79,7 +79,7 @@ std::string frame_list_text(const std::vector<int>& frames) {
     for (size_t i = 0; i < frames.size();) {
         size_t j = i;
         while (j + 1 < frames.size() && frames[j + 1] == frames[j] + 1) ++j;
-        s += (s.empty() ? "" : ", ") + std::to_string(frames[i]);
+        s.append(s.empty() ? "" : ", ").append(std::to_string(frames[i]));
         if (j > i) s.append("-").append(std::to_string(frames[j]));
         i = j + 1;
     }

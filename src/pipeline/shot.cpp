@@ -52,7 +52,7 @@ Enum one_of(const json& j, const std::string& key, Enum fallback,
     std::string list;
     for (const auto& [n, v] : names) {
         if (s == n) return v;
-        list += (list.empty() ? "" : ", ") + std::string(n);
+        list.append(list.empty() ? "" : ", ").append(n);
     }
     throw Error(json_path(where, key), "'" + s + "' is not one of " + list);
 }

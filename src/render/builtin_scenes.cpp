@@ -211,7 +211,7 @@ std::span<const BuiltinScene> builtin_scenes() { return k_scenes; }
 
 std::string builtin_scene_list() {
     std::string list;
-    for (const auto& s : k_scenes) list += (list.empty() ? "" : ", ") + std::string(s.name);
+    for (const auto& s : k_scenes) list.append(list.empty() ? "" : ", ").append(s.name);
     return list;
 }
 
