@@ -19,8 +19,10 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "multirig/base/bounds.h"
@@ -38,9 +40,35 @@ struct ChannelSpec {
     bool operator==(const ChannelSpec&) const = default;
 };
 
+/// std::allocator, except that a value constructed without arguments is left uninitialised
+/// (default-initialised), so that resize() does not zero what the caller then writes whole.
+template <class T>
+struct UninitialisedAllocator : std::allocator<T> {
+    template <class U>
+    struct rebind {
+        using other = UninitialisedAllocator<U>;
+    };
+    UninitialisedAllocator() = default;
+    template <class U>
+    UninitialisedAllocator(const UninitialisedAllocator<U>&) noexcept {}
+    template <class U>
+    void construct(U* p) noexcept {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... Args>
+    void construct(U* p, Args&&... args) {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+};
+
+/// A channel's sample values. resize() leaves new values uninitialised, so a caller that resizes
+/// must write every new value, as the reader and make_tidy do (zeroing them first was 1.1% of a
+/// dense frame, in the reader's serial part between its parallel passes).
+using SampleValues = std::vector<float, UninitialisedAllocator<float>>;
+
 struct DeepChannel {
     ChannelSpec spec;
-    std::vector<float> values;  ///< one per sample when spec.type != Uint
+    SampleValues values;  ///< one per sample when spec.type != Uint
     std::vector<uint32_t> ids;  ///< one per sample when spec.type == Uint
 
     bool is_uint() const { return spec.type == SampleType::Uint; }
