@@ -473,10 +473,12 @@ DeepRows allocate_tidy(const DeepRows& rows, const std::vector<TidyRow>& out_row
     const uint64_t total = result.offsets.back();
     for (const auto& c : rows.channels) {
         DeepChannel dc{c.spec, {}, {}};
+        // Zeroed: make_tidy writes the colour channels and the first Z, ZBack and A, so a
+        // second channel of one of those names (a multi-view file's renamed pair) keeps zeros.
         if (c.is_uint())
             dc.ids.resize(total);
         else
-            dc.values.resize(total);
+            dc.values.assign(total, 0.0f);
         result.channels.push_back(std::move(dc));
     }
     return result;

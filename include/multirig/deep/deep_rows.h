@@ -62,8 +62,8 @@ struct UninitialisedAllocator : std::allocator<T> {
 };
 
 /// A channel's sample values. resize() leaves new values uninitialised, so a caller that resizes
-/// must write every new value, as the reader and make_tidy do (zeroing them first was 1.1% of a
-/// dense frame, in the reader's serial part between its parallel passes).
+/// must write every new value, as the reader does (zeroing them first was 1.1% of a dense frame,
+/// in the reader's serial part between its parallel passes); assign(n, 0.0f) still zeroes.
 using SampleValues = std::vector<float, UninitialisedAllocator<float>>;
 
 struct DeepChannel {
