@@ -208,7 +208,9 @@ DeepPartDecoder::Chunk DeepPartDecoder::decode(const exr_chunk_info_t& ci, bool 
     c.box = chunk_box(ci);
     const std::string doing = "cannot read " + rows_text(c.box);
     exr_const_context_t ctx = file_.context();
-    exr_decode_pipeline_t d = EXR_DECODE_PIPELINE_INITIALIZER;
+    // Value-initialised, as EXR_DECODE_PIPELINE_INITIALIZER ({0}) does, without its missing-field
+    // warning.
+    exr_decode_pipeline_t d{};
     struct Destroy {
         exr_const_context_t ctx;
         exr_decode_pipeline_t* d;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <map>
 #include <new>
 
 #include "multirig/base/error.h"
@@ -180,6 +181,7 @@ DeepDecodeSpec DeepExrReader::Impl::pass_spec(const std::string& path, int part)
     const Imf::ChannelList& all = h.channels();
     const Imf::ChannelList list = multi ? Imf::channelsInView(view, all, Imf::multiView(h)) : all;
     DeepDecodeSpec spec;
+    std::map<std::string, std::string> named;  // name read -> the file's channel of that name
     int index = 0;
     for (auto it = all.begin(); it != all.end(); ++it, ++index) {
         if (!list.findChannel(it.name())) continue;
@@ -187,6 +189,11 @@ DeepDecodeSpec DeepExrReader::Impl::pass_spec(const std::string& path, int part)
         if (c.xSampling != 1 || c.ySampling != 1)
             throw Error(path, "channel " + std::string(it.name()) + " is subsampled (not allowed in deep images)");
         const std::string name = multi ? Imf::removeViewName(it.name(), view) : std::string(it.name());
+        // The default view's channels are unprefixed, so "Z" and "left.Z" both read as its Z:
+        // which one the file means cannot be told.
+        if (const auto [at, added] = named.emplace(name, it.name()); !added)
+            throw Error(path, "channels " + at->second + " and " + it.name() + " are both channel " +
+                                  name + " of view '" + view + "'");
         int* role = name == "Z" ? &spec.z : name == "ZBack" ? &spec.zback : name == "A" ? &spec.alpha : nullptr;
         if (role) {
             if (c.type == Imf::UINT) throw Error(path, "channel " + name + " is unsigned int (must be half or float)");

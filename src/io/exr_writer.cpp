@@ -81,7 +81,7 @@ public:
     ExrPartsWriter(const std::string& path, Bounds display, std::vector<ExrView> views,
                    std::vector<ChannelSpec> channels, const ExrAttributes& attributes, bool deep,
                    bool tidy)
-        : path_(path), out_(path), deep_(deep), views_(std::move(views)),
+        : path_(path), out_(path), views_(std::move(views)),
           channels_(std::move(channels)) {
         assert(!views_.empty());
         if (display.empty()) throw Error(path, "cannot write an empty display window");
@@ -242,7 +242,6 @@ public:
 private:
     std::string path_;
     OutputFile out_;
-    bool deep_;
     std::vector<ExrView> views_;
     std::vector<ChannelSpec> channels_;
     std::vector<int> next_row_;

@@ -342,6 +342,31 @@ TEST(ExrRoundTrip, SinglePartMultiViewAttribute) {
     EXPECT_THROW(DeepExrReader(path, o), Error);
 }
 
+TEST(ExrRoundTrip, MultiViewChannelNamedTwiceIsRefused) {
+    // "Z" is the default view's Z and so is "left.Z": the reader cannot tell which the file means.
+    test::TempDir dir;
+    const std::string path = (dir / "twice.exr").string();
+    OraclePart part;
+    part.image = test::random_oracle(kDisplay, kWindows[0],
+                                     {{"A", Imf::HALF}, {"Z", Imf::FLOAT}, {"left.Z", Imf::FLOAT},
+                                      {"right.A", Imf::HALF}, {"right.Z", Imf::FLOAT}},
+                                     3, 52);
+    part.multi_view = {"left", "right"};
+    test::write_oracle(path, part);
+    try {
+        DeepExrReader reader(path);
+        FAIL() << "read both Z and left.Z as view left's Z";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("channels Z and left.Z are both channel Z of view 'left'"),
+                  std::string::npos)
+            << e.what();
+    }
+    ReadOptions o;
+    o.view = "right";  // the other view's channels are not ambiguous
+    EXPECT_EQ(DeepExrReader(path, o).channels(),
+              (std::vector<ChannelSpec>{{"A", SampleType::Half}, {"Z", SampleType::Float}}));
+}
+
 FlatImage random_flat(Bounds display, Bounds data, unsigned seed) {
     FlatImage img = make_flat_image(display, data, {{"A", SampleType::Half}, {"B", SampleType::Half},
                                                     {"G", SampleType::Half}, {"R", SampleType::Half},
