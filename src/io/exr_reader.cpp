@@ -110,8 +110,8 @@ bool declares_sorted(const Imf::Header& h) {
 
 std::string views_text(const std::vector<std::string>& v) {
     std::string s;
-    for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-    return s.empty() ? std::string("the file has no views") : "views: " + s;
+    for (const auto& x : v) s.append(s.empty() ? "" : ", ").append(x);
+    return s.empty() ? std::string("the file has no views") : "views: " + printable(s);
 }
 
 }  // namespace
@@ -130,7 +130,7 @@ struct DeepExrReader::Impl {
 
     std::string part_label(int i) const {
         const Imf::Header& h = file->header(i);
-        return h.hasName() ? "part '" + h.name() + "'" : "part " + std::to_string(i);
+        return h.hasName() ? "part '" + printable(h.name()) + "'" : "part " + std::to_string(i);
     }
     int choose_part(const std::string& path, const std::vector<int>& deep, bool part_views) const;
     void choose_view(const std::string& path, const Imf::Header& h, bool part_views);
@@ -163,7 +163,7 @@ void DeepExrReader::Impl::choose_view(const std::string& path, const Imf::Header
     if (part_views) {
         view = view_of(h);
         if (!want.empty() && view != want)
-            throw Error(path, part_label(parts.front()) + " is view '" + view + "', not '" + want + "'");
+            throw Error(path, part_label(parts.front()) + " is view '" + printable(view) + "', not '" + want + "'");
     } else if (Imf::hasMultiView(h) && !Imf::multiView(h).empty()) {
         views = Imf::multiView(h);
         view = want.empty() ? Imf::defaultViewName(views) : want;
@@ -187,13 +187,14 @@ DeepDecodeSpec DeepExrReader::Impl::pass_spec(const std::string& path, int part)
         if (!list.findChannel(it.name())) continue;
         const Imf::Channel& c = it.channel();
         if (c.xSampling != 1 || c.ySampling != 1)
-            throw Error(path, "channel " + std::string(it.name()) + " is subsampled (not allowed in deep images)");
+            throw Error(path, "channel " + printable(it.name()) + " is subsampled (not allowed in deep images)");
         const std::string name = multi ? Imf::removeViewName(it.name(), view) : std::string(it.name());
         // The default view's channels are unprefixed, so "Z" and "left.Z" both read as its Z:
         // which one the file means cannot be told.
         if (const auto [at, added] = named.emplace(name, it.name()); !added)
-            throw Error(path, "channels " + at->second + " and " + it.name() + " are both channel " +
-                                  name + " of view '" + view + "'");
+            throw Error(path, "channels " + printable(at->second) + " and " + printable(it.name()) +
+                                  " are both channel " + printable(name) + " of view '" +
+                                  printable(view) + "'");
         int* role = name == "Z" ? &spec.z : name == "ZBack" ? &spec.zback : name == "A" ? &spec.alpha : nullptr;
         if (role) {
             if (c.type == Imf::UINT) throw Error(path, "channel " + name + " is unsigned int (must be half or float)");
@@ -202,7 +203,7 @@ DeepDecodeSpec DeepExrReader::Impl::pass_spec(const std::string& path, int part)
         spec.file_channel.push_back(index);
         spec.specs.push_back({name, sample_type(c.type)});
     }
-    const std::string in_view = view.empty() ? std::string() : " in view '" + view + "'";
+    const std::string in_view = view.empty() ? std::string() : " in view '" + printable(view) + "'";
     const std::string in_part = parts.size() > 1 ? " of " + part_label(part) : std::string();
     if (options.require_z_alpha) {
         if (spec.z < 0) throw Error(path, "no Z channel" + in_part + " (deep compositing needs depth)" + in_view);
