@@ -6,6 +6,7 @@
 #include "multirig/app/analysis_report.h"
 #include "multirig/base/error.h"
 #include "multirig/io/output_file.h"
+#include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/shot.h"
 
 namespace multirig::cli {
@@ -18,6 +19,7 @@ struct AnalyzeArgs {
 
 void run(const AnalyzeArgs& a) {
     const Shot shot = load_shot(a.shot, 0);  // frame 0 gives the camera when the shot has none
+    if (!a.svg.empty()) check_side_output(shot, 0, a.svg, {".svg"}, "--svg");
     // Inconsistent blends are reported, not refused: showing them is what analyze is for.
     for (const auto& w : validate_shot(shot, true)) warn(w);
     const ShotAnalysis an = analyze_shot(shot_camera(shot), shot.rig_list(), shot.blends);

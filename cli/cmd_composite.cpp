@@ -66,6 +66,7 @@ Shot load_frames(const CompositeArgs& a, std::vector<int>& frames) {
     Shot shot = load_shot(a.shot);
     if (a.frames.empty() && shot.has_frame_patterns())
         throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
+    check_frame_range_files(shot, frames);
     resolve_camera(shot, frames[0]);
     return shot;
 }

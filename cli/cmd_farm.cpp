@@ -12,6 +12,7 @@
 #include "multirig/app/farm_job.h"
 #include "multirig/app/farm_status.h"
 #include "multirig/base/error.h"
+#include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/shot.h"
 
@@ -85,6 +86,7 @@ void submit(const FarmArgs& a) {
         throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
     std::vector<int> frames =
         spec.frames.empty() ? std::vector<int>{0} : parse_frame_range(spec.frames, "--frames");
+    check_frame_range_files(shot, frames);
     if (a.resume) {
         const ShotStatus status = shot_status(shot, frames, folder);
         const auto busy = status.frames_in({FrameState::Queued, FrameState::Running});

@@ -3,6 +3,7 @@
 #include "multirig/base/error.h"
 #include "multirig/io/exr_inspect.h"
 #include "multirig/pipeline/frame_job.h"
+#include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/frame_stamp.h"
 #include "shot.h"
@@ -108,6 +109,7 @@ py::list composite(py::object shot, py::object frames_obj, py::object threads, p
                                             "record the shot file");
     const py::object progress = callable_arg(progress_obj, "composite: progress");
     const std::vector<int> frames = frames_arg(frames_obj, a.shot->shot, "composite: frames");
+    check_frame_range_files(a.shot->shot, frames);
     py::list stats;
     Shot s;
     {

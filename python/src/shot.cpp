@@ -5,6 +5,7 @@
 #include "multirig/base/error.h"
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_job.h"
+#include "multirig/pipeline/frame_outputs.h"
 #include "multirig/stereo/rig_config.h"
 
 namespace multirig::python {
@@ -75,6 +76,7 @@ py::object analyze(py::object shot_obj, py::object svg_obj) {
         // As `multirig analyze`: frame 0's headers give a missing camera; inconsistent blends are
         // reported (warnings), not refused, since showing them is what analyze is for.
         const Shot s = self->with_camera(0);
+        if (!svg.empty()) check_side_output(s, 0, svg, {".svg"}, "analyze: svg");
         const std::vector<Rig> rigs = s.rig_list();
         warnings = validate_blends(*s.camera, rigs, s.blends, true, s.file + ":");
         const ShotAnalysis an = analyze_shot(*s.camera, rigs, s.blends);

@@ -61,6 +61,13 @@ def test_frames_and_progress(castle):
     assert calls[-1] == (9, height, height)
     assert [c for c in calls if c[1] == c[2]] == [(7, height, height), (9, height, height)]
     assert multirig.composite(shot, frames=[3])[0]["frame"] == 3
+    # Fixed output names over several frames: each frame would replace the one before.
+    d["output"] = {"left": "out/left.exr", "right": "out/right.####.exr"}
+    fixed = multirig.Shot.from_dict(d, file=str(castle / "fixed.json"))
+    with pytest.raises(multirig.Error, match=r"output.left: .* has no frame pattern .* each of "
+                                             r"the 2 frames would replace the one before"):
+        multirig.composite(fixed, frames="7-8")
+    assert not (castle / "out" / "left.exr").exists()
 
 
 def test_progress_exception_stops_and_leaves_nothing(castle):

@@ -58,6 +58,15 @@ def test_analyze_equals_cli(castle, make):
     assert (castle / "py.svg").read_bytes() == (castle / "cli.svg").read_bytes()
 
 
+def test_analyze_svg_replaces_no_file_of_the_shot(castle):
+    path = castle / "analyze.json"
+    path.write_text(json.dumps(demo_shot_dict()))
+    before = path.read_bytes()
+    with pytest.raises(multirig.Error, match=r"analyze: svg: '.*analyze.json' must end in .svg"):
+        multirig.analyze(str(path), svg=path)
+    assert path.read_bytes() == before
+
+
 def test_blend_options_reach_analyze(castle):
     """The DESIGN.md 3.6 options of a blend dict are parsed and reported, as by the CLI."""
     d = demo_shot_dict()

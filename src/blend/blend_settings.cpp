@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -99,6 +100,9 @@ std::string px(double v) {
 }
 std::string num(double v) { return format_number(v); }
 
+// The samples' depths are 32-bit floats.
+constexpr double kMaxBlendDepth = std::numeric_limits<float>::max();
+
 // A cast ray's cost follows its parallax (the columns it crosses); beyond kParallaxMaxWidths
 // image widths no real rig is meant and the work would be unbounded by the image.
 void check_parallax_bound(const Camera& camera, const Rig& rig, const char* end, double z,
@@ -130,6 +134,12 @@ std::vector<std::string> validate_blends(const Camera& camera, const std::vector
                               std::pair{"ratio", b.ratio}, std::pair{"tension", b.tension}})
             if (!std::isfinite(v)) throw Error(json_path(w, key), "must be finite");
         if (!(b.start > 0)) throw Error(json_path(w, "start"), "must be > 0, got " + num(b.start));
+        // A blend's depths are compared with the samples' 32-bit depths; beyond a float's range
+        // its tap paths overflow (a shift of INT_MIN at end = 1e308).
+        if (b.end > kMaxBlendDepth)
+            throw Error(json_path(w, "end"), "must be at most " + num(kMaxBlendDepth) +
+                                                 " (the largest 32-bit float depth), got " +
+                                                 num(b.end));
         if (!(b.start < b.end))
             throw Error(w, "start (" + num(b.start) + ") must be less than end (" + num(b.end) + ")");
         if (m > 0 && blends[m - 1].end > b.start)

@@ -1,7 +1,9 @@
 #include "multirig/pipeline/frame_outputs.h"
 
+#include <algorithm>
 #include <filesystem>
 
+#include "multirig/base/error.h"
 #include "multirig/base/parallel_rows.h"
 #include "multirig/deep/deep_sample_rules.h"
 #include "multirig/io/exr_writer.h"
@@ -101,6 +103,77 @@ ShotFiles shot_files(const Shot& shot, int frame) {
     for (size_t i = 0; i < files.size(); ++i)
         f.outputs.push_back({json_path(root, keys[i]), files[i], patterns[i]});
     return f;
+}
+
+namespace {
+// One of a shot's file names as every frame spells it: absolute and lexically normal (a frame's
+// digits are never "." or "..", so expanding and normalising commute), its frame token split
+// out (none: the same file at every frame).
+struct FrameName {
+    const NamedFile* file;
+    std::string fixed;
+    std::optional<FramePattern> pattern;
+};
+
+FrameName frame_name(const NamedFile& f) {
+    const std::string name =
+        fs::absolute(f.shown.empty() ? f.path : f.shown).lexically_normal().string();
+    return {&f, name, split_frame_pattern(name)};
+}
+
+// The frame of `frames` (sorted) at which `n` names `name`: any frame for a fixed name.
+std::optional<int> frame_named(const FrameName& n, const std::string& name,
+                               const std::vector<int>& frames) {
+    if (!n.pattern) return n.fixed == name ? std::optional<int>(frames.front()) : std::nullopt;
+    const std::optional<int> f = frame_of_name(*n.pattern, name);
+    return f && std::binary_search(frames.begin(), frames.end(), *f) ? f : std::nullopt;
+}
+
+// "rigs[0].left of frame 1002", without the shot file both names share.
+std::string frame_label(const Shot& shot, const FrameName& n, int frame) {
+    const std::string root = shot.file + ": ";
+    std::string w = n.file->where;
+    if (w.compare(0, root.size(), root) == 0) w.erase(0, root.size());
+    return n.pattern ? w + " of frame " + std::to_string(frame) : w;
+}
+}  // namespace
+
+void check_frame_range_files(const Shot& shot, std::vector<int> frames) {
+    std::sort(frames.begin(), frames.end());
+    frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+    if (frames.size() < 2) return;
+    const ShotFiles files = shot_files(shot, frames.front());
+    std::vector<FrameName> outputs, inputs;
+    for (const NamedFile& f : files.inputs) inputs.push_back(frame_name(f));
+    for (const NamedFile& f : files.outputs) {
+        outputs.push_back(frame_name(f));
+        if (!outputs.back().pattern)
+            throw Error(f.where, "'" + printable(f.shown) + "' has no frame pattern (#### or %04d), " +
+                                     "and each of the " + std::to_string(frames.size()) +
+                                     " frames would replace the one before");
+    }
+    for (const FrameName& o : outputs)
+        for (int f : frames) {
+            const std::string name = expand_frame(*o.pattern, f);
+            const auto refuse = [&](const std::string& what) {
+                return Error(o.file->where + " of frame " + std::to_string(f),
+                             "'" + printable(name) + "' " + what);
+            };
+            for (const FrameName& in : inputs)
+                if (const auto g = frame_named(in, name, frames))
+                    throw refuse("is the input " + frame_label(shot, in, *g) +
+                                 ": an output never replaces an input");
+            for (const FrameName& other : outputs)
+                if (const auto g = frame_named(other, name, frames); g && (&other != &o || *g != f))
+                    throw refuse("is also " + frame_label(shot, other, *g) +
+                                 ": one output would replace the other");
+        }
+}
+
+void check_side_output(const Shot& shot, int frame, const std::string& path,
+                       std::initializer_list<const char*> extensions, const std::string& where) {
+    check_output_name(path, extensions, where);
+    check_distinct_files({{where, path, path}}, shot_files(shot, frame).inputs);
 }
 
 OutputPlan plan_outputs(const ShotOutput& output, std::optional<int> frame) {

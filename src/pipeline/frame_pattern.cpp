@@ -26,9 +26,9 @@ bool has_frame_pattern(const std::string& pattern) {
     return std::regex_search(pattern, pattern_regex());
 }
 
-std::string expand_frame(const std::string& pattern, int frame) {
+std::optional<FramePattern> split_frame_pattern(const std::string& pattern) {
     std::smatch m;
-    if (!std::regex_search(pattern, m, pattern_regex())) return pattern;
+    if (!std::regex_search(pattern, m, pattern_regex())) return std::nullopt;
     std::string token = m.str(0);
     // Counted in 64 bits and compared before use: the run of '#' or the digits may be huge.
     uint64_t width = 0;
@@ -43,7 +43,30 @@ std::string expand_frame(const std::string& pattern, int frame) {
         throw Error(pattern, "frame number padded to more than " +
                                  std::to_string(kMaxFramePadding) + " digits ('" +
                                  (token.size() > 24 ? token.substr(0, 21) + "..." : token) + "')");
-    return m.prefix().str() + padded(frame, int(width)) + m.suffix().str();
+    return FramePattern{m.prefix().str(), m.suffix().str(), int(width)};
+}
+
+std::string expand_frame(const FramePattern& p, int frame) {
+    return p.prefix + padded(frame, p.width) + p.suffix;
+}
+
+std::string expand_frame(const std::string& pattern, int frame) {
+    const std::optional<FramePattern> p = split_frame_pattern(pattern);
+    return p ? expand_frame(*p, frame) : pattern;
+}
+
+std::optional<int> frame_of_name(const FramePattern& p, const std::string& name) {
+    if (name.size() <= p.prefix.size() + p.suffix.size() || name.compare(0, p.prefix.size(), p.prefix) != 0 ||
+        name.compare(name.size() - p.suffix.size(), p.suffix.size(), p.suffix) != 0)
+        return std::nullopt;
+    const char* first = name.data() + p.prefix.size();
+    const char* last = name.data() + name.size() - p.suffix.size();
+    int frame = 0;
+    const auto [end, ec] = std::from_chars(first, last, frame);
+    if (ec != std::errc() || end != last) return std::nullopt;
+    // The padding must be the pattern's own: "01001" is not frame 1001 of "####".
+    if (expand_frame(p, frame) != name) return std::nullopt;
+    return frame;
 }
 
 std::vector<int> parse_frame_range(const std::string& text, const std::string& where) {

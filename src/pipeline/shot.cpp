@@ -21,7 +21,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string resolve(const fs::path& base, const std::string& name) {
+// An input's name, relative to the shot's folder. A control character is refused: a NUL would
+// cut the name short where the file is opened ("fg.exr\0junk" read fg.exr).
+std::string resolve(const fs::path& base, const std::string& name, const std::string& where) {
+    for (const char c : name)
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+            throw Error(where, "'" + printable(name) + "' holds a control character");
     fs::path p(name);
     return p.is_absolute() ? p.string() : (base / p).lexically_normal().string();
 }
@@ -29,12 +34,12 @@ std::string resolve(const fs::path& base, const std::string& name) {
 std::vector<std::string> path_list(const json& j, const fs::path& base, const std::string& where) {
     std::vector<std::string> out;
     if (j.is_string()) {
-        out.push_back(resolve(base, j.get<std::string>()));
+        out.push_back(resolve(base, j.get<std::string>(), where));
     } else if (j.is_array() && !j.empty()) {
         for (size_t i = 0; i < j.size(); ++i) {
             if (!j[i].is_string() || j[i].get<std::string>().empty())
                 throw Error(where + "[" + std::to_string(i) + "]", "must be a file name");
-            out.push_back(resolve(base, j[i].get<std::string>()));
+            out.push_back(resolve(base, j[i].get<std::string>(), where + "[" + std::to_string(i) + "]"));
         }
     } else {
         throw Error(where, "must be a file name or a non-empty list of file names");
@@ -66,7 +71,7 @@ void parse_rig_inputs(const json& r, const fs::path& base, const std::string& w,
     if (views) {
         if (!r.at("views").is_string() || r.at("views").get<std::string>().empty())
             throw Error(json_path(w, "views"), "must be a file name");
-        std::string p = resolve(base, r.at("views").get<std::string>());
+        std::string p = resolve(base, r.at("views").get<std::string>(), json_path(w, "views"));
         sr.eyes[0] = {{p}, "left"};
         sr.eyes[1] = {{p}, "right"};
         return;
@@ -135,7 +140,7 @@ ShotOutput parse_output(const json& j, const fs::path& base, const std::string& 
             check_output_name(s, {}, json_path(ow, key));
         else
             check_output_name(s, {".exr"}, json_path(ow, key));
-        return resolve(base, s);
+        return resolve(base, s, json_path(ow, key));
     };
     ShotOutput out;
     out.left = out_path("left");

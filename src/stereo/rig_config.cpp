@@ -31,6 +31,8 @@ namespace {
 // nlohmann keeps the last of duplicate keys; a config that says a thing twice is refused instead.
 // The parser's events are followed with a stack of open objects and arrays, to name the key's
 // JSON path ("rigs[1].name").
+constexpr size_t kMaxJsonDepth = 64;
+
 class DuplicateKeyCheck {
 public:
     explicit DuplicateKeyCheck(std::string file) : file_(std::move(file)) {}
@@ -39,7 +41,14 @@ public:
         using E = json::parse_event_t;
         switch (event) {
             case E::object_start:
-            case E::array_start: open_.push_back({event == E::object_start, path(), 0, {}, {}}); break;
+            case E::array_start:
+                // Each level's path holds its parents': without a bound, 100,000 nested arrays
+                // took minutes and gigabytes.
+                if (open_.size() >= kMaxJsonDepth)
+                    throw Error(file_, "nested deeper than " + std::to_string(kMaxJsonDepth) +
+                                           " levels (no shot, scene or rigs file needs that)");
+                open_.push_back({event == E::object_start, path(), 0, {}, {}});
+                break;
             case E::object_end:
             case E::array_end:
                 open_.pop_back();

@@ -257,6 +257,12 @@ TEST(ValidateBlends, RejectsEachViolation) {
     b = ok;
     b.end = NAN;
     EXPECT_EQ(error_of({kFg, kBg}, {b}), "shot.json: blends[0].end: must be finite");
+    b.end = 1e308;  // finite, but its tap paths overflowed (a crash in the compositor)
+    EXPECT_EQ(error_of({kFg, kBg}, {b}),
+              "shot.json: blends[0].end: must be at most 3.40282e+38 (the largest 32-bit float "
+              "depth), got 1e+308");
+    b.end = 3e38;
+    EXPECT_EQ(error_of({kFg, kBg}, {b}), "");
 
     // Order: blends[1] starts before blends[0] ends.
     BlendSettings b0 = ok, b1 = ok;

@@ -1,6 +1,7 @@
 // `multirig analyze` on DESIGN.md 3.1's example rigs: the table, the JSON verdicts and the SVG.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -68,6 +69,32 @@ TEST(AnalyzeCli, BadShotExitsTwo) {
     auto r = test::run_cli("analyze " + write_shot(dir, 0.0, "bezier"));
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_NE(r.err.find("blends[0].tension"), std::string::npos) << r.err;
+}
+
+// The SVG is analyze's one output: never the shot file nor one of its renders.
+TEST(AnalyzeCli, SvgReplacesNoFileOfTheShot) {
+    test::TempDir dir;
+    const std::string shot = write_shot(dir, 2.0 / 3.0, "bezier");
+    const std::string render = (dir.path() / "a.exr").string();
+    std::ofstream(render) << "a render";
+    std::ifstream before(shot);
+    const std::string text((std::istreambuf_iterator<char>(before)), {});
+    auto r = test::run_cli("analyze " + shot + " --svg " + shot);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("--svg: '" + shot + "' must end in .svg"), std::string::npos) << r.err;
+    r = test::run_cli("analyze " + shot + " --svg " + render);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("must end in .svg"), std::string::npos) << r.err;
+    // An .svg that is an input all the same (a symlink to the shot).
+    const auto link = dir.path() / "shot.svg";
+    std::filesystem::create_symlink(shot, link);
+    r = test::run_cli("analyze " + shot + " --svg " + link.string());
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("an output never replaces an input"), std::string::npos) << r.err;
+    std::ifstream after(shot);
+    EXPECT_EQ(std::string((std::istreambuf_iterator<char>(after)), {}), text);
+    std::ifstream kept(render);
+    EXPECT_EQ(std::string((std::istreambuf_iterator<char>(kept)), {}), "a render");
 }
 
 }  // namespace multirig

@@ -228,12 +228,15 @@ TEST_F(HostileInput, HugeDataWindowIsRefusedFastByFlattenAndComposite) {
 }
 
 // Farm preemption and Ctrl-C: the job stops at the next block of rows, removes its temporary
-// files and exits 128 + the signal with one line. A shot without frame patterns run over many
-// frames keeps it busy for seconds; the signal comes while it works.
+// files and exits 128 + the signal with one line. A shot whose inputs have no frame pattern
+// (the same renders every frame), run over many frames, keeps it busy for seconds; the signal
+// comes while it works.
 TEST_F(HostileInput, SigtermAndSigintStopCleanly) {
     for (const int signal : {SIGTERM, SIGINT}) {
         SCOPED_TRACE(signal);
-        const std::string path = write_shot(shot());
+        json j = shot();
+        j["output"] = {{"left", "comp/left.####.exr"}, {"right", "comp/right.####.exr"}};
+        const std::string path = write_shot(j);
         const test::ChildRun r =
             run_measured({"composite", path, "--frames", "1-100000"}, kTimeout, signal, 1.0);
         EXPECT_EQ(r.exit_code, 128 + signal) << r.err;

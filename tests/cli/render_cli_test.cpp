@@ -176,6 +176,8 @@ TEST(RenderCli, BadInputExitsTwoWithJsonPathAndLeavesNoOutput) {
             "focal_px": 50}, "rigs": [{"name": "a", "interaxial": -1, "convergence": 10}]})";
         std::ofstream(dir / "slash.rigs.json") << R"({"camera": {"width": 64, "height": 32,
             "focal_px": 50}, "rigs": [{"name": "a/b", "interaxial": 1, "convergence": 10}]})";
+        std::ofstream(dir / "nul.rigs.json") << R"({"camera": {"width": 64, "height": 32,
+            "focal_px": 50}, "rigs": [{"name": "x\u0000y", "interaxial": 1, "convergence": 10}]})";
         std::ofstream(dir / "good.rigs.json") << R"({"camera": {"width": 64, "height": 32,
             "focal_px": 50}, "rigs": [{"name": "a", "interaxial": 1, "convergence": 10}]})";
     }
@@ -191,6 +193,9 @@ TEST(RenderCli, BadInputExitsTwoWithJsonPathAndLeavesNoOutput) {
         {"render --scene castle --rigs " + q(dir / "slash.rigs.json") + o,
          (dir / "slash.rigs.json").string() +
              ": rigs[0].name: 'a/b' cannot be used in a file name"},
+        {"render --scene castle --rigs " + q(dir / "nul.rigs.json") + o,
+         (dir / "nul.rigs.json").string() +
+             ": rigs[0].name: 'x\\x00y' cannot be used in a file name"},
         {"render --scene " + q(dir / "good.json") + o, "--rigs: required when --scene is a file"},
         {"render --scene " + q(dir / "missing.json") + o,
          (dir / "missing.json").string() + ": cannot open file"},

@@ -21,6 +21,25 @@ TEST(FramePattern, ExpandsHashesAndPrintf) {
     EXPECT_FALSE(has_frame_pattern("a.exr"));
 }
 
+TEST(FramePattern, FindsTheFrameOfAName) {
+    const FramePattern hashes = *split_frame_pattern("renders/fg.left.####.exr");
+    EXPECT_EQ(frame_of_name(hashes, "renders/fg.left.1001.exr"), 1001);
+    EXPECT_EQ(frame_of_name(hashes, "renders/fg.left.0007.exr"), 7);
+    EXPECT_EQ(frame_of_name(hashes, "renders/fg.left.12345.exr"), 12345);  // wider than the run
+    EXPECT_EQ(frame_of_name(hashes, "renders/fg.left.-0003.exr"), -3);
+    EXPECT_EQ(frame_of_name(hashes, "renders/fg.left.007.exr"), std::nullopt);    // not its padding
+    EXPECT_EQ(frame_of_name(hashes, "renders/fg.left.01001.exr"), std::nullopt);  // nor this
+    EXPECT_EQ(frame_of_name(hashes, "renders/fg.left..exr"), std::nullopt);
+    EXPECT_EQ(frame_of_name(hashes, "renders/fg.left.10a1.exr"), std::nullopt);
+    EXPECT_EQ(frame_of_name(hashes, "renders/bg.left.1001.exr"), std::nullopt);
+    EXPECT_EQ(frame_of_name(hashes, "renders/fg.left.99999999999.exr"), std::nullopt);  // no int
+    const FramePattern plain = *split_frame_pattern("fg.%d.exr");
+    EXPECT_EQ(frame_of_name(plain, "fg.42.exr"), 42);
+    EXPECT_EQ(frame_of_name(plain, "fg.042.exr"), std::nullopt);
+    EXPECT_EQ(split_frame_pattern("fg.exr"), std::nullopt);
+    EXPECT_EQ(expand_frame(*split_frame_pattern("fg.%04d.exr"), 42), "fg.0042.exr");
+}
+
 TEST(FramePattern, ParsesRanges) {
     EXPECT_EQ(parse_frame_range("1001-1004", "--frames"), (std::vector<int>{1001, 1002, 1003, 1004}));
     EXPECT_EQ(parse_frame_range("12", "--frames"), (std::vector<int>{12}));

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "multirig/base/error.h"
+#include "multirig/pipeline/frame_outputs.h"
 #include "multirig/stereo/rig_config.h"
 #include "support/test_support.h"
 
@@ -147,6 +148,52 @@ TEST(Shot, TwoOutputsOfOneFileAreAnError) {
     j = example();
     j["output"]["stereo"] = "renders/bg.####.exr";
     EXPECT_NE(error_of(j).find("is the input rigs[1].views"), std::string::npos) << error_of(j);
+}
+
+// A NUL in a name would cut it short where the file is opened: names with control characters
+// are refused.
+TEST(Shot, NamesWithControlCharactersAreAnError) {
+    json j = example();
+    j["rigs"][0]["left"] = std::string("renders/fg.left.exr\0junk", 24);
+    EXPECT_EQ(error_of(j), "/shots/a/shot.json: rigs[0].left: 'renders/fg.left.exr\\x00junk' "
+                           "holds a control character");
+    j = example();
+    j["rigs"][0]["right"][1] = "renders/fx\n.exr";
+    EXPECT_EQ(error_of(j), "/shots/a/shot.json: rigs[0].right[1]: 'renders/fx\\x0a.exr' holds a "
+                           "control character");
+}
+
+std::string range_error_of(const json& j, const std::vector<int>& frames) {
+    try {
+        check_frame_range_files(parse_shot(j, "/shots/a/shot.json"), frames);
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "";
+}
+
+// Each frame's files are checked at the frame; a run of frames must also keep one frame's
+// outputs off the other frames' inputs and outputs.
+TEST(Shot, OneFramesOutputIsNoOtherFramesFile) {
+    const std::string f = "/shots/a/shot.json: ";
+    json j = example();
+    EXPECT_EQ(range_error_of(j, {1001, 1002, 1003}), "");
+    j["output"]["left"] = "comp/left.exr";  // every frame would write it
+    EXPECT_EQ(range_error_of(j, {1001}), "");
+    EXPECT_EQ(range_error_of(j, {1001, 1002, 1003}),
+              f + "output.left: '/shots/a/comp/left.exr' has no frame pattern (#### or %04d), "
+                  "and each of the 3 frames would replace the one before");
+    j = example();
+    j["output"]["left"] = "renders/fg.left.1###.exr";  // frame 1's is frame 1001's input
+    EXPECT_EQ(range_error_of(j, {1, 2}), "");
+    EXPECT_EQ(range_error_of(j, {1, 1001}),
+              f + "output.left of frame 1: '/shots/a/renders/fg.left.1001.exr' is the input "
+                  "rigs[0].left of frame 1001: an output never replaces an input");
+    j = example();
+    j["output"]["right"] = "comp/../comp/left.1%03d.exr";  // frame 1's is frame 1001's left
+    EXPECT_EQ(range_error_of(j, {1, 1001}),
+              f + "output.left of frame 1001: '/shots/a/comp/left.1001.exr' is also "
+                  "output.right of frame 1: one output would replace the other");
 }
 
 // Through a symlinked folder: the names differ, the file is one.

@@ -96,6 +96,24 @@ TEST(RigConfig, NumberBeyondDoubleIsAnErrorNamingTheFile) {
     }
 }
 
+// Nesting is bounded: each level's JSON path holds its parents', so 100,000 nested arrays took
+// minutes and gigabytes before the parse failed.
+TEST(RigConfig, DeepNestingIsRefusedAtOnce) {
+    auto error_of_depth = [](size_t depth) -> std::string {
+        try {
+            parse_json_text(std::string(depth, '[') + std::string(depth, ']'), "shot.json:");
+        } catch (const Error& e) {
+            return e.what();
+        }
+        return "(no error)";
+    };
+    EXPECT_EQ(error_of_depth(64), "(no error)");
+    const std::string refused =
+        "shot.json: nested deeper than 64 levels (no shot, scene or rigs file needs that)";
+    EXPECT_EQ(error_of_depth(65), refused);
+    EXPECT_EQ(error_of_depth(100000), refused);
+}
+
 // A key given twice is refused with its JSON path (nlohmann would keep the last silently).
 TEST(RigConfig, DuplicateKeysAreAnErrorNamingTheirPath) {
     auto error_of_text = [](const std::string& text) -> std::string {

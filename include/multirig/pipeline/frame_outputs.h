@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <initializer_list>
 #include <memory>
 #include <optional>
 #include <string>
@@ -49,6 +50,18 @@ struct ShotFiles {
     std::vector<NamedFile> inputs, outputs;
 };
 ShotFiles shot_files(const Shot& shot, int frame);
+
+/// Across the frames of a run (each frame's own files are checked by check_distinct_files):
+/// Error when one frame's output is another frame's input or output, or when an output has no
+/// frame pattern and there is more than one frame (each frame would replace the one before).
+/// Names are compared as written (absolute, lexically normal), not through the file system.
+void check_frame_range_files(const Shot& shot, std::vector<int> frames);
+
+/// A file a command writes beside the frames (analyze's SVG): Error(where, ...) unless its name
+/// obeys check_output_name with one of `extensions` and it is none of the shot's inputs at
+/// `frame` (the shot file itself, every pass of every rig).
+void check_side_output(const Shot& shot, int frame, const std::string& path,
+                       std::initializer_list<const char*> extensions, const std::string& where);
 
 /// The outputs' channels (Compositor::output_channels, deep_output_channels).
 struct FrameChannels {

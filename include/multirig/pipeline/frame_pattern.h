@@ -4,6 +4,7 @@
 // printf-style "%0Nd" / "%d". A name without either is the same file for every frame.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,18 @@ bool has_frame_pattern(const std::string& pattern);
 /// The file name of `frame`; negative frames keep their sign ("-001"). Error(pattern, ...) when
 /// the pattern pads to more than kMaxFramePadding digits.
 std::string expand_frame(const std::string& pattern, int frame);
+
+/// A pattern with its frame token split out: a frame's name is prefix, the frame zero-padded to
+/// `width` digits (0: not padded), suffix.
+struct FramePattern {
+    std::string prefix, suffix;
+    int width = 0;
+};
+/// The parts of `pattern`; nullopt when it has no frame token. Error as expand_frame.
+std::optional<FramePattern> split_frame_pattern(const std::string& pattern);
+std::string expand_frame(const FramePattern& pattern, int frame);
+/// The frame whose file name under `pattern` is `name`, if there is one.
+std::optional<int> frame_of_name(const FramePattern& pattern, const std::string& name);
 
 /// The most frames a range may hold.
 constexpr long long kMaxFrames = 1000000;
