@@ -101,6 +101,8 @@ void run(const CompositeArgs& a) {
     std::vector<int> frames;
     const Shot shot = load_frames(a, frames);
 
+    if (!a.stats.empty()) check_range_side_file(shot, frames, {"--stats", a.stats, a.stats});
+
     Progress progress;
     nlohmann::json stats = nlohmann::json::array();
     for (size_t i = 0; i < frames.size(); ++i) {

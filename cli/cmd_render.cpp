@@ -60,6 +60,7 @@ void run_curved(const Scene& scene, const std::string& scene_label, const Render
     o.attributes.strings["multirig:shot"] = args.curved;
     o.attributes.strings["multirig:truth"] = "curved rays of the shot cast against the scene";
     o.progress.written = [&](const RenderedFile& f) { print_written(f, cam, false); };
+    o.cancel = cli::stop_on_signals();
     render_truth_files(scene, cam, rigs, shot.blends, args.out, o);
 }
 
@@ -98,6 +99,7 @@ void run(const RenderArgs& args) {
     o.multiview = args.multiview;
     o.rigs_where = args.rigs.empty() ? "--rigs" : args.rigs + ":";
     o.progress.written = [&](const RenderedFile& f) { print_written(f, rigs.camera, true); };
+    o.cancel = cli::stop_on_signals();
     render_deep_files(scene, rigs, args.out, o);
 }
 

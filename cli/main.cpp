@@ -40,7 +40,8 @@ const CancelFlag* stop_on_signals() {
     struct sigaction sa {};
     sa.sa_handler = on_stop_signal;
     sigemptyset(&sa.sa_mask);
-    for (const int signal : {SIGINT, SIGTERM}) sigaction(signal, &sa, nullptr);
+    // SIGHUP too: a closed terminal or ssh session stops the job as cleanly as Ctrl-C.
+    for (const int signal : {SIGINT, SIGTERM, SIGHUP}) sigaction(signal, &sa, nullptr);
     return &stop_signal;
 }
 
@@ -91,7 +92,9 @@ int main(int argc, char** argv) {
         std::cerr << "multirig: " << e.what() << "\n";
         return 2;
     } catch (const Cancelled& c) {
-        std::cerr << "multirig: stopped by " << (c.reason() == SIGINT ? "SIGINT" : "SIGTERM")
+        const int r = c.reason();
+        std::cerr << "multirig: stopped by "
+                  << (r == SIGINT ? "SIGINT" : r == SIGHUP ? "SIGHUP" : "SIGTERM")
                   << "; the unfinished output's temporary files are removed\n";
         return 128 + c.reason();
     } catch (const std::bad_alloc&) {

@@ -1,7 +1,9 @@
 #include "multirig/pipeline/frame_outputs.h"
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
+#include <string_view>
 
 #include "multirig/base/error.h"
 #include "multirig/base/parallel_rows.h"
@@ -106,36 +108,79 @@ ShotFiles shot_files(const Shot& shot, int frame) {
 }
 
 namespace {
-// One of a shot's file names as every frame spells it: absolute and lexically normal (a frame's
-// digits are never "." or "..", so expanding and normalising commute), its frame token split
-// out (none: the same file at every frame).
+// One of a shot's file names as every frame spells it, its frame token split out where the frame
+// job finds it (none: the same file at every frame). The folder before the token is made
+// absolute and lexically normal, so that two spellings of one folder meet; the rest stays as
+// written (a folder name after the token is part of every frame's name).
 struct FrameName {
     const NamedFile* file;
     std::string fixed;
     std::optional<FramePattern> pattern;
 };
 
-FrameName frame_name(const NamedFile& f) {
-    const std::string name =
-        fs::absolute(f.shown.empty() ? f.path : f.shown).lexically_normal().string();
-    return {&f, name, split_frame_pattern(name)};
+std::string normal_folder(const std::string& folder) {
+    if (folder.empty()) return fs::absolute(".").lexically_normal().string();
+    std::string n = fs::absolute(folder).lexically_normal().string();
+    if (n.back() != '/') n += '/';
+    return n;
 }
 
-// The frame of `frames` (sorted) at which `n` names `name`: any frame for a fixed name.
-std::optional<int> frame_named(const FrameName& n, const std::string& name,
-                               const std::vector<int>& frames) {
-    if (!n.pattern) return n.fixed == name ? std::optional<int>(frames.front()) : std::nullopt;
-    const std::optional<int> f = frame_of_name(*n.pattern, name);
-    return f && std::binary_search(frames.begin(), frames.end(), *f) ? f : std::nullopt;
+FrameName frame_name(const NamedFile& f) {
+    const std::string& spelled = f.shown.empty() ? f.path : f.shown;
+    std::optional<FramePattern> p = split_frame_pattern(spelled);
+    if (!p) return {&f, fs::absolute(spelled).lexically_normal().string(), std::nullopt};
+    const size_t slash = p->prefix.rfind('/');
+    const size_t cut = slash == std::string::npos ? 0 : slash + 1;
+    p->prefix = normal_folder(p->prefix.substr(0, cut)) + p->prefix.substr(cut);
+    return {&f, {}, std::move(p)};
+}
+
+bool in_frames(const std::optional<int>& f, const std::vector<int>& frames) {
+    return f && std::binary_search(frames.begin(), frames.end(), *f);
+}
+
+// Whether `extra` can be written by a frame number: digits, a sign first when `signed_start`.
+bool frame_digits(std::string_view extra, bool signed_start) {
+    for (size_t k = 0; k < extra.size(); ++k)
+        if (!std::isdigit(static_cast<unsigned char>(extra[k])) &&
+            !(signed_start && k == 0 && extra[k] == '-'))
+            return false;
+    return true;
+}
+
+// Whether a's and b's names can meet at two different frames. With the same prefix and suffix
+// they meet at one frame only (the digits then say the same number), which each frame's own
+// check finds; otherwise the longer prefix must be the shorter one and digits, and so must the
+// suffixes be (a "1###" beside a "####").
+bool may_meet_across_frames(const FramePattern& a, const FramePattern& b) {
+    if (a.prefix == b.prefix && a.suffix == b.suffix) return false;
+    const bool a_short = a.prefix.size() <= b.prefix.size();
+    const std::string& sp = a_short ? a.prefix : b.prefix;
+    const std::string& lp = a_short ? b.prefix : a.prefix;
+    if (lp.compare(0, sp.size(), sp) != 0 || !frame_digits(std::string_view(lp).substr(sp.size()), true))
+        return false;
+    const bool a_shorter = a.suffix.size() <= b.suffix.size();
+    const std::string& ss = a_shorter ? a.suffix : b.suffix;
+    const std::string& ls = a_shorter ? b.suffix : a.suffix;
+    return ls.compare(ls.size() - ss.size(), ss.size(), ss) == 0 &&
+           frame_digits(std::string_view(ls).substr(0, ls.size() - ss.size()), false);
 }
 
 // "rigs[0].left of frame 1002", without the shot file both names share.
-std::string frame_label(const Shot& shot, const FrameName& n, int frame) {
+std::string frame_label(const Shot& shot, const FrameName& n, std::optional<int> frame) {
     const std::string root = shot.file + ": ";
     std::string w = n.file->where;
     if (w.compare(0, root.size(), root) == 0) w.erase(0, root.size());
-    return n.pattern ? w + " of frame " + std::to_string(frame) : w;
+    return frame ? w + " of frame " + std::to_string(*frame) : w;
 }
+
+Error refused(const FrameName& out, int frame, const std::string& name, const std::string& what) {
+    return Error(out.file->where + " of frame " + std::to_string(frame),
+                 "'" + printable(name) + "' " + what);
+}
+
+const char* const kReplacesInput = ": an output never replaces an input";
+const char* const kReplacesOutput = ": one output would replace the other";
 }  // namespace
 
 void check_frame_range_files(const Shot& shot, std::vector<int> frames) {
@@ -152,21 +197,53 @@ void check_frame_range_files(const Shot& shot, std::vector<int> frames) {
                                      "and each of the " + std::to_string(frames.size()) +
                                      " frames would replace the one before");
     }
-    for (const FrameName& o : outputs)
+    // Frame by frame only for the pairs of names that may meet (rare): the cost stays that of
+    // the names, whatever the frame count.
+    const auto each_frame = [&](const FrameName& o, const FrameName& other, bool input) {
         for (int f : frames) {
             const std::string name = expand_frame(*o.pattern, f);
-            const auto refuse = [&](const std::string& what) {
-                return Error(o.file->where + " of frame " + std::to_string(f),
-                             "'" + printable(name) + "' " + what);
-            };
-            for (const FrameName& in : inputs)
-                if (const auto g = frame_named(in, name, frames))
-                    throw refuse("is the input " + frame_label(shot, in, *g) +
-                                 ": an output never replaces an input");
-            for (const FrameName& other : outputs)
-                if (const auto g = frame_named(other, name, frames); g && (&other != &o || *g != f))
-                    throw refuse("is also " + frame_label(shot, other, *g) +
-                                 ": one output would replace the other");
+            const std::optional<int> g = frame_of_name(*other.pattern, name);
+            if (in_frames(g, frames) && (input || *g != f))
+                throw refused(o, f, name, (input ? "is the input " : "is also ") +
+                                              frame_label(shot, other, g) +
+                                              (input ? kReplacesInput : kReplacesOutput));
+        }
+    };
+    for (const FrameName& o : outputs) {
+        for (const FrameName& in : inputs) {
+            if (!in.pattern) {  // one file: the output names it at one frame at most
+                const std::optional<int> f = frame_of_name(*o.pattern, in.fixed);
+                if (in_frames(f, frames))
+                    throw refused(o, *f, in.fixed,
+                                  "is the input " + frame_label(shot, in, std::nullopt) +
+                                      kReplacesInput);
+            } else if (may_meet_across_frames(*o.pattern, *in.pattern)) {
+                each_frame(o, in, true);
+            }
+        }
+        for (const FrameName& other : outputs)
+            if (&other != &o && may_meet_across_frames(*o.pattern, *other.pattern))
+                each_frame(o, other, false);
+    }
+}
+
+void check_range_side_file(const Shot& shot, std::vector<int> frames, const NamedFile& file) {
+    std::sort(frames.begin(), frames.end());
+    frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+    if (frames.empty()) return;
+    const std::string name = frame_name(file).fixed;
+    const ShotFiles files = shot_files(shot, frames.front());
+    for (const bool input : {true, false})
+        for (const NamedFile& f : input ? files.inputs : files.outputs) {
+            const FrameName n = frame_name(f);
+            const std::optional<int> g =
+                n.pattern ? frame_of_name(*n.pattern, name)
+                          : (n.fixed == name ? std::optional<int>(frames.front()) : std::nullopt);
+            if (!in_frames(g, frames)) continue;
+            const std::string label = frame_label(shot, n, n.pattern ? g : std::nullopt);
+            throw Error(file.where, "'" + printable(file.path) + "' is " +
+                                        (input ? "the input " + label + kReplacesInput
+                                               : label + kReplacesOutput));
         }
 }
 

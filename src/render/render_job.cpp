@@ -77,6 +77,7 @@ RenderedFile render_deep_file(const Scene& scene, const Camera& cam, const Rig& 
     else
         writer = std::make_unique<DeepExrWriter>(file.path, frame, frame, channels, attr, true);
     for (int y = 0; y < cam.height; y += kRenderBlockRows) {
+        check_cancel(o.cancel);
         const Bounds block{0, y, cam.width, std::min(cam.height, y + kRenderBlockRows)};
         for (size_t part = 0; part < eyes.size(); ++part) {
             DeepRows rows = render_deep(scene, cam, rig, eyes[part], block, o.render);
@@ -135,7 +136,9 @@ TruthFiles render_truth_files(const Scene& scene, const Camera& camera,
         file.name = "truth." + std::string(to_string(eye)) + ".exr";
         file.path = (dir / file.name).string();
         if (options.progress.started) options.progress.started(file.name);
+        check_cancel(options.cancel);
         out.eyes[e] = render_curved(scene, camera, rigs, blends, eye, frame, options.render);
+        check_cancel(options.cancel);
         ExrAttributes a = options.attributes;
         a.strings["multirig:version"] = MULTIRIG_VERSION;
         a.strings["multirig:eye"] = to_string(eye);

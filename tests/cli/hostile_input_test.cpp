@@ -25,6 +25,10 @@ namespace {
 
 // Generous bounds, the machine is shared: a refusal on the shot takes milliseconds and a few MiB.
 constexpr int kTimeout = 30;
+
+std::string signal_name(int signal) {
+    return signal == SIGINT ? "SIGINT" : signal == SIGHUP ? "SIGHUP" : "SIGTERM";
+}
 constexpr double kMaxSeconds = 10.0;
 constexpr double kMaxMiB = 100.0;
 
@@ -232,7 +236,7 @@ TEST_F(HostileInput, HugeDataWindowIsRefusedFastByFlattenAndComposite) {
 // (the same renders every frame), run over many frames, keeps it busy for seconds; the signal
 // comes while it works.
 TEST_F(HostileInput, SigtermAndSigintStopCleanly) {
-    for (const int signal : {SIGTERM, SIGINT}) {
+    for (const int signal : {SIGTERM, SIGINT, SIGHUP}) {
         SCOPED_TRACE(signal);
         json j = shot();
         j["output"] = {{"left", "comp/left.####.exr"}, {"right", "comp/right.####.exr"}};
@@ -242,12 +246,30 @@ TEST_F(HostileInput, SigtermAndSigintStopCleanly) {
         EXPECT_EQ(r.exit_code, 128 + signal) << r.err;
         const size_t last = r.err.rfind("multirig: ");
         ASSERT_NE(last, std::string::npos) << r.err;
-        EXPECT_EQ(r.err.substr(last), "multirig: stopped by " +
-                                          std::string(signal == SIGTERM ? "SIGTERM" : "SIGINT") +
+        EXPECT_EQ(r.err.substr(last), "multirig: stopped by " + signal_name(signal) +
                                           "; the unfinished output's temporary files are removed\n");
         EXPECT_LT(r.seconds, kMaxSeconds);
         // The frames done before are in place; no temporary file is left anywhere.
         for (const auto& entry : fs::recursive_directory_iterator(dir_.path()))
+            EXPECT_NE(entry.path().filename().string().rfind(".", 0), 0u) << entry.path();
+    }
+}
+
+// render too: a 4096x1716 castle takes seconds; the signal comes while the first file is written.
+TEST_F(HostileInput, RenderStopsCleanlyOnASignal) {
+    for (const int signal : {SIGTERM, SIGINT}) {
+        SCOPED_TRACE(signal);
+        const fs::path out = dir_ / ("render-" + std::to_string(signal));
+        const test::ChildRun r = run_measured(
+            {"render", "--scene", "castle", "--size", "4096x1716", "--spp", "2", "-o", out.string()},
+            kTimeout, signal, 0.5);
+        EXPECT_EQ(r.exit_code, 128 + signal) << r.err;
+        EXPECT_NE(r.err.find("multirig: stopped by " + signal_name(signal) +
+                             "; the unfinished output's temporary files are removed\n"),
+                  std::string::npos)
+            << r.err;
+        EXPECT_LT(r.seconds, kMaxSeconds);
+        for (const auto& entry : fs::recursive_directory_iterator(out))
             EXPECT_NE(entry.path().filename().string().rfind(".", 0), 0u) << entry.path();
     }
 }

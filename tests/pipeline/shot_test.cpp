@@ -196,6 +196,29 @@ TEST(Shot, OneFramesOutputIsNoOtherFramesFile) {
                   "output.right of frame 1: one output would replace the other");
 }
 
+// composite's --stats is written once for the run: it may be no frame's output or input.
+TEST(Shot, AFileOfTheWholeRunIsNoFramesFile) {
+    const Shot shot = parse_shot(example(), "/shots/a/shot.json");
+    auto error_of_stats = [&](const std::string& path) -> std::string {
+        try {
+            check_range_side_file(shot, {1001, 1002}, {"--stats", path, path});
+        } catch (const Error& e) {
+            return e.what();
+        }
+        return "";
+    };
+    EXPECT_EQ(error_of_stats("/shots/a/stats.json"), "");
+    EXPECT_EQ(error_of_stats("/shots/a/comp/left.1003.exr"), "");  // not a frame of the run
+    EXPECT_EQ(error_of_stats("/shots/a/comp/./left.1002.exr"),
+              "--stats: '/shots/a/comp/./left.1002.exr' is output.left of frame 1002: one output "
+              "would replace the other");
+    EXPECT_EQ(error_of_stats("/shots/a/renders/fg.left.1001.exr"),
+              "--stats: '/shots/a/renders/fg.left.1001.exr' is the input rigs[0].left of frame "
+              "1001: an output never replaces an input");
+    EXPECT_NE(error_of_stats("/shots/a/shot.json").find("is the input /shots/a/shot.json"),
+              std::string::npos);
+}
+
 // Through a symlinked folder: the names differ, the file is one.
 TEST(Shot, OutputsMeetingThroughASymlinkAreAnError) {
     test::TempDir dir;

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "multirig/base/cancel.h"
 #include "multirig/blend/blend_settings.h"
 #include "multirig/deep/flat_image.h"
 #include "multirig/io/exr_writer.h"
@@ -62,6 +63,8 @@ struct DeepRenderFilesOptions {
     /// Where the rigs came from, for errors on their names: a rigs file ("FILE:") or an option.
     std::string rigs_where = "--rigs";
     RenderProgress progress;
+    /// Checked between blocks of rows (Cancelled: the unfinished file's temporary is removed).
+    const CancelFlag* cancel = nullptr;
 };
 
 /// The file names render_deep_files writes for `rigs`, in the order it writes them (rig by rig,
@@ -80,6 +83,8 @@ struct TruthFilesOptions {
     /// Provenance written into both files (e.g. multirig:scene, multirig:shot, multirig:truth).
     ExrAttributes attributes;
     RenderProgress progress;
+    /// Checked before each eye's render and before it is written.
+    const CancelFlag* cancel = nullptr;
 };
 
 struct TruthFiles {
