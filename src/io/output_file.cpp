@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cerrno>
@@ -105,12 +106,17 @@ void make_output_folder(const std::filesystem::path& dir, const std::string& whe
                     "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
 }
 
+bool holds_control_character(std::string_view name) {
+    return std::any_of(name.begin(), name.end(), [](char c) {
+        return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
+    });
+}
+
 void check_output_name(const std::string& name, std::initializer_list<const char*> extensions,
                        const std::string& where) {
     if (name.empty()) throw Error(where, "must not be empty");
-    for (const char c : name)
-        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
-            throw Error(where, "'" + printable(name) + "' holds a control character");
+    if (holds_control_character(name))
+        throw Error(where, "'" + printable(name) + "' holds a control character");
     if (extensions.size() == 0) return;
     std::string ext = fs::path(name).extension().string();
     for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));

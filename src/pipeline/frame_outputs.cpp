@@ -118,6 +118,11 @@ struct FrameName {
     std::optional<FramePattern> pattern;
 };
 
+// A name made absolute and lexically normal.
+std::string normal_name(const std::string& name) {
+    return fs::absolute(name).lexically_normal().string();
+}
+
 std::string normal_folder(const std::string& folder) {
     if (folder.empty()) return fs::absolute(".").lexically_normal().string();
     std::string n = fs::absolute(folder).lexically_normal().string();
@@ -128,11 +133,18 @@ std::string normal_folder(const std::string& folder) {
 FrameName frame_name(const NamedFile& f) {
     const std::string& spelled = f.shown.empty() ? f.path : f.shown;
     std::optional<FramePattern> p = split_frame_pattern(spelled);
-    if (!p) return {&f, fs::absolute(spelled).lexically_normal().string(), std::nullopt};
+    if (!p) return {&f, normal_name(spelled), std::nullopt};
     const size_t slash = p->prefix.rfind('/');
     const size_t cut = slash == std::string::npos ? 0 : slash + 1;
     p->prefix = normal_folder(p->prefix.substr(0, cut)) + p->prefix.substr(cut);
     return {&f, {}, std::move(p)};
+}
+
+// The frames of a run, sorted, each once.
+std::vector<int> distinct_frames(std::vector<int> frames) {
+    std::sort(frames.begin(), frames.end());
+    frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+    return frames;
 }
 
 bool in_frames(const std::optional<int>& f, const std::vector<int>& frames) {
@@ -183,9 +195,8 @@ const char* const kReplacesInput = ": an output never replaces an input";
 const char* const kReplacesOutput = ": one output would replace the other";
 }  // namespace
 
-void check_frame_range_files(const Shot& shot, std::vector<int> frames) {
-    std::sort(frames.begin(), frames.end());
-    frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+void check_frame_range_files(const Shot& shot, const std::vector<int>& run) {
+    const std::vector<int> frames = distinct_frames(run);
     if (frames.size() < 2) return;
     const ShotFiles files = shot_files(shot, frames.front());
     std::vector<FrameName> outputs, inputs;
@@ -227,11 +238,11 @@ void check_frame_range_files(const Shot& shot, std::vector<int> frames) {
     }
 }
 
-void check_range_side_file(const Shot& shot, std::vector<int> frames, const NamedFile& file) {
-    std::sort(frames.begin(), frames.end());
-    frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+void check_range_side_file(const Shot& shot, const std::vector<int>& run, const NamedFile& file) {
+    const std::vector<int> frames = distinct_frames(run);
     if (frames.empty()) return;
-    const std::string name = frame_name(file).fixed;
+    // As written: a '#' in this name is no frame pattern (it is written once).
+    const std::string name = normal_name(file.path);
     const ShotFiles files = shot_files(shot, frames.front());
     for (const bool input : {true, false})
         for (const NamedFile& f : input ? files.inputs : files.outputs) {

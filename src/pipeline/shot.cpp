@@ -24,9 +24,8 @@ namespace {
 // An input's name, relative to the shot's folder. A control character is refused: a NUL would
 // cut the name short where the file is opened ("fg.exr\0junk" read fg.exr).
 std::string resolve(const fs::path& base, const std::string& name, const std::string& where) {
-    for (const char c : name)
-        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
-            throw Error(where, "'" + printable(name) + "' holds a control character");
+    if (holds_control_character(name))
+        throw Error(where, "'" + printable(name) + "' holds a control character");
     fs::path p(name);
     return p.is_absolute() ? p.string() : (base / p).lexically_normal().string();
 }

@@ -1,6 +1,5 @@
 #include "multirig/render/render_job.h"
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -21,11 +20,8 @@ void check_rig_file_names(const RigSet& rigs, const std::string& where) {
     for (size_t k = 0; k < rigs.rigs.size(); ++k) {
         const std::string& n = rigs.rigs[k].name;
         // A control character too: a NUL cut "x\0y" to "x", both eyes' files one.
-        const bool control = std::any_of(n.begin(), n.end(), [](char c) {
-            return static_cast<unsigned char>(c) < 0x20 || c == 0x7f;
-        });
-        if (control || n.find_first_of("/\\") != std::string::npos || n == "." || n == ".." ||
-            n[0] == '.')
+        if (holds_control_character(n) || n.find_first_of("/\\") != std::string::npos ||
+            n == "." || n == ".." || n[0] == '.')
             throw Error(json_path(where, "rigs[" + std::to_string(k) + "].name"),
                         "'" + printable(n) + "' cannot be used in a file name");
     }

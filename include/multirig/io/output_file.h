@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <initializer_list>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace multirig {
@@ -47,6 +48,10 @@ void write_text_file(const std::filesystem::path& path, const std::string& text)
 /// Makes `dir` and its parents as needed (as a Write node with "create directories" does);
 /// Error(where, or dir when empty, "cannot create the output folder...") when it cannot.
 void make_output_folder(const std::filesystem::path& dir, const std::string& where = "");
+
+/// Whether a file name holds a control character (a byte below 0x20, or DEL): every command refuses
+/// such a name, input or output, since a NUL would cut it short where the file is opened.
+bool holds_control_character(std::string_view name);
 
 /// An output name is not empty, holds no control character (NUL included: a name cut short would
 /// be written elsewhere) and, when `extensions` are given, ends in one of them (case-insensitive,

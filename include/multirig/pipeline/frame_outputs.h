@@ -55,11 +55,11 @@ ShotFiles shot_files(const Shot& shot, int frame);
 /// Error when one frame's output is another frame's input or output, or when an output has no
 /// frame pattern and there is more than one frame (each frame would replace the one before).
 /// Names are compared as written (absolute, lexically normal), not through the file system.
-void check_frame_range_files(const Shot& shot, std::vector<int> frames);
+void check_frame_range_files(const Shot& shot, const std::vector<int>& frames);
 
 /// A file written once for a run of frames (composite's --stats): Error(file.where, ...) when it
 /// is one frame's input or output, by name as check_frame_range_files compares them.
-void check_range_side_file(const Shot& shot, std::vector<int> frames, const NamedFile& file);
+void check_range_side_file(const Shot& shot, const std::vector<int>& frames, const NamedFile& file);
 
 /// A file a command writes beside the frames (analyze's SVG): Error(where, ...) unless its name
 /// obeys check_output_name with one of `extensions` and it is none of the shot's inputs at
