@@ -4,5 +4,5 @@ foreach(bench_source ${MULTIRIG_BENCHES})
     add_executable(${bench_name} ${bench_source})
     target_link_libraries(${bench_name} PRIVATE multirig benchmark::benchmark multirig_warnings)
     target_compile_definitions(${bench_name} PRIVATE
-        MULTIRIG_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+        MULTIRIG_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
 endforeach()

@@ -139,7 +139,7 @@ int main(int argc, char** argv) {
     g_threads = resolve_threads(threads);
     Imf::setGlobalThreadCount(g_threads);
 
-    const fs::path data = fs::path(MULTIRIG_SHARED_DATA) / "openexr-images/LowResLeftView";
+    const fs::path data = fs::path(MULTIRIG_TEST_DATA) / "openexr-images/LowResLeftView";
     const fs::path tmp = keep.empty() ? fs::temp_directory_path() /
                                             ("multirig-flatten-bench-" + std::to_string(getpid()))
                                       : fs::path(keep);

@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> paths(argv + 1, argv + argc);
     if (paths.empty()) {
         const std::filesystem::path data =
-            std::filesystem::path(MULTIRIG_SHARED_DATA) / "openexr-images/LowResLeftView";
+            std::filesystem::path(MULTIRIG_TEST_DATA) / "openexr-images/LowResLeftView";
         for (const char* n : {"Balls.exr", "Leaves.exr", "Trunks.exr"})
             paths.push_back((data / n).string());
     }

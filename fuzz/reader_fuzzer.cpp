@@ -1,7 +1,7 @@
 // Fuzzes the deep OpenEXR reader through its public interface (exr_reader.h, exr_inspect.h), as
 // `multirig inspect`, `flatten` and `composite` use it: open, list the parts, read every part and
 // every view in full and by a block of rows, under a small memory cap. Seeds: fuzz/corpus/reader
-// (tiny files made by make_reader_seeds.cpp) plus ../shared/data, merged in by scripts/fuzz.sh.
+// (tiny files made by make_reader_seeds.cpp) plus tests/data, merged in by scripts/fuzz.sh.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -16,7 +16,7 @@ namespace {
 using namespace multirig;
 
 // Small enough that a header claiming a huge image is refused quickly, large enough for the
-// real files of ../shared/data (Leaves.exr reads in full in about 12 MiB).
+// real files of tests/data (Leaves.exr reads in full in about 12 MiB).
 constexpr size_t kMaxMemory = size_t(64) << 20;
 // A file with more parts is read for its first ones only (each part costs a full read).
 constexpr size_t kMaxParts = 8;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # CI's fuzz step: installs clang if missing, builds the harnesses (build-fuzz/), replays every
-# committed corpus file (and, for the reader, every file of ../shared/data, whole), then fuzzes
+# committed corpus file (and, for the reader, every file of tests/data, whole), then fuzzes
 # each harness for FUZZ_SECONDS (default 60). Fails when any input crashes, leaks, times out or
 # allocates over the limit; the inputs are in build-fuzz/out/<harness>/artifacts/.
 set -euo pipefail
@@ -14,9 +14,9 @@ harnesses=(reader shot scene frame_pattern)
 failed=()
 for name in "${harnesses[@]}"; do
     inputs=("fuzz/corpus/$name"/*)
-    if [ "$name" = reader ] && [ -d ../shared/data ]; then
+    if [ "$name" = reader ] && [ -d tests/data ]; then
         while IFS= read -r -d '' f; do inputs+=("$f"); done \
-            < <(find ../shared/data -type f ! -name '*.md' ! -name LICENSE -print0)
+            < <(find tests/data -type f ! -name '*.md' ! -name LICENSE -print0)
     fi
     mkdir -p "$dir/out/$name/tmp"
     echo "multirig: replaying ${#inputs[@]} inputs of $name"

@@ -3,8 +3,8 @@
 # runs one for SECONDS:  scripts/fuzz.sh NAME SECONDS [libFuzzer options...]
 #   NAME: reader | shot | scene | frame_pattern        (fuzz/NAME_fuzzer.cpp)
 # The run works on a scratch corpus, build-fuzz/out/NAME/corpus: the committed seeds of
-# fuzz/corpus/NAME are merged into it (plus, for the reader, every file of ../shared/data, which is
-# never copied into the repository), and what the fuzzer finds stays there for the next run.
+# fuzz/corpus/NAME are merged into it (plus, for the reader, every file of tests/data, which is
+# not copied into fuzz/corpus), and what the fuzzer finds stays there for the next run.
 # Crashes, leaks, timeouts and allocations over the limit go to build-fuzz/out/NAME/artifacts/;
 # the log to build-fuzz/out/NAME/fuzz-<date>.log. Exit status: libFuzzer's (non-zero = finding).
 # FUZZ_BUILD_DIR overrides build-fuzz. Replay one input: build-fuzz/fuzz/fuzz_NAME FILE.
@@ -25,8 +25,8 @@ scripts/fuzz-build.sh "$dir" "fuzz_$name"
 out="$dir/out/$name"
 mkdir -p "$out/corpus" "$out/artifacts" "$out/tmp"
 cp -n "fuzz/corpus/$name"/* "$out/corpus/"
-if [ "$name" = reader ] && [ -d ../shared/data ]; then
-    find ../shared/data -type f ! -name '*.md' ! -name LICENSE -exec cp -n {} "$out/corpus/" \;
+if [ "$name" = reader ] && [ -d tests/data ]; then
+    find tests/data -type f ! -name '*.md' ! -name LICENSE -exec cp -n {} "$out/corpus/" \;
 fi
 opts=(-rss_limit_mb=2048 -malloc_limit_mb=1024 -timeout=10 -print_final_stats=1)
 [ -f "fuzz/dict/$name.dict" ] && opts+=(-dict="fuzz/dict/$name.dict")

@@ -1,8 +1,8 @@
 find_package(GTest REQUIRED CONFIG)
 include(GoogleTest)
 
-# Real test files from outside the project (never copied into the repository).
-set(MULTIRIG_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data")
+# Real test files from outside the project, kept in tests/data (tests/data/README.md).
+set(MULTIRIG_TEST_DATA "${PROJECT_SOURCE_DIR}/tests/data")
 
 # Shared test helpers (temporary folders, running the CLI).
 file(GLOB MULTIRIG_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
@@ -10,7 +10,7 @@ add_library(multirig_test_support STATIC ${MULTIRIG_TEST_SUPPORT})
 target_include_directories(multirig_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(multirig_test_support PUBLIC multirig GTest::gtest multirig_warnings)
 target_compile_definitions(multirig_test_support PUBLIC
-    MULTIRIG_SHARED_DATA="${MULTIRIG_SHARED_DATA}"
+    MULTIRIG_TEST_DATA="${MULTIRIG_TEST_DATA}"
     MULTIRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MULTIRIG_CLI="$<TARGET_FILE:multirig_cli>")
 

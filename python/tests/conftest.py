@@ -14,7 +14,11 @@ import multirig
 SOURCE = pathlib.Path(os.environ.get("MULTIRIG_SOURCE_DIR", pathlib.Path(__file__).parents[2]))
 BUILD = pathlib.Path(os.environ.get("MULTIRIG_BUILD_DIR", SOURCE / "build"))
 CLI = os.environ.get("MULTIRIG_CLI", str(BUILD / "multirig"))
-DATA = pathlib.Path(os.environ.get("MULTIRIG_SHARED_DATA", SOURCE.parent / "shared" / "data"))
+DATA = pathlib.Path(os.environ.get("MULTIRIG_TEST_DATA", SOURCE / "tests" / "data"))
+# A missing data file fails the run, naming it; it never skips the tests that need it.
+for _needed in ("openexr-images/LowResLeftView/Balls.exr", "damaged"):
+    if not (DATA / _needed).exists():
+        raise FileNotFoundError(f"missing test data {DATA / _needed} (tests/data/README.md)")
 DEEP_FILES = sorted((DATA / "openexr-images" / "LowResLeftView").glob("[BLT]*.exr"))
 DAMAGED_FILES = sorted((DATA / "damaged").glob("*"))
 

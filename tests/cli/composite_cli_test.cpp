@@ -224,13 +224,13 @@ TEST_F(CompositeCli, BadInputFilesFailAndKeepWhatTheUserHad) {
     // An earlier good output stays untouched when a later run fails.
     fs::create_directories(dir_ / "comp");
     std::ofstream(dir_ / "comp/left.exr") << "keep me";
-    auto damaged = test::shared_data() / "damaged" /
+    auto damaged = test::data_dir() / "damaged" /
                    "clusterfuzz-testcase-minimized-openexr_deepscanlines_fuzzer-5642309123964928";
     json j = shot();
     j["rigs"][1]["right"] = damaged.string();
     expect_bad(j, damaged.string() + ":");
     // A flat file where a deep render is needed.
-    auto flat = test::shared_data() / "openexr-images/LowResLeftView/composited.exr";
+    auto flat = test::data_dir() / "openexr-images/LowResLeftView/composited.exr";
     j = shot();
     j["rigs"][0]["left"] = flat.string();
     expect_bad(j, flat.string() + ":");

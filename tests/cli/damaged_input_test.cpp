@@ -32,7 +32,7 @@ void expect_clean_failure(const std::string& args, const std::string& path) {
 
 std::vector<fs::path> damaged_files() {
     std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(test::shared_data() / "damaged")) files.push_back(e.path());
+    for (const auto& e : fs::directory_iterator(test::data_dir() / "damaged")) files.push_back(e.path());
     std::sort(files.begin(), files.end());
     return files;
 }
@@ -65,7 +65,7 @@ TEST(DamagedInput, EveryShippedFileFailsCleanly) {
 }
 
 TEST(DamagedInput, TruncatedBalls) {
-    const fs::path balls = test::shared_data() / "openexr-images" / "LowResLeftView" / "Balls.exr";
+    const fs::path balls = test::data_dir() / "openexr-images" / "LowResLeftView" / "Balls.exr";
     std::ifstream in(balls, std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     ASSERT_GT(bytes.size(), 100000u);
@@ -82,7 +82,7 @@ TEST(DamagedInput, TruncatedBalls) {
 
 TEST(DamagedInput, WrongKindOfFile) {
     test::TempDir dir;
-    const std::string flat = (test::shared_data() / "openexr-images" / "LowResLeftView" / "composited.exr").string();
+    const std::string flat = (test::data_dir() / "openexr-images" / "LowResLeftView" / "composited.exr").string();
     expect_clean_failure("inspect --check " + quoted(flat), flat);
     EXPECT_THROW(DeepExrReader{flat}, Error);
 
@@ -111,12 +111,12 @@ TEST(DamagedInput, WrongKindOfFile) {
         }
         EXPECT_EQ(test::run_cli("inspect " + quoted(path), 5).exit_code, 0);  // fine to describe
     }
-    const std::string balls = (test::shared_data() / "openexr-images" / "LowResLeftView" / "Balls.exr").string();
+    const std::string balls = (test::data_dir() / "openexr-images" / "LowResLeftView" / "Balls.exr").string();
     expect_clean_failure("inspect --check --view right " + quoted(balls), balls);
 }
 
 TEST(DamagedInput, MemoryCapExceeded) {
-    const std::string balls = (test::shared_data() / "openexr-images" / "LowResLeftView" / "Balls.exr").string();
+    const std::string balls = (test::data_dir() / "openexr-images" / "LowResLeftView" / "Balls.exr").string();
     expect_clean_failure("inspect --max-memory 1K " + quoted(balls), balls);
     test::RunResult r = test::run_cli("inspect --max-memory 1K " + quoted(balls), 5);
     EXPECT_NE(r.err.find("more than the --max-memory cap of 1.00 KiB"), std::string::npos) << r.err;

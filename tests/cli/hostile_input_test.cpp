@@ -324,7 +324,7 @@ TEST_F(HostileInput, ValidInputsRunUnderAVirtualMemoryLimit) {
         test::run_shell(limit + MULTIRIG_CLI + " composite " + shot + " --threads 2", 120);
     EXPECT_EQ(composite.exit_code, 0) << composite.err;
     EXPECT_TRUE(fs::exists(dir_ / "comp" / "left.exr"));
-    const fs::path trunks = test::shared_data() / "openexr-images" / "LowResLeftView" / "Trunks.exr";
+    const fs::path trunks = test::data_dir() / "openexr-images" / "LowResLeftView" / "Trunks.exr";
     const auto flatten = test::run_shell(limit + MULTIRIG_CLI + " flatten " + trunks.string() +
                                              " -o " + (dir_ / "flat.exr").string() + " --threads 2",
                                          120);

@@ -15,7 +15,7 @@ namespace multirig {
 namespace {
 
 std::string weta(const std::string& name) {
-    return (test::shared_data() / "openexr-images" / "LowResLeftView" / name).string();
+    return (test::data_dir() / "openexr-images" / "LowResLeftView" / name).string();
 }
 
 nlohmann::json inspect_json(const std::string& path) {

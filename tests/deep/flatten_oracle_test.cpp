@@ -144,7 +144,7 @@ void report(const std::string& what, const Diff& d) {
 }
 
 std::string data(const std::string& name) {
-    return (test::shared_data() / "openexr-images/LowResLeftView" / name).string();
+    return (test::data_dir() / "openexr-images/LowResLeftView" / name).string();
 }
 
 std::string quoted(const std::vector<std::string>& paths) {
@@ -281,8 +281,8 @@ TEST(FlattenOracle, ThreePassesAgainstShippedComposite) {
 TEST(FlattenCli, BadInputsFailCleanly) {
     test::TempDir tmp;
     const std::string out = (tmp / "x.exr").string();
-    for (const auto& bad : test::list_dir(test::shared_data() / "damaged")) {
-        auto r = test::run_cli("flatten '" + (test::shared_data() / "damaged" / bad).string() +
+    for (const auto& bad : test::list_dir(test::data_dir() / "damaged")) {
+        auto r = test::run_cli("flatten '" + (test::data_dir() / "damaged" / bad).string() +
                                "' -o '" + out + "'");
         EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.err;
         EXPECT_EQ(r.err.rfind("multirig: ", 0), 0u) << r.err;

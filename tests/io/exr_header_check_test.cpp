@@ -86,7 +86,7 @@ TEST(ExrHeaderCheck, ValidFilesPass) {
     std::vector<std::string> files;
     for (const char* name : {"Balls.exr", "composited.exr"})
         files.push_back(
-            (test::shared_data() / "openexr-images" / "LowResLeftView" / name).string());
+            (test::data_dir() / "openexr-images" / "LowResLeftView" / name).string());
     for (const char* name : {"views_multipart.exr", "parts_scanline_tiled.exr", "tiled_rle.exr",
                              "multiview_single_part.exr", "flat.exr"})
         files.push_back(corpus(name));

@@ -20,7 +20,7 @@ namespace multirig {
 namespace {
 
 std::string weta(const std::string& name) {
-    return (test::shared_data() / "openexr-images" / "LowResLeftView" / name).string();
+    return (test::data_dir() / "openexr-images" / "LowResLeftView" / name).string();
 }
 
 // Sum of the count table as OpenEXR's Imf::DeepScanLineInputFile reads it.

@@ -120,7 +120,7 @@ TEST(HostileHeader, HugeSampleCountIsRefusedBeforeAllocating) {
 
 TEST(HostileHeader, EveryDamagedFileInBoundedMemory) {
     test::TempDir dir;
-    for (const auto& e : std::filesystem::directory_iterator(test::shared_data() / "damaged")) {
+    for (const auto& e : std::filesystem::directory_iterator(test::data_dir() / "damaged")) {
         const std::string path = e.path().string();
         // None of them has Z and A, so flatten refuses every one (inspect may describe some).
         expect_refused({"flatten", path, "-o", (dir / "out.exr").string()}, path);

@@ -20,7 +20,7 @@ namespace multirig {
 namespace {
 
 std::string data(const char* name) {
-    return (test::shared_data() / "openexr-images" / "LowResLeftView" / name).string();
+    return (test::data_dir() / "openexr-images" / "LowResLeftView" / name).string();
 }
 
 // The whole-image oracle: read, merge as passes (tidy), flatten over the union data window.

@@ -11,10 +11,16 @@
 #include <sstream>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 namespace multirig::test {
 namespace fs = std::filesystem;
 
-fs::path shared_data() { return fs::path(MULTIRIG_SHARED_DATA); }
+fs::path data_dir() {
+    const fs::path dir(MULTIRIG_TEST_DATA);
+    if (!fs::is_directory(dir)) ADD_FAILURE() << "missing test data folder " << dir;
+    return dir;
+}
 
 TempDir::TempDir() {
     static std::atomic<int> counter{0};

@@ -7,8 +7,9 @@
 
 namespace multirig::test {
 
-/// ../shared/data of the project (real files from outside the project; never copied in).
-std::filesystem::path shared_data();
+/// tests/data of the project: real files from outside the project (tests/data/README.md).
+/// A test that needs one of them fails, naming it, when it is missing: it never skips.
+std::filesystem::path data_dir();
 
 /// A fresh empty folder, removed when the object goes away.
 class TempDir {
