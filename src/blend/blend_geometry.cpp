@@ -124,7 +124,7 @@ BlendGeometry::BlendGeometry(const Camera& camera, const Rig& near, const Rig& f
     const double l1 = spec.tension * spec.ratio / (1 + spec.ratio);
     const double l2 = spec.tension / (1 + spec.ratio);
     // z(t) is linear when l1 = l2 = 1/3 (the default tension 2/3 and ratio 1): t(z) needs no
-    // Newton steps then (they cost 6% of a dense blend's compositing: benchmarks.md).
+    // Newton steps then (they cost 6% of a dense blend's compositing: commit b7d0eef).
     curved_ = spec.shape == RayShape::Bezier &&
               !(std::abs(l1 - 1.0 / 3) <= 1e-12 && std::abs(l2 - 1.0 / 3) <= 1e-12);
 

@@ -552,7 +552,7 @@ void find_piece(const EyeRow& r, size_t m, int i, const NewPiece& p, RayWork& w)
 // chunk (plan_piece, split_exponential, find_piece): each split's long chain of dependent
 // operations (a division, expm1, a division) then overlaps the other pieces' instead of the
 // mixer's (fog's compositing 3% faster for the chunk, interleaved best of 8, and 9% more for the
-// steps, docs/benchmarks.md's sixth step).
+// steps: commit 607ea5b).
 void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first,
                        const CastRayHit* last, RayWork& w) {
     const size_t n = size_t(last - first), nc = size_t(r.colours);

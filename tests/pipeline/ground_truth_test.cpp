@@ -316,7 +316,7 @@ TEST(GroundTruth, HolesPerCause) {
     }
 }
 
-// The error table of docs/quality.md ("Options: before and after"): mean |d| RGBA (both eyes)
+// The error table of docs/quality.md ("Resample and visibility"): mean |d| RGBA (both eyes)
 // against the curved-ray truth per scene x spp (8: the demo's; 1: an aliased truth) x shape x
 // alpha x resample x visibility, at 384x161. About 96 composites and 12 truths: a measurement,
 // not a check, so it does not run with the suite. Run it with
