@@ -23,8 +23,8 @@
 // the same coverage-correct average render_deep's merged samples flatten to. Z: the depth of the
 // first visible (alpha > 0) surface: per object, the mean depth of the rays whose first visible
 // sample is that object, and the nearest of these means (render_deep merges a surface's hits at
-// their mean depth, so a composite's Z is comparable); 0 where no ray sees anything (as in the
-// compositor's flat output).
+// their mean depth, so a composite's Z is comparable); +inf (kEmptyDepth) where no ray sees
+// anything (as flatten() and the compositor's flat output).
 //
 // Polyline error: the chord of a blend curve between points t_k, t_k+1 deviates from the curve by
 // about max|X''(t)| / (8 (points-1)^2); polyline_error_px measures it in pixels. By default the
