@@ -4,6 +4,7 @@
 #include <cctype>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "multirig/base/error.h"
 #include "multirig/deep/deep_merge.h"
@@ -106,11 +107,15 @@ public:
                                channels_);
     }
 
-    /// Reads the rows of `block` from every input of view v, merges them and flattens them into
-    /// `block` (a block of rows without any sample still gets its pixels: A = 0, Z = inf).
-    void flatten(size_t v, FlatImage& block) {
-        const DeepRows merged = read_merged(v, block.data_window);
-        flatten_into(merged, block, &stats_, threads_);
+    /// Reads the rows [y0, y1) from every input of view v, merges them and flattens them into a
+    /// block over the data window's columns (a pixel without any sample gets A = 0, Z = inf).
+    /// The block is made after the read: a damaged file whose window is far wider than its
+    /// chunks hold is refused by the read before a block of that width is allocated.
+    FlatImage flatten(size_t v, int y0, int y1) {
+        const DeepRows merged = read_merged(v, Bounds{data_window_.x0, y0, data_window_.x1, y1});
+        FlatImage out = block(y0, y1);
+        flatten_into(merged, out, &stats_, threads_);
+        return out;
     }
 
     FlattenJobResult result() && { return {stats_, std::move(reports_)}; }
@@ -198,21 +203,27 @@ struct PngRow {
 void write_png_preview(FlattenSource& src, const std::string& output, int block_rows,
                        const CancelFlag* cancel) {
     const Bounds display = src.display(), data_window = src.data_window();
-    PngWriter png(output, display.width(), display.height(), /*keep_alpha=*/true);
-    PngRow row(static_cast<size_t>(display.width()));
+    // Opened after the first block is read: a damaged input is refused for what it is (a window
+    // wider than its chunks hold) before its width reaches the PNG's header.
+    std::optional<PngWriter> png;
+    std::optional<PngRow> row;
     for (int y0 = display.y0; y0 < display.y1; y0 += block_rows) {
         check_cancel(cancel);
         const int y1 = std::min(display.y1, y0 + block_rows);
         const int ry0 = std::clamp(y0, data_window.y0, data_window.y1);
         const int ry1 = std::clamp(y1, data_window.y0, data_window.y1);
-        FlatImage block = src.block(ry0, ry1);
-        if (ry1 > ry0 && !data_window.empty()) src.flatten(0, block);
+        const FlatImage block = ry1 > ry0 && !data_window.empty() ? src.flatten(0, ry0, ry1)
+                                                                  : src.block(ry0, ry1);
+        if (!png) {
+            png.emplace(output, display.width(), display.height(), /*keep_alpha=*/true);
+            row.emplace(size_t(display.width()));
+        }
         for (int y = y0; y < y1; ++y) {
-            row.fill(block, y, display, data_window);
-            png.write_row(row.r.data(), row.g.data(), row.b.data(), row.a.data());
+            row->fill(block, y, display, data_window);
+            png->write_row(row->r.data(), row->g.data(), row->b.data(), row->a.data());
         }
     }
-    png.finish();
+    png->finish();
 }
 
 void write_flat(FlattenSource& src, const std::string& output, const ExrAttributes& attrs,
@@ -221,9 +232,7 @@ void write_flat(FlattenSource& src, const std::string& output, const ExrAttribut
     FlatExrWriter w(output, src.display(), dw, src.channels(), attrs, threads);
     for (int y0 = dw.y0; y0 < dw.y1; y0 += block_rows) {
         check_cancel(cancel);
-        FlatImage block = src.block(y0, std::min(dw.y1, y0 + block_rows));
-        src.flatten(0, block);
-        w.write_rows(block);
+        w.write_rows(src.flatten(0, y0, std::min(dw.y1, y0 + block_rows)));
     }
     w.finish();
 }
@@ -235,10 +244,8 @@ void write_left_right(FlattenSource& src, const std::string& output, const ExrAt
     for (int y0 = dw.y0; y0 < dw.y1; y0 += block_rows) {
         check_cancel(cancel);
         const int y1 = std::min(dw.y1, y0 + block_rows);
-        FlatImage left = src.block(y0, y1), right = src.block(y0, y1);
-        src.flatten(0, left);
-        src.flatten(1, right);
-        w.write_rows(left, right);
+        const FlatImage left = src.flatten(0, y0, y1);
+        w.write_rows(left, src.flatten(1, y0, y1));
     }
     w.finish();
 }
