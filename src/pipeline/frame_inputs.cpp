@@ -84,7 +84,7 @@ FrameInputs::FrameInputs(const Shot& shot, int frame, size_t max_memory, int thr
         for (int e = 0; e < 2; ++e) {
             const EyeInputs& in = shot.rigs[k].eyes[e];
             for (size_t p = 0; p < in.passes.size(); ++p) {
-                auto reader = open_render(in, p, eye_at(e), frame, max_memory, threads);
+                auto reader = open_render(shot, in, p, eye_at(e), frame, max_memory, threads);
                 check_render_camera(*reader, camera_);
                 for (const auto& w : reader->warnings()) warnings_.push_back(w);
                 sources_[k][size_t(e)].passes.push_back(std::move(reader));

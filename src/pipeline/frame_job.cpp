@@ -31,7 +31,7 @@ FrameInputs open_inputs(const Shot& shot, int frame, const FrameJobOptions& opti
 // Plan outputs: every output name of the frame; none may be another or one of the frame's
 // inputs (parse_shot checked the patterns at one frame; this is the frame itself).
 OutputPlan plan_frame_outputs(const Shot& shot, int frame, FrameResult& result) {
-    OutputPlan plan = plan_outputs(shot.output, frame);
+    OutputPlan plan = plan_outputs(shot, frame);
     result.written = plan.files();
     const ShotFiles files = shot_files(shot, frame);
     check_distinct_files(files.outputs, files.inputs);

@@ -95,13 +95,13 @@ ShotFiles shot_files(const Shot& shot, int frame) {
             const EyeInputs& in = shot.rigs[k].eyes[e];
             const std::string key = in.view.empty() ? (e == 0 ? "left" : "right") : "views";
             for (const std::string& pass : in.passes)
-                f.inputs.push_back({json_path(root, rig + key), expand_frame(pass, frame), pass});
+                f.inputs.push_back({json_path(root, rig + key), shot.name_at(pass, frame), pass});
         }
     }
     // The plan of the patterns themselves (no frame) names each file as the shot spells it.
-    const OutputPlan plan = plan_outputs(shot.output, frame);
+    const OutputPlan plan = plan_outputs(shot, frame);
     const std::vector<std::string> files = plan.files(), keys = plan.keys(),
-                                   patterns = plan_outputs(shot.output, std::nullopt).files();
+                                   patterns = plan_outputs(shot, std::nullopt).files();
     for (size_t i = 0; i < files.size(); ++i)
         f.outputs.push_back({json_path(root, keys[i]), files[i], patterns[i]});
     return f;
@@ -130,9 +130,9 @@ std::string normal_folder(const std::string& folder) {
     return n;
 }
 
-FrameName frame_name(const NamedFile& f) {
+FrameName frame_name(const Shot& shot, const NamedFile& f) {
     const std::string& spelled = f.shown.empty() ? f.path : f.shown;
-    std::optional<FramePattern> p = split_frame_pattern(spelled);
+    std::optional<FramePattern> p = split_frame_pattern(spelled, shot.literal_length(spelled));
     if (!p) return {&f, normal_name(spelled), std::nullopt};
     const size_t slash = p->prefix.rfind('/');
     const size_t cut = slash == std::string::npos ? 0 : slash + 1;
@@ -200,9 +200,9 @@ void check_frame_range_files(const Shot& shot, const std::vector<int>& run) {
     if (frames.size() < 2) return;
     const ShotFiles files = shot_files(shot, frames.front());
     std::vector<FrameName> outputs, inputs;
-    for (const NamedFile& f : files.inputs) inputs.push_back(frame_name(f));
+    for (const NamedFile& f : files.inputs) inputs.push_back(frame_name(shot, f));
     for (const NamedFile& f : files.outputs) {
-        outputs.push_back(frame_name(f));
+        outputs.push_back(frame_name(shot, f));
         if (!outputs.back().pattern)
             throw Error(f.where, "'" + printable(f.shown) + "' has no frame pattern (#### or %04d), " +
                                      "and each of the " + std::to_string(frames.size()) +
@@ -246,7 +246,7 @@ void check_range_side_file(const Shot& shot, const std::vector<int>& run, const 
     const ShotFiles files = shot_files(shot, frames.front());
     for (const bool input : {true, false})
         for (const NamedFile& f : input ? files.inputs : files.outputs) {
-            const FrameName n = frame_name(f);
+            const FrameName n = frame_name(shot, f);
             const std::optional<int> g =
                 n.pattern ? frame_of_name(*n.pattern, name)
                           : (n.fixed == name ? std::optional<int>(frames.front()) : std::nullopt);
@@ -264,9 +264,10 @@ void check_side_output(const Shot& shot, int frame, const std::string& path,
     check_distinct_files({{where, path, path}}, shot_files(shot, frame).inputs);
 }
 
-OutputPlan plan_outputs(const ShotOutput& output, std::optional<int> frame) {
+OutputPlan plan_outputs(const Shot& shot, std::optional<int> frame) {
+    const ShotOutput& output = shot.output;
     auto name = [&](const std::string& pattern) {
-        return frame ? expand_frame(pattern, *frame) : pattern;
+        return frame ? shot.name_at(pattern, *frame) : pattern;
     };
     OutputPlan plan;
     const std::string* flat_names[2] = {&output.left, &output.right};

@@ -1,5 +1,6 @@
 #include "multirig/pipeline/frame_pattern.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <cstdio>
@@ -22,13 +23,17 @@ std::string padded(int frame, int width) {
 }
 }  // namespace
 
-bool has_frame_pattern(const std::string& pattern) {
-    return std::regex_search(pattern, pattern_regex());
+bool has_frame_pattern(const std::string& pattern, size_t literal) {
+    literal = std::min(literal, pattern.size());
+    return std::regex_search(pattern.begin() + ptrdiff_t(literal), pattern.end(), pattern_regex());
 }
 
-std::optional<FramePattern> split_frame_pattern(const std::string& pattern) {
+std::optional<FramePattern> split_frame_pattern(const std::string& pattern, size_t literal) {
+    literal = std::min(literal, pattern.size());
     std::smatch m;
-    if (!std::regex_search(pattern, m, pattern_regex())) return std::nullopt;
+    if (!std::regex_search(pattern.begin() + ptrdiff_t(literal), pattern.end(), m,
+                           pattern_regex()))
+        return std::nullopt;
     std::string token = m.str(0);
     // Counted in 64 bits and compared before use: the run of '#' or the digits may be huge.
     uint64_t width = 0;
@@ -43,15 +48,16 @@ std::optional<FramePattern> split_frame_pattern(const std::string& pattern) {
         throw Error(pattern, "frame number padded to more than " +
                                  std::to_string(kMaxFramePadding) + " digits ('" +
                                  (token.size() > 24 ? token.substr(0, 21) + "..." : token) + "')");
-    return FramePattern{m.prefix().str(), m.suffix().str(), int(width)};
+    return FramePattern{pattern.substr(0, literal) + m.prefix().str(), m.suffix().str(),
+                        int(width)};
 }
 
 std::string expand_frame(const FramePattern& p, int frame) {
     return p.prefix + padded(frame, p.width) + p.suffix;
 }
 
-std::string expand_frame(const std::string& pattern, int frame) {
-    const std::optional<FramePattern> p = split_frame_pattern(pattern);
+std::string expand_frame(const std::string& pattern, int frame, size_t literal) {
+    const std::optional<FramePattern> p = split_frame_pattern(pattern, literal);
     return p ? expand_frame(*p, frame) : pattern;
 }
 

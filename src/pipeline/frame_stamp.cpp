@@ -98,7 +98,7 @@ json frame_stamp_key(const Shot& shot, int frame, const FrameJobOptions& options
     for (const auto& rig : shot.rigs)
         for (const auto& eye : rig.eyes)
             for (const auto& pattern : eye.passes)
-                inputs.push_back(file_info(expand_frame(pattern, frame)));
+                inputs.push_back(file_info(shot.name_at(pattern, frame)));
     return {{"version", MULTIRIG_VERSION},
             {"shot", read_json_file(shot.file)},
             {"engine", to_string(options.engine.value_or(shot.engine))},

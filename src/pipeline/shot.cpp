@@ -21,13 +21,26 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// The shot's folder with its trailing separator when it holds a character of a frame token;
+// "" otherwise (its names are then joined and made lexically normal as a whole).
+std::string literal_folder(const fs::path& base) {
+    const std::string b = base.string();
+    if (b.find_first_of("#%") == std::string::npos) return "";
+    return b.back() == '/' ? b : b + "/";
+}
+
 // An input's name, relative to the shot's folder. A control character is refused: a NUL would
-// cut the name short where the file is opened ("fg.exr\0junk" read fg.exr).
+// cut the name short where the file is opened ("fg.exr\0junk" read fg.exr). A folder that holds
+// a frame token's character is kept as it is before the name (Shot::folder), so that the name
+// alone is searched for the token.
 std::string resolve(const fs::path& base, const std::string& name, const std::string& where) {
     if (holds_control_character(name))
         throw Error(where, "'" + printable(name) + "' holds a control character");
     fs::path p(name);
-    return p.is_absolute() ? p.string() : (base / p).lexically_normal().string();
+    if (p.is_absolute()) return p.string();
+    const std::string folder = literal_folder(base);
+    if (!folder.empty()) return folder + p.lexically_normal().string();
+    return (base / p).lexically_normal().string();
 }
 
 std::vector<std::string> path_list(const json& j, const fs::path& base, const std::string& where) {
@@ -161,7 +174,7 @@ ShotOutput parse_output(const json& j, const fs::path& base, const std::string& 
 // The camera of a shot without one (resolve_camera).
 Camera camera_from_first_render(const Shot& shot, int frame) {
     const EyeInputs& in = shot.rigs.at(0).eyes[0];
-    const auto reader = open_render(in, 0, Eye::Left, frame, size_t(1) << 20);
+    const auto reader = open_render(shot, in, 0, Eye::Left, frame, size_t(1) << 20);
     const std::optional<double> f = render_focal_px(reader->header());
     if (!f)
         throw Error(shot.file + ": camera",
@@ -183,10 +196,18 @@ bool Shot::has_frame_patterns() const {
     for (const auto& r : rigs)
         for (const auto& e : r.eyes)
             for (const auto& p : e.passes)
-                if (has_frame_pattern(p)) return true;
+                if (has_frame_pattern(p, literal_length(p))) return true;
     for (const auto* p : {&output.left, &output.right, &output.stereo, &output.preview})
-        if (has_frame_pattern(*p)) return true;
+        if (has_frame_pattern(*p, literal_length(*p))) return true;
     return false;
+}
+
+size_t Shot::literal_length(const std::string& name) const {
+    return !folder.empty() && name.compare(0, folder.size(), folder) == 0 ? folder.size() : 0;
+}
+
+std::string Shot::name_at(const std::string& name, int frame) const {
+    return expand_frame(name, frame, literal_length(name));
 }
 
 std::vector<Rig> Shot::rig_list() const {
@@ -201,6 +222,7 @@ Shot parse_shot(const json& j, const std::string& file, std::optional<int> camer
     const fs::path base = fs::path(file).parent_path();
     Shot shot;
     shot.file = file;
+    shot.folder = literal_folder(base);
     if (j.contains("camera")) shot.camera = parse_camera(j.at("camera"), json_path(root, "camera"));
     shot.depth = one_of(j, "depth", DepthKind::Planar,
                         {{"planar", DepthKind::Planar}, {"radial", DepthKind::Radial}}, root);
@@ -248,9 +270,9 @@ std::vector<std::string> validate_shot(const Shot& shot, bool allow_inconsistent
                            shot.file + ":");
 }
 
-std::unique_ptr<DeepExrReader> open_render(const EyeInputs& in, size_t pass, Eye e, int frame,
-                                           size_t max_memory, int threads) {
-    const std::string path = expand_frame(in.passes.at(pass), frame);
+std::unique_ptr<DeepExrReader> open_render(const Shot& shot, const EyeInputs& in, size_t pass,
+                                           Eye e, int frame, size_t max_memory, int threads) {
+    const std::string path = shot.name_at(in.passes.at(pass), frame);
     if (!fs::exists(path)) throw Error(path, "missing input (no such file)");
     ReadOptions ro;
     ro.view = in.view;

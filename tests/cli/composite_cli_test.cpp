@@ -282,4 +282,52 @@ TEST_F(CompositeCli, IdenticalRigsEqualTheFlattenOfRigOne) {
     EXPECT_GT(compared, 4 * 96 * 30);
 }
 
+// A shot in a folder whose name holds a frame token's character ("take#2", "100%done") reads the
+// names it writes, relative to that folder: only the name is searched for the frame token
+// (it once read /tmp/take10012/... and asked a single-frame shot for --frames).
+TEST_F(CompositeCli, AFolderNamedWithAFrameTokenIsNotAPattern) {
+    for (const std::string folder : {"take#2", "100%done", "v%04d"}) {
+        SCOPED_TRACE(folder);
+        const fs::path take = dir_ / folder;
+        fs::create_directories(take / "renders");
+        for (const char* name : {"fg.left", "fg.right", "bg.left", "bg.right"})
+            for (int f : {7, 8}) {
+                const std::string frame = std::string(name) + ".000" + std::to_string(f) + ".exr";
+                fs::copy_file(render(std::string(name) + ".exr"), take / "renders" / frame);
+                if (f == 7) fs::copy_file(render(std::string(name) + ".exr"),
+                                          take / "renders" / (std::string(name) + ".exr"));
+            }
+        json fixed = shot();
+        for (auto& rig : fixed["rigs"]) {
+            const std::string n = rig["name"];
+            rig["left"] = "renders/" + n + ".left.exr";
+            rig["right"] = "renders/" + n + ".right.exr";
+        }
+        fixed["output"] = {{"left", "comp/left.exr"}, {"right", "comp/right.exr"}};
+        std::ofstream(take / "fixed.json") << fixed.dump(2);
+        auto r = run_cli("composite '" + (take / "fixed.json").string() + "'", 60);
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        EXPECT_TRUE(fs::exists(take / "comp" / "left.exr"));
+
+        json seq = fixed;
+        for (auto& rig : seq["rigs"]) {
+            const std::string n = rig["name"];
+            rig["left"] = "renders/" + n + ".left.####.exr";
+            rig["right"] = "renders/" + n + ".right.%04d.exr";
+        }
+        seq["output"] = {{"left", "seq/left.####.exr"}, {"right", "seq/right.####.exr"}};
+        std::ofstream(take / "seq.json") << seq.dump(2);
+        r = run_cli("composite '" + (take / "seq.json").string() + "' --frames 7-8", 60);
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        EXPECT_EQ(test::list_dir(take / "seq"),
+                  (std::vector<std::string>{"left.0007.exr", "left.0008.exr", "right.0007.exr",
+                                            "right.0008.exr"}));
+        // The missing frame is named in the folder as it is.
+        r = run_cli("composite '" + (take / "seq.json").string() + "' --frames 9", 60);
+        EXPECT_EQ(r.exit_code, 2);
+        EXPECT_NE(r.err.find((take / "renders" / "fg.left.0009.exr").string()), std::string::npos)
+            << r.err;
+    }
+}
+
 }  // namespace multirig

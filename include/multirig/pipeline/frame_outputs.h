@@ -40,8 +40,9 @@ struct OutputPlan {
     std::vector<std::string> keys() const;
 };
 
-/// The names at `frame` (frame patterns expanded), or the patterns themselves without one.
-OutputPlan plan_outputs(const ShotOutput& output, std::optional<int> frame);
+/// The names of the shot's outputs at `frame` (frame patterns expanded), or the patterns
+/// themselves without one.
+OutputPlan plan_outputs(const Shot& shot, std::optional<int> frame);
 
 /// Every file a shot reads at `frame` (the shot file, each pass of each rig) and writes (the
 /// plan's files), each named by its JSON path ("shot.json: rigs[0].left", "shot.json:

@@ -2,6 +2,11 @@
 //
 // A pattern holds one run of '#' (one digit each, zero-padded: "fg.####.exr" -> "fg.1001.exr") or a
 // printf-style "%0Nd" / "%d". A name without either is the same file for every frame.
+//
+// `literal`: the length of a leading part that is never searched for the token. A shot's names
+// are joined to its folder, which is where the shot lies, not part of its pattern: a shot in
+// "/tmp/take#2/" that names "fg.exr" reads "/tmp/take#2/fg.exr" at every frame
+// (Shot::literal_length gives the length for a shot's names).
 #pragma once
 
 #include <optional>
@@ -14,10 +19,10 @@ namespace multirig {
 /// one is a typo, and a huge one ("%0999999999d") would build a gigabyte name.
 constexpr int kMaxFramePadding = 16;
 
-bool has_frame_pattern(const std::string& pattern);
+bool has_frame_pattern(const std::string& pattern, size_t literal = 0);
 /// The file name of `frame`; negative frames keep their sign ("-001"). Error(pattern, ...) when
 /// the pattern pads to more than kMaxFramePadding digits.
-std::string expand_frame(const std::string& pattern, int frame);
+std::string expand_frame(const std::string& pattern, int frame, size_t literal = 0);
 
 /// A pattern with its frame token split out: a frame's name is prefix, the frame zero-padded to
 /// `width` digits (0: not padded), suffix.
@@ -26,7 +31,7 @@ struct FramePattern {
     int width = 0;
 };
 /// The parts of `pattern`; nullopt when it has no frame token. Error as expand_frame.
-std::optional<FramePattern> split_frame_pattern(const std::string& pattern);
+std::optional<FramePattern> split_frame_pattern(const std::string& pattern, size_t literal = 0);
 std::string expand_frame(const FramePattern& pattern, int frame);
 /// The frame whose file name under `pattern` is `name`, if there is one.
 std::optional<int> frame_of_name(const FramePattern& pattern, const std::string& name);

@@ -49,6 +49,9 @@ struct ShotOutput {
 
 struct Shot {
     std::string file;              ///< the shot file, as given
+    /// The folder the relative names were joined to, when it holds a character of a frame
+    /// token ('#', '%'; "" otherwise): that part of a name is never searched for the token.
+    std::string folder;
     std::optional<Camera> camera;  ///< the file's "camera", or the first render's (see above)
     DepthKind depth = DepthKind::Planar;
     std::vector<ShotRig> rigs;          ///< near to far, at least two
@@ -58,6 +61,10 @@ struct Shot {
 
     /// True when any input or output name holds a frame pattern.
     bool has_frame_patterns() const;
+    /// How much of one of the shot's names is its folder (frame_pattern.h's `literal`).
+    size_t literal_length(const std::string& name) const;
+    /// One of the shot's names at `frame` (expand_frame, the folder left as it is).
+    std::string name_at(const std::string& name, int frame) const;
     /// The rigs near to far (what the compositor and the analysis take).
     std::vector<Rig> rig_list() const;
 };
@@ -85,12 +92,13 @@ const Camera& shot_camera(const Shot& shot);
 /// compositor runs the same checks when it is made, so a frame job needs no separate call.
 std::vector<std::string> validate_shot(const Shot& shot, bool allow_inconsistent);
 
-/// Opens pass `pass` of `in` for eye `e` at `frame` (frame patterns expanded): Error(path,
+/// Opens pass `pass` of `in` (one of `shot`'s eyes) for eye `e` at `frame` (frame patterns
+/// expanded): Error(path,
 /// "missing input (no such file)") when absent, else DeepExrReader's errors. A multi-view file
 /// named under left/right (in.view == "") is read at the eye's own view, not silently at its first.
 /// `threads` (threads.h, resolved) decode the reader's chunks.
-std::unique_ptr<DeepExrReader> open_render(const EyeInputs& in, size_t pass, Eye e, int frame,
-                                           size_t max_memory, int threads = 1);
+std::unique_ptr<DeepExrReader> open_render(const Shot& shot, const EyeInputs& in, size_t pass,
+                                           Eye e, int frame, size_t max_memory, int threads = 1);
 
 /// The focal length (pixels) a render records in `multirig:focal_px` (double or float, as
 /// `multirig render` writes it), or nullopt.
