@@ -13,6 +13,7 @@
 #include "multirig/io/output_file.h"
 #include "multirig/io/png_reader.h"
 #include "multirig/io/png_writer.h"
+#include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
 
 namespace multirig {
@@ -370,9 +371,30 @@ std::string frames_section(const ShotStatus& st, const fs::path& dir) {
     return s.str();
 }
 
+// The report's own files are none of the shot's: a report folder that also holds the shot file,
+// a render or an output (the previews the report reads) must not have one replaced by
+// index.html, parallax.svg or a thumbnail. Checked before anything is written.
+void check_report_files(const Shot& shot, const ShotStatus& status, const fs::path& dir) {
+    std::vector<NamedFile> report;
+    for (const char* name : {"index.html", "parallax.svg"})
+        report.push_back({(dir / name).string(), (dir / name).string(), ""});
+    for (const auto& f : status.frames)
+        for (const char* kind : {".anaglyph.png", ".sbs.png"}) {
+            const std::string thumb =
+                (dir / "thumbs" / (expand_frame("####", f.frame) + kind)).string();
+            report.push_back({thumb, thumb, ""});
+        }
+    for (const auto& f : status.frames) {
+        ShotFiles files = shot_files(shot, f.frame);
+        files.inputs.insert(files.inputs.end(), files.outputs.begin(), files.outputs.end());
+        check_distinct_files(report, files.inputs);
+    }
+}
+
 }  // namespace
 
 fs::path write_shot_report(const Shot& shot, const ShotStatus& status, const fs::path& dir) {
+    check_report_files(shot, status, dir);
     make_output_folder(dir / "thumbs");
     std::vector<Rig> rigs;
     for (const auto& r : shot.rigs) rigs.push_back(r.rig);

@@ -118,4 +118,22 @@ TEST(ShotReport, LoadsInHeadlessChromiumWithEveryImageAndARowPerFrame) {
     EXPECT_GT(colours.size(), 200u);
 }
 
+// The report's files (index.html, parallax.svg, the thumbnails) are checked against the shot's
+// before anything is written: a shot file named index.html, with the report written beside it,
+// is refused and kept, as analyze --svg refuses to replace an input.
+TEST(ShotReport, NeverReplacesTheShotsOwnFiles) {
+    test::TempDir tmp;
+    const auto seq = test::make_frame_sequence(tmp.path(), 1, 2);
+    const fs::path shot = seq.dir / "index.html";
+    fs::copy_file(seq.shot, shot);
+    const std::string before = test::file_bytes(shot);
+    auto r = run_cli("report " + shot.string() + " --frames 1-2 -o " + seq.dir.string(), 120);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("index.html"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("never replaces an input"), std::string::npos) << r.err;
+    EXPECT_EQ(test::file_bytes(shot), before);
+    EXPECT_FALSE(fs::exists(seq.dir / "parallax.svg"));
+    EXPECT_FALSE(fs::exists(seq.dir / "thumbs"));
+}
+
 }  // namespace multirig
