@@ -67,6 +67,54 @@ void keep_freed_memory() {
     mallopt(M_TRIM_THRESHOLD, 512 << 20);
 }
 
+// CLI11's message as the one line every bad input gets, `<option>: <problem>` (its own text
+// puts the option anywhere, and a missing option adds a second line pointing at --help).
+// The commands `app` offers, at the deepest level the arguments reached ("farm": submit, status).
+std::string command_choices(CLI::App& app) {
+    CLI::App* level = &app;
+    for (bool deeper = true; deeper;) {
+        deeper = false;
+        for (CLI::App* sub : level->get_subcommands())
+            if (sub->parsed()) level = sub, deeper = true;
+    }
+    std::string names;
+    for (const CLI::App* sub : level->get_subcommands({}))
+        names.append(names.empty() ? "" : ", ").append(sub->get_name());
+    const std::string where = level == &app ? "command" : level->get_name() + ": command";
+    return where + ": give one of " + names + " (" +
+           (level == &app ? "multirig" : "multirig " + level->get_name()) + " --help)";
+}
+
+std::string parse_error_line(const CLI::ParseError& e, CLI::App& app) {
+    std::string text = e.what();
+    std::replace(text.begin(), text.end(), '\n', ' ');
+    auto strip = [&](const std::string& prefix) {
+        if (text.rfind(prefix, 0) != 0) return false;
+        text.erase(0, prefix.size());
+        return true;
+    };
+    auto cut_at = [&](const std::string& mid, std::string& before) {
+        const size_t k = text.find(mid);
+        if (k == std::string::npos) return false;
+        before = text.substr(0, k);
+        text.erase(0, k + mid.size());
+        return true;
+    };
+    std::string name;
+    if (text == "A subcommand is required") return command_choices(app);
+    if (strip("Could not convert: ") && cut_at(" = ", name))
+        return name + ": '" + text + "' is not a value it takes (--help)";
+    if (strip("The value ") && cut_at(" is not an allowed value for ", name))
+        return text + ": '" + name + "' is not a value it takes (--help)";
+    if (strip("The following argument was not expected: ") ||
+        strip("The following arguments were not expected: "))
+        return text + ": not an argument of this command (--help)";
+    if (cut_at(" is required", name)) return name + ": is required (--help)";
+    if (cut_at(" excludes ", name)) return name + ": cannot be given with " + text;
+    if (cut_at(" requires ", name)) return name + ": needs " + text;
+    return text;
+}
+
 }  // namespace
 
 }  // namespace multirig::cli
@@ -86,7 +134,7 @@ int main(int argc, char** argv) {
     } catch (const CLI::Success& e) {
         return app.exit(e);
     } catch (const CLI::ParseError& e) {
-        app.exit(e);
+        std::cerr << "multirig: " << cli::parse_error_line(e, app) << "\n";
         return 2;
     } catch (const Error& e) {
         std::cerr << "multirig: " << e.what() << "\n";

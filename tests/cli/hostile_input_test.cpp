@@ -350,4 +350,56 @@ TEST_F(HostileInput, AThreadThatCannotStartNamesTheThreadsOption) {
     EXPECT_FALSE(fs::exists(dir_ / "comp" / "left.exr"));
 }
 
+// A damaged deep scanline file (tests/data/README.md) declaring a data window 8,166,272 pixels
+// wide whose chunks hold 6: flatten used to allocate its flat block of rows (3.6 GB) before
+// reading the first chunk, and took seconds to refuse it. Every command refuses it from the
+// first chunk now, before anything of that width is allocated. The bound is 1 s; a
+// sanitizer build's start-up alone takes a good part of that, so it gets 3 s.
+TEST_F(HostileInput, AWindowWiderThanItsChunksIsRefusedFromTheFirstChunk) {
+#if defined(__SANITIZE_ADDRESS__)
+    constexpr double kRefusalSeconds = 3.0;
+#else
+    constexpr double kRefusalSeconds = 1.0;
+#endif
+    const std::string wide = (test::data_dir() / "damaged/multirig-wide-data-window.exr").string();
+    ASSERT_TRUE(fs::is_regular_file(wide)) << "missing test data file " << wide;
+    json j = shot();
+    for (auto& rig : j["rigs"]) rig["left"] = rig["right"] = wide;
+    const std::vector<std::vector<std::string>> commands{
+        {"inspect", wide},
+        {"flatten", wide, "-o", (dir_ / "flat.exr").string()},
+        {"flatten", wide, "-o", (dir_ / "flat.png").string()},
+        {"composite", write_shot(j)}};
+    for (const auto& args : commands) {
+        SCOPED_TRACE(args[0] + " " + args.back());
+        const auto before = test::list_dir(dir_.path());
+        const test::ChildRun r = run_measured(args, kTimeout);
+        EXPECT_EQ(r.exit_code, 2) << r.err;
+        EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "more than one line: " << r.err;
+        EXPECT_NE(r.err.find("damaged file"), std::string::npos) << r.err;
+        EXPECT_LT(r.seconds, kRefusalSeconds);
+        EXPECT_LT(r.peak_mib, kMaxMiB);
+        // The composite has made its output folder when the first block is read; it is left
+        // empty (no output, no temporary).
+        if (fs::exists(dir_ / "comp")) EXPECT_TRUE(test::list_dir(dir_ / "comp").empty());
+        std::vector<std::string> now = test::list_dir(dir_.path());
+        now.erase(std::remove(now.begin(), now.end(), "comp"), now.end());
+        EXPECT_EQ(now, before);
+    }
+}
+
+// Every command-line parse error is one line, `multirig: <option>: <problem>`, exit 2 (CLI11's own
+// text named the option anywhere, without the prefix, and a missing option added a second line).
+TEST_F(HostileInput, ParseErrorsAreOneLineNamingTheOption) {
+    const std::string shot = write_shot(this->shot());
+    expect_refused({"composite", shot, "--threads", "abc"}, "--threads");
+    expect_refused({"composite", shot, "--bogus"}, "--bogus");
+    expect_refused({"composite"}, "shot");
+    expect_refused({"flatten", render("fg.left.exr")}, "--output");
+    expect_refused({}, "command");
+    expect_refused({"farm"}, "farm: command");
+    const test::ChildRun r = run_measured({"farm"}, kTimeout);
+    EXPECT_NE(r.err.find("submit, status"), std::string::npos) << r.err;
+}
+
 }  // namespace multirig
