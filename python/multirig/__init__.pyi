@@ -204,8 +204,32 @@ def composite(
         composite (so does Ctrl-C).
     Returns one dict per frame: the CLI's --stats entry (rays, early exits, engine figures, seconds,
     frame); with skip_done (the CLI's --skip-done), a frame whose stamp is current is not redone and
-    its entry, from the stamp, says "skipped": True. Warnings are issued as MultirigWarning. Releases the GIL while compositing; composites in
-    several Python threads run at once."""
+    its entry, from the stamp, says "skipped": True. Warnings are issued as MultirigWarning.
+    Releases the GIL while compositing; composites in several Python threads run at once."""
+
+def composite_frame_arrays(
+    shot: Shot | _Path,
+    frame: int | None = None,
+    *,
+    threads: int = 0,
+    engine: _Engine | None = None,
+) -> dict[str, Any]:
+    """Composites one frame of a shot in memory and returns its flat images; writes nothing.
+
+    Returns {"left": ndarray, "right": ndarray, "channels": [names]}: float32 arrays H x W x C over
+    the display window (row 0 is the top row), the channels of the shot's flat left / right outputs
+    in the compositor's order (colour channels, A, Z, then parallax if the shot writes it; a file
+    lists them sorted by name). The values are those `multirig composite` writes to its flat files, to the last
+    bit: half channels are rounded to half as the file stores them (then held as float32). No stamp
+    is written and the shot's outputs are not touched, so a script can hand a frame to numpy or
+    OpenImageIO without files.
+    shot: a Shot or a shot file name.
+    frame: None (a shot without frame patterns: its one frame) or an int.
+    threads: 0 = the CPUs this process may use (affinity mask, cgroup quota).
+    engine: None = the shot's; or "auto", "reference", "march", "quadtree", "splat".
+    Memory is the whole frame's flat rows (both eyes), not one block. Raises multirig.Error on bad
+    input; warnings are issued as MultirigWarning. Releases the GIL while compositing; Ctrl-C stops
+    it after the current block of rows."""
 
 def set_openexr_threads(threads: int = 0) -> int:
     """Sizes OpenEXR's global thread pool (which its readers and writers use) as the CLI does.

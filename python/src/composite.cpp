@@ -1,5 +1,8 @@
 // composite (frames to files, as `multirig composite`) and composite_frame_arrays (one frame to
 // numpy, no file written).
+#include <Imath/half.h>
+
+#include "deep_image.h"
 #include "multirig/base/error.h"
 #include "multirig/io/exr_inspect.h"
 #include "multirig/pipeline/frame_job.h"
@@ -136,6 +139,40 @@ py::list composite(py::object shot, py::object frames_obj, py::object threads, p
     return stats;
 }
 
+// A flat eye as the file holds it: Half channels narrowed to half (as the writer does) and widened
+// back, so that the array equals the file's data to the last bit.
+py::array file_values(FlatImage& eye) {
+    for (FlatChannel& c : eye.channels) {
+        if (c.spec.type != SampleType::Half) continue;
+        for (float& v : c.values) v = float(Imath::half(v));
+    }
+    return pixel_array(eye);
+}
+
+py::dict composite_frame_arrays(py::object shot, py::object frame_obj, py::object threads,
+                                py::object engine) {
+    CompositeArgs a = composite_args("composite_frame_arrays", shot, threads, engine,
+                                     py::bool_(false), py::str("4G"), py::int_(7));
+    const std::string where = "composite_frame_arrays: frame";
+    if (!frame_obj.is_none() && (!PyIndex_Check(frame_obj.ptr()) || PyBool_Check(frame_obj.ptr())))
+        throw Error(where, "must be an int or None, not " + type_name(frame_obj));
+    const int frame = frames_arg(frame_obj, a.shot->shot, where)[0];
+    const py::object no_progress = py::none();
+    a.job.progress = block_callback(&no_progress, frame);
+    FrameImages images;
+    {
+        py::gil_scoped_release release;
+        const Shot s = a.shot->with_camera(frame);
+        images = composite_frame(s, frame, a.job);
+    }
+    warn_all(frame_warnings(images.result));
+    py::dict d;
+    d["channels"] = channel_names(images.eyes[0]);
+    d["left"] = file_values(images.eyes[0]);
+    d["right"] = file_values(images.eyes[1]);
+    return d;
+}
+
 }  // namespace
 
 void bind_composite(py::module_& m) {
@@ -159,8 +196,27 @@ progress: None, or a callable progress(frame, rows_done, rows_total) called afte
     composite (so does Ctrl-C).
 Returns one dict per frame: the CLI's --stats entry (rays, early exits, engine figures, seconds,
 frame); with skip_done (the CLI's --skip-done), a frame whose stamp is current is not redone and
-its entry, from the stamp, says "skipped": True. Warnings are issued as MultirigWarning. Releases the GIL while compositing; composites in
-several Python threads run at once.)");
+its entry, from the stamp, says "skipped": True. Warnings are issued as MultirigWarning.
+Releases the GIL while compositing; composites in several Python threads run at once.)");
+    m.def("composite_frame_arrays", &composite_frame_arrays, py::arg("shot"),
+          py::arg("frame") = py::none(), py::kw_only(), py::arg("threads") = 0,
+          py::arg("engine") = py::none(),
+          R"(Composites one frame of a shot in memory and returns its flat images; writes nothing.
+
+Returns {"left": ndarray, "right": ndarray, "channels": [names]}: float32 arrays H x W x C over
+the display window (row 0 is the top row), the channels of the shot's flat left / right outputs
+in the compositor's order (colour channels, A, Z, then parallax if the shot writes it; a file
+lists them sorted by name). The values are those `multirig composite` writes to its flat files, to the last
+bit: half channels are rounded to half as the file stores them (then held as float32). No stamp
+is written and the shot's outputs are not touched, so a script can hand a frame to numpy or
+OpenImageIO without files.
+shot: a Shot or a shot file name.
+frame: None (a shot without frame patterns: its one frame) or an int.
+threads: 0 = the CPUs this process may use (affinity mask, cgroup quota).
+engine: None = the shot's; or "auto", "reference", "march", "quadtree", "splat".
+Memory is the whole frame's flat rows (both eyes), not one block. Raises multirig.Error on bad
+input; warnings are issued as MultirigWarning. Releases the GIL while compositing; Ctrl-C stops
+it after the current block of rows.)");
 }
 
 }  // namespace multirig::python

@@ -182,3 +182,43 @@ def test_stamps_and_skip_done(castle):
     p = run_cli("composite", castle / "shot.json", "--skip-done")
     assert "skipped" in p.stderr
     assert (castle / "left.exr").stat().st_mtime_ns == mtime
+
+
+@pytest.mark.parametrize("engine", [None, "splat"])
+def test_frame_arrays_equal_cli_files(castle, engine):
+    cli_composite(castle, *(["--engine", engine] if engine else []))
+    before = sorted(p.name for p in castle.iterdir())
+    arrays = multirig.composite_frame_arrays(str(castle / "shot.json"), engine=engine, threads=2)
+    assert sorted(p.name for p in castle.iterdir()) == before, "composite_frame_arrays wrote"
+    # The CLI's files were removed by cli_composite: write them again to compare with.
+    run_cli("composite", castle / "shot.json", *(["--engine", engine] if engine else []))
+    for eye in ("left", "right"):
+        flat = multirig.read_flat(castle / f"{eye}.exr")
+        assert sorted(arrays["channels"]) == flat["channels"]  # a file sorts them by name
+        assert arrays["channels"][-2:] == ["A", "Z"]
+        assert flat["data_window"] == flat["display_window"]
+        assert arrays[eye].dtype == np.float32
+        in_file_order = arrays[eye][..., [arrays["channels"].index(c) for c in flat["channels"]]]
+        assert in_file_order.shape == flat["pixels"].shape
+        # Bit for bit: compare the float data as integers (NaN and -0 included).
+        assert np.array_equal(in_file_order.view(np.uint32), flat["pixels"].view(np.uint32)), eye
+    assert set(arrays) == {"left", "right", "channels"}
+
+
+def test_frame_arrays_bad_input(castle):
+    with pytest.raises(multirig.Error, match="composite_frame_arrays: frame: must be an int"):
+        multirig.composite_frame_arrays(str(castle / "shot.json"), frame="1")
+    with pytest.raises(multirig.Error, match="composite_frame_arrays: threads"):
+        multirig.composite_frame_arrays(str(castle / "shot.json"), threads=-1)
+    with pytest.raises(multirig.Error, match="no-such.json"):
+        multirig.composite_frame_arrays(str(castle / "no-such.json"))
+    d = demo_shot_dict()
+    d["output"] = {"left": "out/left.####.exr", "right": "out/right.####.exr"}
+    with pytest.raises(multirig.Error, match="frame pattern: give frames"):
+        multirig.composite_frame_arrays(multirig.Shot.from_dict(d, file=str(castle / "f.json")))
+
+
+def test_frame_arrays_release_the_gil(bigger_castle):
+    shot = multirig.Shot.load(bigger_castle / "shot.json")
+    assert other_thread_ticks_during(
+        lambda: multirig.composite_frame_arrays(shot, threads=1)) >= 10
