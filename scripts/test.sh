@@ -4,7 +4,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 dir=${MULTIRIG_BUILD_DIR:-build}
-scripts/build.sh "$dir" "$@"
+# Configured with everything on: a folder that scripts/demo.sh made holds the CLI alone.
+scripts/build.sh "$dir" -DMULTIRIG_TESTS=ON -DMULTIRIG_BENCH=ON -DMULTIRIG_PYTHON=ON "$@"
 # The farm tests need a real Slurm: a one-node cluster of plain processes, its state under the
 # build folder, stopped when the tests end (however they end). Without it they are skipped
 # (.ci/run sets MULTIRIG_REQUIRE_FARM=1, which makes that a failure).
