@@ -25,6 +25,9 @@ find_package(Threads REQUIRED)
 # package for it, only pkg-config's.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
+# OpenColorIO 2.1: the previews' display transform (io/display_transform.h). By pkg-config:
+# Debian 12's CMake package file sits in /usr/share/cmake and derives a wrong prefix from there.
+pkg_check_modules(OPENCOLORIO REQUIRED IMPORTED_TARGET OpenColorIO>=2.1)
 
 # Warnings (and sanitizers) for the project's own code only.
 add_library(multirig_warnings INTERFACE)
@@ -49,7 +52,8 @@ target_include_directories(multirig PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(multirig PUBLIC MULTIRIG_VERSION="${PROJECT_VERSION}")
 target_link_libraries(multirig
     PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore Imath::Imath TBB::tbb nlohmann_json::nlohmann_json
-    PRIVATE PNG::PNG PkgConfig::LIBDEFLATE Threads::Threads multirig_warnings)
+    PRIVATE PNG::PNG PkgConfig::OPENCOLORIO PkgConfig::LIBDEFLATE Threads::Threads
+            multirig_warnings)
 
 file(GLOB MULTIRIG_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
 add_executable(multirig_cli ${MULTIRIG_CLI_SOURCES})

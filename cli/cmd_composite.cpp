@@ -1,6 +1,6 @@
 // multirig composite SHOT.json [--frames A-B] [--engine E] [--threads N] [--stats FILE.json]
 //                              [--allow-inconsistent] [--skip-done] [--max-memory SIZE]
-//                              [--quadtree-depth D]
+//                              [--quadtree-depth D] [--ocio CONFIG]
 // Parses the flags, loads the shot once, runs its frames (frame_job.h), prints.
 #include <unistd.h>
 
@@ -26,6 +26,7 @@ struct CompositeArgs {
     std::string stats;
     bool skip_done = false;
     std::string max_memory = "4G";
+    std::string ocio;
     FrameJobOptions job;  // --threads, --allow-inconsistent, --quadtree-depth bind straight here
 };
 
@@ -100,6 +101,7 @@ void run(const CompositeArgs& a) {
     o.cancel = stop_on_signals();
     std::vector<int> frames;
     const Shot shot = load_frames(a, frames);
+    o.display = open_display(a.ocio, shot.output.ocio);
 
     if (!a.stats.empty()) check_range_side_file(shot, frames, {"--stats", a.stats, a.stats});
 
@@ -143,6 +145,7 @@ void setup(CLI::App& app) {
     cmd->add_option("--max-memory", args->max_memory, "Cap per block of rows (e.g. 4G, 512M)");
     cmd->add_option("--quadtree-depth", args->job.engine_options.quadtree_depth,
                     "Quadtree max depth (default 7)");
+    add_ocio_option(cmd, args->ocio);
     cmd->callback([args] { run(*args); });
 }
 

@@ -1,4 +1,4 @@
-// multirig demo [-o DIR] [--size WxH] [--spp N] [--seed S] [--threads N]
+// multirig demo [-o DIR] [--size WxH] [--spp N] [--seed S] [--threads N] [--ocio CONFIG]
 // The project's result in one folder (demo.h): castle rendered by two rigs, composited with
 // bezier/mix and, for comparison, hard, linear and paper; ground truth, errors, previews.
 #include <cstdio>
@@ -17,6 +17,7 @@ struct DemoArgs {
     int spp = DemoOptions{}.spp;
     uint64_t seed = 0;
     int threads = 0;
+    std::string ocio;
 };
 
 void run(const DemoArgs& a) {
@@ -26,6 +27,7 @@ void run(const DemoArgs& a) {
     o.spp = a.spp;
     o.seed = a.seed;
     o.threads = use_threads(a.threads);
+    o.display = open_display(a.ocio, {});
     o.log = [](const std::string& line) { std::fprintf(stderr, "multirig: %s\n", line.c_str()); };
     DemoResult r = run_demo(o);
     std::printf("%-8s %-7s %-6s %12s %12s %9s\n", "variant", "shape", "alpha", "err left",
@@ -55,6 +57,7 @@ void setup(CLI::App& app) {
     cmd->add_option("--seed", args->seed, "Jitter seed");
     cmd->add_option("--threads", args->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
         ->check(CLI::Range(0, 1024));
+    add_ocio_option(cmd, args->ocio);
     cmd->callback([args] { run(*args); });
 }
 

@@ -1,5 +1,5 @@
 // multirig flatten IN [IN ...] -o OUT [--view left|right|all] [--max-memory SIZE]
-//   [--block-rows N] [--threads N]
+//   [--block-rows N] [--threads N] [--ocio CONFIG]
 // Merges the inputs as render passes of one camera and flattens them into a flat EXR or a PNG
 // preview, streaming blocks of rows: the flatten job (pipeline/flatten_job.h).
 #include <memory>
@@ -20,6 +20,7 @@ struct FlattenArgs {
     std::string max_memory = "4G";
     int threads = 0;
     int block_rows = FlattenJobOptions{}.block_rows;
+    std::string ocio;
 };
 
 void run(const FlattenArgs& a) {
@@ -29,6 +30,7 @@ void run(const FlattenArgs& a) {
     o.view = a.view;
     o.block_rows = a.block_rows;
     o.cancel = stop_on_signals();
+    o.display = *open_display(a.ocio, {});
     const FlattenJobResult r = run_flatten_job(a.inputs, a.output, o);
     for (const auto& per_view : r.reports)
         for (size_t k = 0; k < per_view.size(); ++k)
@@ -50,6 +52,7 @@ void setup(CLI::App& app) {
     cmd->add_option("--threads", a->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")->capture_default_str();
     cmd->add_option("--block-rows", a->block_rows, "rows read and flattened at a time")
         ->capture_default_str();
+    add_ocio_option(cmd, a->ocio);
     cmd->callback([a] { run(*a); });
 }
 

@@ -5,7 +5,11 @@
 
 #include <CLI/CLI.hpp>
 
+#include <memory>
+#include <string>
+
 #include "multirig/base/cancel.h"
+#include "multirig/io/display_transform.h"
 
 namespace multirig::cli {
 
@@ -29,6 +33,14 @@ const CancelFlag* stop_on_signals();
 /// process's CPU allowance (affinity mask and cgroup quota, base/threads.h). As the application it
 /// also sizes OpenEXR's global pool (used by the C++ writers) to that count, once. Returns it.
 int use_threads(int requested, const char* option = "--threads");
+
+/// The previews' display transform of a run, opened once (io/display_transform.h): `--ocio`,
+/// else the shot's output.ocio config, else $OCIO; the shot's display, view and colour space.
+std::shared_ptr<const DisplayTransform> open_display(const std::string& ocio_option,
+                                                     const DisplaySettings& shot);
+
+/// Adds `--ocio CONFIG` (the previews' OpenColorIO config) to a command.
+void add_ocio_option(CLI::App* command, std::string& config);
 
 }  // namespace multirig::cli
 

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <system_error>
@@ -46,6 +47,18 @@ const CancelFlag* stop_on_signals() {
 }
 
 void warn(const std::string& text) { std::cerr << "multirig: warning: " << text << "\n"; }
+
+std::shared_ptr<const DisplayTransform> open_display(const std::string& ocio_option,
+                                                     const DisplaySettings& shot) {
+    return std::make_shared<const DisplayTransform>(
+        DisplayTransform::open(choose_display_settings(ocio_option, shot, std::getenv("OCIO"))));
+}
+
+void add_ocio_option(CLI::App* command, std::string& config) {
+    command->add_option("--ocio", config,
+                        "OpenColorIO config of the previews (else the shot's output.ocio, "
+                        "else $OCIO; none: sRGB)");
+}
 
 int use_threads(int requested, const char* option) {
     if (requested < 0) throw Error(option, "must be >= 0 (0: the CPUs this process may use)");

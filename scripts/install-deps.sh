@@ -5,7 +5,7 @@
 #   --fuzz: everything, and clang with its libFuzzer/sanitizer runtimes (scripts/fuzz.sh)
 set -euo pipefail
 packages=(cmake g++ make pkg-config libopenexr-dev libimath-dev libtbb-dev libcli11-dev
-          nlohmann-json3-dev libpng-dev libdeflate-dev)
+          nlohmann-json3-dev libpng-dev libdeflate-dev libopencolorio-dev)
 if [ "${1:-}" != --demo ]; then
     packages+=(libgtest-dev libbenchmark-dev openimageio-tools slurm-wlm slurm-client munge
                chromium python3-dev pybind11-dev python3-numpy python3-pytest python3-tqdm)

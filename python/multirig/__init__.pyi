@@ -187,6 +187,7 @@ def composite(
     max_memory: int | str = "4G",
     quadtree_depth: int = 7,
     skip_done: bool = False,
+    ocio: _Path | None = None,
 ) -> list[dict[str, Any]]:
     """Composites frames of a shot to the files its output names, as `multirig composite`.
 
@@ -205,6 +206,8 @@ def composite(
     Returns one dict per frame: the CLI's --stats entry (rays, early exits, engine figures, seconds,
     frame); with skip_done (the CLI's --skip-done), a frame whose stamp is current is not redone and
     its entry, from the stamp, says "skipped": True. Warnings are issued as MultirigWarning.
+    ocio: the previews' OpenColorIO config (the CLI's --ocio); None: the shot's output.ocio config,
+        else $OCIO, else multirig's sRGB curve.
     Releases the GIL while compositing; composites in several Python threads run at once."""
 
 def composite_frame_arrays(

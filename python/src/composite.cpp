@@ -2,6 +2,8 @@
 // numpy, no file written).
 #include <Imath/half.h>
 
+#include <cstdlib>
+
 #include "deep_image.h"
 #include "multirig/base/error.h"
 #include "multirig/io/exr_inspect.h"
@@ -100,9 +102,13 @@ py::object skipped_entry(const Shot& shot, int frame, const FrameJobOptions& job
 
 py::list composite(py::object shot, py::object frames_obj, py::object threads, py::object engine,
                    py::object progress_obj, py::object allow_inconsistent, py::object max_memory,
-                   py::object quadtree_depth, py::object skip_done_obj) {
+                   py::object quadtree_depth, py::object skip_done_obj, py::object ocio) {
     CompositeArgs a = composite_args("composite", shot, threads, engine, allow_inconsistent,
                                      max_memory, quadtree_depth);
+    // As the CLI: the previews' display transform, once for the run (ocio=, output.ocio, $OCIO).
+    a.job.display = std::make_shared<const DisplayTransform>(DisplayTransform::open(
+        choose_display_settings(ocio.is_none() ? "" : path_arg(ocio, "composite: ocio"),
+                                a.shot->shot.output.ocio, std::getenv("OCIO"))));
     const bool skip_done = bool_arg(skip_done_obj, "composite: skip_done");
     // As the CLI, every written frame gets its stamp (frame_stamp.h); a stamp records the shot
     // file, so a shot made from a dict has none.
@@ -179,7 +185,7 @@ void bind_composite(py::module_& m) {
     m.def("composite", &composite, py::arg("shot"), py::arg("frames") = py::none(),
           py::arg("threads") = 0, py::arg("engine") = py::none(), py::arg("progress") = py::none(),
           py::kw_only(), py::arg("allow_inconsistent") = false, py::arg("max_memory") = "4G",
-          py::arg("quadtree_depth") = 7, py::arg("skip_done") = false,
+          py::arg("quadtree_depth") = 7, py::arg("skip_done") = false, py::arg("ocio") = py::none(),
           R"(Composites frames of a shot to the files its output names, as `multirig composite`.
 
 The files are byte for byte the CLI's. Each frame is written under temporary names and renamed
@@ -197,6 +203,8 @@ progress: None, or a callable progress(frame, rows_done, rows_total) called afte
 Returns one dict per frame: the CLI's --stats entry (rays, early exits, engine figures, seconds,
 frame); with skip_done (the CLI's --skip-done), a frame whose stamp is current is not redone and
 its entry, from the stamp, says "skipped": True. Warnings are issued as MultirigWarning.
+ocio: the previews' OpenColorIO config (the CLI's --ocio); None: the shot's output.ocio config,
+    else $OCIO, else multirig's sRGB curve.
 Releases the GIL while compositing; composites in several Python threads run at once.)");
     m.def("composite_frame_arrays", &composite_frame_arrays, py::arg("shot"),
           py::arg("frame") = py::none(), py::kw_only(), py::arg("threads") = 0,

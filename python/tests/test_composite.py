@@ -222,3 +222,17 @@ def test_frame_arrays_release_the_gil(bigger_castle):
     shot = multirig.Shot.load(bigger_castle / "shot.json")
     assert other_thread_ticks_during(
         lambda: multirig.composite_frame_arrays(shot, threads=1)) >= 10
+
+
+def test_ocio_previews_are_the_clis(castle):
+    from conftest import DATA
+
+    config = DATA / "ocio" / "config.ocio"
+    run_cli("composite", castle / "shot.json", "--ocio", config)
+    cli = {n: (castle / n).read_bytes() for n in OUTPUTS}
+    multirig.composite(str(castle / "shot.json"), ocio=config)
+    for name in OUTPUTS:
+        assert (castle / name).read_bytes() == cli[name], name
+    assert b"OpenColorIO display 'monitor', view 'gamma22'" in cli["preview.sbs.png"]
+    with pytest.raises(multirig.Error, match="no such OpenColorIO config"):
+        multirig.composite(str(castle / "shot.json"), ocio=castle / "none.ocio")

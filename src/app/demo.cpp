@@ -219,6 +219,11 @@ struct DemoRun {
     DemoResult result;
 };
 
+// The previews' display transform: the run's, or multirig's sRGB.
+DisplayTransform display(const DemoRun& run) {
+    return run.o.display ? *run.o.display : DisplayTransform();
+}
+
 // The parameters that determine the deep renders.
 json render_stamp_of(const DemoOptions& o) {
     const BuiltinScene* builtin = find_builtin_scene(kScene);
@@ -264,7 +269,8 @@ DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
     dv.alpha = to_string(v.alpha);
     const std::string text = shot_json(run.rs, v).dump(2) + "\n";
     const fs::path shot_path = run.dir / v.shot;
-    const json stamp = {{"shot", text}, {"renders", run.render_stamp}};
+    json stamp = {{"shot", text}, {"renders", run.render_stamp}};
+    if (!display(run).builtin()) stamp["display"] = display(run).description();
     const std::vector<std::string> outs = {v.shot, out_name(v, "left.exr"),
                                            out_name(v, "right.exr"), out_name(v, "sbs.png"),
                                            out_name(v, "anaglyph.png")};
@@ -281,6 +287,7 @@ DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
     Shot shot = load_shot(shot_path.string());
     FrameJobOptions fo;
     fo.threads = run.o.threads;
+    fo.display = std::make_shared<const DisplayTransform>(display(run));
     FrameResult fr = run_frame(shot, 0, fo);
     dv.seconds = fr.seconds;
     dv.stats = fr.stats.to_json();
@@ -296,9 +303,10 @@ void stage_truth(DemoRun& run) {
     to.render.seed = o.seed;
     to.render.threads = o.threads;
     const BlendSettings main_blend = load_shot((run.dir / kVariants[0].shot).string()).blends.at(0);
-    const json truth_stamp = {{"renders", run.render_stamp},
-                              {"blend", main_blend.to_string()},
-                              {"points_per_blend", to.render.points_per_blend}};
+    json truth_stamp = {{"renders", run.render_stamp},
+                        {"blend", main_blend.to_string()},
+                        {"points_per_blend", to.render.points_per_blend}};
+    if (!display(run).builtin()) truth_stamp["display"] = display(run).description();
     const std::vector<std::string> truth_files = {"truth.left.exr", "truth.right.exr",
                                                   "truth.sbs.png", "truth.anaglyph.png"};
     if (stage_current(run.stamps, "truth", truth_stamp, run.dir, truth_files)) {
@@ -315,7 +323,7 @@ void stage_truth(DemoRun& run) {
     if (o.log) to.progress.started = [&](const std::string& f) { o.log("rendering " + f); };
     const TruthFiles eyes =
         render_truth_files(run.scene, run.rs.camera, run.rs.rigs, {main_blend}, run.dir, to);
-    write_stereo_previews((run.dir / "truth").string(), eyes.eyes[0], eyes.eyes[1]);
+    write_stereo_previews((run.dir / "truth").string(), eyes.eyes[0], eyes.eyes[1], display(run));
     run.result.truth_seconds = since(t0);
     run.stamps["truth"] = {{"stamp", truth_stamp}, {"seconds", run.result.truth_seconds}};
 }
@@ -360,7 +368,7 @@ json write_holes_crop(DemoRun& run) {
         read_flat_exr((run.dir / out_name(kVariants[kBeforeVariant], "left.exr")).string()),
         read_flat_exr((run.dir / out_name(kVariants[0], "left.exr")).string())};
     const int s = kHolesCropScale, half_w = w.width() * s, out_w = 2 * half_w + s;
-    PngWriter png((run.dir / kHolesCrop).string(), out_w, w.height() * s, false);
+    PngWriter png((run.dir / kHolesCrop).string(), out_w, w.height() * s, false, display(run));
     std::vector<float> rgb[3];
     for (auto& c : rgb) c.assign(size_t(out_w), 1.f);  // the bar stays white
     for (int y = w.y0; y < w.y1; ++y) {

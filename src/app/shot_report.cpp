@@ -328,8 +328,13 @@ std::string frame_row(const FrameStatus& f, const fs::path& dir) {
     const auto thumbs = frame_thumbs(f, dir);
     s << "<tr class='frame' id='frame-" << f.frame << "'><td class='num'><b>" << f.frame
       << "</b></td><td><span class='badge " << to_string(f.state) << "'>" << to_string(f.state)
-      << "</span><div class='small'>" << esc(f.detail) << "</div></td>"
-      << image_cell(thumbs, "anaglyph", f.frame) << image_cell(thumbs, "sbs", f.frame);
+      << "</span><div class='small'>" << esc(f.detail) << "</div>";
+    // The display transform the previews were made through (io/display_transform.h).
+    const bool named = f.stamp.is_object() && f.stamp.contains("display") &&
+                       f.stamp["display"].is_string();
+    const std::string display = named ? f.stamp["display"].get<std::string>() : "";
+    if (!display.empty()) s << "<div class='small display'>previews: " << esc(display) << "</div>";
+    s << "</td>" << image_cell(thumbs, "anaglyph", f.frame) << image_cell(thumbs, "sbs", f.frame);
     const bool have = f.stamp.is_object() && f.stamp.contains("stats");
     if (!have) {
         s << "<td colspan='6' class='small'>no statistics (frame not written)</td><td></td></tr>\n";

@@ -2,6 +2,7 @@
 
 #include <png.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -18,13 +19,18 @@ float srgb_encode(float linear) {
     return 1.055f * std::pow(linear, 1.0f / 2.4f) - 0.055f;
 }
 
-unsigned char srgb_encode_8bit(float linear) {
-    return static_cast<unsigned char>(std::lround(srgb_encode(linear) * 255.0f));
+unsigned char srgb_encode_8bit(float linear) { return quantise_8bit(srgb_encode(linear)); }
+
+unsigned char quantise_8bit(float display) {
+    if (!(display > 0.0f)) return 0;  // also NaN
+    return static_cast<unsigned char>(std::lround(std::min(display, 1.0f) * 255.0f));
 }
 
 struct PngWriter::Impl {
     std::string path;
     OutputFile out;
+    DisplayTransform display;
+    std::vector<float> rgb;  // a row's colour, straight, then display-referred
     int width = 0, height = 0;
     bool alpha = false;
     FILE* fp = nullptr;
@@ -34,7 +40,7 @@ struct PngWriter::Impl {
     std::vector<png_byte> row;
     char message[256] = "";
 
-    explicit Impl(const std::string& p) : path(p), out(p) {}
+    Impl(const std::string& p, const DisplayTransform& d) : path(p), out(p), display(d) {}
     ~Impl() {
         if (png) png_destroy_write_struct(&png, info ? &info : nullptr);
         if (fp) std::fclose(fp);
@@ -54,13 +60,18 @@ void on_error(png_structp png, png_const_charp msg) {
 }
 void on_warning(png_structp, png_const_charp) {}
 
-bool png_begin(png_structp png, png_infop info, FILE* fp, int w, int h, bool alpha) {
+// `text`: the display transform's description, the PNG's "multirig:display" text. The sRGB
+// chunk says what a viewer should assume; with an OpenColorIO display it is the studio's
+// display, which the text names.
+bool png_begin(png_structp png, png_infop info, FILE* fp, int w, int h, bool alpha,
+               png_text* text) {
     if (setjmp(png_jmpbuf(png))) return false;
     png_init_io(png, fp);
     png_set_IHDR(png, info, png_uint_32(w), png_uint_32(h), 8,
                  alpha ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_sRGB(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
+    png_set_text(png, info, text, 1);
     png_write_info(png, info);
     return true;
 }
@@ -76,8 +87,9 @@ bool png_end(png_structp png, png_infop info) {
 }
 }  // namespace
 
-PngWriter::PngWriter(const std::string& path, int width, int height, bool keep_alpha)
-    : impl_(std::make_unique<Impl>(path)) {
+PngWriter::PngWriter(const std::string& path, int width, int height, bool keep_alpha,
+                     const DisplayTransform& display)
+    : impl_(std::make_unique<Impl>(path, display)) {
     Impl& m = *impl_;
     if (width <= 0 || height <= 0 || width > (1 << 24) || height > (1 << 24))
         throw Error(path, "cannot write a " + std::to_string(width) + "x" + std::to_string(height) + " PNG");
@@ -85,32 +97,50 @@ PngWriter::PngWriter(const std::string& path, int width, int height, bool keep_a
     m.height = height;
     m.alpha = keep_alpha;
     m.row.resize(size_t(width) * (keep_alpha ? 4 : 3));
+    m.rgb.resize(size_t(width) * 3);
     m.fp = std::fopen(m.out.temp_path().c_str(), "wb");
     if (!m.fp) throw Error(path, "cannot create the file");
     m.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, m.message, on_error, on_warning);
     if (!m.png) throw Error(path, "cannot start libpng");
     m.info = png_create_info_struct(m.png);
     if (!m.info) throw Error(path, "cannot start libpng");
-    if (!png_begin(m.png, m.info, m.fp, width, height, keep_alpha)) throw m.failure("cannot write PNG");
+    std::string key = "multirig:display", value = display.description();
+    png_text text{};
+    text.compression = PNG_TEXT_COMPRESSION_NONE;
+    text.key = key.data();
+    text.text = value.data();
+    text.text_length = value.size();
+    if (!png_begin(m.png, m.info, m.fp, width, height, keep_alpha, &text))
+        throw m.failure("cannot write PNG");
 }
 
 PngWriter::~PngWriter() = default;
 
+namespace {
+float clamped_alpha(const float* a, int x) {
+    const float al = a ? a[x] : 1.0f;
+    return std::isnan(al) ? 0.0f : std::min(1.0f, std::max(0.0f, al));
+}
+}  // namespace
+
 void PngWriter::write_row(const float* r, const float* g, const float* b, const float* a) {
+    Impl& m = *impl_;
+    float* o = m.rgb.data();
+    for (int x = 0; x < m.width; ++x) {
+        const float al = m.alpha ? clamped_alpha(a, x) : 1.0f;
+        for (const float c : {r[x], g[x], b[x]}) *o++ = !m.alpha ? c : al > 0.0f ? c / al : 0.0f;
+    }
+    m.display.apply(m.rgb.data(), size_t(m.width));
+    write_display_row(m.rgb.data(), a);
+}
+
+void PngWriter::write_display_row(const float* rgb, const float* a) {
     Impl& m = *impl_;
     if (m.rows >= m.height) throw Error(m.path, "more rows than the PNG's height");
     png_byte* o = m.row.data();
     for (int x = 0; x < m.width; ++x) {
-        float rgb[3] = {r[x], g[x], b[x]};
-        if (m.alpha) {
-            float al = a ? a[x] : 1.0f;
-            al = std::isnan(al) ? 0.0f : std::min(1.0f, std::max(0.0f, al));
-            for (float& c : rgb) c = al > 0.0f ? c / al : 0.0f;
-            for (float c : rgb) *o++ = srgb_encode_8bit(c);
-            *o++ = static_cast<png_byte>(std::lround(al * 255.0f));
-        } else {
-            for (float c : rgb) *o++ = srgb_encode_8bit(c);
-        }
+        for (int c = 0; c < 3; ++c) *o++ = quantise_8bit(rgb[3 * x + c]);
+        if (m.alpha) *o++ = static_cast<png_byte>(std::lround(clamped_alpha(a, x) * 255.0f));
     }
     if (!png_row(m.png, m.row.data())) throw m.failure("cannot write PNG");
     ++m.rows;
@@ -135,14 +165,15 @@ void PngWriter::finish() {
     impl_->out.commit();
 }
 
-void write_png(const std::string& path, const FlatImage& image, bool keep_alpha) {
+void write_png(const std::string& path, const FlatImage& image, bool keep_alpha,
+               const DisplayTransform& display) {
     const Bounds& d = image.data_window;
     int r = image.find("R");
     if (r < 0) throw Error(path, "image has no R channel for the PNG");
     int g = image.find("G"), b = image.find("B"), a = image.find("A");
     if (g < 0) g = r;
     if (b < 0) b = r;
-    PngWriter w(path, d.width(), d.height(), keep_alpha);
+    PngWriter w(path, d.width(), d.height(), keep_alpha, display);
     const size_t wd = size_t(d.width());
     for (int y = 0; y < d.height(); ++y) {
         size_t o = size_t(y) * wd;

@@ -201,25 +201,25 @@ struct PngRow {
 
 // A preview of the display window; pixels outside the data window are transparent.
 void write_png_preview(FlattenSource& src, const std::string& output, int block_rows,
-                       const CancelFlag* cancel) {
-    const Bounds display = src.display(), data_window = src.data_window();
+                       const CancelFlag* cancel, const DisplayTransform& display) {
+    const Bounds frame = src.display(), data_window = src.data_window();
     // Opened after the first block is read: a damaged input is refused for what it is (a window
     // wider than its chunks hold) before its width reaches the PNG's header.
     std::optional<PngWriter> png;
     std::optional<PngRow> row;
-    for (int y0 = display.y0; y0 < display.y1; y0 += block_rows) {
+    for (int y0 = frame.y0; y0 < frame.y1; y0 += block_rows) {
         check_cancel(cancel);
-        const int y1 = std::min(display.y1, y0 + block_rows);
+        const int y1 = std::min(frame.y1, y0 + block_rows);
         const int ry0 = std::clamp(y0, data_window.y0, data_window.y1);
         const int ry1 = std::clamp(y1, data_window.y0, data_window.y1);
         const FlatImage block = ry1 > ry0 && !data_window.empty() ? src.flatten(0, ry0, ry1)
                                                                   : src.block(ry0, ry1);
         if (!png) {
-            png.emplace(output, display.width(), display.height(), /*keep_alpha=*/true);
-            row.emplace(size_t(display.width()));
+            png.emplace(output, frame.width(), frame.height(), /*keep_alpha=*/true, display);
+            row.emplace(size_t(frame.width()));
         }
         for (int y = y0; y < y1; ++y) {
-            row->fill(block, y, display, data_window);
+            row->fill(block, y, frame, data_window);
             png->write_row(row->r.data(), row->g.data(), row->b.data(), row->a.data());
         }
     }
@@ -276,7 +276,7 @@ FlattenJobResult run_flatten_job(const std::vector<std::string>& inputs, const s
     attrs.strings["multirig:version"] = MULTIRIG_VERSION;
     const int block_rows = flat_block_rows(src, views.size(), options, inputs[0]);
     if (kind == FlatOutput::Png)
-        write_png_preview(src, output, block_rows, options.cancel);
+        write_png_preview(src, output, block_rows, options.cancel, options.display);
     else if (views.size() == 1)
         write_flat(src, output, attrs, block_rows, options.threads, options.cancel);
     else

@@ -98,6 +98,11 @@ FrameResult in_frame_arena(int frame, const FrameJobOptions& job, const FrameSte
     return result;
 }
 
+// The previews' transform: the run's, else the shot's own output.ocio.
+DisplayTransform frame_display(const Shot& shot, const FrameJobOptions& options) {
+    return options.display ? *options.display : DisplayTransform::open(shot.output.ocio);
+}
+
 // Copies a block's flat rows into the whole frame's image (same channels, full width).
 void copy_rows(const FlatImage& block, FlatImage& frame) {
     const size_t offset = frame.index(block.data_window.x0, block.data_window.y0);
@@ -118,8 +123,10 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
             const OutputPlan plan = plan_frame_outputs(shot, frame, result);
             const Compositor compositor = make_compositor(shot, options, shot.output.deep, result);
             const FrameChannels channels = output_channels(compositor, inputs, result);
+            const DisplayTransform display = frame_display(shot, options);
+            if (!shot.output.preview.empty()) result.display = display.description();
             FrameOutputs outputs(plan, shot, channels, {&inputs.header(0), &inputs.header(1)},
-                                  options.threads);
+                                 display, options.threads);
             composite_blocks(compositor, inputs, options, result,
                              [&](const auto& rows) { outputs.write_block(rows, options.threads); });
             outputs.finish();

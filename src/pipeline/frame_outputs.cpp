@@ -282,7 +282,8 @@ OutputPlan plan_outputs(const Shot& shot, std::optional<int> frame) {
 }
 
 FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot, const FrameChannels& channels,
-                           const std::array<const Imf::Header*, 2>& pass_on, int threads) {
+                           const std::array<const Imf::Header*, 2>& pass_on,
+                           const DisplayTransform& transform, int threads) {
     const Bounds display{0, 0, shot_camera(shot).width, shot_camera(shot).height};
     for (size_t e = 0; e < 2; ++e) {
         if (plan.flat[e].empty()) continue;
@@ -298,8 +299,8 @@ FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot, const Frame
                                                        display, channels.flat,
                                                        output_attributes(shot, pass_on[0], ""));
     if (!plan.preview.empty())
-        preview_ =
-            std::make_unique<StereoPreviewWriter>(plan.preview, display.width(), display.height());
+        preview_ = std::make_unique<StereoPreviewWriter>(plan.preview, display.width(),
+                                                         display.height(), transform, threads);
 }
 
 FrameOutputs::~FrameOutputs() = default;

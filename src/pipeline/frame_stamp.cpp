@@ -99,10 +99,14 @@ json frame_stamp_key(const Shot& shot, int frame, const FrameJobOptions& options
         for (const auto& eye : rig.eyes)
             for (const auto& pattern : eye.passes)
                 inputs.push_back(file_info(shot.name_at(pattern, frame)));
-    return {{"version", MULTIRIG_VERSION},
-            {"shot", read_json_file(shot.file)},
-            {"engine", to_string(options.engine.value_or(shot.engine))},
-            {"inputs", inputs}};
+    json key = {{"version", MULTIRIG_VERSION},
+                {"shot", read_json_file(shot.file)},
+                {"engine", to_string(options.engine.value_or(shot.engine))},
+                {"inputs", inputs}};
+    // Another display transform (--ocio, $OCIO) makes other previews: the frame is redone.
+    if (options.display && !options.display->builtin())
+        key["display"] = options.display->description();
+    return key;
 }
 
 void write_frame_stamp(const Shot& shot, const FrameResult& result, const json& key) {
@@ -121,6 +125,7 @@ void write_frame_stamp(const Shot& shot, const FrameResult& result, const json& 
                   {"threads", result.stats.threads},
                   {"host", host_name()},
                   {"stats", result.stats.to_json()},
+                  {"display", result.display},
                   {"warnings", result.warnings}};
     if (json s = slurm_task(); !s.empty()) stamp["slurm"] = s;
     if (result.read.any_fix()) stamp["read_fixes"] = result.read.to_string();

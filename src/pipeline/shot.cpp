@@ -138,11 +138,34 @@ std::vector<BlendSettings> parse_blends(const json& j, size_t rigs, const std::s
     return out;
 }
 
+// output.ocio: {"config", "display", "view", "colorspace"}, each a string, the config a file
+// relative to the shot. Opened by the frame job's caller (io/display_transform.h), not here: the
+// command's --ocio may replace the config.
+DisplaySettings parse_ocio(const json& o, const fs::path& base, const std::string& ow) {
+    DisplaySettings d;
+    d.where = json_path(ow, "ocio");
+    if (!o.contains("ocio")) return d;
+    const json& c = o.at("ocio");
+    if (!c.is_object()) throw Error(d.where, "must be an object {config, display, view, colorspace}");
+    json_check_keys(c, {"config", "display", "view", "colorspace"}, d.where);
+    for (const char* key : {"config", "display", "view", "colorspace"})
+        if (c.contains(key) && json_string(c, key, d.where).empty())
+            throw Error(json_path(d.where, key), "must not be empty");
+    if (c.contains("config")) {
+        d.config = resolve(base, json_string(c, "config", d.where), json_path(d.where, "config"));
+        d.config_where = json_path(d.where, "config");
+    }
+    d.display = json_string_or(c, "display", "", d.where);
+    d.view = json_string_or(c, "view", "", d.where);
+    d.colorspace = json_string_or(c, "colorspace", "", d.where);
+    return d;
+}
+
 ShotOutput parse_output(const json& j, const fs::path& base, const std::string& root) {
     if (!j.contains("output")) throw Error(json_path(root, "output"), "missing");
     const json& o = j.at("output");
     const std::string ow = json_path(root, "output");
-    json_check_keys(o, {"left", "right", "stereo", "deep", "parallax", "preview"}, ow);
+    json_check_keys(o, {"left", "right", "stereo", "deep", "parallax", "preview", "ocio"}, ow);
     // A key given names a file: an empty name is an error, not "no output".
     auto out_path = [&](const char* key) {
         if (!o.contains(key)) return std::string();
@@ -164,6 +187,7 @@ ShotOutput parse_output(const json& j, const fs::path& base, const std::string& 
             throw Error(json_path(ow, key), "must be true or false");
     out.deep = o.value("deep", false);
     out.parallax = o.value("parallax", false);
+    out.ocio = parse_ocio(o, base, ow);
     if (out.left.empty() && out.right.empty() && out.stereo.empty() && out.preview.empty())
         throw Error(ow, "names no output (give left/right, stereo or preview)");
     if (out.deep && out.left.empty() && out.right.empty())

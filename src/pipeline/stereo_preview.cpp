@@ -1,40 +1,58 @@
 #include "multirig/pipeline/stereo_preview.h"
 
 #include "multirig/base/error.h"
+#include "multirig/base/parallel_rows.h"
 #include "multirig/io/png_writer.h"
 
 namespace multirig {
 
-StereoPreviewWriter::StereoPreviewWriter(const std::string& prefix, int width, int height)
-    : width_(width) {
-    sbs_ = std::make_unique<PngWriter>(sbs_path(prefix), 2 * width, height, false);
-    anaglyph_ = std::make_unique<PngWriter>(anaglyph_path(prefix), width, height, false);
-    for (auto& r : row_) r.assign(size_t(2 * width), 0.0f);
+StereoPreviewWriter::StereoPreviewWriter(const std::string& prefix, int width, int height,
+                                         const DisplayTransform& display, int threads)
+    : width_(width), threads_(threads), display_(display) {
+    sbs_ = std::make_unique<PngWriter>(sbs_path(prefix), 2 * width, height, false, display);
+    anaglyph_ = std::make_unique<PngWriter>(anaglyph_path(prefix), width, height, false, display);
 }
 
 StereoPreviewWriter::~StereoPreviewWriter() = default;
+
+namespace {
+// Row y of an eye as interleaved linear RGB (a missing G or B is R) into `out`.
+void eye_row(const FlatImage& img, int y, int width, float* out) {
+    const int r = img.find("R"), g = img.find("G"), b = img.find("B");
+    const int x0 = img.data_window.x0;
+    for (int x = 0; x < width; ++x) {
+        const float rv = r < 0 ? 0.0f : img.at(r, x0 + x, y);
+        out[3 * x] = rv;
+        out[3 * x + 1] = g < 0 ? rv : img.at(g, x0 + x, y);
+        out[3 * x + 2] = b < 0 ? rv : img.at(b, x0 + x, y);
+    }
+}
+}  // namespace
 
 void StereoPreviewWriter::write_rows(const FlatImage& left, const FlatImage& right) {
     const Bounds& d = left.data_window;
     if (right.data_window != d || d.width() != width_)
         throw Error("stereo preview", "eyes' rows " + d.to_string() + " and " +
                                           right.data_window.to_string() + " do not match");
-    const FlatImage* eyes[2] = {&left, &right};
-    for (int y = d.y0; y < d.y1; ++y) {
-        for (int e = 0; e < 2; ++e) {
-            const FlatImage& img = *eyes[e];
-            const int r = img.find("R"), g = img.find("G"), b = img.find("B");
-            for (int x = 0; x < width_; ++x) {
-                const size_t o = size_t(e * width_ + x);
-                const float rv = r < 0 ? 0.0f : img.at(r, d.x0 + x, y);
-                row_[0][o] = rv;
-                row_[1][o] = g < 0 ? rv : img.at(g, d.x0 + x, y);
-                row_[2][o] = b < 0 ? rv : img.at(b, d.x0 + x, y);
-            }
+    const size_t sbs_row = size_t(6 * width_), anaglyph_row = size_t(3 * width_);
+    sbs_rows_.resize(size_t(d.height()) * sbs_row);
+    anaglyph_rows_.resize(size_t(d.height()) * anaglyph_row);
+    parallel_rows(d.y0, d.y1, threads_, [&](int y) {
+        float* sbs = sbs_rows_.data() + size_t(y - d.y0) * sbs_row;
+        eye_row(left, y, width_, sbs);
+        eye_row(right, y, width_, sbs + 3 * width_);
+        display_.apply(sbs, size_t(2 * width_));
+        // Red from the left eye as shown, green and blue from the right eye as shown.
+        float* ana = anaglyph_rows_.data() + size_t(y - d.y0) * anaglyph_row;
+        for (int x = 0; x < width_; ++x) {
+            ana[3 * x] = sbs[3 * x];
+            ana[3 * x + 1] = sbs[3 * (width_ + x) + 1];
+            ana[3 * x + 2] = sbs[3 * (width_ + x) + 2];
         }
-        sbs_->write_row(row_[0].data(), row_[1].data(), row_[2].data(), nullptr);
-        anaglyph_->write_row(row_[0].data(), row_[1].data() + width_, row_[2].data() + width_,
-                             nullptr);
+    });
+    for (int y = 0; y < d.height(); ++y) {
+        sbs_->write_display_row(sbs_rows_.data() + size_t(y) * sbs_row, nullptr);
+        anaglyph_->write_display_row(anaglyph_rows_.data() + size_t(y) * anaglyph_row, nullptr);
     }
 }
 
@@ -48,9 +66,9 @@ void StereoPreviewWriter::finish() {
     anaglyph_->finish();
 }
 
-void write_stereo_previews(const std::string& prefix, const FlatImage& left,
-                           const FlatImage& right) {
-    StereoPreviewWriter w(prefix, left.data_window.width(), left.data_window.height());
+void write_stereo_previews(const std::string& prefix, const FlatImage& left, const FlatImage& right,
+                           const DisplayTransform& display) {
+    StereoPreviewWriter w(prefix, left.data_window.width(), left.data_window.height(), display);
     w.write_rows(left, right);
     w.finish();
 }

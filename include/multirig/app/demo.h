@@ -30,9 +30,11 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "multirig/io/display_transform.h"
 #include "multirig/pipeline/composite_stats.h"
 #include "multirig/render/curved_truth.h"
 
@@ -45,6 +47,8 @@ struct DemoOptions {
     int spp = 8;        ///< deep renders and truth
     uint64_t seed = 0;
     int threads = 0;    ///< 0: the process's CPU allowance (base/threads.h)
+    /// The previews' and crops' display transform (io/display_transform.h); null: sRGB.
+    std::shared_ptr<const DisplayTransform> display;
     /// One line per stage ("rendering renders/fg.left.exr", "skipped ..."); may be empty.
     std::function<void(const std::string&)> log;
 };

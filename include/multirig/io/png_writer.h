@@ -1,9 +1,11 @@
 // 8-bit PNG previews (libpng, streaming rows top to bottom).
 //
-// Input is linear, premultiplied colour (as in EXR). Output is sRGB-encoded (IEC 61966-2-1
-// transfer), clamped to [0, 1], rounded to 8 bits. With keep_alpha the PNG is RGBA with
-// un-premultiplied colour (c / a, 0 where a == 0), as PNG defines; without it, RGB composited
-// over black (which for premultiplied colour is the colour itself).
+// Input is linear, premultiplied colour (as in EXR), shown through a display transform
+// (display_transform.h: multirig's sRGB curve unless a config is given), then clamped to [0, 1]
+// and rounded to 8 bits; the transform's description is the PNG's "multirig:display" text.
+// With keep_alpha the PNG is RGBA with un-premultiplied colour (c / a, 0 where a == 0), as PNG
+// defines, transformed after the division; without it, RGB composited over black (which for
+// premultiplied colour is the colour itself).
 // Written to an OutputFile and renamed in finish(); destroyed without finish(): nothing left.
 #pragma once
 
@@ -11,20 +13,27 @@
 #include <string>
 
 #include "multirig/deep/flat_image.h"
+#include "multirig/io/display_transform.h"
 
 namespace multirig {
 
-/// Linear -> sRGB transfer, clamped to [0, 1] (NaN -> 0).
+/// Linear -> sRGB transfer, clamped to [0, 1] (NaN -> 0): the transform without a config.
 float srgb_encode(float linear);
 /// 8-bit code of srgb_encode(linear), rounded to nearest.
 unsigned char srgb_encode_8bit(float linear);
+/// The 8-bit code of a display-referred value: clamped to [0, 1] (NaN -> 0), rounded to nearest.
+unsigned char quantise_8bit(float display);
 
 class PngWriter {
 public:
-    PngWriter(const std::string& path, int width, int height, bool keep_alpha);
+    PngWriter(const std::string& path, int width, int height, bool keep_alpha,
+              const DisplayTransform& display = DisplayTransform());
     ~PngWriter();
-    /// One row of `width` pixels; a may be null (opaque).
+    /// One row of `width` linear pixels; a may be null (opaque).
     void write_row(const float* r, const float* g, const float* b, const float* a);
+    /// One row of `width` display-referred RGB triples (the writer's transform already applied:
+    /// quantised as they are); a may be null (opaque).
+    void write_display_row(const float* rgb, const float* a);
     /// Completes the file under its temporary name; finish() closes (if needed) and renames.
     void close();
     void finish();
@@ -35,6 +44,7 @@ private:
 };
 
 /// Writes the data window of `image` (channels R, G, B, A; missing G/B = R, missing A = 1).
-void write_png(const std::string& path, const FlatImage& image, bool keep_alpha);
+void write_png(const std::string& path, const FlatImage& image, bool keep_alpha,
+               const DisplayTransform& display = DisplayTransform());
 
 }  // namespace multirig

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "multirig/base/cancel.h"
+#include "multirig/io/display_transform.h"
 #include "multirig/deep/flatten.h"
 #include "multirig/io/exr_reader.h"
 
@@ -46,6 +47,8 @@ struct FlattenJobOptions {
     /// Checked before each block (base/cancel.h): once set, the job throws Cancelled and the
     /// output's temporary file is removed. Null: never cancelled.
     const CancelFlag* cancel = nullptr;
+    /// A PNG output's display transform (io/display_transform.h; default: multirig's sRGB).
+    DisplayTransform display;
 };
 
 struct FlattenJobResult {

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,6 +45,10 @@ struct FrameJobOptions {
     /// Checked before each block (base/cancel.h): once set, run_frame throws Cancelled and the
     /// frame's temporary files are removed. Null: never cancelled.
     const CancelFlag* cancel = nullptr;
+    /// The previews' display transform, made once per run (io/display_transform.h: the
+    /// command's --ocio, the shot's output.ocio, $OCIO). Null: the shot's output.ocio alone,
+    /// opened for the frame.
+    std::shared_ptr<const DisplayTransform> display;
 };
 
 struct FrameResult {
@@ -52,6 +57,7 @@ struct FrameResult {
     ReadReport read;
     std::vector<std::string> warnings;
     std::vector<std::string> written;  ///< files written (final names)
+    std::string display;               ///< the previews' display transform (its description)
     double seconds = 0;
 };
 

@@ -79,7 +79,8 @@ public:
     /// pass_on[e]: the header whose standard attributes eye e's files carry (the stereo file
     /// carries the left eye's). `threads` (resolved) code the flat files' chunks.
     FrameOutputs(const OutputPlan& plan, const Shot& shot, const FrameChannels& channels,
-                 const std::array<const Imf::Header*, 2>& pass_on, int threads);
+                 const std::array<const Imf::Header*, 2>& pass_on,
+                 const DisplayTransform& display, int threads);
     ~FrameOutputs();
 
     /// The next block of rows of both eyes, to every file.

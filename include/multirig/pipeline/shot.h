@@ -20,6 +20,7 @@
 
 #include "multirig/blend/blend_settings.h"
 #include "multirig/engines/engine.h"
+#include "multirig/io/display_transform.h"
 #include "multirig/stereo/camera.h"
 
 namespace multirig {
@@ -45,6 +46,9 @@ struct ShotOutput {
     std::string left, right, stereo, preview;  ///< resolved path patterns ("" = not written)
     bool deep = false;
     bool parallax = false;
+    /// output.ocio: the previews' OpenColorIO config (resolved), display, view and colour
+    /// space; all empty when the shot gives none (docs/shot-file.md, "Colour").
+    DisplaySettings ocio;
 };
 
 struct Shot {

@@ -1,8 +1,11 @@
 // Previews of a stereo pair, for people to look at (DESIGN.md 3.5): `<prefix>.sbs.png`, side by
 // side (left | right, 2W x H), and `<prefix>.anaglyph.png`, red/cyan (red from the left eye,
-// green and blue from the right, W x H). 8-bit sRGB, clamped, without alpha: premultiplied
-// colour over black is the colour itself (png_writer.h). Each eye's R, G, B are used; a missing
-// G or B is R (as write_png does), so a one-channel image previews grey.
+// green and blue from the right, W x H). Each eye goes through the display transform
+// (io/display_transform.h: multirig's sRGB curve unless an OpenColorIO config is given) and the
+// anaglyph mixes the display-referred eyes, as a viewer sees them; 8-bit, clamped, without
+// alpha: premultiplied colour over black is the colour itself (png_writer.h). Each eye's R, G, B
+// are used; a missing G or B is R (as write_png does), so a one-channel image previews grey.
+// A block's rows are transformed in parallel (`threads`, threads.h).
 //
 // Both files are written under temporary names and renamed by finish(); destroyed without
 // finish(), nothing is left behind. Not thread-safe (one writer per pair of files).
@@ -13,6 +16,7 @@
 #include <vector>
 
 #include "multirig/deep/flat_image.h"
+#include "multirig/io/display_transform.h"
 
 namespace multirig {
 
@@ -21,7 +25,8 @@ class PngWriter;
 class StereoPreviewWriter {
 public:
     /// Both previews of a W x H pair; the prefix's folder is made as needed.
-    StereoPreviewWriter(const std::string& prefix, int width, int height);
+    StereoPreviewWriter(const std::string& prefix, int width, int height,
+                        const DisplayTransform& display = DisplayTransform(), int threads = 1);
     ~StereoPreviewWriter();
 
     static std::string sbs_path(const std::string& prefix) { return prefix + ".sbs.png"; }
@@ -35,13 +40,15 @@ public:
     void finish();
 
 private:
-    int width_;
+    int width_, threads_;
+    DisplayTransform display_;
     std::unique_ptr<PngWriter> sbs_, anaglyph_;
-    std::vector<float> row_[3];  // R, G, B of the side-by-side row
+    std::vector<float> sbs_rows_, anaglyph_rows_;  // a block's display RGB, interleaved
 };
 
 /// Both previews of a whole stereo pair (the data windows, which must be equal).
 void write_stereo_previews(const std::string& prefix, const FlatImage& left,
-                           const FlatImage& right);
+                           const FlatImage& right,
+                           const DisplayTransform& display = DisplayTransform());
 
 }  // namespace multirig
