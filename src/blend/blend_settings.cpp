@@ -169,4 +169,13 @@ std::vector<std::string> validate_blends(const Camera& camera, const std::vector
     return warnings;
 }
 
+std::vector<ClipPlanes> clip_planes_of_blends(const std::vector<BlendSettings>& blends) {
+    std::vector<ClipPlanes> planes(blends.size() + 1);
+    for (size_t m = 0; m < blends.size(); ++m) {
+        planes[m].far = blends[m].end;
+        planes[m + 1].near = blends[m].start;
+    }
+    return planes;
+}
+
 }  // namespace multirig

@@ -232,4 +232,18 @@ RigSet builtin_rigs(std::string_view name) {
     return parse_rig_set(parse_json_text(s.rigs_json, where), where);
 }
 
+BlendSettings builtin_blend(std::string_view name) {
+    const BuiltinScene& s = require(name);
+    BlendSettings b;
+    b.start = s.blend_za;
+    b.end = s.blend_zb;
+    return b;
+}
+
+RigSet builtin_clipped_rigs(std::string_view name) {
+    RigSet rigs = builtin_rigs(name);
+    rigs.clips = clip_planes_of_blends({builtin_blend(name)});
+    return rigs;
+}
+
 }  // namespace multirig

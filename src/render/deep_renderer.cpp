@@ -74,9 +74,18 @@ bool box_range(const SceneObject& o, const Imath::V3d& p0, const Imath::V3d& d, 
     return lo <= hi;
 }
 
-// Adds the hits and volume spans with t in [t0, t1) of the segment p0 + t*d.
+// The hit of a solid the path crosses over [entry, exit]. With `open_solids` (a near clipping
+// plane at t0, DESIGN.md 6) a solid that t0 lies inside is hit at t0, its cut face, as a
+// production renderer's near plane opens a solid; otherwise only its entry counts (a path that
+// starts inside a solid gets nothing of it).
+double cut_entry(double entry, double exit, double t0, bool open_solids) {
+    return open_solids && entry < t0 && exit > t0 ? t0 : entry;
+}
+
+// Adds the hits and volume spans with t in [t0, t1) of the segment p0 + t*d (open_solids: see
+// cut_entry).
 void trace_segment(const Scene& scene, const Imath::V3d& p0, const Imath::V3d& d, double t0,
-                   double t1, Trace& out) {
+                   double t1, Trace& out, bool open_solids = false) {
     const int n = int(scene.objects.size());
     for (int id = 0; id < n; ++id) {
         const SceneObject& o = scene.objects[size_t(id)];
@@ -98,12 +107,12 @@ void trace_segment(const Scene& scene, const Imath::V3d& p0, const Imath::V3d& d
                 double q = b > 0 ? -(b + sq) : (-b + sq);
                 double r1 = c / q, r2 = q / a;
                 if (q == 0) r1 = r2 = 0;
-                t = std::min(r1, r2);
+                t = cut_entry(std::min(r1, r2), std::max(r1, r2), t0, open_solids);
                 break;
             }
             case SceneObject::Kind::Box: {
                 double lo, hi;
-                if (box_range(o, p0, d, lo, hi)) t = lo;
+                if (box_range(o, p0, d, lo, hi)) t = cut_entry(lo, hi, t0, open_solids);
                 break;
             }
             case SceneObject::Kind::Volume: {
@@ -155,9 +164,14 @@ void finish_trace(const Scene& scene, Trace& tr) {
     tr.spans.resize(w);
 }
 
-void trace_ray(const Scene& scene, const Imath::V3d& origin, const Imath::V3d& dir, Trace& tr) {
+// A camera ray (dir.z = 1: t is the planar depth) inside the rig's volume [near, far): nothing
+// outside it is hit, a solid cut by near gives its cut face, volumes are cut at both planes.
+// Unclipped ([0, inf)) it is the ray of earlier versions, bit for bit.
+void trace_ray(const Scene& scene, const Imath::V3d& origin, const Imath::V3d& dir,
+               const ClipPlanes& clip, Trace& tr) {
     tr.clear();
-    trace_segment(scene, origin, dir, kNearT, kInf, tr);
+    const bool near_cut = clip.near > kNearT;
+    trace_segment(scene, origin, dir, near_cut ? clip.near : kNearT, clip.far, tr, near_cut);
     finish_trace(scene, tr);
 }
 
@@ -554,7 +568,7 @@ DeepRows render_deep(const Scene& scene, const Camera& camera, const Rig& rig, E
             for (size_t k = 0; k < offsets.size(); ++k) {
                 Imath::V3d dir(rig.ray_slope(camera, eye, x + offsets[k].x),
                                camera.row_slope(y + offsets[k].y), 1.0);
-                trace_ray(scene, origin, dir, traces[k]);
+                trace_ray(scene, origin, dir, options.clip, traces[k]);
             }
             size_t before = samples.size();
             merge_pixel(scene, std::span<const Trace>(traces.data(), offsets.size()), scratch,

@@ -248,6 +248,19 @@ Rig parse_rig(const json& j, const Camera& camera, const std::string& where) {
     return rig;
 }
 
+ClipPlanes parse_clip_planes(const json& j, const std::string& where) {
+    ClipPlanes c;
+    c.near = json_number_or(j, "near", 0.0, where);
+    if (c.near < 0)
+        throw Error(json_path(where, "near"), "must be >= 0, got " + format_number(c.near));
+    c.far = json_number_or(j, "far", c.far, where);
+    if (!(c.far > c.near))
+        throw Error(json_path(where, "far"), "must be greater than near (" +
+                                                 format_number(c.near) + "), got " +
+                                                 format_number(c.far));
+    return c;
+}
+
 RigSet parse_rig_set(const json& j, const std::string& where) {
     json_check_keys(j, {"camera", "rigs"}, where);
     RigSet set;
@@ -261,8 +274,10 @@ RigSet parse_rig_set(const json& j, const std::string& where) {
                                                   " rigs, more than " + std::to_string(kRigsMax));
     for (size_t k = 0; k < rigs.size(); ++k) {
         std::string w = json_path(where, "rigs[" + std::to_string(k) + "]");
-        json_check_keys(rigs[k], {"name", "interaxial", "convergence", "hit_px"}, w);
+        json_check_keys(rigs[k], {"name", "interaxial", "convergence", "hit_px", "near", "far"},
+                        w);
         set.rigs.push_back(parse_rig(rigs[k], set.camera, w));
+        set.clips.push_back(parse_clip_planes(rigs[k], w));
         for (size_t q = 0; q < k; ++q)
             if (set.rigs[q].name == set.rigs[k].name)
                 throw Error(w + ".name", "duplicate rig name '" + set.rigs[k].name + "'");

@@ -487,5 +487,106 @@ TEST(TracePath, BentPolylineHitsAnalyticEntryPoint) {
     EXPECT_NEAR(c.alpha, av + (1 - av) * 0.75, 1e-6);
 }
 
+// Clipping planes (DESIGN.md 6), against the analytic scene, one ray per pixel at its centre in
+// both eyes of both rigs. Oracles: the planes' depths and the scene's own numbers.
+RenderOptions clipped(double near, double far = std::numeric_limits<double>::infinity()) {
+    RenderOptions o = centres();
+    o.clip.near = near;
+    o.clip.far = far;
+    return o;
+}
+
+// A wall facing the camera at z 50: absent when far is in front of it (40) or near behind it
+// (55), there (one opaque sample at z 50) when it lies in [near, far) and at far's own depth
+// excluded ([near, far) is half-open).
+TEST(DeepRendererClip, PlaneOutsideTheVolumeIsAbsent) {
+    const Scene s = scene_of(R"({"type": "plane", "point": [0, 0, 50], "normal": [0, 0, -1],
+                                 "color": [0.5, 0.5, 0.5]})");
+    for (const Rig& rig : {kFg, kBg})
+        for (int e = 0; e < 2; ++e) {
+            const DeepRows behind_far = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(0, 40));
+            const DeepRows at_far = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(20, 50));
+            const DeepRows before_near = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(55));
+            const DeepRows inside = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(20, 60));
+            EXPECT_EQ(behind_far.total_samples(), 0u);
+            EXPECT_EQ(at_far.total_samples(), 0u);
+            EXPECT_EQ(before_near.total_samples(), 0u);
+            ASSERT_EQ(inside.total_samples(), uint64_t(kFrame.area()));
+            for (int y = 0; y < kCam.height; ++y)
+                for (int x = 0; x < kCam.width; ++x) {
+                    const Px p = pixel(inside, x, y);
+                    ASSERT_EQ(p.n, 1);
+                    EXPECT_FLOAT_EQ(p.get("Z", 0), 50.0f);
+                    EXPECT_EQ(p.get("A", 0), 1.0f);
+                }
+        }
+}
+
+// A box (z 10-30) and a sphere (centre z 20, radius 6) whose volume holds near = 20: every ray
+// through them gives ONE sample at z = 20 (the cut face) with the solid's opacity and colour;
+// the wall behind shows through the transparent box; unclipped the ray gets the box's front face.
+TEST(DeepRendererClip, SolidCutByNearGivesOneSampleAtNear) {
+    const Scene box = scene_of(
+        R"({"type": "box", "min": [-3, -3, 10], "max": [3, 3, 30], "color": [1, 0.5, 0],
+            "opacity": 0.6},
+           {"type": "plane", "point": [0, 0, 80], "normal": [0, 0, -1], "color": [0, 0, 1]})");
+    const Scene sphere = scene_of(
+        R"({"type": "sphere", "center": [0, 0, 20], "radius": 6, "color": [1, 1, 1]})");
+    for (int e = 0; e < 2; ++e) {
+        const Eye eye = eye_at(e);
+        const DeepRows b = render_deep(box, kCam, kBg, eye, kFrame, clipped(20));
+        const DeepRows whole = render_deep(box, kCam, kBg, eye, kFrame, centres());
+        const DeepRows sp = render_deep(sphere, kCam, kBg, eye, kFrame, clipped(20));
+        int cut = 0;
+        for (int y = 0; y < kCam.height; ++y)
+            for (int x = 0; x < kCam.width; ++x) {
+                // The ray's (X, Y) at z = 20: inside the box's and the sphere's cross-section?
+                const double X = kBg.ray_x(kCam, eye, x + 0.5, 20);
+                const double Y = kCam.row_slope(y + 0.5) * 20;
+                const Px p = pixel(b, x, y);
+                if (std::abs(X) < 2.9 && std::abs(Y) < 2.9) {
+                    ASSERT_EQ(p.n, 2) << x << "," << y;
+                    EXPECT_EQ(p.get("Z", 0), 20.0f);
+                    EXPECT_NEAR(p.get("A", 0), 0.6, 1e-3);  // half float
+                    EXPECT_NEAR(p.get("R", 0), 0.6, 1e-3);
+                    EXPECT_NEAR(p.get("G", 0), 0.3, 1e-3);
+                    EXPECT_EQ(p.get("Z", 1), 80.0f);
+                    EXPECT_NEAR(pixel(whole, x, y).get("Z", 0), 10.0f, 1e-4);
+                    ++cut;
+                }
+                const Px q = pixel(sp, x, y);
+                if (X * X + Y * Y < 5.9 * 5.9) {
+                    ASSERT_EQ(q.n, 1) << x << "," << y;
+                    EXPECT_EQ(q.get("Z", 0), 20.0f);
+                    EXPECT_EQ(q.get("A", 0), 1.0f);
+                }
+            }
+        EXPECT_GT(cut, 100);
+    }
+}
+
+// A fog slab z 10-70 (density 0.05) in the volume [20, 60): one volume sample [20, 60) with
+// A = 1 - exp(-density * 40), the kept part's thickness; cut at near alone: [20, 70).
+TEST(DeepRendererClip, FogSlabIsCutAtBothPlanes) {
+    const Scene s = scene_of(R"({"type": "volume", "z0": 10, "z1": 70, "density": 0.05,
+                                 "color": [1, 1, 1]})");
+    for (const Rig& rig : {kFg, kBg})
+        for (int e = 0; e < 2; ++e) {
+            const DeepRows both = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(20, 60));
+            const DeepRows near = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(20));
+            for (int y = 0; y < kCam.height; ++y)
+                for (int x = 0; x < kCam.width; ++x) {
+                    const Px p = pixel(both, x, y), q = pixel(near, x, y);
+                    ASSERT_EQ(p.n, 1);
+                    ASSERT_EQ(q.n, 1);
+                    EXPECT_FLOAT_EQ(p.get("Z", 0), 20.0f);
+                    EXPECT_FLOAT_EQ(p.get("ZBack", 0), 60.0f);
+                    EXPECT_NEAR(p.get("A", 0), 1 - std::exp(-0.05 * 40), 1e-3);  // half
+                    EXPECT_FLOAT_EQ(q.get("ZBack", 0), 70.0f);
+                    EXPECT_NEAR(q.get("A", 0), 1 - std::exp(-0.05 * 50), 1e-3);
+                }
+        }
+}
+
 }  // namespace
 }  // namespace multirig

@@ -95,4 +95,9 @@ std::vector<std::string> validate_blends(const Camera& camera, const std::vector
                                          const std::vector<BlendSettings>& blends,
                                          bool allow_inconsistent, const std::string& where);
 
+/// The clipping planes of a shot's rigs from its blends (DESIGN.md 2): rig m renders
+/// [za_{m-1}, zb_m), the first from 0, the last to infinity (the paper's near2 = za, far1 = zb).
+/// One entry per rig: blends.size() + 1.
+std::vector<ClipPlanes> clip_planes_of_blends(const std::vector<BlendSettings>& blends);
+
 }  // namespace multirig

@@ -20,6 +20,7 @@
 #include <string>
 #include <string_view>
 
+#include "multirig/blend/blend_settings.h"
 #include "multirig/stereo/rig_config.h"
 #include "multirig/render/scene.h"
 
@@ -44,6 +45,12 @@ std::string builtin_scene_list();
 const BuiltinScene* find_builtin_scene(std::string_view name);
 /// Parsed scene and rigs of a built-in (throws Error for an unknown name).
 Scene builtin_scene(std::string_view name);
+/// The rigs as scenes/<name>.rigs.json gives them: no clipping planes.
 RigSet builtin_rigs(std::string_view name);
+/// The blend of the scene's own shot: [blend_za, blend_zb) with the defaults of BlendSettings.
+BlendSettings builtin_blend(std::string_view name);
+/// builtin_rigs with the clipping planes of the scene's own shot (clip_planes_of_blends of
+/// builtin_blend: fg [0, zb), bg [za, inf)): what `multirig render --scene NAME` renders.
+RigSet builtin_clipped_rigs(std::string_view name);
 
 }  // namespace multirig

@@ -53,6 +53,10 @@ struct RenderOptions {
     uint64_t seed = 0;
     bool jitter = true;  ///< false: rays at the centres of a regular grid (spp 1: pixel centre)
     int threads = 0;     ///< for parallel_rows: 0 = the CPU allowance, 1 = inline
+    /// The rig's rendering volume (DESIGN.md 2, 6): a surface outside [near, far) is not hit, a
+    /// ray whose near lies inside a solid gets one sample of it at near (the cut face, the
+    /// solid's opacity), volume extents are cut at both planes. Default: nothing clipped.
+    ClipPlanes clip;
 };
 
 /// "WxH" (the --size of render and demo) -> width, height, whole numbers in [1, 65536];

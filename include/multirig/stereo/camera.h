@@ -7,6 +7,7 @@
 // Units: X, Y, z, interaxial in scene units; x, y, focal length, HIT and parallax in pixels.
 #pragma once
 
+#include <limits>
 #include <string>
 
 namespace multirig {
@@ -29,6 +30,14 @@ struct Camera {
     /// dY/dz of the ray through pixel row coordinate y (y counts downward, Y up).
     double row_slope(double y) const { return (cy - y) / focal_px; }
     std::string to_string() const;
+};
+
+/// A rig's rendering volume (DESIGN.md 2, "Clipping planes"): planar depths [near, far), the
+/// paper's near_k, far_k. The defaults, [0, inf), clip nothing.
+struct ClipPlanes {
+    double near = 0;
+    double far = std::numeric_limits<double>::infinity();
+    bool clips() const { return near > 0 || far < std::numeric_limits<double>::infinity(); }
 };
 
 struct Rig {

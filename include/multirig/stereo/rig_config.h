@@ -3,7 +3,8 @@
 // Camera: {"width", "height", and one of "focal_px" | "hfov_deg" | "focal_mm" + "aperture_mm",
 //          optional "cx", "cy" (pixels; default W/2, H/2)}.
 // Rig:    {"name", "interaxial" (> 0, scene units), and one of "convergence" (> 0, scene units,
-//          h = f*b/zc) | "hit_px" (pixels)}.
+//          h = f*b/zc) | "hit_px" (pixels)}; in a rigs file also optional "near" and "far", the
+//          rig's clipping planes (planar z, 0 <= near < far; far omitted: infinity).
 // Errors name the JSON path, e.g. "rigs[1].interaxial: must be > 0", prefixed by the file.
 #pragma once
 
@@ -37,7 +38,15 @@ inline constexpr size_t kRigsMax = 64;
 struct RigSet {
     Camera camera;
     std::vector<Rig> rigs;
+    /// clips[k]: rig k's clipping planes (what the renderer renders of the scene); empty or
+    /// shorter than rigs: the rigs without an entry clip nothing.
+    std::vector<ClipPlanes> clips;
+
+    ClipPlanes clip(size_t k) const { return k < clips.size() ? clips[k] : ClipPlanes{}; }
 };
+/// A rig's optional "near" and "far" (`where` is the rig's JSON path): Error unless
+/// 0 <= near < far (both finite; far may be omitted).
+ClipPlanes parse_clip_planes(const nlohmann::json& j, const std::string& where);
 RigSet parse_rig_set(const nlohmann::json& j, const std::string& where);
 RigSet load_rig_set(const std::string& path);
 
