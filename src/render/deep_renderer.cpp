@@ -75,11 +75,15 @@ bool box_range(const SceneObject& o, const Imath::V3d& p0, const Imath::V3d& d, 
 }
 
 // The hit of a solid the path crosses over [entry, exit]. With `open_solids` (a near clipping
-// plane at t0, DESIGN.md 6) a solid that t0 lies inside is hit at t0, its cut face, as a
+// plane at t0, DESIGN.md 6) an opaque solid that t0 lies inside is hit at t0, its cut face, as a
 // production renderer's near plane opens a solid; otherwise only its entry counts (a path that
-// starts inside a solid gets nothing of it).
-double cut_entry(double entry, double exit, double t0, bool open_solids) {
-    return open_solids && entry < t0 && exit > t0 ? t0 : entry;
+// starts inside a solid gets nothing of it). A semi-transparent solid is a shell whose one sample
+// is its entry (scene.h): once near is past the entry nothing of it is left to see. (A cut face
+// for it would count it twice in a composite: the near rig's render holds its entry in front of
+// za, and the far rig's cut face at za would dim everything that rig sees behind it in the blend;
+// on smoke's bubble the error against the truth went from 0.0009 to 0.0054.)
+double cut_entry(const SceneObject& o, double entry, double exit, double t0, bool open_solids) {
+    return open_solids && o.opacity >= 1 && entry < t0 && exit > t0 ? t0 : entry;
 }
 
 // Adds the hits and volume spans with t in [t0, t1) of the segment p0 + t*d (open_solids: see
@@ -107,12 +111,12 @@ void trace_segment(const Scene& scene, const Imath::V3d& p0, const Imath::V3d& d
                 double q = b > 0 ? -(b + sq) : (-b + sq);
                 double r1 = c / q, r2 = q / a;
                 if (q == 0) r1 = r2 = 0;
-                t = cut_entry(std::min(r1, r2), std::max(r1, r2), t0, open_solids);
+                t = cut_entry(o, std::min(r1, r2), std::max(r1, r2), t0, open_solids);
                 break;
             }
             case SceneObject::Kind::Box: {
                 double lo, hi;
-                if (box_range(o, p0, d, lo, hi)) t = cut_entry(lo, hi, t0, open_solids);
+                if (box_range(o, p0, d, lo, hi)) t = cut_entry(o, lo, hi, t0, open_solids);
                 break;
             }
             case SceneObject::Kind::Volume: {

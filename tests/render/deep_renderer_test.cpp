@@ -522,20 +522,25 @@ TEST(DeepRendererClip, PlaneOutsideTheVolumeIsAbsent) {
         }
 }
 
-// A box (z 10-30) and a sphere (centre z 20, radius 6) whose volume holds near = 20: every ray
-// through them gives ONE sample at z = 20 (the cut face) with the solid's opacity and colour;
-// the wall behind shows through the transparent box; unclipped the ray gets the box's front face.
+// A box (z 10-30) and a sphere (centre z 20, radius 6), opaque, whose volume holds near = 20:
+// every ray through them gives ONE sample at z = 20 (the cut face) with the solid's opacity (1)
+// and colour; unclipped the ray gets the box's front face. A semi-transparent box is a shell whose
+// one sample is its entry (z 10, in front of near): clipped, nothing of it is left, and the wall
+// behind (z 80) is the ray's only sample.
 TEST(DeepRendererClip, SolidCutByNearGivesOneSampleAtNear) {
-    const Scene box = scene_of(
-        R"({"type": "box", "min": [-3, -3, 10], "max": [3, 3, 30], "color": [1, 0.5, 0],
-            "opacity": 0.6},
-           {"type": "plane", "point": [0, 0, 80], "normal": [0, 0, -1], "color": [0, 0, 1]})");
+    const char* wall = R"({"type": "plane", "point": [0, 0, 80], "normal": [0, 0, -1],
+                          "color": [0, 0, 1]})";
+    const Scene box = scene_of(std::string(R"({"type": "box", "min": [-3, -3, 10],
+        "max": [3, 3, 30], "color": [1, 0.5, 0]}, )") + wall);
+    const Scene glass = scene_of(std::string(R"({"type": "box", "min": [-3, -3, 10],
+        "max": [3, 3, 30], "color": [1, 0.5, 0], "opacity": 0.6}, )") + wall);
     const Scene sphere = scene_of(
         R"({"type": "sphere", "center": [0, 0, 20], "radius": 6, "color": [1, 1, 1]})");
     for (int e = 0; e < 2; ++e) {
         const Eye eye = eye_at(e);
         const DeepRows b = render_deep(box, kCam, kBg, eye, kFrame, clipped(20));
         const DeepRows whole = render_deep(box, kCam, kBg, eye, kFrame, centres());
+        const DeepRows g = render_deep(glass, kCam, kBg, eye, kFrame, clipped(20));
         const DeepRows sp = render_deep(sphere, kCam, kBg, eye, kFrame, clipped(20));
         int cut = 0;
         for (int y = 0; y < kCam.height; ++y)
@@ -543,15 +548,17 @@ TEST(DeepRendererClip, SolidCutByNearGivesOneSampleAtNear) {
                 // The ray's (X, Y) at z = 20: inside the box's and the sphere's cross-section?
                 const double X = kBg.ray_x(kCam, eye, x + 0.5, 20);
                 const double Y = kCam.row_slope(y + 0.5) * 20;
-                const Px p = pixel(b, x, y);
                 if (std::abs(X) < 2.9 && std::abs(Y) < 2.9) {
-                    ASSERT_EQ(p.n, 2) << x << "," << y;
+                    const Px p = pixel(b, x, y);
+                    ASSERT_EQ(p.n, 1) << x << "," << y;
                     EXPECT_EQ(p.get("Z", 0), 20.0f);
-                    EXPECT_NEAR(p.get("A", 0), 0.6, 1e-3);  // half float
-                    EXPECT_NEAR(p.get("R", 0), 0.6, 1e-3);
-                    EXPECT_NEAR(p.get("G", 0), 0.3, 1e-3);
-                    EXPECT_EQ(p.get("Z", 1), 80.0f);
+                    EXPECT_EQ(p.get("A", 0), 1.0f);
+                    EXPECT_EQ(p.get("R", 0), 1.0f);
+                    EXPECT_EQ(p.get("G", 0), 0.5f);
                     EXPECT_NEAR(pixel(whole, x, y).get("Z", 0), 10.0f, 1e-4);
+                    const Px q = pixel(g, x, y);
+                    ASSERT_EQ(q.n, 1) << x << "," << y;
+                    EXPECT_EQ(q.get("Z", 0), 80.0f);
                     ++cut;
                 }
                 const Px q = pixel(sp, x, y);

@@ -54,8 +54,10 @@ struct RenderOptions {
     bool jitter = true;  ///< false: rays at the centres of a regular grid (spp 1: pixel centre)
     int threads = 0;     ///< for parallel_rows: 0 = the CPU allowance, 1 = inline
     /// The rig's rendering volume (DESIGN.md 2, 6): a surface outside [near, far) is not hit, a
-    /// ray whose near lies inside a solid gets one sample of it at near (the cut face, the
-    /// solid's opacity), volume extents are cut at both planes. Default: nothing clipped.
+    /// ray whose near lies inside an opaque solid gets one sample of it at near (the cut face,
+    /// A = 1), volume extents are cut at both planes. A semi-transparent solid is a shell whose
+    /// one sample is its entry (scene.h): past its entry, nothing of it is left. Default: nothing
+    /// clipped.
     ClipPlanes clip;
 };
 
