@@ -1,16 +1,23 @@
 // multirig render --scene castle|lines|fog|smoke|FILE.json [--rigs RIGS.json] -o DIR [--size WxH]
-//   [--spp N] [--seed S] [--multiview] [--threads N]
+//   [--spp N] [--seed S] [--multiview] [--no-clip] [--threads N]
 // Renders one deep scanline EXR per rig and eye, DIR/<rig>.<eye>.exr (or DIR/<rig>.exr with
 // views left/right with --multiview), with the camera and rig as multirig:* header attributes.
-// With --curved SHOT.json: the shot's curved-ray ground truth instead, DIR/truth.left.exr and
-// DIR/truth.right.exr. The files and their attributes: render/render_job.h.
+// Each rig renders inside its clipping planes (DESIGN.md 2): a built-in scene's rigs those of the
+// scene's own shot, a rigs file's its "near"/"far"; --no-clip renders the whole scene.
+// With --shot SHOT.json [--frames A-B]: the shot's renders, at its camera, each rig clipped by the
+// shot's blends, to the file names the shot gives its inputs.
+// With --curved SHOT.json: the shot's curved-ray ground truth instead (never clipped),
+// DIR/truth.left.exr and DIR/truth.right.exr. The files and their attributes: render/render_job.h.
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 
 #include "command.h"
 #include "multirig/base/error.h"
+#include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_job.h"
+#include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/shot_render.h"
 #include "multirig/render/builtin_scenes.h"
 #include "multirig/render/render_job.h"
 #include "multirig/render/scene_file.h"
@@ -29,6 +36,9 @@ struct RenderArgs {
     bool multiview = false;
     int threads = 0;
     std::string curved;  // --curved SHOT.json: the shot's curved-ray ground truth instead
+    std::string shot;    // --shot SHOT.json: the shot's renders, clipped by its blends
+    std::string frames;  // --frames A-B (with --shot)
+    bool no_clip = false;
 };
 
 void print_written(const RenderedFile& f, const Camera& cam, bool deep) {
@@ -47,6 +57,8 @@ void run_curved(const Scene& scene, const std::string& scene_label, const Render
     if (!args.rigs.empty() || !args.size.empty())
         throw Error("--curved", "the camera and rigs come from the shot: --rigs and --size do "
                                 "not apply");
+    if (args.no_clip)
+        throw Error("--no-clip", "the truth (--curved) is never clipped: nothing to turn off");
     Shot shot = load_shot(args.curved, 0);
     const Camera cam = *shot.camera;
     std::vector<Rig> rigs;
@@ -64,6 +76,45 @@ void run_curved(const Scene& scene, const std::string& scene_label, const Render
     render_truth_files(scene, cam, rigs, shot.blends, args.out, o);
 }
 
+DeepRenderFilesOptions deep_options(const std::string& scene_label, const RenderArgs& args,
+                                    const Camera& cam) {
+    DeepRenderFilesOptions o;
+    o.scene_label = scene_label;
+    o.render.spp = args.spp;
+    o.render.seed = args.seed;
+    o.render.threads = cli::use_threads(args.threads);
+    o.multiview = args.multiview;
+    o.rigs_where = args.rigs.empty() ? "--rigs" : args.rigs + ":";
+    o.progress.written = [cam](const RenderedFile& f) { print_written(f, cam, true); };
+    o.cancel = cli::stop_on_signals();
+    return o;
+}
+
+// --shot SHOT.json: the renders the shot reads (pipeline/shot_render.h), every check before the
+// first folder is made.
+void run_shot(const Scene& scene, const std::string& scene_label, const RenderArgs& args) {
+    if (!args.rigs.empty() || !args.size.empty())
+        throw Error("--shot", "the camera and rigs come from the shot: --rigs and --size do "
+                              "not apply");
+    if (args.no_clip)
+        throw Error("--no-clip", "--shot renders each rig inside the planes of the shot's blends; "
+                                 "for whole-scene renders use --rigs without --shot");
+    if (!args.out.empty())
+        throw Error("-o", "--shot writes the file names the shot gives its inputs");
+    if (args.multiview)
+        throw Error("--multiview", "--shot writes multi-view files where the shot's rigs give "
+                                   "\"views\"");
+    const Shot shot = load_shot(args.shot);
+    if (args.frames.empty() && shot.has_frame_patterns())
+        throw Error(args.shot, "file names hold a frame pattern: give --frames A-B");
+    const std::vector<int> frames =
+        args.frames.empty() ? std::vector<int>{0} : parse_frame_range(args.frames, "--frames");
+    const ShotRenders sr = shot_render_targets(shot, frames);
+    for (const DeepRenderTarget& t : sr.targets)
+        make_output_folder(std::filesystem::path(t.path).parent_path(), t.path);
+    render_deep_targets(scene, sr.rigs, sr.targets, deep_options(scene_label, args, sr.rigs.camera));
+}
+
 void run(const RenderArgs& args) {
     // Everything is validated before the first file is opened, so bad input leaves nothing.
     Scene scene;
@@ -75,12 +126,16 @@ void run(const RenderArgs& args) {
         scene = load_scene(args.scene);
         scene_label = std::filesystem::path(args.scene).filename().string();
     }
+    if (!args.curved.empty() && !args.shot.empty())
+        throw Error("--shot", "--curved renders the truth of a shot, --shot its renders: give one");
     if (!args.curved.empty()) return run_curved(scene, scene_label, args);
+    if (!args.shot.empty()) return run_shot(scene, scene_label, args);
+    if (!args.frames.empty()) throw Error("--frames", "applies to --shot only");
     RigSet rigs;
     if (!args.rigs.empty())
         rigs = load_rig_set(args.rigs);
     else if (builtin)
-        rigs = builtin_rigs(args.scene);
+        rigs = builtin_clipped_rigs(args.scene);
     else
         throw Error("--rigs",
                     "required when --scene is a file (built-in scenes: castle, lines, "
@@ -90,17 +145,9 @@ void run(const RenderArgs& args) {
         parse_image_size(args.size, w, h, "--size");
         rigs = scale_rig_set(rigs, w, h);
     }
+    if (args.no_clip) rigs.clips.clear();
     if (args.out.empty()) throw Error("-o", "missing output folder");
-    DeepRenderFilesOptions o;
-    o.scene_label = scene_label;
-    o.render.spp = args.spp;
-    o.render.seed = args.seed;
-    o.render.threads = cli::use_threads(args.threads);
-    o.multiview = args.multiview;
-    o.rigs_where = args.rigs.empty() ? "--rigs" : args.rigs + ":";
-    o.progress.written = [&](const RenderedFile& f) { print_written(f, rigs.camera, true); };
-    o.cancel = cli::stop_on_signals();
-    render_deep_files(scene, rigs, args.out, o);
+    render_deep_files(scene, rigs, args.out, deep_options(scene_label, args, rigs.camera));
 }
 
 void setup(CLI::App& app) {
@@ -112,7 +159,8 @@ void setup(CLI::App& app) {
         ->required();
     cmd->add_option("--rigs", args->rigs,
                     "Rigs JSON file (camera + rigs); default: the built-in scene's rigs");
-    cmd->add_option("-o,--output", args->out, "Output folder (created if missing)")->required();
+    cmd->add_option("-o,--output", args->out,
+                    "Output folder (created if missing); not with --shot");
     cmd->add_option("--size", args->size,
                     "Image size WxH; the camera is scaled to keep the framing");
     cmd->add_option("--spp", args->spp, "Jittered rays per pixel (default 8)")
@@ -125,6 +173,13 @@ void setup(CLI::App& app) {
     cmd->add_option("--curved", args->curved,
                     "Instead of deep renders: the shot's curved-ray ground truth, "
                     "DIR/truth.left.exr and DIR/truth.right.exr (flat R G B A Z)");
+    cmd->add_option("--shot", args->shot,
+                    "Instead of --rigs: the shot's renders, at its camera, each rig clipped by "
+                    "the shot's blends, to the file names of the shot's inputs");
+    cmd->add_option("--frames", args->frames,
+                    "With --shot: frames A-B, to expand the frame patterns of its file names");
+    cmd->add_flag("--no-clip", args->no_clip,
+                  "Render the whole scene for every rig (no clipping planes: DESIGN.md 2)");
     cmd->callback([args]() { run(*args); });
 }
 

@@ -48,18 +48,28 @@ ExrAttributes deep_render_attributes(const DeepRenderFilesOptions& o, const Came
     const double zc = rig.convergence(cam);
     if (o.convergence_attribute && std::isfinite(zc)) a.numbers["multirig:convergence"] = zc;
     a.numbers["multirig:spp"] = o.render.spp;
+    // Only a clipped render records its planes: an unclipped one stays byte for byte what earlier
+    // versions wrote.
+    if (o.render.clip.clips()) {
+        a.numbers["multirig:near"] = o.render.clip.near;
+        a.numbers["multirig:far"] = o.render.clip.far;
+    }
     return a;
 }
 
-// One deep file of `rig`: the eyes in `eyes` (both, as parts 0 and 1, for a multi-view file).
-RenderedFile render_deep_file(const Scene& scene, const Camera& cam, const Rig& rig,
-                              std::span<const Eye> eyes, const fs::path& dir,
-                              const DeepRenderFilesOptions& o) {
+// One deep file of rig t.rig: the eyes in t.eyes (both, as parts 0 and 1, for a multi-view file),
+// with the rig's clipping planes.
+RenderedFile render_deep_file(const Scene& scene, const RigSet& rigs, const DeepRenderTarget& t,
+                              DeepRenderFilesOptions o) {
     const auto t0 = std::chrono::steady_clock::now();
+    const Camera& cam = rigs.camera;
+    const Rig& rig = rigs.rigs.at(t.rig);
+    const std::vector<Eye>& eyes = t.eyes;
     const bool multiview = eyes.size() == 2;
+    o.render.clip = rigs.clip(t.rig);
     RenderedFile file;
-    file.name = deep_file_name(rig, multiview, eyes[0]);
-    file.path = (dir / file.name).string();
+    file.name = t.name;
+    file.path = t.path;
     if (o.progress.started) o.progress.started(file.name);
     const ExrAttributes attr =
         deep_render_attributes(o, cam, rig, multiview ? nullptr : to_string(eyes[0]));
@@ -104,17 +114,29 @@ std::vector<RenderedFile> render_deep_files(const Scene& scene, const RigSet& ri
                                             const fs::path& dir,
                                             const DeepRenderFilesOptions& options) {
     check_rig_file_names(rigs, options.rigs_where);
-    make_output_folder(dir);
-    const Eye both[2] = {eye_at(0), eye_at(1)};
-    std::vector<RenderedFile> files;
-    for (const Rig& rig : rigs.rigs) {
+    std::vector<DeepRenderTarget> targets;
+    for (size_t k = 0; k < rigs.rigs.size(); ++k) {
+        std::vector<std::vector<Eye>> files;
         if (options.multiview)
-            files.push_back(render_deep_file(scene, rigs.camera, rig, both, dir, options));
+            files.push_back({Eye::Left, Eye::Right});
         else
-            for (const Eye& eye : both)
-                files.push_back(
-                    render_deep_file(scene, rigs.camera, rig, std::span(&eye, 1), dir, options));
+            files = {{Eye::Left}, {Eye::Right}};
+        for (auto& eyes : files) {
+            DeepRenderTarget t{k, eyes, deep_file_name(rigs.rigs[k], eyes.size() == 2, eyes[0]), ""};
+            t.path = (dir / t.name).string();
+            targets.push_back(std::move(t));
+        }
     }
+    make_output_folder(dir);
+    return render_deep_targets(scene, rigs, targets, options);
+}
+
+std::vector<RenderedFile> render_deep_targets(const Scene& scene, const RigSet& rigs,
+                                              const std::vector<DeepRenderTarget>& targets,
+                                              const DeepRenderFilesOptions& options) {
+    std::vector<RenderedFile> files;
+    for (const DeepRenderTarget& t : targets)
+        files.push_back(render_deep_file(scene, rigs, t, options));
     return files;
 }
 

@@ -12,7 +12,9 @@
 #include <OpenEXR/ImfStringAttribute.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
@@ -77,7 +79,9 @@ TEST(RenderCli, CastleWritesFourDeepFilesWithConsistentTotals) {
         for (const char* eye : {"left", "right"}) {
             std::string path = (out / (std::string(rig) + "." + eye + ".exr")).string();
             uint64_t total = exr_total_samples(path);
-            EXPECT_GT(total, 128u * 54u / 2) << path;
+            // bg, clipped at z 20, holds neither the sky (none has samples) nor the ground in
+            // front of 20: a third of the pixels have no sample.
+            EXPECT_GT(total, 128u * 54u / (std::string(rig) == "fg" ? 2 : 3)) << path;
             // multirig inspect (io helper) agrees with OpenEXR's count table.
             auto ins = run_cli("inspect --json " + q(path));
             ASSERT_EQ(ins.exit_code, 0) << ins.err;
@@ -108,6 +112,10 @@ TEST(RenderCli, CastleWritesFourDeepFilesWithConsistentTotals) {
             EXPECT_NEAR(number_attr(h, "multirig:hit_px"), fg ? 112.5 * 0.2 / 10 : 112.5 / 30,
                         1e-12);
             EXPECT_NEAR(number_attr(h, "multirig:convergence"), fg ? 10 : 30, 1e-9);
+            // The planes of the scene's own shot, blend [20, 60): fg [0, 60), bg [20, inf).
+            EXPECT_EQ(number_attr(h, "multirig:near"), fg ? 0.0 : 20.0);
+            EXPECT_EQ(number_attr(h, "multirig:far"),
+                      fg ? 60.0 : std::numeric_limits<double>::infinity());
             EXPECT_TRUE(Imf::hasDeepImageState(h));
             EXPECT_EQ(Imf::deepImageState(h), Imf::DIS_TIDY);
             EXPECT_NE(h.channels().findChannel("Z"), nullptr);
@@ -180,6 +188,16 @@ TEST(RenderCli, BadInputExitsTwoWithJsonPathAndLeavesNoOutput) {
             "focal_px": 50}, "rigs": [{"name": "x\u0000y", "interaxial": 1, "convergence": 10}]})";
         std::ofstream(dir / "good.rigs.json") << R"({"camera": {"width": 64, "height": 32,
             "focal_px": 50}, "rigs": [{"name": "a", "interaxial": 1, "convergence": 10}]})";
+        // Clipping planes: 0 <= near < far, finite (1e999 is beyond a double: refused as JSON).
+        const auto planes = [&](const char* file, const char* keys) {
+            std::ofstream(dir / file) << std::string(R"({"camera": {"width": 64, "height": 32,
+                "focal_px": 50}, "rigs": [{"name": "a", "interaxial": 1, "convergence": 10, )") +
+                                             keys + "}]}";
+        };
+        planes("far.rigs.json", R"("near": 30, "far": 20)");
+        planes("negative.rigs.json", R"("near": -1)");
+        planes("infinite.rigs.json", R"("near": 1e999)");
+        planes("string.rigs.json", R"("far": "inf")");
     }
     struct Case {
         std::string args, message;
@@ -200,6 +218,17 @@ TEST(RenderCli, BadInputExitsTwoWithJsonPathAndLeavesNoOutput) {
         {"render --scene " + q(dir / "missing.json") + o,
          (dir / "missing.json").string() + ": cannot open file"},
         {"render --scene castle --size 100by20" + o, "--size: must be WxH"},
+        {"render --scene castle --rigs " + q(dir / "far.rigs.json") + o,
+         (dir / "far.rigs.json").string() + ": rigs[0].far: must be greater than near (30), got 20"},
+        {"render --scene castle --rigs " + q(dir / "negative.rigs.json") + o,
+         (dir / "negative.rigs.json").string() + ": rigs[0].near: must be >= 0, got -1"},
+        {"render --scene castle --rigs " + q(dir / "infinite.rigs.json") + o,
+         (dir / "infinite.rigs.json").string() + ": invalid JSON"},
+        {"render --scene castle --rigs " + q(dir / "string.rigs.json") + o,
+         (dir / "string.rigs.json").string() + ": rigs[0].far: must be a number"},
+        {"render --scene castle --curved " + q(dir / "good.rigs.json") + " --no-clip" + o,
+         "--no-clip: the truth (--curved) is never clipped"},
+        {"render --scene castle --frames 1-2" + o, "--frames: applies to --shot only"},
         {"render --scene castle --size 0x20" + o, "--size: must be WxH"},
     };
     for (const auto& c : cases) {
@@ -212,6 +241,125 @@ TEST(RenderCli, BadInputExitsTwoWithJsonPathAndLeavesNoOutput) {
     auto r = run_cli("render --scene castle --spp 0" + o);
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+// A two-rig shot at 64x27 whose renders do not exist yet: `{rig}` and `{eye}` in `pattern`.
+void write_shot(const std::filesystem::path& file, const std::string& pattern) {
+    auto name = [&](const char* rig, const char* eye) {
+        std::string n = pattern;
+        n.replace(n.find("{rig}"), 5, rig);
+        if (n.find("{eye}") != std::string::npos) n.replace(n.find("{eye}"), 5, eye);
+        return n;
+    };
+    nlohmann::json j = {
+        {"camera", {{"width", 64}, {"height", 27}, {"focal_px", 56.25}}},
+        {"rigs",
+         {{{"name", "fg"}, {"interaxial", 0.2}, {"convergence", 10},
+           {"left", name("fg", "left")}, {"right", name("fg", "right")}},
+          {{"name", "bg"}, {"interaxial", 1.0}, {"convergence", 30},
+           {"left", name("bg", "left")}, {"right", name("bg", "right")}}}},
+        {"blends", {{{"start", 20}, {"end", 60}}}},
+        {"output", {{"left", "out/left.####.exr"}, {"right", "out/right.####.exr"}}}};
+    std::ofstream(file) << j.dump(2);
+}
+
+// The smallest and largest Z of a deep file's samples.
+std::pair<float, float> z_range(const std::string& path) {
+    const DeepRows rows = read_deep_exr(path);
+    const auto& z = rows.channels[size_t(rows.find("Z"))].values;
+    if (z.empty()) return {0.f, 0.f};
+    return {*std::min_element(z.begin(), z.end()), *std::max_element(z.begin(), z.end())};
+}
+
+// `render --shot`: the shot's inputs, frame patterns expanded, each rig inside the planes of the
+// shot's blends (fg [0, 60), bg [20, inf)); the composite of them does not warn. The same shot on
+// whole-scene renders (`render --rigs`, no planes) warns once per frame, with the plane to clip at.
+TEST(RenderCli, ShotRendersItsInputsClippedByItsBlendsAndTheCompositeDoesNotWarn) {
+    TempDir dir;
+    write_shot(dir / "shot.json", "r/{rig}.{eye}.####.exr");
+    auto r = run_cli("render --scene castle --shot " + q(dir / "shot.json") + " --frames 1-2");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(test::list_dir(dir / "r").size(), 8u);
+    for (const char* rig : {"fg", "bg"})
+        for (const char* eye : {"left", "right"}) {
+            const std::string f1 = (dir / "r" / (std::string(rig) + "." + eye + ".0001.exr")).string();
+            const std::string f2 = (dir / "r" / (std::string(rig) + "." + eye + ".0002.exr")).string();
+            EXPECT_EQ(read_bytes(f1), read_bytes(f2));  // a still scene
+            const bool fg = std::string(rig) == "fg";
+            Imf::MultiPartInputFile mp(f1.c_str());
+            EXPECT_EQ(number_attr(mp.header(0), "multirig:near"), fg ? 0.0 : 20.0);
+            EXPECT_EQ(number_attr(mp.header(0), "multirig:far"),
+                      fg ? 60.0 : std::numeric_limits<double>::infinity());
+            const auto [zmin, zmax] = z_range(f1);
+            if (fg) EXPECT_LT(zmax, 60.f) << f1;
+            else EXPECT_GE(zmin, 20.f) << f1;
+        }
+    r = run_cli("composite " + q(dir / "shot.json") + " --frames 1-2 --threads 2");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(r.err.find("lose what lies behind the blend"), std::string::npos) << r.err;
+
+    // Unclipped renders of the same rigs under the same names: one warning per frame.
+    std::ofstream(dir / "rigs.json") << R"({"camera": {"width": 64, "height": 27,
+        "focal_px": 56.25}, "rigs": [{"name": "fg", "interaxial": 0.2, "convergence": 10},
+        {"name": "bg", "interaxial": 1.0, "convergence": 30}]})";
+    r = run_cli("render --scene castle --rigs " + q(dir / "rigs.json") + " -o " + q(dir / "u"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto [zmin, zmax] = z_range((dir / "u" / "bg.left.exr").string());
+    EXPECT_LT(zmin, 20.f);  // bg's whole scene: the tree and the sack
+    write_shot(dir / "unclipped.json", "u/{rig}.{eye}.exr");
+    r = run_cli("composite " + q(dir / "unclipped.json") + " --frames 1 --threads 2 --stats " +
+                q(dir / "stats.json"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    // (Every warning of the CLI reads "multirig: warning: ...".)
+    const std::regex warning("multirig: warning: rig bg: [0-9,]+ rays \\([0-9.]+%\\) lose what lies behind "
+                             "the blend: its renders are not clipped at near 20 \\(DESIGN.md 2\\)");
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(r.err, m, warning)) << r.err;
+    std::ifstream sf(dir / "stats.json");
+    const auto stats = nlohmann::json::parse(sf);
+    ASSERT_EQ(stats.size(), 1u);
+    const uint64_t lost = stats[0]["rays_lost_behind_blend"].at(0).get<uint64_t>();
+    EXPECT_GT(lost, 0u);
+    // The warning gives the same count, grouped by thousands.
+    std::string count = m[0].str().substr(std::string("multirig: warning: rig bg: ").size());
+    count = count.substr(0, count.find(' '));
+    count.erase(std::remove(count.begin(), count.end(), ','), count.end());
+    EXPECT_EQ(count, std::to_string(lost));
+}
+
+// `--shot` takes the camera, rigs and planes from the shot: --rigs, --size, --no-clip, -o and
+// --multiview do not apply; a frame pattern needs --frames. One line, exit 2, nothing written.
+TEST(RenderCli, BadShotRenderArgumentsExitTwoAndWriteNothing) {
+    TempDir dir;
+    write_shot(dir / "shot.json", "r/{rig}.{eye}.####.exr");
+    write_shot(dir / "fixed.json", "f/{rig}.{eye}.exr");
+    write_shot(dir / "same.json", "s/{rig}.exr");
+    std::ofstream(dir / "rigs.json") << R"({"camera": {"width": 64, "height": 27,
+        "focal_px": 56.25}, "rigs": [{"name": "fg", "interaxial": 0.2, "convergence": 10}]})";
+    const std::string shot = " --shot " + q(dir / "shot.json") + " --frames 1";
+    struct Case {
+        std::string args, message;
+    };
+    const std::vector<Case> cases = {
+        {shot + " --rigs " + q(dir / "rigs.json"), "--shot: the camera and rigs come from the shot"},
+        {shot + " --size 32x13", "--shot: the camera and rigs come from the shot"},
+        {shot + " --no-clip", "--no-clip: --shot renders each rig inside the planes"},
+        {shot + " -o " + q(dir / "o"), "-o: --shot writes the file names the shot gives"},
+        {" --shot " + q(dir / "shot.json"),
+         (dir / "shot.json").string() + ": file names hold a frame pattern: give --frames"},
+        {" --shot " + q(dir / "fixed.json") + " --frames 1-2",
+         (dir / "f" / "fg.left.exr").string() + ": named twice"},
+        {" --shot " + q(dir / "same.json") + " --frames 1",
+         (dir / "s" / "fg.exr").string() + ": named twice"},
+    };
+    for (const auto& c : cases) {
+        auto r = run_cli("render --scene castle" + c.args);
+        EXPECT_EQ(r.exit_code, 2) << c.args;
+        EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+        EXPECT_EQ(r.err.rfind("multirig: " + c.message, 0), 0u) << r.err;
+        for (const char* sub : {"r", "f", "s", "o"})
+            EXPECT_FALSE(std::filesystem::exists(dir / sub)) << c.args;
+    }
 }
 
 }  // namespace

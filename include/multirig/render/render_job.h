@@ -6,8 +6,9 @@
 // renderer's samples are tidy by construction, deep_renderer.h), channels deep_render_channels().
 // Rendered and written kRenderBlockRows rows at a time, so memory follows the image width, not its
 // height. Header attributes: multirig:version, scene, rig, eye (not in a multi-view file), seed,
-// spp, focal_px, cx, cy (pixels), interaxial (scene units), hit_px (pixels) and, when asked and
-// finite, convergence (scene units).
+// spp, focal_px, cx, cy (pixels), interaxial (scene units), hit_px (pixels), when asked and
+// finite, convergence (scene units) and, for a rig with clipping planes (RigSet::clips), near and
+// far (planar z; far may be infinite).
 //
 // Ground truth (render_truth_files): DIR/truth.left.exr and DIR/truth.right.exr, flat R G B A Z
 // (float) of render_curved over the whole frame, with the caller's attributes plus
@@ -77,6 +78,20 @@ std::vector<std::string> deep_render_file_names(const RigSet& rigs, bool multivi
 std::vector<RenderedFile> render_deep_files(const Scene& scene, const RigSet& rigs,
                                             const std::filesystem::path& dir,
                                             const DeepRenderFilesOptions& options);
+
+/// One deep file: rig rigs.rigs[rig], eyes {e} or {Left, Right} (a multi-view file's parts).
+struct DeepRenderTarget {
+    size_t rig = 0;
+    std::vector<Eye> eyes;
+    std::string name;  ///< for progress and RenderedFile::name
+    std::string path;  ///< where it is written (its folder must exist)
+};
+
+/// Renders each target with its rig's clipping planes (rigs.clip(rig), which override
+/// options.render.clip), in order. Clipped files also carry multirig:near and multirig:far.
+std::vector<RenderedFile> render_deep_targets(const Scene& scene, const RigSet& rigs,
+                                              const std::vector<DeepRenderTarget>& targets,
+                                              const DeepRenderFilesOptions& options);
 
 struct TruthFilesOptions {
     CurvedRenderOptions render;
