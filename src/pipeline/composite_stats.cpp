@@ -11,6 +11,10 @@ void CompositeStats::add(const CompositeStats& o) {
     for (int k = 0; k < 2; ++k) hits_slot[k] += o.hits_slot[k];
     hits_reweighted += o.hits_reweighted;
     rays_unknown_at_blend_end += o.rays_unknown_at_blend_end;
+    if (rays_lost_behind_blend.size() < o.rays_lost_behind_blend.size())
+        rays_lost_behind_blend.resize(o.rays_lost_behind_blend.size(), 0);
+    for (size_t m = 0; m < o.rays_lost_behind_blend.size(); ++m)
+        rays_lost_behind_blend[m] += o.rays_lost_behind_blend[m];
     engine.add(o.engine);
     engine_seconds += o.engine_seconds;
     composite_seconds += o.composite_seconds;
@@ -32,6 +36,7 @@ nlohmann::json CompositeStats::to_json() const {
                        {"slot1", hits_slot[1]},
                        {"reweighted", hits_reweighted},
                        {"rays_unknown_at_blend_end", rays_unknown_at_blend_end}};
+    j["rays_lost_behind_blend"] = rays_lost_behind_blend;
     j["engine"] = {
         {"rays", engine.rays},
         {"intersection_tests", engine.intersection_tests},

@@ -804,6 +804,32 @@ DeepRows deep_row(const EyeRow& r, RayWork& w, const std::vector<ChannelSpec>& s
     return std::move(b).finish();
 }
 
+// CompositeStats::rays_lost_behind_blend of blend m, after rig m+1's straight segment: the rays
+// still empty whose pixel of rig m+1 holds an opaque sample in front of za_m (its near plane).
+// A clipped render's pixel starts at za_m or behind (the comparison is with za_m as a float, as
+// depths are stored): one comparison per ray.
+void count_lost_behind_blend(const EyeRow& r, size_t m, const RayWork& w, CompositeStats& st) {
+    const DeepRows& rows = r.rows(m + 1);
+    const ChannelMap& map = r.map(m + 1);
+    const float* z = rows.channels[size_t(map.z)].values.data();
+    const float* alpha = rows.channels[size_t(map.alpha)].values.data();
+    const float near = float(r.comp.blends()[m].start);
+    uint64_t lost = 0;
+    for (int i = 0; i < r.width; ++i) {
+        if (!(w.acc[size_t(i)].alpha < CompositeStats::kLostAlpha) ||
+            !rows.region.contains(i, r.y))
+            continue;
+        const size_t p = rows.pixel_index(i, r.y);
+        for (uint64_t k = rows.offsets[p]; k < rows.offsets[p + 1] && z[k] < near; ++k)
+            if (alpha[k] >= CompositeStats::kLostAlpha) {
+                ++lost;
+                break;
+            }
+    }
+    if (st.rays_lost_behind_blend.size() <= m) st.rays_lost_behind_blend.resize(m + 1, 0);
+    st.rays_lost_behind_blend[m] += lost;
+}
+
 // One row and eye, front to back (DESIGN.md 3): front segment, then per blend its hits and the
 // straight segment behind it, then the flat row written.
 void composite_eye_row(const EyeRow& r, RayWork& w, FlatImage& flat, CompositeStats& st) {
@@ -815,6 +841,7 @@ void composite_eye_row(const EyeRow& r, RayWork& w, FlatImage& flat, CompositeSt
     for (size_t m = 0; m < nb; ++m) {
         composite_blend(r, m, w, st);
         composite_segment(r, w, m + 1, blends[m].end, m + 1 < nb ? blends[m + 1].start : kInf);
+        count_lost_behind_blend(r, m, w, st);
     }
     write_flat_row(r, w, flat, st);
     st.engine_seconds += w.engine_seconds;
@@ -943,6 +970,8 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
         work_pool_->give(std::move(work));
     });
     for (const CompositeStats& rs : row_stats) stats.add(rs);
+    if (stats.rays_lost_behind_blend.size() < blends_.size())
+        stats.rays_lost_behind_blend.resize(blends_.size(), 0);
     if (options_.deep_output)
         for (int e = 0; e < 2; ++e)
             out[size_t(e)].deep = join_rows(deep_parts[size_t(e)], deep_specs, data);

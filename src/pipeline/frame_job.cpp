@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstddef>
+#include <cstdio>
+#include <string>
 
 #include "multirig/base/error.h"
 #include "multirig/base/parallel_rows.h"
@@ -62,6 +64,33 @@ FrameChannels output_channels(const Compositor& compositor, const FrameInputs& i
     return {compositor.output_channels(shapes), compositor.deep_output_channels(shapes)};
 }
 
+// 1234567 -> "1,234,567".
+std::string with_thousands(uint64_t n) {
+    std::string digits = std::to_string(n), out;
+    for (size_t k = 0; k < digits.size(); ++k) {
+        if (k > 0 && (digits.size() - k) % 3 == 0) out += ',';
+        out += digits[k];
+    }
+    return out;
+}
+
+// One warning per blend whose far rig's renders lose rays behind it (CompositeStats::
+// rays_lost_behind_blend): they are not clipped at its near plane (DESIGN.md 2).
+void warn_lost_behind_blend(const Compositor& compositor, FrameResult& result) {
+    const CompositeStats& st = result.stats;
+    for (size_t m = 0; m < st.rays_lost_behind_blend.size(); ++m) {
+        const uint64_t lost = st.rays_lost_behind_blend[m];
+        if (lost == 0) continue;
+        char share[32];
+        std::snprintf(share, sizeof share, "%.1f%%",
+                      st.rays ? 100.0 * double(lost) / double(st.rays) : 0.0);
+        result.warnings.push_back(
+            "rig " + compositor.rigs()[m + 1].name + ": " + with_thousands(lost) + " rays (" +
+            share + ") lose what lies behind the blend: its renders are not clipped at near " +
+            format_number(compositor.blends()[m].start) + " (DESIGN.md 2)");
+    }
+}
+
 // Stream blocks of rows: read and tidy -> composite (hits, weights and mixing, over) -> `write`
 // -> free.
 void composite_blocks(const Compositor& compositor, FrameInputs& inputs,
@@ -79,6 +108,7 @@ void composite_blocks(const Compositor& compositor, FrameInputs& inputs,
         write(out);
         if (options.progress) options.progress(y1, H);
     }
+    warn_lost_behind_blend(compositor, result);
 }
 
 // Runs a frame's steps in one arena of the resolved thread count: every parallel_rows of the

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "multirig/engines/engine_stats.h"
@@ -32,6 +33,12 @@ struct CompositeStats {
     /// Rays leaving a blend (at zb) not opaque, at a depth no view of theirs knew: what lies
     /// there no rig saw (the holes left, DESIGN.md 3.6). Counted for blends with visibility.
     uint64_t rays_unknown_at_blend_end = 0;
+    /// [m]: rays that end empty (A < kLostAlpha at the end of rig m+1's straight segment) behind
+    /// blend m where rig m+1's pixel holds an opaque sample (A >= kLostAlpha) in front of its near
+    /// plane za_m: that rig's render is not clipped (DESIGN.md 2), its near objects hid what the
+    /// curved rays see behind the blend. One entry per blend once composited; 0 on clipped renders.
+    std::vector<uint64_t> rays_lost_behind_blend;
+    static constexpr float kLostAlpha = 0.999f;
     EngineStats engine;                     ///< summed over blends, rows and eyes (with
                                             ///< the quadtree engine's figures)
     double engine_seconds = 0;              ///< finding hits (Engine::slice_rays)
@@ -41,6 +48,7 @@ struct CompositeStats {
     /// {"rays", "rays_opaque_before_blend", "fraction_opaque_before_blend", "rays_blend_empty",
     ///  "fraction_blend_empty_of_rest", "early_exits", "samples_composited",
     ///  "blend_hits": {"slot0", "slot1", "reweighted", "rays_unknown_at_blend_end"},
+    ///  "rays_lost_behind_blend": [per blend],
     ///  "engine": {"rays", "intersection_tests", "tests_per_ray_mean", "tests_per_ray_max",
     ///             "deep_pixels_crossed", "pixels_per_ray_mean", "pixels_per_ray_max",
     ///             "samples_tested", "hits", "volume_hits"},
