@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "multirig/base/error.h"
+
 namespace multirig {
 
 ShotAnalysis analyze_shot(const Camera& camera, const std::vector<Rig>& rigs,
@@ -12,6 +14,7 @@ ShotAnalysis analyze_shot(const Camera& camera, const std::vector<Rig>& rigs,
     ShotAnalysis a;
     a.camera = camera;
     a.rigs = rigs;
+    a.planes = clip_planes_of_blends(blends);
     for (size_t m = 0; m < blends.size(); ++m) {
         a.blends.emplace_back(camera, rigs[m], rigs[m + 1], blends[m]);
         a.curves.push_back(analyze_blend(a.blends.back(), samples));
@@ -27,8 +30,24 @@ std::string fmt(const char* f, double v) {
 }
 }  // namespace
 
+namespace {
+std::string plane_text(double z) { return std::isfinite(z) ? format_number(z) : "inf"; }
+// A plane in JSON: null for infinity (JSON has no infinity).
+nlohmann::json plane_json(double z) { return std::isfinite(z) ? nlohmann::json(z) : nullptr; }
+nlohmann::json planes_json(const ClipPlanes& c) {
+    return {{"near", plane_json(c.near)}, {"far", plane_json(c.far)}};
+}
+}  // namespace
+
 std::string analysis_text(const ShotAnalysis& a, int rows) {
     std::ostringstream s;
+    // What each rig should render (the renderer's clipping planes; renders from elsewhere should
+    // be clipped the same, or the compositor warns).
+    s << "clipping planes (DESIGN.md 2):";
+    for (size_t k = 0; k < a.rigs.size() && k < a.planes.size(); ++k)
+        s << (k ? ", " : " ") << a.rigs[k].name << " [" << plane_text(a.planes[k].near) << ", "
+          << plane_text(a.planes[k].far) << ")";
+    s << "\n";
     for (size_t m = 0; m < a.blends.size(); ++m) {
         const BlendGeometry& g = a.blends[m];
         const ParallaxCurve& c = a.curves[m];
@@ -94,7 +113,14 @@ nlohmann::json analysis_json(const ShotAnalysis& a) {
         b["p_composite"] = c.p_composite;
         out.push_back(b);
     }
-    return nlohmann::json{{"blends", out}};
+    // Each rig's clipping planes (DESIGN.md 2; far: null for infinity).
+    nlohmann::json rigs = nlohmann::json::array();
+    for (size_t k = 0; k < a.rigs.size() && k < a.planes.size(); ++k) {
+        nlohmann::json r = planes_json(a.planes[k]);
+        r["name"] = a.rigs[k].name;
+        rigs.push_back(r);
+    }
+    return nlohmann::json{{"blends", out}, {"rigs", rigs}};
 }
 
 namespace {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -82,6 +83,9 @@ struct VariantDef {
     // texts, and with them their stamps, stay as they were).
     Resample resample = Resample::Linear;
     bool visibility = true;
+    // Composited from the renders clipped by the shot's blends (DESIGN.md 2), or from the
+    // whole-scene renders (renders-unclipped/: the renders of earlier versions).
+    bool clipped = true;
 };
 
 const VariantDef kVariants[] = {
@@ -98,11 +102,20 @@ const VariantDef kVariants[] = {
      "to 75% coverage at mid-blend",
      Resample::Nearest, false},
     {"before", "shot-before.json", RayShape::Bezier, AlphaMode::Mix, "before.",
-     "the main shot with the paper's taking (resample nearest, visibility false): black slivers "
-     "(holes) beside the trunk, the rock and the post",
-     Resample::Nearest, false},
+     "the main shot with the paper's taking (resample nearest, visibility false) on unclipped "
+     "renders: black slivers (holes) beside the trunk, the rock and the post, and black patches "
+     "behind the blend",
+     Resample::Nearest, false, false},
+    {"unclipped", "shot-unclipped.json", RayShape::Bezier, AlphaMode::Mix, "unclipped.",
+     "the main shot on renders without clipping planes (renders-unclipped/): the slivers are "
+     "gone, the black patches behind the blend beside the trunk and the rock stay (bg's camera "
+     "saw the tree, not what lies behind it); the composite warns of it",
+     Resample::Linear, true, false},
 };
-constexpr size_t kBeforeVariant = 4;  // kVariants[kBeforeVariant]: the holes crop's "before"
+// The holes crop's panels, left to right: the paper's taking, the defaults on unclipped renders,
+// the defaults on clipped renders (the main shot).
+constexpr size_t kCropVariants[] = {4, 5, 0};
+constexpr const char* kUnclippedRenders = "renders-unclipped";
 
 std::string out_name(const VariantDef& v, const char* what) {
     // Main shot: left.exr, right.exr, preview.*; others: <v>.left.exr, <v>.sbs.png, ...
@@ -124,12 +137,13 @@ json shot_json(const RigSet& rs, const VariantDef& v) {
     json j;
     j["camera"] = camera_json(rs.camera);
     j["rigs"] = json::array();
+    const std::string renders = v.clipped ? "renders/" : std::string(kUnclippedRenders) + "/";
     for (const Rig& r : rs.rigs)
         j["rigs"].push_back({{"name", r.name},
                              {"interaxial", r.interaxial},
                              {"hit_px", r.hit_px},
-                             {"left", "renders/" + r.name + ".left.exr"},
-                             {"right", "renders/" + r.name + ".right.exr"}});
+                             {"left", renders + r.name + ".left.exr"},
+                             {"right", renders + r.name + ".right.exr"}});
     json blend = {{"start", kBuiltinBlendZa},
                   {"end", kBuiltinBlendZb},
                   {"shape", to_string(v.shape)},
@@ -146,10 +160,12 @@ json shot_json(const RigSet& rs, const VariantDef& v) {
     return j;
 }
 
-std::vector<std::string> render_files(const RigSet& rs) {
+// The deep renders in DIR/renders (clipped) or DIR/renders-unclipped.
+std::vector<std::string> render_files(const RigSet& rs, bool clipped = true) {
     std::vector<std::string> f;
     for (const std::string& name : deep_render_file_names(rs, false))
-        f.push_back("renders/" + name);
+        f.push_back((clipped ? std::string("renders/") : std::string(kUnclippedRenders) + "/") +
+                    name);
     return f;
 }
 
@@ -172,7 +188,12 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
         r << "  " << f << ": " << what << "\n";
     };
     for (const auto& f : render_files(rs))
-        line(f, "deep render (R G B A Z) of one camera of one rig: the compositor's input");
+        line(f, "deep render (R G B A Z) of one camera of one rig, inside the rig's clipping "
+                "planes (fg [0, " + format_number(kBuiltinBlendZb) + "), bg [" +
+                format_number(kBuiltinBlendZa) + ", inf): DESIGN.md 2): the compositor's input");
+    for (const auto& f : render_files(rs, false))
+        line(f, "the same render without clipping planes (the whole scene): the input of the "
+                "before and unclipped shots");
     for (const auto& v : kVariants) {
         line(v.shot, std::string("shot file (docs/shot-file.md) of ") + v.what);
         line(out_name(v, "left.exr"), std::string("left eye, flat EXR (R G B A Z), ") + v.name);
@@ -182,12 +203,15 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
              std::string("red/cyan anaglyph preview (red = left eye), ") + v.name);
     }
     line(kHolesCrop,
-         "the hole fix (DESIGN.md 3.6), left eye, beside the tree trunk, scaled up " +
+         "the hole fixes, left eye, beside the tree trunk, scaled up " +
              std::to_string(kHolesCropScale) +
-             "x: before (left of the white bar: resample nearest, visibility false, "
-             "before.left.exr) and after (right: the defaults, left.exr); the black slivers of "
-             "ground the curved rays see beside the trunk (inside the blend) are gone after; the "
-             "black above them, behind the blend, no rig saw (the trunk hid it from bg)");
+             "x, three panels between white bars: the paper's taking on unclipped renders "
+             "(before.left.exr: black slivers of ground beside the trunk, inside the blend, and "
+             "a black patch above them, behind it), the defaults on unclipped renders "
+             "(unclipped.left.exr, DESIGN.md 3.6: the slivers are gone, the patch behind the "
+             "blend stays: the trunk hid it from bg's camera), the defaults on clipped renders "
+             "(left.exr, DESIGN.md 2: bg clipped at z " + format_number(kBuiltinBlendZa) +
+             " never saw the tree, so the ground behind it is there)");
     line("truth.left.exr",
          "ground truth, left eye: the main shot's curved rays cast against the analytic scene "
          "(what a perfect compositor would give; no weights)");
@@ -215,6 +239,7 @@ struct DemoRun {
     RigSet rs;
     json stamps;        // DIR/stamps.json: what each stage's files were made from
     json render_stamp;  // the renders' parameters (the later stages depend on them)
+    json unclipped_stamp;  // those of renders-unclipped/
     json holes_crop;    // what write_holes_crop made (for stats.json)
     DemoResult result;
 };
@@ -232,16 +257,21 @@ json render_stamp_of(const DemoOptions& o) {
             {"seed", o.seed}};
 }
 
-// 1. Deep renders (render_job.h), DIR/renders/<rig>.<eye>.exr.
-void stage_renders(DemoRun& run) {
+// 1. Deep renders (render_job.h), DIR/renders/<rig>.<eye>.exr inside the rigs' clipping planes,
+// and DIR/renders-unclipped/<rig>.<eye>.exr of the whole scene.
+void stage_render_set(DemoRun& run, bool clipped) {
     const DemoOptions& o = run.o;
-    if (stage_current(run.stamps, "renders", run.render_stamp, run.dir, render_files(run.rs))) {
-        run.result.renders_reused = true;
-        run.result.render_seconds = run.stamps["renders"].value("seconds", 0.0);
-        if (o.log) o.log("renders: unchanged, skipped");
+    const std::string stage = clipped ? "renders" : kUnclippedRenders;
+    const json& stamp = clipped ? run.render_stamp : run.unclipped_stamp;
+    RigSet rigs = run.rs;
+    if (!clipped) rigs.clips.clear();
+    if (stage_current(run.stamps, stage, stamp, run.dir, render_files(rigs, clipped))) {
+        run.result.render_seconds += run.stamps[stage].value("seconds", 0.0);
+        if (o.log) o.log(stage + ": unchanged, skipped");
         return;
     }
-    run.stamps.erase("renders");
+    run.result.renders_reused = false;
+    run.stamps.erase(stage);
     const auto t0 = std::chrono::steady_clock::now();
     DeepRenderFilesOptions ro;
     ro.scene_label = kScene;
@@ -249,10 +279,19 @@ void stage_renders(DemoRun& run) {
     ro.render.seed = o.seed;
     ro.render.threads = o.threads;
     ro.convergence_attribute = false;
-    if (o.log) ro.progress.started = [&](const std::string& f) { o.log("rendering renders/" + f); };
-    render_deep_files(run.scene, run.rs, run.dir / "renders", ro);
-    run.result.render_seconds = since(t0);
-    run.stamps["renders"] = {{"stamp", run.render_stamp}, {"seconds", run.result.render_seconds}};
+    if (o.log)
+        ro.progress.started = [&](const std::string& f) { o.log("rendering " + stage + "/" + f); };
+    render_deep_files(run.scene, rigs, run.dir / stage, ro);
+    const double seconds = since(t0);
+    run.result.render_seconds += seconds;
+    run.stamps[stage] = {{"stamp", stamp}, {"seconds", seconds}};
+}
+
+void stage_renders(DemoRun& run) {
+    run.result.renders_reused = true;
+    run.result.render_seconds = 0;
+    stage_render_set(run, true);
+    stage_render_set(run, false);
 }
 
 // 2. The composite of one variant: its shot file, then run_frame on it.
@@ -264,7 +303,8 @@ DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
     dv.alpha = to_string(v.alpha);
     const std::string text = shot_json(run.rs, v).dump(2) + "\n";
     const fs::path shot_path = run.dir / v.shot;
-    const json stamp = {{"shot", text}, {"renders", run.render_stamp}};
+    const json stamp = {{"shot", text},
+                        {"renders", v.clipped ? run.render_stamp : run.unclipped_stamp}};
     const std::vector<std::string> outs = {v.shot, out_name(v, "left.exr"),
                                            out_name(v, "right.exr"), out_name(v, "sbs.png"),
                                            out_name(v, "anaglyph.png")};
@@ -272,6 +312,7 @@ DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
         dv.reused = true;
         dv.seconds = run.stamps[v.name].value("seconds", 0.0);
         dv.stats = run.stamps[v.name].value("stats", json::object());
+        dv.warnings = run.stamps[v.name].value("warnings", std::vector<std::string>{});
         if (run.o.log) run.o.log(std::string(v.shot) + ": unchanged, skipped");
         return dv;
     }
@@ -284,7 +325,11 @@ DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
     FrameResult fr = run_frame(shot, 0, fo);
     dv.seconds = fr.seconds;
     dv.stats = fr.stats.to_json();
-    run.stamps[v.name] = {{"stamp", stamp}, {"seconds", dv.seconds}, {"stats", dv.stats}};
+    dv.warnings = fr.warnings;
+    if (run.o.log)
+        for (const auto& w : fr.warnings) run.o.log(std::string(v.shot) + ": " + w);
+    run.stamps[v.name] = {
+        {"stamp", stamp}, {"seconds", dv.seconds}, {"stats", dv.stats}, {"warnings", dv.warnings}};
     return dv;
 }
 
@@ -350,26 +395,31 @@ Bounds holes_crop_window(const Scene& scene, const RigSet& rs) {
     return w.intersect({0, 0, cam.width, cam.height});
 }
 
-// 5. DIR/holes.crop.png: the window of before.left.exr | left.exr, each pixel repeated
-// kHolesCropScale times in x and y (nearest neighbour, so that one-pixel slivers stay visible),
-// with a white bar of kHolesCropScale columns between the halves; colour over black, as the
+// 5. DIR/holes.crop.png: the window of each kCropVariants' left.exr side by side, each pixel
+// repeated kHolesCropScale times in x and y (nearest neighbour, so that one-pixel slivers stay
+// visible), with a white bar of kHolesCropScale columns between panels; colour over black, as the
 // previews. Made from the files every run (cheap, like the errors).
 json write_holes_crop(DemoRun& run) {
     const Bounds w = holes_crop_window(run.scene, run.rs);
-    const FlatImage halves[2] = {
-        read_flat_exr((run.dir / out_name(kVariants[kBeforeVariant], "left.exr")).string()),
-        read_flat_exr((run.dir / out_name(kVariants[0], "left.exr")).string())};
-    const int s = kHolesCropScale, half_w = w.width() * s, out_w = 2 * half_w + s;
+    constexpr int n = int(std::size(kCropVariants));
+    std::vector<FlatImage> panels;
+    json names = json::array();
+    for (size_t v : kCropVariants) {
+        panels.push_back(read_flat_exr((run.dir / out_name(kVariants[v], "left.exr")).string()));
+        names.push_back(kVariants[v].name);
+    }
+    const int s = kHolesCropScale, panel_w = w.width() * s, out_w = n * panel_w + (n - 1) * s;
     PngWriter png((run.dir / kHolesCrop).string(), out_w, w.height() * s, false);
     std::vector<float> rgb[3];
-    for (auto& c : rgb) c.assign(size_t(out_w), 1.f);  // the bar stays white
+    for (auto& c : rgb) c.assign(size_t(out_w), 1.f);  // the bars stay white
     for (int y = w.y0; y < w.y1; ++y) {
-        for (int h = 0; h < 2; ++h)
+        for (int h = 0; h < n; ++h)
             for (int c = 0; c < 3; ++c) {
-                const int ch = halves[h].find(std::string(1, "RGB"[c]));
-                float* out = rgb[c].data() + h * (half_w + s);
+                const FlatImage& panel = panels[size_t(h)];
+                const int ch = panel.find(std::string(1, "RGB"[c]));
+                float* out = rgb[c].data() + h * (panel_w + s);
                 for (int x = w.x0; x < w.x1; ++x)
-                    std::fill_n(out + (x - w.x0) * s, s, ch >= 0 ? halves[h].at(ch, x, y) : 0.f);
+                    std::fill_n(out + (x - w.x0) * s, s, ch >= 0 ? panel.at(ch, x, y) : 0.f);
             }
         for (int r = 0; r < s; ++r)
             png.write_row(rgb[0].data(), rgb[1].data(), rgb[2].data(), nullptr);
@@ -382,8 +432,9 @@ json write_holes_crop(DemoRun& run) {
             {"x1", w.x1},
             {"y1", w.y1},
             {"scale", s},
-            {"before", kVariants[kBeforeVariant].name},
-            {"after", kVariants[0].name}};
+            {"panels", names},
+            {"before", names.front()},
+            {"after", names.back()}};
 }
 
 // 6. Analysis of the main shot.
@@ -399,7 +450,7 @@ void write_analysis(const fs::path& dir) {
 json variant_json(const DemoVariant& v) {
     json vj = {{"name", v.name},      {"shot", v.shot},     {"shape", v.shape},
                {"alpha", v.alpha},    {"reused", v.reused}, {"seconds", v.seconds},
-               {"composite", v.stats}};
+               {"composite", v.stats}, {"warnings", v.warnings}};
     for (int e = 0; e < 2; ++e)
         vj["error_vs_truth"][to_string(eye_at(e))] = {
             {"mean_abs_rgba", v.error[e].mean_abs_rgba},
@@ -450,11 +501,14 @@ DemoResult run_demo(const DemoOptions& o) {
     if (o.spp < 1) throw Error("--spp", "must be >= 1");
     DemoRun run{o, fs::path(o.dir), {}, {}, {}, {}, {}, {}};
     make_output_folder(run.dir / "renders", o.dir);
+    make_output_folder(run.dir / kUnclippedRenders, o.dir);
     run.scene = builtin_scene(kScene);
-    run.rs = scale_rig_set(builtin_rigs(kScene), o.width, o.height);
+    run.rs = scale_rig_set(builtin_clipped_rigs(kScene), o.width, o.height);
     const fs::path stamps_path = run.dir / "stamps.json";
     run.stamps = load_stamps(stamps_path);
-    run.render_stamp = render_stamp_of(o);
+    run.unclipped_stamp = render_stamp_of(o);
+    run.render_stamp = run.unclipped_stamp;
+    run.render_stamp["clip"] = {{"za", kBuiltinBlendZa}, {"zb", kBuiltinBlendZb}};
 
     stage_renders(run);
     for (const VariantDef& v : kVariants) run.result.variants.push_back(stage_variant(run, v));

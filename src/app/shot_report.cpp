@@ -200,13 +200,19 @@ std::string rigs_section(const Shot& shot) {
       << num(cam.cx, "%.1f") << ", " << num(cam.cy, "%.1f") << "), depth "
       << (shot.depth == DepthKind::Planar ? "planar" : "radial (converted on read)") << ".</p>"
       << "<table id='rig-table'><tr><th>rig (near to far)</th><th>interaxial</th>"
-         "<th>convergence z</th><th>HIT (px)</th><th>left renders</th><th>right renders</th></tr>";
-    for (const auto& r : shot.rigs) {
+         "<th>convergence z</th><th>HIT (px)</th><th>clipping planes [near, far)<span "
+         "class='paper'>what its renders should hold (DESIGN.md 2)</span></th>"
+         "<th>left renders</th><th>right renders</th></tr>";
+    const std::vector<ClipPlanes> planes = clip_planes_of_blends(shot.blends);
+    const auto plane = [](double z) { return std::isfinite(z) ? num(z, "%.4g") : "&infin;"; };
+    for (size_t k = 0; k < shot.rigs.size(); ++k) {
+        const ShotRig& r = shot.rigs[k];
         const double zc = r.rig.convergence(cam);
         s << "<tr><td><b>" << esc(r.rig.name) << "</b></td><td class='num'>"
           << num(r.rig.interaxial, "%.4g") << "</td><td class='num'>"
           << (std::isfinite(zc) ? num(zc, "%.4g") : "&infin;") << "</td><td class='num'>"
-          << num(r.rig.hit_px, "%.3f") << "</td>";
+          << num(r.rig.hit_px, "%.3f") << "</td><td class='num'>[" << plane(planes.at(k).near)
+          << ", " << plane(planes.at(k).far) << ")</td>";
         for (const auto& eye : r.eyes) {
             s << "<td class='small'>";
             for (const auto& p : eye.passes)

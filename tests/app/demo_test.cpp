@@ -49,9 +49,10 @@ std::vector<std::string> readme_files(const fs::path& readme) {
     return files;
 }
 
-// holes.crop.png: before | bar | after, the window stats.json names, each pixel scaled up; the two
-// halves differ, and the after half (the defaults) has fewer pixels of low alpha than the before
-// half (resample nearest, visibility false) in the left-eye EXRs it was made from.
+// holes.crop.png: three panels between bars (the paper's taking and the defaults on unclipped
+// renders, the defaults on clipped renders), the window stats.json names, each pixel scaled up;
+// the panels differ, and each has fewer pixels of low alpha than the one before it in the
+// left-eye EXRs it was made from (at 128x54: the holes inside and behind the blend).
 void check_holes_crop(const fs::path& dir, const nlohmann::json& crop) {
     ASSERT_TRUE(crop.is_object()) << crop;
     const int x0 = crop["x0"], y0 = crop["y0"], x1 = crop["x1"], y1 = crop["y1"];
@@ -59,25 +60,52 @@ void check_holes_crop(const fs::path& dir, const nlohmann::json& crop) {
     ASSERT_EQ(s, 4);
     ASSERT_GT(x1 - x0, 0);
     ASSERT_GT(y1 - y0, 0);
+    ASSERT_EQ(crop["panels"], nlohmann::json::array({"before", "unclipped", "bezier"}));
     const Rgba8Image png = read_png((dir / "holes.crop.png").string());
-    ASSERT_EQ(png.width, 2 * (x1 - x0) * s + s);  // the halves and a bar of s columns
+    const int panel = (x1 - x0) * s;
+    ASSERT_EQ(png.width, 3 * panel + 2 * s);  // the panels and two bars of s columns
     ASSERT_EQ(png.height, (y1 - y0) * s);
-    const int half = (x1 - x0) * s;
     size_t differ = 0;
     for (int y = 0; y < png.height; ++y)
-        for (int x = 0; x < half; ++x)
-            differ += !std::equal(png.pixel(x, y), png.pixel(x, y) + 3, png.pixel(x + half + s, y));
+        for (int x = 0; x < panel; ++x)
+            differ += !std::equal(png.pixel(x, y), png.pixel(x, y) + 3, png.pixel(x + panel + s, y));
     EXPECT_GT(differ, 0u);
-    const Pixels before = read_rgba(dir / "before.left.exr"), after = read_rgba(dir / "left.exr");
-    size_t low[2] = {0, 0};
-    for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-            low[0] += float(before.px[size_t(y * before.w + x)].a) < 0.9f;
-            low[1] += float(after.px[size_t(y * after.w + x)].a) < 0.9f;
-        }
+    size_t low[3] = {0, 0, 0};
+    const char* files[3] = {"before.left.exr", "unclipped.left.exr", "left.exr"};
+    for (int k = 0; k < 3; ++k) {
+        const Pixels p = read_rgba(dir / files[k]);
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) low[k] += float(p.px[size_t(y * p.w + x)].a) < 0.9f;
+    }
     std::cout << "holes crop [" << x0 << ", " << x1 << ") x [" << y0 << ", " << y1
-              << "): pixels with alpha < 0.9 before " << low[0] << ", after " << low[1] << "\n";
+              << "): pixels with alpha < 0.9: paper's taking " << low[0]
+              << ", defaults unclipped " << low[1] << ", defaults clipped " << low[2] << "\n";
     EXPECT_LT(low[1], low[0]);
+    EXPECT_LT(low[2], low[1]);
+}
+
+// The compositor's warning of unclipped renders (DESIGN.md 2): it fires on the variants
+// composited from renders-unclipped/ with its count, and never on those from the clipped renders.
+void check_unclipped_warning(const nlohmann::json& stats) {
+    for (const auto& v : stats["variants"]) {
+        const uint64_t lost = v["composite"]["rays_lost_behind_blend"].at(0).get<uint64_t>();
+        const bool unclipped = v["name"] == "unclipped" || v["name"] == "before";
+        if (!unclipped) {
+            EXPECT_EQ(lost, 0u) << v["name"];
+            EXPECT_TRUE(v["warnings"].empty()) << v["name"] << v["warnings"];
+            continue;
+        }
+        EXPECT_GT(lost, 0u) << v["name"];
+        ASSERT_EQ(v["warnings"].size(), 1u) << v["name"];
+        const std::string w = v["warnings"][0];
+        std::cout << v["name"].get<std::string>() << ": " << w << "\n";
+        EXPECT_EQ(w.rfind("rig bg: ", 0), 0u) << w;
+        EXPECT_NE(w.find(" rays ("), std::string::npos) << w;
+        EXPECT_NE(w.find("lose what lies behind the blend: its renders are not clipped at near 20 "
+                         "(DESIGN.md 2)"),
+                  std::string::npos)
+            << w;
+    }
 }
 
 TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
@@ -88,20 +116,21 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     EXPECT_NE(r.out.find("bezier"), std::string::npos) << r.out;
 
     const auto files = readme_files(dir / "README.txt");
-    // 4 renders, 5 variants x 5 files, the holes crop, 4 truth files, stats, analyze x2, stamps,
-    // README.
-    EXPECT_EQ(files.size(), 4u + 25u + 1u + 4u + 5u);
+    // 4 clipped and 4 unclipped renders, 6 variants x 5 files, the holes crop, 4 truth files,
+    // stats, analyze x2, stamps, README.
+    EXPECT_EQ(files.size(), 8u + 30u + 1u + 4u + 5u);
     for (const auto& f : files) EXPECT_TRUE(fs::is_regular_file(dir / f)) << f;
     for (const char* f :
          {"shot.json", "shot-hard.json", "shot-linear.json", "shot-paper.json", "shot-before.json",
           "before.left.exr", "holes.crop.png", "left.exr", "right.exr", "truth.left.exr",
-          "analyze.svg", "renders/fg.left.exr", "renders/bg.right.exr"})
+          "analyze.svg", "renders/fg.left.exr", "renders/bg.right.exr", "shot-unclipped.json",
+          "unclipped.left.exr", "renders-unclipped/bg.left.exr"})
         EXPECT_NE(std::find(files.begin(), files.end(), f), files.end()) << f;
 
     // Stats: every variant has an error against the truth, mix better than paper.
     std::ifstream sf(dir / "stats.json");
     const auto stats = nlohmann::json::parse(sf);
-    ASSERT_EQ(stats["variants"].size(), 5u);
+    ASSERT_EQ(stats["variants"].size(), 6u);
     std::map<std::string, double> err;
     for (const auto& v : stats["variants"])
         err[v["name"]] = v["error_vs_truth"]["left"]["mean_abs_rgba"].get<double>();
@@ -119,6 +148,7 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
         EXPECT_EQ(before_blend, main_blend);
     }
     check_holes_crop(dir, stats["holes_crop"]);
+    check_unclipped_warning(stats);
 
     // The shot reruns from anywhere and gives the same pixels.
     fs::copy_file(dir / "left.exr", tmp / "left.orig.exr");

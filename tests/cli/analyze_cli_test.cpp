@@ -44,12 +44,18 @@ TEST(AnalyzeCli, ReportsTheReversalOfTensionOneAndTheMonotoneDefault) {
     // The blend's options are reported (DESIGN.md 3.6: the defaults, as the shot gives none).
     EXPECT_EQ(b["resample"], "linear");
     EXPECT_EQ(b["visibility"], true);
+    // Each rig's clipping planes from the blend (DESIGN.md 2): fg [0, 60), bg [20, inf).
+    EXPECT_EQ(j["rigs"], json::parse(R"([{"name": "fg", "near": 0.0, "far": 60.0},
+                                         {"name": "bg", "near": 20.0, "far": null}])"));
 
     r = test::run_cli("analyze " + write_shot(dir, 2.0 / 3.0, "bezier") + " --svg " +
                       (dir.path() / "a.svg").string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.out.find("monotone: yes"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("(C1)"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("clipping planes (DESIGN.md 2): fg [0, 60), bg [20, inf)\n"),
+              std::string::npos)
+        << r.out;
     EXPECT_NE(r.out.find("resample linear, visibility true"), std::string::npos) << r.out;
     // The table's p_c at z = 40 is DESIGN.md's 24.0 px.
     EXPECT_NE(r.out.find("   40.000"), std::string::npos) << r.out;

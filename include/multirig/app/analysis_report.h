@@ -17,6 +17,8 @@ struct ShotAnalysis {
     std::vector<Rig> rigs;
     std::vector<BlendGeometry> blends;
     std::vector<ParallaxCurve> curves;
+    /// Each rig's clipping planes from the blends (clip_planes_of_blends, DESIGN.md 2).
+    std::vector<ClipPlanes> planes;
 };
 
 ShotAnalysis analyze_shot(const Camera& camera, const std::vector<Rig>& rigs,

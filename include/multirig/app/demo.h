@@ -50,12 +50,13 @@ struct DemoOptions {
 };
 
 struct DemoVariant {
-    std::string name;        ///< "bezier" (main), "hard", "linear", "paper", "before"
+    std::string name;  ///< "bezier" (main), "hard", "linear", "paper", "before", "unclipped"
     std::string shot;        ///< shot file name in DIR
     std::string shape, alpha;
     bool reused = false;     ///< skipped: stamp unchanged
     double seconds = 0;      ///< composite wall time (of the run that made the files)
     nlohmann::json stats;    ///< CompositeStats::to_json of that run
+    std::vector<std::string> warnings;  ///< the composite's (of the run that made the files)
     ImageError error[2];     ///< against the truth, [eye_index]
 };
 
