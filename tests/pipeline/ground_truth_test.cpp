@@ -39,8 +39,11 @@ struct Shot {
     bool identical_rigs = false;  // rig 1 := rig 0 (camera and renders): the composite is rig 0's
 };
 
-Shot builtin_shot(const char* name) {
-    return {builtin_scene(name), scale_rig_set(builtin_rigs(name), kW, kH)};
+// The built-in scene with its rigs clipped by the scene's own shot (what `multirig render`
+// renders, DESIGN.md 2), or without clipping planes (the renders before issue 29).
+Shot builtin_shot(const char* name, bool clip = true) {
+    return {builtin_scene(name),
+            scale_rig_set(clip ? builtin_clipped_rigs(name) : builtin_rigs(name), kW, kH)};
 }
 
 // Holes (truth A > 0.99, composite A < 0.9, left eye), classified two ways by depth: in front of
@@ -61,12 +64,17 @@ struct HoleCount {
 };
 struct Holes {
     HoleCount by_first, by_end;
+    // By ray end behind zb with composite A < 0.5: the black patches, where the composite lacks
+    // the surface behind the blend altogether (not an edge pixel's partial coverage).
+    uint64_t dark_behind = 0;
+    std::vector<std::pair<int, int>> at;  // every hole's (x, y), row by row
     uint64_t total() const { return by_first.total(); }
 };
 
 struct Measured {
     double mean_abs_rgba[2] = {0, 0};  // per eye
     Holes holes;                       // left eye
+    Holes right_holes;                 // right eye
     double mean() const { return 0.5 * (mean_abs_rgba[0] + mean_abs_rgba[1]); }
 };
 
@@ -84,6 +92,7 @@ Renders render_shot(const Shot& su) {
     if (su.identical_rigs) {
         r.rigs.rigs[1] = r.rigs.rigs[0];
         r.rigs.rigs[1].name = r.rigs.rigs[0].name + "_copy";
+        r.rigs.clips.clear();  // the same renders: rig 0's whole scene
     }
     RenderOptions ro;
     ro.spp = su.spp;
@@ -93,6 +102,7 @@ Renders render_shot(const Shot& su) {
         for (int e = 0; e < 2; ++e) {
             // Identical rigs: the same renders (rig 0's jitter) for both.
             const Rig& rig = r.rigs.rigs[su.identical_rigs ? 0 : size_t(k)];
+            ro.clip = r.rigs.clip(size_t(k));
             r.rows[size_t(k)][size_t(e)] =
                 render_deep(su.scene, r.rigs.camera, rig, eye_at(e), {0, 0, kW, kH}, ro);
             r.inputs[size_t(k)][size_t(e)] = &r.rows[size_t(k)][size_t(e)];
@@ -127,10 +137,10 @@ std::string holes_text(const Holes& h) {
 }
 
 double farthest_ray_end(const Shot& su, const RigSet& rs, const BlendGeometry& g, int points, int x,
-                        int y) {
+                        int y, Eye eye) {
     double z_end = 0;
     for (int k = 0; k < 16; ++k) {
-        const auto samples = trace_cast_ray(su.scene, rs.camera, rs.rigs, {g}, Eye::Left,
+        const auto samples = trace_cast_ray(su.scene, rs.camera, rs.rigs, {g}, eye,
                                             x + (k % 4 + 0.5) / 4, y + (k / 4 + 0.5) / 4, points);
         if (!samples.empty()) z_end = std::max(z_end, samples.back().zback);
     }
@@ -138,7 +148,7 @@ double farthest_ray_end(const Shot& su, const RigSet& rs, const BlendGeometry& g
 }
 
 Holes count_holes(const Shot& su, const RigSet& rs, const BlendGeometry& g, const FlatImage& truth,
-                  const FlatImage& comp, const BlendSettings& b) {
+                  const FlatImage& comp, const BlendSettings& b, Eye eye) {
     Holes h;
     const int points = auto_points_per_blend({g}, 0.01);
     const int ta = truth.find("A"), tz = truth.find("Z"), ca = comp.find("A");
@@ -146,7 +156,10 @@ Holes count_holes(const Shot& su, const RigSet& rs, const BlendGeometry& g, cons
         for (int x = 0; x < kW; ++x) {
             if (!(truth.at(ta, x, y) > 0.99f && comp.at(ca, x, y) < 0.9f)) continue;
             h.by_first.add(truth.at(tz, x, y), b);
-            h.by_end.add(farthest_ray_end(su, rs, g, points, x, y), b);
+            const double end = farthest_ray_end(su, rs, g, points, x, y, eye);
+            h.by_end.add(end, b);
+            if (end >= b.end && comp.at(ca, x, y) < 0.5f) ++h.dark_behind;
+            h.at.push_back({x, y});
         }
     return h;
 }
@@ -164,7 +177,8 @@ Measured measure(const Shot& su, const Renders& r, const std::array<FlatImage, 2
         const FlatImage& comp_img = out[size_t(e)].flat;
         const ImageError err = compare_rgba(truth, comp_img);
         m.mean_abs_rgba[e] = err.mean_abs_rgba;
-        if (e == 0) m.holes = count_holes(su, r.rigs, comp.geometry(0), truth, comp_img, b);
+        (e == 0 ? m.holes : m.right_holes) =
+            count_holes(su, r.rigs, comp.geometry(0), truth, comp_img, b, eye_at(e));
         if (!print) continue;
         // Where the error is: pixels whose first visible surface (truth Z) is in the blend.
         double in_blend = 0;
@@ -196,7 +210,7 @@ Measured measure(const Shot& su, const BlendSettings& b, const std::string& labe
     return measure(su, r, render_truth(su, r, b), b, label);
 }
 
-BlendSettings builtin_blend(RayShape shape = RayShape::Bezier, AlphaMode alpha = AlphaMode::Mix) {
+BlendSettings shot_blend(RayShape shape = RayShape::Bezier, AlphaMode alpha = AlphaMode::Mix) {
     BlendSettings b;
     b.start = kBuiltinBlendZa;
     b.end = kBuiltinBlendZb;
@@ -213,7 +227,7 @@ BlendSettings with_options(BlendSettings b, Resample resample, bool visibility) 
 }
 
 double measure(const Case& c) {
-    BlendSettings b = builtin_blend(c.shape, c.alpha);
+    BlendSettings b = shot_blend(c.shape, c.alpha);
     // Paper is measured as the paper's method whole: nearest taps, no visibility (with visibility
     // its ground coverage recovers on jittered renders, see docs/quality.md).
     if (c.alpha == AlphaMode::Paper) b = with_options(b, Resample::Nearest, false);
@@ -224,7 +238,9 @@ double measure(const Case& c) {
 
 TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
     const Case cases[] = {
-        // Measured (both eyes' mean): 0.0023, 0.0089, 0.0023, 0.0019, 0.0267, 0.0009, 0.0151.
+        // Measured (both eyes' mean) on clipped renders (DESIGN.md 2, the default since issue
+        // 29): 0.00127, 0.00772, 0.00122, 0.00187, 0.02667, 0.00066, 0.01416; on unclipped ones
+        // (before): 0.0023, 0.0089, 0.0023, 0.0019, 0.0267, 0.0009, 0.0151.
         // Mix with nearest taps and no visibility (before DESIGN.md 3.6): 0.0027, 0.0027,
         // 0.0018, 0.0019; the castle and fog bounds were 0.0045 and 0.003 then, tightened to
         // 1.5x of the defaults' figures, since visibility fills the holes inside the blend that
@@ -272,9 +288,11 @@ TEST(GroundTruth, HolesPerCause) {
     std::map<std::string, std::array<Holes, 2>> holes;  // [0] nearest/false, [1] defaults
     std::map<std::string, std::array<double, 2>> error;
     for (const char* scene : {"castle", "lines", "fog"}) {
-        const Shot su = builtin_shot(scene);
+        // Unclipped renders, as measured for DESIGN.md 3.6: visibility's work alone (the holes
+        // behind zb are then the far rig's own occluders'; ClippedRendersHaveNoHolesBehindTheBlend).
+        const Shot su = builtin_shot(scene, false);
         const Renders r = render_shot(su);
-        const BlendSettings b = builtin_blend();
+        const BlendSettings b = shot_blend();
         const auto truth = render_truth(su, r, b);
         const BlendSettings before = with_options(b, Resample::Nearest, false);
         const Measured m[2] = {
@@ -316,6 +334,157 @@ TEST(GroundTruth, HolesPerCause) {
     }
 }
 
+// Clipping planes (DESIGN.md 2, issue 29): the far rig clipped at za holds what the near rig's
+// objects hid from it, so the curved rays that pass beside them find it behind zb. With the
+// defaults, per eye, unclipped against clipped renders of each built-in scene:
+// - holes by ray end behind zb (the issue's count): castle 275 / 96 -> 27 / 17 (left / right),
+//   fog 278 / 50 -> 17 / 16; every hole left was a hole before (by place), none is new. Those
+//   left are edge pixels with partial coverage (A 0.65-0.86: the truth's sub-pixel rays are rig
+//   0's, the renders behind zb bg's; the tent filter at the post's edge) and, on castle, 5 a eye
+//   behind the rock, which lies inside bg's volume and hides the ground from its camera (what no
+//   clipping can give: DESIGN.md 3.6, unknowable);
+// - black holes behind zb (composite A < 0.5): castle 135 / 76 -> 5 / 5 (fog's holes lie under
+//   the fog, A >= 0.5, so none is black either way);
+// - the mean |d| RGBA against the truth (both eyes) falls on castle and fog (0.00231 -> 0.00127,
+//   0.00092 -> 0.00066) and stays on lines and smoke (no occluder in front of za hides anything
+//   there from bg: 0.00187, 0.00089 both ways).
+// Bounds: the measured figures with a margin.
+TEST(GroundTruth, ClippedRendersHaveNoHolesBehindTheBlend) {
+    std::printf("| scene | renders | mean abs RGBA | holes behind zb (by ray end) left / right | "
+                "black (A < 0.5) behind zb left / right | holes left / right |\n"
+                "|---|---|---|---|---|---|\n");
+    struct Bound {
+        const char* scene;
+        uint64_t behind_left, behind_right;  // clipped, holes by ray end behind zb
+    };
+    for (const Bound& bound :
+         {Bound{"castle", 35, 25}, Bound{"lines", 0, 0}, Bound{"fog", 25, 25},
+          Bound{"smoke", 100, 180}}) {
+        const char* scene = bound.scene;
+        Measured m[2];  // [0] unclipped, [1] clipped
+        for (int clip = 0; clip < 2; ++clip) {
+            const Shot su = builtin_shot(scene, clip == 1);
+            const Renders r = render_shot(su);
+            const BlendSettings b = shot_blend();
+            m[clip] = measure(su, r, render_truth(su, r, b), b,
+                              std::string(scene) + (clip ? "_clipped" : "_unclipped"), false);
+            std::printf("| %s | %s | %.5f | %llu / %llu | %llu / %llu | %llu / %llu |\n", scene,
+                        clip ? "clipped" : "unclipped", m[clip].mean(),
+                        (unsigned long long)m[clip].holes.by_end.behind,
+                        (unsigned long long)m[clip].right_holes.by_end.behind,
+                        (unsigned long long)m[clip].holes.dark_behind,
+                        (unsigned long long)m[clip].right_holes.dark_behind,
+                        (unsigned long long)m[clip].holes.total(),
+                        (unsigned long long)m[clip].right_holes.total());
+            RecordProperty(std::string(scene) + (clip ? "_clipped" : "_unclipped"),
+                           std::to_string(m[clip].mean()));
+        }
+        const std::string name = scene;
+        if (name == "castle" || name == "fog") {
+            // Not vacuous: the unclipped renders have the holes the issue measured.
+            EXPECT_GT(m[0].holes.by_end.behind, 200u) << scene;
+            EXPECT_LT(m[1].mean(), 0.8 * m[0].mean()) << scene;
+        }
+        if (name == "castle") EXPECT_GT(m[0].holes.dark_behind, 90u);
+        EXPECT_LE(m[1].holes.by_end.behind, bound.behind_left) << scene;
+        EXPECT_LE(m[1].right_holes.by_end.behind, bound.behind_right) << scene;
+        EXPECT_LE(m[1].holes.dark_behind, 5u) << scene;
+        EXPECT_LE(m[1].right_holes.dark_behind, 5u) << scene;
+        // Clipping adds no hole: each one left is a hole of the unclipped renders, by place
+        // (smoke: 3 new left, 1 right, at the edges of the bubble's shell behind zb).
+        const uint64_t allowed_new = name == "smoke" ? 5 : 0;
+        for (int e = 0; e < 2; ++e) {
+            const Holes& before = e ? m[0].right_holes : m[0].holes;
+            const Holes& after = e ? m[1].right_holes : m[1].holes;
+            uint64_t fresh = 0;
+            for (const auto& p : after.at)
+                fresh += !std::binary_search(before.at.begin(), before.at.end(), p,
+                                             [](const auto& a, const auto& b) {
+                                                 return a.second != b.second ? a.second < b.second
+                                                                             : a.first < b.first;
+                                             });
+            EXPECT_LE(fresh, allowed_new) << scene << " " << to_string(eye_at(e));
+        }
+        EXPECT_LE(m[1].mean(), m[0].mean() * 1.02) << scene;
+    }
+}
+
+// The same bg columns, the same pixels: with the far rig clipped at za (near rig unclipped), every
+// ray whose bg columns (the columns its blend curve can read, s + delta_bg(z) over [za, zb) with
+// both taps, and its own column behind zb) hold the same samples in both renders composites to
+// the same pixel, bit for bit, as with the unclipped renders; clipping changes the composite only
+// through the samples it removes (or the cut faces it adds). Not vacuous: most rays are such
+// rays and take blend samples, and the composite differs elsewhere (the holes it fills).
+TEST(GroundTruth, FarRigClippedAtZaKeepsEveryPixelItDoesNotTouch) {
+    const Shot su = builtin_shot("castle", false);
+    Renders a = render_shot(su);
+    Renders c = render_shot(su);
+    const BlendSettings b = shot_blend();
+    RenderOptions ro;
+    ro.spp = su.spp;
+    ro.seed = 1;
+    ro.clip.near = b.start;
+    for (int e = 0; e < 2; ++e)
+        c.rows[1][size_t(e)] =
+            render_deep(su.scene, c.rigs.camera, c.rigs.rigs[1], eye_at(e), {0, 0, kW, kH}, ro);
+    Compositor comp(a.rigs.camera, a.rigs.rigs, {b}, {});
+    std::array<Compositor::EyeRows, 2> out[2];
+    CompositeStats stats[2];
+    comp.composite_rows(a.inputs, 0, kH, out[0], stats[0]);
+    comp.composite_rows(c.inputs, 0, kH, out[1], stats[1]);
+    const auto same_pixel = [](const DeepRows& p, const DeepRows& q, int x, int y) {
+        if (p.sample_count(x, y) != q.sample_count(x, y)) return false;
+        const uint64_t fp = p.first_sample(x, y), fq = q.first_sample(x, y);
+        for (size_t ch = 0; ch < p.channels.size(); ++ch)
+            for (uint64_t k = 0; k < p.sample_count(x, y); ++k)
+                if (p.channels[ch].values[fp + k] != q.channels[ch].values[fq + k]) return false;
+        return true;
+    };
+    uint64_t kept = 0, kept_in_blend = 0, changed = 0;
+    for (int e = 0; e < 2; ++e) {
+        const Eye eye = eye_at(e);
+        double dmin = 0, dmax = 0;
+        for (int k = 0; k <= 256; ++k) {
+            const double d = comp.geometry(0).delta(1, eye, b.start + (b.end - b.start) * k / 256);
+            dmin = std::min(dmin, d);
+            dmax = std::max(dmax, d);
+        }
+        const DeepRows &bg_a = *a.inputs[1][size_t(e)], &bg_c = *c.inputs[1][size_t(e)];
+        const FlatImage &fa = out[0][size_t(e)].flat, &fc = out[1][size_t(e)].flat;
+        for (int y = 0; y < kH; ++y)
+            for (int i = 0; i < kW; ++i) {
+                bool untouched = true;
+                const int c0 = std::max(0, i + int(std::floor(dmin)) - 1);
+                const int c1 = std::min(kW - 1, i + int(std::ceil(dmax)) + 1);
+                for (int col = c0; col <= c1 && untouched; ++col)
+                    untouched = same_pixel(bg_a, bg_c, col, y);
+                bool same = true;
+                for (size_t ch = 0; ch < fa.channels.size(); ++ch)
+                    same = same && fa.at(int(ch), i, y) == fc.at(int(ch), i, y);
+                if (untouched) {
+                    EXPECT_TRUE(same) << to_string(eye) << " " << i << "," << y;
+                    ++kept;
+                    const float z = fa.at(fa.find("Z"), i, y);
+                    kept_in_blend += z >= b.start && z < b.end;
+                } else if (!same) {
+                    ++changed;
+                }
+            }
+    }
+    std::printf("rays with untouched bg columns: %llu of %d, changed elsewhere: %llu\n",
+                (unsigned long long)kept, 2 * kW * kH, (unsigned long long)changed);
+    std::printf("of which first visible in the blend: %llu\n", (unsigned long long)kept_in_blend);
+    EXPECT_GT(kept, uint64_t(kW * kH));  // over half of both eyes' rays
+    EXPECT_GT(kept_in_blend, 5000u);     // many of them take blend samples
+    EXPECT_GT(changed, 100u);
+    // The compositor's count of rays lost to an unclipped far rig (DESIGN.md 2): there on the
+    // unclipped renders, none on the clipped ones (no sample in front of za to hide anything).
+    ASSERT_EQ(stats[0].rays_lost_behind_blend.size(), 1u);
+    ASSERT_EQ(stats[1].rays_lost_behind_blend.size(), 1u);
+    EXPECT_GT(stats[0].rays_lost_behind_blend[0], 100u);
+    EXPECT_EQ(stats[1].rays_lost_behind_blend[0], 0u);
+}
+
 // The error table of docs/quality.md ("Options: before and after"): mean |d| RGBA (both eyes)
 // against the curved-ray truth per scene x spp (8: the demo's; 1: an aliased truth) x shape x
 // alpha x resample x visibility, at 384x161. About 96 composites and 12 truths: a measurement,
@@ -334,7 +503,7 @@ TEST(GroundTruth, DISABLED_ErrorTable) {
             su.spp = spp;
             const Renders r = render_shot(su);
             for (RayShape shape : {RayShape::Bezier, RayShape::Linear}) {
-                const auto truth = render_truth(su, r, builtin_blend(shape));
+                const auto truth = render_truth(su, r, shot_blend(shape));
                 for (AlphaMode alpha : {AlphaMode::Mix, AlphaMode::Paper}) {
                     std::printf("| %s | %d | %s | %s |", scene, spp, to_string(shape),
                                 to_string(alpha));
@@ -342,7 +511,7 @@ TEST(GroundTruth, DISABLED_ErrorTable) {
                     for (Resample rs : {Resample::Nearest, Resample::Linear})
                         for (bool vis : {false, true}) {
                             const Measured m = measure(
-                                su, r, truth, with_options(builtin_blend(shape, alpha), rs, vis),
+                                su, r, truth, with_options(shot_blend(shape, alpha), rs, vis),
                                 "", false);
                             std::printf(" %.5f |", m.mean());
                             (rs == Resample::Nearest && !vis ? first : last) = m.holes;
@@ -370,8 +539,8 @@ TEST(GroundTruth, DISABLED_ErrorTable) {
 //   zb, jitter; docs/quality.md 2-5), which the fog in front partly hides.
 // Bounds about 1.5-2x the measured figures.
 TEST(GroundTruth, FogErrorByCause) {
-    const BlendSettings b = builtin_blend();
-    const Shot fog = builtin_shot("fog");
+    const BlendSettings b = shot_blend();
+    const Shot fog = builtin_shot("fog", false);  // unclipped, as measured
     auto only = [&](bool volumes, bool slab) {
         Shot su = fog;
         std::vector<SceneObject> kept;
