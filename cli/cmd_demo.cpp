@@ -28,10 +28,10 @@ void run(const DemoArgs& a) {
     o.threads = use_threads(a.threads);
     o.log = [](const std::string& line) { std::fprintf(stderr, "multirig: %s\n", line.c_str()); };
     DemoResult r = run_demo(o);
-    std::printf("%-8s %-7s %-6s %12s %12s %9s\n", "variant", "shape", "alpha", "err left",
+    std::printf("%-9s %-7s %-6s %12s %12s %9s\n", "variant", "shape", "alpha", "err left",
                 "err right", "seconds");
     for (const auto& v : r.variants)
-        std::printf("%-8s %-7s %-6s %12.5f %12.5f %9.2f%s\n", v.name.c_str(), v.shape.c_str(),
+        std::printf("%-9s %-7s %-6s %12.5f %12.5f %9.2f%s\n", v.name.c_str(), v.shape.c_str(),
                     v.alpha.c_str(), v.error[0].mean_abs_rgba, v.error[1].mean_abs_rgba,
                     v.seconds, v.reused ? " (reused)" : "");
     std::printf("(mean absolute RGBA error against the curved-ray ground truth of the main shot, "

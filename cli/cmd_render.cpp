@@ -112,7 +112,8 @@ void run_shot(const Scene& scene, const std::string& scene_label, const RenderAr
     const ShotRenders sr = shot_render_targets(shot, frames);
     for (const DeepRenderTarget& t : sr.targets)
         make_output_folder(std::filesystem::path(t.path).parent_path(), t.path);
-    render_deep_targets(scene, sr.rigs, sr.targets, deep_options(scene_label, args, sr.rigs.camera));
+    render_deep_targets(scene, sr.rigs, sr.targets,
+                        deep_options(scene_label, args, sr.rigs.camera));
 }
 
 void run(const RenderArgs& args) {

@@ -499,7 +499,7 @@ DemoResult run_demo(const DemoOptions& o) {
     const auto t_start = std::chrono::steady_clock::now();
     if (o.width < 1 || o.height < 1) throw Error("--size", "must be at least 1x1");
     if (o.spp < 1) throw Error("--spp", "must be >= 1");
-    DemoRun run{o, fs::path(o.dir), {}, {}, {}, {}, {}, {}};
+    DemoRun run{o, fs::path(o.dir), {}, {}, {}, {}, {}, {}, {}};
     make_output_folder(run.dir / "renders", o.dir);
     make_output_folder(run.dir / kUnclippedRenders, o.dir);
     run.scene = builtin_scene(kScene);

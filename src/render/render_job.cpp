@@ -122,8 +122,8 @@ std::vector<RenderedFile> render_deep_files(const Scene& scene, const RigSet& ri
         else
             files = {{Eye::Left}, {Eye::Right}};
         for (auto& eyes : files) {
-            DeepRenderTarget t{k, eyes, deep_file_name(rigs.rigs[k], eyes.size() == 2, eyes[0]), ""};
-            t.path = (dir / t.name).string();
+            const std::string name = deep_file_name(rigs.rigs[k], eyes.size() == 2, eyes[0]);
+            DeepRenderTarget t{k, eyes, name, (dir / name).string()};
             targets.push_back(std::move(t));
         }
     }

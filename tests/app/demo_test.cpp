@@ -68,7 +68,8 @@ void check_holes_crop(const fs::path& dir, const nlohmann::json& crop) {
     size_t differ = 0;
     for (int y = 0; y < png.height; ++y)
         for (int x = 0; x < panel; ++x)
-            differ += !std::equal(png.pixel(x, y), png.pixel(x, y) + 3, png.pixel(x + panel + s, y));
+            differ +=
+                !std::equal(png.pixel(x, y), png.pixel(x, y) + 3, png.pixel(x + panel + s, y));
     EXPECT_GT(differ, 0u);
     size_t low[3] = {0, 0, 0};
     const char* files[3] = {"before.left.exr", "unclipped.left.exr", "left.exr"};

@@ -219,7 +219,8 @@ TEST(RenderCli, BadInputExitsTwoWithJsonPathAndLeavesNoOutput) {
          (dir / "missing.json").string() + ": cannot open file"},
         {"render --scene castle --size 100by20" + o, "--size: must be WxH"},
         {"render --scene castle --rigs " + q(dir / "far.rigs.json") + o,
-         (dir / "far.rigs.json").string() + ": rigs[0].far: must be greater than near (30), got 20"},
+         (dir / "far.rigs.json").string() +
+             ": rigs[0].far: must be greater than near (30), got 20"},
         {"render --scene castle --rigs " + q(dir / "negative.rigs.json") + o,
          (dir / "negative.rigs.json").string() + ": rigs[0].near: must be >= 0, got -1"},
         {"render --scene castle --rigs " + q(dir / "infinite.rigs.json") + o,
@@ -282,8 +283,8 @@ TEST(RenderCli, ShotRendersItsInputsClippedByItsBlendsAndTheCompositeDoesNotWarn
     EXPECT_EQ(test::list_dir(dir / "r").size(), 8u);
     for (const char* rig : {"fg", "bg"})
         for (const char* eye : {"left", "right"}) {
-            const std::string f1 = (dir / "r" / (std::string(rig) + "." + eye + ".0001.exr")).string();
-            const std::string f2 = (dir / "r" / (std::string(rig) + "." + eye + ".0002.exr")).string();
+            const std::string stem = (dir / "r" / (std::string(rig) + "." + eye)).string();
+            const std::string f1 = stem + ".0001.exr", f2 = stem + ".0002.exr";
             EXPECT_EQ(read_bytes(f1), read_bytes(f2));  // a still scene
             const bool fg = std::string(rig) == "fg";
             Imf::MultiPartInputFile mp(f1.c_str());
@@ -311,8 +312,9 @@ TEST(RenderCli, ShotRendersItsInputsClippedByItsBlendsAndTheCompositeDoesNotWarn
                 q(dir / "stats.json"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     // (Every warning of the CLI reads "multirig: warning: ...".)
-    const std::regex warning("multirig: warning: rig bg: [0-9,]+ rays \\([0-9.]+%\\) lose what lies behind "
-                             "the blend: its renders are not clipped at near 20 \\(DESIGN.md 2\\)");
+    const std::regex warning("multirig: warning: rig bg: [0-9,]+ rays \\([0-9.]+%\\) lose what "
+                             "lies behind the blend: its renders are not clipped at near 20 "
+                             "\\(DESIGN.md 2\\)");
     std::smatch m;
     ASSERT_TRUE(std::regex_search(r.err, m, warning)) << r.err;
     std::ifstream sf(dir / "stats.json");
@@ -325,6 +327,30 @@ TEST(RenderCli, ShotRendersItsInputsClippedByItsBlendsAndTheCompositeDoesNotWarn
     count = count.substr(0, count.find(' '));
     count.erase(std::remove(count.begin(), count.end(), ','), count.end());
     EXPECT_EQ(count, std::to_string(lost));
+}
+
+// A rigs file's "near" and "far" clip its rigs (DESIGN.md 2), and --no-clip renders the whole
+// scene: bg at [20, inf) holds no sample in front of 20, fg at [0, 60) none at 60 or behind,
+// and both record their planes; without them a render has no multirig:near.
+TEST(RenderCli, RigsFilePlanesClipAndNoClipRendersTheWholeScene) {
+    TempDir dir;
+    std::ofstream(dir / "rigs.json") << R"({"camera": {"width": 64, "height": 27,
+        "focal_px": 56.25}, "rigs": [{"name": "fg", "interaxial": 0.2, "convergence": 10,
+        "far": 60}, {"name": "bg", "interaxial": 1.0, "convergence": 30, "near": 20}]})";
+    auto r = run_cli("render --scene castle --rigs " + q(dir / "rigs.json") + " -o " +
+                     q(dir / "c"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = run_cli("render --scene castle --rigs " + q(dir / "rigs.json") + " --no-clip -o " +
+                q(dir / "u"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_GE(z_range((dir / "c" / "bg.left.exr").string()).first, 20.f);
+    EXPECT_LT(z_range((dir / "c" / "fg.right.exr").string()).second, 60.f);
+    EXPECT_LT(z_range((dir / "u" / "bg.left.exr").string()).first, 20.f);
+    EXPECT_GE(z_range((dir / "u" / "fg.right.exr").string()).second, 60.f);
+    Imf::MultiPartInputFile clipped((dir / "c" / "bg.left.exr").string().c_str());
+    EXPECT_EQ(number_attr(clipped.header(0), "multirig:near"), 20.0);
+    Imf::MultiPartInputFile whole((dir / "u" / "bg.left.exr").string().c_str());
+    EXPECT_EQ(whole.header(0).findTypedAttribute<Imf::DoubleAttribute>("multirig:near"), nullptr);
 }
 
 // `--shot` takes the camera, rigs and planes from the shot: --rigs, --size, --no-clip, -o and
@@ -341,7 +367,8 @@ TEST(RenderCli, BadShotRenderArgumentsExitTwoAndWriteNothing) {
         std::string args, message;
     };
     const std::vector<Case> cases = {
-        {shot + " --rigs " + q(dir / "rigs.json"), "--shot: the camera and rigs come from the shot"},
+        {shot + " --rigs " + q(dir / "rigs.json"),
+         "--shot: the camera and rigs come from the shot"},
         {shot + " --size 32x13", "--shot: the camera and rigs come from the shot"},
         {shot + " --no-clip", "--no-clip: --shot renders each rig inside the planes"},
         {shot + " -o " + q(dir / "o"), "-o: --shot writes the file names the shot gives"},

@@ -289,7 +289,8 @@ TEST(GroundTruth, HolesPerCause) {
     std::map<std::string, std::array<double, 2>> error;
     for (const char* scene : {"castle", "lines", "fog"}) {
         // Unclipped renders, as measured for DESIGN.md 3.6: visibility's work alone (the holes
-        // behind zb are then the far rig's own occluders'; ClippedRendersHaveNoHolesBehindTheBlend).
+        // behind zb are then the far rig's own occluders'; see
+        // ClippedRendersHaveNoHolesBehindTheBlend).
         const Shot su = builtin_shot(scene, false);
         const Renders r = render_shot(su);
         const BlendSettings b = shot_blend();

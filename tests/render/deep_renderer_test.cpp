@@ -504,10 +504,13 @@ TEST(DeepRendererClip, PlaneOutsideTheVolumeIsAbsent) {
                                  "color": [0.5, 0.5, 0.5]})");
     for (const Rig& rig : {kFg, kBg})
         for (int e = 0; e < 2; ++e) {
-            const DeepRows behind_far = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(0, 40));
-            const DeepRows at_far = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(20, 50));
-            const DeepRows before_near = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(55));
-            const DeepRows inside = render_deep(s, kCam, rig, eye_at(e), kFrame, clipped(20, 60));
+            const auto render = [&](const RenderOptions& o) {
+                return render_deep(s, kCam, rig, eye_at(e), kFrame, o);
+            };
+            const DeepRows behind_far = render(clipped(0, 40));
+            const DeepRows at_far = render(clipped(20, 50));
+            const DeepRows before_near = render(clipped(55));
+            const DeepRows inside = render(clipped(20, 60));
             EXPECT_EQ(behind_far.total_samples(), 0u);
             EXPECT_EQ(at_far.total_samples(), 0u);
             EXPECT_EQ(before_near.total_samples(), 0u);
