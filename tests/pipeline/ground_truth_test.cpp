@@ -239,7 +239,8 @@ double measure(const Case& c) {
 TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
     const Case cases[] = {
         // Measured (both eyes' mean) on clipped renders (DESIGN.md 2, the default since issue
-        // 29): 0.00127, 0.00772, 0.00122, 0.00187, 0.02667, 0.00066, 0.01416; on unclipped ones
+        // 29): 0.00127, 0.00772, 0.00122, 0.00187, 0.02667, 0.00066, 0.01416 (the castle and fog
+        // mix bounds tightened from 0.0035 and 0.0015 to hold that gain); on unclipped ones
         // (before): 0.0023, 0.0089, 0.0023, 0.0019, 0.0267, 0.0009, 0.0151.
         // Mix with nearest taps and no visibility (before DESIGN.md 3.6): 0.0027, 0.0027,
         // 0.0018, 0.0019; the castle and fog bounds were 0.0045 and 0.003 then, tightened to
@@ -247,12 +248,12 @@ TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
         // carried much of that error (docs/quality.md). Lines (no holes) keeps its bound: linear
         // taps against a truth of 4 rays per pixel are no better there. (Fog before volume
         // pieces were weighted over their opacity: 0.0192, 0.0243.)
-        {"castle", AlphaMode::Mix, RayShape::Bezier, 0.0035},
+        {"castle", AlphaMode::Mix, RayShape::Bezier, 0.002},
         {"castle", AlphaMode::Paper, RayShape::Bezier, 0.0135},
-        {"castle", AlphaMode::Mix, RayShape::Linear, 0.0035},
+        {"castle", AlphaMode::Mix, RayShape::Linear, 0.002},
         {"lines", AlphaMode::Mix, RayShape::Bezier, 0.003},
         {"lines", AlphaMode::Paper, RayShape::Bezier, 0.04},
-        {"fog", AlphaMode::Mix, RayShape::Bezier, 0.0015},
+        {"fog", AlphaMode::Mix, RayShape::Bezier, 0.001},
         {"fog", AlphaMode::Paper, RayShape::Bezier, 0.023},
     };
     std::map<std::string, double> means;
@@ -386,7 +387,9 @@ TEST(GroundTruth, ClippedRendersHaveNoHolesBehindTheBlend) {
             EXPECT_GT(m[0].holes.by_end.behind, 200u) << scene;
             EXPECT_LT(m[1].mean(), 0.8 * m[0].mean()) << scene;
         }
-        if (name == "castle") EXPECT_GT(m[0].holes.dark_behind, 90u);
+        if (name == "castle") {
+            EXPECT_GT(m[0].holes.dark_behind, 90u);
+        }
         EXPECT_LE(m[1].holes.by_end.behind, bound.behind_left) << scene;
         EXPECT_LE(m[1].right_holes.by_end.behind, bound.behind_right) << scene;
         EXPECT_LE(m[1].holes.dark_behind, 5u) << scene;
