@@ -25,6 +25,7 @@ PLACEHOLDERS = [
     (r"\bIN\b|\bFILE\b|\bFILE\.exr\b", "demo-out/renders/fg.left.exr"),
     (r"\bDIR\b", "out/dir"),
     (r"\bWxH\b", "96x40"),
+    (r"\bSCENE\b", "castle"),
     (r"\bZ0,Z1\b", "10,50"),
     (r"\bA-B\b", "1001-1002"),
     (r"\bNAME\b", "sh010-farm"),
