@@ -9,6 +9,8 @@
 
 #include "multirig/app/farm_job.h"
 #include "multirig/app/slurm.h"
+#include "multirig/base/error.h"
+#include "multirig/base/regular_file.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/frame_stamp.h"
 
@@ -18,13 +20,31 @@ using nlohmann::json;
 
 namespace {
 
-// The last non-empty line of a task's log: the error composite printed when it failed.
+// The last non-empty line of a task's log: the error composite printed when it failed. Read from
+// the log's end, and never from a FIFO (regular_file.h): a log is the task's, not trusted.
 std::string last_log_line(const fs::path& log) {
-    std::ifstream in(log);
+    std::string text;
+    try {
+        text = read_regular_file_tail(log.string(), 64 << 10);
+    } catch (const Error&) {
+        return "";
+    }
+    std::istringstream in(text);
     std::string line, last;
     while (std::getline(in, line))
         if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
-    return last;
+    return printable(last);
+}
+
+// The exit code a task's wrapper wrote, or `fallback` (no file, unreadable, not a number).
+int exit_code_file(const fs::path& file, int fallback) {
+    try {
+        std::istringstream in(read_regular_file(file.string(), 64, "an exit-code file"));
+        int code = fallback;
+        return in >> code ? code : fallback;
+    } catch (const Error&) {
+        return fallback;
+    }
 }
 
 std::string done_detail(const json& stamp) {
@@ -59,7 +79,7 @@ bool task_state(const std::string& task, const fs::path& logs, const SlurmTasks&
     const fs::path exit_file = logs / (task + ".exit");
     const bool started = fs::exists(f.log);
     int exit_code = st.exit_code;
-    if (fs::exists(exit_file)) std::ifstream(exit_file) >> exit_code;
+    if (fs::exists(exit_file)) exit_code = exit_code_file(exit_file, exit_code);
     const std::string why = started ? ": " + last_log_line(f.log) : "";
     if (is_one_of(st.state, {"PENDING", "REQUEUED", "REQUEUE_HOLD", "CONFIGURING", "SUSPENDED"})) {
         f.state = FrameState::Queued;

@@ -2,7 +2,19 @@
 
 #include <cstdio>
 
+#include "multirig/base/echoed.h"
+
 namespace multirig {
+
+std::string echoed(std::string_view value, size_t max_bytes) {
+    // Appended piece by piece: GCC 12's -Wrestrict misreads the one-expression form.
+    std::string s(1, '\'');
+    s += printable(value.substr(0, max_bytes));
+    if (value.size() <= max_bytes) return s += '\'';
+    s += "...' (";
+    s += std::to_string(value.size());
+    return s += " bytes)";
+}
 
 std::string printable(std::string_view bytes) {
     std::string out;

@@ -1,8 +1,11 @@
 #include "multirig/base/parallel_rows.h"
 
 #include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/global_control.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
+
+#include <algorithm>
 
 #include "multirig/base/threads.h"
 
@@ -14,7 +17,12 @@ void in_thread_arena(int threads, const std::function<void()>& fn) {
         fn();
         return;
     }
-    tbb::task_arena arena(n);
+    // No more slots than TBB has workers for (its max_allowed_parallelism, the CPUs by default):
+    // the extra ones would never be filled, and asking for them prints a "TBB Warning" line on
+    // stderr (--threads 1024).
+    const int most =
+        int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+    tbb::task_arena arena(std::min(n, std::max(most, 1)));
     arena.execute(fn);
 }
 

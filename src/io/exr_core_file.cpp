@@ -22,6 +22,7 @@
 #include <OpenEXR/ImfTileDescriptionAttribute.h>
 #include <OpenEXR/ImfTimeCodeAttribute.h>
 #include <OpenEXR/ImfVecAttribute.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -30,6 +31,7 @@
 #include <new>
 
 #include "multirig/base/error.h"
+#include "multirig/base/regular_file.h"
 #include "multirig/io/exr_reader.h"
 
 namespace fs = std::filesystem;
@@ -230,11 +232,14 @@ const char* type_name(exr_storage_t s) {
     }
 }
 
+// Opened as a regular file first (regular_file.h): a file that cannot be read says why
+// (permission denied) instead of being taken for one that is not an OpenEXR file.
 bool has_exr_magic(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
+    const int fd = open_regular_file(path);
     unsigned char m[4] = {0, 0, 0, 0};
-    in.read(reinterpret_cast<char*>(m), 4);
-    return in && m[0] == 0x76 && m[1] == 0x2f && m[2] == 0x31 && m[3] == 0x01;
+    const bool read = ::pread(fd, m, 4, 0) == 4;
+    ::close(fd);
+    return read && m[0] == 0x76 && m[1] == 0x2f && m[2] == 0x31 && m[3] == 0x01;
 }
 
 }  // namespace

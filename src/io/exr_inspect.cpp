@@ -27,6 +27,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
 #include "multirig/io/exr_box.h"
 #include "multirig/io/exr_core_file.h"
@@ -392,13 +393,15 @@ std::array<double, 2> parse_depth_range(const std::string& text, const std::stri
     char comma = 0, extra = 0;
     if (std::sscanf(text.c_str(), "%lf%c%lf%c", &a, &comma, &b, &extra) != 3 || comma != ',' ||
         !std::isfinite(a) || !std::isfinite(b) || !(a < b))
-        throw Error(where, "must be Z0,Z1 with Z0 < Z1 (e.g. 20,60), not '" + text + "'");
+        throw Error(where, "must be Z0,Z1 with Z0 < Z1 (e.g. 20,60), not " + echoed(text));
     return {a, b};
 }
 
 size_t parse_byte_size(const std::string& text, const std::string& where) {
     std::string t = text;
-    auto bad = [&]() { return Error(where, "'" + text + "' is not a size (e.g. 4G, 512M, 64K, 1000)"); };
+    auto bad = [&]() {
+        return Error(where, echoed(text) + " is not a size (e.g. 4G, 512M, 64K, 1000)");
+    };
     if (t.empty()) throw bad();
     size_t pos = 0;
     double v;

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <regex>
 
+#include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
 
 namespace multirig {
@@ -72,8 +73,10 @@ std::optional<int> frame_of_name(const FramePattern& p, const std::string& name)
 std::vector<int> parse_frame_range(const std::string& text, const std::string& where) {
     static const std::regex re(R"(^\s*(-?\d+)\s*(?:-\s*(-?\d+)\s*(?:x\s*(\d+))?)?\s*$)");
     std::smatch m;
-    if (!std::regex_match(text, m, re))
-        throw Error(where, "'" + text + "' is not a frame range (A, A-B or A-BxSTEP)");
+    // No range is longer ("-2147483648-2147483647x2147483647" is 33); std::regex recurses per
+    // character, and a 5,000,000-digit argument would overflow the stack.
+    if (text.size() > 64 || !std::regex_match(text, m, re))
+        throw Error(where, echoed(text) + " is not a frame range (A, A-B or A-BxSTEP)");
     auto to_int = [&](const std::string& s) {
         int v = 0;
         auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
@@ -84,11 +87,11 @@ std::vector<int> parse_frame_range(const std::string& text, const std::string& w
     int a = to_int(m.str(1));
     int b = m[2].matched ? to_int(m.str(2)) : a;
     int step = m[3].matched ? to_int(m.str(3)) : 1;
-    if (b < a) throw Error(where, "frame range '" + text + "' ends before it starts");
+    if (b < a) throw Error(where, "frame range " + echoed(text) + " ends before it starts");
     if (step < 1) throw Error(where, "frame step must be >= 1");
     // In 64 bits: b - a overflows int for a range such as -2147483648-2147483647.
     if ((static_cast<long long>(b) - a) / step >= kMaxFrames)
-        throw Error(where, "frame range '" + text + "' holds more than " +
+        throw Error(where, "frame range " + echoed(text) + " holds more than " +
                                std::to_string(kMaxFrames) + " frames");
     std::vector<int> frames;
     for (long long f = a; f <= b; f += step) frames.push_back(int(f));

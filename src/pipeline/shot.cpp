@@ -8,6 +8,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/output_file.h"
@@ -25,7 +26,7 @@ namespace {
 // cut the name short where the file is opened ("fg.exr\0junk" read fg.exr).
 std::string resolve(const fs::path& base, const std::string& name, const std::string& where) {
     if (holds_control_character(name))
-        throw Error(where, "'" + printable(name) + "' holds a control character");
+        throw Error(where, echoed(name) + " holds a control character");
     fs::path p(name);
     return p.is_absolute() ? p.string() : (base / p).lexically_normal().string();
 }
@@ -251,7 +252,10 @@ std::vector<std::string> validate_shot(const Shot& shot, bool allow_inconsistent
 std::unique_ptr<DeepExrReader> open_render(const EyeInputs& in, size_t pass, Eye e, int frame,
                                            size_t max_memory, int threads) {
     const std::string path = expand_frame(in.passes.at(pass), frame);
-    if (!fs::exists(path)) throw Error(path, "missing input (no such file)");
+    std::error_code ec;
+    const fs::file_status st = fs::status(path, ec);  // never throws (a symlink loop: ELOOP)
+    if (st.type() == fs::file_type::not_found) throw Error(path, "missing input (no such file)");
+    if (ec) throw Error(path, "cannot open file: " + ec.message());
     ReadOptions ro;
     ro.view = in.view;
     ro.max_memory = max_memory;

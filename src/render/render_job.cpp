@@ -5,6 +5,7 @@
 #include <memory>
 #include <span>
 
+#include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
 #include "multirig/io/output_file.h"
 
@@ -23,7 +24,7 @@ void check_rig_file_names(const RigSet& rigs, const std::string& where) {
         if (holds_control_character(n) || n.find_first_of("/\\") != std::string::npos ||
             n == "." || n == ".." || n[0] == '.')
             throw Error(json_path(where, "rigs[" + std::to_string(k) + "].name"),
-                        "'" + printable(n) + "' cannot be used in a file name");
+                        echoed(n) + " cannot be used in a file name");
     }
 }
 

@@ -8,7 +8,10 @@
 #include <numbers>
 #include <set>
 
+#include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
+#include "multirig/base/regular_file.h"
+#include "multirig/io/output_file.h"
 
 namespace multirig {
 using nlohmann::json;
@@ -25,7 +28,9 @@ namespace {
 [[noreturn]] void throw_invalid_json(const std::string& file, const json::exception& e) {
     std::string what = e.what();
     if (what.rfind("[json.exception.", 0) == 0) what.erase(0, what.find("] ") + 2);
-    throw Error(file, "invalid JSON: " + what);
+    // The parser quotes the token it stopped at, whole: a 5,000,000-digit number made a 5 MB line.
+    if (what.size() > 160) what = what.substr(0, 160) + "...";
+    throw Error(file, "invalid JSON: " + printable(what));
 }
 
 // nlohmann keeps the last of duplicate keys; a config that says a thing twice is refused instead.
@@ -99,32 +104,12 @@ json parse_config(std::string_view text, const std::string& file) {
     }
 }
 
-std::string mib(uintmax_t bytes) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3g MiB", double(bytes) / (1 << 20));
-    return buf;
-}
 }  // namespace
 
 json load_json_file(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(path, "cannot open file");
-    const auto too_large = [&] {
-        return Error(path, "larger than " + mib(kJsonFileMaxBytes) +
-                               ", the most a shot, scene or rigs file may be");
-    };
-    // A file's size is known before it is read; a pipe is read in pieces, stopped past the cap.
-    std::error_code ec;
-    const uintmax_t size = std::filesystem::file_size(path, ec);
-    if (!ec && size > kJsonFileMaxBytes) throw too_large();
-    std::string text;
-    if (!ec) text.reserve(size_t(size));
-    char piece[1 << 16];
-    while (text.size() <= kJsonFileMaxBytes && in.read(piece, sizeof piece).gcount() > 0)
-        text.append(piece, size_t(in.gcount()));
-    if (in.bad()) throw Error(path, "cannot read file");
-    if (text.size() > kJsonFileMaxBytes) throw too_large();
-    return parse_config(text, path);
+    // A FIFO or a device is refused before it is read (regular_file.h): it would hang the run.
+    return parse_config(read_regular_file(path, kJsonFileMaxBytes, "a shot, scene or rigs file"),
+                        path);
 }
 
 json parse_json_text(std::string_view text, std::string file) {
@@ -234,6 +219,10 @@ Rig parse_rig(const json& j, const Camera& camera, const std::string& where) {
     Rig rig;
     rig.name = json_string(j, "name", where);
     if (rig.name.empty()) throw Error(json_path(where, "name"), "must not be empty");
+    // Rig names name files, views and messages: a control character (a NUL, an escape) in one
+    // would cut a name short or reach the terminal.
+    if (holds_control_character(rig.name))
+        throw Error(json_path(where, "name"), echoed(rig.name) + " holds a control character");
     rig.interaxial = json_number(j, "interaxial", where);
     if (rig.interaxial <= 0) throw Error(json_path(where, "interaxial"), "must be > 0");
     bool zc = j.contains("convergence"), hit = j.contains("hit_px");

@@ -195,7 +195,7 @@ TEST(RenderCli, BadInputExitsTwoWithJsonPathAndLeavesNoOutput) {
              ": rigs[0].name: 'a/b' cannot be used in a file name"},
         {"render --scene castle --rigs " + q(dir / "nul.rigs.json") + o,
          (dir / "nul.rigs.json").string() +
-             ": rigs[0].name: 'x\\x00y' cannot be used in a file name"},
+             ": rigs[0].name: 'x\\x00y' holds a control character"},  // any rigs file's rule
         {"render --scene " + q(dir / "good.json") + o, "--rigs: required when --scene is a file"},
         {"render --scene " + q(dir / "missing.json") + o,
          (dir / "missing.json").string() + ": cannot open file"},
