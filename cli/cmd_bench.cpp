@@ -4,18 +4,20 @@
 // The benchmark of DESIGN.md 8 (benchmark_run.h): every configuration in its own child process;
 // tables of seconds, ratios, the paper's statistics and peak memory on stdout, JSON to --json.
 // `--child JSON` is the child's entry point (one measured configuration, JSON on stdout).
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
 #include <sstream>
-#include <unistd.h>
 
 #include "command.h"
 #include "multirig/app/benchmark_run.h"
 #include "multirig/base/error.h"
 #include "multirig/engines/engine.h"
+#include "multirig/io/output_file.h"
 
 namespace multirig::cli {
 namespace {
@@ -92,9 +94,7 @@ void run(const BenchArgs& a) {
     plan.executable.assign(exe, size_t(n));
     const nlohmann::json j = run_benchmark(plan, std::cout);
     if (!a.json.empty()) {
-        std::ofstream f(a.json);
-        if (!f) throw Error(a.json, "cannot write");
-        f << j.dump(2) << "\n";
+        write_text_file(a.json, j.dump(2) + "\n");
         std::cout << "wrote " << a.json << "\n";
     }
 }

@@ -15,11 +15,13 @@
 #include <memory>
 #include <sstream>
 
-#include "multirig/pipeline/compositor.h"
+#include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
-#include "multirig/io/exr_reader.h"
-#include "multirig/pipeline/frame_job.h"
 #include "multirig/base/parallel_rows.h"
+#include "multirig/io/exr_reader.h"
+#include "multirig/io/output_file.h"
+#include "multirig/pipeline/compositor.h"
+#include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/shot.h"
 
 namespace multirig {
@@ -71,7 +73,7 @@ std::string write_shot(const std::string& dir, const std::string& scratch, const
     j["output"] = {{"left", (out / (tag + ".left.exr")).string()},
                    {"right", (out / (tag + ".right.exr")).string()}};
     const std::string file = (out / (tag + ".shot.json")).string();
-    std::ofstream(file) << j.dump(2) << "\n";
+    write_text_file(file, j.dump(2) + "\n");  // exclusive temporary, renamed (output_file.h)
     return file;
 }
 
@@ -210,7 +212,7 @@ BlendVariant parse_blend_variant(const std::string& text, const std::string& whe
     const size_t slash = text.find('/');
     const std::string v = slash == std::string::npos ? "" : text.substr(slash + 1);
     if (slash == std::string::npos || (v != "true" && v != "false"))
-        throw Error(where, "'" + text + "' must be RESAMPLE/VISIBILITY, e.g. nearest/false");
+        throw Error(where, echoed(text) + " must be RESAMPLE/VISIBILITY, e.g. nearest/false");
     return {parse_resample(text.substr(0, slash), where), v == "true"};
 }
 

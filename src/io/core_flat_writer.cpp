@@ -16,9 +16,11 @@
 #include <OpenEXR/ImfStringVectorAttribute.h>
 #include <OpenEXR/ImfTimeCodeAttribute.h>
 #include <OpenEXR/ImfVecAttribute.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <cstring>
 #include <optional>
 
@@ -142,10 +144,27 @@ void pass_on(exr_context_t c, int p, const std::string& path, const Imf::Header&
     }
 }
 
+// The core API's write callback: `size` bytes at `offset` of the descriptor in `user_data`.
+int64_t write_to_fd(exr_const_context_t ctxt, void* user_data, const void* buffer, uint64_t size,
+                    uint64_t offset, exr_stream_error_func_ptr_t error_cb) {
+    const int fd = *static_cast<const int*>(user_data);
+    const char* p = static_cast<const char*>(buffer);
+    uint64_t done = 0;
+    while (done < size) {
+        const ssize_t n = ::pwrite(fd, p + done, size_t(size - done), off_t(offset + done));
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            error_cb(ctxt, EXR_ERR_WRITE_IO, "%s", std::strerror(n < 0 ? errno : ENOSPC));
+            return -1;
+        }
+        done += uint64_t(n);
+    }
+    return int64_t(done);
+}
+
 }  // namespace
 
-CoreFlatWriter::CoreFlatWriter(const std::filesystem::path& file, const std::string& path,
-                               Bounds display, Bounds data_window,
+CoreFlatWriter::CoreFlatWriter(int fd, const std::string& path, Bounds display, Bounds data_window,
                                std::vector<ChannelSpec> channels, const ExrAttributes& attributes,
                                int threads)
     : path_(path),
@@ -157,8 +176,12 @@ CoreFlatWriter::CoreFlatWriter(const std::filesystem::path& file, const std::str
               [](const ChannelSpec& a, const ChannelSpec& b) { return a.name < b.name; });
     for (const ChannelSpec& c : channels_)
         row_bytes_ += size_t(data_.width()) * (c.type == SampleType::Half ? 2 : 4);
-    const exr_context_initializer_t init = core_context_initializer();
-    core_check(exr_start_write(&ctx_, file.c_str(), EXR_WRITE_FILE_DIRECTLY, &init), path_,
+    exr_context_initializer_t init = core_context_initializer();
+    // The library writes through our descriptor (write_fn): it never opens a file by name.
+    fd_ = fd;
+    init.user_data = &fd_;
+    init.write_fn = &write_to_fd;
+    core_check(exr_start_write(&ctx_, path_.c_str(), EXR_WRITE_FILE_DIRECTLY, &init), path_,
                "cannot write");
     try {
         define_part(display, attributes);

@@ -1,5 +1,6 @@
 #include "multirig/io/exr_writer.h"
 
+#include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfCompression.h>
 #include <OpenEXR/ImfDeepFrameBuffer.h>
@@ -13,11 +14,13 @@
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfThreading.h>
-
-#include <Imath/half.h>
+#include <unistd.h>
 
 #include <cassert>
+#include <cerrno>
+#include <cstring>
 #include <set>
+#include <stdexcept>
 
 #include "multirig/base/error.h"
 #include "multirig/io/core_flat_writer.h"
@@ -73,6 +76,28 @@ void check_flat_layout(const std::string& path, Bounds display, Bounds data, con
     if (channels.empty()) throw Error(path, "no channels to write");
 }
 
+// OpenEXR's C++ writers open a file by name; given this stream they write through the descriptor
+// of the temporary OutputFile created exclusively (not owned), never reopening a name.
+class FdOStream : public Imf::OStream {
+  public:
+    FdOStream(int fd, const std::string& path) : Imf::OStream(path.c_str()), fd_(fd) {}
+    void write(const char c[], int n) override {
+        if (n < 0 || !write_all(fd_, c, size_t(n)))
+            throw std::runtime_error(std::string("cannot write: ") + std::strerror(errno));
+        pos_ += uint64_t(n);
+    }
+    uint64_t tellp() override { return pos_; }
+    void seekp(uint64_t pos) override {
+        if (::lseek(fd_, off_t(pos), SEEK_SET) < 0)
+            throw std::runtime_error(std::string("cannot seek: ") + std::strerror(errno));
+        pos_ = pos;
+    }
+
+  private:
+    int fd_;
+    uint64_t pos_ = 0;
+};
+
 }  // namespace
 
 // One file of one or more parts, all flat or all deep scanline, written row block by row block.
@@ -114,9 +139,9 @@ public:
             next_row_.push_back(v.data_window.y0);
         }
         try {
+            stream_ = std::make_unique<FdOStream>(out_.fd(), path);
             file_ = std::make_unique<Imf::MultiPartOutputFile>(
-                out_.temp_path().c_str(), headers.data(), int(headers.size()), false,
-                Imf::globalThreadCount());
+                *stream_, headers.data(), int(headers.size()), false, Imf::globalThreadCount());
         } catch (...) {
             rethrow_exr_error(path, "cannot write");
         }
@@ -245,7 +270,8 @@ private:
     std::vector<ExrView> views_;
     std::vector<ChannelSpec> channels_;
     std::vector<int> next_row_;
-    std::unique_ptr<Imf::MultiPartOutputFile> file_;
+    std::unique_ptr<FdOStream> stream_;
+    std::unique_ptr<Imf::MultiPartOutputFile> file_;  // before stream_ in destruction
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -255,7 +281,7 @@ FlatExrWriter::FlatExrWriter(const std::string& path, Bounds display_window, Bou
                              int threads)
     : out_(std::make_unique<OutputFile>(path)) {
     check_flat_layout(path, display_window, data_window, channels);
-    w_ = std::make_unique<CoreFlatWriter>(out_->temp_path(), path, display_window, data_window,
+    w_ = std::make_unique<CoreFlatWriter>(out_->fd(), path, display_window, data_window,
                                           std::move(channels), attributes, threads);
 }
 FlatExrWriter::~FlatExrWriter() { w_.reset(); }  // before out_ removes the unfinished file

@@ -1,16 +1,23 @@
 #include "multirig/io/output_file.h"
 
+#include <fcntl.h>
+#include <limits.h>
 #include <signal.h>
+#include <sys/random.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
-#include <fstream>
+#include <cstring>
+#include <random>
 #include <system_error>
 
+#include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
 
 namespace fs = std::filesystem;
@@ -27,10 +34,29 @@ std::string host_name() {
     return s;
 }
 
-// The temporary names of `final` are ".<stem>.tmp-<host>-<pid>-<n><ext>" beside it.
+// The temporary names of `final` are ".<stem>.tmp-<host>-<pid>-<random><ext>" beside it.
 std::string temp_prefix(const fs::path& final) {
     std::string prefix(1, '.');
     return prefix.append(final.stem().string()).append(".tmp-");
+}
+
+// 64 random bits as 16 hex digits: the part of a temporary name no one can predict.
+std::string random_part() {
+    uint64_t r = 0;
+    if (getrandom(&r, sizeof r, 0) != ssize_t(sizeof r)) {
+        std::random_device device;  // getrandom missing (old kernel): the same source, by name
+        r = (uint64_t(device()) << 32) ^ device();
+    }
+    char text[17];
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(r));
+    return text;
+}
+
+// Whether `path` is a regular file of this user: what a stale temporary is (a planted link or
+// FIFO, or another user's file, is not ours to remove).
+bool own_regular_file(const fs::path& path) {
+    struct stat st {};
+    return ::lstat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && st.st_uid == ::geteuid();
 }
 
 // Removes the temporary files of `final` left by processes of this host that are gone (killed,
@@ -46,17 +72,90 @@ void remove_stale_temps(const fs::path& final, const std::string& host) {
         if (name.rfind(prefix, 0) != 0 || name.size() < prefix.size() + ext.size() ||
             name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
             continue;
-        const std::string fields = name.substr(prefix.size());  // "<pid>-<n><ext>"
+        const std::string fields = name.substr(prefix.size());  // "<pid>-<random><ext>"
         char* end_pid = nullptr;
         const long pid = std::strtol(fields.c_str(), &end_pid, 10);
         if (pid <= 0 || *end_pid != '-' || pid == ::getpid()) continue;
-        if (::kill(pid_t(pid), 0) != 0 && errno == ESRCH) {
+        if (::kill(pid_t(pid), 0) != 0 && errno == ESRCH && own_regular_file(it->path())) {
             std::error_code rm;
             fs::remove(it->path(), rm);
         }
     }
 }
+
+// The temporary names remove_temporaries_now() unlinks: a fixed table, so that a signal handler
+// reads it without locks or allocation. A slot is claimed (kClaimed) before its name is written
+// and published (kLive) after, so that the handler never reads half a name. A temporary without
+// a slot (all taken, or a name longer than PATH_MAX) is still removed by its OutputFile, only
+// not by a signal's handler.
+constexpr int kFree = 0, kClaimed = 1, kLive = 2;
+constexpr int kSlots = 256;
+struct TempSlot {
+    std::atomic<int> state{kFree};
+    pid_t owner = 0;  // a forked child inherits the table, not the parent's files
+    char name[PATH_MAX];
+};
+static_assert(std::atomic<int>::is_always_lock_free, "a signal handler reads the slots");
+TempSlot g_temps[kSlots];
+
+int register_temp(const fs::path& temp) {
+    std::error_code ec;
+    const std::string name = fs::absolute(temp, ec).string();  // the handler may not know the cwd
+    if (ec || name.size() >= PATH_MAX) return -1;
+    for (int i = 0; i < kSlots; ++i) {
+        int expected = kFree;
+        if (!g_temps[i].state.compare_exchange_strong(expected, kClaimed)) continue;
+        std::memcpy(g_temps[i].name, name.c_str(), name.size() + 1);
+        g_temps[i].owner = ::getpid();
+        g_temps[i].state.store(kLive, std::memory_order_release);
+        return i;
+    }
+    return -1;
+}
+
+void unregister_temp(int slot) {
+    if (slot < 0) return;
+    g_temps[slot].state.store(kClaimed, std::memory_order_release);  // no longer to be unlinked
+    g_temps[slot].state.store(kFree, std::memory_order_release);
+}
 }  // namespace
+
+int create_exclusive(const fs::path& path) {
+    int fd;
+    do fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+    while (fd < 0 && errno == EINTR);
+    return fd;
+}
+
+void remove_temporaries_now() noexcept {
+    const pid_t self = ::getpid();
+    for (TempSlot& slot : g_temps)
+        if (slot.state.load(std::memory_order_acquire) == kLive && slot.owner == self)
+            ::unlink(slot.name);
+}
+
+extern "C" void remove_temporaries_and_die(int signal) {
+    const int saved = errno;
+    remove_temporaries_now();
+    struct sigaction sa {};
+    sa.sa_handler = SIG_DFL;
+    sigemptyset(&sa.sa_mask);
+    sigaction(signal, &sa, nullptr);
+    ::raise(signal);  // delivered once this handler returns (the signal is blocked while it runs)
+    errno = saved;
+}
+
+bool write_all(int fd, const void* bytes, size_t size) {
+    const char* p = static_cast<const char*>(bytes);
+    while (size > 0) {
+        const ssize_t n = ::write(fd, p, size);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        p += n;
+        size -= size_t(n);
+    }
+    return true;
+}
 
 OutputFile::OutputFile(fs::path final_path) : final_(std::move(final_path)) {
     if (final_.empty()) throw Error("", "empty output file name");
@@ -66,35 +165,48 @@ OutputFile::OutputFile(fs::path final_path) : final_(std::move(final_path)) {
     if (fs::is_directory(final_, ec)) throw Error(final_.string(), "is a folder");
     static const std::string host = host_name();
     remove_stale_temps(final_, host);
-    static std::atomic<unsigned> counter{0};
-    std::string name = temp_prefix(final_);
-    name.append(host).append("-").append(std::to_string(::getpid())).append("-");
-    name.append(std::to_string(counter++)).append(final_.extension().string());
-    temp_ = folder / name;
+    const std::string fixed = temp_prefix(final_) + host + "-" + std::to_string(::getpid()) + "-";
+    // A taken name (64 random bits: only a planted file) is never opened: another is drawn.
+    for (int attempt = 0; attempt < 16 && fd_ < 0; ++attempt) {
+        temp_ = folder / (fixed + random_part() + final_.extension().string());
+        fd_ = create_exclusive(temp_);
+        if (fd_ < 0 && errno != EEXIST) break;
+    }
+    if (fd_ < 0)
+        throw Error(final_.string(), "cannot create the temporary file " + temp_.string() + ": " +
+                                         std::strerror(errno));
+    slot_ = register_temp(temp_);
+}
+
+void OutputFile::close_file() {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
 }
 
 OutputFile::~OutputFile() {
-    if (!committed_) {
-        std::error_code ec;
-        fs::remove(temp_, ec);
-    }
+    close_file();
+    if (!committed_) ::unlink(temp_.c_str());  // ours: created exclusively, a regular file
+    unregister_temp(slot_);
 }
 
 void OutputFile::commit() {
+    const bool closed = fd_ < 0 || ::close(fd_) == 0;  // NFS reports a failed write at close
+    const int close_errno = errno;
+    fd_ = -1;
+    if (!closed)
+        throw Error(final_.string(), std::string("cannot write: ") + std::strerror(close_errno));
     std::error_code ec;
     fs::rename(temp_, final_, ec);
     if (ec) throw Error(final_.string(), "cannot rename the finished output into place: " + ec.message());
     committed_ = true;
+    unregister_temp(slot_);
+    slot_ = -1;
 }
 
 void write_text_file(const std::filesystem::path& path, const std::string& text) {
     OutputFile out(path);
-    {
-        std::ofstream f(out.temp_path(), std::ios::binary);
-        f << text;
-        f.flush();
-        if (!f) throw Error(path.string(), "cannot write");
-    }
+    if (!write_all(out.fd(), text.data(), text.size()))
+        throw Error(path.string(), std::string("cannot write: ") + std::strerror(errno));
     out.commit();
 }
 
@@ -116,7 +228,9 @@ void check_output_name(const std::string& name, std::initializer_list<const char
                        const std::string& where) {
     if (name.empty()) throw Error(where, "must not be empty");
     if (holds_control_character(name))
-        throw Error(where, "'" + printable(name) + "' holds a control character");
+        throw Error(where, echoed(name) + " holds a control character");
+    std::error_code ec;
+    if (fs::is_directory(name, ec)) throw Error(where, echoed(name) + " is a folder");
     if (extensions.size() == 0) return;
     std::string ext = fs::path(name).extension().string();
     for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -125,7 +239,7 @@ void check_output_name(const std::string& name, std::initializer_list<const char
         if (ext == e) return;
         list += (list.empty() ? "" : " or ") + std::string(e);
     }
-    throw Error(where, "'" + printable(name) + "' must end in " + list);
+    throw Error(where, echoed(name) + " must end in " + list);
 }
 
 std::string file_identity(const std::string& path) {

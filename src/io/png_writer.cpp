@@ -1,6 +1,7 @@
 #include "multirig/io/png_writer.h"
 
 #include <png.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -85,8 +86,13 @@ PngWriter::PngWriter(const std::string& path, int width, int height, bool keep_a
     m.height = height;
     m.alpha = keep_alpha;
     m.row.resize(size_t(width) * (keep_alpha ? 4 : 3));
-    m.fp = std::fopen(m.out.temp_path().c_str(), "wb");
-    if (!m.fp) throw Error(path, "cannot create the file");
+    // Through the temporary OutputFile created (a copy of its descriptor: fclose closes this one).
+    const int fd = ::dup(m.out.fd());
+    m.fp = fd < 0 ? nullptr : ::fdopen(fd, "wb");
+    if (!m.fp) {
+        if (fd >= 0) ::close(fd);
+        throw Error(path, "cannot create the file");
+    }
     m.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, m.message, on_error, on_warning);
     if (!m.png) throw Error(path, "cannot start libpng");
     m.info = png_create_info_struct(m.png);

@@ -33,10 +33,10 @@ namespace multirig {
 
 class CoreFlatWriter {
   public:
-    /// Writes to `file` (a temporary name); errors name `path` (the name the user gave).
-    CoreFlatWriter(const std::filesystem::path& file, const std::string& path, Bounds display,
-                   Bounds data_window, std::vector<ChannelSpec> channels,
-                   const ExrAttributes& attributes, int threads);
+    /// Writes to `fd` (an OutputFile's temporary, not owned); errors name `path` (the name the
+    /// user gave).
+    CoreFlatWriter(int fd, const std::string& path, Bounds display, Bounds data_window,
+                   std::vector<ChannelSpec> channels, const ExrAttributes& attributes, int threads);
     ~CoreFlatWriter();  ///< an unfinished file is left incomplete (its OutputFile removes it)
     CoreFlatWriter(const CoreFlatWriter&) = delete;
     CoreFlatWriter& operator=(const CoreFlatWriter&) = delete;
@@ -51,6 +51,7 @@ class CoreFlatWriter {
     void write_chunks(int first, int last);
 
     std::string path_;
+    int fd_ = -1;  // the core API's write callback reads it through user_data
     exr_context_t ctx_ = nullptr;
     Bounds data_;
     std::vector<ChannelSpec> channels_;  // sorted by name, the order chunks store them

@@ -1,11 +1,20 @@
 // Outputs are written under a temporary name in the target folder and renamed on success, so that
 // a failed or interrupted run never leaves a partial file under the final name.
 //
-// The temporary name is `.<stem>.tmp-<host>-<pid>-<n><ext>` in the same folder (same file
-// system, so the rename is atomic on POSIX), keeping the extension. A process killed outright
-// (SIGKILL, out of memory) leaves its temporary files; the next OutputFile of the same final name
-// removes those of this host whose pid is gone (a live process's, or another host's writing to a
-// shared folder, are left alone). A missing target folder is made by the
+// The temporary name is `.<stem>.tmp-<host>-<pid>-<random><ext>` in the same folder (same file
+// system, so the rename is atomic on POSIX), keeping the extension. It is created exclusively
+// (O_CREAT|O_EXCL|O_NOFOLLOW: create_exclusive below) and written through the descriptor that
+// created it, never reopened by name: a file, symlink or FIFO someone planted at the name is
+// never opened, followed, truncated or blocked on, and the random part (64 bits) makes the name
+// unpredictable. The final rename replaces whatever is at the final name: a symlink there is
+// replaced itself, its target is never written.
+//
+// A process killed outright (SIGKILL, out of memory) leaves its temporary files; the next
+// OutputFile of the same final name removes those of this host whose pid is gone (regular files
+// of this user only; a live process's, or another host's writing to a shared folder, are left
+// alone). A process stopped by a signal removes them itself: every live OutputFile's temporary
+// name is kept in a fixed table that remove_temporaries_now() unlinks from a signal handler.
+// A missing target folder is made by the
 // constructor (as a Write node with "create directories" does), the same for every command; one
 // that cannot be made is an Error naming it, raised before any work is done.
 //
@@ -32,15 +41,40 @@ public:
 
     const std::filesystem::path& temp_path() const { return temp_; }
     const std::filesystem::path& final_path() const { return final_; }
-    /// Renames temp -> final (replacing an existing final file). Error on failure.
+    /// The temporary file, open for writing (owned: closed by commit() or the destructor). Write
+    /// through it, never by temp_path(): the name could be replaced under us, the file cannot.
+    int fd() const { return fd_; }
+    /// Closes the file and renames temp -> final (replacing an existing final file, or a symlink
+    /// there itself). Error on failure.
     void commit();
     bool committed() const { return committed_; }
 
 private:
-    std::filesystem::path final_;
-    std::filesystem::path temp_;
-    bool committed_ = false;
+  void close_file();
+  std::filesystem::path final_;
+  std::filesystem::path temp_;
+  int fd_ = -1;
+  int slot_ = -1;  // in the table remove_temporaries_now() unlinks
+  bool committed_ = false;
 };
+
+/// Creates `path` as a new, empty regular file open for writing (mode 0666 less the umask):
+/// O_CREAT|O_EXCL|O_NOFOLLOW|O_CLOEXEC, so that anything already at `path` (a file, a symlink even
+/// dangling, a FIFO) is refused with EEXIST, never opened or followed. Returns the descriptor, or
+/// -1 with errno set.
+int create_exclusive(const std::filesystem::path& path);
+
+/// Unlinks the temporary file of every OutputFile of this process not yet committed or destroyed.
+/// Async-signal-safe (atomics and unlink on a fixed table, no allocation): a signal handler that
+/// ends the process calls it first, so that no temporary is left behind.
+void remove_temporaries_now() noexcept;
+
+/// A signal handler for a signal that should end the process: remove_temporaries_now(), then the
+/// signal's default action (the process ends by the signal, as if no handler were installed).
+extern "C" void remove_temporaries_and_die(int signal);
+
+/// Writes all of `bytes` to `fd` (retrying short writes and EINTR); false with errno on failure.
+bool write_all(int fd, const void* bytes, size_t size);
 
 /// Writes a whole text file (JSON, SVG, README) under a temporary name and renames it into place.
 void write_text_file(const std::filesystem::path& path, const std::string& text);
@@ -54,8 +88,8 @@ void make_output_folder(const std::filesystem::path& dir, const std::string& whe
 bool holds_control_character(std::string_view name);
 
 /// An output name is not empty, holds no control character (NUL included: a name cut short would
-/// be written elsewhere) and, when `extensions` are given, ends in one of them (case-insensitive,
-/// e.g. {".exr"}): Error(where, ...) otherwise.
+/// be written elsewhere), is not an existing folder and, when `extensions` are given, ends in one
+/// of them (case-insensitive, e.g. {".exr"}): Error(where, ...) otherwise.
 void check_output_name(const std::string& name, std::initializer_list<const char*> extensions,
                        const std::string& where);
 
