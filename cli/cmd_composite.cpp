@@ -74,6 +74,7 @@ Shot load_frames(const CompositeArgs& a, std::vector<int>& frames) {
 // --skip-done: a frame whose stamp matches is kept; its statistics come from the stamp.
 bool skip_if_done(const Shot& shot, int frame, const FrameJobOptions& o, nlohmann::json& stats) {
     const StampCheck done = check_frame_stamp(shot, frame, o);
+    if (done.damaged) warn(done.reason);
     if (done.state != StampState::Done) return false;
     nlohmann::json fj = done.stamp["stats"];
     fj["frame"] = frame;
@@ -92,6 +93,9 @@ void check_stats_file(const std::string& stats, const Shot& shot, int frame) {
 }
 
 void run(const CompositeArgs& a) {
+    // Before anything is read or written: a folder, or a name with a control character, is no
+    // --stats file (found only after the frames were written and stamped, it left them behind).
+    if (!a.stats.empty()) check_output_name(a.stats, {}, "--stats");
     FrameJobOptions o = a.job;
     if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
     o.threads = use_threads(a.job.threads);
@@ -130,12 +134,17 @@ void run(const CompositeArgs& a) {
 void setup(CLI::App& app) {
     auto args = std::make_shared<CompositeArgs>();
     CLI::App* cmd = app.add_subcommand("composite", "Composite a shot's rigs into one stereo pair");
-    cmd->add_option("shot", args->shot, "Shot file (JSON, docs/shot-file.md)")->required();
+    cmd->add_option("shot", args->shot, "Shot file (JSON, docs/shot-file.md)")
+        ->required()
+        ->check(not_empty());
     cmd->add_option("--frames", args->frames, "Frames A-B (or A, or A-BxSTEP)");
-    cmd->add_option("--engine", args->engine, "auto, reference, march, quadtree or splat");
+    cmd->add_option("--engine", args->engine, "auto, reference, march, quadtree or splat")
+        ->check(not_empty());
     cmd->add_option("--threads", args->job.threads,
-                    "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)");
-    cmd->add_option("--stats", args->stats, "Write the per-frame statistics (JSON)");
+                    "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
+        ->check(not_empty());
+    cmd->add_option("--stats", args->stats, "Write the per-frame statistics (JSON)")
+        ->check(not_empty());
     cmd->add_flag("--allow-inconsistent", args->job.allow_inconsistent,
                   "Proceed (with a warning) when a blend is not disparity-consistent");
     cmd->add_flag("--skip-done", args->skip_done,

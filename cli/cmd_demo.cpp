@@ -15,7 +15,7 @@ struct DemoArgs {
     std::string out = "multirig-demo";
     std::string size = "1024x429";
     int spp = DemoOptions{}.spp;
-    uint64_t seed = 0;
+    long long seed = 0;  // checked by seed_range(): a negative one is refused
     int threads = 0;
 };
 
@@ -26,6 +26,7 @@ void run(const DemoArgs& a) {
     o.spp = a.spp;
     o.seed = a.seed;
     o.threads = use_threads(a.threads);
+    o.cancel = stop_on_signals();
     o.log = [](const std::string& line) { std::fprintf(stderr, "multirig: %s\n", line.c_str()); };
     DemoResult r = run_demo(o);
     std::printf("%-8s %-7s %-6s %12s %12s %9s\n", "variant", "shape", "alpha", "err left",
@@ -52,9 +53,11 @@ void setup(CLI::App& app) {
     cmd->add_option("--size", args->size, "Image size WxH (default 1024x429)");
     cmd->add_option("--spp", args->spp, "Rays per pixel of renders and truth (default 8)")
         ->check(CLI::Range(1, 1024));
-    cmd->add_option("--seed", args->seed, "Jitter seed");
-    cmd->add_option("--threads", args->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
-        ->check(CLI::Range(0, 1024));
+    cmd->add_option("--seed", args->seed, "Jitter seed")->check(seed_range());
+    cmd->add_option("--threads", args->threads,
+                    "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
+        ->check(CLI::Range(0, 1024))
+        ->check(not_empty());
     cmd->callback([args] { run(*args); });
 }
 

@@ -47,7 +47,10 @@ void setup(CLI::App& app) {
                     "first view for .png)");
     cmd->add_option("--max-memory", a->max_memory, "cap on the samples one read holds (e.g. 2G)")
         ->capture_default_str();
-    cmd->add_option("--threads", a->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")->capture_default_str();
+    cmd->add_option("--threads", a->threads,
+                    "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
+        ->capture_default_str()
+        ->check(not_empty());
     cmd->add_option("--block-rows", a->block_rows, "rows read and flattened at a time")
         ->capture_default_str();
     cmd->callback([a] { run(*a); });

@@ -25,7 +25,7 @@ struct RenderArgs {
     std::string out;
     std::string size;
     int spp = RenderOptions{}.spp;
-    uint64_t seed = 0;
+    long long seed = 0;  // checked by seed_range(): a negative one is refused
     bool multiview = false;
     int threads = 0;
     std::string curved;  // --curved SHOT.json: the shot's curved-ray ground truth instead
@@ -117,11 +117,14 @@ void setup(CLI::App& app) {
                     "Image size WxH; the camera is scaled to keep the framing");
     cmd->add_option("--spp", args->spp, "Jittered rays per pixel (default 8)")
         ->check(CLI::Range(1, 1024));
-    cmd->add_option("--seed", args->seed, "Jitter seed (same seed, same files)");
+    cmd->add_option("--seed", args->seed, "Jitter seed (same seed, same files)")
+        ->check(cli::seed_range());
     cmd->add_flag("--multiview", args->multiview,
                   "One multi-part file per rig, DIR/<rig>.exr, with views left and right");
-    cmd->add_option("--threads", args->threads, "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
-        ->check(CLI::Range(0, 1024));
+    cmd->add_option("--threads", args->threads,
+                    "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
+        ->check(CLI::Range(0, 1024))
+        ->check(cli::not_empty());
     cmd->add_option("--curved", args->curved,
                     "Instead of deep renders: the shot's curved-ray ground truth, "
                     "DIR/truth.left.exr and DIR/truth.right.exr (flat R G B A Z)");

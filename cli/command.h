@@ -21,9 +21,17 @@ void warn(const std::string& text);
 /// The flag a command's job checks between blocks of rows (base/cancel.h). A command that passes
 /// it on calls this first: from then on SIGINT and SIGTERM set it (to the signal's number)
 /// instead of ending the process, and main() reports the Cancelled job in one line and exits
-/// 128 + the signal (130, 143). A second signal ends the process at once. Commands that do not
-/// call it keep the signals' default action.
+/// 128 + the signal (130, 143). A second signal ends the process at once, after unlinking every
+/// temporary file (io/output_file.h). Commands that do not call it end on the signal, their
+/// temporaries removed first. Signals the caller ignores (nohup) stay ignored.
 const CancelFlag* stop_on_signals();
+
+/// A validator for options whose value may not be empty (`--stats ''`, `--threads ''` would
+/// otherwise mean "not given" or 0).
+const CLI::Validator& not_empty();
+
+/// `--seed`: 0..kMaxSeed (render/deep_renderer.h), the rule Python's render(seed=) has too.
+const CLI::Validator& seed_range();
 
 /// The one place the CLI resolves `--threads` (`option` names it in errors): N > 0 as given, 0 the
 /// process's CPU allowance (affinity mask and cgroup quota, base/threads.h). As the application it

@@ -1,20 +1,23 @@
 // multirig: the command-line tool. Thin: parses arguments and calls the library.
 #include <ImfThreading.h>
 #include <malloc.h>
-
 #include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
 #include "command.h"
 #include "multirig/base/error.h"
 #include "multirig/base/threads.h"
+#include "multirig/io/output_file.h"
+#include "multirig/render/deep_renderer.h"
 
 namespace multirig::cli {
 namespace {
@@ -32,17 +35,41 @@ namespace {
 CancelFlag stop_signal{0};
 
 extern "C" void on_stop_signal(int signal) {
-    if (stop_signal.exchange(signal) != 0) _exit(128 + signal);  // the second: now
+    if (stop_signal.exchange(signal) != 0) {  // the second: now, but never leaving temporaries
+        remove_temporaries_now();
+        _exit(128 + signal);
+    }
+}
+
+// SIGHUP too: a closed terminal or ssh session stops the job as cleanly as Ctrl-C. A signal the
+// caller ignores (nohup's SIGHUP, a background job's SIGINT) stays ignored.
+void handle_stop_signals(void (*handler)(int)) {
+    for (const int signal : {SIGINT, SIGTERM, SIGHUP}) {
+        struct sigaction old {};
+        if (sigaction(signal, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+        struct sigaction sa {};
+        sa.sa_handler = handler;
+        sigemptyset(&sa.sa_mask);
+        sigaction(signal, &sa, nullptr);
+    }
 }
 }  // namespace
 
 const CancelFlag* stop_on_signals() {
-    struct sigaction sa {};
-    sa.sa_handler = on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    // SIGHUP too: a closed terminal or ssh session stops the job as cleanly as Ctrl-C.
-    for (const int signal : {SIGINT, SIGTERM, SIGHUP}) sigaction(signal, &sa, nullptr);
+    handle_stop_signals(on_stop_signal);
     return &stop_signal;
+}
+
+const CLI::Validator& not_empty() {
+    static const CLI::Validator v(
+        [](const std::string& value) { return value.empty() ? "must not be empty" : ""; }, "",
+        "NOT EMPTY");
+    return v;
+}
+
+const CLI::Validator& seed_range() {
+    static const CLI::Validator v = CLI::Range(0LL, kMaxSeed);
+    return v;
 }
 
 void warn(const std::string& text) { std::cerr << "multirig: warning: " << text << "\n"; }
@@ -74,6 +101,9 @@ void keep_freed_memory() {
 int main(int argc, char** argv) {
     using namespace multirig;
     cli::keep_freed_memory();
+    // Until a command takes the signals as stop requests (stop_on_signals), they end the process
+    // as by default, its temporary files removed first.
+    cli::handle_stop_signals(remove_temporaries_and_die);
     CLI::App app{"multirig: seamless stereo compositing of deep images from several camera rigs",
                  "multirig"};
     app.set_version_flag("--version", std::string(MULTIRIG_VERSION));
@@ -100,6 +130,12 @@ int main(int argc, char** argv) {
     } catch (const std::bad_alloc&) {
         std::cerr << "multirig: out of memory; try fewer --threads or a lower --max-memory\n";
         return 2;
+    } catch (const std::filesystem::filesystem_error& e) {
+        // Before system_error, its base. As every other message: "<file>: <problem>" (not
+        // "filesystem error: status: ...").
+        std::cerr << "multirig: " << printable(e.path1().string()) << ": " << e.code().message()
+                  << "\n";
+        return 2;
     } catch (const std::system_error& e) {
         // A thread that could not start (EAGAIN: address space or process limits, `ulimit`).
         if (e.code() != std::errc::resource_unavailable_try_again) {
@@ -110,6 +146,13 @@ int main(int argc, char** argv) {
                   << "): the process's memory or thread limit is too low; try fewer --threads\n";
         return 2;
     } catch (const std::exception& e) {
+        // TBB reports a worker thread it could not start in words of its own.
+        if (std::string_view(e.what()).rfind("pthread_create", 0) == 0) {
+            std::cerr
+                << "multirig: cannot start a thread (" << e.what()
+                << "): the process's memory or thread limit is too low; try fewer --threads\n";
+            return 2;
+        }
         std::cerr << "multirig: " << e.what() << "\n";
         return 2;
     }

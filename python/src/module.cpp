@@ -1,5 +1,26 @@
 // multirig._multirig: the extension module behind `import multirig` (DESIGN.md 10).
+#include <signal.h>
+
 #include "bindings.h"
+#include "multirig/io/output_file.h"
+
+namespace {
+// SIGTERM (a farm's scancel) and SIGHUP (a closed terminal) end Python by default, which would
+// leave the temporaries of a composite, render or flatten running without the GIL. Where they
+// still have their default action, they keep it, the temporaries removed first. SIGINT is
+// Python's (KeyboardInterrupt at the job's next block, which removes them as it unwinds); a
+// handler the program installs replaces this one.
+void remove_temporaries_on_termination() {
+    for (const int signal : {SIGTERM, SIGHUP}) {
+        struct sigaction old {};
+        if (sigaction(signal, nullptr, &old) != 0 || old.sa_handler != SIG_DFL) continue;
+        struct sigaction sa {};
+        sa.sa_handler = multirig::remove_temporaries_and_die;
+        sigemptyset(&sa.sa_mask);
+        sigaction(signal, &sa, nullptr);
+    }
+}
+}  // namespace
 
 PYBIND11_MODULE(_multirig, m) {
     using namespace multirig::python;
@@ -15,4 +36,5 @@ PYBIND11_MODULE(_multirig, m) {
     bind_composite(m);
     bind_threads(m);
     bind_render(m);
+    remove_temporaries_on_termination();
 }

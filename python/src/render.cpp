@@ -77,7 +77,7 @@ py::list render(py::object scene_obj, py::object rigs_obj, py::object size, py::
     const RigSet rigs = sized(rigs_arg(rigs_obj, scene, o.rigs_where), size);
     o.scene_label = scene.label;
     o.render.spp = int_arg(spp, "render: spp", 1, 1024);
-    o.render.seed = uint64_t(int_arg(seed, "render: seed", 0, std::numeric_limits<int>::max()));
+    o.render.seed = uint64_t(int_arg(seed, "render: seed", 0, int(kMaxSeed)));
     o.multiview = bool_arg(multiview, "render: multiview");
     o.render.threads = int_arg(threads, "render: threads", 0, 1 << 16);
     const std::string dir = path_arg(out_dir, "render: out_dir");

@@ -22,6 +22,7 @@
 #include "multirig/render/builtin_scenes.h"
 #include "multirig/render/deep_renderer.h"
 #include "multirig/render/render_job.h"
+#include "multirig/stereo/rig_config.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -57,8 +58,7 @@ bool all_exist(const fs::path& dir, const std::vector<std::string>& files) {
 json load_stamps(const fs::path& path) {
     if (!fs::exists(path)) return json::object();
     try {
-        std::ifstream f(path);
-        json j = json::parse(f);
+        const json j = load_json_file(path.string());  // never a FIFO: regular_file.h
         return j.is_object() ? j : json::object();
     } catch (const std::exception&) {
         return json::object();  // a damaged stamp file only means: redo everything
@@ -249,6 +249,7 @@ void stage_renders(DemoRun& run) {
     ro.render.seed = o.seed;
     ro.render.threads = o.threads;
     ro.convergence_attribute = false;
+    ro.cancel = o.cancel;
     if (o.log) ro.progress.started = [&](const std::string& f) { o.log("rendering renders/" + f); };
     render_deep_files(run.scene, run.rs, run.dir / "renders", ro);
     run.result.render_seconds = since(t0);
@@ -281,6 +282,7 @@ DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
     Shot shot = load_shot(shot_path.string());
     FrameJobOptions fo;
     fo.threads = run.o.threads;
+    fo.cancel = run.o.cancel;
     FrameResult fr = run_frame(shot, 0, fo);
     dv.seconds = fr.seconds;
     dv.stats = fr.stats.to_json();
@@ -295,6 +297,7 @@ void stage_truth(DemoRun& run) {
     to.render.spp = o.spp;
     to.render.seed = o.seed;
     to.render.threads = o.threads;
+    to.cancel = o.cancel;
     const BlendSettings main_blend = load_shot((run.dir / kVariants[0].shot).string()).blends.at(0);
     const json truth_stamp = {{"renders", run.render_stamp},
                               {"blend", main_blend.to_string()},

@@ -3,6 +3,7 @@
 // time and memory (a child process measured with wait4), nothing written and nothing replaced.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -348,6 +349,98 @@ TEST_F(HostileInput, AThreadThatCannotStartNamesTheThreadsOption) {
     const bool memory = r.err.find("out of memory") != std::string::npos;
     EXPECT_TRUE(thread || memory) << r.err;  // which allocation fails first depends on the libc
     EXPECT_FALSE(fs::exists(dir_ / "comp" / "left.exr"));
+}
+
+}  // namespace multirig
+
+namespace multirig {
+
+// Issue 35, items 8 and 9: option values checked before anything is written. `--stats renders`
+// (a folder) wrote and stamped the frame, then exited 2; `--stats ''`, `--threads ''` and
+// `--engine ''` were taken as the defaults; `--stats $'st\x01ats.json'` was accepted; render
+// --seed -1 was accepted by the CLI and refused by Python.
+TEST_F(HostileInput, OptionValuesAreCheckedBeforeAnythingIsWritten) {
+    const std::string path = write_shot(shot());
+    fs::create_directories(dir_ / "renders");
+    expect_refused({"composite", path, "--stats", (dir_ / "renders").string()}, "--stats");
+    expect_refused({"composite", path, "--stats",
+                    (dir_ / "st\x01"
+                            "ats.json")
+                        .string()},
+                   "--stats");
+    for (const char* option : {"--stats", "--threads", "--engine"}) {
+        SCOPED_TRACE(option);
+        const auto before = test::list_dir(dir_.path());
+        const test::ChildRun r = run_measured({"composite", path, option, ""}, kTimeout);
+        EXPECT_EQ(r.exit_code, 2) << r.err;
+        EXPECT_NE(r.err.find(option), std::string::npos) << r.err;
+        EXPECT_EQ(test::list_dir(dir_.path()), before);
+    }
+    const test::ChildRun empty = run_measured({"composite", ""}, kTimeout);
+    EXPECT_EQ(empty.exit_code, 2) << empty.err;
+    EXPECT_NE(empty.err.find("shot: must not be empty"), std::string::npos) << empty.err;
+    const test::ChildRun seed = run_measured({"render", "--scene", "castle", "--size", "8x4",
+                                              "--seed", "-1", "-o", (dir_ / "seed").string()},
+                                             kTimeout);
+    EXPECT_EQ(seed.exit_code, 2) << seed.err;
+    EXPECT_NE(seed.err.find("--seed"), std::string::npos) << seed.err;
+    EXPECT_FALSE(fs::exists(dir_ / "seed"));
+}
+
+// Item 8: a rig name with a control character, from a shot.
+TEST_F(HostileInput, RigNamesWithAControlCharacterAreRefused) {
+    json j = shot();
+    j["rigs"][0]["name"] = "f\x01g";
+    expect_shot_refused(j, "rigs[0].name");
+}
+
+// Item 4: a FIFO as the shot file hung composite, analyze, report and farm status forever.
+TEST_F(HostileInput, AFifoAsTheShotFileIsRefusedWithoutBlocking) {
+    const std::string fifo = (dir_ / "fifo.json").string();
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    for (const std::vector<std::string>& args :
+         std::vector<std::vector<std::string>>{{"composite", fifo},
+                                               {"analyze", fifo},
+                                               {"report", fifo, "-o", (dir_ / "rep").string()},
+                                               {"farm", "status", fifo}})
+        expect_refused(args, fifo);
+}
+
+// Item 10: messages in the one-line format, naming the file, cut when they echo a huge value.
+TEST_F(HostileInput, MessagesNameTheFileAndStayShort) {
+    const std::string loop = (dir_ / "loop.json").string();
+    fs::create_symlink("loop.json", loop);
+    for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
+             {"composite", loop}, {"report", loop, "-o", (dir_ / "rep").string()}}) {
+        SCOPED_TRACE(args[0]);
+        const test::ChildRun r = run_measured(args, kTimeout);
+        EXPECT_EQ(r.exit_code, 2) << r.err;
+        EXPECT_EQ(r.err.rfind("multirig: " + loop + ": ", 0), 0u) << r.err;
+        EXPECT_EQ(r.err.find("filesystem error"), std::string::npos) << r.err;
+    }
+    json j = shot();
+    j["rigs"][0]["left"] = (dir_ / "loop.exr").string();
+    fs::create_symlink("loop.exr", dir_ / "loop.exr");
+    expect_refused({"composite", write_shot(j)}, (dir_ / "loop.exr").string());
+
+    // (An argument is at most 128 KiB: the number comes in a file.)
+    const fs::path digits = dir_ / "digits.json";
+    std::ofstream(digits) << "{\"rigs\": [{\"interaxial\": " << std::string(5000000, '7') << "}]}";
+    const test::ChildRun big = run_measured({"composite", digits.string()}, kTimeout);
+    EXPECT_EQ(big.exit_code, 2);
+    EXPECT_EQ(big.err.rfind("multirig: " + digits.string() + ": invalid JSON: ", 0), 0u)
+        << big.err.substr(0, 400);
+    EXPECT_LT(big.err.size(), 400u) << big.err.substr(0, 400);
+    const std::string frames(100000, '7');  // the longest argument there is
+    const test::ChildRun range =
+        run_measured({"composite", write_shot(shot()), "--frames", frames}, kTimeout);
+    EXPECT_EQ(range.exit_code, 2);
+    EXPECT_LT(range.err.size(), 400u) << range.err.substr(0, 400);
+
+    const test::ChildRun many =
+        run_measured({"composite", write_shot(shot()), "--threads", "1024"}, kTimeout);
+    EXPECT_EQ(many.exit_code, 0) << many.err;
+    EXPECT_EQ(many.err.find("TBB Warning"), std::string::npos) << many.err;
 }
 
 }  // namespace multirig

@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "multirig/base/cancel.h"
 #include "multirig/pipeline/composite_stats.h"
 #include "multirig/render/curved_truth.h"
 
@@ -47,6 +48,9 @@ struct DemoOptions {
     int threads = 0;    ///< 0: the process's CPU allowance (base/threads.h)
     /// One line per stage ("rendering renders/fg.left.exr", "skipped ..."); may be empty.
     std::function<void(const std::string&)> log;
+    /// Checked between blocks of rows of every render and composite (base/cancel.h): once set,
+    /// run_demo throws Cancelled, the unfinished file's temporary removed. Null: never.
+    const CancelFlag* cancel = nullptr;
 };
 
 struct DemoVariant {

@@ -48,9 +48,12 @@
 
 namespace multirig {
 
+/// The largest jitter seed a user may give (`--seed`, render(seed=)): one rule for every caller.
+inline constexpr long long kMaxSeed = 2147483647;
+
 struct RenderOptions {
     int spp = 8;  ///< rays per pixel (>= 1)
-    uint64_t seed = 0;
+    uint64_t seed = 0;   ///< 0..kMaxSeed (the CLI and Python check that one rule)
     bool jitter = true;  ///< false: rays at the centres of a regular grid (spp 1: pixel centre)
     int threads = 0;     ///< for parallel_rows: 0 = the CPU allowance, 1 = inline
 };
