@@ -3,15 +3,17 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 
 #include "multirig/base/error.h"
 #include "multirig/base/utc_time.h"
 #include "multirig/io/output_file.h"
+#include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/stereo/rig_config.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -27,16 +29,6 @@ json file_info(const std::string& name) {
     if (::stat(path.c_str(), &st) != 0) return {{"path", path}, {"size", -1}, {"mtime_ns", 0}};
     const long long mtime = (long long)st.st_mtim.tv_sec * 1000000000LL + st.st_mtim.tv_nsec;
     return {{"path", path}, {"size", (long long)st.st_size}, {"mtime_ns", mtime}};
-}
-
-json read_json_file(const std::string& path) {
-    std::ifstream in(path);
-    if (!in) throw Error(path, "cannot read the file");
-    try {
-        return json::parse(in);
-    } catch (const json::exception& e) {
-        throw Error(path, std::string("invalid JSON: ") + e.what());
-    }
 }
 
 std::string host_name() {
@@ -55,18 +47,24 @@ json slurm_task() {
     return j;
 }
 
+// A key's field as text, whatever its type: a stamp's key is compared, not trusted.
+std::string field_text(const json& key, const char* field) {
+    const json v = key.value(field, json("?"));
+    return v.is_string() ? v.get<std::string>() : v.dump();
+}
+
 // Why two keys differ, in the user's words (the first difference found).
 std::string key_difference(const json& was, const json& now) {
-    if (was.value("version", "") != now.value("version", ""))
-        return "written by multirig " + was.value("version", "?") + ", this is " +
-               now.value("version", "?");
+    if (was.value("version", json()) != now.value("version", json()))
+        return "written by multirig " + field_text(was, "version") + ", this is " +
+               field_text(now, "version");
     if (was.value("shot", json()) != now.value("shot", json())) return "the shot file changed";
-    if (was.value("engine", "") != now.value("engine", ""))
-        return "engine was " + was.value("engine", "?") + ", now " + now.value("engine", "?");
+    if (was.value("engine", json()) != now.value("engine", json()))
+        return "engine was " + field_text(was, "engine") + ", now " + field_text(now, "engine");
     const json a = was.value("inputs", json::array()), b = now.value("inputs", json::array());
-    if (a.size() != b.size()) return "the shot's inputs changed";
+    if (!a.is_array() || a.size() != b.size()) return "the shot's inputs changed";
     for (size_t i = 0; i < a.size(); ++i)
-        if (a[i] != b[i]) return "input " + b[i].value("path", "?") + " changed";
+        if (a[i] != b[i]) return "input " + field_text(b[i], "path") + " changed";
     return "the stamp's key differs";
 }
 
@@ -100,7 +98,7 @@ json frame_stamp_key(const Shot& shot, int frame, const FrameJobOptions& options
             for (const auto& pattern : eye.passes)
                 inputs.push_back(file_info(expand_frame(pattern, frame)));
     return {{"version", MULTIRIG_VERSION},
-            {"shot", read_json_file(shot.file)},
+            {"shot", load_json_file(shot.file)},
             {"engine", to_string(options.engine.value_or(shot.engine))},
             {"inputs", inputs}};
 }
@@ -129,26 +127,84 @@ void write_frame_stamp(const Shot& shot, const FrameResult& result, const json& 
     write_text_file(path, stamp.dump(1) + "\n");
 }
 
+namespace {
+bool is_file_info(const json& j) {
+    return j.is_object() && j.contains("path") && j["path"].is_string() && j.contains("size") &&
+           j["size"].is_number_integer() && j.contains("mtime_ns") &&
+           j["mtime_ns"].is_number_integer();
+}
+
+// Whether `key` of `stamp` is missing (when optional) or has the type `is` checks.
+template <class Is>
+bool field_is(const json& stamp, const char* key, Is is, bool optional = false) {
+    return stamp.contains(key) ? is(stamp[key]) : optional;
+}
+
+// Why `stamp` is not one written_frame_stamp writes for `frame` with `outputs` (its final names,
+// absolute), or "" when it is: every field the readers (composite --skip-done, farm status,
+// the shot report) use has its type, and every output of the frame is listed.
+std::string stamp_problem(const json& stamp, int frame, const std::vector<std::string>& outputs) {
+    if (!stamp.is_object() || stamp.value("multirig_stamp", json()) != json(1))
+        return "not a multirig stamp";
+    if (!field_is(stamp, "frame",
+                  [&](const json& f) { return f.is_number_integer() && f == frame; }))
+        return "its frame is not " + std::to_string(frame);
+    const auto is_number = [](const json& j) { return j.is_number(); };
+    const auto is_string = [](const json& j) { return j.is_string(); };
+    if (!field_is(stamp, "key", [](const json& j) { return j.is_object(); }) ||
+        !field_is(stamp, "stats", [](const json& j) { return j.is_object(); }) ||
+        !field_is(stamp, "seconds", is_number) || !field_is(stamp, "written_at", is_string) ||
+        !field_is(stamp, "host", is_string) ||
+        !field_is(stamp, "warnings", [](const json& j) { return j.is_array(); }) ||
+        !field_is(
+            stamp, "slurm", [](const json& j) { return j.is_object(); }, true))
+        return "a field is missing or of the wrong type";
+    if (!field_is(stamp, "outputs", [](const json& j) {
+            return j.is_array() && std::all_of(j.begin(), j.end(), is_file_info);
+        }))
+        return "its outputs are not a list of files";
+    for (const std::string& name : outputs) {
+        const json& listed = stamp["outputs"];
+        if (std::none_of(listed.begin(), listed.end(),
+                         [&](const json& o) { return o["path"] == name; }))
+            return "it does not list the output " + name;
+    }
+    return "";
+}
+}  // namespace
+
 StampCheck check_frame_stamp(const Shot& shot, int frame, const FrameJobOptions& options) {
     StampCheck c;
     const fs::path path = frame_stamp_path(shot.file, frame);
-    if (!fs::exists(path)) return c;
+    std::error_code ec;
+    if (fs::symlink_status(path, ec).type() == fs::file_type::not_found) return c;
     c.state = StampState::Stale;
-    try {
-        std::ifstream in(path);
-        c.stamp = json::parse(in);
-    } catch (const json::exception&) {
-        c.reason = "the stamp " + path.string() + " is damaged";
+    // A damaged stamp (unreadable, a FIFO, not JSON, a field of the wrong type, an output
+    // missing from it) never counts as done: the frame is redone.
+    const auto damaged = [&](const std::string& problem) {
+        c.reason =
+            "the stamp " + path.string() + " is damaged (" + problem + "): the frame is redone";
+        c.damaged = true;
         c.stamp = json();
         return c;
+    };
+    std::vector<std::string> outputs;
+    for (const std::string& f : plan_outputs(shot.output, frame).files())
+        outputs.push_back(fs::absolute(f).lexically_normal().string());
+    try {
+        c.stamp = load_json_file(path.string());
+    } catch (const Error& e) {
+        return damaged(e.problem());
     }
+    if (const std::string problem = stamp_problem(c.stamp, frame, outputs); !problem.empty())
+        return damaged(problem);
     const json key = frame_stamp_key(shot, frame, options);
-    if (c.stamp.value("key", json()) != key) {
-        c.reason = key_difference(c.stamp.value("key", json::object()), key);
+    if (c.stamp["key"] != key) {
+        c.reason = key_difference(c.stamp["key"], key);
         return c;
     }
-    for (const auto& out : c.stamp.value("outputs", json::array())) {
-        const std::string p = out.value("path", "");
+    for (const auto& out : c.stamp["outputs"]) {
+        const std::string p = out["path"].get<std::string>();
         const json now = file_info(p);
         if (now["size"] == -1) {
             c.reason = "output " + p + " is missing";

@@ -3,9 +3,11 @@
 #include "multirig/pipeline/frame_stamp.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <thread>
 
 #include "support/frame_sequence.h"
@@ -140,6 +142,70 @@ TEST_F(FrameStamp, CompositeSkipDoneRedoesOnlyWhatChanged) {
     EXPECT_TRUE(stats[0].value("skipped", false));
     EXPECT_EQ(stats[0]["rays"].get<double>(), 2.0 * 64 * 28);  // from the stamp
     EXPECT_FALSE(stats[1].value("skipped", false));
+}
+
+}  // namespace multirig
+
+namespace multirig {
+
+// Issue 35: a stamp is done only if it reads through the hardened JSON reader, has the fields
+// the readers use with their types, and lists every output of the frame. Anything else is a
+// damaged stamp, redone, its reason naming it ("frame": "x" made --skip-done, farm status and
+// the report fail with nlohmann's "type_error.306"; "outputs": [] counted as done).
+TEST_F(FrameStamp, DamagedStampsAreRedoneAndNamed) {
+    const std::string stamp = frame_stamp_path(seq_->shot.string(), 1).string();
+    const auto damaged_by = [&](const std::function<void(json&)>& damage, const std::string& why) {
+        SCOPED_TRACE(why);
+        write_frame(1);
+        json s = json::parse(test::file_bytes(stamp));
+        damage(s);
+        std::ofstream(stamp) << s.dump();
+        const StampCheck c = check(1);
+        EXPECT_EQ(c.state, StampState::Stale);
+        EXPECT_TRUE(c.damaged);
+        EXPECT_EQ(c.reason.rfind("the stamp " + stamp + " is damaged (", 0), 0u) << c.reason;
+        EXPECT_NE(c.reason.find(why), std::string::npos) << c.reason;
+        EXPECT_TRUE(c.stamp.is_null());
+    };
+    damaged_by([](json& s) { s["frame"] = "x"; }, "its frame is not 1");
+    damaged_by([](json& s) { s["outputs"] = json::array(); }, "does not list the output");
+    damaged_by([](json& s) { s["outputs"][0]["size"] = "big"; }, "not a list of files");
+    damaged_by([](json& s) { s["seconds"] = "x"; }, "wrong type");
+    write_frame(1);  // a key's fields are compared, not trusted
+    json s = json::parse(test::file_bytes(stamp));
+    s["key"]["version"] = 3;
+    std::ofstream(stamp) << s.dump();
+    EXPECT_EQ(check(1).reason, "written by multirig 3, this is " MULTIRIG_VERSION);
+
+    fs::remove(stamp);
+    ASSERT_EQ(::mkfifo(stamp.c_str(), 0600), 0);  // read without blocking
+    const StampCheck c = check(1);
+    EXPECT_TRUE(c.damaged);
+    EXPECT_NE(c.reason.find("not a regular file"), std::string::npos) << c.reason;
+    fs::remove(stamp);
+}
+
+// Through the CLI: --skip-done warns, naming the stamp, and redoes the frame; farm status says
+// the frame is stale (one line each, no library text).
+TEST_F(FrameStamp, CompositeSkipDoneRedoesADamagedStampWithAWarning) {
+    write_frame(1);
+    const std::string stamp = frame_stamp_path(seq_->shot.string(), 1).string();
+    json s = json::parse(test::file_bytes(stamp));
+    s["frame"] = "x";
+    std::ofstream(stamp) << s.dump();
+    const auto r = test::run_cli("composite " + seq_->shot.string() + " --frames 1 --skip-done");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.err.find("multirig: warning: the stamp " + stamp + " is damaged"),
+              std::string::npos)
+        << r.err;
+    EXPECT_EQ(r.err.find("json.exception"), std::string::npos) << r.err;
+    EXPECT_EQ(check(1).state, StampState::Done);
+    s = json::parse(test::file_bytes(stamp));
+    s["outputs"] = json::array();
+    std::ofstream(stamp) << s.dump();
+    const auto st = test::run_cli("farm status " + seq_->shot.string() + " --frames 1");
+    EXPECT_EQ(st.err.find("json.exception"), std::string::npos) << st.err;
+    EXPECT_NE(st.out.find("damaged"), std::string::npos) << st.out;
 }
 
 }  // namespace multirig

@@ -51,10 +51,14 @@ const char* to_string(StampState s);
 struct StampCheck {
     StampState state = StampState::Missing;
     std::string reason;    ///< for Stale: what changed ("input fg.left.0001.exr changed")
-    nlohmann::json stamp;  ///< the stamp read (null when Missing or unreadable)
+    nlohmann::json stamp;  ///< the stamp read (null when Missing or damaged)
+    bool damaged = false;  ///< Stale because the stamp is damaged: callers warn with `reason`
 };
 
-/// Compares `frame`'s stamp with its current key and outputs. A damaged stamp is Stale.
+/// Compares `frame`'s stamp with its current key and outputs. A damaged stamp is Stale: one that
+/// cannot be read through load_json_file (a FIFO, not JSON, too large), one whose fields used
+/// later have the wrong type ("frame": "x"), or one that does not list every output the shot has
+/// at `frame` ("outputs": []).
 StampCheck check_frame_stamp(const Shot& shot, int frame, const FrameJobOptions& options);
 
 }  // namespace multirig
