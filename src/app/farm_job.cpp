@@ -1,13 +1,17 @@
 #include "multirig/app/farm_job.h"
 
-#include <fstream>
+#include <algorithm>
+#include <cctype>
+#include <regex>
 #include <sstream>
 
 #include "multirig/app/slurm.h"
+#include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
 #include "multirig/base/utc_time.h"
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/stereo/rig_config.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -25,6 +29,34 @@ std::string sh_quote(const std::string& s) {
 // A value in an #SBATCH line (sbatch splits those on blanks unless double-quoted).
 std::string directive_value(const std::string& s) {
     return s.find_first_of(" \t") == std::string::npos ? s : "\"" + s + "\"";
+}
+
+// What may be in an option that reaches a script: no control character (a newline would start a
+// line of its own, an #SBATCH directive or a command) and no '"' (a directive's quote).
+void check_script_text(const std::string& text, const std::string& where) {
+    if (holds_control_character(text) || text.find('"') != std::string::npos)
+        throw Error(where, echoed(text) +
+                               " holds a control character or a '\"', which cannot go into the "
+                               "job script");
+}
+
+// Slurm's names (partitions, accounts, QOS): letters, digits, '_', '-', '.'; `list` allows
+// several separated by ',' (sbatch --partition=a,b).
+void check_slurm_name(const std::string& name, const std::string& where, bool list) {
+    const bool ok = std::all_of(name.begin(), name.end(), [&](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' ||
+               (list && c == ',');
+    });
+    if (!ok)
+        throw Error(where, echoed(name) + " is not a Slurm name (letters, digits, '_', '-', '.'" +
+                               (list ? "; several separated by ','" : "") + ")");
+}
+
+// sbatch --mem: a number of megabytes, or with a unit K, M, G or T.
+void check_slurm_memory(const std::string& mem, const std::string& where) {
+    static const std::regex size("[0-9]+[KMGTkmgt]?");
+    if (!std::regex_match(mem, size))
+        throw Error(where, echoed(mem) + " is not a memory size for sbatch (e.g. 8G, 500M)");
 }
 
 std::string header_comment(const FarmJobSpec& spec, const std::string& what) {
@@ -180,9 +212,8 @@ std::vector<FarmSubmission> read_submissions(const fs::path& folder) {
     const fs::path file = folder / "submissions.json";
     std::vector<FarmSubmission> out;
     if (!fs::exists(file)) return out;
+    const json all = load_json_file(file.string());  // a FIFO or a damaged file: an Error
     try {
-        std::ifstream in(file);
-        const json all = json::parse(in);
         for (const auto& j : all.at("submissions")) out.push_back(FarmSubmission::from_json(j));
     } catch (const json::exception& e) {
         throw Error(file.string(), std::string("damaged: ") + e.what());
@@ -190,7 +221,17 @@ std::vector<FarmSubmission> read_submissions(const fs::path& folder) {
     return out;
 }
 
+void check_farm_spec(const FarmJobSpec& spec) {
+    check_script_text(spec.shot, "shot");
+    check_script_text(spec.multirig, "the multirig binary");
+    check_script_text(spec.job_name, "--job-name");
+    check_script_text(spec.frames, "--frames");
+    if (!spec.partition.empty()) check_slurm_name(spec.partition, "--partition", true);
+    if (!spec.mem.empty()) check_slurm_memory(spec.mem, "--mem");
+}
+
 FarmSubmission submit_farm_job(const FarmJobSpec& spec, bool dry_run) {
+    check_farm_spec(spec);
     if (spec.chunks.empty()) throw Error(spec.shot, "no frames to submit");
     const fs::path folder = farm_job_folder(spec.shot, spec.job_name);
     make_output_folder(folder / "logs");

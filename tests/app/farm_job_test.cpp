@@ -5,9 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <sstream>
 
 #include "multirig/app/farm_status.h"
 #include "multirig/app/slurm.h"
+#include "multirig/base/error.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/frame_stamp.h"
 #include "support/frame_sequence.h"
@@ -159,6 +161,81 @@ TEST(FarmCli, BadInputIsOneLineAndExitTwo) {
                                     " farm submit " + shot + " --frames 1"),
                           "sbatch: not found on PATH");
     EXPECT_FALSE(fs::exists(tmp / "shot-farm/submissions.json"));
+}
+
+// Issue 35: option text reaching job.sh is checked, not pasted: a newline in --partition added
+// an "#SBATCH --uid=0" line. Control characters are refused in every option, the partition is
+// held to Slurm's name characters, and the rest is quoted; the script's directives are exactly
+// those expected.
+TEST(FarmScripts, OptionTextCannotAddALineToTheScript) {
+    FarmJobSpec spec;
+    spec.shot = "/shots/it's \"sh\".json";
+    spec.job_name = "sh010-farm";
+    spec.frames = "1-4";
+    spec.chunks = make_chunks(parse_frame_range("1-4", "t"), 2);
+    spec.mem = "8G";
+    spec.partition = "gpu,comp-2";
+    spec.multirig = "/opt/multirig/bin/multirig";
+    const auto refused = [&](FarmJobSpec bad, const std::string& where) {
+        SCOPED_TRACE(where);
+        try {
+            check_farm_spec(bad);
+            FAIL() << "accepted";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.where(), where) << e.what();
+            EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+        }
+    };
+    refused(spec, "shot");  // a '"' cannot be quoted in an #SBATCH directive
+    spec.shot = "/shots/it's sh.json";
+    EXPECT_NO_THROW(check_farm_spec(spec));
+    FarmJobSpec bad = spec;
+    bad.partition = "p\n#SBATCH --uid=0";
+    refused(bad, "--partition");
+    bad = spec;
+    bad.partition = "p q";
+    refused(bad, "--partition");
+    bad = spec;
+    bad.mem = "8G\n#SBATCH --uid=0";
+    refused(bad, "--mem");
+    bad = spec;
+    bad.job_name = "j\rx";
+    refused(bad, "--job-name");
+    bad = spec;
+    bad.multirig = "/opt/m\nrm -rf ~";
+    refused(bad, "the multirig binary");
+    bad = spec;
+    bad.shot = "/shots/a\n#SBATCH --uid=0.json";
+    refused(bad, "shot");
+
+    const std::string s = array_job_script(spec, "/shots/sh010-farm");
+    std::vector<std::string> directives, assignments;
+    std::istringstream in(s);
+    for (std::string line; std::getline(in, line);) {
+        if (line.rfind("#SBATCH", 0) == 0) directives.push_back(line);
+        if (line.rfind("SHOT=", 0) == 0 || line.rfind("MULTIRIG=", 0) == 0)
+            assignments.push_back(line);
+    }
+    EXPECT_EQ(directives,
+              (std::vector<std::string>{"#SBATCH --job-name=sh010-farm", "#SBATCH --array=0-1",
+                                        "#SBATCH --cpus-per-task=1", "#SBATCH --ntasks=1",
+                                        "#SBATCH --mem=8G", "#SBATCH --partition=gpu,comp-2",
+                                        "#SBATCH --output=/shots/sh010-farm/logs/%A_%a.out"}))
+        << s;
+    EXPECT_EQ(assignments, (std::vector<std::string>{"MULTIRIG='/opt/multirig/bin/multirig'",
+                                                     "SHOT='/shots/it'\\''s sh.json'"}))
+        << s;
+}
+
+TEST(FarmCli, AnOptionWithANewlineIsRefusedBeforeAnythingIsWritten) {
+    test::TempDir tmp;
+    const auto seq = test::make_frame_sequence(tmp.path(), 1, 1);
+    const std::string shot = seq.shot.string();
+    expect_one_line_error(
+        run_shell("PATH=/nonexistent " + std::string(MULTIRIG_CLI) + " farm submit " + shot +
+                  " --frames 1 --partition \"$(printf 'p\\n#SBATCH --uid=0')\""),
+        "--partition: 'p\\x0a#SBATCH --uid=0' is not a Slurm name");
+    EXPECT_FALSE(fs::exists(tmp / "shot-farm"));
 }
 
 }  // namespace multirig

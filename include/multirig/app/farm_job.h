@@ -59,6 +59,12 @@ struct FarmJobSpec {
     std::string multirig;   ///< the binary the tasks run (absolute)
 };
 
+/// Error naming the option unless every text of `spec` may go into a job script: no control
+/// character (a newline would add a line: an #SBATCH directive) and no '"' in any; the partition
+/// Slurm's name characters (letters, digits, '_', '-', '.', ','), the memory a size (8G). The
+/// rest is quoted where the scripts use it. submit_farm_job calls it before writing anything.
+void check_farm_spec(const FarmJobSpec& spec);
+
 /// The sbatch job-array script of `spec` for the job folder `folder`.
 std::string array_job_script(const FarmJobSpec& spec, const std::filesystem::path& folder);
 /// The collect job's script: `farm status` into its log, then the report into folder/report.
