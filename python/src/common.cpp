@@ -1,5 +1,6 @@
 // Errors, argument conversion and JSON <-> Python for every binding file (bindings.h).
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <new>
 
@@ -34,6 +35,25 @@ long long index_value(py::handle h, bool& overflow) {
     return v;
 }
 
+// A str as UTF-8; one that has none (a lone surrogate, '\ud800') is an Error at `where`, not
+// pybind11's RuntimeError "Unable to cast".
+std::string utf8_of(py::handle h, const std::string& where) {
+    Py_ssize_t size = 0;
+    const char* text = PyUnicode_AsUTF8AndSize(h.ptr(), &size);
+    if (!text) {
+        PyErr_Clear();
+        throw Error(where, "holds a character that has no UTF-8 form (a lone surrogate)");
+    }
+    return std::string(text, size_t(size));
+}
+
+// A number: an int, a float or a numpy scalar, not an array (np.array([0.2]) has __index__ and
+// __float__, which raise TypeError or warn): arrays have a length.
+bool is_scalar_number(py::handle h) {
+    return !py::hasattr(h, "__len__") && (PyLong_Check(h.ptr()) || PyFloat_Check(h.ptr()) ||
+                                          PyIndex_Check(h.ptr()) || py::hasattr(h, "__float__"));
+}
+
 // A list that holds itself, or JSON nested deeper than any config, must not overflow the stack.
 constexpr int kMaxJsonDepth = 64;
 
@@ -42,16 +62,19 @@ nlohmann::json to_json_at(py::handle h, const std::string& where, int depth) {
         throw Error(where, "nested more than " + std::to_string(kMaxJsonDepth) + " levels deep");
     if (h.is_none()) return nullptr;
     if (PyBool_Check(h.ptr())) return h.ptr() == Py_True;
-    if (py::isinstance<py::str>(h)) return h.cast<std::string>();
-    if (PyLong_Check(h.ptr()) || (!PyFloat_Check(h.ptr()) && PyIndex_Check(h.ptr()))) {
-        bool overflow = false;
-        const long long v = index_value(h, overflow);
-        if (overflow) throw Error(where, "integer out of range");
-        return v;
-    }
-    if (PyFloat_Check(h.ptr()) || py::hasattr(h, "__float__")) {
+    if (py::isinstance<py::str>(h)) return utf8_of(h, where);
+    if (is_scalar_number(h)) {
+        if (PyLong_Check(h.ptr()) || (!PyFloat_Check(h.ptr()) && PyIndex_Check(h.ptr()))) {
+            bool overflow = false;
+            const long long v = index_value(h, overflow);
+            if (overflow) throw Error(where, "integer out of range");
+            return v;
+        }
         const double v = PyFloat_AsDouble(h.ptr());
-        if (v == -1.0 && PyErr_Occurred()) throw py::error_already_set();
+        if (v == -1.0 && PyErr_Occurred()) {
+            PyErr_Clear();
+            throw Error(where, "a " + type_name(h) + " is not a number JSON can hold");
+        }
         // JSON has no NaN or infinity; the config readers would say "must be finite" anyway.
         if (!std::isfinite(v)) throw Error(where, "must be finite (JSON has no NaN or infinity)");
         return v;
@@ -62,7 +85,7 @@ nlohmann::json to_json_at(py::handle h, const std::string& where, int depth) {
             if (!py::isinstance<py::str>(key))
                 throw Error(where, "key " + py::repr(key).cast<std::string>() +
                                        " is not a str (JSON keys are strings)");
-            const std::string k = key.cast<std::string>();
+            const std::string k = utf8_of(key, where);
             j[k] = to_json_at(value, json_path(where, k), depth + 1);
         }
         return j;
@@ -104,6 +127,10 @@ void bind_errors(py::module_& m) {
             throw;  // pybind11's MemoryError
         } catch (const py::builtin_exception&) {
             throw;  // pybind11's own (its translator maps them)
+        } catch (const std::filesystem::filesystem_error& e) {
+            // As the CLI: "<file>: <problem>" (a symlink loop), not the library's words.
+            const std::string where = printable(e.path1().string());
+            raise_error(where + ": " + e.code().message(), where, e.code().message());
         } catch (const std::exception& e) {
             // What the CLI would print after "multirig: " (e.g. an OpenEXR or JSON library message).
             raise_error(e.what(), "", e.what());
@@ -116,17 +143,17 @@ std::string type_name(py::handle h) {
 }
 
 std::string path_arg(py::handle h, const std::string& where) {
-    if (py::isinstance<py::str>(h)) return h.cast<std::string>();
+    if (py::isinstance<py::str>(h)) return utf8_of(h, where);
     if (py::hasattr(h, "__fspath__")) {
         py::object p = py::module_::import("os").attr("fspath")(h);
-        if (py::isinstance<py::str>(p)) return p.cast<std::string>();
+        if (py::isinstance<py::str>(p)) return utf8_of(p, where);
     }
     throw Error(where, "must be a file name (str or os.PathLike), not " + type_name(h));
 }
 
 std::string str_arg(py::handle h, const std::string& where, std::optional<std::string> fallback) {
     if (h.is_none() && fallback) return *fallback;
-    if (py::isinstance<py::str>(h)) return h.cast<std::string>();
+    if (py::isinstance<py::str>(h)) return utf8_of(h, where);
     throw Error(where, "must be a str" + std::string(fallback ? " or None" : "") + ", not " +
                            type_name(h));
 }

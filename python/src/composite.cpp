@@ -26,10 +26,16 @@ std::vector<int> frames_arg(py::handle h, const Shot& shot, const std::string& w
     if (!py::hasattr(h, "__iter__"))
         throw Error(where, "must be an int, a str such as '1001-1100', or a list of ints, not " +
                                type_name(h));
+    // Taken one at a time and bounded as the CLI's range, so that an endless iterable
+    // (itertools.count()) is an Error, not a growing list; Ctrl-C is seen while collecting.
     std::vector<int> frames;
-    for (py::handle f : py::iter(h))
+    for (py::handle f : py::iter(h)) {
+        if (frames.size() % 1024 == 0 && PyErr_CheckSignals() < 0) throw py::error_already_set();
+        if (frames.size() >= size_t(kMaxFrames))
+            throw Error(where, "more than " + std::to_string(kMaxFrames) + " frames");
         frames.push_back(int_arg(f, where + "[" + std::to_string(frames.size()) + "]",
                                  -(1 << 30), 1 << 30));
+    }
     if (frames.empty()) throw Error(where, "give at least one frame");
     return frames;
 }
@@ -87,6 +93,7 @@ py::object skipped_entry(const Shot& shot, int frame, const FrameJobOptions& job
         py::gil_scoped_release release;
         done = check_frame_stamp(shot, frame, job);
     }
+    if (done.damaged) warn_all({done.reason});
     if (done.state != StampState::Done) return py::none();
     nlohmann::json j = done.stamp["stats"];
     j["frame"] = frame;
