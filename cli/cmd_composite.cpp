@@ -5,9 +5,11 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "command.h"
+#include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
 #include "multirig/io/exr_inspect.h"
 #include "multirig/io/output_file.h"
@@ -95,7 +97,12 @@ void check_stats_file(const std::string& stats, const Shot& shot, int frame) {
 void run(const CompositeArgs& a) {
     // Before anything is read or written: a folder, or a name with a control character, is no
     // --stats file (found only after the frames were written and stamped, it left them behind).
-    if (!a.stats.empty()) check_output_name(a.stats, {}, "--stats");
+    if (!a.stats.empty()) {
+        check_output_name(a.stats, {}, "--stats");
+        std::error_code ec;
+        if (std::filesystem::is_directory(a.stats, ec))
+            throw Error("--stats", echoed(a.stats) + " is a folder");
+    }
     FrameJobOptions o = a.job;
     if (!a.engine.empty()) o.engine = parse_engine_kind(a.engine, "--engine");
     o.threads = use_threads(a.job.threads);

@@ -229,8 +229,6 @@ void check_output_name(const std::string& name, std::initializer_list<const char
     if (name.empty()) throw Error(where, "must not be empty");
     if (holds_control_character(name))
         throw Error(where, echoed(name) + " holds a control character");
-    std::error_code ec;
-    if (fs::is_directory(name, ec)) throw Error(where, echoed(name) + " is a folder");
     if (extensions.size() == 0) return;
     std::string ext = fs::path(name).extension().string();
     for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));

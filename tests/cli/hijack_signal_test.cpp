@@ -156,7 +156,7 @@ TEST_F(TempHardening, FlattenLeavesNoTemporaryOnASecondSignal) {
 }
 
 TEST_F(TempHardening, DemoStopsOnASignalAndLeavesNoTemporary) {
-    const int rc = two_signals("demo -o demo --size 512x215 --spp 1", "1");
+    const int rc = two_signals("demo -o demo --size 1024x429 --spp 2", "0.5");
     EXPECT_TRUE(rc == 130 || rc == 143) << rc;
     EXPECT_EQ(temporaries(dir_.path()), std::vector<std::string>{});
 }
@@ -165,7 +165,7 @@ TEST_F(TempHardening, DemoStopsOnASignalAndLeavesNoTemporary) {
 // the next block of rows with the CLI's line.
 TEST_F(TempHardening, DemoStopsCleanlyOnSigterm) {
     const std::string script = "cd " + dir_.path().string() + " && " + std::string(MULTIRIG_CLI) +
-                               " demo -o demo --size 512x215 --spp 1 & p=$!; sleep 1; "
+                               " demo -o demo --size 1024x429 --spp 2 & p=$!; sleep 0.5; "
                                "kill -TERM $p; wait $p";
     const test::RunResult r = test::run_shell(script, kTimeout);
     EXPECT_EQ(r.exit_code, 143) << r.err;

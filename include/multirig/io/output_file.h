@@ -88,7 +88,7 @@ void make_output_folder(const std::filesystem::path& dir, const std::string& whe
 bool holds_control_character(std::string_view name);
 
 /// An output name is not empty, holds no control character (NUL included: a name cut short would
-/// be written elsewhere), is not an existing folder and, when `extensions` are given, ends in one
+/// be written elsewhere), and, when `extensions` are given, ends in one
 /// of them (case-insensitive, e.g. {".exr"}): Error(where, ...) otherwise.
 void check_output_name(const std::string& name, std::initializer_list<const char*> extensions,
                        const std::string& where);
