@@ -1,6 +1,7 @@
 #include "multirig/io/png_writer.h"
 
 #include <png.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -87,7 +88,7 @@ PngWriter::PngWriter(const std::string& path, int width, int height, bool keep_a
     m.alpha = keep_alpha;
     m.row.resize(size_t(width) * (keep_alpha ? 4 : 3));
     // Through the temporary OutputFile created (a copy of its descriptor: fclose closes this one).
-    const int fd = ::dup(m.out.fd());
+    const int fd = ::fcntl(m.out.fd(), F_DUPFD_CLOEXEC, 0);  // close-on-exec as the original
     m.fp = fd < 0 ? nullptr : ::fdopen(fd, "wb");
     if (!m.fp) {
         if (fd >= 0) ::close(fd);
