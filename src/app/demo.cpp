@@ -23,6 +23,7 @@
 #include "multirig/render/builtin_scenes.h"
 #include "multirig/render/deep_renderer.h"
 #include "multirig/render/render_job.h"
+#include "multirig/stereo/rig_config.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -58,8 +59,7 @@ bool all_exist(const fs::path& dir, const std::vector<std::string>& files) {
 json load_stamps(const fs::path& path) {
     if (!fs::exists(path)) return json::object();
     try {
-        std::ifstream f(path);
-        json j = json::parse(f);
+        const json j = load_json_file(path.string());  // never a FIFO: regular_file.h
         return j.is_object() ? j : json::object();
     } catch (const std::exception&) {
         return json::object();  // a damaged stamp file only means: redo everything
@@ -284,6 +284,7 @@ void stage_render_set(DemoRun& run, bool clipped) {
     ro.render.seed = o.seed;
     ro.render.threads = o.threads;
     ro.convergence_attribute = false;
+    ro.cancel = o.cancel;
     if (o.log)
         ro.progress.started = [&](const std::string& f) { o.log("rendering " + stage + "/" + f); };
     render_deep_files(run.scene, rigs, run.dir / stage, ro);
@@ -329,6 +330,7 @@ DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
     FrameJobOptions fo;
     fo.threads = run.o.threads;
     fo.display = std::make_shared<const DisplayTransform>(display(run));
+    fo.cancel = run.o.cancel;
     FrameResult fr = run_frame(shot, 0, fo);
     dv.seconds = fr.seconds;
     dv.stats = fr.stats.to_json();
@@ -347,6 +349,7 @@ void stage_truth(DemoRun& run) {
     to.render.spp = o.spp;
     to.render.seed = o.seed;
     to.render.threads = o.threads;
+    to.cancel = o.cancel;
     const BlendSettings main_blend = load_shot((run.dir / kVariants[0].shot).string()).blends.at(0);
     json truth_stamp = {{"renders", run.render_stamp},
                         {"blend", main_blend.to_string()},

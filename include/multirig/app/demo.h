@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "multirig/base/cancel.h"
 #include "multirig/io/display_transform.h"
 #include "multirig/pipeline/composite_stats.h"
 #include "multirig/render/curved_truth.h"
@@ -51,6 +52,9 @@ struct DemoOptions {
     std::shared_ptr<const DisplayTransform> display;
     /// One line per stage ("rendering renders/fg.left.exr", "skipped ..."); may be empty.
     std::function<void(const std::string&)> log;
+    /// Checked between blocks of rows of every render and composite (base/cancel.h): once set,
+    /// run_demo throws Cancelled, the unfinished file's temporary removed. Null: never.
+    const CancelFlag* cancel = nullptr;
 };
 
 struct DemoVariant {
