@@ -1,7 +1,7 @@
 // multirig bench [DIR...] [--engines LIST] [--frame-engines LIST] [--threads LIST]
 //                [--blend-variants LIST] [--no-oiiotool] [--json FILE]
 //   [--memory SMALL_DIR TALL_DIR] [--scratch DIR] [--quadtree-depth N]
-// The benchmark of DESIGN.md 8 (benchmark_run.h): every configuration in its own child process;
+// The benchmark of design.md 8 (benchmark_run.h): every configuration in its own child process;
 // tables of seconds, ratios, the paper's statistics and peak memory on stdout, JSON to --json.
 // `--child JSON` is the child's entry point (one measured configuration, JSON on stdout).
 #include <unistd.h>
@@ -102,7 +102,7 @@ void run(const BenchArgs& a) {
 void setup(CLI::App& app) {
     auto args = std::make_shared<BenchArgs>();
     auto* cmd = app.add_subcommand("bench", "Benchmark the engines against OpenEXR and oiiotool on "
-                                            "render folders (DESIGN.md 8)");
+                                            "render folders (design.md 8)");
     cmd->add_option("dirs", args->dirs, "Render folders holding fg/bg .left/.right .exr");
     cmd->add_option("--engines", args->engines, "Comma-separated engines (reference is slow)");
     cmd->add_option("--frame-engines", args->frame_engines,

@@ -2,7 +2,7 @@
 //   [--spp N] [--seed S] [--multiview] [--no-clip] [--threads N]
 // Renders one deep scanline EXR per rig and eye, DIR/<rig>.<eye>.exr (or DIR/<rig>.exr with
 // views left/right with --multiview), with the camera and rig as multirig:* header attributes.
-// Each rig renders inside its clipping planes (DESIGN.md 2): a built-in scene's rigs those of the
+// Each rig renders inside its clipping planes (design.md 2): a built-in scene's rigs those of the
 // scene's own shot, a rigs file's its "near"/"far"; --no-clip renders the whole scene.
 // With --shot SHOT.json [--frames A-B]: the shot's renders, at its camera, each rig clipped by the
 // shot's blends, to the file names the shot gives its inputs.
@@ -183,7 +183,7 @@ void setup(CLI::App& app) {
     cmd->add_option("--frames", args->frames,
                     "With --shot: frames A-B, to expand the frame patterns of its file names");
     cmd->add_flag("--no-clip", args->no_clip,
-                  "Render the whole scene for every rig (no clipping planes: DESIGN.md 2)");
+                  "Render the whole scene for every rig (no clipping planes: design.md 2)");
     cmd->callback([args]() { run(*args); });
 }
 

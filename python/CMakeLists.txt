@@ -1,4 +1,4 @@
-# The Python module `multirig` (DESIGN.md 10): pybind11 over the library, numpy arrays for pixels.
+# The Python module `multirig` (design.md 10): pybind11 over the library, numpy arrays for pixels.
 #
 # Built into ${CMAKE_BINARY_DIR}/python/multirig/ (the C++ extension beside the package's
 # __init__.py, stub and py.typed), so that `PYTHONPATH=build/python` imports it from the build

@@ -1,5 +1,5 @@
 #!/bin/sh
-# The benchmark of DESIGN.md 8 / issue 5, exactly as measured for docs/engines.md.
+# The benchmark of design.md 8 / issue 5, exactly as measured for docs/engines.md.
 # Usage: scripts/bench.sh [BUILD_DIR] [WORK_DIR]
 #   BUILD_DIR: a Release build (default build); WORK_DIR: renders, outputs, JSON (default
 #   /tmp/multirig-bench). Needs oiiotool on PATH (else add --no-oiiotool below).
@@ -28,7 +28,7 @@ done
     --engines march,quadtree,splat,auto --frame-engines auto,quadtree,splat \
     --threads 1,2 --memory "$WORK/castle" "$WORK/castle-tall" \
     --scratch "$WORK/out" --json "$WORK/bench.json"
-# What the blend options cost (DESIGN.md 3.6), each against the defaults in the same run.
+# What the blend options cost (design.md 3.6), each against the defaults in the same run.
 "$MR" bench "$WORK/castle" "$WORK/fog" --engines quadtree,auto --frame-engines auto \
     --threads 1,2 --no-oiiotool --blend-variants nearest/false,linear/false,nearest/true \
     --scratch "$WORK/out"

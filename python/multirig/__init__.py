@@ -1,6 +1,6 @@
 """multirig: seamless stereo compositing of deep OpenEXR renders from several stereo camera rigs.
 
-The library behind the `multirig` command (DESIGN.md 10): shots, the parallax analysis, the
+The library behind the `multirig` command (design.md 10): shots, the parallax analysis, the
 composite (to files, or to numpy arrays), deep files as numpy views, flatten and the procedural
 renderer. Bad input raises multirig.Error (a ValueError) with the CLI's one-line message; the
 GIL is released during reading, compositing and writing.

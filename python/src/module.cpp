@@ -1,4 +1,4 @@
-// multirig._multirig: the extension module behind `import multirig` (DESIGN.md 10).
+// multirig._multirig: the extension module behind `import multirig` (design.md 10).
 #include <signal.h>
 
 #include "bindings.h"

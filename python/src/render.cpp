@@ -42,7 +42,7 @@ RigSet rigs_arg(py::handle h, const SceneChoice& scene, std::string& where) {
             throw Error("render: rigs", "required when the scene is not built in (built-in "
                                         "scenes: castle, lines, fog)");
         where = "render: rigs";
-        return builtin_clipped_rigs(scene.builtin->name);  // as `multirig render` (DESIGN.md 2)
+        return builtin_clipped_rigs(scene.builtin->name);  // as `multirig render` (design.md 2)
     }
     if (py::isinstance<py::dict>(h)) {
         where = "render: rigs:";

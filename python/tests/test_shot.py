@@ -68,7 +68,7 @@ def test_analyze_svg_replaces_no_file_of_the_shot(castle):
 
 
 def test_blend_options_reach_analyze(castle):
-    """The DESIGN.md 3.6 options of a blend dict are parsed and reported, as by the CLI."""
+    """The design.md 3.6 options of a blend dict are parsed and reported, as by the CLI."""
     d = demo_shot_dict()
     d["blends"][0]["resample"] = "nearest"
     d["blends"][0]["visibility"] = False

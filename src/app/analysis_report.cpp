@@ -43,7 +43,7 @@ std::string analysis_text(const ShotAnalysis& a, int rows) {
     std::ostringstream s;
     // What each rig should render (the renderer's clipping planes; renders from elsewhere should
     // be clipped the same, or the compositor warns).
-    s << "clipping planes (DESIGN.md 2):";
+    s << "clipping planes (design.md 2):";
     for (size_t k = 0; k < a.rigs.size() && k < a.planes.size(); ++k)
         s << (k ? ", " : " ") << a.rigs[k].name << " [" << plane_text(a.planes[k].near) << ", "
           << plane_text(a.planes[k].far) << ")";
@@ -113,7 +113,7 @@ nlohmann::json analysis_json(const ShotAnalysis& a) {
         b["p_composite"] = c.p_composite;
         out.push_back(b);
     }
-    // Each rig's clipping planes (DESIGN.md 2; far: null for infinity).
+    // Each rig's clipping planes (design.md 2; far: null for infinity).
     nlohmann::json rigs = nlohmann::json::array();
     for (size_t k = 0; k < a.rigs.size() && k < a.planes.size(); ++k) {
         nlohmann::json r = planes_json(a.planes[k]);

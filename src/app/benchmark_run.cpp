@@ -398,7 +398,7 @@ void print_seconds_table(const BenchPlan& plan, const FolderResults& r, std::ost
     }
 }
 
-// The ratios of DESIGN.md 8, printed and returned.
+// The ratios of design.md 8, printed and returned.
 nlohmann::json print_ratios(const BenchPlan& plan, const FolderResults& r, std::ostream& out) {
     nlohmann::json ratios;
     auto ratio = [&](const std::string& what, const std::string& num, const std::string& den,

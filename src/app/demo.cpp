@@ -79,11 +79,11 @@ struct VariantDef {
     AlphaMode alpha;
     const char* prefix;  // output name prefix ("" for the main shot)
     const char* what;
-    // DESIGN.md 3.6; written into the shot file only when not the defaults (so the other shots'
+    // design.md 3.6; written into the shot file only when not the defaults (so the other shots'
     // texts, and with them their stamps, stay as they were).
     Resample resample = Resample::Linear;
     bool visibility = true;
-    // Composited from the renders clipped by the shot's blends (DESIGN.md 2), or from the
+    // Composited from the renders clipped by the shot's blends (design.md 2), or from the
     // whole-scene renders (renders-unclipped/: the renders of earlier versions).
     bool clipped = true;
 };
@@ -172,7 +172,7 @@ std::vector<std::string> render_files(const RigSet& rs, bool clipped = true) {
 std::string readme_text(const DemoOptions& o, const RigSet& rs) {
     std::ostringstream r;
     const Rig &fg = rs.rigs[0], &bg = rs.rigs[1];
-    r << "multirig demo: the built-in 'castle' scene (DESIGN.md 6) at " << o.width << "x"
+    r << "multirig demo: the built-in 'castle' scene (design.md 6) at " << o.width << "x"
       << o.height << ", " << o.spp << " rays per pixel, rendered by two stereo rigs and\n"
       << "composited into one stereo pair with curved rays over the blend interval z in ["
       << kBuiltinBlendZa << ", " << kBuiltinBlendZb << ").\n"
@@ -190,7 +190,7 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
     for (const auto& f : render_files(rs))
         line(f, "deep render (R G B A Z) of one camera of one rig, inside the rig's clipping "
                 "planes (fg [0, " + format_number(kBuiltinBlendZb) + "), bg [" +
-                format_number(kBuiltinBlendZa) + ", inf): DESIGN.md 2): the compositor's input");
+                format_number(kBuiltinBlendZa) + ", inf): design.md 2): the compositor's input");
     for (const auto& f : render_files(rs, false))
         line(f, "the same render without clipping planes (the whole scene): the input of the "
                 "before and unclipped shots");
@@ -208,9 +208,9 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
              "x, three panels between white bars: the paper's taking on unclipped renders "
              "(before.left.exr: black slivers of ground beside the trunk, inside the blend, and "
              "a black patch above them, behind it), the defaults on unclipped renders "
-             "(unclipped.left.exr, DESIGN.md 3.6: the slivers are gone, the patch behind the "
+             "(unclipped.left.exr, design.md 3.6: the slivers are gone, the patch behind the "
              "blend stays: the trunk hid it from bg's camera), the defaults on clipped renders "
-             "(left.exr, DESIGN.md 2: bg clipped at z " + format_number(kBuiltinBlendZa) +
+             "(left.exr, design.md 2: bg clipped at z " + format_number(kBuiltinBlendZa) +
              " never saw the tree, so the ground behind it is there)");
     line("truth.left.exr",
          "ground truth, left eye: the main shot's curved rays cast against the analytic scene "

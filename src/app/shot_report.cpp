@@ -202,7 +202,7 @@ std::string rigs_section(const Shot& shot) {
       << (shot.depth == DepthKind::Planar ? "planar" : "radial (converted on read)") << ".</p>"
       << "<table id='rig-table'><tr><th>rig (near to far)</th><th>interaxial</th>"
          "<th>convergence z</th><th>HIT (px)</th><th>clipping planes [near, far)<span "
-         "class='paper'>what its renders should hold (DESIGN.md 2)</span></th>"
+         "class='paper'>what its renders should hold (design.md 2)</span></th>"
          "<th>left renders</th><th>right renders</th></tr>";
     const std::vector<ClipPlanes> planes = clip_planes_of_blends(shot.blends);
     const auto plane = [](double z) { return std::isfinite(z) ? num(z, "%.4g") : "&infin;"; };

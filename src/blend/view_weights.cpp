@@ -23,7 +23,7 @@ void known_until_row(const DeepRows& rows, int row, int width, std::vector<float
             transparency *= 1.0 - std::clamp(double(A[k]), 0.0, 1.0);
             back = std::max({back, d.front(k), d.back(k)});
         }
-        if (1.0 - transparency >= OverAccumulator::kOpaque)  // DESIGN.md 3.5
+        if (1.0 - transparency >= OverAccumulator::kOpaque)  // design.md 3.5
             out[size_t(c)] = back;
     }
 }

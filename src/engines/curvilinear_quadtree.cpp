@@ -63,7 +63,7 @@ bool CurvilinearQuadtree::side_empty(int side, int s0, int s1, double t0, double
         }
     if (!std::isfinite(umin) || !std::isfinite(umax)) return false;
     // The columns the box's rays may read: nearest taps floor(u) (+-1 for the root finder's
-    // tolerance at a crossing), linear taps floor(u - 0.5) and floor(u - 0.5) + 1 (DESIGN.md 3.6),
+    // tolerance at a crossing), linear taps floor(u - 0.5) and floor(u - 0.5) + 1 (design.md 3.6),
     // all within [floor(u) - 1, floor(u) + 1].
     const double clo = std::floor(umin) - 1, chi = std::floor(umax) + 1;
     if (chi < 0 || clo > width_ - 1) return true;

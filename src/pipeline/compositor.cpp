@@ -654,7 +654,7 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayH
 // it is opaque (what lies behind would be ignored by "over": skipping it changes no output; the
 // statistics of weighing, hits_reweighted, count only the hits weighed). For flat output in mix
 // mode the equivalent samples are not needed: the interval's totals are composited behind the
-// front segment (DESIGN.md 3.3), the samples counted, and the ray stops where it would up to a
+// front segment (design.md 3.3), the samples counted, and the ray stops where it would up to a
 // rounding (add_to_totals; forming the samples was 6% of fog's instructions).
 void composite_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayHit>& hits,
                         RayWork& w, CompositeStats& st) {
@@ -830,7 +830,7 @@ void count_lost_behind_blend(const EyeRow& r, size_t m, const RayWork& w, Compos
     st.rays_lost_behind_blend[m] += lost;
 }
 
-// One row and eye, front to back (DESIGN.md 3): front segment, then per blend its hits and the
+// One row and eye, front to back (design.md 3): front segment, then per blend its hits and the
 // straight segment behind it, then the flat row written.
 void composite_eye_row(const EyeRow& r, RayWork& w, FlatImage& flat, CompositeStats& st) {
     const auto t0 = Clock::now();

@@ -14,7 +14,7 @@ namespace multirig {
 
 namespace {
 
-// Distance along the pixel's ray -> planar depth (DESIGN.md 2), at the pixel centre.
+// Distance along the pixel's ray -> planar depth (design.md 2), at the pixel centre.
 void radial_to_planar(DeepRows& rows, const Camera& cam) {
     int zc = rows.z_channel(), zbc = rows.zback_channel();
     const Bounds& r = rows.region;
@@ -36,7 +36,7 @@ void radial_to_planar(DeepRows& rows, const Camera& cam) {
 }
 
 // Tidy: one pass is sorted on read, but overlapping or coincident samples must follow OpenEXR's
-// rules (DESIGN 3.4) just as merged passes do.
+// rules (design.md 3.4) just as merged passes do.
 DeepRows tidy_passes(std::vector<DeepRows>& read) {
     if (read.size() == 1) return is_tidy(read[0]) ? std::move(read[0]) : make_tidy(read[0], 1);
     std::vector<const DeepRows*> ptrs;

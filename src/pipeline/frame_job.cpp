@@ -75,7 +75,7 @@ std::string with_thousands(uint64_t n) {
 }
 
 // One warning per blend whose far rig's renders lose rays behind it (CompositeStats::
-// rays_lost_behind_blend): they are not clipped at its near plane (DESIGN.md 2).
+// rays_lost_behind_blend): they are not clipped at its near plane (design.md 2).
 void warn_lost_behind_blend(const Compositor& compositor, FrameResult& result) {
     const CompositeStats& st = result.stats;
     for (size_t m = 0; m < st.rays_lost_behind_blend.size(); ++m) {
@@ -87,7 +87,7 @@ void warn_lost_behind_blend(const Compositor& compositor, FrameResult& result) {
         result.warnings.push_back(
             "rig " + compositor.rigs()[m + 1].name + ": " + with_thousands(lost) + " rays (" +
             share + ") lose what lies behind the blend: its renders are not clipped at near " +
-            format_number(compositor.blends()[m].start) + " (DESIGN.md 2)");
+            format_number(compositor.blends()[m].start) + " (design.md 2)");
     }
 }
 

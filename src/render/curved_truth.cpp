@@ -38,7 +38,7 @@ double tail_depth(const std::vector<BlendGeometry>& geometries) {
 namespace {
 
 // The cast rays of one eye as a function of s: every point of cast_ray_path has the same depth
-// for every ray, and X affine in s (DESIGN.md 3.1: X^e(s, t) = a(t) s + b^e(t); straight pieces
+// for every ray, and X affine in s (design.md 3.1: X^e(s, t) = a(t) s + b^e(t); straight pieces
 // are affine too), so the path of any s is x0 + s * dxds at fixed depths. Built once per eye, it
 // makes a ray's path a few multiply-adds instead of a curve evaluation per point.
 struct CastRayTemplate {

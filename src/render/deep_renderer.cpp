@@ -75,7 +75,7 @@ bool box_range(const SceneObject& o, const Imath::V3d& p0, const Imath::V3d& d, 
 }
 
 // The hit of a solid the path crosses over [entry, exit]. With `open_solids` (a near clipping
-// plane at t0, DESIGN.md 6) an opaque solid that t0 lies inside is hit at t0, its cut face, as a
+// plane at t0, design.md 6) an opaque solid that t0 lies inside is hit at t0, its cut face, as a
 // production renderer's near plane opens a solid; otherwise only its entry counts (a path that
 // starts inside a solid gets nothing of it). A semi-transparent solid is a shell whose one sample
 // is its entry (scene.h): once near is past the entry nothing of it is left to see. (A cut face

@@ -85,7 +85,7 @@ void check_holes_crop(const fs::path& dir, const nlohmann::json& crop) {
     EXPECT_LT(low[2], low[1]);
 }
 
-// The compositor's warning of unclipped renders (DESIGN.md 2): it fires on the variants
+// The compositor's warning of unclipped renders (design.md 2): it fires on the variants
 // composited from renders-unclipped/ with its count, and never on those from the clipped renders.
 void check_unclipped_warning(const nlohmann::json& stats) {
     for (const auto& v : stats["variants"]) {
@@ -103,7 +103,7 @@ void check_unclipped_warning(const nlohmann::json& stats) {
         EXPECT_EQ(w.rfind("rig bg: ", 0), 0u) << w;
         EXPECT_NE(w.find(" rays ("), std::string::npos) << w;
         EXPECT_NE(w.find("lose what lies behind the blend: its renders are not clipped at near 20 "
-                         "(DESIGN.md 2)"),
+                         "(design.md 2)"),
                   std::string::npos)
             << w;
     }
@@ -138,7 +138,7 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     EXPECT_GT(err["paper"], err["bezier"]);
     EXPECT_GT(err["bezier"], 0.0);
 
-    // The "before" shot is the main one with the paper's taking (DESIGN.md 3.6), nothing else.
+    // The "before" shot is the main one with the paper's taking (design.md 3.6), nothing else.
     {
         std::ifstream a(dir / "shot.json"), b(dir / "shot-before.json");
         auto main_blend = nlohmann::json::parse(a)["blends"][0];

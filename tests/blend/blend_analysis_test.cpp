@@ -1,4 +1,4 @@
-// Parallax of the composite (DESIGN.md 3.1), the analysis behind `multirig analyze`, cast-ray
+// Parallax of the composite (design.md 3.1), the analysis behind `multirig analyze`, cast-ray
 // polylines, and blend validation.
 #include "multirig/blend/blend_analysis.h"
 
@@ -12,7 +12,7 @@
 namespace multirig {
 namespace {
 
-// DESIGN.md 3.1's worked example: W=2048, f=1800, rig 1 b=0.2 zc=10 (h = 36 px), rig 2 b=1.0
+// design.md 3.1's worked example: W=2048, f=1800, rig 1 b=0.2 zc=10 (h = 36 px), rig 2 b=1.0
 // zc=30 (h = 60 px), blend [20, 60), ratio 1.
 const Camera kCam{2048, 858, 1800, 1024, 429};
 const Rig kFg{"fg", 0.2, 1800 * 0.2 / 10}, kBg{"bg", 1.0, 1800 * 1.0 / 30};
@@ -38,7 +38,7 @@ double oracle_parallax(const BlendGeometry& g, double z) {
 
 TEST(CompositeParallax, DesignExampleTensionTwoThirds) {
     BlendGeometry g(kCam, kFg, kBg, example(2.0 / 3.0));
-    // DESIGN.md: 18.0 -> 22.5 -> 24.0 -> 26.1 -> 30.0 px at z = 20, 30, 40, 50, 60.
+    // design.md: 18.0 -> 22.5 -> 24.0 -> 26.1 -> 30.0 px at z = 20, 30, 40, 50, 60.
     const double z[] = {20, 30, 40, 50, 60}, p[] = {18.0, 22.5, 24.0, 26.1, 30.0};
     for (int k = 0; k < 5; ++k) {
         EXPECT_NEAR(g.composite_parallax(z[k]), p[k], 0.05) << "z=" << z[k];
@@ -53,7 +53,7 @@ TEST(CompositeParallax, DesignExampleTensionTwoThirds) {
 }
 
 // Tension 1 (l1 = l2 = 1/2): z(t) has control values 20, 40, 40, 60, so z(1/4) = 31.875 and
-// z(1/2) = 40. DESIGN.md gives p_c 22.59 px at z = 31.9 and 22.50 at z = 40 (a decrease). Those
+// z(1/2) = 40. design.md gives p_c 22.59 px at z = 31.9 and 22.50 at z = 40 (a decrease). Those
 // two values hold; the exact extrema of p_c, found here from the roots of G'z - Gz', are a maximum
 // of 22.619 px at z = 33.342 and a minimum of 22.480 px at z = 38.874: the reversal is that range,
 // inside (31.9, 40). A dense scan of the oracle parallax confirms both extrema.

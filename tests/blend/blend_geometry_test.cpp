@@ -1,5 +1,5 @@
-// Property tests of the cast-ray geometry in a blend interval (DESIGN.md 3.1-3.2), against an
-// independent oracle: the curve built point by point from DESIGN.md's control-point formulas with
+// Property tests of the cast-ray geometry in a blend interval (design.md 3.1-3.2), against an
+// independent oracle: the curve built point by point from design.md's control-point formulas with
 // Rig::ray_x / Rig::ray_slope / Rig::project, never from BlendGeometry's own G(t) form.
 #include "multirig/blend/blend_geometry.h"
 #include "multirig/deep/deep_sample_rules.h"
@@ -40,7 +40,7 @@ BlendCase random_setup(std::mt19937& rng, RayShape shape) {
     return st;
 }
 
-// DESIGN.md 3.1, built directly: (X, z) of ray s, eye e at parameter t.
+// design.md 3.1, built directly: (X, z) of ray s, eye e at parameter t.
 std::array<double, 2> oracle_point(const BlendCase& st, Eye e, double s, double t) {
     const double za = st.spec.start, zb = st.spec.end, D = zb - za;
     std::array<double, 2> c0{st.near.ray_x(st.cam, e, s, za), za};
@@ -324,7 +324,7 @@ TEST(BlendGeometry, ColumnAndRayCrossingsAreCompleteAndExact) {
     EXPECT_GT(total, 500u);
 }
 
-// The DESIGN.md example rigs: tension 1 makes delta non-monotone (p_c reverses), so crossings must
+// The design.md example rigs: tension 1 makes delta non-monotone (p_c reverses), so crossings must
 // come in both directions; check they still agree with a scan.
 TEST(BlendGeometry, CrossingsOnNonMonotoneShift) {
     Camera cam{2048, 858, 1800, 1024, 429};
@@ -403,7 +403,7 @@ TEST(BlendGeometry, HardSwitchesRaysAtMidInterval) {
     EXPECT_DOUBLE_EQ(g.composite_parallax(41.0), r2.parallax(cam, 41.0));
 }
 
-// Weights follow DESIGN.md 3.3's text: the near rig loses influence, the far rig gains it.
+// Weights follow design.md 3.3's text: the near rig loses influence, the far rig gains it.
 TEST(BlendGeometry, WeightsFadeNearToFar) {
     Camera cam{2048, 858, 1800, 1024, 429};
     Rig r1{"fg", 0.2, 36}, r2{"bg", 1.0, 60};

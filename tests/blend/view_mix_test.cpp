@@ -1,4 +1,4 @@
-// View mixing in a blend interval (DESIGN.md 3.3): the worked numbers of the design, the "over"
+// View mixing in a blend interval (design.md 3.3): the worked numbers of the design, the "over"
 // equivalence of the deep equivalents, the depth-mismatch bound and single-rig fading.
 // Values are hand-computed in the comments; tolerance 1e-3 where the design quotes 3 decimals,
 // 1e-9 elsewhere (double accumulation of a handful of float values).
@@ -13,7 +13,7 @@
 namespace multirig {
 namespace {
 
-// DESIGN.md 3.1's example rigs, blend [20, 60), linear weights: u = (z - 20)/40.
+// design.md 3.1's example rigs, blend [20, 60), linear weights: u = (z - 20)/40.
 BlendGeometry design_geometry() {
     Camera cam;
     cam.width = 2048;
@@ -153,7 +153,7 @@ TEST(ViewMix, EquivalentsFlattenToTheDefinition) {
 }
 
 // A depth mismatch dz between the two rigs' samples of one surface changes coverage by at most
-// dz/(zb - za) (DESIGN.md 3.3).
+// dz/(zb - za) (design.md 3.3).
 TEST(ViewMix, DepthMismatchBound) {
     const BlendGeometry g = design_geometry();
     std::mt19937_64 rng(11);

@@ -1,4 +1,4 @@
-// The shared weight rule of blend hits (blend/view_weights.h, DESIGN.md 3.6), against values
+// The shared weight rule of blend hits (blend/view_weights.h, design.md 3.6), against values
 // computed by hand from BlendGeometry's taps and weights: known_until per column, the weights left
 // bit-exact where every weighted view knows the depth, renormalized over the views that know it
 // otherwise, and the frame edge per slot.

@@ -1,4 +1,4 @@
-// `multirig analyze` on DESIGN.md 3.1's example rigs: the table, the JSON verdicts and the SVG.
+// `multirig analyze` on design.md 3.1's example rigs: the table, the JSON verdicts and the SVG.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -35,16 +35,16 @@ TEST(AnalyzeCli, ReportsTheReversalOfTensionOneAndTheMonotoneDefault) {
     const json& b = j["blends"][0];
     EXPECT_FALSE(b["monotone"].get<bool>());
     ASSERT_EQ(b["reversals"].size(), 1u);
-    // DESIGN.md: p_c falls from 22.59 px at z=31.9 to 22.50 at z=40. Those are two samples of
+    // design.md: p_c falls from 22.59 px at z=31.9 to 22.50 at z=40. Those are two samples of
     // the curve; p_c's exact maximum and minimum (blend_analysis_test derives them) are at
     // z = 33.342 and 38.874, and the reported reversal is that range.
     EXPECT_NEAR(b["reversals"][0][0].get<double>(), 33.342, 0.01);
     EXPECT_NEAR(b["reversals"][0][1].get<double>(), 38.874, 0.01);
     EXPECT_LT(b["slope_jump_start"].get<double>(), 1e-6);  // bezier: C1
-    // The blend's options are reported (DESIGN.md 3.6: the defaults, as the shot gives none).
+    // The blend's options are reported (design.md 3.6: the defaults, as the shot gives none).
     EXPECT_EQ(b["resample"], "linear");
     EXPECT_EQ(b["visibility"], true);
-    // Each rig's clipping planes from the blend (DESIGN.md 2): fg [0, 60), bg [20, inf).
+    // Each rig's clipping planes from the blend (design.md 2): fg [0, 60), bg [20, inf).
     EXPECT_EQ(j["rigs"], json::parse(R"([{"name": "fg", "near": 0.0, "far": 60.0},
                                          {"name": "bg", "near": 20.0, "far": null}])"));
 
@@ -53,11 +53,11 @@ TEST(AnalyzeCli, ReportsTheReversalOfTensionOneAndTheMonotoneDefault) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.out.find("monotone: yes"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("(C1)"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("clipping planes (DESIGN.md 2): fg [0, 60), bg [20, inf)\n"),
+    EXPECT_NE(r.out.find("clipping planes (design.md 2): fg [0, 60), bg [20, inf)\n"),
               std::string::npos)
         << r.out;
     EXPECT_NE(r.out.find("resample linear, visibility true"), std::string::npos) << r.out;
-    // The table's p_c at z = 40 is DESIGN.md's 24.0 px.
+    // The table's p_c at z = 40 is design.md's 24.0 px.
     EXPECT_NE(r.out.find("   40.000"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("24.000\n"), std::string::npos) << r.out;
     std::ifstream svg(dir.path() / "a.svg");

@@ -118,7 +118,7 @@ TEST_F(CompositeCli, WritesEveryOutputWithAttributes) {
     // Their build time too, beside the other stages' times and the frame's total.
     EXPECT_TRUE(stats[0]["seconds"]["quadtree_build"].is_number());
     EXPECT_TRUE(stats[0]["seconds"]["frame"].is_number());
-    // The blend's options (DESIGN.md 3.6, the defaults here) and its hits per tap slot: linear
+    // The blend's options (design.md 3.6, the defaults here) and its hits per tap slot: linear
     // taps take every blend sample through both slots, so the slots' counts are close (they
     // differ only where a slot's ray falls outside the frame or was opaque before the blend).
     ASSERT_EQ(stats[0]["blends"].size(), 1u);

@@ -314,7 +314,7 @@ TEST(RenderCli, ShotRendersItsInputsClippedByItsBlendsAndTheCompositeDoesNotWarn
     // (Every warning of the CLI reads "multirig: warning: ...".)
     const std::regex warning("multirig: warning: rig bg: [0-9,]+ rays \\([0-9.]+%\\) lose what "
                              "lies behind the blend: its renders are not clipped at near 20 "
-                             "\\(DESIGN.md 2\\)");
+                             "\\(design.md 2\\)");
     std::smatch m;
     ASSERT_TRUE(std::regex_search(r.err, m, warning)) << r.err;
     std::ifstream sf(dir / "stats.json");
@@ -329,7 +329,7 @@ TEST(RenderCli, ShotRendersItsInputsClippedByItsBlendsAndTheCompositeDoesNotWarn
     EXPECT_EQ(count, std::to_string(lost));
 }
 
-// A rigs file's "near" and "far" clip its rigs (DESIGN.md 2), and --no-clip renders the whole
+// A rigs file's "near" and "far" clip its rigs (design.md 2), and --no-clip renders the whole
 // scene: bg at [20, inf) holds no sample in front of 20, fg at [0, 60) none at 60 or behind,
 // and both record their planes; without them a render has no multirig:near.
 TEST(RenderCli, RigsFilePlanesClipAndNoClipRendersTheWholeScene) {

@@ -1,4 +1,4 @@
-// The curvilinear quadtree (DESIGN.md 4.3): conservative emptiness against a brute-force oracle
+// The curvilinear quadtree (design.md 4.3): conservative emptiness against a brute-force oracle
 // (the reference engine's hits mapped to (s, t)), tiling and links, max_depth, the one-column rule
 // (hand-counted leaves), and the quadtree engine's hits for every depth 1..8.
 #include <gtest/gtest.h>

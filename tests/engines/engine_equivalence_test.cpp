@@ -1,9 +1,9 @@
-// Every engine takes exactly the reference engine's hits (DESIGN.md 4: "All engines must produce
+// Every engine takes exactly the reference engine's hits (design.md 4: "All engines must produce
 // identical hit lists"), and composites to bit-identical images, on random disparity-consistent
 // scenes: shapes linear/bezier/hard, random tension/ratio, W in [16, 96], point and volume
 // samples, samples at the blend ends and frame edges, tidy and messy pixels, data windows
 // narrower than the frame, samples outside [0, W), and every combination of resample (linear,
-// nearest) and visibility (true, false) (DESIGN.md 3.6), in mix and paper alpha.
+// nearest) and visibility (true, false) (design.md 3.6), in mix and paper alpha.
 //
 // Adding an engine is one line in kEngines.
 #include <gtest/gtest.h>

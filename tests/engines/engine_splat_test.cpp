@@ -1,4 +1,4 @@
-// The splat engine (DESIGN.md 4.4) against the reference engine and against geometry computed in
+// The splat engine (design.md 4.4) against the reference engine and against geometry computed in
 // the test: a volume sample crossing many rays is cut into pieces that tile it, each at the ray
 // that ray_of names; dense (fog-like) and empty blends; frame edges.
 #include "multirig/engines/engine_splat.h"
@@ -209,7 +209,7 @@ TEST(SplatEngine, FrameEdgesDropRaysOutsideAndSamplesOutside) {
         for (const CastRayHit& h : hs) EXPECT_TRUE(h.column >= 0 && h.column < 64);
 }
 
-// Linear taps (DESIGN.md 3.6): every point sample of column c at depth z in the blend is taken by
+// Linear taps (design.md 3.6): every point sample of column c at depth z in the blend is taken by
 // exactly two rays, c - n through slot 0 and c - n - 1 through slot 1 (n = taps(z).n), those of
 // them inside [0, W), and by no other; the reference engine takes the same.
 TEST(SplatEngine, LinearTapsSendEachSampleToTwoRays) {

@@ -1,4 +1,4 @@
-// DESIGN.md 7, coverage: the opaque ground of `castle`, seen by both rigs through the whole blend,
+// design.md 7, coverage: the opaque ground of `castle`, seen by both rigs through the whole blend,
 // keeps alpha >= 0.999 in `mix` mode and shows the paper's dip to 1 - w(1-w) = 0.75 at mid-blend
 // in `paper` mode. Oracle: the ground plane's analytic depth (y = -1.5, so row y sees it at
 // z = -1.5 / row_slope(y)) picks the pixels where nothing but ground is visible, and the
@@ -31,7 +31,7 @@ constexpr double kGroundY = -1.5;  // scenes/castle.json: "ground", point [0, -1
 // that is real (docs/quality.md) but not the coverage property asserted here. kReach covers the
 // largest shift |delta| between ray and column in the blend (about 3 px at this size).
 // Columns within W/8 of the frame edges are left out: there one rig's column leaves the frame and
-// the other gets weight 1 (DESIGN.md 3.3), which is no dip.
+// the other gets weight 1 (design.md 3.3), which is no dip.
 constexpr int kReach = 6;
 
 struct GroundPixels {
@@ -93,7 +93,7 @@ GroundPixels ground_pixels(const Camera& cam, const FlatImage& img, const Render
     return g;
 }
 
-// resample / visibility: DESIGN.md 3.6; nearest without visibility is the paper's taking (3.2).
+// resample / visibility: design.md 3.6; nearest without visibility is the paper's taking (3.2).
 std::array<Compositor::EyeRows, 2> composite(const RigSet& rs, const Renders& r, AlphaMode alpha,
                                              Resample resample, bool visibility) {
     BlendSettings b;
@@ -109,7 +109,7 @@ std::array<Compositor::EyeRows, 2> composite(const RigSet& rs, const Renders& r,
     return out;
 }
 // The two takings every mix coverage test runs: the paper's (nearest, no visibility) and
-// DESIGN.md 3.6's defaults (linear, visibility), whose slots keep one transmittance each so that
+// design.md 3.6's defaults (linear, visibility), whose slots keep one transmittance each so that
 // an opaque surface in both neighbouring columns keeps coverage 1.
 struct Taking {
     Resample resample;
@@ -176,7 +176,7 @@ TEST(CompositeCoverage, MixKeepsTheGroundOpaqueAndPaperDips) {
 }
 
 // Jittered renders (what `multirig render` writes): the two rigs' ground samples of one pixel are
-// at slightly different mean depths, and `mix` loses at most dz/(zb - za) of coverage (DESIGN.md
+// at slightly different mean depths, and `mix` loses at most dz/(zb - za) of coverage (design.md
 // 3.3). Bound: the row's depth span at mid-blend is about z^2 / (f * 1.5) = 2.4 scene units here,
 // the rigs' mean depths differ by well under half of it, so coverage >= 1 - 1.2/40 = 0.97; the
 // mean over the ground pixels must stay >= 0.997 (measured: min 0.983, mean 0.9990 at 4 rays per
@@ -214,7 +214,7 @@ TEST(CompositeCoverage, MixWithJitteredRendersLosesAtMostTheDepthMismatch) {
     }
 }
 
-// The ground beside the rock and the post (DESIGN.md 3.6): a curved ray passing beside an
+// The ground beside the rock and the post (design.md 3.6): a curved ray passing beside an
 // occluder reads, at the ground's depth, a column of one rig whose straight ray ended on the
 // occluder. Without visibility that rig's weight is lost there (a hole: the ground's alpha drops
 // to the other rig's weight); with it the ground is taken whole from the rig that saw it.

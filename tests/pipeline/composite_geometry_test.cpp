@@ -1,7 +1,7 @@
-// DESIGN.md 7, geometry: a small sphere rendered (deep, by both rigs) at depth z appears in the
+// design.md 7, geometry: a small sphere rendered (deep, by both rigs) at depth z appears in the
 // left and right composites at the analytic parallax of the composite: p_1(z) in front of the
 // blend, p_c(z) (BlendGeometry::composite_parallax, what `multirig analyze` prints) inside it,
-// p_2(z) behind it. The oracle is the closed-form geometry of DESIGN.md 3.1; the pipeline under
+// p_2(z) behind it. The oracle is the closed-form geometry of design.md 3.1; the pipeline under
 // test is render_deep -> Compositor (every engine's decisions go through the shared column_of).
 #include <gtest/gtest.h>
 
@@ -26,15 +26,15 @@ namespace {
 // curved_truth_test).
 //
 // In front of and behind the blend the composite is a straight rig's image: parallax within
-// 0.25 px of p_1(z), p_2(z) (DESIGN.md 7).
+// 0.25 px of p_1(z), p_2(z) (design.md 7).
 //
-// Inside the blend, with `resample: linear` (the default, DESIGN.md 3.6), ray i reads rig k at the
+// Inside the blend, with `resample: linear` (the default, design.md 3.6), ray i reads rig k at the
 // continuous column i + delta_k(z) (a two-tap tent between pixel centres), so each rig's image is
 // shifted by delta_k(z) itself and the composite's parallax is p_c(z): asserted within 0.1 px at
 // every depth (the bound; the tent spreads the disc by at most one pixel symmetrically,
 // which moves its centroid by far less).
 //
-// With `resample: nearest` (DESIGN.md 3.2's rule) a point sample of deep pixel c is taken whole
+// With `resample: nearest` (design.md 3.2's rule) a point sample of deep pixel c is taken whole
 // by the one ray i = c - floor(0.5 + delta_k(z)), so rig k's image is shifted by a whole number of
 // columns q_k = floor(0.5 + delta_k(z)) instead of delta_k(z), an error of up to 0.5 px per rig and
 // eye, up to 1 px of parallax. The composite's image is the mix w_0 * (rig 0's image shifted by

@@ -1,4 +1,4 @@
-// The compositor end to end on synthetic deep rows (DESIGN.md 3, 3.3, 3.5).
+// The compositor end to end on synthetic deep rows (design.md 3, 3.3, 3.5).
 #include <gtest/gtest.h>
 
 #include <random>
@@ -66,7 +66,7 @@ TEST(Compositor, IdenticalRigsGiveThePlainFlatten) {
         const std::array<DeepRows, 2> rows = {test::random_scene_rows(rng, sc, 0, 3, false, 4),
                                               test::random_scene_rows(rng, sc, 0, 3, false, 4)};
         const Inputs in(size_t(rig_count), {&rows[0], &rows[1]});
-        // Every combination of the DESIGN.md 3.6 options, over the seeds and engines.
+        // Every combination of the design.md 3.6 options, over the seeds and engines.
         for (BlendSettings& b : sc.blends) {
             b.resample = seed % 2 ? Resample::Nearest : Resample::Linear;
             b.visibility = (seed / 2) % 2 == 0;
@@ -209,7 +209,7 @@ TEST(Compositor, OpaqueSurfaceCoverage) {
     }
 }
 
-// Frame edge (DESIGN.md 3.3): where the other rig's curve point is outside [0, W), this rig's
+// Frame edge (design.md 3.3): where the other rig's curve point is outside [0, W), this rig's
 // weight is 1. The near rig carries only R, the far rig only G (output: the union R, G).
 TEST(Compositor, FrameEdgeWeights) {
     TwoRigs t(AlphaMode::Paper, RayShape::Linear);
@@ -262,7 +262,7 @@ TEST(Compositor, FrameEdgeWeights) {
     }
 }
 
-// Visibility (DESIGN.md 3.6): the near rig has a post at z = 25 in columns [30, 34) with nothing
+// Visibility (design.md 3.6): the near rig has a post at z = 25 in columns [30, 34) with nothing
 // stored behind it (opaque), and an opaque ground at z = 55 elsewhere; the far rig has the ground
 // everywhere. The near rig's delta goes from 0.003 px at z = 25 to -1.15 px at 55 (f = 200, rigs
 // b 0.2 zc 10 and b 4 zc 40), so some rays pass beside the post and read, at the ground's depth, a
@@ -528,7 +528,7 @@ TEST(Compositor, DeepOutputFlattensToFlatOutput) {
 }
 
 // Flat output in mix mode composites each blend interval's totals behind its front segment
-// (DESIGN.md 3.3); with deep output on, the same hits become equivalent samples composited one by
+// (design.md 3.3); with deep output on, the same hits become equivalent samples composited one by
 // one. The two flat outputs agree to 2e-6 (float equivalent samples against double totals). Z and
 // the parallax, the first visible sample's, agree exactly, and so do the counts of the stop (the
 // hits weighed, samples composited, early exits): a ray within ~1e-7 of the threshold could stop

@@ -1,4 +1,4 @@
-// run_frame on small deep files written by the test: the data-flow rules of DESIGN.md 2, 3.4 and
+// run_frame on small deep files written by the test: the data-flow rules of design.md 2, 3.4 and
 // 5 that the CLI tests do not reach (messy inputs, passes, views, radial depth, block size).
 #include "multirig/pipeline/frame_job.h"
 

@@ -1,9 +1,9 @@
-// DESIGN.md 7, ground truth: the mean absolute RGBA error of the composite of deep renders against
+// design.md 7, ground truth: the mean absolute RGBA error of the composite of deep renders against
 // the curved-ray ground truth (render_curved: the same cast rays traced against the analytic
 // scene), per built-in scene, alpha mode and ray shape; printed (stdout and RecordProperty) and
 // bounded. Bounds are the measured figures (384x161, 4 rays per pixel, seed 1) with a margin of
 // about 1.5x, so that a regression of the compositor (or of the truth) shows; docs/quality.md
-// gives the figures and where the residual comes from. `mix` runs with DESIGN.md 3.6's defaults
+// gives the figures and where the residual comes from. `mix` runs with design.md 3.6's defaults
 // (resample linear, visibility true), `paper` as the paper's method whole (nearest, no
 // visibility).
 #include <gtest/gtest.h>
@@ -40,7 +40,7 @@ struct Shot {
 };
 
 // The built-in scene with its rigs clipped by the scene's own shot (what `multirig render`
-// renders, DESIGN.md 2), or without clipping planes (the renders before issue 29).
+// renders, design.md 2), or without clipping planes (the renders before issue 29).
 Shot builtin_shot(const char* name, bool clip = true) {
     return {builtin_scene(name),
             scale_rig_set(clip ? builtin_clipped_rigs(name) : builtin_rigs(name), kW, kH)};
@@ -48,7 +48,7 @@ Shot builtin_shot(const char* name, bool clip = true) {
 
 // Holes (truth A > 0.99, composite A < 0.9, left eye), classified two ways by depth: in front of
 // the blend (z < za), inside it [za, zb) (what visibility fixes: a view that could not see z is
-// reweighted away, DESIGN.md 3.6) and behind it (z >= zb: hidden from the far rig by its own
+// reweighted away, design.md 3.6) and behind it (z >= zb: hidden from the far rig by its own
 // occluders, so no render holds it).
 // - by_first: z = the truth's Z, its first visible surface (the classification of the issue);
 // - by_end: z = the farthest depth at which the truth's cast rays end (on an opaque surface or
@@ -219,7 +219,7 @@ BlendSettings shot_blend(RayShape shape = RayShape::Bezier, AlphaMode alpha = Al
     return b;
 }
 
-// DESIGN.md 3.6's defaults against the paper's taking (nearest, visibility off).
+// design.md 3.6's defaults against the paper's taking (nearest, visibility off).
 BlendSettings with_options(BlendSettings b, Resample resample, bool visibility) {
     b.resample = resample;
     b.visibility = visibility;
@@ -238,11 +238,11 @@ double measure(const Case& c) {
 
 TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
     const Case cases[] = {
-        // Measured (both eyes' mean) on clipped renders (DESIGN.md 2, the default since issue
+        // Measured (both eyes' mean) on clipped renders (design.md 2, the default since issue
         // 29): 0.00127, 0.00772, 0.00122, 0.00187, 0.02667, 0.00066, 0.01416 (the castle and fog
         // mix bounds tightened from 0.0035 and 0.0015 to hold that gain); on unclipped ones
         // (before): 0.0023, 0.0089, 0.0023, 0.0019, 0.0267, 0.0009, 0.0151.
-        // Mix with nearest taps and no visibility (before DESIGN.md 3.6): 0.0027, 0.0027,
+        // Mix with nearest taps and no visibility (before design.md 3.6): 0.0027, 0.0027,
         // 0.0018, 0.0019; the castle and fog bounds were 0.0045 and 0.003 then, tightened to
         // 1.5x of the defaults' figures, since visibility fills the holes inside the blend that
         // carried much of that error (docs/quality.md). Lines (no holes) keeps its bound: linear
@@ -268,7 +268,7 @@ TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
         // comparison compares an image with itself).
         EXPECT_GT(m, 1e-4) << key;
     }
-    // The project's claim: mix is closer to the truth than the paper's alpha (DESIGN.md 3.3).
+    // The project's claim: mix is closer to the truth than the paper's alpha (design.md 3.3).
     EXPECT_LT(means["castle_bezier_mix"], 0.5 * means["castle_bezier_paper"]);
     EXPECT_LT(means["lines_bezier_mix"], 0.5 * means["lines_bezier_paper"]);
     EXPECT_LT(means["fog_bezier_mix"], 0.5 * means["fog_bezier_paper"]);
@@ -279,7 +279,7 @@ TEST(GroundTruth, CompositeErrorAgainstCurvedRays) {
     }
 }
 
-// Holes per cause (DESIGN.md 3.6, 7): with the defaults (linear, visibility) against the paper's
+// Holes per cause (design.md 3.6, 7): with the defaults (linear, visibility) against the paper's
 // taking (nearest, no visibility), from the same renders and truth. Visibility takes a surface
 // one rig could not see whole from the other, so the holes inside the blend must fall by >= 90%
 // on castle (the issue's target); the holes behind zb are unknowable (no render holds what the
@@ -289,7 +289,7 @@ TEST(GroundTruth, HolesPerCause) {
     std::map<std::string, std::array<Holes, 2>> holes;  // [0] nearest/false, [1] defaults
     std::map<std::string, std::array<double, 2>> error;
     for (const char* scene : {"castle", "lines", "fog"}) {
-        // Unclipped renders, as measured for DESIGN.md 3.6: visibility's work alone (the holes
+        // Unclipped renders, as measured for design.md 3.6: visibility's work alone (the holes
         // behind zb are then the far rig's own occluders'; see
         // ClippedRendersHaveNoHolesBehindTheBlend).
         const Shot su = builtin_shot(scene, false);
@@ -336,7 +336,7 @@ TEST(GroundTruth, HolesPerCause) {
     }
 }
 
-// Clipping planes (DESIGN.md 2, issue 29): the far rig clipped at za holds what the near rig's
+// Clipping planes (design.md 2, issue 29): the far rig clipped at za holds what the near rig's
 // objects hid from it, so the curved rays that pass beside them find it behind zb. With the
 // defaults, per eye, unclipped against clipped renders of each built-in scene:
 // - holes by ray end behind zb (the issue's count): castle 275 / 96 -> 27 / 17 (left / right),
@@ -344,7 +344,7 @@ TEST(GroundTruth, HolesPerCause) {
 //   left are edge pixels with partial coverage (A 0.65-0.86: the truth's sub-pixel rays are rig
 //   0's, the renders behind zb bg's; the tent filter at the post's edge) and, on castle, 5 a eye
 //   behind the rock, which lies inside bg's volume and hides the ground from its camera (what no
-//   clipping can give: DESIGN.md 3.6, unknowable);
+//   clipping can give: design.md 3.6, unknowable);
 // - black holes behind zb (composite A < 0.5): castle 135 / 76 -> 5 / 5 (fog's holes lie under
 //   the fog, A >= 0.5, so none is black either way);
 // - the mean |d| RGBA against the truth (both eyes) falls on castle and fog (0.00231 -> 0.00127,
@@ -481,7 +481,7 @@ TEST(GroundTruth, FarRigClippedAtZaKeepsEveryPixelItDoesNotTouch) {
     EXPECT_GT(kept, uint64_t(kW * kH));  // over half of both eyes' rays
     EXPECT_GT(kept_in_blend, 5000u);     // many of them take blend samples
     EXPECT_GT(changed, 100u);
-    // The compositor's count of rays lost to an unclipped far rig (DESIGN.md 2): there on the
+    // The compositor's count of rays lost to an unclipped far rig (design.md 2): there on the
     // unclipped renders, none on the clipped ones (no sample in front of za to hide anything).
     ASSERT_EQ(stats[0].rays_lost_behind_blend.size(), 1u);
     ASSERT_EQ(stats[1].rays_lost_behind_blend.size(), 1u);
@@ -536,7 +536,7 @@ TEST(GroundTruth, DISABLED_ErrorTable) {
 //   any surface), an infinite fog slab (no box edges either): what is left is the compositor's.
 //   Before volume pieces were weighted over their opacity these were 0.0193, 0.0256, 0.0582:
 //   the whole fog error, and none of it from the renderer; then 0.0017, 0.0003, 0.0007 with
-//   nearest taps and no visibility, and with DESIGN.md 3.6's defaults 0.0007, 0.0003, 0.0006,
+//   nearest taps and no visibility, and with design.md 3.6's defaults 0.0007, 0.0003, 0.0006,
 //   the slab's all in the 4 columns at each frame edge (the frame-edge rule is decided per piece);
 // - fog alone with 4 jittered rays: + 0.0001 over one ray (merged extents at the box's edges);
 // - the fog scene without its fog: 0.0026 (0.0032 before 3.6), the surfaces' error (holes behind

@@ -1,11 +1,11 @@
-// Motion (DESIGN.md 3.6, 7; issue 9): a sphere moving in depth through the blend over 24 frames
+// Motion (design.md 3.6, 7; issue 9): a sphere moving in depth through the blend over 24 frames
 // must move smoothly in each eye of the composite. With `resample: nearest` each rig's image is
 // shifted by whole columns inside the blend, so the track steps where floor(0.5 + delta) changes;
 // with `linear` the shift is continuous and the track smooth.
 //
 // Oracle: the analytic image position of the sphere's centre in the composite of eye e,
 // x^e(z) = sum_k w_k(z) (x_k^e(z) - delta_k^e(z)) (x_k^e: rig k's projection; the cast ray of
-// column x^e - delta passes through the centre at depth z, DESIGN.md 3.1), which a perfect
+// column x^e - delta passes through the centre at depth z, design.md 3.1), which a perfect
 // composite follows whatever the ray shape. The residual track r(t) = centroid(t) - x^e(z(t))
 // (t = frame) holds what the composite adds (and the renders' small, slowly varying centroid
 // bias); the test fits a cubic to r by least squares and bounds its largest deviation from the

@@ -1,6 +1,6 @@
 // The curved-ray ground truth (curved_truth.h) against independent oracles: the straight-ray
 // deep renderer (its own flatten) where the cast ray is straight, and the analytic composite
-// parallax p_c(z) (BlendGeometry, DESIGN.md 3.1) where it is curved.
+// parallax p_c(z) (BlendGeometry, design.md 3.1) where it is curved.
 #include "multirig/render/curved_truth.h"
 
 #include <gtest/gtest.h>

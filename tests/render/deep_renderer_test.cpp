@@ -487,7 +487,7 @@ TEST(TracePath, BentPolylineHitsAnalyticEntryPoint) {
     EXPECT_NEAR(c.alpha, av + (1 - av) * 0.75, 1e-6);
 }
 
-// Clipping planes (DESIGN.md 6), against the analytic scene, one ray per pixel at its centre in
+// Clipping planes (design.md 6), against the analytic scene, one ray per pixel at its centre in
 // both eyes of both rigs. Oracles: the planes' depths and the scene's own numbers.
 RenderOptions clipped(double near, double far = std::numeric_limits<double>::infinity()) {
     RenderOptions o = centres();

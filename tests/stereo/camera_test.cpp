@@ -6,7 +6,7 @@
 
 namespace multirig {
 
-// Projection and its inverse (DESIGN.md 2) are each other's inverse, and parallax is x_R - x_L.
+// Projection and its inverse (design.md 2) are each other's inverse, and parallax is x_R - x_L.
 TEST(Rig, ProjectionInvertsRayAndGivesParallax) {
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> u(0, 1);

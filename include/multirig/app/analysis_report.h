@@ -17,7 +17,7 @@ struct ShotAnalysis {
     std::vector<Rig> rigs;
     std::vector<BlendGeometry> blends;
     std::vector<ParallaxCurve> curves;
-    /// Each rig's clipping planes from the blends (clip_planes_of_blends, DESIGN.md 2).
+    /// Each rig's clipping planes from the blends (clip_planes_of_blends, design.md 2).
     std::vector<ClipPlanes> planes;
 };
 

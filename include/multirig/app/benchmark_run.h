@@ -1,4 +1,4 @@
-// The benchmark (DESIGN.md 8; `multirig bench`): engines against each other and against
+// The benchmark (design.md 8; `multirig bench`): engines against each other and against
 // OpenEXR's CompositeDeepScanLine and oiiotool on the same four deep inputs of a render folder
 // (DIR/fg.left.exr, fg.right.exr, bg.left.exr, bg.right.exr, as `multirig render` writes them).
 //
@@ -44,7 +44,7 @@ struct BenchConfig {
     int threads = 0;
     int quadtree_depth = 7;
     /// The blend's options (engine and frame kinds): "" for the shot file's defaults, else
-    /// "RESAMPLE/VISIBILITY" (e.g. "nearest/false"; DESIGN.md 3.6).
+    /// "RESAMPLE/VISIBILITY" (e.g. "nearest/false"; design.md 3.6).
     std::string blend;
     nlohmann::json to_json() const;
     static BenchConfig from_json(const nlohmann::json& j);

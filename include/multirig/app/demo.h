@@ -1,9 +1,9 @@
 // `multirig demo`: the project's result in one folder, made with the library only.
 //
-// Renders the built-in `castle` scene (DESIGN.md 6) from its two rigs, composites it with the
+// Renders the built-in `castle` scene (design.md 6) from its two rigs, composites it with the
 // default bezier shape and `mix` alpha (the main result, DIR/shot.json), and, for comparison,
 // with `hard` (traditional multi-rigging), `linear`, the `paper` alpha mode and `before` (the main
-// shot with resample nearest and visibility false: the paper's taking, DESIGN.md 3.6); renders
+// shot with resample nearest and visibility false: the paper's taking, design.md 3.6); renders
 // the curved-ray ground truth of the main shot (curved_truth.h) and measures every variant's error
 // against it; writes previews, a crop beside the tree trunk showing the hole fix (before | after),
 // statistics, the `analyze` report and a README.txt that says what each file shows.

@@ -1,4 +1,4 @@
-// A shot on a Slurm farm (DESIGN.md 10): its frames cut into chunks, one job-array task per chunk,
+// A shot on a Slurm farm (design.md 10): its frames cut into chunks, one job-array task per chunk,
 // each running
 //
 //     multirig composite SHOT --frames <chunk> --skip-done --threads 0

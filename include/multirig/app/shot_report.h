@@ -1,4 +1,4 @@
-// The shot report (`multirig report`, DESIGN.md 10): one static HTML page for a stereo supervisor,
+// The shot report (`multirig report`, design.md 10): one static HTML page for a stereo supervisor,
 // readable without a server, a network or any JSON:
 //
 //   - a summary: frames done / missing / failed, compute time, hosts, tool version;

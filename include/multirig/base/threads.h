@@ -1,4 +1,4 @@
-// The one thread knob (DESIGN.md 5): a count where 0 means "the process's CPU allowance".
+// The one thread knob (design.md 5): a count where 0 means "the process's CPU allowance".
 //
 // The allowance is what this process may really run on, not the machine's core count: the CPU
 // affinity mask (taskset, Slurm's task binding) lowered by the cgroup CPU quota where one is set

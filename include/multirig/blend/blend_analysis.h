@@ -1,7 +1,7 @@
 // Parallax analysis of blend intervals and cast-ray polylines (for `multirig analyze`, its SVG
 // top view, and the ground-truth renderer that casts the curved rays against a scene).
 //
-// Units: z and X in scene units, parallax in pixels (x_R - x_L, DESIGN.md 2).
+// Units: z and X in scene units, parallax in pixels (x_R - x_L, design.md 2).
 #pragma once
 
 #include <array>

@@ -1,10 +1,10 @@
-// The exact geometry of cast rays in one blend interval (DESIGN.md 3.1-3.3), for one camera.
+// The exact geometry of cast rays in one blend interval (design.md 3.1-3.3), for one camera.
 //
 // Interval m joins rig m ("side 0", near) to rig m+1 ("side 1", far) over depths [za, zb).
 // Everything happens in a slice (X, z); rays are named by their pixel coordinate s = i + 0.5 and
 // eye e. Units: X, z in scene units; s, columns, delta, parallax in pixels.
 //
-// The two facts this class is built on (DESIGN.md 3.1; derived in docs/ray-shapes.md):
+// The two facts this class is built on (design.md 3.1; derived in docs/ray-shapes.md):
 //  - the depth z(t) along a cast ray is one monotone cubic for every ray, row and eye, so t(z) is
 //    one function per blend;
 //  - for fixed t, X^e(s, t) = (s - cx) z(t)/f + e G(t): affine in s with slope z(t)/f for both
@@ -86,7 +86,7 @@ public:
     /// asserted). May be outside [0, W): the caller drops it.
     int ray_of(int side, Eye e, int c, double z) const;
 
-    /// The taps of a cast ray in rig `side`'s camera e at depth z (DESIGN.md 3.6): ray i reads
+    /// The taps of a cast ray in rig `side`'s camera e at depth z (design.md 3.6): ray i reads
     /// column i + n with slot weight 1 - f (slot 0) and, with linear taps, column i + n + 1 with
     /// slot weight f (slot 1). Linear: n = floor(delta + kTapSnap), f = delta - n, set to 0 below
     /// kTapSnap (a delta within 1e-9 of an integer snaps to it, so identical rigs stay exact);
@@ -121,7 +121,7 @@ public:
     /// for nearest taps).
     void ray_crossings(int side, Eye e, double z0, double z1, std::vector<double>& out) const;
 
-    /// Blend weight of rig `side` at depth z (DESIGN.md 3.3, the text, not the paper's swapped
+    /// Blend weight of rig `side` at depth z (design.md 3.3, the text, not the paper's swapped
     /// formulas): u = clamp((z - za)/(zb - za), 0, 1), w_1 = u (smooth: u^2 (3 - 2u)), w_0 = 1 - w_1.
     /// Hard: w_0 = 1 before switch_depth(), 0 from it; w_1 = 1 - w_0.
     double weight(int side, double z) const;

@@ -1,4 +1,4 @@
-// What the user asks of one blend interval (DESIGN.md 3.1-3.3), and its validation.
+// What the user asks of one blend interval (design.md 3.1-3.3), and its validation.
 //
 // A shot with N rigs (near to far) has N-1 blend intervals; interval m, [start, end) in scene
 // units along z, joins rig m (its "near" side) to rig m+1 (its "far" side).
@@ -12,26 +12,26 @@
 
 namespace multirig {
 
-/// The cast ray's shape inside the interval (DESIGN.md 3.1).
+/// The cast ray's shape inside the interval (design.md 3.1).
 enum class RayShape {
     Linear,  ///< straight segment C0-C3: monotone parallax, C0 only at the ends
     Bezier,  ///< cubic Bezier tangent to both rigs' rays: C1 at the ends (default)
     Hard,    ///< no blend: rig m's ray up to (start+end)/2, rig m+1's from there (comparison)
 };
-/// Blend weights as a function of u = (z - start)/(end - start) (DESIGN.md 3.3).
+/// Blend weights as a function of u = (z - start)/(end - start) (design.md 3.3).
 enum class WeightCurve {
     Linear,  ///< w_far = u
     Smooth,  ///< w_far = u^2 (3 - 2u)
 };
-/// How the two rigs' samples are combined (DESIGN.md 3.3).
+/// How the two rigs' samples are combined (design.md 3.3).
 enum class AlphaMode {
     Mix,    ///< depth-varying mix of the rigs' views, one transmittance per rig (default)
     Paper,  ///< the paper: a' = w a, c' = w c
 };
-/// How a blend curve reads a rig's columns (DESIGN.md 3.6).
+/// How a blend curve reads a rig's columns (design.md 3.6).
 enum class Resample {
     Linear,   ///< two-tap tent between the neighbouring pixel centres: sub-pixel parallax (default)
-    Nearest,  ///< whole samples of the column the curve lies in (DESIGN.md 3.2, the paper)
+    Nearest,  ///< whole samples of the column the curve lies in (design.md 3.2, the paper)
 };
 
 struct BlendSettings {
@@ -43,11 +43,11 @@ struct BlendSettings {
     WeightCurve weights = WeightCurve::Linear;
     AlphaMode alpha = AlphaMode::Mix;
     Resample resample = Resample::Linear;
-    /// Renormalize the weights at each depth over the rig views that know it (DESIGN.md 3.6);
+    /// Renormalize the weights at each depth over the rig views that know it (design.md 3.6);
     /// false: over the views whose column is in the frame (the frame-edge rule alone).
     bool visibility = true;
 
-    /// `hard` has no blend curve: neither resample nor visibility applies to it (DESIGN.md 3.6).
+    /// `hard` has no blend curve: neither resample nor visibility applies to it (design.md 3.6).
     bool linear_taps() const { return shape != RayShape::Hard && resample == Resample::Linear; }
     bool view_visibility() const { return shape != RayShape::Hard && visibility; }
 
@@ -85,7 +85,7 @@ inline constexpr double kParallaxMaxWidths = 4;
 ///   0 < tension <= 1; ratio within the bound above; all values finite;
 ///   |p_m(start_m)| and |p_{m+1}(end_m)| <= kParallaxMaxWidths * W (always an error: the work of
 ///   a cast ray grows with its parallax);
-///   disparity consistency p_m(start_m) < p_{m+1}(end_m) (DESIGN.md 2; one number for both eyes).
+///   disparity consistency p_m(start_m) < p_{m+1}(end_m) (design.md 2; one number for both eyes).
 /// Violations throw Error naming json_path(where, "blends[m]") (plus ".start", ".tension", ...
 /// where one field is at fault); an inconsistent blend's message gives both parallaxes in pixels.
 /// With allow_inconsistent, inconsistency is not an error: one warning string per inconsistent
@@ -95,7 +95,7 @@ std::vector<std::string> validate_blends(const Camera& camera, const std::vector
                                          const std::vector<BlendSettings>& blends,
                                          bool allow_inconsistent, const std::string& where);
 
-/// The clipping planes of a shot's rigs from its blends (DESIGN.md 2): rig m renders
+/// The clipping planes of a shot's rigs from its blends (design.md 2): rig m renders
 /// [za_{m-1}, zb_m), the first from 0, the last to infinity (the paper's near2 = za, far1 = zb).
 /// One entry per rig: blends.size() + 1.
 std::vector<ClipPlanes> clip_planes_of_blends(const std::vector<BlendSettings>& blends);

@@ -1,9 +1,9 @@
 // CastRayHit: one sample, or one depth piece of a volume sample, that a cast ray takes inside a
-// blend interval (DESIGN.md 3.2). Engines produce them; the compositor weights and mixes them.
+// blend interval (design.md 3.2). Engines produce them; the compositor weights and mixes them.
 //
 // Contract:
 // - `side` 0 is the blend's near rig m, 1 its far rig m+1. `slot` is the tap through which the
-//   ray reads the column (DESIGN.md 3.6): 0 for column i + n, 1 for column i + n + 1 (linear
+//   ray reads the column (design.md 3.6): 0 for column i + n, 1 for column i + n + 1 (linear
 //   taps only; nearest taps read slot 0 alone).
 // - `column` is the deep pixel column (display-window x, 0 <= column < W) of that rig-eye's image;
 //   the row is the slice's row. `sample` is the absolute sample index into that rig-eye's DeepRows
@@ -11,7 +11,7 @@
 // - [z0, z1) is the piece of depth the ray takes, clipped to the blend interval [za, zb) and cut
 //   where the curve changes column; z0 == z1 for a point sample (and point samples have z0 == Z).
 // - Canonical order of a ray's hits: by (z0, z1, side, slot, column, sample) ascending (at equal
-//   depth: near rig first, then slot 0 before slot 1, the order DESIGN.md 3.6 fixes). Every engine
+//   depth: near rig first, then slot 0 before slot 1, the order design.md 3.6 fixes). Every engine
 //   returns its hits sorted this way, so that hit lists compare with operator==.
 #pragma once
 

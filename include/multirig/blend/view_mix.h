@@ -1,5 +1,5 @@
-// Weights and view mixing inside a blend interval (DESIGN.md 3.3), and front-to-back "over"
-// (DESIGN.md 3.5). Pure functions over plain data; thread-safe.
+// Weights and view mixing inside a blend interval (design.md 3.3), and front-to-back "over"
+// (design.md 3.5). Pure functions over plain data; thread-safe.
 //
 // Colours are premultiplied by alpha (EXR). A RaySamples holds the samples of one cast ray (or of
 // one blend interval of it) with `colours` colour channels each, in the compositor's output
@@ -65,7 +65,7 @@ struct IntervalTotals {
 ///   the weights come from the caller).
 /// - Mix: per view transmittance T_{k,slot} (1 at the interval start); a hit of side k, slot q
 ///   adds dA = w*T_{k,q}*a, dC = w*T_{k,q}*c, then T_{k,q} *= 1 - a. Where the side's tap shift
-///   stepped before the hit (tap_step, DESIGN.md 3.6) the slot that keeps its column keeps its
+///   stepped before the hit (tap_step, design.md 3.6) the slot that keeps its column keeps its
 ///   transmittance and the other starts from it: +1: T_{k,0} <- T_{k,1}; -1: T_{k,1} <- T_{k,0}
 ///   (after either, both are equal, so further steps change nothing); dA is clamped so that the
 ///   interval's alpha never exceeds 1 (dC scaled alike). Each contribution becomes a
@@ -90,7 +90,7 @@ public:
     /// Adds the next hit (canonical order; side, slot, tap_step, weight, alpha set; `colour`
     /// its `colours` values). True when it completed the previous equivalent sample: ready().
     bool add(const RaySample& hit, const float* colour);
-    /// Mix mode, for a ray that needs the interval's totals alone (flat output; DESIGN.md 3.3:
+    /// Mix mode, for a ray that needs the interval's totals alone (flat output; design.md 3.3:
     /// the interval's (C, A) is composited after the front segment): the same transmittances,
     /// clamp and totals as add(), without forming the equivalent samples. `front` is the ray
     /// before the interval. A contributing hit that starts a new equivalent sample once the ray
@@ -143,7 +143,7 @@ private:
     std::vector<float> group_colour_, ready_colour_;
 };
 
-/// Front-to-back "over" with early exit (DESIGN.md 3.5): C += (1-A)*c, A += (1-A)*a; once
+/// Front-to-back "over" with early exit (design.md 3.5): C += (1-A)*c, A += (1-A)*a; once
 /// A >= 1 - 1e-6 further samples are ignored. Accumulates in double.
 struct OverAccumulator {
     static constexpr double kOpaque = 1.0 - 1e-6;

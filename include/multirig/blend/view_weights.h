@@ -1,4 +1,4 @@
-// The weight of a blend hit (DESIGN.md 3.3, 3.6): THE rule every engine's hits go through, applied
+// The weight of a blend hit (design.md 3.3, 3.6): THE rule every engine's hits go through, applied
 // after the engines (so that all engines, which return identical hits, composite identically).
 //
 // A ray of a blend reads four rig views (two with nearest taps): (side, slot) for the near and the
@@ -9,7 +9,7 @@
 // nothing behind an opaque surface). Where a view that carries weight does not know the depth,
 // the weights are renormalized over the views that know it: W'_v = W_v K_v / sum_u W_u K_u. Where
 // every view that carries weight knows the depth, or none that knows it carries weight (the depth
-// lies behind every weighted view's opaque pixel: DESIGN.md's "no view knows"), the weights are
+// lies behind every weighted view's opaque pixel: design.md's "no view knows"), the weights are
 // left exactly as they are (so identical rigs stay exact). The hit's own view always knows its
 // depth: it holds the sample.
 //

@@ -77,7 +77,7 @@ struct DeepChannel {
 };
 
 /// The depth channels of a DeepRows, read by absolute sample index (offsets space): Z (planar
-/// depth, DESIGN.md 2) and the optional ZBack. THE one place that fetches the depth pointers, for
+/// depth, design.md 2) and the optional ZBack. THE one place that fetches the depth pointers, for
 /// engines, compositing and the sample rules alike. A view: valid while the rows' channel values
 /// are neither reallocated nor destroyed. Reads are thread-safe.
 struct SampleDepths {
@@ -87,7 +87,7 @@ struct SampleDepths {
     float front(uint64_t k) const { return z[k]; }
     /// ZBack as stored (may be < Z in untidy input); Z when there is no ZBack channel.
     float back(uint64_t k) const { return zback ? zback[k] : z[k]; }
-    /// A volume sample [Z, ZBack): ZBack > Z (DESIGN.md 3.4). Every other sample is a point.
+    /// A volume sample [Z, ZBack): ZBack > Z (design.md 3.4). Every other sample is a point.
     bool is_volume(uint64_t k) const { return zback && zback[k] > z[k]; }
 };
 

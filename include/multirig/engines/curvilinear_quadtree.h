@@ -1,4 +1,4 @@
-// The curvilinear quadtree of one slice and eye of one blend interval (DESIGN.md 4.3; the paper,
+// The curvilinear quadtree of one slice and eye of one blend interval (design.md 4.3; the paper,
 // section 4, with its erratum).
 //
 // Space: curvilinear coordinates (s, t), s in [0, W) the ray's pixel coordinate (ray i is

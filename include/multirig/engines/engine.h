@@ -1,8 +1,8 @@
-// Engines: who finds the hits (DESIGN.md 4).
+// Engines: who finds the hits (design.md 4).
 //
 // An engine answers one question per blend interval, row (slice) and eye: for each ray
 // i in [0, W) (s = i + 0.5), which samples or depth pieces of the blend's two rigs does the curve
-// take (DESIGN.md 3.2). Weights, mixing and compositing are shared code after it (compositor.h).
+// take (design.md 3.2). Weights, mixing and compositing are shared code after it (compositor.h).
 //
 // Every engine takes every decision through the shared functions of slice_path.h (the column of a
 // depth, the crossing depths, the point rule, the volume-piece cut), so all engines return
@@ -53,7 +53,7 @@ EngineKind parse_engine_kind(const std::string& name, const std::string& where =
 constexpr int kQuadtreeDepthMax = 30;
 
 struct EngineOptions {
-    int quadtree_depth = 7;  ///< max_depth of the quadtree engine (DESIGN.md 4.3), in [1, kQuadtreeDepthMax]
+    int quadtree_depth = 7;  ///< max_depth of the quadtree engine (design.md 4.3), in [1, kQuadtreeDepthMax]
 };
 
 /// What Engine::slice_rays hands a slice's hits to, a block of consecutive rays at a time.
@@ -96,7 +96,7 @@ public:
                             EngineStats& stats) const;
 };
 
-/// The one factory. `auto` (DESIGN.md 4.5) is the measured rule: the splat engine for every slice
+/// The one factory. `auto` (design.md 4.5) is the measured rule: the splat engine for every slice
 /// (docs/engines.md gives the measurement: no input was found where another engine is faster);
 /// hits are identical whichever engine runs, so the rule affects time only. A per-slice rule
 /// (a cost model) would be an engine of its own that holds the candidates and picks in slice_hits

@@ -1,4 +1,4 @@
-// The march engine (DESIGN.md 4.2; the paper's "non-quadtree implementation").
+// The march engine (design.md 4.2; the paper's "non-quadtree implementation").
 //
 // For each ray and side it walks the curve column boundary by column boundary (each crossing is
 // one explicit intersection test, counted per ray in EngineStats::intersection_tests; the crossing

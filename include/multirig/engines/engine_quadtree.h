@@ -1,4 +1,4 @@
-// The quadtree engine (DESIGN.md 4.3; the paper's section 4).
+// The quadtree engine (design.md 4.3; the paper's section 4).
 //
 // Per slice (row) and eye it builds a CurvilinearQuadtree (curvilinear_quadtree.h) over
 // (s in [0, W), t in [0, 1]) and traverses it per ray: seed leaf by binary search, empty leaves

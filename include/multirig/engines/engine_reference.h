@@ -1,7 +1,7 @@
-// The reference engine (DESIGN.md 4.1): the oracle the other engines are compared with.
+// The reference engine (design.md 4.1): the oracle the other engines are compared with.
 //
 // For each ray and side it lists the candidate columns (the columns of the path's segments and of
-// its boundary depths, DESIGN.md 3.2) and tests every sample of those deep pixels with the shared
+// its boundary depths, design.md 3.2) and tests every sample of those deep pixels with the shared
 // rules (slice_path.h): a point sample with take_point, a volume sample with take_volume. No
 // binary search, no skipping: obvious and slow (cost ~ columns crossed x samples per pixel).
 #pragma once

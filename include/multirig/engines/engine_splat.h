@@ -1,4 +1,4 @@
-// The splat engine (DESIGN.md 4.4; this project's).
+// The splat engine (design.md 4.4; this project's).
 //
 // Inside a blend interval the curve of ray s lies in column s + delta_k^e(z) of rig k (a shift
 // that depends on depth alone), so each sample has exactly one taker: the engine walks each side's

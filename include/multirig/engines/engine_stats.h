@@ -1,4 +1,4 @@
-// Work counted by the engines (DESIGN.md 4, "Statistics"): the figures the paper's Results section
+// Work counted by the engines (design.md 4, "Statistics"): the figures the paper's Results section
 // reports, so that they can be checked side by side.
 //
 // Every engine adds its counts to the EngineStats its caller passes to Engine::slice_hits (one per
@@ -12,7 +12,7 @@
 
 namespace multirig {
 
-/// The quadtree engine's figures (DESIGN.md 4.3); left empty by the other engines.
+/// The quadtree engine's figures (design.md 4.3); left empty by the other engines.
 struct QuadtreeStats {
     uint64_t trees = 0;                     ///< trees built (one per slice and eye)
     uint64_t leaves = 0;

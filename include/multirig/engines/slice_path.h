@@ -1,4 +1,4 @@
-// The shared decisions of every engine (DESIGN.md 3.2, 3.6, 4): THE functions through which each
+// The shared decisions of every engine (design.md 3.2, 3.6, 4): THE functions through which each
 // engine takes each hit, so that all engines return bit-identical hit lists. Engines differ only in
 // how they find candidate samples (every sample, a binary search along the path, a quadtree, a
 // pass over the row); every decision on a candidate is taken here:

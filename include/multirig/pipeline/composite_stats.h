@@ -24,18 +24,18 @@ struct CompositeStats {
     uint64_t rays_blend_empty = 0;          ///< reached za_1 but every blend contributed alpha 0
     uint64_t early_exits = 0;               ///< rays that stopped at A >= 1 - 1e-6 (anywhere)
     uint64_t samples_composited = 0;        ///< samples (and equivalent samples) composited
-    /// Blend hits taken through tap slot 0 and 1 (DESIGN.md 3.6; slot 1 only with linear taps).
+    /// Blend hits taken through tap slot 0 and 1 (design.md 3.6; slot 1 only with linear taps).
     uint64_t hits_slot[2] = {0, 0};
     /// Blend hits whose weight was renormalized because a view carrying weight did not know the
     /// depth (visibility, or a column outside the frame), of those weighed: a ray's hits behind
     /// the depth where it became opaque are not weighed.
     uint64_t hits_reweighted = 0;
     /// Rays leaving a blend (at zb) not opaque, at a depth no view of theirs knew: what lies
-    /// there no rig saw (the holes left, DESIGN.md 3.6). Counted for blends with visibility.
+    /// there no rig saw (the holes left, design.md 3.6). Counted for blends with visibility.
     uint64_t rays_unknown_at_blend_end = 0;
     /// [m]: rays that end empty (A < kLostAlpha at the end of rig m+1's straight segment) behind
     /// blend m where rig m+1's pixel holds an opaque sample (A >= kLostAlpha) in front of its near
-    /// plane za_m: that rig's render is not clipped (DESIGN.md 2), its near objects hid what the
+    /// plane za_m: that rig's render is not clipped (design.md 2), its near objects hid what the
     /// curved rays see behind the blend. One entry per blend once composited; 0 on clipped renders.
     std::vector<uint64_t> rays_lost_behind_blend;
     static constexpr float kLostAlpha = 0.999f;

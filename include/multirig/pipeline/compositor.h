@@ -1,4 +1,4 @@
-// The compositor: from the rigs' deep rows to the composited rows of both eyes (DESIGN.md 3, 3.5).
+// The compositor: from the rigs' deep rows to the composited rows of both eyes (design.md 3, 3.5).
 // The one entry point the pipeline uses.
 //
 // For output eye e, row y, column i (s = i + 0.5) the cast ray is, front to back:
@@ -15,7 +15,7 @@
 // a block at a time to BlendRays, and per ray composite_ray_hits (each hit weighed by weigh_hit,
 // mixed by IntervalMixer, each equivalent sample composited as soon as it is complete, the ray
 // stopping once opaque; for flat output in mix mode the interval's totals are composited
-// instead, DESIGN.md 3.3, with the same stop), then composite_segment (middle / back), then
+// instead, design.md 3.3, with the same stop), then composite_segment (middle / back), then
 // write_flat_row (and deep_row). A piece's split, colour and views, which do not
 // depend on the ray, are computed once for the two rays that take it through their two tap slots
 // (PieceMemos).

@@ -1,10 +1,10 @@
-// The renders of one frame: the read and tidy stages of the frame job (DESIGN.md 5, 3.4).
+// The renders of one frame: the read and tidy stages of the frame job (design.md 5, 3.4).
 //
-// Opening checks every pass of every rig eye against the shot's camera (DESIGN.md 2: the same
+// Opening checks every pass of every rig eye against the shot's camera (design.md 2: the same
 // resolution, framing, focal length and square pixels) before anything is written. Reading is
 // block by block: rows [y0, y1) of every rig eye, its passes merged (merge_passes) or, for one
 // pass, made tidy where it is not (OpenEXR's rules, so that overlapping or coincident samples are
-// handled alike), and radial depth made planar (DESIGN.md 2) when the shot says so. The samples
+// handled alike), and radial depth made planar (design.md 2) when the shot says so. The samples
 // of a block are capped (max_memory) on the count tables, before any sample is read.
 //
 // Thread safety: a FrameInputs is used by one frame job at a time; read_block runs every rig

@@ -1,4 +1,4 @@
-// One frame of a shot, read to write: the data flow of DESIGN.md 5.
+// One frame of a shot, read to write: the data flow of design.md 5.
 //
 //   open and check every rig eye's passes (frame_inputs.h) -> plan the outputs (frame_outputs.h)
 //   -> for each block of rows: read the block of every input and tidy it (passes merged, radial

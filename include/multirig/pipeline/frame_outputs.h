@@ -1,4 +1,4 @@
-// The files one frame writes (DESIGN.md 3.5): the write stage of the frame job.
+// The files one frame writes (design.md 3.5): the write stage of the frame job.
 //
 // Planned from the shot's output names (frame patterns expanded), written block by block (each
 // file on its own task), and put in place only when all are complete: every file is written

@@ -1,6 +1,6 @@
 // `multirig render --shot SHOT.json`: the deep renders a shot composites, rendered from a
 // procedural scene at the shot's camera, each rig inside its clipping planes from the shot's
-// blends (DESIGN.md 2, clip_planes_of_blends), to the file names the shot gives its inputs.
+// blends (design.md 2, clip_planes_of_blends), to the file names the shot gives its inputs.
 #pragma once
 
 #include <vector>

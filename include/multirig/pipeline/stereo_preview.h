@@ -1,4 +1,4 @@
-// Previews of a stereo pair, for people to look at (DESIGN.md 3.5): `<prefix>.sbs.png`, side by
+// Previews of a stereo pair, for people to look at (design.md 3.5): `<prefix>.sbs.png`, side by
 // side (left | right, 2W x H), and `<prefix>.anaglyph.png`, red/cyan (red from the left eye,
 // green and blue from the right, W x H). Each eye goes through the display transform
 // (io/display_transform.h: multirig's sRGB curve unless an OpenColorIO config is given) and the

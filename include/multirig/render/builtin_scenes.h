@@ -1,10 +1,10 @@
-// The built-in demo scenes (DESIGN.md 6), usable without the scenes/ folder: their scene and
+// The built-in demo scenes (design.md 6), usable without the scenes/ folder: their scene and
 // rigs JSON texts are embedded in the library (byte-identical to scenes/<name>.json and
 // scenes/<name>.rigs.json; a test checks it). Documented in docs/scenes.md.
 //
 // All four use the same rigs (camera 2048x858, f = 1800 px): "fg" (b = 0.2, convergence 10)
 // and "bg" (b = 1.0, convergence 30), near to far, and the same suggested blend interval
-// [20, 60): p_fg(20) = 18 px < p_bg(60) = 30 px, so it is disparity-consistent (DESIGN 2).
+// [20, 60): p_fg(20) = 18 px < p_bg(60) = 30 px, so it is disparity-consistent (design.md 2).
 // - castle: semi-transparent sack (z 7.5) and tree (z 11-13) in front, checker ground through all
 //   depths, a rock (z 30) and a post (z 42) in the blend, house and castle behind (z 62-84).
 // - lines:  ground (y = -3) textured with line segments along and across z, through the blend;

@@ -1,10 +1,10 @@
-// The curved-ray ground truth (DESIGN.md 6): the shot's cast rays themselves, cast against the
+// The curved-ray ground truth (design.md 6): the shot's cast rays themselves, cast against the
 // analytic scene, with no deep images in between. The error of a composite against this image is
 // the project's quality figure (docs/quality.md).
 //
 // For output eye e and pixel (i, j), each of `spp` sub-pixel rays (u, v) (the offsets of the deep
 // renderer for rig 0, eye e, pixel (i, j): subpixel_offsets, so edges get the same coverage
-// statistics as the deep renders) follows the cast ray of DESIGN.md 3 for s = i + u in the slice
+// statistics as the deep renders) follows the cast ray of design.md 3 for s = i + u in the slice
 // plane of row coordinate y = j + v, which contains the baseline and has Y = row_slope(y) * z:
 //   rig 0's straight ray from its camera centre (z = 0) to za_0, blend 0's curve (a polyline of
 //   `points_per_blend` points uniform in t, from cast_ray_path), rig 1's straight ray, ...,
@@ -14,7 +14,7 @@
 // nothing lying along the jump is seen.
 //
 // Weights: none. A perfect compositor shows each surface the curved ray meets once, with its own
-// opacity; the blend weights of DESIGN.md 3.3 only decide how two *renders* of the same surface
+// opacity; the blend weights of design.md 3.3 only decide how two *renders* of the same surface
 // are mixed, and in the ground truth there is one scene, not two renders. So the truth's ground
 // plane is opaque through the whole blend (what `mix` keeps and `paper` loses), and an object
 // seen in only one rig's render (the frame edge) is here seen fully.

@@ -1,8 +1,8 @@
 // The procedural deep renderer: analytic ray casting of a Scene from one camera of one rig.
 //
-// Rays (DESIGN.md 2, camera.h): pixel (i, j), sub-pixel offset (u, v) in [0, 1)^2, camera e of
+// Rays (design.md 2, camera.h): pixel (i, j), sub-pixel offset (u, v) in [0, 1)^2, camera e of
 // rig k: origin (e*b/2, 0, 0), direction (Rig::ray_slope(i+u), Camera::row_slope(j+v), 1). The
-// direction's z is 1, so the ray parameter IS the planar depth z of the hit (the Z of DESIGN 2).
+// direction's z is 1, so the ray parameter IS the planar depth z of the hit (the Z of design.md 2).
 //
 // Samples of one ray, front to back, until the first opaque (opacity 1) surface:
 // - a surface (plane, or entry into a sphere/box) gives a point sample: Z = ZBack = z of the hit,
@@ -56,7 +56,7 @@ struct RenderOptions {
     uint64_t seed = 0;   ///< 0..kMaxSeed (the CLI and Python check that one rule)
     bool jitter = true;  ///< false: rays at the centres of a regular grid (spp 1: pixel centre)
     int threads = 0;     ///< for parallel_rows: 0 = the CPU allowance, 1 = inline
-    /// The rig's rendering volume (DESIGN.md 2, 6): a surface outside [near, far) is not hit, a
+    /// The rig's rendering volume (design.md 2, 6): a surface outside [near, far) is not hit, a
     /// ray whose near lies inside an opaque solid gets one sample of it at near (the cut face,
     /// A = 1), volume extents are cut at both planes. A semi-transparent solid is a shell whose
     /// one sample is its entry (scene.h): past its entry, nothing of it is left. Default: nothing
@@ -109,7 +109,7 @@ struct Rgba {
 /// of a volume along the path, cut at the surface hits inside it; alpha from its z extent as for
 /// straight rays (1 - exp(-density * dz)). With 2 points from a camera centre and
 /// infinite_tail, this is exactly the ray render_deep casts (spp 1).
-/// Samples are ordered by planar depth, so z must not decrease along the polyline (DESIGN 3's
+/// Samples are ordered by planar depth, so z must not decrease along the polyline (design.md 3's
 /// curved rays satisfy it). A polyline with fewer than 2 points has no samples.
 std::vector<PathSample> trace_path(const Scene& scene, std::span<const Imath::V3d> polyline,
                                    bool infinite_tail = false);

@@ -1,6 +1,6 @@
-// The procedural scene: what the deep renderer casts rays against (DESIGN.md section 6).
+// The procedural scene: what the deep renderer casts rays against (design.md section 6).
 //
-// Camera space of DESIGN.md 2 (x right, y up, z forward; scene units). Every object is analytic:
+// Camera space of design.md 2 (x right, y up, z forward; scene units). Every object is analytic:
 // - Plane: infinite, through `point` with `normal`, textured in plane coordinates (u, v):
 //   u = (P - point) . u_axis, v = (P - point) . v_axis, where u_axis is the given "u_axis"
 //   projected into the plane (default: world x projected, or world z when the normal is

@@ -1,4 +1,4 @@
-// Cameras, eyes and stereo rigs: the conventions of DESIGN.md section 2, in one place.
+// Cameras, eyes and stereo rigs: the conventions of design.md section 2, in one place.
 //
 // Camera space: x right, y up, z forward along the shared viewing direction; origin at the rig
 // centre shared by every rig. Camera e (Left = -1, Right = +1) of rig k sits at (e*b_k/2, 0, 0)
@@ -32,7 +32,7 @@ struct Camera {
     std::string to_string() const;
 };
 
-/// A rig's rendering volume (DESIGN.md 2, "Clipping planes"): planar depths [near, far), the
+/// A rig's rendering volume (design.md 2, "Clipping planes"): planar depths [near, far), the
 /// paper's near_k, far_k. The defaults, [0, inf), clip nothing.
 struct ClipPlanes {
     double near = 0;
