@@ -13,7 +13,7 @@
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/base/json.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -194,7 +194,7 @@ StampCheck check_frame_stamp(const Shot& shot, int frame, const FrameJobOptions&
         return c;
     };
     std::vector<std::string> outputs;
-    for (const std::string& f : plan_outputs(shot.output, frame).files())
+    for (const std::string& f : plan_outputs(shot, frame).files())
         outputs.push_back(fs::absolute(f).lexically_normal().string());
     try {
         c.stamp = load_json_file(path.string());
