@@ -7,7 +7,7 @@
 #include "bindings.h"
 #include "multirig/base/error.h"
 #include "multirig/io/exr_inspect.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/base/json.h"
 
 namespace multirig::python {
 

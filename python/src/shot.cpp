@@ -6,7 +6,7 @@
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_outputs.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/base/json.h"
 
 namespace multirig::python {
 

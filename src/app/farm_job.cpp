@@ -11,7 +11,7 @@
 #include "multirig/base/utc_time.h"
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_pattern.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/base/json.h"
 
 namespace multirig {
 namespace fs = std::filesystem;

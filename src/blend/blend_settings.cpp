@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "multirig/base/error.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/base/json.h"
 
 namespace multirig {
 

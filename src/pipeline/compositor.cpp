@@ -15,7 +15,7 @@
 #include "multirig/blend/view_weights.h"
 #include "multirig/deep/deep_sample_rules.h"
 #include "multirig/deep/flatten.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/base/json.h"
 
 namespace multirig {
 

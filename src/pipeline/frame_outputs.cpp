@@ -12,7 +12,7 @@
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/stereo_preview.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/base/json.h"
 
 namespace multirig {
 namespace fs = std::filesystem;

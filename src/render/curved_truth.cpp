@@ -10,7 +10,7 @@
 #include "multirig/blend/blend_analysis.h"
 #include "multirig/base/error.h"
 #include "multirig/base/parallel_rows.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/base/json.h"
 
 namespace multirig {
 

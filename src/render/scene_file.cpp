@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "multirig/base/error.h"
-#include "multirig/stereo/rig_config.h"
+#include "multirig/base/json.h"
 
 namespace multirig {
 using nlohmann::json;

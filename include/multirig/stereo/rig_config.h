@@ -14,13 +14,10 @@
 #include <string_view>
 #include <vector>
 
+#include "multirig/base/json.h"
 #include "multirig/stereo/camera.h"
 
 namespace multirig {
-
-/// JSON paths in messages: "<file>: <path>", e.g. "shot.json: rigs[1].interaxial". A `where` that
-/// ends with ':' is a file's root object; json_path() appends a key to a `where`.
-std::string json_path(const std::string& where, const std::string& key);
 
 /// The longest focal length a camera may have (pixels): a 1-degree lens on a 65536-pixel image
 /// is 3.8e6 px.
@@ -49,29 +46,5 @@ struct RigSet {
 ClipPlanes parse_clip_planes(const nlohmann::json& j, const std::string& where);
 RigSet parse_rig_set(const nlohmann::json& j, const std::string& where);
 RigSet load_rig_set(const std::string& path);
-
-/// The largest shot, scene or rigs file read (64 MiB; real ones are a few KiB).
-inline constexpr size_t kJsonFileMaxBytes = size_t(64) << 20;
-
-/// Reads and parses a JSON file; a missing file, a file over kJsonFileMaxBytes (refused before it
-/// is read whole), a syntax error or a number beyond the range of double (1e999) is an Error
-/// naming the file; a key given twice in one object is an Error naming its JSON path
-/// ("shot.json: rigs[1].name: duplicate key").
-nlohmann::json load_json_file(const std::string& path);
-/// Parses JSON text, with the errors of load_json_file naming `file` (a trailing ':' is dropped).
-nlohmann::json parse_json_text(std::string_view text, std::string file);
-
-/// Field helpers shared by the config readers: each throws Error("<where>.<key>", ...).
-double json_number(const nlohmann::json& j, const std::string& key, const std::string& where);
-double json_number_or(const nlohmann::json& j, const std::string& key, double fallback,
-                      const std::string& where);
-bool json_bool_or(const nlohmann::json& j, const std::string& key, bool fallback,
-                  const std::string& where);
-std::string json_string(const nlohmann::json& j, const std::string& key, const std::string& where);
-std::string json_string_or(const nlohmann::json& j, const std::string& key,
-                           const std::string& fallback, const std::string& where);
-/// Rejects keys not in `allowed` (a typo in a config must not be silently ignored).
-void json_check_keys(const nlohmann::json& j, const std::vector<std::string>& allowed,
-                     const std::string& where);
 
 }  // namespace multirig
