@@ -297,24 +297,24 @@ TEST_F(CompositeCli, AFolderNamedWithAFrameTokenIsNotAPattern) {
                 if (f == 7) fs::copy_file(render(std::string(name) + ".exr"),
                                           take / "renders" / (std::string(name) + ".exr"));
             }
-        json fixed = shot();
-        for (auto& rig : fixed["rigs"]) {
-            const std::string n = rig["name"];
-            rig["left"] = "renders/" + n + ".left.exr";
-            rig["right"] = "renders/" + n + ".right.exr";
-        }
+        // The shot's renders, relative to its folder: renders/<rig>.<eye><left|right token>.exr.
+        const auto renders_named = [&](const std::string& left, const std::string& right) {
+            json j = shot();
+            for (auto& rig : j["rigs"]) {
+                const std::string n = rig["name"];
+                rig["left"] = "renders/" + n + ".left" + left + ".exr";
+                rig["right"] = "renders/" + n + ".right" + right + ".exr";
+            }
+            return j;
+        };
+        json fixed = renders_named("", "");
         fixed["output"] = {{"left", "comp/left.exr"}, {"right", "comp/right.exr"}};
         std::ofstream(take / "fixed.json") << fixed.dump(2);
         auto r = run_cli("composite '" + (take / "fixed.json").string() + "'", 60);
         ASSERT_EQ(r.exit_code, 0) << r.err;
         EXPECT_TRUE(fs::exists(take / "comp" / "left.exr"));
 
-        json seq = fixed;
-        for (auto& rig : seq["rigs"]) {
-            const std::string n = rig["name"];
-            rig["left"] = "renders/" + n + ".left.####.exr";
-            rig["right"] = "renders/" + n + ".right.%04d.exr";
-        }
+        json seq = renders_named(".####", ".%04d");
         seq["output"] = {{"left", "seq/left.####.exr"}, {"right", "seq/right.####.exr"}};
         std::ofstream(take / "seq.json") << seq.dump(2);
         r = run_cli("composite '" + (take / "seq.json").string() + "' --frames 7-8", 60);

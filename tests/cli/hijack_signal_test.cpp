@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "support/frame_sequence.h"
 #include "support/test_support.h"
 
 namespace multirig {
@@ -21,13 +22,6 @@ using nlohmann::json;
 namespace {
 
 constexpr int kTimeout = 120;
-
-std::string contents(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
 
 // Every temporary (".<stem>.tmp-...") under `dir`.
 std::vector<std::string> temporaries(const fs::path& dir) {
@@ -112,7 +106,7 @@ TEST_F(TempHardening, PlantedTemporariesAtThePredictableNamesAreUntouched) {
         std::string(MULTIRIG_CLI) + " composite " + shot + "'";
     const test::RunResult r = test::run_shell(script, kTimeout);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_EQ(contents(dir_ / "victim.txt"), "precious");
+    EXPECT_EQ(test::file_bytes(dir_ / "victim.txt"), "precious");
     // All 16 are still there as planted: not followed, not replaced, not removed (not ours).
     const auto planted = temporaries(dir_.path());
     EXPECT_EQ(planted.size(), 16u);
@@ -121,7 +115,7 @@ TEST_F(TempHardening, PlantedTemporariesAtThePredictableNamesAreUntouched) {
         if (p.filename().string().rfind(".right.", 0) == 0)
             EXPECT_EQ(type, fs::file_type::fifo) << p;
         else if (type == fs::file_type::regular)
-            EXPECT_EQ(contents(p), "planted\n") << p;
+            EXPECT_EQ(test::file_bytes(p), "planted\n") << p;
         else
             EXPECT_EQ(fs::read_symlink(p), "../victim.txt") << p;
     }

@@ -15,19 +15,13 @@
 
 #include "multirig/base/error.h"
 #include "multirig/base/regular_file.h"
+#include "support/frame_sequence.h"
 #include "support/test_support.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
 
 namespace {
-std::string contents(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
 // The temporaries beside `final` (".<stem>.tmp-...").
 std::vector<std::string> temporaries(const fs::path& dir) {
     std::vector<std::string> t;
@@ -50,8 +44,8 @@ TEST(OutputFile, ExclusiveCreationRefusesALinkAFifoAndAFile) {
         EXPECT_EQ(create_exclusive(dir / name), -1);  // a FIFO: refused, not opened (no hang)
         EXPECT_EQ(errno, EEXIST);
     }
-    EXPECT_EQ(contents(dir / "victim.txt"), "precious");
-    EXPECT_EQ(contents(dir / "file"), "planted");
+    EXPECT_EQ(test::file_bytes(dir / "victim.txt"), "precious");
+    EXPECT_EQ(test::file_bytes(dir / "file"), "planted");
     EXPECT_FALSE(fs::exists(dir / "nowhere"));
     const int fd = create_exclusive(dir / "new");
     ASSERT_GE(fd, 0);
@@ -76,11 +70,11 @@ TEST(OutputFile, PlantedTemporariesAreNeverFollowedOrReplaced) {
     std::ofstream(dir / (old + "2.json")) << "planted";
     const auto planted = temporaries(dir.path());
     for (int i = 0; i < 3; ++i) write_text_file(dir / "left.json", "{}\n");
-    EXPECT_EQ(contents(dir / "victim.txt"), "precious");
-    EXPECT_EQ(contents(dir / (old + "2.json")), "planted");
+    EXPECT_EQ(test::file_bytes(dir / "victim.txt"), "precious");
+    EXPECT_EQ(test::file_bytes(dir / (old + "2.json")), "planted");
     EXPECT_TRUE(fs::is_symlink(dir / (old + "0.json")));
     EXPECT_EQ(temporaries(dir.path()), planted);
-    EXPECT_EQ(contents(dir / "left.json"), "{}\n");
+    EXPECT_EQ(test::file_bytes(dir / "left.json"), "{}\n");
     EXPECT_FALSE(fs::is_symlink(dir / "left.json"));
 }
 
@@ -103,9 +97,9 @@ TEST(OutputFile, AFinalNameThatIsASymlinkIsReplacedNotFollowed) {
     std::ofstream(dir / "victim.txt") << "precious";
     fs::create_symlink("victim.txt", dir / "out.json");
     write_text_file(dir / "out.json", "new\n");
-    EXPECT_EQ(contents(dir / "victim.txt"), "precious");
+    EXPECT_EQ(test::file_bytes(dir / "victim.txt"), "precious");
     EXPECT_FALSE(fs::is_symlink(dir / "out.json"));
-    EXPECT_EQ(contents(dir / "out.json"), "new\n");
+    EXPECT_EQ(test::file_bytes(dir / "out.json"), "new\n");
 }
 
 // What a signal handler calls before the process ends: every live temporary goes.
