@@ -6,6 +6,9 @@
 #include <oneapi/tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
+#include <mutex>
 
 #include "multirig/base/threads.h"
 
@@ -33,11 +36,29 @@ void parallel_rows(int y0, int y1, int threads, const std::function<void(int y)>
         for (int y = y0; y < y1; ++y) fn(y);
         return;
     }
+    // The error a caller sees is the first row's, as in a serial loop, not whichever thread
+    // threw first: a damaged file's message (which chunk) must not depend on the scheduling.
+    // Rows after a row that threw are skipped; rows before it still run, since one of them may
+    // throw and take its place.
+    std::atomic<int> first_failed{y1};
+    std::exception_ptr error;
+    std::mutex error_mutex;
     in_thread_arena(n, [&] {
         tbb::parallel_for(tbb::blocked_range<int>(y0, y1), [&](const tbb::blocked_range<int>& r) {
-            for (int y = r.begin(); y < r.end(); ++y) fn(y);
+            for (int y = r.begin(); y < r.end() && y < first_failed.load(); ++y) {
+                try {
+                    fn(y);
+                } catch (...) {
+                    const std::lock_guard<std::mutex> lock(error_mutex);
+                    if (y < first_failed.load()) {
+                        first_failed.store(y);
+                        error = std::current_exception();
+                    }
+                }
+            }
         });
     });
+    if (error) std::rethrow_exception(error);
 }
 
 }  // namespace multirig

@@ -6,6 +6,8 @@
 // many times (a frame: one call per block and stage) runs inside one arena (`in_thread_arena`),
 // which every parallel_rows of the same count then reuses instead of making its own.
 // Results must never depend on the thread count: fn(y) may only write state owned by row y.
+// Errors neither: when rows throw, the lowest row's exception is rethrown, as a serial loop would
+// (rows after it are skipped).
 #pragma once
 
 #include <functional>
