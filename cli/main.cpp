@@ -107,8 +107,6 @@ void keep_freed_memory() {
     mallopt(M_TRIM_THRESHOLD, 512 << 20);
 }
 
-// CLI11's message as the one line every bad input gets, `<option>: <problem>` (its own text
-// puts the option anywhere, and a missing option adds a second line pointing at --help).
 // The commands `app` offers, at the deepest level the arguments reached ("farm": submit, status).
 std::string command_choices(CLI::App& app) {
     CLI::App* level = &app;
@@ -125,6 +123,8 @@ std::string command_choices(CLI::App& app) {
            (level == &app ? "multirig" : "multirig " + level->get_name()) + " --help)";
 }
 
+// CLI11's message as the one line every bad input gets, `<option>: <problem>` (its own text
+// puts the option anywhere, and a missing option adds a second line pointing at --help).
 std::string parse_error_line(const CLI::ParseError& e, CLI::App& app) {
     std::string text = e.what();
     std::replace(text.begin(), text.end(), '\n', ' ');

@@ -222,9 +222,9 @@ def composite_frame_arrays(
     Returns {"left": ndarray, "right": ndarray, "channels": [names]}: float32 arrays H x W x C over
     the display window (row 0 is the top row), the channels of the shot's flat left / right outputs
     in the compositor's order (colour channels, A, Z, then parallax if the shot writes it; a file
-    lists them sorted by name). The values are those `multirig composite` writes to its flat files, to the last
-    bit: half channels are rounded to half as the file stores them (then held as float32). No stamp
-    is written and the shot's outputs are not touched, so a script can hand a frame to numpy or
+    lists them sorted by name). The values are those `multirig composite` writes to its flat files,
+    to the last bit: half channels are rounded to half as the file stores them (then held as
+    float32). No stamp is written and the shot's outputs are not touched, so a script can hand a frame to numpy or
     OpenImageIO without files.
     shot: a Shot or a shot file name.
     frame: None (a shot without frame patterns: its one frame) or an int.

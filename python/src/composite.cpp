@@ -153,13 +153,12 @@ py::list composite(py::object shot, py::object frames_obj, py::object threads, p
 }
 
 // A flat eye as the file holds it: Half channels narrowed to half (as the writer does) and widened
-// back, so that the array equals the file's data to the last bit.
-py::array file_values(FlatImage& eye) {
+// back, so that the array equals the file's data to the last bit. Without the GIL (a whole frame).
+void as_file_values(FlatImage& eye) {
     for (FlatChannel& c : eye.channels) {
         if (c.spec.type != SampleType::Half) continue;
         for (float& v : c.values) v = float(Imath::half(v));
     }
-    return pixel_array(eye);
 }
 
 py::dict composite_frame_arrays(py::object shot, py::object frame_obj, py::object threads,
@@ -177,12 +176,13 @@ py::dict composite_frame_arrays(py::object shot, py::object frame_obj, py::objec
         py::gil_scoped_release release;
         const Shot s = a.shot->with_camera(frame);
         images = composite_frame(s, frame, a.job);
+        for (FlatImage& eye : images.eyes) as_file_values(eye);
     }
     warn_all(frame_warnings(images.result));
     py::dict d;
     d["channels"] = channel_names(images.eyes[0]);
-    d["left"] = file_values(images.eyes[0]);
-    d["right"] = file_values(images.eyes[1]);
+    d["left"] = pixel_array(images.eyes[0]);
+    d["right"] = pixel_array(images.eyes[1]);
     return d;
 }
 
@@ -221,9 +221,9 @@ Releases the GIL while compositing; composites in several Python threads run at 
 Returns {"left": ndarray, "right": ndarray, "channels": [names]}: float32 arrays H x W x C over
 the display window (row 0 is the top row), the channels of the shot's flat left / right outputs
 in the compositor's order (colour channels, A, Z, then parallax if the shot writes it; a file
-lists them sorted by name). The values are those `multirig composite` writes to its flat files, to the last
-bit: half channels are rounded to half as the file stores them (then held as float32). No stamp
-is written and the shot's outputs are not touched, so a script can hand a frame to numpy or
+lists them sorted by name). The values are those `multirig composite` writes to its flat files,
+to the last bit: half channels are rounded to half as the file stores them (then held as
+float32). No stamp is written and the shot's outputs are not touched, so a script can hand a frame to numpy or
 OpenImageIO without files.
 shot: a Shot or a shot file name.
 frame: None (a shot without frame patterns: its one frame) or an int.
