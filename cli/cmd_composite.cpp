@@ -16,6 +16,7 @@
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/frame_sequence.h"
 #include "multirig/pipeline/frame_stamp.h"
 
 namespace multirig::cli {
@@ -74,19 +75,6 @@ Shot load_frames(const CompositeArgs& a, std::vector<int>& frames) {
     return shot;
 }
 
-// --skip-done: a frame whose stamp matches is kept; its statistics come from the stamp.
-bool skip_if_done(const Shot& shot, int frame, const FrameJobOptions& o, nlohmann::json& stats) {
-    const StampCheck done = check_frame_stamp(shot, frame, o);
-    if (done.damaged) warn(done.reason);
-    if (done.state != StampState::Done) return false;
-    nlohmann::json fj = done.stamp["stats"];
-    fj["frame"] = frame;
-    fj["seconds"] = done.stamp["seconds"];
-    fj["skipped"] = true;
-    stats.push_back(fj);
-    return true;
-}
-
 // --stats is one more output: it may be none of a frame's inputs (the shot file itself) or outputs.
 void check_stats_file(const std::string& stats, const Shot& shot, int frame) {
     if (stats.empty()) return;
@@ -116,27 +104,23 @@ void run(const CompositeArgs& a) {
 
     if (!a.stats.empty()) check_range_side_file(shot, frames, {"--stats", a.stats, a.stats});
 
+    for (int frame : frames) check_stats_file(a.stats, shot, frame);
     Progress progress;
-    nlohmann::json stats = nlohmann::json::array();
-    for (size_t i = 0; i < frames.size(); ++i) {
-        check_stats_file(a.stats, shot, frames[i]);
-        if (a.skip_done && skip_if_done(shot, frames[i], o, stats)) {
-            progress.frame_skipped(frames[i], i, frames.size());
-            continue;
-        }
-        o.progress = [&](int done, int total) {
-            progress.rows(frames[i], i, frames.size(), done, total);
-        };
-        FrameResult r = run_frame(shot, frames[i], o);
+    int frame = 0;
+    size_t index = 0;
+    o.progress = [&](int done, int total) {
+        progress.rows(frame, index, frames.size(), done, total);
+    };
+    FrameSequenceEvents events;
+    events.starting = [&](int f, size_t i, size_t) { frame = f, index = i; };
+    events.skipped = [&](int f, size_t i, size_t n) { progress.frame_skipped(f, i, n); };
+    events.warn = [](const std::string& message) { warn(message); };
+    events.done = [&](const FrameResult& r, size_t i, size_t n) {
         for (const auto& w : r.warnings) warn(w);
         if (r.read.any_fix()) warn("frame " + std::to_string(r.frame) + ": " + r.read.to_string());
-        progress.frame_done(r, i, frames.size());
-        nlohmann::json fj = r.stats.to_json();
-        fj["frame"] = r.frame;
-        fj["seconds"]["frame"] = r.seconds;  // beside the stages' times (CompositeStats)
-        for (const BlendSettings& b : shot.blends) fj["blends"].push_back(blend_settings_json(b));
-        stats.push_back(fj);
-    }
+        progress.frame_done(r, i, n);
+    };
+    const nlohmann::json stats = composite_frames(shot, frames, o, a.skip_done, events);
     if (!a.stats.empty()) write_text_file(a.stats, stats.dump(2) + "\n");
 }
 

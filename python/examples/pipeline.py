@@ -71,7 +71,7 @@ def print_table(stats):
     for s in stats:
         print(f"{s['frame']:>6} {s['rays']:>9} {s['fraction_opaque_before_blend']:>7.1%} "
               f"{s['fraction_blend_empty_of_rest']:>7.1%} {s['engine']['pixels_per_ray_mean']:>7.2f} "
-              f"{s['early_exits']:>8} {s['seconds']:>8.3f}")
+              f"{s['early_exits']:>8} {s['seconds']['frame']:>8.3f}")
     print("(opaque: rays opaque before the blend; empty: of the rest, rays the blend gave "
           "nothing; px/ray: deep pixels crossed per ray in the blend)")
 

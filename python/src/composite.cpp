@@ -10,6 +10,7 @@
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/frame_sequence.h"
 #include "multirig/pipeline/frame_stamp.h"
 #include "shot.h"
 
@@ -75,39 +76,15 @@ std::vector<std::string> frame_warnings(const FrameResult& r) {
 // After each block of rows: the user's progress(frame, rows done, rows in all), and Ctrl-C.
 // The callback holds a pointer, not a py::object: the frame job copies its options without the
 // GIL, and copying a py::object would touch its reference count.
-std::function<void(int, int)> block_callback(const py::object* progress, int frame) {
+std::function<void(int, int)> block_callback(const py::object* progress, const int* frame) {
     return [progress, frame](int done, int total) {
         py::gil_scoped_acquire gil;
-        if (!progress->is_none()) (*progress)(frame, done, total);
+        if (!progress->is_none()) (*progress)(*frame, done, total);
         if (PyErr_CheckSignals() < 0) throw py::error_already_set();
     };
 }
 
-// One entry of the CLI's --stats file.
-py::object stats_entry(const FrameResult& r) {
-    nlohmann::json j = r.stats.to_json();
-    j["frame"] = r.frame;
-    j["seconds"] = r.seconds;
-    return from_json(j);
-}
-
-// As `--skip-done`: the entry of a frame whose stamp is current, from the stamp; None otherwise.
-py::object skipped_entry(const Shot& shot, int frame, const FrameJobOptions& job) {
-    StampCheck done;
-    {
-        py::gil_scoped_release release;
-        done = check_frame_stamp(shot, frame, job);
-    }
-    if (done.damaged) warn_all({done.reason});
-    if (done.state != StampState::Done) return py::none();
-    nlohmann::json j = done.stamp["stats"];
-    j["frame"] = frame;
-    j["seconds"] = done.stamp["seconds"];
-    j["skipped"] = true;
-    return from_json(j);
-}
-
-py::list composite(py::object shot, py::object frames_obj, py::object threads, py::object engine,
+py::object composite(py::object shot, py::object frames_obj, py::object threads, py::object engine,
                    py::object progress_obj, py::object allow_inconsistent, py::object max_memory,
                    py::object quadtree_depth, py::object skip_done_obj, py::object ocio) {
     CompositeArgs a = composite_args("composite", shot, threads, engine, allow_inconsistent,
@@ -126,30 +103,29 @@ py::list composite(py::object shot, py::object frames_obj, py::object threads, p
     const py::object progress = callable_arg(progress_obj, "composite: progress");
     const std::vector<int> frames = frames_arg(frames_obj, a.shot->shot, "composite: frames");
     check_frame_range_files(a.shot->shot, frames);
-    py::list stats;
     Shot s;
     {
         py::gil_scoped_release release;
         s = a.shot->with_camera(frames[0]);
     }
-    for (int frame : frames) {
-        if (skip_done) {
-            py::object done = skipped_entry(s, frame, a.job);
-            if (!done.is_none()) {
-                stats.append(done);
-                continue;
-            }
-        }
-        a.job.progress = block_callback(&progress, frame);
-        FrameResult r;
-        {
-            py::gil_scoped_release release;
-            r = run_frame(s, frame, a.job);
-        }
+    int frame = frames[0];
+    a.job.progress = block_callback(&progress, &frame);
+    FrameSequenceEvents events;
+    events.starting = [&](int f, size_t, size_t) { frame = f; };
+    events.warn = [](const std::string& message) {
+        py::gil_scoped_acquire gil;
+        warn_all({message});
+    };
+    events.done = [](const FrameResult& r, size_t, size_t) {
+        py::gil_scoped_acquire gil;
         warn_all(frame_warnings(r));
-        stats.append(stats_entry(r));
+    };
+    nlohmann::json entries;
+    {
+        py::gil_scoped_release release;
+        entries = composite_frames(s, frames, a.job, skip_done, events);
     }
-    return stats;
+    return from_json(entries);
 }
 
 // A flat eye as the file holds it: Half channels narrowed to half (as the writer does) and widened
@@ -170,7 +146,7 @@ py::dict composite_frame_arrays(py::object shot, py::object frame_obj, py::objec
         throw Error(where, "must be an int or None, not " + type_name(frame_obj));
     const int frame = frames_arg(frame_obj, a.shot->shot, where)[0];
     const py::object no_progress = py::none();
-    a.job.progress = block_callback(&no_progress, frame);
+    a.job.progress = block_callback(&no_progress, &frame);
     FrameImages images;
     {
         py::gil_scoped_release release;

@@ -1,6 +1,7 @@
 // run_frame on small deep files written by the test: the data-flow rules of design.md 2, 3.4 and
 // 5 that the CLI tests do not reach (messy inputs, passes, views, radial depth, block size).
 #include "multirig/pipeline/frame_job.h"
+#include "multirig/pipeline/frame_session.h"
 
 #include <gtest/gtest.h>
 
@@ -231,6 +232,65 @@ TEST_F(FrameJob, CompositeFrameReturnsTheRowsRunFrameWrites) {
             ASSERT_GE(f, 0) << c.spec.name;
             EXPECT_EQ(c.values, file.channels[size_t(f)].values) << c.spec.name;
         }
+    }
+}
+
+// A session that keeps its rows composites again with other blends, reading nothing, and gives
+// what a new frame job on a shot with those blends gives; a row subset gives exactly those rows
+// of the whole frame (each row is its own slice) and zeros elsewhere.
+TEST_F(FrameJob, KeptSessionCompositesOtherBlendsAndRowSubsetsAsFreshJobs) {
+    DeepRows l = make_rows([](int x, int y) -> std::vector<S> {
+        return {{float(10 + x + y), float(12 + x + y), 0.4f, 0.1f * float(y)},
+                {float(25 + 2 * x), float(28 + 2 * x), 0.7f, 0.3f}};
+    });
+    DeepRows r = make_rows([](int x, int) -> std::vector<S> {
+        return {{float(26 + x), float(26 + x), 1.0f, 0.5f}};
+    });
+    std::string a = write("l.exr", l), b = write("r.exr", r);
+    json j = shot(a, b, b, a);
+    j["rigs"][1]["interaxial"] = 0.6;
+    j["output"]["parallax"] = true;
+    const std::string p = (dir_ / "shot.json").string();
+    std::ofstream(p) << j.dump();
+    const Shot first = load_shot(p);
+    j["blends"][0]["start"] = 30.0;
+    j["blends"][0]["shape"] = "bezier";
+    std::ofstream(p) << j.dump();
+    const Shot second = load_shot(p);
+    FrameJobOptions o;
+    o.block_rows = 4;
+    o.allow_inconsistent = true;  // the pixels, not the rigs' consistency, are the point here
+    const FrameImages want = composite_frame(second, 0, o);
+
+    FrameSession session(first, 0, o, SessionRows::Keep);
+    const FrameImages got = session.images(second.blends);
+    const RowSubset subset{3, 1};
+    const FrameImages rows = session.images(second.blends, subset);
+    EXPECT_EQ(got.result.stats.rays, uint64_t(2 * W * H));
+    EXPECT_EQ(rows.result.stats.rays, uint64_t(2 * W * subset.count(H)));
+    for (size_t e = 0; e < 2; ++e)
+        for (size_t c = 0; c < want.eyes[e].channels.size(); ++c) {
+            const auto& w = want.eyes[e].channels[c].values;
+            EXPECT_EQ(got.eyes[e].channels[c].values, w) << want.eyes[e].channels[c].spec.name;
+            const auto& sub = rows.eyes[e].channels[c].values;
+            for (int y = 0; y < H; ++y)
+                for (int x = 0; x < W; ++x) {
+                    const size_t i = size_t(y * W + x);
+                    EXPECT_EQ(sub[i], subset.has(y) ? w[i] : 0.0f) << x << "," << y;
+                }
+        }
+    // The blends matter: the shot's own give other pixels.
+    EXPECT_NE(session.images(first.blends).eyes[0].channels[0].values,
+              got.eyes[0].channels[0].values);
+    EXPECT_FALSE(std::filesystem::exists(dir_ / "out"));
+    EXPECT_THROW(session.images(second.blends, RowSubset{2, 2}), Error);
+
+    CancelFlag stop{15};
+    try {
+        session.images(second.blends, {}, &stop);
+        ADD_FAILURE() << "not cancelled";
+    } catch (const Cancelled& c) {
+        EXPECT_EQ(c.reason(), 15);
     }
 }
 

@@ -1,0 +1,60 @@
+#include "multirig/pipeline/frame_sequence.h"
+
+#include "multirig/pipeline/frame_stamp.h"
+
+namespace multirig {
+
+namespace {
+
+nlohmann::json blends_json(const Shot& shot) {
+    nlohmann::json blends = nlohmann::json::array();
+    for (const BlendSettings& b : shot.blends) blends.push_back(blend_settings_json(b));
+    return blends;
+}
+
+// skip_done: the entry of a frame whose stamp is current, from the stamp; null otherwise.
+nlohmann::json kept_entry(const Shot& shot, int frame, const FrameJobOptions& options,
+                          const FrameSequenceEvents& events) {
+    const StampCheck done = check_frame_stamp(shot, frame, options);
+    if (done.damaged && events.warn) events.warn(done.reason);
+    if (done.state != StampState::Done) return nullptr;
+    nlohmann::json entry = done.stamp["stats"];
+    entry["frame"] = frame;
+    entry["seconds"]["frame"] = done.stamp["seconds"];
+    entry["blends"] = blends_json(shot);
+    entry["skipped"] = true;
+    return entry;
+}
+
+}  // namespace
+
+nlohmann::json frame_stats_entry(const Shot& shot, const FrameResult& result) {
+    nlohmann::json entry = result.stats.to_json();
+    entry["frame"] = result.frame;
+    entry["seconds"]["frame"] = result.seconds;  // beside the stages' times (CompositeStats)
+    entry["blends"] = blends_json(shot);
+    return entry;
+}
+
+nlohmann::json composite_frames(const Shot& shot, const std::vector<int>& frames,
+                                const FrameJobOptions& options, bool skip_done,
+                                const FrameSequenceEvents& events) {
+    nlohmann::json entries = nlohmann::json::array();
+    for (size_t i = 0; i < frames.size(); ++i) {
+        if (skip_done) {
+            nlohmann::json kept = kept_entry(shot, frames[i], options, events);
+            if (!kept.is_null()) {
+                entries.push_back(std::move(kept));
+                if (events.skipped) events.skipped(frames[i], i, frames.size());
+                continue;
+            }
+        }
+        if (events.starting) events.starting(frames[i], i, frames.size());
+        const FrameResult r = run_frame(shot, frames[i], options);
+        if (events.done) events.done(r, i, frames.size());
+        entries.push_back(frame_stats_entry(shot, r));
+    }
+    return entries;
+}
+
+}  // namespace multirig

@@ -1,0 +1,214 @@
+#include "multirig/pipeline/frame_session.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include "multirig/base/error.h"
+#include "multirig/base/parallel_rows.h"
+#include "multirig/base/threads.h"
+
+namespace multirig {
+
+namespace {
+
+// 1234567 -> "1,234,567".
+std::string with_thousands(uint64_t n) {
+    std::string digits = std::to_string(n), out;
+    for (size_t k = 0; k < digits.size(); ++k) {
+        if (k > 0 && (digits.size() - k) % 3 == 0) out += ',';
+        out += digits[k];
+    }
+    return out;
+}
+
+// One warning per blend whose far rig's renders lose rays behind it (CompositeStats::
+// rays_lost_behind_blend): they are not clipped at its near plane (design.md 2).
+void warn_lost_behind_blend(const Compositor& compositor, FrameResult& result) {
+    const CompositeStats& st = result.stats;
+    for (size_t m = 0; m < st.rays_lost_behind_blend.size(); ++m) {
+        const uint64_t lost = st.rays_lost_behind_blend[m];
+        if (lost == 0) continue;
+        char share[32];
+        std::snprintf(share, sizeof share, "%.1f%%",
+                      st.rays ? 100.0 * double(lost) / double(st.rays) : 0.0);
+        result.warnings.push_back(
+            "rig " + compositor.rigs()[m + 1].name + ": " + with_thousands(lost) + " rays (" +
+            share + ") lose what lies behind the blend: its renders are not clipped at near " +
+            format_number(compositor.blends()[m].start) + " (design.md 2)");
+    }
+}
+
+// Copies a block's flat rows into the whole frame's image (same channels, full width).
+void copy_rows(const FlatImage& block, FlatImage& frame) {
+    const size_t offset = frame.index(block.data_window.x0, block.data_window.y0);
+    for (size_t c = 0; c < block.channels.size(); ++c)
+        std::copy(block.channels[c].values.begin(), block.channels[c].values.end(),
+                  frame.channels[c].values.begin() + ptrdiff_t(offset));
+}
+
+using EyeBlock = std::array<Compositor::EyeRows, 2>;
+
+// The rows of `rows` in [y0, y1), each composited on its own (every row is its own slice), in
+// parallel, then handed to the sinks in row order.
+void composite_subset(const Compositor& compositor, const RigRows& block, int y0, int y1,
+                      const RowSubset& rows, int threads, const std::vector<BlockSink>& sinks,
+                      CompositeStats& stats) {
+    std::vector<int> ys;
+    for (int y = y0; y < y1; ++y)
+        if (rows.has(y)) ys.push_back(y);
+    std::vector<EyeBlock> out(ys.size());
+    std::vector<CompositeStats> row_stats(ys.size());
+    const auto inputs = block.pointers();
+    parallel_rows(0, int(ys.size()), threads, [&](int k) {
+        compositor.composite_rows(inputs, ys[size_t(k)], ys[size_t(k)] + 1, out[size_t(k)],
+                                  row_stats[size_t(k)]);
+    });
+    for (size_t k = 0; k < ys.size(); ++k) {
+        stats.add(row_stats[k]);
+        for (const BlockSink& sink : sinks) sink(out[k]);
+    }
+}
+
+}  // namespace
+
+int RowSubset::count(int height) const {
+    return first >= height ? 0 : (height - 1 - first) / step + 1;
+}
+
+void RowSubset::check(const std::string& where) const {
+    if (step < 1) throw Error(where, "step must be at least 1, not " + std::to_string(step));
+    if (first < 0 || first >= step)
+        throw Error(where, "first row must be in [0, " + std::to_string(step) + "), not " +
+                               std::to_string(first));
+}
+
+FrameSession::FrameSession(const Shot& shot, int frame, const FrameJobOptions& options,
+                           SessionRows rows)
+    : shot_(&shot), frame_(frame), options_(options), keep_(rows == SessionRows::Keep) {
+    options_.threads = resolve_threads(options.threads);
+    opened_ = timed([&](FrameResult& result) {
+        inputs_ = std::make_unique<FrameInputs>(shot, frame, options_.max_memory, options_.threads);
+        for (const auto& w : inputs_->warnings()) result.warnings.push_back(w);
+        if (!keep_) return;
+        const int H = shot_camera(shot).height;
+        const int block = std::max(1, options_.block_rows);
+        for (int y0 = 0; y0 < H; y0 += block) {
+            check_cancel(options_.cancel);
+            const int y1 = std::min(H, y0 + block);
+            kept_.push_back({y0, y1, inputs_->read_block(y0, y1, options_.threads, result.read)});
+        }
+    });
+}
+
+FrameSession::~FrameSession() = default;
+FrameSession::FrameSession(FrameSession&&) noexcept = default;
+
+// Runs `steps` on a new result in one arena of the session's threads, timing it.
+template <class Steps>
+FrameResult FrameSession::timed(Steps&& steps) {
+    FrameResult result = inputs_ ? new_result() : FrameResult{};
+    result.frame = frame_;
+    in_thread_arena(options_.threads, [&] {
+        const auto t0 = std::chrono::steady_clock::now();
+        steps(result);
+        result.seconds +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    });
+    result.stats.threads = options_.threads;
+    return result;
+}
+
+FrameResult FrameSession::new_result() const { return opened_; }
+
+Compositor FrameSession::compositor(const std::vector<BlendSettings>& blends, bool deep_output,
+                                    FrameResult& result) const {
+    CompositorOptions co;
+    co.engine = options_.engine.value_or(shot_->engine);
+    co.engine_options = options_.engine_options;
+    co.allow_inconsistent = options_.allow_inconsistent;
+    co.deep_output = deep_output;
+    co.parallax_channel = shot_->output.parallax;
+    co.threads = options_.threads;
+    Compositor c(shot_camera(*shot_), shot_->rig_list(), blends, co, shot_->file + ":");
+    for (const auto& w : c.warnings()) result.warnings.push_back(w);
+    return c;
+}
+
+FrameChannels FrameSession::channels(const Compositor& compositor, FrameResult& result) const {
+    const RigRows lists = inputs_->channel_lists();
+    const auto shapes = lists.pointers();
+    for (const auto& w : compositor.channel_warnings(shapes)) result.warnings.push_back(w);
+    return {compositor.output_channels(shapes), compositor.deep_output_channels(shapes)};
+}
+
+void FrameSession::composite(const Compositor& compositor, const RowSubset& rows,
+                             const std::vector<BlockSink>& sinks, const CancelFlag* cancel,
+                             FrameResult& result) {
+    rows.check("row subset");
+    const int H = compositor.camera().height;
+    const int block = std::max(1, options_.block_rows);
+    for (int y0 = 0, b = 0; y0 < H; y0 += block, ++b) {
+        check_cancel(options_.cancel);
+        check_cancel(cancel);
+        const int y1 = std::min(H, y0 + block);
+        const RigRows read = keep_ ? RigRows{} : inputs_->read_block(y0, y1, options_.threads,
+                                                                     result.read);
+        const RigRows& input = keep_ ? kept_[size_t(b)].rows : read;
+        CompositeStats stats;
+        if (rows.all()) {
+            EyeBlock out;
+            compositor.composite_rows(input.pointers(), y0, y1, out, stats);
+            for (const BlockSink& sink : sinks) sink(out);
+        } else {
+            composite_subset(compositor, input, y0, y1, rows, options_.threads, sinks, stats);
+        }
+        result.stats.add(stats);
+        if (options_.progress) options_.progress(y1, H);
+    }
+    warn_lost_behind_blend(compositor, result);
+}
+
+FrameImages FrameSession::images(const std::vector<BlendSettings>& blends, const RowSubset& rows,
+                                 const CancelFlag* cancel) {
+    FrameImages images;
+    images.result = timed([&](FrameResult& result) {
+        const Compositor c = compositor(blends, false, result);
+        const FrameChannels ch = channels(c, result);
+        const Camera& camera = c.camera();
+        const Bounds display{0, 0, camera.width, camera.height};
+        for (FlatImage& eye : images.eyes) eye = make_flat_image(display, display, ch.flat);
+        const BlockSink copy = [&](const EyeBlock& out) {
+            for (size_t e = 0; e < 2; ++e) copy_rows(out[e].flat, images.eyes[e]);
+        };
+        composite(c, rows, {copy}, cancel, result);
+    });
+    return images;
+}
+
+FrameResult FrameSession::write(const std::vector<BlockSink>& sinks) {
+    return timed([&](FrameResult& result) {
+        // Plan outputs: none may be another or one of the frame's inputs (parse_shot checked the
+        // patterns at one frame; this is the frame itself).
+        const OutputPlan plan = plan_outputs(*shot_, frame_);
+        result.written = plan.files();
+        const ShotFiles files = shot_files(*shot_, frame_);
+        check_distinct_files(files.outputs, files.inputs);
+        const Compositor c = compositor(shot_->blends, shot_->output.deep, result);
+        const FrameChannels ch = channels(c, result);
+        // The previews' transform: the run's, else the shot's own output.ocio.
+        const DisplayTransform display =
+            options_.display ? *options_.display : DisplayTransform::open(shot_->output.ocio);
+        if (!shot_->output.preview.empty()) result.display = display.description();
+        FrameOutputs outputs(plan, *shot_, ch, {&inputs_->header(0), &inputs_->header(1)},
+                             display, options_.threads);
+        std::vector<BlockSink> all{
+            [&](const EyeBlock& out) { outputs.write_block(out, options_.threads); }};
+        all.insert(all.end(), sinks.begin(), sinks.end());
+        composite(c, {}, all, nullptr, result);
+        outputs.finish();
+    });
+}
+
+}  // namespace multirig
