@@ -35,7 +35,7 @@ struct CompositeArgs {
 
 // A progress bar on a terminal; one line per frame otherwise (logs stay readable).
 class Progress {
-public:
+  public:
     Progress() : tty_(isatty(STDERR_FILENO) != 0) {}
     void rows(int frame, size_t index, size_t count, int done, int total) {
         if (!tty_) return;
@@ -59,7 +59,7 @@ public:
                      frame, index + 1, count);
     }
 
-private:
+  private:
     bool tty_;
 };
 

@@ -49,7 +49,7 @@ void widen_half(const uint8_t* src, float* dst, uint64_t n) {
 
 }  // namespace
 
-struct DeepPartDecoder::Chunk {
+struct DeepPartDecoder::ExrChunk {
     Bounds box;                                      // the chunk's pixels
     std::unique_ptr<int32_t[], FreeDeleter> counts;  // per pixel, then the total
     std::unique_ptr<uint8_t[], FreeDeleter> raw;     // the samples in file layout
@@ -203,8 +203,9 @@ uint64_t DeepPartDecoder::check_memory(const std::vector<exr_chunk_info_t>& info
     return bytes;
 }
 
-DeepPartDecoder::Chunk DeepPartDecoder::decode(const exr_chunk_info_t& ci, bool counts_only) const {
-    Chunk c;
+DeepPartDecoder::ExrChunk DeepPartDecoder::decode(const exr_chunk_info_t& ci,
+                                                  bool counts_only) const {
+    ExrChunk c;
     c.box = chunk_box(ci);
     const std::string doing = "cannot read " + rows_text(c.box);
     exr_const_context_t ctx = file_.context();
@@ -293,7 +294,7 @@ bool sort_pixel(DeepRows& out, int z, int zback, uint64_t s0, uint32_t n) {
 
 }  // namespace
 
-void DeepPartDecoder::unpack(const Chunk& c, const Bounds& r, DeepRows& out, ReadReport& rep,
+void DeepPartDecoder::unpack(const ExrChunk& c, const Bounds& r, DeepRows& out, ReadReport& rep,
                              bool& drops) const {
     const Bounds in = c.box.intersect(r);
     if (in.empty()) return;
@@ -413,7 +414,7 @@ uint64_t DeepPartDecoder::sample_count(Bounds region) const {
                                           format_bytes(table) +
                                           ", more than the --max-memory cap of " +
                                           format_bytes(spec_.max_memory));
-        const Chunk c = decode(ci, true);
+        const ExrChunk c = decode(ci, true);
         const Bounds in = box.intersect(r);
         for (int y = in.y0; y < in.y1; ++y)
             for (int x = in.x0; x < in.x1; ++x)
@@ -450,14 +451,14 @@ DeepRows DeepPartDecoder::read(Bounds region, ReadReport* report) const {
 void DeepPartDecoder::read_chunks(const std::vector<exr_chunk_info_t>& infos, const Bounds& r,
                                   DeepRows& out, ReadReport* report) const {
     const int n = int(infos.size());
-    std::vector<Chunk> chunks(infos.size());
+    std::vector<ExrChunk> chunks(infos.size());
     parallel_rows(0, n, spec_.threads,
                   [&](int i) { chunks[size_t(i)] = decode(infos[size_t(i)], false); });
 
     // Offsets: each pixel's count at p + 1, then one prefix sum.
     out.offsets.assign(out.region.area() + 1, 0);
     parallel_rows(0, n, spec_.threads, [&](int i) {
-        const Chunk& c = chunks[size_t(i)];
+        const ExrChunk& c = chunks[size_t(i)];
         const Bounds in = c.box.intersect(r);
         for (int y = in.y0; y < in.y1; ++y)
             for (int x = in.x0; x < in.x1; ++x)
@@ -479,7 +480,7 @@ void DeepPartDecoder::read_chunks(const std::vector<exr_chunk_info_t>& infos, co
         bool dropped = false;
         unpack(chunks[size_t(i)], r, out, reports[size_t(i)], dropped);
         drops[size_t(i)] = dropped;
-        chunks[size_t(i)] = Chunk{};  // free the chunk as soon as its samples are out
+        chunks[size_t(i)] = ExrChunk{};  // free the chunk as soon as its samples are out
     });
     ReadReport rep;
     for (const ReadReport& x : reports) rep.add(x);

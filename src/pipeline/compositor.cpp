@@ -10,12 +10,12 @@
 #include <numeric>
 
 #include "multirig/base/error.h"
+#include "multirig/base/json.h"
 #include "multirig/base/parallel_rows.h"
 #include "multirig/blend/view_mix.h"
 #include "multirig/blend/view_weights.h"
 #include "multirig/deep/deep_sample_rules.h"
 #include "multirig/deep/flatten.h"
-#include "multirig/base/json.h"
 
 namespace multirig {
 
@@ -277,12 +277,12 @@ struct BlendSide {
     size_t segment = 0;  // the segment of the side's last piece: the next one lies near it
 };
 
-// A ray's hits are weighed in chunks of this many: their pieces are found a chunk at a time
-// (find_chunk_pieces).
-constexpr size_t kChunk = 16;
+// A ray's hits are weighed in hit batches of this many: their pieces are found a batch at a time
+// (find_batch_pieces).
+constexpr size_t kHitBatch = 16;
 
-// A piece found in this chunk: where it goes, and its sample's split (plan_split), taken in
-// steps so that the chunk's expm1 calls run one after another.
+// A piece found in this hit batch: where it goes, and its sample's split (plan_split), taken in
+// steps so that the batch's expm1 calls run one after another.
 struct NewPiece {
     const CastRayHit* hit = nullptr;
     PieceMemo* memo = nullptr;
@@ -306,13 +306,13 @@ struct RayWork {
     // Per side of the current blend: optical_depth of the row's samples, from sample tau_first.
     std::vector<double> tau[2];
     uint64_t tau_first[2] = {0, 0};
-    BlendSide sides[2];  // of the current blend
-    PieceMemos memo[2];  // per side of the current blend
-    PieceMemos::Pieces ray_own;  // the current chunk's slot-0 pieces the previous ray lacked
-    std::array<PieceRef, kChunk> pieces;  // the current chunk's hits' pieces (find_chunk_pieces)
-    // The current chunk's new pieces: kept here, as a local array they were zeroed for every
-    // chunk (1.5% of fog's frame).
-    std::array<NewPiece, kChunk> fresh;
+    BlendSide sides[2];          // of the current blend
+    PieceMemos memo[2];          // per side of the current blend
+    PieceMemos::Pieces ray_own;  // the current batch's slot-0 pieces the previous ray lacked
+    std::array<PieceRef, kHitBatch> pieces;  // the current batch's hits' pieces (find_batch_pieces)
+    // The current batch's new pieces: kept here, as a local array they were zeroed for every
+    // batch (1.5% of fog's frame).
+    std::array<NewPiece, kHitBatch> fresh;
     IntervalMixer mixer;
     RigSamples segment_rig;             // the rig of the straight segment being composited
     RaySamples segment;                 // a straight segment's pixel, when its pieces need sorting
@@ -527,8 +527,7 @@ void find_piece(const EyeRow& r, size_t m, int i, const NewPiece& p, RayWork& w)
     out.z1 = h.z1;
     out.piece = SamplePiece{a, 1.0f};
     PieceOpacity opacity{double(a), 0.0};  // a point's weight needs its alpha alone
-    if (p.volume)
-        out.piece = finish_split(a, w.tau_of(h), p.split, p.e, opacity);
+    if (p.volume) out.piece = finish_split(a, w.tau_of(h), p.split, p.e, opacity);
     const Eye eye = eye_at(r.eye);
     const BlendGeometry& g = r.comp.geometry(int(m));
     const SlicePath& P = *side.path;
@@ -546,24 +545,24 @@ void find_piece(const EyeRow& r, size_t m, int i, const NewPiece& p, RayWork& w)
     side.samples.colour_of(h.sample, out.piece.colour_scale, p.colour);  // others stay 0
 }
 
-// The pieces of hits [first, last) of ray i (blend m, at most kChunk) into w.pieces: the previous
-// ray's where it found them (PieceMemos), else found here; slot-1 pieces are kept for the next
-// ray. The new pieces are found before the chunk is weighed and mixed, and in steps over the
-// chunk (plan_piece, split_exponential, find_piece): each split's long chain of dependent
+// The pieces of hits [first, last) of ray i (blend m, at most kHitBatch) into w.pieces: the
+// previous ray's where it found them (PieceMemos), else found here; slot-1 pieces are kept for the
+// next ray. The new pieces are found before the batch is weighed and mixed, and in steps over the
+// batch (plan_piece, split_exponential, find_piece): each split's long chain of dependent
 // operations (a division, expm1, a division) then overlaps the other pieces' instead of the
-// mixer's (fog's compositing 3% faster for the chunk, interleaved best of 8, and 9% more for the
+// mixer's (fog's compositing 3% faster for the batch, interleaved best of 8, and 9% more for the
 // steps: commit 607ea5b).
-void find_chunk_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first,
+void find_batch_pieces(const EyeRow& r, size_t m, int i, const CastRayHit* first,
                        const CastRayHit* last, RayWork& w) {
     const size_t n = size_t(last - first), nc = size_t(r.colours);
-    assert(n <= kChunk);
-    // Room for the whole chunk in each list a new piece may go to: the pieces are then placed in
+    assert(n <= kHitBatch);
+    // Room for the whole batch in each list a new piece may go to: the pieces are then placed in
     // one pass over the hits, not counted first.
     w.ray_own.clear();
     w.ray_own.make_room(n, nc);
     for (auto& memo : w.memo) memo.for_next.make_room(n, nc);
     const bool filled[2] = {w.sides[0].samples.fills(nc), w.sides[1].samples.fills(nc)};
-    std::array<NewPiece, kChunk>& fresh = w.fresh;
+    std::array<NewPiece, kHitBatch>& fresh = w.fresh;
     size_t count = 0;
     for (size_t k = 0; k < n; ++k) {
         const CastRayHit& h = first[k];
@@ -610,8 +609,8 @@ RaySample weigh_hit(const EyeRow& r, size_t m, int i, bool knows_blend, const Ca
 }
 
 // Weights: ray i's hits of blend m weighed in order and handed with their colours to
-// `take(sample, colour)` until it returns false. The hits' pieces are found a chunk ahead
-// (find_chunk_pieces): a ray that stops has found at most a chunk's pieces it does not use.
+// `take(sample, colour)` until it returns false. The hits' pieces are found a batch ahead
+// (find_batch_pieces): a ray that stops has found at most a batch's pieces it does not use.
 template <class Take>
 void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayHit>& hits,
                     RayWork& w, CompositeStats& st, Take&& take) {
@@ -625,9 +624,9 @@ void weigh_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<CastRayH
     const bool knows_blend = w.knowledge.ray_knows_blend(i);
     // The index of the hit after the last one weighed.
     auto weigh_until_stopped = [&]() -> size_t {
-        for (size_t first = 0; first < hits.size(); first += kChunk) {
-            const size_t last = std::min(hits.size(), first + kChunk);
-            find_chunk_pieces(r, m, i, hits.data() + first, hits.data() + last, w);
+        for (size_t first = 0; first < hits.size(); first += kHitBatch) {
+            const size_t last = std::min(hits.size(), first + kHitBatch);
+            find_batch_pieces(r, m, i, hits.data() + first, hits.data() + last, w);
             for (size_t k = first; k < last; ++k) {
                 const CastRayHit& h = hits[k];
                 assert(h.slot == 0 || h.slot == 1);
@@ -690,9 +689,13 @@ void composite_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<Cast
 // over a block at a time (Engine::slice_rays), and each ray is composited before the engine forms
 // the next block's lists. The engine's time is the call's, less the time spent here.
 class BlendRays final : public RayBlockSink {
-public:
+  public:
     BlendRays(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st)
-        : r_(r), m_(m), w_(w), st_(st), g_(r.comp.geometry(int(m))),
+        : r_(r),
+          m_(m),
+          w_(w),
+          st_(st),
+          g_(r.comp.geometry(int(m))),
           visibility_(r.comp.blends()[m].view_visibility()),
           at_end_(depth_views(g_, eye_at(r.eye), g_.zb())) {}
 
@@ -703,7 +706,7 @@ public:
     }
     double seconds() const { return seconds_; }
 
-private:
+  private:
     void ray(int i, const std::vector<CastRayHit>& hits) {
         // A ray reuses the pieces of the ray just before it (PieceMemos), if that one was
         // composited in this call of the engine (the first ray forgets an earlier blend's).
@@ -741,7 +744,10 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     optical_depths(r, m, w);
     for (auto& memo : w.memo) memo.colours = size_t(r.colours);
     const Eye eye = eye_at(r.eye);
-    const SliceInputs si{&r.rows(m), &r.rows(m + 1), r.y, eye,
+    const SliceInputs si{&r.rows(m),
+                         &r.rows(m + 1),
+                         r.y,
+                         eye,
                          {&r.comp.path(int(m), eye, 0), &r.comp.path(int(m), eye, 1)}};
     BlendRays rays(r, m, w, st);
     const auto t0 = Clock::now();
@@ -816,8 +822,7 @@ void count_lost_behind_blend(const EyeRow& r, size_t m, const RayWork& w, Compos
     const float near = float(r.comp.blends()[m].start);
     uint64_t lost = 0;
     for (int i = 0; i < r.width; ++i) {
-        if (!(w.acc[size_t(i)].alpha < CompositeStats::kLostAlpha) ||
-            !rows.region.contains(i, r.y))
+        if (!(w.acc[size_t(i)].alpha < CompositeStats::kLostAlpha) || !rows.region.contains(i, r.y))
             continue;
         const size_t p = rows.pixel_index(i, r.y);
         for (uint64_t k = rows.offsets[p]; k < rows.offsets[p + 1] && z[k] < near; ++k)

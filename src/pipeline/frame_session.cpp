@@ -153,8 +153,8 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
         check_cancel(options_.cancel);
         check_cancel(cancel);
         const int y1 = std::min(H, y0 + block);
-        const RigRows read = keep_ ? RigRows{} : inputs_->read_block(y0, y1, options_.threads,
-                                                                     result.read);
+        const RigRows read =
+            keep_ ? RigRows{} : inputs_->read_block(y0, y1, options_.threads, result.read);
         const RigRows& input = keep_ ? kept_[size_t(b)].rows : read;
         CompositeStats stats;
         if (rows.all()) {
@@ -201,8 +201,8 @@ FrameResult FrameSession::write(const std::vector<BlockSink>& sinks) {
         const DisplayTransform display =
             options_.display ? *options_.display : DisplayTransform::open(shot_->output.ocio);
         if (!shot_->output.preview.empty()) result.display = display.description();
-        FrameOutputs outputs(plan, *shot_, ch, {&inputs_->header(0), &inputs_->header(1)},
-                             display, options_.threads);
+        FrameOutputs outputs(plan, *shot_, ch, {&inputs_->header(0), &inputs_->header(1)}, display,
+                             options_.threads);
         std::vector<BlockSink> all{
             [&](const EyeBlock& out) { outputs.write_block(out, options_.threads); }};
         all.insert(all.end(), sinks.begin(), sinks.end());

@@ -62,7 +62,7 @@ class DeepPartDecoder {
     DeepRows read(Bounds region, ReadReport* report) const;
 
   private:
-    struct Chunk;
+    struct ExrChunk;
     std::vector<exr_chunk_info_t> chunk_infos(const Bounds& r) const;
     Bounds chunk_box(const exr_chunk_info_t& ci) const;
     void check_sizes(const exr_chunk_info_t& ci) const;
@@ -70,8 +70,9 @@ class DeepPartDecoder {
     uint64_t check_memory(const std::vector<exr_chunk_info_t>& infos, const Bounds& region) const;
     void read_chunks(const std::vector<exr_chunk_info_t>& infos, const Bounds& r, DeepRows& out,
                      ReadReport* report) const;
-    Chunk decode(const exr_chunk_info_t& ci, bool counts_only) const;
-    void unpack(const Chunk& c, const Bounds& r, DeepRows& out, ReadReport& rep, bool& drops) const;
+    ExrChunk decode(const exr_chunk_info_t& ci, bool counts_only) const;
+    void unpack(const ExrChunk& c, const Bounds& r, DeepRows& out, ReadReport& rep,
+                bool& drops) const;
     void drop_samples(DeepRows& out, ReadReport& rep) const;
     std::string rows_text(const Bounds& b) const;
 

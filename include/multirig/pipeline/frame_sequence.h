@@ -9,10 +9,9 @@
 
 #include <cstddef>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/shot.h"

@@ -52,7 +52,7 @@ enum class SessionRows {
 };
 
 class FrameSession {
-public:
+  public:
     /// Opens and checks every pass of every rig eye of `shot` at `frame` (Error names the file);
     /// Keep also reads every row. The shot must have its camera (shot.h: resolve_camera) and
     /// outlive the session. options.threads is resolved here.
@@ -89,7 +89,7 @@ public:
     /// handing every block to `sinks` as well.
     FrameResult write(const std::vector<BlockSink>& sinks = {});
 
-private:
+  private:
     struct KeptBlock {
         int y0 = 0, y1 = 0;
         RigRows rows;
