@@ -131,8 +131,7 @@ void setup(CLI::App& app) {
         ->required()
         ->check(not_empty());
     cmd->add_option("--frames", args->frames, "Frames A-B (or A, or A-BxSTEP)");
-    cmd->add_option("--engine", args->engine, "auto, reference, march, quadtree or splat")
-        ->check(not_empty());
+    cmd->add_option("--engine", args->engine, engine_names_text())->check(not_empty());
     cmd->add_option("--threads", args->job.threads,
                     "Threads (0: the CPUs this process may use: affinity mask, cgroup quota)")
         ->check(not_empty());

@@ -9,19 +9,6 @@
 
 namespace multirig {
 
-ShotAnalysis analyze_shot(const Camera& camera, const std::vector<Rig>& rigs,
-                          const std::vector<BlendSettings>& blends, int samples) {
-    ShotAnalysis a;
-    a.camera = camera;
-    a.rigs = rigs;
-    a.planes = clip_planes_of_blends(blends);
-    for (size_t m = 0; m < blends.size(); ++m) {
-        a.blends.emplace_back(camera, rigs[m], rigs[m + 1], blends[m]);
-        a.curves.push_back(analyze_blend(a.blends.back(), samples));
-    }
-    return a;
-}
-
 namespace {
 std::string fmt(const char* f, double v) {
     char buf[64];
@@ -31,6 +18,25 @@ std::string fmt(const char* f, double v) {
 }  // namespace
 
 namespace {
+// "[za, zb), bezier (ratio 1, tension 0.666667), weights linear, ...": every blend key, the
+// bezier shape's own in brackets after it.
+std::string settings_text(const BlendSettings& b) {
+    std::ostringstream rest;
+    std::string bezier;
+    for (const BlendKey& k : blend_keys()) {
+        const std::string name = k.name, value = blend_value_text(k.value(b));
+        if (name == "start" || name == "end" || name == "shape") continue;
+        if (k.bezier_only)
+            bezier += (bezier.empty() ? "" : ", ") + name + " " + value;
+        else
+            rest << ", " << name << " " << value;
+    }
+    std::ostringstream s;
+    s << "[" << b.start << ", " << b.end << "), " << to_string(b.shape) << " (" << bezier << ")"
+      << rest.str() << (b.shape == RayShape::Hard ? " (hard: neither applies)" : "");
+    return s.str();
+}
+
 std::string plane_text(double z) { return std::isfinite(z) ? format_number(z) : "inf"; }
 // A plane in JSON: null for infinity (JSON has no infinity).
 nlohmann::json plane_json(double z) { return std::isfinite(z) ? nlohmann::json(z) : nullptr; }
@@ -44,29 +50,24 @@ std::string analysis_text(const ShotAnalysis& a, int rows) {
     // What each rig should render (the renderer's clipping planes; renders from elsewhere should
     // be clipped the same, or the compositor warns).
     s << "clipping planes (design.md 2):";
-    for (size_t k = 0; k < a.rigs.size() && k < a.planes.size(); ++k)
-        s << (k ? ", " : " ") << a.rigs[k].name << " [" << plane_text(a.planes[k].near) << ", "
-          << plane_text(a.planes[k].far) << ")";
+    for (size_t k = 0; k < a.geometry.rigs().size() && k < a.planes.size(); ++k)
+        s << (k ? ", " : " ") << a.geometry.rigs()[k].name << " [" << plane_text(a.planes[k].near)
+          << ", " << plane_text(a.planes[k].far) << ")";
     s << "\n";
-    for (size_t m = 0; m < a.blends.size(); ++m) {
-        const BlendGeometry& g = a.blends[m];
+    for (size_t m = 0; m < a.geometry.geometries().size(); ++m) {
+        const BlendGeometry& g = a.geometry.geometries()[m];
         const ParallaxCurve& c = a.curves[m];
-        s << "blend " << m << ": " << g.rig(0).name << " -> " << g.rig(1).name << ", [" << g.za()
-          << ", " << g.zb() << "), " << to_string(g.spec().shape) << " (ratio " << g.spec().ratio
-          << ", tension " << g.spec().tension << "), alpha " << to_string(g.spec().alpha)
-          << ", weights " << to_string(g.spec().weights) << ", resample "
-          << to_string(g.spec().resample) << ", visibility "
-          << (g.spec().visibility ? "true" : "false")
-          << (g.spec().shape == RayShape::Hard ? " (hard: neither applies)" : "") << "\n";
+        s << "blend " << m << ": " << g.rig(0).name << " -> " << g.rig(1).name << ", "
+          << settings_text(g.spec()) << "\n";
         s << "        z     p_" << g.rig(0).name << "     p_" << g.rig(1).name << "     p_c (px)\n";
         for (int r = 0; r < rows; ++r) {
             double z = g.za() + (g.zb() - g.za()) * r / (rows - 1);
-            s << fmt("%9.3f", z) << fmt("%10.3f", g.rig(0).parallax(a.camera, z))
-              << fmt("%10.3f", g.rig(1).parallax(a.camera, z))
+            s << fmt("%9.3f", z) << fmt("%10.3f", g.rig(0).parallax(a.geometry.camera(), z))
+              << fmt("%10.3f", g.rig(1).parallax(a.geometry.camera(), z))
               << fmt("%10.3f", g.composite_parallax(z)) << "\n";
         }
-        s << "  consistent: " << (c.p_start < c.p_end ? "yes" : "NO") << " (p_"
-          << g.rig(0).name << "(za) = " << fmt("%.3f", c.p_start) << " px, p_" << g.rig(1).name
+        s << "  consistent: " << (c.p_start < c.p_end ? "yes" : "NO") << " (p_" << g.rig(0).name
+          << "(za) = " << fmt("%.3f", c.p_start) << " px, p_" << g.rig(1).name
           << "(zb) = " << fmt("%.3f", c.p_end) << " px)\n";
         s << "  monotone: " << (c.monotone ? "yes" : "NO, depth reversal");
         for (const auto& [z0, z1] : c.reversals)
@@ -83,21 +84,13 @@ std::string analysis_text(const ShotAnalysis& a, int rows) {
 
 nlohmann::json analysis_json(const ShotAnalysis& a) {
     nlohmann::json out = nlohmann::json::array();
-    for (size_t m = 0; m < a.blends.size(); ++m) {
-        const BlendGeometry& g = a.blends[m];
+    for (size_t m = 0; m < a.geometry.geometries().size(); ++m) {
+        const BlendGeometry& g = a.geometry.geometries()[m];
         const ParallaxCurve& c = a.curves[m];
         nlohmann::json b;
         b["near"] = g.rig(0).name;
         b["far"] = g.rig(1).name;
-        b["start"] = g.za();
-        b["end"] = g.zb();
-        b["shape"] = to_string(g.spec().shape);
-        b["ratio"] = g.spec().ratio;
-        b["tension"] = g.spec().tension;
-        b["alpha"] = to_string(g.spec().alpha);
-        b["weights"] = to_string(g.spec().weights);
-        b["resample"] = to_string(g.spec().resample);
-        b["visibility"] = g.spec().visibility;
+        b.update(blend_settings_json(g.spec()));
         b["consistent"] = c.p_start < c.p_end;
         b["p_near_start"] = c.p_start;
         b["p_far_end"] = c.p_end;
@@ -115,9 +108,9 @@ nlohmann::json analysis_json(const ShotAnalysis& a) {
     }
     // Each rig's clipping planes (design.md 2; far: null for infinity).
     nlohmann::json rigs = nlohmann::json::array();
-    for (size_t k = 0; k < a.rigs.size() && k < a.planes.size(); ++k) {
+    for (size_t k = 0; k < a.geometry.rigs().size() && k < a.planes.size(); ++k) {
         nlohmann::json r = planes_json(a.planes[k]);
-        r["name"] = a.rigs[k].name;
+        r["name"] = a.geometry.rigs()[k].name;
         rigs.push_back(r);
     }
     return nlohmann::json{{"blends", out}, {"rigs", rigs}};
@@ -127,8 +120,8 @@ namespace {
 
 // Maps a data box onto a pixel box of the SVG.
 struct Plot {
-    double x0, y0, w, h;          // pixels
-    double dx0, dx1, dy0, dy1;    // data
+    double x0, y0, w, h;        // pixels
+    double dx0, dx1, dy0, dy1;  // data
     double px(double x) const { return x0 + (x - dx0) / (dx1 - dx0) * w; }
     double py(double y) const { return y0 + h - (y - dy0) / (dy1 - dy0) * h; }
 };
@@ -136,7 +129,8 @@ struct Plot {
 void polyline(std::ostringstream& s, const Plot& p, const std::vector<double>& xs,
               const std::vector<double>& ys, const char* colour, double width = 1.5) {
     s << "<polyline fill='none' stroke='" << colour << "' stroke-width='" << width << "' points='";
-    for (size_t i = 0; i < xs.size(); ++i) s << fmt("%.2f", p.px(xs[i])) << "," << fmt("%.2f", p.py(ys[i])) << " ";
+    for (size_t i = 0; i < xs.size(); ++i)
+        s << fmt("%.2f", p.px(xs[i])) << "," << fmt("%.2f", p.py(ys[i])) << " ";
     s << "'/>\n";
 }
 
@@ -163,12 +157,12 @@ void frame(std::ostringstream& s, const Plot& p, const std::string& title, const
 std::string analysis_svg(const ShotAnalysis& a) {
     const double panel_w = 520, panel_h = 320, margin = 70;
     const double W = 2 * (panel_w + margin) + margin;
-    const double H = double(a.blends.size()) * (panel_h + 2 * margin) + margin;
+    const double H = double(a.geometry.geometries().size()) * (panel_h + 2 * margin) + margin;
     std::ostringstream s;
     s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H
       << "' font-family='sans-serif'>\n<rect width='100%' height='100%' fill='white'/>\n";
-    for (size_t m = 0; m < a.blends.size(); ++m) {
-        const BlendGeometry& g = a.blends[m];
+    for (size_t m = 0; m < a.geometry.geometries().size(); ++m) {
+        const BlendGeometry& g = a.geometry.geometries()[m];
         const ParallaxCurve& c = a.curves[m];
         double top = margin + double(m) * (panel_h + 2 * margin);
         // Parallax plot.
@@ -193,15 +187,16 @@ std::string analysis_svg(const ShotAnalysis& a) {
               << "' fill='#d62728' opacity='0.15'/>\n";
         s << "<text x='" << p.x0 + 8 << "' y='" << p.y0 + 16 << "' font-size='11' fill='#1f77b4'>p_"
           << g.rig(0).name << "</text><text x='" << p.x0 + 8 << "' y='" << p.y0 + 30
-          << "' font-size='11' fill='#2ca02c'>p_" << g.rig(1).name << "</text><text x='"
-          << p.x0 + 8 << "' y='" << p.y0 + 44 << "' font-size='11' fill='#d62728'>p_c</text>\n";
+          << "' font-size='11' fill='#2ca02c'>p_" << g.rig(1).name << "</text><text x='" << p.x0 + 8
+          << "' y='" << p.y0 + 44 << "' font-size='11' fill='#d62728'>p_c</text>\n";
 
         // Top view of a slice: X across, z up; a few cast rays of both eyes, with both rigs'
         // straight rays of the same pixel dashed.
         double z_lo = g.za() - 0.25 * (g.zb() - g.za()), z_hi = g.zb() + 0.25 * (g.zb() - g.za());
         z_lo = std::max(z_lo, 0.05 * g.za());
         std::vector<double> columns;
-        for (int i = 0; i < 5; ++i) columns.push_back(a.camera.width * (0.05 + 0.225 * i));
+        for (int i = 0; i < 5; ++i)
+            columns.push_back(a.geometry.camera().width * (0.05 + 0.225 * i));
         double xmin = 1e300, xmax = -1e300;
         std::vector<std::vector<std::array<double, 2>>> rays;
         std::vector<Eye> ray_eyes;
@@ -209,7 +204,7 @@ std::string analysis_svg(const ShotAnalysis& a) {
         std::vector<Rig> pair{g.rig(0), g.rig(1)};
         for (double sc : columns) {
             for (Eye e : {Eye::Left, Eye::Right}) {
-                auto path = cast_ray_path(a.camera, pair, one, e, sc, z_lo, z_hi, 64);
+                auto path = cast_ray_path(a.geometry.camera(), pair, one, e, sc, z_lo, z_hi, 64);
                 for (const auto& pt : path) {
                     xmin = std::min(xmin, pt[0]);
                     xmax = std::max(xmax, pt[0]);

@@ -6,6 +6,14 @@
 
 namespace multirig {
 
+ShotAnalysis analyze_shot(const Camera& camera, const std::vector<Rig>& rigs,
+                          const std::vector<BlendSettings>& blends, int samples) {
+    ShotAnalysis a{ShotGeometry(camera, rigs, blends), {}, clip_planes_of_blends(blends)};
+    for (const BlendGeometry& g : a.geometry.geometries())
+        a.curves.push_back(analyze_blend(g, samples));
+    return a;
+}
+
 ParallaxCurve analyze_blend(const BlendGeometry& g, int samples) {
     assert(samples >= 2);
     const Camera& cam = g.camera();
@@ -42,7 +50,8 @@ ParallaxCurve analyze_blend(const BlendGeometry& g, int samples) {
         const double f = cam.focal_px;
         pc.slope_jump_start =
             std::abs(g.composite_parallax_slope(za) - f * near.interaxial / (za * za));
-        pc.slope_jump_end = std::abs(g.composite_parallax_slope(zb) - f * far.interaxial / (zb * zb));
+        pc.slope_jump_end =
+            std::abs(g.composite_parallax_slope(zb) - f * far.interaxial / (zb * zb));
     }
     pc.monotone = pc.reversals.empty();
     return pc;

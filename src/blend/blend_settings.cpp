@@ -13,9 +13,12 @@ namespace multirig {
 
 const char* to_string(RayShape s) {
     switch (s) {
-        case RayShape::Linear: return "linear";
-        case RayShape::Bezier: return "bezier";
-        case RayShape::Hard: return "hard";
+        case RayShape::Linear:
+            return "linear";
+        case RayShape::Bezier:
+            return "bezier";
+        case RayShape::Hard:
+            return "hard";
     }
     return "?";
 }
@@ -49,47 +52,94 @@ Resample parse_resample(const std::string& text, const std::string& where) {
     throw Error(where, "must be one of linear, nearest");
 }
 
-std::string BlendSettings::to_string() const {
+namespace {
+
+using nlohmann::json;
+
+// The table's rows: the enum keys read their spelling, the others their JSON type; an absent key
+// keeps the default BlendSettings has.
+constexpr BlendKey kBlendKeys[] = {
+    {"start", true, false, [](const BlendSettings& b) -> json { return b.start; },
+     [](const json& j, const std::string& w, BlendSettings& b) {
+         b.start = json_number(j, "start", w);
+     }},
+    {"end", true, false, [](const BlendSettings& b) -> json { return b.end; },
+     [](const json& j, const std::string& w, BlendSettings& b) {
+         b.end = json_number(j, "end", w);
+     }},
+    {"shape", false, false, [](const BlendSettings& b) -> json { return to_string(b.shape); },
+     [](const json& j, const std::string& w, BlendSettings& b) {
+         b.shape = parse_ray_shape(json_string_or(j, "shape", to_string(b.shape), w),
+                                   json_path(w, "shape"));
+     }},
+    {"ratio", false, true, [](const BlendSettings& b) -> json { return b.ratio; },
+     [](const json& j, const std::string& w, BlendSettings& b) {
+         b.ratio = json_number_or(j, "ratio", b.ratio, w);
+     }},
+    {"tension", false, true, [](const BlendSettings& b) -> json { return b.tension; },
+     [](const json& j, const std::string& w, BlendSettings& b) {
+         b.tension = json_number_or(j, "tension", b.tension, w);
+     }},
+    {"weights", false, false, [](const BlendSettings& b) -> json { return to_string(b.weights); },
+     [](const json& j, const std::string& w, BlendSettings& b) {
+         b.weights = parse_weight_curve(json_string_or(j, "weights", to_string(b.weights), w),
+                                        json_path(w, "weights"));
+     }},
+    {"alpha", false, false, [](const BlendSettings& b) -> json { return to_string(b.alpha); },
+     [](const json& j, const std::string& w, BlendSettings& b) {
+         b.alpha = parse_alpha_mode(json_string_or(j, "alpha", to_string(b.alpha), w),
+                                    json_path(w, "alpha"));
+     }},
+    {"resample", false, false, [](const BlendSettings& b) -> json { return to_string(b.resample); },
+     [](const json& j, const std::string& w, BlendSettings& b) {
+         b.resample = parse_resample(json_string_or(j, "resample", to_string(b.resample), w),
+                                     json_path(w, "resample"));
+     }},
+    {"visibility", false, false, [](const BlendSettings& b) -> json { return b.visibility; },
+     [](const json& j, const std::string& w, BlendSettings& b) {
+         b.visibility = json_bool_or(j, "visibility", b.visibility, w);
+     }},
+};
+
+}  // namespace
+
+std::span<const BlendKey> blend_keys() { return kBlendKeys; }
+
+std::string blend_value_text(const json& value) {
+    if (value.is_string()) return value.get<std::string>();
+    if (value.is_boolean()) return value.get<bool>() ? "true" : "false";
     std::ostringstream s;
-    s << "Blend{[" << start << ", " << end << "), " << multirig::to_string(shape)
-      << ", ratio=" << ratio << ", tension=" << tension
-      << ", weights=" << multirig::to_string(weights) << ", alpha=" << multirig::to_string(alpha)
-      << ", resample=" << multirig::to_string(resample)
-      << ", visibility=" << (visibility ? "true" : "false") << "}";
+    s << value.get<double>();
     return s.str();
 }
 
-BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where) {
-    json_check_keys(
-        j,
-        {"start", "end", "shape", "ratio", "tension", "weights", "alpha", "resample", "visibility"},
-        where);
+// "Blend{[start, end), shape, key=value, ...}": the interval and the shape first, as a reader
+// names a blend.
+std::string BlendSettings::to_string() const {
+    std::ostringstream s;
+    s << "Blend{[" << start << ", " << end << "), " << multirig::to_string(shape);
+    for (const BlendKey& k : blend_keys()) {
+        const std::string name = k.name;
+        if (name == "start" || name == "end" || name == "shape") continue;
+        s << ", " << name << "=" << blend_value_text(k.value(*this));
+    }
+    s << "}";
+    return s.str();
+}
+
+BlendSettings parse_blend_settings(const json& j, const std::string& where) {
+    std::vector<std::string> names;
+    for (const BlendKey& k : blend_keys()) names.push_back(k.name);
+    json_check_keys(j, names, where);
     BlendSettings b;
-    b.start = json_number(j, "start", where);
-    b.end = json_number(j, "end", where);
-    b.shape = parse_ray_shape(json_string_or(j, "shape", "bezier", where),
-                              json_path(where, "shape"));
-    b.ratio = json_number_or(j, "ratio", b.ratio, where);
-    b.tension = json_number_or(j, "tension", b.tension, where);
-    b.weights = parse_weight_curve(json_string_or(j, "weights", "linear", where),
-                                   json_path(where, "weights"));
-    b.alpha = parse_alpha_mode(json_string_or(j, "alpha", "mix", where), json_path(where, "alpha"));
-    b.resample = parse_resample(json_string_or(j, "resample", "linear", where),
-                                json_path(where, "resample"));
-    b.visibility = json_bool_or(j, "visibility", b.visibility, where);
+    for (const BlendKey& k : blend_keys()) k.read(j, where, b);
     return b;
 }
 
-nlohmann::json blend_settings_json(const BlendSettings& b) {
-    return {{"start", b.start},
-            {"end", b.end},
-            {"shape", to_string(b.shape)},
-            {"ratio", b.ratio},
-            {"tension", b.tension},
-            {"weights", to_string(b.weights)},
-            {"alpha", to_string(b.alpha)},
-            {"resample", to_string(b.resample)},
-            {"visibility", b.visibility}};
+json blend_settings_json(const BlendSettings& b) {
+    json j;
+    for (const BlendKey& k : blend_keys()) j[k.name] = k.value(b);
+    return j;
 }
 
 namespace {
@@ -105,14 +155,14 @@ constexpr double kMaxBlendDepth = std::numeric_limits<float>::max();
 
 // A cast ray's cost follows its parallax (the columns it crosses); beyond kParallaxMaxWidths
 // image widths no real rig is meant and the work would be unbounded by the image.
-void check_parallax_bound(const Camera& camera, const Rig& rig, const char* end, double z,
-                          double p, const std::string& w) {
+void check_parallax_bound(const Camera& camera, const Rig& rig, const char* end, double z, double p,
+                          const std::string& w) {
     const double bound = kParallaxMaxWidths * camera.width;
     if (std::abs(p) <= bound) return;
-    throw Error(w, "parallax of rig '" + rig.name + "' at " + end + " " + num(z) + " is " +
-                       num(p) + " px, beyond " + num(kParallaxMaxWidths) + " image widths (" +
-                       num(bound) + " px): check its interaxial (" + num(rig.interaxial) +
-                       ") and HIT (" + num(rig.hit_px) + " px)");
+    throw Error(w, "parallax of rig '" + rig.name + "' at " + end + " " + num(z) + " is " + num(p) +
+                       " px, beyond " + num(kParallaxMaxWidths) + " image widths (" + num(bound) +
+                       " px): check its interaxial (" + num(rig.interaxial) + ") and HIT (" +
+                       num(rig.hit_px) + " px)");
 }
 }  // namespace
 
@@ -141,7 +191,8 @@ std::vector<std::string> validate_blends(const Camera& camera, const std::vector
                                                  " (the largest 32-bit float depth), got " +
                                                  num(b.end));
         if (!(b.start < b.end))
-            throw Error(w, "start (" + num(b.start) + ") must be less than end (" + num(b.end) + ")");
+            throw Error(w,
+                        "start (" + num(b.start) + ") must be less than end (" + num(b.end) + ")");
         if (m > 0 && blends[m - 1].end > b.start)
             throw Error(w, "start (" + num(b.start) + ") must not be less than the end of blends[" +
                                std::to_string(m - 1) + "] (" + num(blends[m - 1].end) +

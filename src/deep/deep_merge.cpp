@@ -3,9 +3,10 @@
 #include <algorithm>
 #include <string>
 
-#include "multirig/deep/deep_sample_rules.h"
 #include "multirig/base/error.h"
 #include "multirig/base/parallel_rows.h"
+#include "multirig/deep/channel_union.h"
+#include "multirig/deep/deep_sample_rules.h"
 
 namespace multirig {
 
@@ -18,19 +19,8 @@ std::vector<ChannelSpec> channel_union(std::span<const DeepRows* const> passes, 
         const DeepRows& p = *passes[k];
         if (p.z_channel() < 0) throw Error("pass " + std::to_string(k), "has no Z channel");
         region = region.unite(p.region);
-        for (const auto& c : p.channels) {
-            auto it = std::find_if(specs.begin(), specs.end(),
-                                   [&](const ChannelSpec& s) { return s.name == c.spec.name; });
-            if (it == specs.end()) {
-                specs.push_back(c.spec);
-            } else if ((it->type == SampleType::Uint) != c.is_uint()) {
-                throw Error("pass " + std::to_string(k),
-                            "channel " + c.spec.name + " is " + to_string(c.spec.type) +
-                                " here but " + to_string(it->type) + " in an earlier pass");
-            } else if (it->type != c.spec.type) {
-                it->type = SampleType::Float;  // half + float
-            }
-        }
+        for (const auto& c : p.channels)
+            add_to_channel_union(specs, c.spec, "pass " + std::to_string(k), "an earlier pass");
     }
     return specs;
 }

@@ -14,6 +14,7 @@
 #include "multirig/base/parallel_rows.h"
 #include "multirig/blend/view_mix.h"
 #include "multirig/blend/view_weights.h"
+#include "multirig/deep/channel_union.h"
 #include "multirig/deep/deep_sample_rules.h"
 #include "multirig/deep/flatten.h"
 
@@ -48,17 +49,6 @@ struct Layout {
     std::vector<std::array<ChannelMap, 2>> maps;  // [rig][eye]
 };
 
-// Index of `c` in `list` (added when absent); Float wins over Half.
-int find_or_add(std::vector<ChannelSpec>& list, const ChannelSpec& c) {
-    for (size_t i = 0; i < list.size(); ++i)
-        if (list[i].name == c.name) {
-            if (c.type == SampleType::Float) list[i].type = SampleType::Float;
-            return int(i);
-        }
-    list.push_back(c);
-    return int(list.size() - 1);
-}
-
 Layout make_layout(const std::vector<Rig>& rigs, const Inputs& inputs) {
     if (inputs.size() != rigs.size())
         throw Error("compositor", "got " + std::to_string(inputs.size()) + " inputs for " +
@@ -66,6 +56,7 @@ Layout make_layout(const std::vector<Rig>& rigs, const Inputs& inputs) {
     Layout L;
     L.maps.resize(inputs.size());
     bool alpha_float = false;
+    std::vector<ChannelSpec> all;  // every channel: the union's one rule (channel_union.h)
     for (size_t k = 0; k < inputs.size(); ++k)
         for (int e = 0; e < 2; ++e) {
             const DeepRows* r = inputs[k][size_t(e)];
@@ -77,11 +68,16 @@ Layout make_layout(const std::vector<Rig>& rigs, const Inputs& inputs) {
             if (m.z < 0) throw Error(input_name(rigs, k, e), "deep input has no Z channel");
             if (m.alpha < 0) throw Error(input_name(rigs, k, e), "deep input has no A channel");
             if (r->channels[size_t(m.alpha)].spec.type == SampleType::Float) alpha_float = true;
+            const std::string where = input_name(rigs, k, e);
+            for (const DeepChannel& c : r->channels)
+                add_to_channel_union(all, c.spec, where, "an earlier input");
             for (int c : r->colour_channels())
-                m.colour.push_back({c, find_or_add(L.colours, r->channels[size_t(c)].spec)});
+                m.colour.push_back({c, add_to_channel_union(L.colours, r->channels[size_t(c)].spec,
+                                                            where, "an earlier input")});
             for (size_t c = 0; c < r->channels.size(); ++c)
                 if (r->channels[c].is_uint())
-                    m.ids.push_back({int(c), find_or_add(L.ids, r->channels[c].spec)});
+                    m.ids.push_back({int(c), add_to_channel_union(L.ids, r->channels[c].spec, where,
+                                                                  "an earlier input")});
         }
     if (alpha_float) L.alpha.type = SampleType::Float;
     return L;
@@ -755,15 +751,6 @@ void composite_blend(const EyeRow& r, size_t m, RayWork& w, CompositeStats& st) 
     w.engine_seconds += seconds_since(t0) - rays.seconds();
 }
 
-// The composite's parallax at depth z: p_1 before za_1, p_c in a blend, p_{m+1} behind it.
-double parallax_at(const Compositor& comp, double z) {
-    const auto& blends = comp.blends();
-    size_t m = 0;
-    while (m < blends.size() && !(z < blends[m].end)) ++m;
-    return m < blends.size() ? comp.geometry(int(m)).composite_parallax(z)
-                             : comp.rigs().back().parallax(comp.camera(), z);
-}
-
 // Write: the rays' totals into the flat row (colours, A, Z, parallax) and the ray statistics.
 void write_flat_row(const EyeRow& r, const RayWork& w, FlatImage& flat, CompositeStats& st) {
     const int nc = r.colours, fa = nc, fz = nc + 1;
@@ -775,7 +762,8 @@ void write_flat_row(const EyeRow& r, const RayWork& w, FlatImage& flat, Composit
         flat.at(fa, i, r.y) = float(acc.alpha);
         flat.at(fz, i, r.y) = acc.has_first ? acc.first_z : kEmptyDepth;  // as flatten()
         if (fp >= 0)
-            flat.at(fp, i, r.y) = acc.has_first ? float(parallax_at(r.comp, acc.first_z)) : 0.0f;
+            flat.at(fp, i, r.y) =
+                acc.has_first ? float(r.comp.shot_geometry().parallax_at(acc.first_z)) : 0.0f;
         ++st.rays;
         if (blends && w.reached[size_t(i)] && w.blend_alpha[size_t(i)] == 0.0)
             ++st.rays_blend_empty;
@@ -905,13 +893,11 @@ Compositor& Compositor::operator=(Compositor&&) noexcept = default;
 Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
                        std::vector<BlendSettings> blends, CompositorOptions options,
                        const std::string& where)
-    : camera_(camera), rigs_(std::move(rigs)), blends_(std::move(blends)), options_(options) {
-    if (rigs_.empty()) throw Error(json_path(where, "rigs"), "at least one rig is needed");
-    warnings_ = validate_blends(camera_, rigs_, blends_, options_.allow_inconsistent, where);
-    geometries_.reserve(blends_.size());
-    for (size_t m = 0; m < blends_.size(); ++m)
-        geometries_.emplace_back(camera_, rigs_[m], rigs_[m + 1], blends_[m]);
-    for (const BlendGeometry& g : geometries_)
+    : options_(options) {
+    if (rigs.empty()) throw Error(json_path(where, "rigs"), "at least one rig is needed");
+    warnings_ = validate_blends(camera, rigs, blends, options_.allow_inconsistent, where);
+    shot_ = ShotGeometry(camera, std::move(rigs), std::move(blends));
+    for (const BlendGeometry& g : shot_.geometries())
         for (Eye e : {Eye::Left, Eye::Right})
             for (int side = 0; side < 2; ++side) {
                 const SlicePath& P = paths_.emplace_back(g, side, e);
@@ -928,15 +914,15 @@ Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
 }
 
 std::vector<ChannelSpec> Compositor::output_channels(const Inputs& inputs) const {
-    return flat_channels(make_layout(rigs_, inputs), options_.parallax_channel);
+    return flat_channels(make_layout(rigs(), inputs), options_.parallax_channel);
 }
 
 std::vector<ChannelSpec> Compositor::deep_output_channels(const Inputs& inputs) const {
-    return deep_channels(make_layout(rigs_, inputs));
+    return deep_channels(make_layout(rigs(), inputs));
 }
 
 std::vector<std::string> Compositor::channel_warnings(const Inputs& inputs) const {
-    const Layout L = make_layout(rigs_, inputs);
+    const Layout L = make_layout(rigs(), inputs);
     if (L.ids.empty()) return {};
     std::string names;
     for (const ChannelSpec& c : L.ids) names += (names.empty() ? "" : ", ") + c.name;
@@ -946,15 +932,15 @@ std::vector<std::string> Compositor::channel_warnings(const Inputs& inputs) cons
 
 void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array<EyeRows, 2>& out,
                                 CompositeStats& stats) const {
-    const Layout L = make_layout(rigs_, inputs);
-    const int W = camera_.width;
+    const Layout L = make_layout(rigs(), inputs);
+    const int W = camera().width;
     const Bounds data{0, y0, W, y1};
-    check_inputs_cover(rigs_, inputs, data);
+    check_inputs_cover(rigs(), inputs, data);
     const std::vector<ChannelSpec> flat_specs = flat_channels(L, options_.parallax_channel);
     const std::vector<ChannelSpec> deep_specs =
         options_.deep_output ? deep_channels(L) : std::vector<ChannelSpec>{};
     for (EyeRows& eye : out) {
-        eye.flat = make_flat_image(Bounds{0, 0, W, camera_.height}, data, flat_specs);
+        eye.flat = make_flat_image(Bounds{0, 0, W, camera().height}, data, flat_specs);
         eye.deep.reset();
     }
     if (y1 <= y0) return;
@@ -975,8 +961,8 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
         work_pool_->give(std::move(work));
     });
     for (const CompositeStats& rs : row_stats) stats.add(rs);
-    if (stats.rays_lost_behind_blend.size() < blends_.size())
-        stats.rays_lost_behind_blend.resize(blends_.size(), 0);
+    if (stats.rays_lost_behind_blend.size() < blends().size())
+        stats.rays_lost_behind_blend.resize(blends().size(), 0);
     if (options_.deep_output)
         for (int e = 0; e < 2; ++e)
             out[size_t(e)].deep = join_rows(deep_parts[size_t(e)], deep_specs, data);

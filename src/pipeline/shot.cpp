@@ -12,7 +12,7 @@
 #include "multirig/base/error.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/output_file.h"
-#include "multirig/pipeline/frame_outputs.h"
+#include "multirig/pipeline/shot_files.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/stereo/rig_config.h"
 

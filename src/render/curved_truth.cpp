@@ -1,16 +1,16 @@
 #include "multirig/render/curved_truth.h"
-#include "multirig/deep/flatten.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
-#include <array>
 #include <map>
 
-#include "multirig/blend/blend_analysis.h"
 #include "multirig/base/error.h"
-#include "multirig/base/parallel_rows.h"
 #include "multirig/base/json.h"
+#include "multirig/base/parallel_rows.h"
+#include "multirig/blend/blend_analysis.h"
+#include "multirig/deep/flatten.h"
 
 namespace multirig {
 
@@ -49,8 +49,10 @@ struct CastRayTemplate {
                     const std::vector<BlendGeometry>& geometries, Eye e, int points_per_blend) {
         assert(!rigs.empty() && geometries.size() + 1 == rigs.size() && points_per_blend >= 2);
         const double tail = tail_depth(geometries);
-        const auto p0 = cast_ray_path(camera, rigs, geometries, e, 0.0, 0.0, tail, points_per_blend);
-        const auto p1 = cast_ray_path(camera, rigs, geometries, e, 1.0, 0.0, tail, points_per_blend);
+        const auto p0 =
+            cast_ray_path(camera, rigs, geometries, e, 0.0, 0.0, tail, points_per_blend);
+        const auto p1 =
+            cast_ray_path(camera, rigs, geometries, e, 1.0, 0.0, tail, points_per_blend);
         assert(p0.size() == p1.size() && p0.size() >= 2);
         piece_begin.push_back(0);
         for (size_t k = 0; k < p0.size(); ++k) {
@@ -110,7 +112,8 @@ int auto_points_per_blend(const std::vector<BlendGeometry>& geometries, double m
         auto worst = [&](int n) {
             double w = 0;
             for (double s : {0.5, 0.25 * W, 0.5 * W, 0.75 * W, W - 0.5})
-                for (Eye e : {Eye::Left, Eye::Right}) w = std::max(w, polyline_error_px(g, e, s, n));
+                for (Eye e : {Eye::Left, Eye::Right})
+                    w = std::max(w, polyline_error_px(g, e, s, n));
             return w;
         };
         // The chord error falls as 1/n^2: start from the estimate, then make sure.
@@ -147,12 +150,10 @@ FlatImage render_curved(const Scene& scene, const Camera& camera, const std::vec
     if (options.spp < 1) throw Error("spp", "must be >= 1");
     if (options.points_per_blend != 0 && options.points_per_blend < 2)
         throw Error("points_per_blend", "must be 0 (automatic) or >= 2");
-    if (!(options.max_polyline_error_px > 0))
-        throw Error("max_polyline_error_px", "must be > 0");
+    if (!(options.max_polyline_error_px > 0)) throw Error("max_polyline_error_px", "must be > 0");
     validate_blends(camera, rigs, blends, options.allow_inconsistent, "blends");
-    std::vector<BlendGeometry> geometries;
-    for (size_t m = 0; m < blends.size(); ++m)
-        geometries.emplace_back(camera, rigs[m], rigs[m + 1], blends[m]);
+    const ShotGeometry shot(camera, rigs, blends);
+    const std::vector<BlendGeometry>& geometries = shot.geometries();
 
     const Bounds display{0, 0, camera.width, camera.height};
     FlatImage img = make_flat_image(display, region,
@@ -225,8 +226,8 @@ ImageError compare_rgba(const FlatImage& a, const FlatImage& b) {
         for (int x = w.x0; x < w.x1; ++x) {
             double worst = 0;
             for (int c = 0; c < 4; ++c) {
-                double d = std::abs(double(a.at(ca[size_t(c)], x, y)) -
-                                    double(b.at(cb[size_t(c)], x, y)));
+                double d =
+                    std::abs(double(a.at(ca[size_t(c)], x, y)) - double(b.at(cb[size_t(c)], x, y)));
                 if (!std::isfinite(d)) d = 1.0;
                 sum += d;
                 if (c == 3) sum_a += d;

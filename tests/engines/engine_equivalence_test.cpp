@@ -5,25 +5,27 @@
 // narrower than the frame, samples outside [0, W), and every combination of resample (linear,
 // nearest) and visibility (true, false) (design.md 3.6), in mix and paper alpha.
 //
-// Adding an engine is one line in kEngines.
+// Every engine of the registry but the reference is checked: adding an engine needs no line here.
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "multirig/blend/blend_geometry.h"
-#include "multirig/pipeline/compositor.h"
 #include "multirig/engines/engine.h"
 #include "multirig/engines/slice_path.h"
+#include "multirig/pipeline/compositor.h"
 #include "support/synthetic_deep.h"
 
 namespace multirig {
 namespace {
 
-const std::vector<EngineKind> kEngines = {
-    EngineKind::March,
-    EngineKind::Quadtree,
-    EngineKind::Splat, EngineKind::Auto,
-};
+// The registry's engines, the reference (the oracle) left out.
+const std::vector<EngineKind> kEngines = [] {
+    std::vector<EngineKind> kinds;
+    for (const EngineEntry& e : engine_registry())
+        if (e.kind != EngineKind::Reference) kinds.push_back(e.kind);
+    return kinds;
+}();
 
 struct Case {
     test::SyntheticScene scene;
@@ -52,8 +54,8 @@ struct RecordingSink final : RayBlockSink {
 Case random_case(uint64_t seed, int rig_count, int height) {
     std::mt19937_64 rng(seed);
     Case c;
-    c.scene = test::random_scene(rng, 0, height, rig_count,
-                                 seed % 2 ? AlphaMode::Mix : AlphaMode::Paper);
+    c.scene =
+        test::random_scene(rng, 0, height, rig_count, seed % 2 ? AlphaMode::Mix : AlphaMode::Paper);
     // Every combination of the two options, in both alpha modes (seed % 2), over the seeds.
     for (BlendSettings& b : c.scene.blends) {
         b.resample = (seed / 2) % 2 ? Resample::Nearest : Resample::Linear;
@@ -71,8 +73,7 @@ TEST(EngineEquivalence, HitListsEqualReference) {
     uint64_t total_hits = 0, volume_hits = 0, slices = 0;
     for (uint64_t seed = 1; seed <= 120; ++seed) {
         const Case c = random_case(seed, 2, 2);
-        const BlendGeometry g(c.scene.camera, c.scene.rigs[0], c.scene.rigs[1],
-                              c.scene.blends[0]);
+        const BlendGeometry g(c.scene.camera, c.scene.rigs[0], c.scene.rigs[1], c.scene.blends[0]);
         const int W = c.scene.camera.width;
         std::mt19937_64 rng(seed * 7919);
         std::vector<char> active(static_cast<size_t>(W));
@@ -113,9 +114,9 @@ TEST(EngineEquivalence, HitListsEqualReference) {
                         for (const auto& h : want[size_t(i)]) msg.append(" ").append(h.to_string());
                         msg += "\n got:";
                         for (const auto& h : got[size_t(i)]) msg.append(" ").append(h.to_string());
-                        ADD_FAILURE() << engine->name() << " seed " << seed << " row " << row
-                                      << " eye " << e << " ray " << i << " "
-                                      << c.scene.to_string() << "\n want:" << msg;
+                        ADD_FAILURE()
+                            << engine->name() << " seed " << seed << " row " << row << " eye " << e
+                            << " ray " << i << " " << c.scene.to_string() << "\n want:" << msg;
                         return;
                     }
                     // The compositor's path: the same hits and counts, each active ray once.
@@ -132,8 +133,8 @@ TEST(EngineEquivalence, HitListsEqualReference) {
                             EXPECT_EQ(sink.times[size_t(i)], 1);
                         }
                         ASSERT_EQ(sink.hits[size_t(i)], want[size_t(i)])
-                            << engine->name() << " seed " << seed << " row " << row << " eye "
-                            << e << " ray " << i << " (slice_rays)";
+                            << engine->name() << " seed " << seed << " row " << row << " eye " << e
+                            << " ray " << i << " (slice_rays)";
                     }
                 }
             }

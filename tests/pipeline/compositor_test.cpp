@@ -1,12 +1,13 @@
 // The compositor end to end on synthetic deep rows (design.md 3, 3.3, 3.5).
+#include "multirig/pipeline/compositor.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
 
-#include "multirig/pipeline/compositor.h"
+#include "multirig/base/error.h"
 #include "multirig/blend/view_weights.h"
 #include "multirig/deep/deep_sample_rules.h"
-#include "multirig/base/error.h"
 #include "support/synthetic_deep.h"
 
 namespace multirig {
@@ -48,9 +49,9 @@ Camera small_camera(int W, int H) {
 }
 
 // Rig 2 identical to rig 1 (same rows, b, h): mix equals the plain flatten of rig 1, in every row
-// and eye, with every engine and shape, and every combination of resample and visibility. Tolerance 2e-6: float colour/alpha per sample, volume
-// samples cut at za, zb (1 - (1-a)^x pieces recombine to a up to float rounding) and the early
-// exit at A >= 1 - 1e-6.
+// and eye, with every engine and shape, and every combination of resample and visibility. Tolerance
+// 2e-6: float colour/alpha per sample, volume samples cut at za, zb (1 - (1-a)^x pieces recombine
+// to a up to float rounding) and the early exit at A >= 1 - 1e-6.
 TEST(Compositor, IdenticalRigsGiveThePlainFlatten) {
     for (uint64_t seed = 1; seed <= 12; ++seed) {
         std::mt19937_64 rng(seed);
@@ -60,8 +61,9 @@ TEST(Compositor, IdenticalRigsGiveThePlainFlatten) {
             sc.rigs[size_t(k)] = sc.rigs[0];
             sc.rigs[size_t(k)].name = "copy" + std::to_string(k);
         }
-        sc.blends[0].shape = seed % 3 == 0 ? RayShape::Linear
-                                           : seed % 3 == 1 ? RayShape::Bezier : RayShape::Hard;
+        sc.blends[0].shape = seed % 3 == 0   ? RayShape::Linear
+                             : seed % 3 == 1 ? RayShape::Bezier
+                                             : RayShape::Hard;
         const int W = sc.camera.width;
         const std::array<DeepRows, 2> rows = {test::random_scene_rows(rng, sc, 0, 3, false, 4),
                                               test::random_scene_rows(rng, sc, 0, 3, false, 4)};
@@ -121,8 +123,10 @@ struct TwoRigs {
 // with one warning. Z and parallax of the first visible sample in front of the blend: p_1(z).
 TEST(Compositor, IdsDeepOnlyAndFrontParallax) {
     TwoRigs t(AlphaMode::Mix);
-    std::vector<ChannelSpec> specs = {{"R", SampleType::Half}, {"A", SampleType::Half},
-                                      {"Z", SampleType::Float}, {"id", SampleType::Uint}};
+    std::vector<ChannelSpec> specs = {{"R", SampleType::Half},
+                                      {"A", SampleType::Half},
+                                      {"Z", SampleType::Float},
+                                      {"id", SampleType::Uint}};
     DeepRowsBuilder b({0, 0, 64, 1}, specs);
     for (int x = 0; x < 64; ++x) {
         size_t s = b.add_sample();
@@ -160,6 +164,37 @@ TEST(Compositor, IdsDeepOnlyAndFrontParallax) {
     ASSERT_GE(d.sample_count(20, 0), 2u);
     EXPECT_EQ(d.channels[size_t(id)].ids[d.first_sample(20, 0)], 1020u);
     EXPECT_EQ(d.channels[size_t(id)].ids[d.first_sample(20, 0) + 1], 7u);
+}
+
+// One channel-union rule (deep/channel_union.h), as merge_passes has it: a channel that is an id
+// (uint) in one rig and a colour in another is refused, naming the input, before any row is
+// composited; no output could hold both.
+TEST(Compositor, AChannelThatIsUintInOneRigAndFloatInAnotherIsRefused) {
+    TwoRigs t(AlphaMode::Mix);
+    DeepRowsBuilder b(
+        {0, 0, 64, 1},
+        {{"A", SampleType::Half}, {"Z", SampleType::Float}, {"id", SampleType::Uint}});
+    for (int x = 0; x < 64; ++x) {
+        const size_t s = b.add_sample();
+        b.set(0, s, 1.0f);
+        b.set(1, s, 12.0f);
+        b.set_id(2, s, 3u);
+        b.end_pixel();
+    }
+    DeepRows n = std::move(b).finish();
+    n.sorted = true;
+    const DeepRows f = surface(64, 0, 1, 40, "id");  // "id" a float colour channel here
+    const Inputs in = {{&n, &n}, {&f, &f}};
+    const Compositor comp(t.camera, t.rigs, t.blends, CompositorOptions{});
+    try {
+        comp.output_channels(in);
+        ADD_FAILURE() << "the clash was accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(
+            std::string(e.what()).find("channel id is float here but uint in an earlier input"),
+            std::string::npos)
+            << e.what();
+    }
 }
 
 TEST(Compositor, IdenticalRigsPaperModeDiffers) {
@@ -249,7 +284,7 @@ TEST(Compositor, FrameEdgeWeights) {
                     EXPECT_NEAR(R, 0.0, 1e-6);
                 } else if (in_n && in_f) {
                     ++both;
-                    EXPECT_NEAR(R, 0.5, 1e-6);   // paper: w = 1/2 over w = 1/2
+                    EXPECT_NEAR(R, 0.5, 1e-6);  // paper: w = 1/2 over w = 1/2
                     EXPECT_NEAR(G, 0.25, 1e-6);
                     EXPECT_NEAR(A, 0.75, 1e-6);
                 }
@@ -502,8 +537,8 @@ TEST(Compositor, ThreadCountDoesNotChangeTheResult) {
 TEST(Compositor, DeepOutputFlattensToFlatOutput) {
     for (uint64_t seed = 5; seed < 15; ++seed) {
         std::mt19937_64 rng(seed);
-        const test::SyntheticScene sc =
-            test::random_scene(rng, 0, 4, 2 + int(seed % 2), seed % 2 ? AlphaMode::Mix : AlphaMode::Paper);
+        const test::SyntheticScene sc = test::random_scene(
+            rng, 0, 4, 2 + int(seed % 2), seed % 2 ? AlphaMode::Mix : AlphaMode::Paper);
         const auto rows = random_inputs(rng, sc, 4, seed % 3 == 0);
         Inputs in;
         for (const auto& r : rows) in.push_back({&r[0], &r[1]});
@@ -547,11 +582,11 @@ TEST(Compositor, FlatTotalsAgreeWithEquivalentSamples) {
         CompositorOptions o;
         o.parallax_channel = true;
         CompositeStats totals_stats, samples_stats;
-        const auto totals = run(Compositor(sc.camera, sc.rigs, sc.blends, o), in, 0, 4,
-                                &totals_stats);
+        const auto totals =
+            run(Compositor(sc.camera, sc.rigs, sc.blends, o), in, 0, 4, &totals_stats);
         o.deep_output = true;
-        const auto samples = run(Compositor(sc.camera, sc.rigs, sc.blends, o), in, 0, 4,
-                                 &samples_stats);
+        const auto samples =
+            run(Compositor(sc.camera, sc.rigs, sc.blends, o), in, 0, 4, &samples_stats);
         int visible = 0;
         for (int e = 0; e < 2; ++e) {
             const FlatImage &t = totals[size_t(e)].flat, &s = samples[size_t(e)].flat;

@@ -12,17 +12,7 @@
 
 namespace multirig {
 
-struct ShotAnalysis {
-    Camera camera;
-    std::vector<Rig> rigs;
-    std::vector<BlendGeometry> blends;
-    std::vector<ParallaxCurve> curves;
-    /// Each rig's clipping planes from the blends (clip_planes_of_blends, design.md 2).
-    std::vector<ClipPlanes> planes;
-};
-
-ShotAnalysis analyze_shot(const Camera& camera, const std::vector<Rig>& rigs,
-                          const std::vector<BlendSettings>& blends, int samples = 512);
+// ShotAnalysis and analyze_shot: blend/blend_analysis.h.
 
 /// A table of p_near, p_far, p_c at `rows` depths per blend, plus the verdicts.
 std::string analysis_text(const ShotAnalysis& a, int rows = 9);

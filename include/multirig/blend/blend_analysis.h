@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "multirig/blend/blend_geometry.h"
+#include "multirig/blend/shot_geometry.h"
 
 namespace multirig {
 
@@ -34,18 +35,30 @@ struct ParallaxCurve {
 /// samples >= 2.
 ParallaxCurve analyze_blend(const BlendGeometry& geometry, int samples = 512);
 
+/// A shot's blends analysed: its geometry, each blend's curve, each rig's clipping planes.
+struct ShotAnalysis {
+    ShotGeometry geometry;
+    std::vector<ParallaxCurve> curves;  ///< [m]: analyze_blend(geometry.geometry(m))
+    /// Each rig's clipping planes from the blends (clip_planes_of_blends, design.md 2).
+    std::vector<ClipPlanes> planes;
+};
+
+/// `blends` must be valid for `rigs` (validate_blends; analyze reports inconsistent blends
+/// rather than refusing them).
+ShotAnalysis analyze_shot(const Camera& camera, const std::vector<Rig>& rigs,
+                          const std::vector<BlendSettings>& blends, int samples = 512);
+
 /// (X, z) points of ray s of eye e across the blend interval, at t = j / (points - 1),
 /// j = 0..points-1 (points >= 2). Hard: the straight pieces, with both points at the switch.
-std::vector<std::array<double, 2>> cast_ray_polyline(const BlendGeometry& geometry, Eye e,
-                                                     double s, int points);
+std::vector<std::array<double, 2>> cast_ray_polyline(const BlendGeometry& geometry, Eye e, double s,
+                                                     int points);
 
 /// The whole cast ray of eye e, pixel coordinate s, clipped to depths [z_min, z_max], as (X, z)
 /// points in ascending z: rig 0's straight ray up to za_0, blend 0's curve (points_per_blend
 /// points uniformly in t, plus the exact clip points), rig 1's straight ray up to za_1, ... and
 /// the last rig's ray to z_max. Straight pieces contribute only their end points; a hard switch
 /// contributes two points at the same z. `blends[m]` must join rigs[m] and rigs[m+1] of `camera`.
-std::vector<std::array<double, 2>> cast_ray_path(const Camera& camera,
-                                                 const std::vector<Rig>& rigs,
+std::vector<std::array<double, 2>> cast_ray_path(const Camera& camera, const std::vector<Rig>& rigs,
                                                  const std::vector<BlendGeometry>& blends, Eye e,
                                                  double s, double z_min, double z_max,
                                                  int points_per_blend);

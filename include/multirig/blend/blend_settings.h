@@ -5,6 +5,7 @@
 #pragma once
 
 #include <nlohmann/json_fwd.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -38,8 +39,8 @@ struct BlendSettings {
     double start = 0;  ///< za, scene units, > 0
     double end = 0;    ///< zb > za; the interval is [start, end)
     RayShape shape = RayShape::Bezier;
-    double ratio = 1.0;            ///< |C0C1| / |C2C3| along z, > 0 (bezier only)
-    double tension = 2.0 / 3.0;    ///< in (0, 1]; l1 + l2 = tension (bezier only)
+    double ratio = 1.0;          ///< |C0C1| / |C2C3| along z, > 0 (bezier only)
+    double tension = 2.0 / 3.0;  ///< in (0, 1]; l1 + l2 = tension (bezier only)
     WeightCurve weights = WeightCurve::Linear;
     AlphaMode alpha = AlphaMode::Mix;
     Resample resample = Resample::Linear;
@@ -74,6 +75,24 @@ Resample parse_resample(const std::string& text, const std::string& where);
 BlendSettings parse_blend_settings(const nlohmann::json& j, const std::string& where);
 /// The same object back, every key given (what --stats and the report print of a blend).
 nlohmann::json blend_settings_json(const BlendSettings& b);
+
+/// One key of a blend object, as the shot file spells it. blend_keys() is THE list of them: the
+/// parser, the JSON writer, BlendSettings::to_string, the outputs' multirig:blendM.* attributes
+/// and analyze's text and JSON all go through it, so that a new key cannot miss one of them
+/// (BlendKeys.EveryKeyReachesEveryPlace checks each).
+struct BlendKey {
+    const char* name;
+    bool required;     ///< start and end; the others have BlendSettings' defaults
+    bool bezier_only;  ///< applies to the bezier shape alone (ratio, tension)
+    /// The key's value in `b`: a number, a string or a bool, as the shot file writes it.
+    nlohmann::json (*value)(const BlendSettings& b);
+    /// Reads the key of object `j` (absent: left as it is) into `b`; Error names where.key.
+    void (*read)(const nlohmann::json& j, const std::string& where, BlendSettings& b);
+};
+/// Every blend key, in the order docs/shot-file.md lists them.
+std::span<const BlendKey> blend_keys();
+/// A key's value as text: numbers as a stream prints them, strings bare, bools true/false.
+std::string blend_value_text(const nlohmann::json& value);
 
 /// The bounds validate_blends puts on a blend: ratio in [1/kBlendRatioMax, kBlendRatioMax]; the
 /// parallax of each rig at its end of the blend within kParallaxMaxWidths image widths.

@@ -144,7 +144,8 @@ private:
 };
 
 /// Front-to-back "over" with early exit (design.md 3.5): C += (1-A)*c, A += (1-A)*a; once
-/// A >= 1 - 1e-6 further samples are ignored. Accumulates in double.
+/// A >= 1 - 1e-6 further samples are ignored. Accumulates in double (why, and why flatten's
+/// over_sample stays float: deep/flatten.h).
 struct OverAccumulator {
     static constexpr double kOpaque = 1.0 - 1e-6;
     std::vector<double> colour;

@@ -45,6 +45,11 @@ struct FlattenStats {
 
 /// "over" of one sample (alpha a, n colour values at c[0], c[stride], ...) behind the
 /// accumulated pixel (A, C[0..n)). Returns true when the pixel is now opaque (stop).
+/// One of the two "over" accumulators, on purpose: flatten is a deep image's own composite and
+/// accumulates in float, as OpenEXR's CompositeDeepScanLine does, so that flatten_oracle_test
+/// can hold it to that oracle's float result; the compositor's OverAccumulator (view_mix.h)
+/// accumulates in double, because a cast ray sums many weighted blend contributions whose float
+/// rounding would differ with their grouping (design.md 3.3's totals).
 inline bool over_sample(float& A, float* C, size_t n, float a, const float* c, size_t stride = 1) {
     const float t = 1.0f - A;
     for (size_t k = 0; k < n; ++k) C[k] += t * c[k * stride];

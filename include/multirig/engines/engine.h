@@ -15,6 +15,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -46,19 +47,20 @@ struct SliceInputs {
 enum class EngineKind { Auto, Reference, March, Quadtree, Splat };
 
 const char* to_string(EngineKind k);
-/// "auto", "reference", "march", "quadtree", "splat"; anything else throws Error(where, ...).
+/// A registry name (engine_registry); anything else throws Error(where, ...) listing them.
 EngineKind parse_engine_kind(const std::string& name, const std::string& where = "engine");
 
 /// The one limit of EngineOptions::quadtree_depth, for every front end (CLI, bench, Python).
 constexpr int kQuadtreeDepthMax = 30;
 
 struct EngineOptions {
-    int quadtree_depth = 7;  ///< max_depth of the quadtree engine (design.md 4.3), in [1, kQuadtreeDepthMax]
+    int quadtree_depth =
+        7;  ///< max_depth of the quadtree engine (design.md 4.3), in [1, kQuadtreeDepthMax]
 };
 
 /// What Engine::slice_rays hands a slice's hits to, a block of consecutive rays at a time.
 class RayBlockSink {
-public:
+  public:
     /// hits[k] holds ray first + k's hits in canonical order, for k < count (empty for a ray that
     /// is not active), valid during the call only. Every active ray comes in exactly one block,
     /// blocks in increasing ray order without overlap; rays of a block with no active ray may
@@ -66,12 +68,12 @@ public:
     /// not call an engine, nor wait on parallel work (the thread could run another slice there).
     virtual void rays(int first, int count, const std::vector<CastRayHit>* hits) = 0;
 
-protected:
+  protected:
     ~RayBlockSink() = default;
 };
 
 class Engine {
-public:
+  public:
     virtual ~Engine();
     /// The kind's name (to_string); `auto` builds a concrete engine and reports its name.
     virtual const char* name() const = 0;
@@ -95,6 +97,19 @@ public:
                             std::vector<std::vector<CastRayHit>>& work, RayBlockSink& sink,
                             EngineStats& stats) const;
 };
+
+/// One engine of the registry: its kind, its name on the command line, in shot files and in
+/// Python, and its factory.
+struct EngineEntry {
+    EngineKind kind;
+    const char* name;
+    std::unique_ptr<Engine> (*make)(const EngineOptions& options);
+};
+/// THE list of engines (as pbrt maps names to factories in one place): to_string,
+/// parse_engine_kind, make_engine, the CLI's help and the tests' engine lists go through it.
+std::span<const EngineEntry> engine_registry();
+/// "auto, reference, march, quadtree or splat": the registry's names for messages and help.
+std::string engine_names_text();
 
 /// The one factory. `auto` (design.md 4.5) is the measured rule: the splat engine for every slice
 /// (docs/engines.md gives the measurement: no input was found where another engine is faster);

@@ -49,6 +49,7 @@
 
 #include "multirig/blend/blend_geometry.h"
 #include "multirig/blend/blend_settings.h"
+#include "multirig/blend/shot_geometry.h"
 #include "multirig/deep/deep_rows.h"
 #include "multirig/deep/flat_image.h"
 #include "multirig/engines/engine.h"
@@ -68,7 +69,7 @@ struct CompositorOptions {
 };
 
 class Compositor {
-public:
+  public:
     /// Validates with validate_blends (Error names "<where>blends[m]..."); builds one
     /// BlendGeometry per blend and the engine (make_engine throws for options out of range).
     Compositor(const Camera& camera, std::vector<Rig> rigs, std::vector<BlendSettings> blends,
@@ -79,10 +80,12 @@ public:
 
     /// Warnings of construction (inconsistent blends allowed by allow_inconsistent).
     const std::vector<std::string>& warnings() const { return warnings_; }
-    const Camera& camera() const { return camera_; }
-    const std::vector<Rig>& rigs() const { return rigs_; }
-    const std::vector<BlendSettings>& blends() const { return blends_; }
-    const BlendGeometry& geometry(int blend) const { return geometries_[size_t(blend)]; }
+    /// The camera, the rigs and every blend's geometry (parallax_at: the `parallax` channel).
+    const ShotGeometry& shot_geometry() const { return shot_; }
+    const Camera& camera() const { return shot_.camera(); }
+    const std::vector<Rig>& rigs() const { return shot_.rigs(); }
+    const std::vector<BlendSettings>& blends() const { return shot_.blends(); }
+    const BlendGeometry& geometry(int blend) const { return shot_.geometry(blend); }
     /// The tap path of blend `blend`, eye e, side (the same for every row).
     const SlicePath& path(int blend, Eye e, int side) const {
         return paths_[path_index(blend, e, side)];
@@ -125,17 +128,14 @@ public:
     void composite_rows(const std::vector<std::array<const DeepRows*, 2>>& inputs, int y0, int y1,
                         std::array<EyeRows, 2>& out, CompositeStats& stats) const;
 
-private:
+  private:
     static size_t path_index(int blend, Eye e, int side) {
         return size_t(blend) * 4 + size_t(eye_index(e)) * 2 + size_t(side);
     }
 
-    Camera camera_;
-    std::vector<Rig> rigs_;
-    std::vector<BlendSettings> blends_;
+    ShotGeometry shot_;  // never changed after construction: paths_ point into its blends
     CompositorOptions options_;
     std::vector<std::string> warnings_;
-    std::vector<BlendGeometry> geometries_;  // never resized after construction: paths_ point in
     std::vector<SlicePath> paths_;
     std::vector<std::vector<SegmentViews>> segment_views_;  // as paths_
     std::unique_ptr<Engine> engine_;
