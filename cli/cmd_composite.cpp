@@ -104,7 +104,6 @@ void run(const CompositeArgs& a) {
 
     if (!a.stats.empty()) check_range_side_file(shot, frames, {"--stats", a.stats, a.stats});
 
-    for (int frame : frames) check_stats_file(a.stats, shot, frame);
     Progress progress;
     int frame = 0;
     size_t index = 0;
@@ -112,7 +111,10 @@ void run(const CompositeArgs& a) {
         progress.rows(frame, index, frames.size(), done, total);
     };
     FrameSequenceEvents events;
-    events.starting = [&](int f, size_t i, size_t) { frame = f, index = i; };
+    events.starting = [&](int f, size_t i, size_t) {
+        check_stats_file(a.stats, shot, f);
+        frame = f, index = i;
+    };
     events.skipped = [&](int f, size_t i, size_t n) { progress.frame_skipped(f, i, n); };
     events.warn = [](const std::string& message) { warn(message); };
     events.done = [&](const FrameResult& r, size_t i, size_t n) {

@@ -67,3 +67,20 @@ def test_cmake_install(tmp_path):
     assert out == [str(site / "multirig" / "__init__.py"), multirig.__version__]
     assert (site / "multirig" / "__init__.pyi").exists()
     assert (site / "multirig" / "py.typed").exists()
+
+
+def test_stub_names_the_engines_of_the_registry():
+    """The stub's _Engine literal and the docstrings list the engines `multirig composite --help`
+    gives from the engine registry (engines/engine.h), so that a new engine cannot be left out."""
+    help_text = run_cli("composite", "--help").stdout
+    line = next(l for l in help_text.splitlines() if "--engine" in l)
+    names = line.split("--engine", 1)[1].replace(" or ", ", ").replace("TEXT", "").strip()
+    names = [n.strip() for n in names.split(",") if n.strip()]
+    assert len(names) >= 2, line
+    tree = ast.parse(STUB.read_text())
+    literal = next(n.value for n in tree.body if isinstance(n, ast.Assign)
+                   and getattr(n.targets[0], "id", "") == "_Engine")
+    assert [e.value for e in literal.slice.elts] == names
+    quoted = ", ".join(f'"{n}"' for n in names)
+    for fn in ("composite", "composite_frame_arrays"):
+        assert quoted in runtime_doc(fn), fn

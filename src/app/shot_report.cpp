@@ -1,6 +1,7 @@
 #include "multirig/app/shot_report.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -10,11 +11,13 @@
 #include "multirig/app/analysis_report.h"
 #include "multirig/app/farm_job.h"
 #include "multirig/base/utc_time.h"
+#include "multirig/io/flat_exr_reader.h"
 #include "multirig/io/output_file.h"
 #include "multirig/io/png_reader.h"
 #include "multirig/io/png_writer.h"
 #include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/stereo_preview.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -58,42 +61,79 @@ std::string percent(double fraction) { return num(100 * fraction, "%.1f") + "&nb
 
 // ---- Thumbnails --------------------------------------------------------------------------
 
-float srgb_decode(uint8_t code) {
-    const float c = code / 255.0f;
-    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+bool newer_than(const fs::path& thumb, const std::vector<fs::path>& sources) {
+    std::error_code ec;
+    if (!fs::exists(thumb, ec)) return false;
+    for (const fs::path& p : sources)
+        if (fs::last_write_time(thumb, ec) < fs::last_write_time(p, ec) || ec) return false;
+    return true;
 }
 
-// A box-filtered copy at most `max_width` wide, averaged in linear light (never enlarged).
-// Kept when it is newer than the preview. Returns false when the preview cannot be read.
-bool make_thumbnail(const fs::path& preview, const fs::path& thumb, int max_width) {
-    std::error_code ec;
-    if (fs::exists(thumb) && fs::last_write_time(thumb, ec) >= fs::last_write_time(preview, ec))
-        return true;
+// Eye `image` box-filtered by `factor` in linear light: its R, G, B, A (missing G/B = R,
+// missing A = 1), over the data window.
+FlatImage reduce_linear(const FlatImage& image, int factor) {
+    const int w = std::max(1, image.data_window.width() / factor);
+    const int h = std::max(1, image.data_window.height() / factor);
+    const Bounds box{0, 0, w, h};
+    FlatImage out = make_flat_image(box, box,
+                                    {{"R", SampleType::Float},
+                                     {"G", SampleType::Float},
+                                     {"B", SampleType::Float},
+                                     {"A", SampleType::Float}});
+    const int r = image.find("R"), g = image.find("G"), b = image.find("B"), a = image.find("A");
+    const int from[4] = {r, g >= 0 ? g : r, b >= 0 ? b : r, a};
+    const Bounds& d = image.data_window;
+    for (int c = 0; c < 4; ++c)
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                double sum = 0;
+                for (int dy = 0; dy < factor; ++dy)
+                    for (int dx = 0; dx < factor; ++dx) {
+                        const int sx = std::min(d.x1 - 1, d.x0 + x * factor + dx);
+                        const int sy = std::min(d.y1 - 1, d.y0 + y * factor + dy);
+                        sum += from[c] >= 0 ? image.at(from[c], sx, sy) : 1.0;
+                    }
+                out.at(c, x, y) = float(sum / (factor * factor));
+            }
+    return out;
+}
+
+// From the frame's flat EXRs: reduced in linear light, then shown through the shot's display
+// transform, as its previews were. False when they cannot be read.
+bool thumbs_from_linear(const std::array<std::string, 2>& flat, const DisplayTransform& display,
+                        const fs::path& prefix, int width) {
+    std::array<FlatImage, 2> eyes;
+    try {
+        for (size_t e = 0; e < 2; ++e) eyes[e] = read_flat_exr(flat[e]);
+    } catch (const std::exception&) {
+        return false;
+    }
+    if (eyes[0].data_window != eyes[1].data_window) return false;
+    const int factor = std::max(1, (eyes[0].data_window.width() + width - 1) / width);
+    write_stereo_previews(prefix.string(), reduce_linear(eyes[0], factor),
+                          reduce_linear(eyes[1], factor), display);
+    return true;
+}
+
+// From a preview PNG alone (no flat EXR, or another transform than the shot's): every
+// factor-th pixel of its display-referred codes, which are not linear and are not averaged.
+bool thumb_from_png(const fs::path& preview, const fs::path& thumb, int width) {
     Rgba8Image src;
     try {
         src = read_png(preview.string());
     } catch (const std::exception&) {
         return false;
     }
-    const int factor = std::max(1, (src.width + max_width - 1) / max_width);
+    const int factor = std::max(1, (src.width + width - 1) / width);
     const int w = std::max(1, src.width / factor), h = std::max(1, src.height / factor);
-    float lut[256];
-    for (int i = 0; i < 256; ++i) lut[i] = srgb_decode(uint8_t(i));
     PngWriter out(thumb.string(), w, h, false);
-    std::vector<float> rgb[3];
-    for (auto& c : rgb) c.assign(size_t(w), 0.0f);
+    std::vector<float> rgb(size_t(w) * 3);
     for (int y = 0; y < h; ++y) {
         for (int x = 0; x < w; ++x) {
-            float sum[3] = {0, 0, 0};
-            for (int dy = 0; dy < factor; ++dy)
-                for (int dx = 0; dx < factor; ++dx) {
-                    const uint8_t* p = src.pixel(std::min(src.width - 1, x * factor + dx),
-                                                 std::min(src.height - 1, y * factor + dy));
-                    for (int c = 0; c < 3; ++c) sum[c] += lut[p[c]];
-                }
-            for (int c = 0; c < 3; ++c) rgb[c][size_t(x)] = sum[c] / float(factor * factor);
+            const uint8_t* p = src.pixel(x * factor, y * factor);
+            for (int c = 0; c < 3; ++c) rgb[size_t(x) * 3 + size_t(c)] = p[c] / 255.0f;
         }
-        out.write_row(rgb[0].data(), rgb[1].data(), rgb[2].data(), nullptr);
+        out.write_display_row(rgb.data(), nullptr);
     }
     out.finish();
     return true;
@@ -103,24 +143,42 @@ struct Thumb {
     std::string src, href;  // relative to the report folder
 };
 
-// The frame's previews, from the outputs its stamp lists.
-std::map<std::string, Thumb> frame_thumbs(const FrameStatus& f, const fs::path& dir) {
+// The frame's previews' thumbnails, made when its stamp lists the previews (thumbs/####.*.png,
+// kept while newer than what they are made from): from the frame's linear flat EXRs when it
+// wrote both eyes and its previews went through the shot's own display transform, else from the
+// preview PNGs themselves.
+std::map<std::string, Thumb> frame_thumbs(const Shot& shot, const FrameStatus& f,
+                                          const fs::path& dir) {
     std::map<std::string, Thumb> thumbs;
     if (!f.stamp.is_object()) return thumbs;
-    for (const auto& out : f.stamp.value("outputs", json::array())) {
-        const fs::path p = out.value("path", "");
-        for (const auto& [kind, width] : {std::pair{"anaglyph", 240}, {"sbs", 480}}) {
-            const std::string suffix = std::string(".").append(kind).append(".png");
-            const std::string name = p.filename().string();
-            if (name.size() < suffix.size() ||
-                name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
-                continue;
-            const std::string rel = "thumbs/" + expand_frame("####", f.frame) + suffix;
-            if (!make_thumbnail(p, dir / rel, width)) continue;
-            std::error_code ec;
-            fs::path href = fs::relative(fs::absolute(p), fs::absolute(dir), ec);
-            thumbs[kind] = {rel, ec ? p.string() : href.string()};
-        }
+    const OutputPlan plan = plan_outputs(shot, f.frame);
+    if (plan.preview.empty()) return thumbs;
+    std::set<std::string> written;
+    for (const auto& out : f.stamp.value("outputs", json::array()))
+        if (out.is_object()) written.insert(out.value("path", ""));
+    const std::array<std::string, 2> kinds = {"anaglyph", "sbs"};
+    const std::array<fs::path, 2> png = {StereoPreviewWriter::anaglyph_path(plan.preview),
+                                         StereoPreviewWriter::sbs_path(plan.preview)};
+    if (!written.count(png[0].string()) || !written.count(png[1].string())) return thumbs;
+    const fs::path prefix = dir / "thumbs" / expand_frame("####", f.frame);
+    const std::array<fs::path, 2> thumb = {StereoPreviewWriter::anaglyph_path(prefix.string()),
+                                           StereoPreviewWriter::sbs_path(prefix.string())};
+    constexpr int kEyeWidth = 240;
+    const DisplayTransform display = DisplayTransform::open(shot.output.ocio);
+    const bool linear = !plan.flat[0].empty() && !plan.flat[1].empty() &&
+                        f.stamp.value("display", "") == display.description();
+    const std::vector<fs::path> sources = linear ? std::vector<fs::path>{plan.flat[0], plan.flat[1]}
+                                                 : std::vector<fs::path>{png[0], png[1]};
+    if (!newer_than(thumb[0], sources) || !newer_than(thumb[1], sources)) {
+        if (linear && !thumbs_from_linear(plan.flat, display, prefix, kEyeWidth)) return thumbs;
+        for (size_t k = 0; k < 2 && !linear; ++k)
+            if (!thumb_from_png(png[k], thumb[k], kEyeWidth * int(k + 1))) return thumbs;
+    }
+    for (size_t k = 0; k < 2; ++k) {
+        std::error_code ec;
+        const fs::path href = fs::relative(fs::absolute(png[k]), fs::absolute(dir), ec);
+        thumbs[kinds[k]] = {fs::relative(thumb[k], dir).string(),
+                            ec ? png[k].string() : href.string()};
     }
     return thumbs;
 }
@@ -329,15 +387,15 @@ std::string image_cell(const std::map<std::string, Thumb>& thumbs, const std::st
            "'></a></td>";
 }
 
-std::string frame_row(const FrameStatus& f, const fs::path& dir) {
+std::string frame_row(const Shot& shot, const FrameStatus& f, const fs::path& dir) {
     std::ostringstream s;
-    const auto thumbs = frame_thumbs(f, dir);
+    const auto thumbs = frame_thumbs(shot, f, dir);
     s << "<tr class='frame' id='frame-" << f.frame << "'><td class='num'><b>" << f.frame
       << "</b></td><td><span class='badge " << to_string(f.state) << "'>" << to_string(f.state)
       << "</span><div class='small'>" << esc(f.detail) << "</div>";
     // The display transform the previews were made through (io/display_transform.h).
-    const bool named = f.stamp.is_object() && f.stamp.contains("display") &&
-                       f.stamp["display"].is_string();
+    const bool named =
+        f.stamp.is_object() && f.stamp.contains("display") && f.stamp["display"].is_string();
     const std::string display = named ? f.stamp["display"].get<std::string>() : "";
     if (!display.empty()) s << "<div class='small display'>previews: " << esc(display) << "</div>";
     s << "</td>" << image_cell(thumbs, "anaglyph", f.frame) << image_cell(thumbs, "sbs", f.frame);
@@ -365,7 +423,7 @@ std::string frame_row(const FrameStatus& f, const fs::path& dir) {
     return s.str();
 }
 
-std::string frames_section(const ShotStatus& st, const fs::path& dir) {
+std::string frames_section(const Shot& shot, const ShotStatus& st, const fs::path& dir) {
     std::ostringstream s;
     s << "<section id='frames'><h2>Frames</h2><table id='frame-table'><thead><tr><th>frame</th>"
          "<th>status</th><th>anaglyph (red/cyan)</th><th>side by side (left | right)</th>"
@@ -377,7 +435,7 @@ std::string frames_section(const ShotStatus& st, const fs::path& dir) {
          "<th>deep pixels crossed per ray (mean / max)<span class='paper'>paper: up to "
          "20</span></th>"
          "<th>hits</th><th>warnings</th></tr></thead><tbody>\n";
-    for (const auto& f : st.frames) s << frame_row(f, dir);
+    for (const auto& f : st.frames) s << frame_row(shot, f, dir);
     s << "</tbody></table></section>\n";
     return s.str();
 }
@@ -425,7 +483,7 @@ fs::path write_shot_report(const Shot& shot, const ShotStatus& status, const fs:
       << summary_section(shot, status) << rigs_section(shot)
       << blends_section(shot, analysis_json(analysis)) << "<section id='timing'><h2>Timing</h2>"
       << timing_svg(status) << "</section>\n"
-      << frames_section(status, dir) << "</main></body></html>\n";
+      << frames_section(shot, status, dir) << "</main></body></html>\n";
     write_text_file(dir / "index.html", h.str());
     return dir / "index.html";
 }

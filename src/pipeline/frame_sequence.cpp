@@ -41,6 +41,7 @@ nlohmann::json composite_frames(const Shot& shot, const std::vector<int>& frames
                                 const FrameSequenceEvents& events) {
     nlohmann::json entries = nlohmann::json::array();
     for (size_t i = 0; i < frames.size(); ++i) {
+        if (events.starting) events.starting(frames[i], i, frames.size());
         if (skip_done) {
             nlohmann::json kept = kept_entry(shot, frames[i], options, events);
             if (!kept.is_null()) {
@@ -49,7 +50,6 @@ nlohmann::json composite_frames(const Shot& shot, const std::vector<int>& frames
                 continue;
             }
         }
-        if (events.starting) events.starting(frames[i], i, frames.size());
         const FrameResult r = run_frame(shot, frames[i], options);
         if (events.done) events.done(r, i, frames.size());
         entries.push_back(frame_stats_entry(shot, r));

@@ -21,7 +21,8 @@ namespace multirig {
 /// What the caller hears of the loop (each may be empty). `index` counts frames from 0 of
 /// `count`.
 struct FrameSequenceEvents {
-    /// Before frame `frame` is composited; its rows' progress goes to options.progress.
+    /// Before frame `frame` is looked at (its stamp, then its composite; may throw to stop the
+    /// loop); its rows' progress goes to options.progress.
     std::function<void(int frame, size_t index, size_t count)> starting;
     /// A frame kept by skip_done.
     std::function<void(int frame, size_t index, size_t count)> skipped;
