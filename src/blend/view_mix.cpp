@@ -176,6 +176,8 @@ void OverAccumulator::reset(int colours) {
     alpha = 0.0;
     first_z = 0.0f;
     has_first = false;
+    half_z = 0.0f;
+    has_half = false;
     taken = 0;
 }
 
@@ -188,6 +190,7 @@ bool OverAccumulator::add(const RaySample& s, const float* c) {
         has_first = true;
         first_z = s.z;
     }
+    note_half(s.z);
     ++taken;
     return true;
 }

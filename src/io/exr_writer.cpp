@@ -25,6 +25,7 @@
 #include "multirig/base/error.h"
 #include "multirig/io/core_flat_writer.h"
 #include "multirig/io/exr_box.h"
+#include "multirig/io/exr_header_patch.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/output_file.h"
 
@@ -262,6 +263,11 @@ public:
         out_.commit();
     }
 
+    void patch_doubles(const std::map<std::string, double>& numbers) {
+        if (file_) throw Error(path_, "attributes set before the file is closed");
+        patch_exr_doubles(out_.fd(), path_, numbers);
+    }
+
     size_t parts() const { return views_.size(); }
 
 private:
@@ -287,6 +293,9 @@ FlatExrWriter::FlatExrWriter(const std::string& path, Bounds display_window, Bou
 FlatExrWriter::~FlatExrWriter() { w_.reset(); }  // before out_ removes the unfinished file
 void FlatExrWriter::write_rows(const FlatImage& block) { w_->write_rows(block); }
 void FlatExrWriter::close() { w_->close(); }
+void FlatExrWriter::patch_doubles(const std::map<std::string, double>& numbers) {
+    patch_exr_doubles(out_->fd(), out_->final_path().string(), numbers);
+}
 void FlatExrWriter::finish() {
     close();
     out_->commit();
@@ -317,6 +326,9 @@ void MultiViewExrWriter::write_rows(const FlatImage& left, const FlatImage& righ
     w_->write_flat(1, right);
 }
 void MultiViewExrWriter::close() { w_->close(); }
+void MultiViewExrWriter::patch_doubles(const std::map<std::string, double>& numbers) {
+    w_->patch_doubles(numbers);
+}
 void MultiViewExrWriter::finish() { w_->finish(); }
 
 void write_flat_exr_views(const std::string& path, const FlatImage& left, const FlatImage& right,
@@ -342,6 +354,9 @@ DeepExrWriter::DeepExrWriter(const std::string& path, Bounds display_window,
 DeepExrWriter::~DeepExrWriter() = default;
 void DeepExrWriter::write_rows(const DeepRows& block, size_t part) { w_->write_deep(part, block); }
 void DeepExrWriter::close() { w_->close(); }
+void DeepExrWriter::patch_doubles(const std::map<std::string, double>& numbers) {
+    w_->patch_doubles(numbers);
+}
 void DeepExrWriter::finish() { w_->finish(); }
 
 void write_deep_exr(const std::string& path, const DeepRows& rows, Bounds display_window,

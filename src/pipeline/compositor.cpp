@@ -299,6 +299,7 @@ struct RayWork {
     std::vector<char> active;         // rays handed to the current blend's engine
     std::vector<char> reached;        // rays active for the first blend
     std::vector<double> blend_alpha;  // sum of blend contributions' alpha per ray
+    std::vector<int16_t> source;      // the stage that took the ray's alpha to 0.5 (EyeRows)
     std::vector<std::vector<CastRayHit>> hits;
     std::vector<float> known_until[2];  // per side of the current blend (visibility)
     RowKnowledge knowledge;
@@ -332,6 +333,7 @@ void begin_eye(const EyeRow& r, RayWork& w) {
     w.acc.resize(W);
     w.active.assign(W, 0);
     w.blend_alpha.assign(W, 0.0);
+    w.source.assign(W, -1);
     if (r.deep) w.deep.resize(W);
     for (size_t i = 0; i < W; ++i) {
         w.acc[i].reset(r.colours);
@@ -669,6 +671,13 @@ void composite_ray_hits(const EyeRow& r, size_t m, int i, const std::vector<Cast
                 acc.has_first = true;
                 acc.first_z = s.z;
             }
+            // The visible depth: where the ray with the interval so far reaches alpha 0.5 (the
+            // hit's depth is its equivalent sample's).
+            if (!acc.has_half && t.contributes &&
+                acc.alpha + (1.0 - acc.alpha) * mixer.totals().alpha >= OverAccumulator::kHalf) {
+                acc.has_half = true;
+                acc.half_z = s.z;
+            }
             return !t.stopped;
         });
         acc.add_interval(mixer.totals(), samples);
@@ -764,8 +773,18 @@ double parallax_at(const Compositor& comp, double z) {
                              : comp.rigs().back().parallax(comp.camera(), z);
 }
 
-// Write: the rays' totals into the flat row (colours, A, Z, parallax) and the ray statistics.
-void write_flat_row(const EyeRow& r, const RayWork& w, FlatImage& flat, CompositeStats& st) {
+// The stage `stage` (Compositor::EyeRows::visible_source) for every ray it took to alpha 0.5.
+void mark_sources(RayWork& w, int stage) {
+    for (size_t i = 0; i < w.source.size(); ++i)
+        if (w.source[i] < 0 && w.acc[i].has_half) w.source[i] = int16_t(stage);
+}
+
+// Write: the rays' totals into the flat row (colours, A, Z, parallax), their visible parallax,
+// depth and source, and the ray statistics.
+void write_flat_row(const EyeRow& r, const RayWork& w, Compositor::EyeRows& out,
+                    CompositeStats& st) {
+    FlatImage& flat = out.flat;
+    const size_t row = size_t(r.y - flat.data_window.y0) * size_t(r.width);
     const int nc = r.colours, fa = nc, fz = nc + 1;
     const int fp = r.comp.options().parallax_channel ? nc + 2 : -1;
     const bool blends = !r.comp.blends().empty();
@@ -776,6 +795,11 @@ void write_flat_row(const EyeRow& r, const RayWork& w, FlatImage& flat, Composit
         flat.at(fz, i, r.y) = acc.has_first ? acc.first_z : kEmptyDepth;  // as flatten()
         if (fp >= 0)
             flat.at(fp, i, r.y) = acc.has_first ? float(parallax_at(r.comp, acc.first_z)) : 0.0f;
+        const size_t v = row + size_t(i);
+        out.visible_parallax[v] =
+            acc.has_half ? float(parallax_at(r.comp, acc.half_z)) : Compositor::kNotVisible;
+        out.visible_depth[v] = acc.has_half ? acc.half_z : Compositor::kNotVisible;
+        out.visible_source[v] = w.source[size_t(i)];
         ++st.rays;
         if (blends && w.reached[size_t(i)] && w.blend_alpha[size_t(i)] == 0.0)
             ++st.rays_blend_empty;
@@ -837,18 +861,21 @@ void count_lost_behind_blend(const EyeRow& r, size_t m, const RayWork& w, Compos
 
 // One row and eye, front to back (design.md 3): front segment, then per blend its hits and the
 // straight segment behind it, then the flat row written.
-void composite_eye_row(const EyeRow& r, RayWork& w, FlatImage& flat, CompositeStats& st) {
+void composite_eye_row(const EyeRow& r, RayWork& w, Compositor::EyeRows& out, CompositeStats& st) {
     const auto t0 = Clock::now();
     const auto& blends = r.comp.blends();
     const size_t nb = blends.size();
     begin_eye(r, w);
     composite_segment(r, w, 0, -kInf, nb ? blends[0].start : kInf);
+    mark_sources(w, 0);
     for (size_t m = 0; m < nb; ++m) {
         composite_blend(r, m, w, st);
+        mark_sources(w, int(2 * m + 1));
         composite_segment(r, w, m + 1, blends[m].end, m + 1 < nb ? blends[m + 1].start : kInf);
+        mark_sources(w, int(2 * m + 2));
         count_lost_behind_blend(r, m, w, st);
     }
-    write_flat_row(r, w, flat, st);
+    write_flat_row(r, w, out, st);
     st.engine_seconds += w.engine_seconds;
     st.composite_seconds += seconds_since(t0) - w.engine_seconds;
 }
@@ -907,6 +934,9 @@ Compositor::Compositor(const Camera& camera, std::vector<Rig> rigs,
                        const std::string& where)
     : camera_(camera), rigs_(std::move(rigs)), blends_(std::move(blends)), options_(options) {
     if (rigs_.empty()) throw Error(json_path(where, "rigs"), "at least one rig is needed");
+    if (rigs_.size() > kMaxRigs)
+        throw Error(json_path(where, "rigs"), "at most " + std::to_string(kMaxRigs) +
+                                                  " rigs, not " + std::to_string(rigs_.size()));
     warnings_ = validate_blends(camera_, rigs_, blends_, options_.allow_inconsistent, where);
     geometries_.reserve(blends_.size());
     for (size_t m = 0; m < blends_.size(); ++m)
@@ -956,6 +986,9 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
     for (EyeRows& eye : out) {
         eye.flat = make_flat_image(Bounds{0, 0, W, camera_.height}, data, flat_specs);
         eye.deep.reset();
+        eye.visible_parallax.assign(data.area(), kNotVisible);
+        eye.visible_depth.assign(data.area(), kNotVisible);
+        eye.visible_source.assign(data.area(), -1);
     }
     if (y1 <= y0) return;
 
@@ -969,7 +1002,7 @@ void Compositor::composite_rows(const Inputs& inputs, int y0, int y1, std::array
         RayWork& w = *work;
         for (int e = 0; e < 2; ++e) {
             const EyeRow r{*this, L, inputs, y, e, W, int(L.colours.size()), options_.deep_output};
-            composite_eye_row(r, w, out[size_t(e)].flat, row_stats[size_t(y - y0)]);
+            composite_eye_row(r, w, out[size_t(e)], row_stats[size_t(y - y0)]);
             if (r.deep) deep_parts[size_t(e)][size_t(y - y0)] = deep_row(r, w, deep_specs);
         }
         work_pool_->give(std::move(work));

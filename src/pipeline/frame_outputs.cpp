@@ -6,13 +6,14 @@
 #include <string_view>
 
 #include "multirig/base/error.h"
+#include "multirig/base/json.h"
 #include "multirig/base/parallel_rows.h"
 #include "multirig/deep/deep_sample_rules.h"
 #include "multirig/io/exr_writer.h"
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/stereo_preview.h"
-#include "multirig/base/json.h"
+#include "multirig/pipeline/stereo_qc.h"
 
 namespace multirig {
 namespace fs = std::filesystem;
@@ -20,7 +21,7 @@ namespace fs = std::filesystem;
 namespace {
 
 ExrAttributes output_attributes(const Shot& shot, const Imf::Header* pass_on,
-                                const std::string& eye) {
+                                const std::string& eye, const FloatingWidths* window) {
     ExrAttributes a;
     a.pass_on = pass_on;
     a.strings["multirig:version"] = MULTIRIG_VERSION;
@@ -46,6 +47,16 @@ ExrAttributes output_attributes(const Shot& shot, const Imf::Header* pass_on,
         a.strings[p + "weights"] = to_string(b.weights);
         a.strings[p + "resample"] = to_string(b.resample);
         a.strings[p + "visibility"] = b.visibility ? "true" : "false";
+    }
+    // The stereo QC: the limits now, the figures once the frame is composited (finish()).
+    a.strings["multirig:qc.limits"] = shot.qc.to_string();
+    for (const std::string& n : FrameQc::header_number_names()) a.numbers[n] = QcLimits::kNone;
+    if (window) {
+        a.strings["multirig:floating_window"] = shot.output.floating_window.to_string();
+        a.numbers["multirig:masked_left_px"] = window->left_px;
+        a.numbers["multirig:masked_right_px"] = window->right_px;
+    } else {
+        a.strings["multirig:floating_window"] = "not applied: the deep output is left as it is";
     }
     return a;
 }
@@ -283,21 +294,23 @@ OutputPlan plan_outputs(const Shot& shot, std::optional<int> frame) {
 
 FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot, const FrameChannels& channels,
                            const std::array<const Imf::Header*, 2>& pass_on,
-                           const DisplayTransform& transform, int threads) {
+                           const DisplayTransform& transform, int threads, FloatingWidths window) {
     const Bounds display{0, 0, shot_camera(shot).width, shot_camera(shot).height};
     for (size_t e = 0; e < 2; ++e) {
         if (plan.flat[e].empty()) continue;
-        const ExrAttributes attrs = output_attributes(shot, pass_on[e], to_string(eye_at(int(e))));
-        flat_[e] = std::make_unique<FlatExrWriter>(plan.flat[e], display, display,
-                                                   channels.flat, attrs, threads);
+        const std::string eye = to_string(eye_at(int(e)));
+        flat_[e] = std::make_unique<FlatExrWriter>(
+            plan.flat[e], display, display, channels.flat,
+            output_attributes(shot, pass_on[e], eye, &window), threads);
         if (!plan.deep[e].empty())
-            deep_[e] = std::make_unique<DeepExrWriter>(plan.deep[e], display, display,
-                                                       channels.deep, attrs, true);
+            deep_[e] = std::make_unique<DeepExrWriter>(
+                plan.deep[e], display, display, channels.deep,
+                output_attributes(shot, pass_on[e], eye, nullptr), true);
     }
     if (!plan.stereo.empty())
-        stereo_ = std::make_unique<MultiViewExrWriter>(plan.stereo, display,
-                                                       display, channels.flat,
-                                                       output_attributes(shot, pass_on[0], ""));
+        stereo_ =
+            std::make_unique<MultiViewExrWriter>(plan.stereo, display, display, channels.flat,
+                                                 output_attributes(shot, pass_on[0], "", &window));
     if (!plan.preview.empty())
         preview_ = std::make_unique<StereoPreviewWriter>(plan.preview, display.width(),
                                                          display.height(), transform, threads);
@@ -335,13 +348,18 @@ void FrameOutputs::write_block(const std::array<Compositor::EyeRows, 2>& out, in
     });
 }
 
-void FrameOutputs::finish() {
+void FrameOutputs::finish(const std::map<std::string, double>& qc) {
     for (size_t e = 0; e < 2; ++e) {
         if (flat_[e]) flat_[e]->close();
         if (deep_[e]) deep_[e]->close();
     }
     if (stereo_) stereo_->close();
     if (preview_) preview_->close();
+    for (size_t e = 0; e < 2; ++e) {
+        if (flat_[e]) flat_[e]->patch_doubles(qc);
+        if (deep_[e]) deep_[e]->patch_doubles(qc);
+    }
+    if (stereo_) stereo_->patch_doubles(qc);
     for (size_t e = 0; e < 2; ++e) {
         if (flat_[e]) flat_[e]->finish();
         if (deep_[e]) deep_[e]->finish();

@@ -22,6 +22,7 @@ nlohmann::json kept_entry(const Shot& shot, int frame, const FrameJobOptions& op
     entry["frame"] = frame;
     entry["seconds"]["frame"] = done.stamp["seconds"];
     entry["blends"] = blends_json(shot);
+    if (done.stamp.contains("qc")) entry["qc"] = done.stamp["qc"];
     entry["skipped"] = true;
     return entry;
 }
@@ -33,6 +34,7 @@ nlohmann::json frame_stats_entry(const Shot& shot, const FrameResult& result) {
     entry["frame"] = result.frame;
     entry["seconds"]["frame"] = result.seconds;  // beside the stages' times (CompositeStats)
     entry["blends"] = blends_json(shot);
+    if (result.qc) entry["qc"] = result.qc->to_json();
     return entry;
 }
 

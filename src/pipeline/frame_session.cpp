@@ -51,10 +51,10 @@ void copy_rows(const FlatImage& block, FlatImage& frame) {
 using EyeBlock = std::array<Compositor::EyeRows, 2>;
 
 // The rows of `rows` in [y0, y1), each composited on its own (every row is its own slice), in
-// parallel, then handed to the sinks in row order.
+// parallel, then handed over in row order.
+template <class Hand>
 void composite_subset(const Compositor& compositor, const RigRows& block, int y0, int y1,
-                      const RowSubset& rows, int threads, const std::vector<BlockSink>& sinks,
-                      CompositeStats& stats) {
+                      const RowSubset& rows, int threads, Hand&& hand, CompositeStats& stats) {
     std::vector<int> ys;
     for (int y = y0; y < y1; ++y)
         if (rows.has(y)) ys.push_back(y);
@@ -67,7 +67,7 @@ void composite_subset(const Compositor& compositor, const RigRows& block, int y0
     });
     for (size_t k = 0; k < ys.size(); ++k) {
         stats.add(row_stats[k]);
-        for (const BlockSink& sink : sinks) sink(out[k]);
+        hand(out[k]);
     }
 }
 
@@ -145,8 +145,14 @@ FrameChannels FrameSession::channels(const Compositor& compositor, FrameResult& 
 
 void FrameSession::composite(const Compositor& compositor, const RowSubset& rows,
                              const std::vector<BlockSink>& sinks, const CancelFlag* cancel,
-                             FrameResult& result) {
+                             FrameResult& result, const FloatingWidths& window) {
     rows.check("row subset");
+    QcAccumulator qc(compositor, shot_->qc, window);
+    const auto hand = [&](EyeBlock& out) {
+        if (window.any()) apply_floating_window(out, window);
+        qc.add(out);
+        for (const BlockSink& sink : sinks) sink(out);
+    };
     const int H = compositor.camera().height;
     const int block = std::max(1, options_.block_rows);
     for (int y0 = 0, b = 0; y0 < H; y0 += block, ++b) {
@@ -160,14 +166,39 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
         if (rows.all()) {
             EyeBlock out;
             compositor.composite_rows(input.pointers(), y0, y1, out, stats);
-            for (const BlockSink& sink : sinks) sink(out);
+            hand(out);
         } else {
-            composite_subset(compositor, input, y0, y1, rows, options_.threads, sinks, stats);
+            composite_subset(compositor, input, y0, y1, rows, options_.threads, hand, stats);
         }
         result.stats.add(stats);
         if (options_.progress) options_.progress(y1, H);
     }
     warn_lost_behind_blend(compositor, result);
+    result.qc = qc.finish();
+}
+
+FloatingWidths FrameSession::floating_window(const Compositor& compositor, FrameResult& result) {
+    const FloatingWindowSetting& setting = shot_->output.floating_window;
+    switch (setting.mode) {
+        case FloatingWindowSetting::Mode::None:
+            return {};
+        case FloatingWindowSetting::Mode::Width:
+            return {setting.px, setting.px};
+        case FloatingWindowSetting::Mode::Auto:
+            break;
+    }
+    FrameResult measured = new_result();
+    composite(compositor, {}, {}, nullptr, measured);
+    FloatingWidths w = measured.qc->fix_widths();
+    const int half = compositor.camera().width / 2;
+    for (int* edge : {&w.left_px, &w.right_px})
+        if (*edge > half) {
+            result.warnings.push_back("output.floating_window: the measured width " +
+                                      std::to_string(*edge) + " px is over half the image; " +
+                                      std::to_string(half) + " px masked");
+            *edge = half;
+        }
+    return w;
 }
 
 FrameImages FrameSession::images(const std::vector<BlendSettings>& blends, const RowSubset& rows,
@@ -182,7 +213,8 @@ FrameImages FrameSession::images(const std::vector<BlendSettings>& blends, const
         const BlockSink copy = [&](const EyeBlock& out) {
             for (size_t e = 0; e < 2; ++e) copy_rows(out[e].flat, images.eyes[e]);
         };
-        composite(c, rows, {copy}, cancel, result);
+        const FloatingWidths window = floating_window(c, result);
+        composite(c, rows, {copy}, cancel, result, window);
     });
     return images;
 }
@@ -201,13 +233,23 @@ FrameResult FrameSession::write(const std::vector<BlockSink>& sinks) {
         const DisplayTransform display =
             options_.display ? *options_.display : DisplayTransform::open(shot_->output.ocio);
         if (!shot_->output.preview.empty()) result.display = display.description();
+        const FloatingWidths window = floating_window(c, result);
         FrameOutputs outputs(plan, *shot_, ch, {&inputs_->header(0), &inputs_->header(1)}, display,
-                             options_.threads);
+                             options_.threads, window);
         std::vector<BlockSink> all{
             [&](const EyeBlock& out) { outputs.write_block(out, options_.threads); }};
         all.insert(all.end(), sinks.begin(), sinks.end());
-        composite(c, {}, all, nullptr, result);
-        outputs.finish();
+        composite(c, {}, all, nullptr, result, window);
+        outputs.finish(result.qc->header_numbers());
+    });
+}
+
+FrameResult FrameSession::measure_qc() {
+    return timed([&](FrameResult& result) {
+        // write()'s compositor (deep output too), so that the figures are those it stamps.
+        const Compositor c = compositor(shot_->blends, shot_->output.deep, result);
+        const FloatingWidths window = floating_window(c, result);
+        composite(c, {}, {}, nullptr, result, window);
     });
 }
 

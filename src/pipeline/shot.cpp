@@ -162,11 +162,82 @@ DisplaySettings parse_ocio(const json& o, const fs::path& base, const std::strin
     return d;
 }
 
+// output.floating_window: a width in whole pixels (0: none) or "auto" (qc_settings.h).
+FloatingWindowSetting parse_floating_window(const json& o, const std::string& ow) {
+    FloatingWindowSetting fw;
+    if (!o.contains("floating_window")) return fw;
+    const std::string w = json_path(ow, "floating_window");
+    const json& v = o.at("floating_window");
+    if (v.is_string() && v.get<std::string>() == "auto") {
+        fw.mode = FloatingWindowSetting::Mode::Auto;
+        return fw;
+    }
+    if (!v.is_number_integer() || v.get<double>() < 0 || v.get<double>() > 1e6)
+        throw Error(w, "must be a width in whole pixels (0 or more) or \"auto\"");
+    fw.px = v.get<int>();
+    if (fw.px > 0) fw.mode = FloatingWindowSetting::Mode::Width;
+    return fw;
+}
+
+// "qc": {"limits": "tv"}, {"limits": "cinema", "screen_width_m": W[, "negative_factor": F]} or
+// {"min_pct": A, "max_pct": B} (docs/qc.md); absent: tv.
+QcLimits parse_qc(const json& j, const std::string& root) {
+    if (!j.contains("qc")) return QcLimits::tv();
+    const std::string w = json_path(root, "qc");
+    const json& q = j.at("qc");
+    if (!q.is_object()) throw Error(w, "must be an object");
+    json_check_keys(q, {"limits", "screen_width_m", "negative_factor", "min_pct", "max_pct"}, w);
+    const bool numbers = q.contains("min_pct") || q.contains("max_pct");
+    const std::string preset = json_string_or(q, "limits", numbers ? "numbers" : "tv", w);
+    const auto only_with = [&](const char* key, const char* with) {
+        if (q.contains(key))
+            throw Error(json_path(w, key), std::string("is only for \"limits\": \"") + with + "\"");
+    };
+    if (preset != "cinema") {
+        only_with("screen_width_m", "cinema");
+        only_with("negative_factor", "cinema");
+    }
+    if (preset != "numbers") {
+        only_with("min_pct", "numbers");
+        only_with("max_pct", "numbers");
+    }
+    if (preset == "tv") return QcLimits::tv();
+    if (preset == "cinema") {
+        const double width = json_number(q, "screen_width_m", w);
+        if (!(width > 0)) throw Error(json_path(w, "screen_width_m"), "must be > 0 (metres)");
+        const double factor =
+            json_number_or(q, "negative_factor", QcLimits::kCinemaNegativeFactor, w);
+        if (!(factor > 0)) throw Error(json_path(w, "negative_factor"), "must be > 0");
+        return QcLimits::cinema(width, factor);
+    }
+    if (preset == "numbers") {
+        const double lo = json_number(q, "min_pct", w), hi = json_number(q, "max_pct", w);
+        if (!(lo < hi))
+            throw Error(json_path(w, "min_pct"), "must be below max_pct (" + format_number(lo) +
+                                                     " >= " + format_number(hi) + ")");
+        return QcLimits::numbers(lo, hi);
+    }
+    throw Error(json_path(w, "limits"), "'" + preset + "' is not one of tv, cinema, numbers");
+}
+
+// A floating window of a given width is at most half the image (the shot's camera known).
+void check_floating_window(const Shot& shot) {
+    const FloatingWindowSetting& fw = shot.output.floating_window;
+    if (!shot.camera || fw.mode != FloatingWindowSetting::Mode::Width) return;
+    const int half = shot.camera->width / 2;
+    if (fw.px > half)
+        throw Error(shot.file + ": output.floating_window",
+                    std::to_string(fw.px) + " px is wider than half the image (" +
+                        std::to_string(half) + " px)");
+}
+
 ShotOutput parse_output(const json& j, const fs::path& base, const std::string& root) {
     if (!j.contains("output")) throw Error(json_path(root, "output"), "missing");
     const json& o = j.at("output");
     const std::string ow = json_path(root, "output");
-    json_check_keys(o, {"left", "right", "stereo", "deep", "parallax", "preview", "ocio"}, ow);
+    json_check_keys(
+        o, {"left", "right", "stereo", "deep", "parallax", "preview", "ocio", "floating_window"},
+        ow);
     // A key given names a file: an empty name is an error, not "no output".
     auto out_path = [&](const char* key) {
         if (!o.contains(key)) return std::string();
@@ -189,6 +260,7 @@ ShotOutput parse_output(const json& j, const fs::path& base, const std::string& 
     out.deep = o.value("deep", false);
     out.parallax = o.value("parallax", false);
     out.ocio = parse_ocio(o, base, ow);
+    out.floating_window = parse_floating_window(o, ow);
     if (out.left.empty() && out.right.empty() && out.stereo.empty() && out.preview.empty())
         throw Error(ow, "names no output (give left/right, stereo or preview)");
     if (out.deep && out.left.empty() && out.right.empty())
@@ -243,7 +315,7 @@ std::vector<Rig> Shot::rig_list() const {
 
 Shot parse_shot(const json& j, const std::string& file, std::optional<int> camera_frame) {
     const std::string root = file + ":";
-    json_check_keys(j, {"camera", "depth", "rigs", "blends", "engine", "output"}, root);
+    json_check_keys(j, {"camera", "depth", "rigs", "blends", "engine", "output", "qc"}, root);
     const fs::path base = fs::path(file).parent_path();
     Shot shot;
     shot.file = file;
@@ -263,6 +335,8 @@ Shot parse_shot(const json& j, const std::string& file, std::optional<int> camer
     if (j.contains("engine"))
         shot.engine = parse_engine_kind(json_string(j, "engine", root), json_path(root, "engine"));
     shot.output = parse_output(j, base, root);
+    shot.qc = parse_qc(j, root);
+    check_floating_window(shot);
     // Names compared with their frame patterns expanded at one frame: the same pattern given
     // twice, or two spellings of it (#### and %04d), meet there.
     const ShotFiles files = shot_files(shot, 1);
@@ -280,6 +354,7 @@ void resolve_camera(Shot& shot, int frame) {
     shot.camera = camera_from_first_render(shot, frame);
     for (ShotRig& r : shot.rigs)
         if (r.convergence) r.rig.hit_px = r.rig.hit_for_convergence(*shot.camera, *r.convergence);
+    check_floating_window(shot);
 }
 
 const Camera& shot_camera(const Shot& shot) {

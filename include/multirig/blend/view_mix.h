@@ -151,10 +151,22 @@ struct OverAccumulator {
     double alpha = 0.0;
     float first_z = 0.0f;       ///< depth of the first sample with non-zero alpha
     bool has_first = false;
+    /// Depth of the first sample that takes alpha to 0.5 (the stereo QC's visible depth,
+    /// design.md 11); add_interval leaves it to the caller, who knows the interval's samples.
+    float half_z = 0.0f;
+    bool has_half = false;
     uint64_t taken = 0;         ///< samples composited (not ignored)
 
     void reset(int colours);
     bool opaque() const { return alpha >= kOpaque; }
+    static constexpr double kHalf = 0.5;
+    /// Records `z` as half_z when alpha has reached kHalf and none is recorded yet.
+    void note_half(float z) {
+        if (!has_half && alpha >= kHalf) {
+            has_half = true;
+            half_z = z;
+        }
+    }
     /// Composites one sample; returns false (and does nothing) when already opaque.
     bool add(const RaySample& s, const float* sample_colour);
     /// Composites an interval's totals behind what is composited so far, as its equivalent samples

@@ -20,10 +20,13 @@
 // - write_rows blocks must cover the full data-window width and come top to bottom, each block
 //   starting at the row after the previous one; finish() requires every row to have been written.
 // - close() completes the file under its temporary name; finish() closes (if needed) and renames.
+//   Between the two, patch_doubles() sets double attributes written as placeholders at open
+//   (io/exr_header_patch.h: values known only once the pixels are written).
 //   A job with several outputs closes them all before renaming any, so that a failure while
 //   closing one (a full disk) leaves none of them behind.
-// Errors: Error(path, what); OpenEXR exceptions translated. Not thread-safe (one writer, one thread;
-// the flat writer codes chunks on its `threads`, OpenEXR's pool compresses the multi-part ones).
+// Errors: Error(path, what); OpenEXR exceptions translated. Not thread-safe (one writer, one
+// thread; the flat writer codes chunks on its `threads`, OpenEXR's pool compresses the multi-part
+// ones).
 #pragma once
 
 #include <OpenEXR/ImfForward.h>
@@ -73,6 +76,8 @@ public:
     /// found by name (every writer channel must be present).
     void write_rows(const FlatImage& block);
     void close();
+    /// After close(): sets double attributes the header already has (exr_header_patch.h).
+    void patch_doubles(const std::map<std::string, double>& numbers);
     void finish();
 
 private:
@@ -93,6 +98,8 @@ public:
     /// Both blocks cover the same rows.
     void write_rows(const FlatImage& left, const FlatImage& right);
     void close();
+    /// After close(): sets double attributes every part's header already has.
+    void patch_doubles(const std::map<std::string, double>& numbers);
     void finish();
 
 private:
@@ -116,6 +123,8 @@ public:
     /// `block.region` spans the part's data-window columns and its next rows; channels by name.
     void write_rows(const DeepRows& block, size_t part = 0);
     void close();
+    /// After close(): sets double attributes every part's header already has.
+    void patch_doubles(const std::map<std::string, double>& numbers);
     void finish();
 
 private:

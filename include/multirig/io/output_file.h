@@ -41,8 +41,9 @@ public:
 
     const std::filesystem::path& temp_path() const { return temp_; }
     const std::filesystem::path& final_path() const { return final_; }
-    /// The temporary file, open for writing (owned: closed by commit() or the destructor). Write
-    /// through it, never by temp_path(): the name could be replaced under us, the file cannot.
+    /// The temporary file, open for reading and writing (owned: closed by commit() or the
+    /// destructor; read back to patch a header, exr_header_patch.h). Write through it, never by
+    /// temp_path(): the name could be replaced under us, the file cannot.
     int fd() const { return fd_; }
     /// Closes the file and renames temp -> final (replacing an existing final file, or a symlink
     /// there itself). Error on failure.
@@ -58,10 +59,10 @@ private:
   bool committed_ = false;
 };
 
-/// Creates `path` as a new, empty regular file open for writing (mode 0666 less the umask):
-/// O_CREAT|O_EXCL|O_NOFOLLOW|O_CLOEXEC, so that anything already at `path` (a file, a symlink even
-/// dangling, a FIFO) is refused with EEXIST, never opened or followed. Returns the descriptor, or
-/// -1 with errno set.
+/// Creates `path` as a new, empty regular file open for reading and writing (mode 0666 less the
+/// umask): O_RDWR|O_CREAT|O_EXCL|O_NOFOLLOW|O_CLOEXEC, so that anything already at `path` (a file,
+/// a symlink even dangling, a FIFO) is refused with EEXIST, never opened or followed. Returns the
+/// descriptor, or -1 with errno set.
 int create_exclusive(const std::filesystem::path& path);
 
 /// Unlinks the temporary file of every OutputFile of this process not yet committed or destroyed.

@@ -42,6 +42,8 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -114,9 +116,29 @@ public:
     std::vector<std::string> channel_warnings(
         const std::vector<std::array<const DeepRows*, 2>>& inputs) const;
 
+    /// What the stereo QC reads of a ray (design.md 11): the first sample that takes the ray's
+    /// alpha to 0.5 (OverAccumulator::half_z; a ray that never gets there has none).
+    static constexpr float kNotVisible = std::numeric_limits<float>::quiet_NaN();
+    /// visible_source of rig k's straight segment (k = 0 in front of the first blend, k = m+1
+    /// between blend m and the next, or behind the last).
+    static int segment_source(int rig) { return 2 * rig; }
+    /// visible_source of blend m.
+    static int blend_source(int blend) { return 2 * blend + 1; }
+    /// At most this many rigs (their sources fit visible_source's type).
+    static constexpr size_t kMaxRigs = 1000;
+
     struct EyeRows {
         FlatImage flat;  ///< data_window = [0,W) x [y0,y1), display window [0,W) x [0,H)
         std::optional<DeepRows> deep;  ///< when deep_output: region [0,W) x [y0,y1), sorted
+        /// Per pixel of flat's data window, row-major, always computed (whether or not the
+        /// `parallax` channel is written): the composite's parallax (px, the channel's curve:
+        /// p_1 before za_1, p_c in a blend, p_{m+1} behind it) at the depth of the first sample
+        /// that takes the ray's alpha to 0.5, that depth (scene units), and the stage it came
+        /// from (segment_source, blend_source). kNotVisible / -1 where alpha never reaches 0.5.
+        /// (The `parallax` channel is at Z, the first sample with non-zero alpha: the same
+        /// wherever that sample is opaque enough on its own.)
+        std::vector<float> visible_parallax, visible_depth;
+        std::vector<int16_t> visible_source;
     };
 
     /// Composites rows [y0, y1) of both eyes into out[eye_index(e)]. inputs.size() ==

@@ -24,6 +24,7 @@
 #include "multirig/io/exr_reader.h"
 #include "multirig/pipeline/composite_stats.h"
 #include "multirig/pipeline/shot.h"
+#include "multirig/pipeline/stereo_qc.h"
 
 namespace multirig {
 
@@ -59,6 +60,9 @@ struct FrameResult {
     std::vector<std::string> written;  ///< files written (final names)
     std::string display;               ///< the previews' display transform (its description)
     double seconds = 0;
+    /// The stereo QC of the rows composited (stereo_qc.h), of the output as written (outside its
+    /// floating window). Every composite of a FrameSession sets it.
+    std::optional<FrameQc> qc;
 };
 
 /// Composites `frame` of `shot` to the files its output names (frame numbers expand #### / %04d

@@ -4,7 +4,8 @@
 // Each frame runs run_frame; with skip_done a frame whose stamp is current (frame_stamp.h) is kept
 // as it is and its entry comes from the stamp. Every frame gives one entry of the --stats file:
 // CompositeStats::to_json() with "frame", "seconds"."frame" (the frame's wall time) and
-// "blends" (the blend settings it used); a kept frame's entry also has "skipped": true.
+// "blends" (the blend settings it used) and "qc" (FrameQc::to_json, docs/qc.md); a kept frame's
+// entry also has "skipped": true, its "qc" from the stamp.
 #pragma once
 
 #include <cstddef>

@@ -9,6 +9,10 @@
 // (compositor.h) -> hand the block to every sink (the file writers, a QC pass, a frame image).
 // A RowSubset composites every k-th row only (a preview): each row is its own slice and exact,
 // the same as in a whole frame, and is handed to the sinks as a block of one row.
+// Every composite also measures the stereo QC of what it hands over (stereo_qc.h: a
+// QcAccumulator over the blocks, one pass, into FrameResult::qc), after masking the blocks with
+// the floating window it is given (write() and images() give the shot's output.floating_window;
+// "auto" measures the frame first: one more composite, nothing written).
 //
 // Thread safety: one composite at a time per session (the kept rows are shared read-only, the
 // input readers are not). Every parallel step of a call runs in one oneTBB arena of the session's
@@ -74,12 +78,17 @@ class FrameSession {
 
     /// A result to composite into: the frame, the inputs' warnings and (Keep) the read report.
     FrameResult new_result() const;
-    /// Composites `rows` with `compositor`, block by block in row order, handing each block to
-    /// every sink; adds the stats, reads and warnings to `result`. `cancel` (may be null, beside
-    /// options().cancel) is checked before each block: Cancelled.
+    /// Composites `rows` with `compositor`, block by block in row order, masks each block with
+    /// `window` (apply_floating_window) and hands it to every sink; adds the stats, reads and
+    /// warnings to `result` and sets result.qc (the QC of the masked blocks, the shot's limits).
+    /// `cancel` (may be null, beside options().cancel) is checked before each block: Cancelled.
     void composite(const Compositor& compositor, const RowSubset& rows,
                    const std::vector<BlockSink>& sinks, const CancelFlag* cancel,
-                   FrameResult& result);
+                   FrameResult& result, const FloatingWidths& window = {});
+    /// The masks of the shot's output.floating_window for `compositor`'s frame: none, the
+    /// width given, or "auto": each edge's FrameQc::fix_widths, measured by a composite of the
+    /// whole frame (nothing written; at most half the width, with a warning in `result`).
+    FloatingWidths floating_window(const Compositor& compositor, FrameResult& result);
 
     /// Both eyes' flat images with `blends` over the whole display window (rows outside `rows`
     /// are zero), no file written: the rows run_frame would write.
@@ -88,6 +97,9 @@ class FrameSession {
     /// Writes the frame's outputs with the shot's blends (run_frame's steps, without the stamp),
     /// handing every block to `sinks` as well.
     FrameResult write(const std::vector<BlockSink>& sinks = {});
+    /// The stereo QC write() would give (result.qc: the shot's blends, floating window and
+    /// limits), no file written.
+    FrameResult measure_qc();
 
   private:
     struct KeptBlock {

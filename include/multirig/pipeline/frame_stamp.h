@@ -12,7 +12,7 @@
 //    mtime_ns}]}, "outputs": [{path, size, mtime_ns}], "written_at": "2024-05-01T10:20:30.123Z",
 //    "written_unix": <seconds>, "seconds": <wall time>, "threads", "host", "slurm": {"job_id",
 //    "array_job_id", "array_task_id"} (in a Slurm job), "stats": CompositeStats::to_json(),
-//    "warnings": [...], "read_fixes": "..."}
+//    "warnings": [...], "read_fixes": "...", "qc": FrameQc::to_json() (stereo_qc.h)}
 //
 // A frame is done when its stamp's key equals the key computed now (same shot content, engine,
 // tool version, every input's size and modification time) and every output it lists still has

@@ -21,6 +21,7 @@
 #include "multirig/blend/blend_settings.h"
 #include "multirig/engines/engine.h"
 #include "multirig/io/display_transform.h"
+#include "multirig/pipeline/qc_settings.h"
 #include "multirig/stereo/camera.h"
 
 namespace multirig {
@@ -49,6 +50,9 @@ struct ShotOutput {
     /// output.ocio: the previews' OpenColorIO config (resolved), display, view and colour
     /// space; all empty when the shot gives none (docs/shot-file.md, "Colour").
     DisplaySettings ocio;
+    /// output.floating_window (qc_settings.h); its width is checked against the camera's once
+    /// the shot has one (at most half the width).
+    FloatingWindowSetting floating_window;
 };
 
 struct Shot {
@@ -62,6 +66,7 @@ struct Shot {
     std::vector<BlendSettings> blends;  ///< rigs.size() - 1
     EngineKind engine = EngineKind::Auto;
     ShotOutput output;
+    QcLimits qc;  ///< "qc": the limits the stereo QC judges each frame by (default tv)
 
     /// True when any input or output name holds a frame pattern.
     bool has_frame_patterns() const;
