@@ -19,6 +19,12 @@ struct CommandRegistration {
     CommandRegistration(const char* name, CommandSetup setup);
 };
 
+/// Thrown by a command whose work is done to end the process with `code` (a verdict, as
+/// `multirig qc` gives 1 for a shot outside its limits); main() prints nothing for it.
+struct ExitWith {
+    int code = 0;
+};
+
 /// Prints a warning line "multirig: warning: <text>" on stderr.
 void warn(const std::string& text);
 

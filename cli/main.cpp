@@ -176,6 +176,8 @@ int main(int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::Success& e) {
         return app.exit(e);
+    } catch (const cli::ExitWith& e) {
+        return e.code;
     } catch (const CLI::ParseError& e) {
         std::cerr << "multirig: " << cli::parse_error_line(e, app) << "\n";
         return 2;

@@ -80,4 +80,18 @@ std::vector<std::string> list_dir(const fs::path& dir) {
     return names;
 }
 
+nlohmann::json castle_shot(const std::string& renders, const nlohmann::json& output) {
+    const auto rig = [&](const char* name, double interaxial, double convergence) {
+        const std::string base = renders.empty() ? std::string(name) : renders + "/" + name;
+        return nlohmann::json{{"name", name},
+                              {"interaxial", interaxial},
+                              {"convergence", convergence},
+                              {"left", base + ".left.exr"},
+                              {"right", base + ".right.exr"}};
+    };
+    return {{"rigs", {rig("fg", 0.2, 10.0), rig("bg", 1.0, 30.0)}},
+            {"blends", {{{"start", 20.0}, {"end", 60.0}}}},
+            {"output", output}};
+}
+
 }  // namespace multirig::test

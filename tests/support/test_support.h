@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -43,5 +44,10 @@ bool have_program(const std::string& program);
 
 /// Files in a folder (names only), sorted.
 std::vector<std::string> list_dir(const std::filesystem::path& dir);
+
+/// A shot of the demo's castle rigs (fg: interaxial 0.2, convergence 10; bg: 1.0, 30) over the
+/// renders `multirig render --scene castle` wrote into `renders` (<rig>.<eye>.exr, the name as
+/// given: relative names are the shot's), blended over [20, 60), with `output`.
+nlohmann::json castle_shot(const std::string& renders, const nlohmann::json& output);
 
 }  // namespace multirig::test
