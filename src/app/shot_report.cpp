@@ -4,11 +4,14 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "multirig/app/analysis_report.h"
 #include "multirig/app/farm_job.h"
+#include "multirig/app/qc_chart.h"
+#include "multirig/base/error.h"
 #include "multirig/base/utc_time.h"
 #include "multirig/io/output_file.h"
 #include "multirig/io/png_reader.h"
@@ -125,6 +128,17 @@ std::map<std::string, Thumb> frame_thumbs(const FrameStatus& f, const fs::path& 
     return thumbs;
 }
 
+// The stereo QC a frame's stamp holds (docs/qc.md), or none (not written, written before the QC,
+// damaged).
+std::optional<FrameQc> stamp_qc(const FrameStatus& f) {
+    if (!f.stamp.is_object() || !f.stamp.contains("qc")) return std::nullopt;
+    try {
+        return frame_qc_from_json(f.stamp["qc"], "qc");
+    } catch (const Error&) {
+        return std::nullopt;
+    }
+}
+
 // ---- Sections ----------------------------------------------------------------------------
 
 const char* kStyle = R"(
@@ -189,6 +203,56 @@ std::string summary_section(const Shot& shot, const ShotStatus& st) {
         s << " &middot; task states from " << esc(st.scheduler)
           << (st.scheduler_note.empty() ? "" : " (" + esc(st.scheduler_note) + ")");
     s << "</p></section>\n";
+    return s.str();
+}
+
+// The depth chart over the frames and the frames outside the limits (docs/qc.md).
+std::string qc_section(const Shot& shot, const ShotStatus& st) {
+    std::vector<std::pair<int, FrameQc>> frames;
+    std::vector<int> outside, violations;
+    for (const auto& f : st.frames)
+        if (std::optional<FrameQc> q = stamp_qc(f)) {
+            if (!q->within_limits()) outside.push_back(f.frame);
+            if (!q->window_ok) violations.push_back(f.frame);
+            frames.emplace_back(f.frame, std::move(*q));
+        }
+    const auto links = [](const std::vector<int>& list) {
+        std::string s;
+        for (int f : list)
+            s += "<a href='#frame-" + std::to_string(f) + "'>" + std::to_string(f) + "</a> ";
+        return s.empty() ? std::string("none") : s;
+    };
+    std::ostringstream s;
+    s << "<section id='qc'><h2>Stereo QC</h2><p>Limits " << esc(shot.qc.to_string()) << " &middot; "
+      << frames.size() << " frames measured &middot; <span class='"
+      << (outside.empty() ? "ok'>every frame within the limits" : "bad'>outside the limits: ")
+      << "</span>" << (outside.empty() ? "" : links(outside))
+      << " &middot; window violations: " << links(violations) << "</p>"
+      << qc_depth_chart_svg(frames, shot.qc)
+      << "<p class='small'>Parallax p = x<sub>R</sub> &minus; x<sub>L</sub> of what each pixel "
+         "shows "
+         "(its first sample reaching alpha 0.5), in % of the width: negative in front of the "
+         "screen. The green band is the limits, the pale one the excursions allowed briefly; "
+         "docs/qc.md says how to read it.</p></section>\n";
+    return s.str();
+}
+
+// A frame's QC cell: its histogram and figures.
+std::string qc_cell(const FrameStatus& f) {
+    const std::optional<FrameQc> q = stamp_qc(f);
+    if (!q) return "<td class='small'>no QC in its stamp</td>";
+    std::ostringstream s;
+    s << "<td class='qc'>" << qc_histogram_svg(*q) << "<div class='small'>" << num(q->pct.min)
+      << " .. " << num(q->pct.max) << "&nbsp;% (0.1 / 99.9: " << num(q->pct.p001) << " / "
+      << num(q->pct.p999) << ")<br>" << num(q->px.min) << " .. " << num(q->px.max)
+      << "&nbsp;px, outside " << percent(q->outside_share());
+    for (const WindowViolation& v : q->window_violations)
+        s << "<br><span class='" << (v.severity == "low" ? "warn" : "bad qc-violation") << "'>"
+          << esc(v.edge) << " edge " << num(v.worst_px) << "&nbsp;px"
+          << (v.window_px > 0 ? ", window " + std::to_string(v.window_px) + "&nbsp;px" : "")
+          << "</span>";
+    s << "</div><span class='" << (q->within_limits() ? "ok'>within" : "bad'>outside")
+      << "</span></td>";
     return s.str();
 }
 
@@ -343,7 +407,7 @@ std::string frame_row(const FrameStatus& f, const fs::path& dir) {
     s << "</td>" << image_cell(thumbs, "anaglyph", f.frame) << image_cell(thumbs, "sbs", f.frame);
     const bool have = f.stamp.is_object() && f.stamp.contains("stats");
     if (!have) {
-        s << "<td colspan='6' class='small'>no statistics (frame not written)</td><td></td></tr>\n";
+        s << "<td colspan='7' class='small'>no statistics (frame not written)</td><td></td></tr>\n";
         return s.str();
     }
     const json& st = f.stamp["stats"];
@@ -357,7 +421,7 @@ std::string frame_row(const FrameStatus& f, const fs::path& dir) {
       << en.value("tests_per_ray_max", 0) << "</td>"
       << "<td class='num'>" << num(en.value("pixels_per_ray_mean", 0.0)) << " / "
       << en.value("pixels_per_ray_max", 0) << "</td>"
-      << "<td class='num'>" << en.value("hits", 0) << "</td><td class='warn'>";
+      << "<td class='num'>" << en.value("hits", 0) << "</td>" << qc_cell(f) << "<td class='warn'>";
     for (const auto& w : f.stamp.value("warnings", json::array()))
         s << esc(w.get<std::string>()) << "<br>";
     if (f.stamp.contains("read_fixes")) s << esc(f.stamp.value("read_fixes", "")) << "<br>";
@@ -376,7 +440,7 @@ std::string frames_section(const ShotStatus& st, const fs::path& dir) {
          "7</span></th>"
          "<th>deep pixels crossed per ray (mean / max)<span class='paper'>paper: up to "
          "20</span></th>"
-         "<th>hits</th><th>warnings</th></tr></thead><tbody>\n";
+         "<th>hits</th><th>stereo QC (% of the width)</th><th>warnings</th></tr></thead><tbody>\n";
     for (const auto& f : st.frames) s << frame_row(f, dir);
     s << "</tbody></table></section>\n";
     return s.str();
@@ -422,7 +486,7 @@ fs::path write_shot_report(const Shot& shot, const ShotStatus& status, const fs:
       << status.frames.size() << " frames (" << esc(frame_list_text(frames)) << ") &middot; "
       << shot.rigs.size() << " rigs &middot; report written " << esc(utc_time_text())
       << " by multirig " << MULTIRIG_VERSION << "</div></header><main>\n"
-      << summary_section(shot, status) << rigs_section(shot)
+      << summary_section(shot, status) << qc_section(shot, status) << rigs_section(shot)
       << blends_section(shot, analysis_json(analysis)) << "<section id='timing'><h2>Timing</h2>"
       << timing_svg(status) << "</section>\n"
       << frames_section(status, dir) << "</main></body></html>\n";

@@ -13,6 +13,7 @@
 #include <set>
 
 #include "multirig/io/png_reader.h"
+#include "multirig/pipeline/frame_stamp.h"
 #include "support/frame_sequence.h"
 #include "support/test_support.h"
 
@@ -45,7 +46,14 @@ window.addEventListener('load', () => {
              rows: document.querySelectorAll('#frame-table tbody tr').length,
              missing_rows: document.querySelectorAll('#frame-table tbody tr .badge.missing').length,
              rig_rows: document.querySelectorAll('#rig-table tr').length - 1,
-             timing_bars: document.querySelectorAll('#timing-plot rect[fill]').length};
+             timing_bars: document.querySelectorAll('#timing-plot rect[fill]').length,
+             depth_points: document.querySelectorAll('#depth-chart g.qc-frame').length,
+             depth_point_frames: Array.from(document.querySelectorAll('#depth-chart g.qc-frame'))
+                                      .map(g => Number(g.dataset.frame)),
+             depth_limits: document.querySelectorAll('#depth-chart rect.qc-limits').length,
+             depth_width: document.getElementById('depth-chart').getBoundingClientRect().width,
+             violation_rings: document.querySelectorAll('#depth-chart circle.qc-violation').length,
+             histograms: document.querySelectorAll('#frame-table svg.qc-histogram').length};
   const pre = document.createElement('pre');
   pre.id = 'check';
   pre.textContent = JSON.stringify(r);
@@ -90,6 +98,20 @@ TEST(ShotReport, LoadsInHeadlessChromiumWithEveryImageAndARowPerFrame) {
     EXPECT_EQ(check["missing_rows"], 1) << check.dump();
     EXPECT_EQ(check["rig_rows"], 2) << check.dump();
     EXPECT_GE(check["timing_bars"], 3) << check.dump();
+    // The depth chart: one point per frame composited (frame 3 has none), the limits' band, a
+    // ring on each frame whose stamp has a side-edge violation; a histogram per frame row.
+    EXPECT_EQ(check["depth_points"], 2) << check.dump();
+    EXPECT_EQ(check["depth_point_frames"], json::array({1, 2})) << check.dump();
+    EXPECT_EQ(check["depth_limits"], 1) << check.dump();
+    EXPECT_EQ(check["depth_width"], 900) << check.dump();
+    EXPECT_EQ(check["histograms"], 2) << check.dump();
+    int violated = 0;
+    for (int frame : {1, 2}) {
+        const json stamp =
+            json::parse(test::file_bytes(frame_stamp_path(seq.shot.string(), frame)));
+        violated += stamp["qc"]["window_ok"].get<bool>() ? 0 : 1;
+    }
+    EXPECT_EQ(check["violation_rings"], violated) << check.dump();
 
     const fs::path artifacts = fs::path(MULTIRIG_CLI).parent_path() / "artifacts";
     fs::create_directories(artifacts);
