@@ -169,7 +169,33 @@ std::vector<std::string> render_files(const RigSet& rs, bool clipped = true) {
     return f;
 }
 
-std::string readme_text(const DemoOptions& o, const RigSet& rs) {
+// The main shot's stereo QC verdict under its limits (tv), from its FrameQc::to_json.
+std::string qc_verdict_text(const json& qc) {
+    if (!qc.is_object())
+        return "Stereo QC: not measured (the composite was reused from a run before it)\n";
+    const FrameQc q = frame_qc_from_json(qc, "shot.json qc");
+    char budget[200];
+    std::snprintf(budget, sizeof budget,
+                  "parallax %+.2f %% .. %+.2f %% of the width (0.1 / 99.9 percentiles %+.2f %% .. "
+                  "%+.2f %%), %.2f %% of the pixels outside the limits",
+                  q.pct.min, q.pct.max, q.pct.p001, q.pct.p999, 100.0 * q.outside_share());
+    std::string edges;
+    for (const WindowViolation& v : q.window_violations)
+        edges += (edges.empty() ? "" : ", ") + v.edge +
+                 (v.window_px > 0
+                      ? " (a floating window of " + std::to_string(v.window_px) + " px fixes it)"
+                      : std::string(" (low severity)"));
+    std::ostringstream r;
+    r << "Stereo QC of shot.json (docs/qc.md, `multirig qc shot.json`) under "
+      << q.limits.to_string() << ": "
+      << (q.within_limits() ? "WITHIN the limits" : "OUTSIDE the limits") << ";"
+      << "\n"
+      << budget << "; window violations " << (edges.empty() ? "none" : edges) << "."
+      << "\n";
+    return r.str();
+}
+
+std::string readme_text(const DemoOptions& o, const RigSet& rs, const json& main_qc) {
     std::ostringstream r;
     const Rig &fg = rs.rigs[0], &bg = rs.rigs[1];
     r << "multirig demo: the built-in 'castle' scene (design.md 6) at " << o.width << "x"
@@ -180,6 +206,7 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs) {
       << fg.convergence(rs.camera) << ") for the sack and the tree, " << bg.name << " (interaxial "
       << bg.interaxial << ", convergence " << bg.convergence(rs.camera)
       << ") for the house and the castle.\n"
+      << qc_verdict_text(main_qc)
       << "Rerun the main composite with:  multirig composite shot.json   (paths are relative)\n"
       << "Rerunning `multirig demo` with the same options skips every stage whose files exist\n"
       << "and whose parameters (stamps.json) are unchanged.\n\n"
@@ -319,6 +346,7 @@ DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
         dv.reused = true;
         dv.seconds = run.stamps[v.name].value("seconds", 0.0);
         dv.stats = run.stamps[v.name].value("stats", json::object());
+        dv.qc = run.stamps[v.name].value("qc", json());
         dv.warnings = run.stamps[v.name].value("warnings", std::vector<std::string>{});
         if (run.o.log) run.o.log(std::string(v.shot) + ": unchanged, skipped");
         return dv;
@@ -334,11 +362,15 @@ DemoVariant stage_variant(DemoRun& run, const VariantDef& v) {
     FrameResult fr = run_frame(shot, 0, fo);
     dv.seconds = fr.seconds;
     dv.stats = fr.stats.to_json();
+    if (fr.qc) dv.qc = fr.qc->to_json();
     dv.warnings = fr.warnings;
     if (run.o.log)
         for (const auto& w : fr.warnings) run.o.log(std::string(v.shot) + ": " + w);
-    run.stamps[v.name] = {
-        {"stamp", stamp}, {"seconds", dv.seconds}, {"stats", dv.stats}, {"warnings", dv.warnings}};
+    run.stamps[v.name] = {{"stamp", stamp},
+                          {"seconds", dv.seconds},
+                          {"stats", dv.stats},
+                          {"qc", dv.qc},
+                          {"warnings", dv.warnings}};
     return dv;
 }
 
@@ -530,7 +562,7 @@ DemoResult run_demo(const DemoOptions& o) {
 
     // Statistics, README, stamps (last: an interrupted run redoes what is not stamped).
     run.result.seconds = since(t_start);
-    const std::string readme = readme_text(o, run.rs);
+    const std::string readme = readme_text(o, run.rs, run.result.variants.front().qc);
     write_text_file(run.dir / "stats.json", stats_json(run).dump(2) + "\n");
     write_text_file(run.dir / "README.txt", readme);
     write_text_file(stamps_path, run.stamps.dump(2) + "\n");

@@ -64,6 +64,7 @@ struct DemoVariant {
     bool reused = false;     ///< skipped: stamp unchanged
     double seconds = 0;      ///< composite wall time (of the run that made the files)
     nlohmann::json stats;    ///< CompositeStats::to_json of that run
+    nlohmann::json qc;       ///< FrameQc::to_json of that run (the shot's limits: tv)
     std::vector<std::string> warnings;  ///< the composite's (of the run that made the files)
     ImageError error[2];     ///< against the truth, [eye_index]
 };
