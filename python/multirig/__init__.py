@@ -1,7 +1,7 @@
 """multirig: seamless stereo compositing of deep OpenEXR renders from several stereo camera rigs.
 
 The library behind the `multirig` command (design.md 10): shots, the parallax analysis, the
-composite (to files, or to numpy arrays), deep files as numpy views, flatten and the procedural
+composite (to files, or to numpy arrays), the stereo QC, deep files as numpy views, flatten and the procedural
 renderer. Bad input raises multirig.Error (a ValueError) with the CLI's one-line message; the
 GIL is released during reading, compositing and writing.
 """
@@ -17,6 +17,7 @@ from ._multirig import (
     composite_frame_arrays,
     flat_channels,
     flatten,
+    qc,
     read_deep,
     read_flat,
     render,
@@ -34,6 +35,7 @@ __all__ = [
     "composite_frame_arrays",
     "flat_channels",
     "flatten",
+    "qc",
     "read_deep",
     "read_flat",
     "render",

@@ -210,6 +210,22 @@ def composite(
         else $OCIO, else multirig's sRGB curve.
     Releases the GIL while compositing; composites in several Python threads run at once."""
 
+def qc(
+    shot: Shot | _Path,
+    frames: int | str | Iterable[int] | None = None,
+    threads: int = 0,
+    *,
+    max_memory: int | str = "4G",
+) -> dict[str, Any]:
+    """The stereo QC of frames of a shot, as `multirig qc --json` (docs/qc.md); writes nothing.
+
+    Each frame's figures come from its stamp when the stamp is current (written by composite), else
+    from a composite that writes no file. shot, frames, threads: as composite().
+    Returns {"limits", "within_limits", "frames_outside": [frame...], "parallax_pct": {"min", "max"},
+    "frames": [{"frame", "from": "stamp" | "composite", "qc": {...}}]}; each "qc" is the --stats
+    entry's "qc" (parallax_px / parallax_pct min, max, p001, p999, window_violations, content, ...).
+    Releases the GIL while compositing."""
+
 def composite_frame_arrays(
     shot: Shot | _Path,
     frame: int | None = None,

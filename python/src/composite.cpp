@@ -12,6 +12,7 @@
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/frame_sequence.h"
 #include "multirig/pipeline/frame_stamp.h"
+#include "multirig/pipeline/shot_qc.h"
 #include "shot.h"
 
 namespace multirig::python {
@@ -128,6 +129,28 @@ py::object composite(py::object shot, py::object frames_obj, py::object threads,
     return from_json(entries);
 }
 
+// multirig.qc: the stereo QC of frames (shot_qc.h), as `multirig qc --json` prints it.
+py::object qc(py::object shot, py::object frames_obj, py::object threads, py::object max_memory) {
+    CompositeArgs a =
+        composite_args("qc", shot, threads, py::none(), py::bool_(false), max_memory, py::int_(7));
+    const std::vector<int> frames = frames_arg(frames_obj, a.shot->shot, "qc: frames");
+    const py::object no_progress = py::none();
+    int frame = frames[0];
+    a.job.progress = block_callback(&no_progress, &frame);
+    ShotQc result;
+    {
+        py::gil_scoped_release release;
+        const Shot s = a.shot->with_camera(frames[0]);
+        result = shot_qc(s, frames, a.job, [&](int f, size_t, size_t) { frame = f; });
+    }
+    std::vector<std::string> warnings;
+    for (const FrameQcEntry& f : result.frames)
+        for (const std::string& w : f.warnings)
+            warnings.push_back("frame " + std::to_string(f.frame) + ": " + w);
+    warn_all(warnings);
+    return from_json(result.to_json());
+}
+
 // A flat eye as the file holds it: Half channels narrowed to half (as the writer does) and widened
 // back, so that the array equals the file's data to the last bit. Without the GIL (a whole frame).
 void as_file_values(FlatImage& eye) {
@@ -189,6 +212,17 @@ its entry, from the stamp, says "skipped": True. Warnings are issued as Multirig
 ocio: the previews' OpenColorIO config (the CLI's --ocio); None: the shot's output.ocio config,
     else $OCIO, else multirig's sRGB curve.
 Releases the GIL while compositing; composites in several Python threads run at once.)");
+    m.def(
+        "qc", &qc, py::arg("shot"), py::arg("frames") = py::none(), py::arg("threads") = 0,
+        py::kw_only(), py::arg("max_memory") = "4G",
+        R"(The stereo QC of frames of a shot, as `multirig qc --json` (docs/qc.md); writes nothing.
+
+Each frame's figures come from its stamp when the stamp is current (written by composite), else
+from a composite that writes no file. shot, frames, threads: as composite().
+Returns {"limits", "within_limits", "frames_outside": [frame...], "parallax_pct": {"min", "max"},
+"frames": [{"frame", "from": "stamp" | "composite", "qc": {...}}]}; each "qc" is the --stats
+entry's "qc" (parallax_px / parallax_pct min, max, p001, p999, window_violations, content, ...).
+Releases the GIL while compositing.)");
     m.def("composite_frame_arrays", &composite_frame_arrays, py::arg("shot"),
           py::arg("frame") = py::none(), py::kw_only(), py::arg("threads") = 0,
           py::arg("engine") = py::none(),
