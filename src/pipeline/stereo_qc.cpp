@@ -166,7 +166,8 @@ QcAccumulator::QcAccumulator(const Compositor& compositor, const QcLimits& limit
       height_(compositor.camera().height),
       limits_(limits),
       window_(window),
-      bins_(size_t(FrameQc::kLastBin - FrameQc::kFirstBin + 1), 0) {
+      bins_(size_t(FrameQc::kLastBin - FrameQc::kFirstBin + 1), 0),
+      pct_per_px_(100.0 / double(compositor.camera().width)) {
     const auto& rigs = compositor.rigs();
     for (size_t k = 0; k < rigs.size(); ++k) {
         source_names_.push_back("rig " + rigs[k].name);
@@ -181,48 +182,53 @@ QcAccumulator::QcAccumulator(const Compositor& compositor, const QcLimits& limit
     // Rank floor(0.001 (N - 1)) of at most 2 W H values: the tails hold that many and one more.
     const uint64_t most = 2 * uint64_t(width_) * uint64_t(height_);
     tail_size_ = size_t(most ? (most - 1) / 1000 + 1 : 1);
-    low_.reserve(tail_size_);
-    high_.reserve(tail_size_);
+    low_.reserve(2 * tail_size_);
+    high_.reserve(2 * tail_size_);
 }
 
+// Each tail takes every value beyond its cut; at twice its size it keeps the tail_size_ most
+// extreme (nth_element) and moves its cut to the least of them. Amortized O(1) per value, where
+// a heap was O(log n) for every value of a frame whose depth runs the heap's way (a ground seen
+// from far to near, top to bottom: 2.2x the whole QC's time).
 void QcAccumulator::tail(float p) {
-    if (low_.size() < tail_size_) {
+    if (p < low_cut_) {
         low_.push_back(p);
-        std::push_heap(low_.begin(), low_.end());
-    } else if (p < low_.front()) {
-        std::pop_heap(low_.begin(), low_.end());
-        low_.back() = p;
-        std::push_heap(low_.begin(), low_.end());
+        if (low_.size() == 2 * tail_size_) {
+            std::nth_element(low_.begin(), low_.begin() + ptrdiff_t(tail_size_ - 1), low_.end());
+            low_.resize(tail_size_);
+            low_cut_ = low_.back();
+        }
     }
-    const auto greater = std::greater<float>();
-    if (high_.size() < tail_size_) {
+    if (p > high_cut_) {
         high_.push_back(p);
-        std::push_heap(high_.begin(), high_.end(), greater);
-    } else if (p > high_.front()) {
-        std::pop_heap(high_.begin(), high_.end(), greater);
-        high_.back() = p;
-        std::push_heap(high_.begin(), high_.end(), greater);
+        if (high_.size() == 2 * tail_size_) {
+            std::nth_element(high_.begin(), high_.begin() + ptrdiff_t(tail_size_ - 1), high_.end(),
+                             std::greater<float>());
+            high_.resize(tail_size_);
+            high_cut_ = high_.back();
+        }
     }
 }
 
-void QcAccumulator::count(float p, float z, int source) {
-    if (pixels_ == 0) min_ = max_ = p;
+// Inlined into add(): a call per pixel, and floor() as a libm call (no SSE4.1 in the baseline),
+// were most of the QC's time.
+[[gnu::always_inline]] inline void QcAccumulator::count(float p, float z, int source) {
     min_ = std::min(min_, p);
     max_ = std::max(max_, p);
     ++pixels_;
     tail(p);
-    const double pct = 100.0 * double(p) / double(width_);
-    const double bin = std::floor(pct / FrameQc::kBinPct);
-    const int k = int(std::clamp(bin, double(FrameQc::kFirstBin), double(FrameQc::kLastBin)));
+    const double pct = double(p) * pct_per_px_;
+    // floor(pct / 0.1), clamped to the end bins.
+    const double x = std::clamp(pct * (1.0 / FrameQc::kBinPct), double(FrameQc::kFirstBin),
+                                double(FrameQc::kLastBin));
+    int k = int(x);
+    k -= x < double(k) ? 1 : 0;
     ++bins_[size_t(k - FrameQc::kFirstBin)];
-    if (pct < limits_.min_pct) ++below_;
-    if (pct > limits_.max_pct) ++above_;
+    below_ += pct < limits_.min_pct ? 1 : 0;
+    above_ += pct > limits_.max_pct ? 1 : 0;
     if (source < 0 || size_t(source) >= sources_.size()) return;
     Source& s = sources_[size_t(source)];
-    if (s.pixels++ == 0) {
-        s.pmin = s.pmax = p;
-        s.zmin = s.zmax = z;
-    }
+    ++s.pixels;
     s.pmin = std::min(s.pmin, p);
     s.pmax = std::max(s.pmax, p);
     s.zmin = std::min(s.zmin, z);

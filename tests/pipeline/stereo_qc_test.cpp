@@ -6,6 +6,7 @@
 #include <OpenEXR/ImfDoubleAttribute.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfMultiPartInputFile.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <gtest/gtest.h>
 
@@ -252,7 +253,7 @@ TEST_F(StereoQc, AutoFloatingWindowMasksExactlyTheViolation) {
 // The QC does not depend on the thread count or the block size, and the outputs' headers carry
 // the stats' figures.
 TEST_F(StereoQc, FiguresDoNotDependOnThreadsAndReachTheHeaders) {
-    const std::string shot = scene(-3.0, 8.0, {{"deep", true}});
+    const std::string shot = scene(-3.0, 8.0, {{"deep", true}, {"stereo", "out/stereo.exr"}});
     const FrameResult one = run(shot, 1);
     const FrameResult four = run(shot, 4);
     EXPECT_EQ(one.qc->to_json(), four.qc->to_json());
@@ -264,6 +265,25 @@ TEST_F(StereoQc, FiguresDoNotDependOnThreadsAndReachTheHeaders) {
             EXPECT_EQ(a->value(), value) << file << " " << name;
         }
     }
+    Imf::MultiPartInputFile stereo((dir_ / "out/stereo.exr").string().c_str());
+    ASSERT_EQ(stereo.parts(), 2);
+    for (int part = 0; part < 2; ++part)
+        for (const auto& [name, value] : four.qc->header_numbers()) {
+            const auto* a = stereo.header(part).findTypedAttribute<Imf::DoubleAttribute>(name);
+            ASSERT_TRUE(a) << "stereo part " << part << " " << name;
+            EXPECT_EQ(a->value(), value) << "stereo part " << part << " " << name;
+        }
+    // Every pixel is opaque: the parallax channel (at Z) is the QC's parallax (at alpha 0.5),
+    // so its extremes over both eyes are the QC's.
+    float lo = 1e30f, hi = -1e30f;
+    for (const char* eye : {"out/left.exr", "out/right.exr"}) {
+        const FlatImage img = read_flat_exr((dir_ / eye).string());
+        const int P = img.find("parallax");
+        ASSERT_GE(P, 0);
+        for (float v : img.channels[size_t(P)].values) lo = std::min(lo, v), hi = std::max(hi, v);
+    }
+    EXPECT_EQ(lo, float(four.qc->px.min));
+    EXPECT_EQ(hi, float(four.qc->px.max));
     Imf::InputFile deep((dir_ / "out/left.deep.exr").string().c_str());
     EXPECT_EQ(
         deep.header().typedAttribute<Imf::StringAttribute>("multirig:floating_window").value(),

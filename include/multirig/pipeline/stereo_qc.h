@@ -34,6 +34,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -116,9 +117,10 @@ class QcAccumulator {
     FrameQc finish() const;
 
   private:
+    static constexpr float kInf = std::numeric_limits<float>::infinity();
     struct Source {
         uint64_t pixels = 0;
-        float pmin, pmax, zmin, zmax;
+        float pmin = kInf, pmax = -kInf, zmin = kInf, zmax = -kInf;
     };
     struct Edge {
         std::vector<char> rows;  // left/right: per row; top/bottom: per column
@@ -136,10 +138,15 @@ class QcAccumulator {
     std::vector<Source> sources_;
     std::array<Edge, 4> edges_;      // left, right, top, bottom
     size_t tail_size_;               // values kept of each tail
-    std::vector<float> low_, high_;  // max-heap of the smallest, min-heap of the largest
+    // The smallest and the largest values so far (at least tail_size_ each, once there are that
+    // many; unordered), and the cuts a value must pass to join them.
+    std::vector<float> low_, high_;
+    float low_cut_ = std::numeric_limits<float>::infinity();
+    float high_cut_ = -std::numeric_limits<float>::infinity();
     std::vector<uint64_t> bins_;     // kFirstBin .. kLastBin
     uint64_t pixels_ = 0, pixels_all_ = 0, below_ = 0, above_ = 0;
-    float min_ = 0.0f, max_ = 0.0f;
+    double pct_per_px_;  // 100 / W
+    float min_ = kInf, max_ = -kInf;
     int rows_ = 0;
 };
 
