@@ -11,7 +11,7 @@
 // screen, design.md 2) and in % of the width W (100 p / W).
 // - Extremes and percentiles: p001 is the value at nearest rank floor(0.001 (N - 1)) of the N
 //   counted values in increasing order, p999 at rank N - 1 - floor(0.001 (N - 1)); exact (the
-//   accumulator keeps the 0.1 % tails, memory 0.2 % of a frame's pixels).
+//   accumulator keeps the 0.1 % tails: at most 0.4 % of the pixels, as floats).
 // - Histogram: counts in bins of 0.1 % of the width, bin k = [0.1 k, 0.1 (k+1)) %; the end bins
 //   (k = -1000, 999) also hold everything beyond -100 % / +100 %.
 // - Window violations (left and right edges): a left-eye pixel at column i whose point the right
