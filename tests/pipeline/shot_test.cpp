@@ -100,6 +100,58 @@ TEST(Shot, ErrorsNameTheFileAndJsonPath) {
     EXPECT_EQ(error_of(j), "/shots/a/shot.json: extra: unknown key");
 }
 
+// The stereo QC's keys (docs/qc.md): the presets' numbers, and each bad value one message.
+TEST(Shot, QcLimitsAndFloatingWindow) {
+    json j = example();
+    Shot s = parse_shot(j, "/shots/a/shot.json");
+    EXPECT_EQ(s.qc.preset, "tv");
+    EXPECT_EQ(s.qc.min_pct, -1.0);
+    EXPECT_EQ(s.qc.max_pct, 2.0);
+    EXPECT_EQ(s.qc.excursion_min_pct, -2.5);
+    EXPECT_EQ(s.qc.excursion_max_pct, 4.0);
+    EXPECT_FALSE(s.output.floating_window.on());
+    j["qc"] = {{"limits", "cinema"}, {"screen_width_m", 9.144}};  // 30 ft
+    j["output"]["floating_window"] = "auto";
+    s = parse_shot(j, "/shots/a/shot.json");
+    EXPECT_NEAR(s.qc.max_pct, 100 * 0.065 / 9.144, 1e-12);  // 0.71 %
+    EXPECT_NEAR(s.qc.min_pct, -2.5 * 100 * 0.065 / 9.144, 1e-12);
+    EXPECT_FALSE(s.qc.has_excursions());
+    EXPECT_EQ(s.output.floating_window.mode, FloatingWindowSetting::Mode::Auto);
+    j["qc"] = {{"min_pct", -1.5}, {"max_pct", 2.5}};
+    j["output"]["floating_window"] = 1024;  // half of 2048
+    s = parse_shot(j, "/shots/a/shot.json");
+    EXPECT_EQ(s.qc.preset, "numbers");
+    EXPECT_EQ(s.qc.max_pct, 2.5);
+    EXPECT_EQ(s.output.floating_window.px, 1024);
+    const std::vector<std::pair<json, std::string>> bad = {
+        {{{"limits", "imax"}}, "qc.limits: 'imax' is not one of tv, cinema, numbers"},
+        {{{"min_pct", 1}, {"max_pct", 1}}, "qc.min_pct: must be below max_pct (1 >= 1)"},
+        {{{"min_pct", 1}}, "qc.max_pct: missing"},
+        {{{"limits", "cinema"}}, "qc.screen_width_m: missing"},
+        {{{"limits", "cinema"}, {"screen_width_m", 0}}, "qc.screen_width_m: must be > 0 (metres)"},
+        {{{"limits", "cinema"}, {"screen_width_m", 9}, {"negative_factor", -1}},
+         "qc.negative_factor: must be > 0"},
+        {{{"limits", "tv"}, {"max_pct", 1}}, "qc.max_pct: is only for \"limits\": \"numbers\""},
+        {"tv", "qc: must be an object"},
+        {{{"limit", "tv"}}, "qc.limit: unknown key"},
+    };
+    for (const auto& [qc, message] : bad) {
+        json k = example();
+        k["qc"] = qc;
+        EXPECT_EQ(error_of(k), "/shots/a/shot.json: " + message) << qc.dump();
+    }
+    for (const auto& [window, message] : std::vector<std::pair<json, std::string>>{
+             {1025, "output.floating_window: 1025 px is wider than half the image (1024 px)"},
+             {-1,
+              "output.floating_window: must be a width in whole pixels (0 or more) or \"auto\""},
+             {2.5,
+              "output.floating_window: must be a width in whole pixels (0 or more) or \"auto\""}}) {
+        json k = example();
+        k["output"]["floating_window"] = window;
+        EXPECT_EQ(error_of(k), "/shots/a/shot.json: " + message) << window.dump();
+    }
+}
+
 // The rules every output name obeys (docs/shot-file.md, "Outputs"), each an error naming the
 // output's JSON path.
 TEST(Shot, OutputNamesFollowTheRules) {
