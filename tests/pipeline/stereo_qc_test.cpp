@@ -13,9 +13,11 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "multirig/base/error.h"
 #include "multirig/io/exr_writer.h"
 #include "multirig/io/flat_exr_reader.h"
 #include "multirig/pipeline/frame_job.h"
@@ -206,6 +208,41 @@ TEST_F(StereoQc, SphereAcrossTheLeftEdgeViolatesIt) {
     EXPECT_TRUE(inside.qc->window_ok);
 }
 
+// Mirrored: across the right edge, the right-eye pixels whose point the left eye sees right of
+// its frame (i + 0.5 - p > W) violate it, and "auto" masks the right eye's last columns.
+TEST_F(StereoQc, SphereAcrossTheRightEdgeViolatesIt) {
+    const double sx = (CX / F) * 8.0;
+    const FrameResult r = run(scene(sx, 8.0, {{"floating_window", "auto"}}));
+    int window = 0;
+    double worst = 0;
+    for (int y = 0; y < H; ++y)
+        for (int i = 0; i < W; ++i) {
+            const double p = expected_parallax(1, i, y);
+            if (i + 0.5 - p > W) {
+                window = std::max(window, W - i);
+                worst = std::min(worst, p);
+            }
+        }
+    ASSERT_GT(window, 0);
+    // The output is masked: its QC has no right violation, and the masks are the measured ones.
+    EXPECT_EQ(r.qc->window.right_px, window);
+    EXPECT_EQ(r.qc->window.left_px, 0);
+    for (const WindowViolation& v : r.qc->window_violations) EXPECT_NE(v.edge, "right");
+    const FlatImage right = read_flat_exr((dir_ / "out/right.exr").string());
+    const int A = right.find("A"), R = right.find("R");
+    for (int y = 0; y < H; ++y) {
+        EXPECT_EQ(right.at(A, W - window, y), 1.0f);
+        EXPECT_EQ(right.at(R, W - window, y), 0.0f);
+        EXPECT_NE(right.at(R, W - window - 1, y), 0.0f);  // the sphere or the wall
+    }
+    // Unmasked, the measure is the analytic one.
+    const FrameResult plain = run(scene(sx, 8.0));
+    ASSERT_FALSE(plain.qc->window_violations.empty());
+    EXPECT_EQ(plain.qc->window_violations[0].edge, "right");
+    EXPECT_EQ(plain.qc->window_violations[0].window_px, window);
+    EXPECT_NEAR(plain.qc->window_violations[0].worst_px, worst, 1e-3);
+}
+
 // "auto" masks exactly the violation's columns of the left eye (black, opaque, no depth), leaves
 // the rest and the right eye as they were, and the output's QC no longer finds the violation.
 TEST_F(StereoQc, AutoFloatingWindowMasksExactlyTheViolation) {
@@ -288,6 +325,36 @@ TEST_F(StereoQc, FiguresDoNotDependOnThreadsAndReachTheHeaders) {
     EXPECT_EQ(
         deep.header().typedAttribute<Imf::StringAttribute>("multirig:floating_window").value(),
         "not applied: the deep output is left as it is");
+}
+
+// A stamp's "qc" read back: the figures round-trip, and any field of the wrong type anywhere is
+// an Error naming it (the qc command and the report then measure again or say so), never another
+// exception.
+TEST_F(StereoQc, StampFiguresReadBackOrAreRefused) {
+    const FrameResult r = run(scene(-(CX / F) * 8.0, 8.0));
+    const json good = r.qc->to_json();
+    EXPECT_EQ(frame_qc_from_json(good, "qc").to_json(), good);
+    std::vector<json::json_pointer> paths;
+    const std::function<void(const json&, const json::json_pointer&)> walk =
+        [&](const json& j, const json::json_pointer& at) {
+            paths.push_back(at);
+            if (j.is_object())
+                for (const auto& [k, v] : j.items()) walk(v, at / k);
+            if (j.is_array())
+                for (size_t k = 0; k < j.size() && k < 3; ++k) walk(j[k], at / k);
+        };
+    walk(good, json::json_pointer());
+    for (const json::json_pointer& at : paths)
+        for (const json& wrong : {json("x"), json::array(), json::object(), json(-1.5)}) {
+            json bad = good;
+            bad[at] = wrong;
+            try {
+                frame_qc_from_json(bad, "qc");
+            } catch (const Error&) {
+            } catch (const std::exception& e) {
+                ADD_FAILURE() << at.to_string() << " = " << wrong.dump() << ": " << e.what();
+            }
+        }
 }
 
 // The percentiles are the nearest-rank values (one pass, exact), whatever the order the pixels
