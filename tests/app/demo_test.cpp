@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "multirig/io/png_reader.h"
+#include "support/frame_sequence.h"
 #include "support/test_support.h"
 
 namespace multirig {
@@ -151,6 +152,17 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     check_holes_crop(dir, stats["holes_crop"]);
     check_unclipped_warning(stats);
 
+    // README.txt states the main shot's stereo QC verdict under tv, the one `multirig qc` gives.
+    const std::string readme = test::file_bytes(dir / "README.txt");
+    EXPECT_NE(readme.find("Stereo QC of shot.json (docs/qc.md, `multirig qc shot.json`) under tv: "
+                          "-1 % .. +2 %"),
+              std::string::npos)
+        << readme;
+    const bool within = readme.find("WITHIN the limits") != std::string::npos;
+    EXPECT_NE(within, readme.find("OUTSIDE the limits") != std::string::npos) << readme;
+    r = run_cli("qc '" + (dir / "shot.json").string() + "' --threads 2", 120);
+    EXPECT_EQ(r.exit_code, within ? 0 : 1) << r.out << r.err;
+
     // The shot reruns from anywhere and gives the same pixels.
     fs::copy_file(dir / "left.exr", tmp / "left.orig.exr");
     fs::copy_file(dir / "right.exr", tmp / "right.orig.exr");
@@ -202,6 +214,7 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     EXPECT_NE(r.err.find("truth: unchanged, skipped"), std::string::npos) << r.err;
     EXPECT_EQ(r.err.find("rendering"), std::string::npos) << r.err;
     EXPECT_EQ(r.err.find("compositing"), std::string::npos) << r.err;
+    EXPECT_EQ(test::file_bytes(dir / "README.txt"), readme);  // the verdict from the stamps
     // Another spp is another render: not skipped.
     r = run_cli("demo -o '" + dir.string() + "' --size 128x54 --spp 1 --threads 2", 120);
     ASSERT_EQ(r.exit_code, 0) << r.err;
