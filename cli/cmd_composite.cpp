@@ -104,7 +104,12 @@ void run(const CompositeArgs& a) {
 
     if (!a.stats.empty()) check_range_side_file(shot, frames, {"--stats", a.stats, a.stats});
 
-    for (int frame : frames) check_stats_file(a.stats, shot, frame);
+    // Per frame, through the file system: a long range takes a while (100000 frames: a minute),
+    // so a stop request is honoured here too, not only once the frames start.
+    for (int frame : frames) {
+        check_cancel(o.cancel);
+        check_stats_file(a.stats, shot, frame);
+    }
     Progress progress;
     int frame = 0;
     size_t index = 0;
