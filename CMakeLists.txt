@@ -28,6 +28,15 @@ pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 # OpenColorIO 2.1: the previews' display transform (io/display_transform.h). By pkg-config:
 # Debian 12's CMake package file sits in /usr/share/cmake and derives a wrong prefix from there.
 pkg_check_modules(OPENCOLORIO REQUIRED IMPORTED_TARGET OpenColorIO>=2.1)
+# cpp-httplib: the loopback server of `multirig tune` (app/tune_server.h). Debian's is split, a
+# header and a shared library built with OpenSSL, zlib and brotli: its pkg-config file gives the
+# definitions the header must be read with.
+pkg_check_modules(HTTPLIB IMPORTED_TARGET cpp-httplib)
+find_path(HTTPLIB_INCLUDE_DIR httplib.h HINTS ${HTTPLIB_INCLUDE_DIRS})
+if(NOT HTTPLIB_FOUND OR NOT HTTPLIB_INCLUDE_DIR)
+    message(FATAL_ERROR "multirig: cpp-httplib (httplib.h, cpp-httplib.pc) not found: install "
+                        "Debian's libcpp-httplib-dev (scripts/install-deps.sh)")
+endif()
 
 # Warnings (and sanitizers) for the project's own code only.
 add_library(multirig_warnings INTERFACE)
@@ -44,7 +53,16 @@ endif()
 # One folder per layer, one file per concept; the list is globbed so that adding a concept is adding
 # its file.
 file(GLOB_RECURSE MULTIRIG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-add_library(multirig STATIC ${MULTIRIG_SOURCES})
+# The tune page (src/app/tune_page/: HTML, CSS, JavaScript) built into the library as C++ bytes,
+# so that the page works offline and the binary needs no file beside it (app/tune_page.h).
+file(GLOB MULTIRIG_TUNE_PAGE CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/app/tune_page/*)
+set(MULTIRIG_TUNE_PAGE_CPP ${CMAKE_BINARY_DIR}/generated/tune_page_assets.cpp)
+add_custom_command(OUTPUT ${MULTIRIG_TUNE_PAGE_CPP}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${MULTIRIG_TUNE_PAGE_CPP} -DDIR=${PROJECT_SOURCE_DIR}/src/app/tune_page
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+    DEPENDS ${MULTIRIG_TUNE_PAGE} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+    COMMENT "Embedding the tune page")
+add_library(multirig STATIC ${MULTIRIG_SOURCES} ${MULTIRIG_TUNE_PAGE_CPP})
 add_library(multirig::multirig ALIAS multirig)
 # The Python module links the static library into a shared object.
 set_target_properties(multirig PROPERTIES POSITION_INDEPENDENT_CODE ${MULTIRIG_PYTHON})
@@ -54,6 +72,10 @@ target_link_libraries(multirig
     PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore Imath::Imath TBB::tbb nlohmann_json::nlohmann_json
     PRIVATE PNG::PNG PkgConfig::OPENCOLORIO PkgConfig::LIBDEFLATE Threads::Threads
             multirig_warnings)
+# Only the server's file reads httplib.h (with the definitions Debian's library was built with).
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/app/tune_server.cpp PROPERTIES
+                            COMPILE_OPTIONS "${HTTPLIB_CFLAGS}")
+target_link_libraries(multirig PRIVATE ${HTTPLIB_LINK_LIBRARIES})
 
 file(GLOB MULTIRIG_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
 add_executable(multirig_cli ${MULTIRIG_CLI_SOURCES})

@@ -9,6 +9,8 @@ file(GLOB MULTIRIG_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/su
 add_library(multirig_test_support STATIC ${MULTIRIG_TEST_SUPPORT})
 target_include_directories(multirig_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(multirig_test_support PUBLIC multirig GTest::gtest multirig_warnings)
+# The tune server's tests talk to it with cpp-httplib's client.
+target_link_libraries(multirig_test_support PUBLIC PkgConfig::HTTPLIB)
 target_compile_definitions(multirig_test_support PUBLIC
     MULTIRIG_TEST_DATA="${MULTIRIG_TEST_DATA}"
     MULTIRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -1,10 +1,13 @@
 """Shared fixtures: the CLI (the oracle every test compares with), the real test data, and small
 castle renders made once per pytest process."""
 
+import contextlib
 import json
 import os
 import pathlib
+import re
 import shutil
+import signal
 import subprocess
 
 import pytest
@@ -108,3 +111,24 @@ def inspect_json(path):
 
 def which(tool):
     return shutil.which(tool)
+
+
+@contextlib.contextmanager
+def tune_server(*args, cwd=None):
+    """Runs `multirig tune ARGS` for the block: yields the URL it printed (its token in it) and
+    the process; then stops it with SIGTERM, as Ctrl-C would, and asserts that it exits 0."""
+    p = subprocess.Popen([CLI, "tune", *map(str, args)], cwd=cwd, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        line = p.stdout.readline().strip()  # the URL line, or "" when it ended first
+        m = re.fullmatch(r"multirig: tune: (http://127\.0\.0\.1:\d+/\?token=[0-9a-f]{32})", line)
+        if not m:
+            p.kill()
+            raise AssertionError(f"multirig tune printed {line!r}: {p.communicate()[1]}")
+        yield m.group(1), p
+    finally:
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+        err = p.communicate(timeout=60)[1]
+    assert p.returncode == 0, err
+    assert "multirig: tune: stopped" in err, err

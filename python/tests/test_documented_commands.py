@@ -10,10 +10,11 @@ import pathlib
 import re
 import shlex
 import subprocess
+import urllib.request
 
 import pytest
 
-from conftest import BUILD, CLI, SOURCE, demo_shot_dict, run_cli
+from conftest import BUILD, CLI, SOURCE, demo_shot_dict, run_cli, tune_server
 
 DOCS = [SOURCE / "README.md", *sorted((SOURCE / "docs").glob("*.md"))]
 
@@ -151,6 +152,13 @@ def test_documented_command_runs(workdir, where, text):
     python = re.match(r"^(\S+=\S+\s+)*(/usr/bin/)?python3 -c ", text)
     command = text if python else adapt(synopsis_to_command(text))
     command = re.sub(r"^(build/)?multirig\s", "build/multirig ", command)
+    if re.match(r"^build/multirig tune\s", command):
+        # A server runs until stopped: it is started, its page fetched with the printed token,
+        # and stopped with SIGTERM (tune_server asserts a clean exit).
+        with tune_server(*shlex.split(command)[2:], cwd=workdir) as (url, _):
+            with urllib.request.urlopen(url, timeout=30) as page:
+                assert page.status == 200 and b"multirig tune" in page.read(), where
+        return
     env = dict(os.environ, PYTHONPATH=str(BUILD / "python"))
     p = subprocess.run(["bash", "-c", command], cwd=workdir, env=env, capture_output=True,
                        text=True, timeout=300)

@@ -82,6 +82,25 @@ bool png_row(png_structp png, png_bytep row) {
     png_write_row(png, row);
     return true;
 }
+void append_bytes(png_structp png, png_bytep data, png_size_t size) {
+    static_cast<std::string*>(png_get_io_ptr(png))->append(reinterpret_cast<char*>(data), size);
+}
+void no_flush(png_structp) {}
+bool png_memory(png_structp png, png_infop info, std::string* out, const unsigned char* pixels,
+                int w, int h, int channels, int level) {
+    if (setjmp(png_jmpbuf(png))) return false;
+    png_set_write_fn(png, out, append_bytes, no_flush);
+    png_set_compression_level(png, level);
+    png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
+    png_set_IHDR(png, info, png_uint_32(w), png_uint_32(h), 8,
+                 channels == 4 ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int y = 0; y < h; ++y)
+        png_write_row(png, const_cast<png_bytep>(pixels) + size_t(y) * size_t(w) * size_t(channels));
+    png_write_end(png, info);
+    return true;
+}
 bool png_end(png_structp png, png_infop info) {
     if (setjmp(png_jmpbuf(png))) return false;
     png_write_end(png, info);
@@ -170,6 +189,23 @@ void PngWriter::close() {
 void PngWriter::finish() {
     close();
     impl_->out.commit();
+}
+
+std::string encode_png(const unsigned char* pixels, int width, int height, int channels,
+                       int level) {
+    if (width <= 0 || height <= 0 || width > (1 << 24) || height > (1 << 24) ||
+        (channels != 3 && channels != 4) || level < 0 || level > 9)
+        throw Error("PNG", "cannot encode a " + std::to_string(width) + "x" +
+                               std::to_string(height) + "x" + std::to_string(channels) +
+                               " PNG at level " + std::to_string(level));
+    char message[256] = "";
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, message, on_error, on_warning);
+    png_infop info = png ? png_create_info_struct(png) : nullptr;
+    std::string out;
+    const bool ok = info && png_memory(png, info, &out, pixels, width, height, channels, level);
+    png_destroy_write_struct(&png, info ? &info : nullptr);
+    if (!ok) throw Error("PNG", std::string("cannot encode") + (message[0] ? ": " : "") + message);
+    return out;
 }
 
 void write_png(const std::string& path, const FlatImage& image, bool keep_alpha,

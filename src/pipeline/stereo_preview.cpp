@@ -29,6 +29,20 @@ void eye_row(const FlatImage& img, int y, int width, float* out) {
 }
 }  // namespace
 
+void stereo_display_row(const FlatImage& left, const FlatImage& right, int y, int width,
+                        const DisplayTransform& display, float* sbs, float* anaglyph) {
+    eye_row(left, y, width, sbs);
+    eye_row(right, y, width, sbs + 3 * width);
+    display.apply(sbs, size_t(2 * width));
+    if (!anaglyph) return;
+    // Red from the left eye as shown, green and blue from the right eye as shown.
+    for (int x = 0; x < width; ++x) {
+        anaglyph[3 * x] = sbs[3 * x];
+        anaglyph[3 * x + 1] = sbs[3 * (width + x) + 1];
+        anaglyph[3 * x + 2] = sbs[3 * (width + x) + 2];
+    }
+}
+
 void StereoPreviewWriter::write_rows(const FlatImage& left, const FlatImage& right) {
     const Bounds& d = left.data_window;
     if (right.data_window != d || d.width() != width_)
@@ -38,17 +52,9 @@ void StereoPreviewWriter::write_rows(const FlatImage& left, const FlatImage& rig
     sbs_rows_.resize(size_t(d.height()) * sbs_row);
     anaglyph_rows_.resize(size_t(d.height()) * anaglyph_row);
     parallel_rows(d.y0, d.y1, threads_, [&](int y) {
-        float* sbs = sbs_rows_.data() + size_t(y - d.y0) * sbs_row;
-        eye_row(left, y, width_, sbs);
-        eye_row(right, y, width_, sbs + 3 * width_);
-        display_.apply(sbs, size_t(2 * width_));
-        // Red from the left eye as shown, green and blue from the right eye as shown.
-        float* ana = anaglyph_rows_.data() + size_t(y - d.y0) * anaglyph_row;
-        for (int x = 0; x < width_; ++x) {
-            ana[3 * x] = sbs[3 * x];
-            ana[3 * x + 1] = sbs[3 * (width_ + x) + 1];
-            ana[3 * x + 2] = sbs[3 * (width_ + x) + 2];
-        }
+        stereo_display_row(left, right, y, width_, display_,
+                           sbs_rows_.data() + size_t(y - d.y0) * sbs_row,
+                           anaglyph_rows_.data() + size_t(y - d.y0) * anaglyph_row);
     });
     for (int y = 0; y < d.height(); ++y) {
         sbs_->write_display_row(sbs_rows_.data() + size_t(y) * sbs_row, nullptr);

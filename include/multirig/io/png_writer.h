@@ -43,6 +43,13 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
+/// A PNG in memory of 8-bit pixels already display-referred and quantised: `pixels` holds
+/// `height` rows of `width` pixels of `channels` bytes (3: RGB, 4: RGBA, straight alpha), top to
+/// bottom. `level` is zlib's (0-9: 1 is fast, what a live page wants); no filter, no text chunk.
+/// Error("PNG", ...) for a bad size or a libpng failure.
+std::string encode_png(const unsigned char* pixels, int width, int height, int channels,
+                       int level);
+
 /// Writes the data window of `image` (channels R, G, B, A; missing G/B = R, missing A = 1).
 void write_png(const std::string& path, const FlatImage& image, bool keep_alpha,
                const DisplayTransform& display = DisplayTransform());

@@ -46,6 +46,13 @@ private:
     std::vector<float> sbs_rows_, anaglyph_rows_;  // a block's display RGB, interleaved
 };
 
+/// Row y of a stereo pair as the previews show it (the one rule of both files and the tune page):
+/// `sbs` gets 2 * width display-referred RGB triples (left | right, each through `display`),
+/// `anaglyph` (may be null) width triples: red of the left eye as shown, green and blue of the
+/// right as shown. Both eyes' data windows hold row y and `width` columns from their x0.
+void stereo_display_row(const FlatImage& left, const FlatImage& right, int y, int width,
+                        const DisplayTransform& display, float* sbs, float* anaglyph);
+
 /// Both previews of a whole stereo pair (the data windows, which must be equal).
 void write_stereo_previews(const std::string& prefix, const FlatImage& left,
                            const FlatImage& right,

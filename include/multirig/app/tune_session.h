@@ -1,0 +1,149 @@
+// What `multirig tune` does for its page (docs/tune.md), without the HTTP (tune_server.h): one
+// frame's renders read once and kept (pipeline/frame_session.h, SessionRows::Keep), recomposited
+// with the blend values the page sends, through the same Compositor as `multirig composite`, so
+// that a full image is the CLI's bit for bit.
+//
+//   values (JSON) -> check: each blend through the shot's own parser (parse_blend_settings,
+//   validate_blends) and analyze's p_c(z) (a tension that reverses depth is refused, with the
+//   range that does not) -> composite: every row, or every k-th (each row is its own slice, so
+//   a preview's rows are exact) -> view: the display-referred RGBA the page draws.
+//
+// Save writes the changed blend keys back into the shot file (other keys and their order kept,
+// a temporary file renamed into place); Save as writes a new shot file beside it under the output
+// rules (never one of the shot's inputs or outputs).
+//
+// Thread safety: check(), draft_save() and the const accessors may run on any thread at once;
+// composite(), view() of a composite and save() one at a time (the server holds its lock).
+// Memory: the frame's samples, plus at most kTuneCachedImages whole-frame composites.
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "multirig/pipeline/frame_session.h"
+
+namespace multirig {
+
+/// What the page shows of a composite (docs/tune.md, "Views").
+enum class TuneView {
+    Anaglyph,    ///< red/cyan, as the anaglyph preview
+    SideBySide,  ///< left | right (the page's wiggle alternates its halves)
+    Left,
+    Right,
+    Difference,  ///< |tuned - hard cut at mid-blend| of the left eye, as shown, x4
+    Parallax,    ///< the parallax channel of the left eye as a heat map (blue: in front)
+};
+const char* to_string(TuneView view);
+/// "anaglyph", "sbs", "left", "right", "difference", "parallax"; Error(where, ...) otherwise.
+TuneView parse_tune_view(const std::string& text, const std::string& where);
+
+/// A value the shot file would refuse: the control it belongs to ("blends[0].start",
+/// "blends[0]" for the blend as a whole, "blends" for the list) and the parser's own message.
+struct TuneRefusal {
+    std::string field, message;
+};
+
+struct TuneCheck {
+    std::vector<BlendSettings> blends;  ///< the values, when ok()
+    std::vector<TuneRefusal> refusals;
+    /// analysis_json of the values (p_c(z) of each blend, the rigs' clipping planes); null when
+    /// they do not parse or validate.
+    nlohmann::json analysis;
+    bool ok() const { return refusals.empty(); }
+};
+
+/// A view as the page draws it: 8-bit RGBA, straight alpha 255, rows top to bottom.
+struct TuneImage {
+    int width = 0, height = 0;
+    std::vector<unsigned char> rgba;
+    /// TuneView::Parallax: the legend's range in pixels (the map is symmetric, [-max, max]).
+    double parallax_max = 0;
+};
+
+/// Whole-frame composites a session keeps (the current values and the hard cut of Difference).
+inline constexpr size_t kTuneCachedImages = 2;
+
+class TuneSession {
+  public:
+    /// Loads the shot (Error as load_shot), reads and keeps `frame`'s rows, and composites the
+    /// shot's own blends once (the depth histogram, the first full-frame time).
+    TuneSession(const std::string& shot_file, int frame, const FrameJobOptions& options);
+    ~TuneSession();
+
+    /// The shot as its file says (after Save as: the new file).
+    const Shot& shot() const { return *file_shot_; }
+    int frame() const { return frame_; }
+    int width() const;
+    int height() const;
+    const FrameJobOptions& options() const { return session_->options(); }
+    /// The blends as saved last (the file's).
+    const std::vector<BlendSettings>& saved() const { return saved_; }
+    /// Seconds the last whole-frame composite took (what the preview's row step is made from).
+    double full_seconds() const { return full_seconds_; }
+    /// The preview's row step: about kPreviewSeconds of compositing, at least 1.
+    int preview_step() const;
+    static constexpr double kPreviewSeconds = 0.04;
+
+    /// The page's description of the session: shot file, frame, size, the rigs (name,
+    /// interaxial, convergence or HIT), the saved blends, the depth histogram of the first
+    /// composite (log-spaced depths of the first visible sample, both eyes), and "qc": null
+    /// (the stereo QC figures, when they exist).
+    nlohmann::json state() const;
+
+    /// Checks the page's values, {"blends": [{start, end, shape, ...}, ...]}, as the shot file's
+    /// blends would be (never throws on a bad value: a refusal).
+    TuneCheck check(const nlohmann::json& values) const;
+
+    /// Both eyes composited with `blends` (checked) over `rows`, from the cache when these values
+    /// were composited last in whole; `cancel` is checked before each block (Cancelled).
+    std::shared_ptr<const FrameImages> composite(const std::vector<BlendSettings>& blends,
+                                                 const RowSubset& rows, const CancelFlag* cancel);
+    /// `blends` with every shape hard (the traditional cut at mid-blend, design.md 3.1).
+    static std::vector<BlendSettings> hard_cut(std::vector<BlendSettings> blends);
+
+    /// `view` of `eyes` (`hard`: the hard cut's, for Difference) over the rows of `rows`, each
+    /// `column_step` columns averaged into one: (W / column_step) x rows.count(H) pixels.
+    TuneImage view(TuneView view, const FrameImages& eyes, const FrameImages* hard,
+                   const RowSubset& rows, int column_step) const;
+
+    /// A Save the page shows before it is confirmed.
+    struct SaveDraft {
+        std::string file;                  ///< the file it writes
+        std::string text;                  ///< the file's new text
+        std::string diff;                  ///< its lines that change ("-" old, "+" new)
+        std::vector<std::string> changed;  ///< "blends[0].start: 20 -> 25"
+        std::vector<BlendSettings> blends;
+    };
+    /// Save (name empty: the shot file) or Save as (a bare file name in the shot's folder,
+    /// ".json", none of the shot's inputs or outputs, not an existing file): the shot file's
+    /// JSON with the blend keys that differ from saved() replaced, other keys and their order
+    /// kept, checked by parse_shot. Error(where, ...) for a refused name.
+    SaveDraft draft_save(const std::vector<BlendSettings>& blends,
+                         const std::string& name = "") const;
+    /// Writes a draft (temporary file, renamed into place); its blends become saved(), and after
+    /// Save as its file becomes the session's shot file.
+    void save(const SaveDraft& draft);
+
+  private:
+    struct Cached {
+        std::string key;
+        std::shared_ptr<const FrameImages> images;
+    };
+    std::unique_ptr<Shot> file_shot_;     // as the file says
+    std::unique_ptr<Shot> session_shot_;  // the same with the parallax channel (heat map)
+    std::unique_ptr<FrameSession> session_;
+    DisplayTransform display_;  // the previews' (the run's, else the shot's output.ocio)
+    int frame_;
+    std::vector<BlendSettings> saved_;
+    std::vector<Cached> cache_;  // most recent first, at most kTuneCachedImages
+    double full_seconds_ = 0;
+    nlohmann::json histogram_;
+};
+
+/// The lines of `after` that differ from `before`, as a unified-style listing ("-" / "+" lines
+/// with one line of context, "@@ line N" before each change).
+std::string line_diff(const std::string& before, const std::string& after);
+
+}  // namespace multirig

@@ -1,0 +1,456 @@
+#include "multirig/app/tune_server.h"
+
+#include <arpa/inet.h>
+#include <httplib.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include "multirig/app/tune_page.h"
+#include "multirig/base/error.h"
+#include "multirig/base/json.h"
+#include "multirig/io/png_writer.h"
+#include "multirig/pipeline/frame_job.h"
+
+namespace multirig {
+
+using nlohmann::json;
+
+std::string random_token() {
+    std::random_device rd;
+    std::string out;
+    for (int k = 0; k < 4; ++k) {
+        char hex[9];
+        std::snprintf(hex, sizeof hex, "%08x", unsigned(rd()));
+        out += hex;
+    }
+    return out;
+}
+
+bool same_token(std::string_view a, std::string_view b) {
+    // Every byte of the longer compared (the length is no secret: 32 hex digits).
+    size_t diff = a.size() ^ b.size();
+    for (size_t k = 0; k < std::max(a.size(), b.size()); ++k)
+        diff |= size_t((k < a.size() ? uint8_t(a[k]) : 0) ^ (k < b.size() ? uint8_t(b[k]) : 0));
+    return diff == 0;
+}
+
+namespace {
+
+bool ip_literal(const std::string& text) {
+    unsigned char buf[16];
+    return inet_pton(AF_INET, text.c_str(), buf) == 1 ||
+           inet_pton(AF_INET6, text.c_str(), buf) == 1;
+}
+
+std::string machine_name() {
+    char name[256] = "";
+    if (gethostname(name, sizeof name - 1) != 0) return "";
+    return name;
+}
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+void send_json(httplib::Response& res, const json& j, int status = 200) {
+    res.status = status;
+    res.set_content(j.dump(), "application/json");
+}
+void send_error(httplib::Response& res, int status, const std::string& message) {
+    send_json(res, {{"error", message}}, status);
+}
+
+json refusals_json(const TuneCheck& c) {
+    json r = json::array();
+    for (const TuneRefusal& f : c.refusals)
+        r.push_back({{"field", f.field}, {"message", f.message}});
+    return {{"refusals", r}, {"analysis", c.analysis}};
+}
+
+// The request's JSON body, or Error("request body", ...).
+json body_json(const httplib::Request& req) { return parse_json_text(req.body, "request body"); }
+
+int step_param(const httplib::Request& req, int automatic) {
+    if (!req.has_param("step")) return 1;
+    const std::string s = req.get_param_value("step");
+    if (s == "auto") return automatic;
+    if (s.empty() || s.size() > 2 || s.find_first_not_of("0123456789") != std::string::npos)
+        throw Error("step", "must be auto or a number 1-64, not " + printable(s.substr(0, 16)));
+    const int n = std::stoi(s);
+    if (n < 1 || n > 64) throw Error("step", "must be auto or a number 1-64, not " + s);
+    return n;
+}
+
+const char* content_type(std::string_view name) {
+    if (name.ends_with(".css")) return "text/css; charset=utf-8";
+    if (name.ends_with(".js")) return "text/javascript; charset=utf-8";
+    return "text/html; charset=utf-8";
+}
+
+}  // namespace
+
+bool loopback_address(const std::string& address) {
+    if (address == "localhost" || address == "::1") return true;
+    in_addr a{};
+    return inet_pton(AF_INET, address.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
+}
+
+bool tune_host_allowed(std::string_view host, int port, bool any_name, std::string_view machine) {
+    const std::string suffix = ":" + std::to_string(port);
+    if (host.size() <= suffix.size() || !host.ends_with(suffix)) return false;
+    std::string name(host.substr(0, host.size() - suffix.size()));
+    if (name.size() > 2 && name.front() == '[' && name.back() == ']')
+        name = name.substr(1, name.size() - 2);
+    if (name == "localhost" || ip_literal(name)) return true;
+    return any_name && !machine.empty() && name == machine;
+}
+
+struct TuneServer::Impl {
+    TuneSession& session;
+    TuneServerOptions options;
+    std::string token, machine;
+    bool any_name = false;
+    int port = 0;
+    httplib::Server http;
+
+    std::mutex state_mutex;      // check, state, save: the session's quick calls
+    std::mutex composite_mutex;  // one composite at a time
+    std::atomic<uint64_t> generation{0};
+    std::mutex flight_mutex;
+    CancelFlag* in_flight = nullptr;             // the running composite's flag
+    std::shared_ptr<const FrameImages> current;  // the last whole frame of the page's values
+    std::atomic<double> last_send_ms{0};
+
+    // The frame job (Composite frame).
+    std::thread job;
+    std::atomic<bool> job_running{false};
+    std::atomic<int> job_done{0}, job_total{0};
+    std::mutex job_mutex;
+    json job_state{{"state", "idle"}};
+
+    Impl(TuneSession& s, const TuneServerOptions& o, std::string t)
+        : session(s), options(o), token(std::move(t)) {}
+    ~Impl() {
+        if (job.joinable()) job.join();
+    }
+
+    bool allowed(const httplib::Request& req, httplib::Response& res) const;
+    void routes();
+    void render(const httplib::Request& req, httplib::Response& res);
+    void save(const httplib::Request& req, httplib::Response& res, bool as);
+    void start_frame_job(httplib::Response& res);
+    json job_json() {
+        std::lock_guard lock(job_mutex);
+        json j = job_state;
+        j["done"] = job_done.load();
+        j["total"] = job_total.load();
+        return j;
+    }
+};
+
+bool TuneServer::Impl::allowed(const httplib::Request& req, httplib::Response& res) const {
+    const std::string host = req.get_header_value("Host");
+    if (!tune_host_allowed(host, port, any_name, machine)) {
+        send_error(res, 403, "Host " + printable(host.substr(0, 64)) + " is not this server");
+        return false;
+    }
+    if (req.has_header("Origin")) {
+        const std::string origin = req.get_header_value("Origin");
+        if (origin.rfind("http://", 0) != 0 ||
+            !tune_host_allowed(std::string_view(origin).substr(7), port, any_name, machine)) {
+            send_error(res, 403, "Origin " + printable(origin.substr(0, 64)) + " is not this page");
+            return false;
+        }
+    }
+    const std::string given = req.has_header("X-Multirig-Token")
+                                  ? req.get_header_value("X-Multirig-Token")
+                                  : req.get_param_value("token");
+    if (!same_token(given, token)) {
+        send_error(res, 401, "missing or wrong token: open the URL multirig tune printed");
+        return false;
+    }
+    return true;
+}
+
+void TuneServer::Impl::routes() {
+    http.set_payload_max_length(kTuneMaxBody);
+    http.set_read_timeout(5);
+    http.set_write_timeout(10);
+    http.set_keep_alive_timeout(5);
+    http.set_default_headers({
+        {"Cache-Control", "no-store"},
+        {"X-Content-Type-Options", "nosniff"},
+        {"X-Frame-Options", "DENY"},
+        {"Referrer-Policy", "no-referrer"},
+        // The page fetches nothing but this server.
+        {"Content-Security-Policy",
+         "default-src 'self'; img-src 'self' blob: data:; connect-src 'self'; "
+         "frame-ancestors 'none'"},
+    });
+    http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+        return allowed(req, res) ? httplib::Server::HandlerResponse::Unhandled
+                                 : httplib::Server::HandlerResponse::Handled;
+    });
+    http.set_exception_handler(
+        [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+            try {
+                std::rethrow_exception(ep);
+            } catch (const Error& e) {
+                send_error(res, 400, e.what());
+            } catch (const Cancelled&) {
+                send_error(res, 503, "stopping");
+            } catch (const std::bad_alloc&) {
+                send_error(res, 503, "out of memory");
+            } catch (const std::exception& e) {
+                send_error(res, 500, e.what());
+            }
+        });
+    for (const char* name : {"index.html", "tune.css", "tune.js"}) {
+        const std::string path = std::string(name) == "index.html" ? "/" : "/" + std::string(name);
+        http.Get(path, [this, name](const httplib::Request&, httplib::Response& res) {
+            std::string bytes(*tune_page_asset(name));
+            // The page's own links carry the token (every request needs it).
+            for (size_t k; (k = bytes.find("__MULTIRIG_TOKEN__")) != std::string::npos;)
+                bytes.replace(k, 18, token);
+            res.set_content(bytes, content_type(name));
+        });
+    }
+    http.Get("/api/state", [this](const httplib::Request&, httplib::Response& res) {
+        json j;
+        {
+            std::lock_guard lock(state_mutex);
+            j = session.state();
+        }
+        j["job"] = job_json();
+        j["max_body"] = kTuneMaxBody;
+        send_json(res, j);
+    });
+    http.Post("/api/check", [this](const httplib::Request& req, httplib::Response& res) {
+        const json values = body_json(req);
+        std::lock_guard lock(state_mutex);
+        send_json(res, refusals_json(session.check(values)));
+    });
+    http.Post("/api/render",
+              [this](const httplib::Request& req, httplib::Response& res) { render(req, res); });
+    http.Get("/api/raw", [this](const httplib::Request& req, httplib::Response& res) {
+        const std::string eye = req.get_param_value("eye");
+        if (eye != "left" && eye != "right") throw Error("eye", "must be left or right");
+        std::lock_guard lock(composite_mutex);
+        if (!current) throw Error("raw", "no whole frame composited yet: render step 1 first");
+        const FlatImage& img = current->eyes[eye == "left" ? 0 : 1];
+        std::string bytes, names;
+        for (const FlatChannel& c : img.channels) {
+            names += (names.empty() ? "" : ",") + c.spec.name;
+            bytes.append(reinterpret_cast<const char*>(c.values.data()),
+                         c.values.size() * sizeof(float));
+        }
+        res.set_header("X-Multirig-Channels", names);
+        res.set_content(bytes, "application/octet-stream");
+    });
+    http.Post("/api/save", [this](const httplib::Request& req, httplib::Response& res) {
+        save(req, res, false);
+    });
+    http.Post("/api/save-as", [this](const httplib::Request& req, httplib::Response& res) {
+        save(req, res, true);
+    });
+    http.Post("/api/composite-frame",
+              [this](const httplib::Request&, httplib::Response& res) { start_frame_job(res); });
+    http.Get("/api/job", [this](const httplib::Request&, httplib::Response& res) {
+        send_json(res, job_json());
+    });
+}
+
+void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& res) {
+    const auto t0 = Clock::now();
+    const TuneView view =
+        parse_tune_view(req.has_param("view") ? req.get_param_value("view") : "anaglyph", "view");
+    const std::string format = req.has_param("format") ? req.get_param_value("format") : "rgba";
+    if (format != "rgba" && format != "png") throw Error("format", "must be rgba or png");
+    const json values = body_json(req);
+    TuneCheck check;
+    int step = 1;
+    {
+        std::lock_guard lock(state_mutex);
+        check = session.check(values);
+        step = step_param(req, session.preview_step());
+    }
+    if (!check.ok()) return send_json(res, refusals_json(check), 422);
+    if (job_running) return send_error(res, 503, "busy: the frame job is compositing");
+
+    // A newer change cancels the one in flight; one superseded while it waited is not run.
+    const uint64_t gen = ++generation;
+    {
+        std::lock_guard lock(flight_mutex);
+        if (in_flight) in_flight->store(1);
+    }
+    std::unique_lock lock(composite_mutex);
+    if (gen != generation) return send_json(res, {{"superseded", true}}, 409);
+    CancelFlag mine{0};
+    {
+        std::lock_guard f(flight_mutex);
+        in_flight = &mine;
+    }
+    const RowSubset rows{step, 0};
+    std::shared_ptr<const FrameImages> images, hard;
+    bool cancelled = false;
+    const auto tc = Clock::now();
+    try {
+        images = session.composite(check.blends, rows, &mine);
+        if (view == TuneView::Difference)
+            hard = session.composite(TuneSession::hard_cut(check.blends), rows, &mine);
+        if (rows.all()) current = images;
+    } catch (const Cancelled&) {
+        cancelled = true;
+    }
+    const double composite_ms = ms_since(tc);
+    {
+        std::lock_guard f(flight_mutex);
+        in_flight = nullptr;
+    }
+    lock.unlock();
+    if (cancelled) return send_json(res, {{"cancelled", true}}, 409);
+
+    const auto te = Clock::now();
+    TuneImage img = session.view(view, *images, hard.get(), rows, step);
+    auto body = std::make_shared<std::string>();
+    if (format == "png")
+        *body = encode_png(img.rgba.data(), img.width, img.height, 4, 1);
+    else
+        body->assign(img.rgba.begin(), img.rgba.end());
+    const double encode_ms = ms_since(te);
+    json warnings = images->result.warnings;
+    const json meta{{"gen", gen},
+                    {"view", to_string(view)},
+                    {"format", format},
+                    {"step", step},
+                    {"width", img.width},
+                    {"height", img.height},
+                    {"frame_width", session.width()},
+                    {"frame_height", session.height()},
+                    {"composite_ms", composite_ms},
+                    {"encode_ms", encode_ms},
+                    {"server_ms", ms_since(t0)},
+                    {"last_send_ms", last_send_ms.load()},
+                    {"parallax_max", img.parallax_max},
+                    {"warnings", warnings},
+                    {"rays", images->result.stats.rays},
+                    // The stereo QC figures of this composite go here (the QC issue).
+                    {"qc", nullptr}};
+    res.set_header("X-Multirig-Meta", meta.dump());
+    auto sent = std::make_shared<Clock::time_point>();
+    res.set_content_provider(
+        body->size(), format == "png" ? "image/png" : "application/octet-stream",
+        [body, sent](size_t offset, size_t length, httplib::DataSink& sink) {
+            if (offset == 0) *sent = Clock::now();
+            return sink.write(body->data() + offset, length);
+        },
+        [this, sent](bool) { last_send_ms = ms_since(*sent); });
+}
+
+void TuneServer::Impl::save(const httplib::Request& req, httplib::Response& res, bool as) {
+    const json values = body_json(req);
+    std::lock_guard lock(state_mutex);
+    const TuneCheck check = session.check(values);
+    if (!check.ok()) return send_json(res, refusals_json(check), 422);
+    std::string name;
+    if (as) {
+        if (!values.contains("name") || !values["name"].is_string() ||
+            values["name"].get<std::string>().empty())
+            throw Error("save as", "give the new file's name");
+        name = values["name"].get<std::string>();
+    }
+    const TuneSession::SaveDraft d = session.draft_save(check.blends, name);
+    const bool confirm = values.value("confirm", false);
+    if (confirm) session.save(d);
+    send_json(res, {{"file", d.file},
+                    {"diff", d.diff},
+                    {"changed", d.changed},
+                    {"saved", confirm},
+                    {"state", session.state()}});
+}
+
+void TuneServer::Impl::start_frame_job(httplib::Response& res) {
+    if (job_running.exchange(true)) return send_error(res, 409, "the frame job is running");
+    if (job.joinable()) job.join();
+    std::string file;
+    {
+        std::lock_guard lock(state_mutex);
+        file = session.shot().file;
+    }
+    {
+        std::lock_guard lock(job_mutex);
+        job_state = {{"state", "running"}, {"shot", file}};
+    }
+    job_done = 0;
+    job_total = session.height();
+    job = std::thread([this, file] {
+        json out;
+        try {
+            // The shot as saved: the stamp records its file (frame_stamp.h).
+            std::lock_guard lock(composite_mutex);
+            const Shot shot = load_shot(file, session.frame());
+            FrameJobOptions o = session.options();
+            o.stamp = true;
+            o.progress = [this](int done, int total) { job_done = done, job_total = total; };
+            const FrameResult r = run_frame(shot, session.frame(), o);
+            out = {{"state", "done"},
+                   {"written", r.written},
+                   {"warnings", r.warnings},
+                   {"seconds", r.seconds}};
+        } catch (const std::exception& e) {
+            out = {{"state", "failed"}, {"message", e.what()}};
+        }
+        {
+            std::lock_guard lock(job_mutex);
+            job_state = out;
+        }
+        job_running = false;
+    });
+    send_json(res, job_json(), 202);
+}
+
+TuneServer::TuneServer(TuneSession& session, const TuneServerOptions& options, std::string token)
+    : impl_(std::make_unique<Impl>(session, options, std::move(token))) {
+    Impl& m = *impl_;
+    m.any_name = !loopback_address(options.bind);
+    m.machine = machine_name();
+    if (options.port < 0 || options.port > 65535)
+        throw Error("--port", "must be in 0-65535 (0: a free port)");
+    m.routes();
+    if (options.port == 0) {
+        m.port = m.http.bind_to_any_port(options.bind);
+        if (m.port <= 0)
+            throw Error("--bind", "cannot listen on " + printable(options.bind) +
+                                      ": not an address of this machine");
+    } else {
+        if (!m.http.bind_to_port(options.bind, options.port))
+            throw Error("--port", "cannot listen on " + printable(options.bind) + ":" +
+                                      std::to_string(options.port) + " (in use?)");
+        m.port = options.port;
+    }
+}
+
+TuneServer::~TuneServer() { stop(); }
+
+int TuneServer::port() const { return impl_->port; }
+const std::string& TuneServer::token() const { return impl_->token; }
+
+std::string TuneServer::url() const {
+    const std::string& b = impl_->options.bind;
+    std::string host = loopback_address(b) || b == "0.0.0.0" || b == "::" ? "127.0.0.1" : b;
+    if (host.find(':') != std::string::npos) host = "[" + host + "]";
+    return "http://" + host + ":" + std::to_string(impl_->port) + "/?token=" + impl_->token;
+}
+
+void TuneServer::serve() { impl_->http.listen_after_bind(); }
+void TuneServer::stop() { impl_->http.stop(); }
+
+}  // namespace multirig
