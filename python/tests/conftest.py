@@ -114,9 +114,9 @@ def which(tool):
 
 
 @contextlib.contextmanager
-def tune_server(*args, cwd=None):
+def tune_server(*args, cwd=None, stop=signal.SIGTERM):
     """Runs `multirig tune ARGS` for the block: yields the URL it printed (its token in it) and
-    the process; then stops it with SIGTERM, as Ctrl-C would, and asserts that it exits 0."""
+    the process; then stops it with `stop` (SIGINT is Ctrl-C) and asserts that it exits 0."""
     p = subprocess.Popen([CLI, "tune", *map(str, args)], cwd=cwd, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     try:
@@ -128,7 +128,7 @@ def tune_server(*args, cwd=None):
         yield m.group(1), p
     finally:
         if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
+            p.send_signal(stop)
         err = p.communicate(timeout=60)[1]
     assert p.returncode == 0, err
     assert "multirig: tune: stopped" in err, err

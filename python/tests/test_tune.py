@@ -1,9 +1,12 @@
 """`multirig tune` as a user runs it: it prints one URL with a 128-bit token, serves the page
 and its API only with that token, refuses bad options in one line (exit 2), and stops cleanly
-on SIGTERM and SIGINT (exit 0)."""
+on SIGTERM and SIGINT (exit 0); 50 clients at once are all answered. The server's other tests
+(token, Host, Origin, body cap, refusals, hostile requests, Save, same pixels) are
+tests/app/tune_server_test.cpp."""
 
 import json
 import signal
+import threading
 import urllib.error
 import urllib.request
 
@@ -41,9 +44,8 @@ def test_serves_the_page_with_its_token_only(castle):
 
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
 def test_stops_cleanly_on_a_signal(castle, stop):
-    with tune_server(castle / "shot.json") as (url, p):
+    with tune_server(castle / "shot.json", stop=stop) as (url, _):
         assert fetch(url)[0] == 200
-        p.send_signal(stop)
 
 
 @pytest.mark.parametrize("args,message", [
@@ -58,3 +60,26 @@ def test_bad_options_are_one_line(castle, args, message):
 
 def test_a_missing_shot_is_one_line(tmp_path):
     assert "no-such.json" in cli_error("tune", tmp_path / "no-such.json")
+
+
+def test_fifty_concurrent_clients_are_all_answered(castle):
+    with tune_server(castle / "shot.json", "--threads", "2") as (url, _):
+        base, token = url.split("/?token=")
+        headers = {"X-Multirig-Token": token, "Content-Type": "application/json"}
+        blend = json.loads(fetch(base + "/api/state", headers=headers)[1])["saved"]["blends"][0]
+        answers = []
+
+        def client(k):
+            state = fetch(base + "/api/state", headers=headers)[0]
+            values = json.dumps({"blends": [dict(blend, start=20.0 + k % 10)]}).encode()
+            answers.append((state, fetch(base + "/api/render?step=auto", values, headers)[0]))
+
+        threads = [threading.Thread(target=client, args=(k,)) for k in range(50)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        # Each render is drawn (200) or superseded by a newer change (409): none queues or fails.
+        assert len(answers) == 50 and all(s == 200 and r in (200, 409) for s, r in answers)
+        values = json.dumps({"blends": [blend]}).encode()
+        assert fetch(base + "/api/render?step=1", values, headers)[0] == 200

@@ -120,6 +120,7 @@ struct TuneServer::Impl {
     bool any_name = false;
     int port = 0;
     httplib::Server http;
+    std::atomic<bool> serving{false}, stopping{false};
 
     std::mutex state_mutex;      // check, state, save: the session's quick calls
     std::mutex composite_mutex;  // one composite at a time
@@ -127,7 +128,8 @@ struct TuneServer::Impl {
     std::mutex flight_mutex;
     CancelFlag* in_flight = nullptr;             // the running composite's flag
     std::shared_ptr<const FrameImages> current;  // the last whole frame of the page's values
-    std::atomic<double> last_send_ms{0};
+    std::mutex send_mutex;
+    json last_send{{"gen", 0}, {"step", 0}, {"ms", 0.0}};  // the last image's sending, finished
 
     // The frame job (Composite frame).
     std::thread job;
@@ -185,6 +187,9 @@ void TuneServer::Impl::routes() {
     http.set_read_timeout(5);
     http.set_write_timeout(10);
     http.set_keep_alive_timeout(5);
+    // The headers and the body leave in separate writes: without this, delayed ACKs hold the
+    // body back ~40 ms (measured in the browser).
+    http.set_tcp_nodelay(true);
     http.set_default_headers({
         {"Cache-Control", "no-store"},
         {"X-Content-Type-Options", "nosniff"},
@@ -319,7 +324,7 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
     if (cancelled) return send_json(res, {{"cancelled", true}}, 409);
 
     const auto te = Clock::now();
-    TuneImage img = session.view(view, *images, hard.get(), rows, step);
+    TuneImage img = session.view(view, *images, hard.get(), step);
     auto body = std::make_shared<std::string>();
     if (format == "png")
         *body = encode_png(img.rgba.data(), img.width, img.height, 4, 1);
@@ -338,7 +343,11 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
                     {"composite_ms", composite_ms},
                     {"encode_ms", encode_ms},
                     {"server_ms", ms_since(t0)},
-                    {"last_send_ms", last_send_ms.load()},
+                    {"last_send",
+                     [this] {
+                         std::lock_guard s(send_mutex);
+                         return last_send;
+                     }()},
                     {"parallax_max", img.parallax_max},
                     {"warnings", warnings},
                     {"rays", images->result.stats.rays},
@@ -352,7 +361,10 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
             if (offset == 0) *sent = Clock::now();
             return sink.write(body->data() + offset, length);
         },
-        [this, sent](bool) { last_send_ms = ms_since(*sent); });
+        [this, sent, gen, step](bool) {
+            std::lock_guard s(send_mutex);
+            last_send = {{"gen", gen}, {"step", step}, {"ms", ms_since(*sent)}};
+        });
 }
 
 void TuneServer::Impl::save(const httplib::Request& req, httplib::Response& res, bool as) {
@@ -450,7 +462,18 @@ std::string TuneServer::url() const {
     return "http://" + host + ":" + std::to_string(impl_->port) + "/?token=" + impl_->token;
 }
 
-void TuneServer::serve() { impl_->http.listen_after_bind(); }
-void TuneServer::stop() { impl_->http.stop(); }
+void TuneServer::serve() {
+    impl_->serving = true;
+    if (!impl_->stopping) impl_->http.listen_after_bind();
+    impl_->serving = false;
+}
+
+void TuneServer::stop() {
+    // httplib's stop() does nothing before its accept loop runs: wait for it, if serve() began.
+    impl_->stopping = true;
+    while (impl_->serving && !impl_->http.is_running())
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    impl_->http.stop();
+}
 
 }  // namespace multirig

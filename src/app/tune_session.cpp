@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -17,7 +18,6 @@
 #include "multirig/io/output_file.h"
 #include "multirig/io/png_writer.h"
 #include "multirig/pipeline/frame_outputs.h"
-#include "multirig/pipeline/stereo_preview.h"
 
 namespace multirig {
 
@@ -89,13 +89,13 @@ void heat_colour(double t, float* rgb) {
     rgb[2] = t > 0 ? a : 1.0f;
 }
 
-// The largest |parallax| of the left eye's visible pixels over `rows`.
-double parallax_range(const FlatImage& eye, const RowSubset& rows) {
+// The largest |parallax| of an eye's visible pixels.
+double parallax_range(const FlatImage& eye) {
     const int pc = eye.find("parallax"), ac = eye.find("A");
     if (pc < 0 || ac < 0) return 0;
     const Bounds& d = eye.data_window;
     double m = 0;
-    for (int y = rows.first; y < d.y1; y += rows.step)
+    for (int y = d.y0; y < d.y1; ++y)
         for (int x = d.x0; x < d.x1; ++x) {
             const float p = eye.at(pc, x, y);
             if (eye.at(ac, x, y) > 0 && std::isfinite(p)) m = std::max(m, double(std::abs(p)));
@@ -364,7 +364,34 @@ std::shared_ptr<const FrameImages> TuneSession::composite(const std::vector<Blen
             return cache_.front().images;
         }
     }
-    auto images = std::make_shared<const FrameImages>(session_->images(blends, rows, cancel));
+    // FrameSession::images' steps, each eye holding the subset's rows only: a preview neither
+    // allocates nor clears a whole frame.
+    auto images = std::make_shared<FrameImages>();
+    images->result = session_->new_result();
+    const auto t0 = std::chrono::steady_clock::now();
+    in_thread_arena(options().threads, [&] {
+        const Compositor c = session_->compositor(blends, false, images->result);
+        const FrameChannels ch = session_->channels(c, images->result);
+        const int W = width(), H = height();
+        for (FlatImage& eye : images->eyes)
+            eye = make_flat_image({0, 0, W, H}, {0, 0, W, rows.count(H)}, ch.flat);
+        const BlockSink copy = [&](const std::array<Compositor::EyeRows, 2>& out) {
+            for (size_t e = 0; e < 2; ++e) {
+                const FlatImage& block = out[e].flat;
+                FlatImage& eye = images->eyes[e];
+                for (int y = block.data_window.y0; y < block.data_window.y1; ++y) {
+                    if (!rows.has(y)) continue;
+                    const int r = (y - rows.first) / rows.step;
+                    for (size_t k = 0; k < block.channels.size(); ++k)
+                        std::copy_n(block.channels[k].values.begin() + ptrdiff_t(block.index(0, y)),
+                                    W, eye.channels[k].values.begin() + ptrdiff_t(eye.index(0, r)));
+                }
+            }
+        };
+        session_->composite(c, rows, {copy}, cancel, images->result);
+    });
+    images->result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (rows.all()) {
         full_seconds_ = images->result.seconds;
         cache_.insert(cache_.begin(), {key, images});
@@ -378,55 +405,98 @@ std::vector<BlendSettings> TuneSession::hard_cut(std::vector<BlendSettings> blen
     return blends;
 }
 
+namespace {
+
+// One eye's row r, each `step` columns averaged (in linear light), as 8-bit display codes: the
+// builtin sRGB curve from its table, an OpenColorIO transform applied to the averages.
+void eye_codes(const FlatImage& eye, int r, int step, int n, const DisplayTransform& display,
+               std::vector<float>& lin, unsigned char* out) {
+    const int W = eye.data_window.width();
+    const int rc = eye.find("R"), gc = eye.find("G"), bc = eye.find("B");
+    const float* ch[3] = {rc < 0 ? nullptr : eye.channels[size_t(rc)].values.data(),
+                          gc < 0 ? nullptr : eye.channels[size_t(gc)].values.data(),
+                          bc < 0 ? nullptr : eye.channels[size_t(bc)].values.data()};
+    if (!ch[1]) ch[1] = ch[0];  // a missing G or B is R (as the previews)
+    if (!ch[2]) ch[2] = ch[0];
+    lin.resize(size_t(3 * n));
+    const size_t row = eye.index(0, r);
+    for (int ox = 0; ox < n; ++ox) {
+        const int x0 = ox * step, x1 = std::min(W, x0 + step);
+        for (int c = 0; c < 3; ++c) {
+            float sum = 0;
+            if (ch[c])
+                for (int x = x0; x < x1; ++x) sum += ch[c][row + size_t(x)];
+            lin[size_t(3 * ox + c)] = sum / float(x1 - x0);
+        }
+    }
+    if (display.builtin()) {
+        const Srgb8Table& table = srgb_table();
+        for (int i = 0; i < 3 * n; ++i) out[i] = table(lin[size_t(i)]);
+        return;
+    }
+    display.apply(lin.data(), size_t(n));
+    for (int i = 0; i < 3 * n; ++i) out[i] = quantise_8bit(lin[size_t(i)]);
+}
+
+}  // namespace
+
 TuneImage TuneSession::view(TuneView view, const FrameImages& eyes, const FrameImages* hard,
-                            const RowSubset& rows, int column_step) const {
+                            int column_step) const {
     if (view == TuneView::Difference && !hard)
         throw Error("tune view", "difference needs the hard cut's composite");
     const FlatImage &left = eyes.eyes[0], &right = eyes.eyes[1];
-    const int W = left.data_window.width(), H = left.data_window.height();
-    const int n = view == TuneView::SideBySide ? 2 * W : W;  // source columns of a row
+    const int W = left.data_window.width();
     const int step = std::max(1, column_step);
+    const int n = (W + step - 1) / step;  // columns of one eye
     TuneImage out;
-    out.width = (n + step - 1) / step;
-    out.height = rows.count(H);
+    out.width = view == TuneView::SideBySide ? 2 * n : n;
+    out.height = left.data_window.height();
     out.rgba.assign(size_t(out.width) * size_t(out.height) * 4, 255);
-    if (view == TuneView::Parallax) out.parallax_max = parallax_range(left, rows);
+    if (view == TuneView::Parallax) out.parallax_max = parallax_range(left);
     const int pc = left.find("parallax"), ac = left.find("A");
     parallel_rows(0, out.height, options().threads, [&](int r) {
-        const int y = rows.first + r * rows.step;
-        std::vector<float> sbs(size_t(6 * W)), ana(size_t(3 * W)), other;
-        stereo_display_row(left, right, y, W, display_, sbs.data(),
-                           view == TuneView::Anaglyph ? ana.data() : nullptr);
-        const float* rgb = sbs.data();
-        if (view == TuneView::Anaglyph) rgb = ana.data();
-        if (view == TuneView::Right) rgb = sbs.data() + 3 * W;
-        if (view == TuneView::Difference) {
-            other.resize(sbs.size());
-            stereo_display_row(hard->eyes[0], hard->eyes[1], y, W, display_, other.data(), nullptr);
-            for (int i = 0; i < 3 * W; ++i)
-                ana[size_t(i)] = std::min(1.0f, 4 * std::abs(sbs[size_t(i)] - other[size_t(i)]));
-            rgb = ana.data();
-        }
-        if (view == TuneView::Parallax) {
-            for (int x = 0; x < W; ++x) {
-                const float p = pc < 0 ? 0.0f : left.at(pc, x, y);
-                float* o = ana.data() + 3 * x;
-                if (ac >= 0 && left.at(ac, x, y) > 0 && std::isfinite(p))
-                    heat_colour(out.parallax_max > 0 ? p / out.parallax_max : 0, o);
-                else
-                    o[0] = o[1] = o[2] = 0.1f;
-            }
-            rgb = ana.data();
-        }
-        // Each `step` columns averaged into one pixel, then quantised as the previews are.
+        std::vector<float> lin;
+        std::vector<unsigned char> a(size_t(3 * n)), b(size_t(3 * n));
         unsigned char* o = out.rgba.data() + size_t(r) * size_t(out.width) * 4;
-        for (int ox = 0; ox < out.width; ++ox, o += 4) {
-            const int x0 = ox * step, x1 = std::min(n, x0 + step);
-            for (int c = 0; c < 3; ++c) {
-                float sum = 0;
-                for (int x = x0; x < x1; ++x) sum += rgb[3 * x + c];
-                o[c] = quantise_8bit(sum / float(x1 - x0));
-            }
+        auto put = [&](const unsigned char* rgb, int count) {
+            for (int x = 0; x < count; ++x, o += 4) std::copy_n(rgb + 3 * x, 3, o);
+        };
+        switch (view) {
+            case TuneView::Anaglyph:  // red of the left as shown, green and blue of the right
+                eye_codes(left, r, step, n, display_, lin, a.data());
+                eye_codes(right, r, step, n, display_, lin, b.data());
+                for (int x = 0; x < n; ++x) b[size_t(3 * x)] = a[size_t(3 * x)];
+                put(b.data(), n);
+                break;
+            case TuneView::SideBySide:
+                eye_codes(left, r, step, n, display_, lin, a.data());
+                eye_codes(right, r, step, n, display_, lin, b.data());
+                put(a.data(), n);
+                put(b.data(), n);
+                break;
+            case TuneView::Left:
+            case TuneView::Right:
+                eye_codes(view == TuneView::Left ? left : right, r, step, n, display_, lin,
+                          a.data());
+                put(a.data(), n);
+                break;
+            case TuneView::Difference:
+                eye_codes(left, r, step, n, display_, lin, a.data());
+                eye_codes(hard->eyes[0], r, step, n, display_, lin, b.data());
+                for (size_t i = 0; i < a.size(); ++i)
+                    a[i] = static_cast<unsigned char>(std::min(255, 4 * std::abs(a[i] - b[i])));
+                put(a.data(), n);
+                break;
+            case TuneView::Parallax:
+                for (int ox = 0; ox < n; ++ox, o += 4) {
+                    const int x = std::min(W - 1, ox * step);  // the box's first column
+                    const float p = pc < 0 ? 0.0f : left.at(pc, x, r);
+                    float rgb[3] = {0.1f, 0.1f, 0.1f};
+                    if (ac >= 0 && left.at(ac, x, r) > 0 && std::isfinite(p))
+                        heat_colour(out.parallax_max > 0 ? p / out.parallax_max : 0, rgb);
+                    for (int c = 0; c < 3; ++c) o[c] = quantise_8bit(rgb[c]);
+                }
+                break;
         }
     });
     return out;

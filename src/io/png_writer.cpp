@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <limits>
 #include <vector>
 
 #include "multirig/base/error.h"
@@ -26,6 +28,50 @@ unsigned char srgb_encode_8bit(float linear) { return quantise_8bit(srgb_encode(
 unsigned char quantise_8bit(float display) {
     if (!(display > 0.0f)) return 0;  // also NaN
     return static_cast<unsigned char>(std::lround(std::min(display, 1.0f) * 255.0f));
+}
+
+namespace {
+float float_of(uint32_t bits) {
+    float f;
+    std::memcpy(&f, &bits, sizeof f);
+    return f;
+}
+constexpr uint32_t kOneBits = 0x3F800000;  // 1.0f: from here on every code is 255
+}  // namespace
+
+Srgb8Table::Srgb8Table() {
+    // first_[c]: bisection over the bits of the positive floats below 1 (the code only grows).
+    first_[0] = 0;
+    for (int c = 1; c <= 256; ++c) {
+        uint32_t lo = 0, hi = kOneBits;  // code(lo) < c <= code(hi) (256: past every float)
+        if (c == 256) {
+            first_[c] = std::numeric_limits<float>::infinity();
+            continue;
+        }
+        while (hi - lo > 1) {
+            const uint32_t mid = lo + (hi - lo) / 2;
+            (srgb_encode_8bit(float_of(mid)) >= c ? hi : lo) = mid;
+        }
+        first_[c] = float_of(hi);
+    }
+    bucket_.resize((kOneBits >> kShift) + 1);
+    for (uint32_t i = 0; i < bucket_.size(); ++i)
+        bucket_[i] = srgb_encode_8bit(float_of(i << kShift));
+}
+
+unsigned char Srgb8Table::operator()(float linear) const {
+    if (!(linear > 0.0f)) return 0;  // also NaN
+    if (linear >= 1.0f) return 255;
+    uint32_t bits;
+    std::memcpy(&bits, &linear, sizeof bits);
+    unsigned c = bucket_[bits >> kShift];
+    while (linear >= first_[c + 1]) ++c;  // a code or two further at most; first_[256] = inf
+    return static_cast<unsigned char>(c);
+}
+
+const Srgb8Table& srgb_table() {
+    static const Srgb8Table table;
+    return table;
 }
 
 struct PngWriter::Impl {
@@ -97,7 +143,8 @@ bool png_memory(png_structp png, png_infop info, std::string* out, const unsigne
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_write_info(png, info);
     for (int y = 0; y < h; ++y)
-        png_write_row(png, const_cast<png_bytep>(pixels) + size_t(y) * size_t(w) * size_t(channels));
+        png_write_row(png,
+                      const_cast<png_bytep>(pixels) + size_t(y) * size_t(w) * size_t(channels));
     png_write_end(png, info);
     return true;
 }

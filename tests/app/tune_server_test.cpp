@@ -1,9 +1,9 @@
 // The tune server over HTTP on loopback (app/tune_server.h): the token, Host and Origin checks,
 // the body cap, malformed JSON, every refused value (the shot parser's own message, by field),
-// 50 concurrent clients, a loop of 1,000 random and hostile requests (it keeps serving, its
+// a loop of 1,000 random and hostile requests (it keeps serving, its
 // memory stays bounded), Save and Save as (other keys and their order kept, the output rules),
-// and the same pixels: after values changed through the API, its full image is `multirig
-// composite`'s flat output of the saved shot.
+// and the same pixels (50 concurrent clients: python/tests/test_tune.py): after values changed
+// through the API, its full image is `multirig composite`'s flat output of the saved shot.
 #include "multirig/app/tune_server.h"
 
 #include <Imath/half.h>
@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "multirig/io/flat_exr_reader.h"
+#include "multirig/io/png_reader.h"
 #include "support/frame_sequence.h"
 #include "support/test_support.h"
 
@@ -37,7 +38,7 @@ const char* kShot = R"({
     {"name": "bg", "interaxial": 1.0, "convergence": 30.0,
      "left": "r/bg.left.exr", "right": "r/bg.right.exr"}
   ],
-  "output": {"left": "comp/left.exr", "right": "comp/right.exr"},
+  "output": {"left": "comp/left.exr", "right": "comp/right.exr", "preview": "comp/preview"},
   "blends": [{"start": 20.0, "end": 60.0, "shape": "bezier"}],
   "engine": "auto"
 }
@@ -262,11 +263,12 @@ TEST_F(TuneServerTest, RendersEveryViewAsRgbaOrPngWithTheServersSplit) {
                 ASSERT_EQ(r->status, 200) << path << " " << r->body;
                 const json meta = json::parse(r->get_header_value("X-Multirig-Meta"));
                 const int k = std::stoi(step);
-                const int w = (std::string(view) == "sbs" ? 2 * W : W);
-                EXPECT_EQ(meta["width"], (w + k - 1) / k) << path;
+                const int w = (std::string(view) == "sbs" ? 2 : 1) * ((W + k - 1) / k);
+                EXPECT_EQ(meta["width"], w) << path;
                 EXPECT_EQ(meta["height"], (H + k - 1) / k) << path;
-                for (const char* key : {"composite_ms", "encode_ms", "last_send_ms"})
+                for (const char* key : {"composite_ms", "encode_ms"})
                     EXPECT_TRUE(meta[key].is_number()) << key;
+                EXPECT_TRUE(meta["last_send"]["ms"].is_number());
                 EXPECT_TRUE(meta.contains("qc"));
                 if (std::string(format) == "rgba")
                     EXPECT_EQ(r->body.size(), size_t(meta["width"]) * size_t(meta["height"]) * 4);
@@ -291,37 +293,16 @@ TEST_F(TuneServerTest, PreviewRowsAreTheFullFramesRows) {
     const auto part = session_->composite(blends, RowSubset{3, 0}, nullptr);
     const FlatImage &f = full->eyes[1], &p = part->eyes[1];
     ASSERT_EQ(f.channels.size(), p.channels.size());
+    ASSERT_EQ(p.data_window.height(), (session_->height() + 2) / 3);
     for (size_t c = 0; c < f.channels.size(); ++c)
         for (int y = 0; y < session_->height(); y += 3)
             for (int x = 0; x < session_->width(); ++x)
-                ASSERT_EQ(f.at(int(c), x, y), p.at(int(c), x, y)) << f.channels[c].spec.name;
+                ASSERT_EQ(f.at(int(c), x, y), p.at(int(c), x, y / 3)) << f.channels[c].spec.name;
     // A set flag stops a composite, and the session composites after it.
     CancelFlag stop{1};
     blends[0].start = 31;
     EXPECT_THROW(session_->composite(blends, {}, &stop), Cancelled);
     EXPECT_NO_THROW(session_->composite(blends, {}, nullptr));
-}
-
-TEST_F(TuneServerTest, FiftyConcurrentClients) {
-    std::atomic<int> ok{0}, bad{0};
-    std::vector<std::thread> clients;
-    for (int k = 0; k < 50; ++k) {
-        clients.emplace_back([&, k] {
-            auto c = client();
-            auto s = c->Get("/api/state");
-            auto v = with("start", 20.0 + k % 10);
-            auto r = c->Post("/api/render?step=auto&view=anaglyph", v.dump(), "application/json");
-            // 200, or 409: superseded by a newer change (one composite at a time).
-            if (s && s->status == 200 && r && (r->status == 200 || r->status == 409))
-                ++ok;
-            else
-                ++bad;
-        });
-    }
-    for (auto& t : clients) t.join();
-    EXPECT_EQ(ok, 50);
-    EXPECT_EQ(bad, 0);
-    EXPECT_EQ(post("/api/render?step=1", values())->status, 200);
 }
 
 TEST_F(TuneServerTest, ThousandHostileRequestsLeaveItServingInBoundedMemory) {
@@ -484,7 +465,8 @@ TEST_F(TuneServerTest, FullImageIsTheCompositeOfTheSavedShotBitForBit) {
     v["blends"][0]["shape"] = "linear";
     v["blends"][0]["weights"] = "smooth";
     v["blends"][0]["resample"] = "nearest";
-    ASSERT_EQ(post("/api/render?step=1&view=anaglyph", v)->status, 200);
+    const auto anaglyph = post("/api/render?step=1&view=anaglyph", v);
+    ASSERT_EQ(anaglyph->status, 200);
     v["confirm"] = true;
     ASSERT_EQ(post("/api/save", v)->status, 200);
     const auto r = run_cli("composite " + shot_, 60);
@@ -517,6 +499,11 @@ TEST_F(TuneServerTest, FullImageIsTheCompositeOfTheSavedShotBitForBit) {
         }
         EXPECT_EQ(compared, int(file.channels.size())) << eye;
     }
+    // The page's anaglyph is the anaglyph preview composite writes.
+    const Rgba8Image png = read_png((dir_ / "comp" / "preview.anaglyph.png").string());
+    ASSERT_EQ(png.rgba.size(), anaglyph->body.size());
+    EXPECT_TRUE(std::equal(png.rgba.begin(), png.rgba.end(),
+                           reinterpret_cast<const unsigned char*>(anaglyph->body.data())));
 }
 
 }  // namespace

@@ -23,9 +23,9 @@
 //        the view (tune_session.h) of a composite of every S-th row (S: a number, or "auto",
 //        the session's preview step), each S columns averaged: bytes, F = rgba (raw 8-bit RGBA)
 //        or png; its X-Multirig-Meta header holds {gen, view, step, width, height, frame_width,
-//        frame_height, composite_ms, encode_ms, last_send_ms, cached, parallax_max, warnings,
-//        qc}; 422 with the refusals for a refused value, 409 when superseded or cancelled, 503
-//        while the frame job runs
+//        frame_height, composite_ms, encode_ms, last_send: {gen, step, ms} (the last image whose
+//        sending finished), parallax_max, warnings, qc}; 422 with the refusals for a refused value,
+//        409 when superseded or cancelled, 503 while the frame job runs
 //   GET  /api/raw?eye=left|right    the last whole-frame composite of the page's values: the
 //        flat channels as float32, one after another (X-Multirig-Channels names them)
 //   POST /api/save      {blends, confirm}          a draft {file, diff, changed}; confirmed,

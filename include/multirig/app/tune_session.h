@@ -97,16 +97,21 @@ class TuneSession {
     TuneCheck check(const nlohmann::json& values) const;
 
     /// Both eyes composited with `blends` (checked) over `rows`, from the cache when these values
-    /// were composited last in whole; `cancel` is checked before each block (Cancelled).
+    /// were composited last in whole; `cancel` is checked before each block (Cancelled). Each
+    /// eye holds the subset's rows only, one after another (row r is frame row first + r * step;
+    /// its data window is [0, W) x [0, rows.count(H))): the whole frame for RowSubset{}.
     std::shared_ptr<const FrameImages> composite(const std::vector<BlendSettings>& blends,
                                                  const RowSubset& rows, const CancelFlag* cancel);
     /// `blends` with every shape hard (the traditional cut at mid-blend, design.md 3.1).
     static std::vector<BlendSettings> hard_cut(std::vector<BlendSettings> blends);
 
-    /// `view` of `eyes` (`hard`: the hard cut's, for Difference) over the rows of `rows`, each
-    /// `column_step` columns averaged into one: (W / column_step) x rows.count(H) pixels.
+    /// `view` of `eyes` (a composite(); `hard`: the hard cut's over the same rows, for
+    /// Difference), each `column_step` columns averaged into one in linear light, then shown
+    /// through the previews' display transform: ceil(W / column_step) pixels per eye x the
+    /// eyes' rows. The anaglyph mixes the eyes as shown (red of the left, green and blue of the
+    /// right), as pipeline/stereo_preview.h does.
     TuneImage view(TuneView view, const FrameImages& eyes, const FrameImages* hard,
-                   const RowSubset& rows, int column_step) const;
+                   int column_step) const;
 
     /// A Save the page shows before it is confirmed.
     struct SaveDraft {

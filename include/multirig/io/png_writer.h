@@ -11,6 +11,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "multirig/deep/flat_image.h"
 #include "multirig/io/display_transform.h"
@@ -23,6 +24,21 @@ float srgb_encode(float linear);
 unsigned char srgb_encode_8bit(float linear);
 /// The 8-bit code of a display-referred value: clamped to [0, 1] (NaN -> 0), rounded to nearest.
 unsigned char quantise_8bit(float display);
+
+/// srgb_encode_8bit from a table: the same code for every float, in a table lookup and a compare
+/// (a live page encodes millions of values a frame; std::pow per value would be its bottleneck).
+/// Made once (srgb_table()); thread-safe to read.
+class Srgb8Table {
+  public:
+    Srgb8Table();
+    unsigned char operator()(float linear) const;
+
+  private:
+    static constexpr int kShift = 15;    // float bits >> kShift: 1/256 of an octave per entry
+    std::vector<unsigned char> bucket_;  // the code at each entry's smallest float
+    float first_[257];                   // first_[c]: the smallest float whose code is c
+};
+const Srgb8Table& srgb_table();
 
 class PngWriter {
 public:
@@ -47,8 +63,7 @@ private:
 /// `height` rows of `width` pixels of `channels` bytes (3: RGB, 4: RGBA, straight alpha), top to
 /// bottom. `level` is zlib's (0-9: 1 is fast, what a live page wants); no filter, no text chunk.
 /// Error("PNG", ...) for a bad size or a libpng failure.
-std::string encode_png(const unsigned char* pixels, int width, int height, int channels,
-                       int level);
+std::string encode_png(const unsigned char* pixels, int width, int height, int channels, int level);
 
 /// Writes the data window of `image` (channels R, G, B, A; missing G/B = R, missing A = 1).
 void write_png(const std::string& path, const FlatImage& image, bool keep_alpha,

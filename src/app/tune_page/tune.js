@@ -167,8 +167,10 @@ async function update(t0 = performance.now()) {
     setStatus(step === 1 ? 'compositing the full frame' : 'preview', 'busy');
     const r = await render(step, my);
     if (!r) return;  // superseded by a newer change, or refused
+    const td = performance.now();
     await drawImage(r);
     const ms = performance.now() - t0;
+    r.meta.draw_ms = performance.now() - td;
     if (r.meta.step > 1) { figure.first_ms = ms; figure.preview = r.meta; }
     else {
       figure.full_ms = ms;
@@ -316,7 +318,8 @@ function showLegend(meta) {
 
 function showFigures(f) {
   const split = (m) => m ? `composite ${fmt(m.composite_ms, 1)} ms, encode ${fmt(m.encode_ms, 1)} ms, ` +
-      `send (previous) ${fmt(m.last_send_ms, 1)} ms, receive ${fmt(m.receive_ms, 1)} ms, ` +
+      `send (last image) ${fmt(m.last_send.ms, 1)} ms, receive ${fmt(m.receive_ms, 1)} ms, ` +
+      `draw ${fmt(m.draw_ms || 0, 1)} ms, ` +
       `${(m.bytes / 1024).toFixed(0)} KiB, ${m.width}x${m.height}` : '';
   let t = `first image ${fmt(f.first_ms || 0, 0)} ms`;
   if (f.preview) t += ` (every ${f.preview.step}th row: ${split(f.preview)})`;
