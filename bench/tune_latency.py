@@ -9,6 +9,7 @@ the next response). Prints the medians. Then a drag: `start` changed every 16 ms
 (a slider dragged at 60 Hz), and the time from the last change to the full frame drawn.
 
     /usr/bin/python3 bench/tune_latency.py build/multirig RENDERS|SHOT.json [--changes 10] [--threads 2]
+                                           [--screenshot FILE.png]
 
 RENDERS is a folder of `multirig render` output (fg/bg x left/right): the script writes the
 demo's shot for it (rigs fg and bg, blend [20, 60) bezier/mix) into a scratch folder.
@@ -48,6 +49,7 @@ def main():
     ap.add_argument("--changes", type=int, default=10)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--window", default="1600,1000")
+    ap.add_argument("--screenshot", help="keep a screenshot of the page at the end (PNG)")
     a = ap.parse_args()
     scratch = tempfile.TemporaryDirectory()
     if os.path.isdir(a.shot):
@@ -156,6 +158,8 @@ def main():
               poll();
             }, 16);""", driver.find_element(By.ID, "b0-start"), start, end)
         results["drag_60hz_last_change_to_full_ms"] = drag_ms
+        if a.screenshot:
+            driver.save_screenshot(a.screenshot)
         results["frame"] = f'{state["width"]}x{state["height"]}'
         results["threads"] = state["threads"]
         results["server_full_ms"] = state["full_ms"]

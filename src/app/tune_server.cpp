@@ -104,7 +104,8 @@ bool loopback_address(const std::string& address) {
 }
 
 bool tune_host_allowed(std::string_view host, int port, bool any_name, std::string_view machine) {
-    const std::string suffix = ":" + std::to_string(port);
+    std::string suffix(1, ':');  // (not ":" + to_string: GCC 12's false -Wrestrict)
+    suffix += std::to_string(port);
     if (host.size() <= suffix.size() || !host.ends_with(suffix)) return false;
     std::string name(host.substr(0, host.size() - suffix.size()));
     if (name.size() > 2 && name.front() == '[' && name.back() == ']')
@@ -219,7 +220,8 @@ void TuneServer::Impl::routes() {
             }
         });
     for (const char* name : {"index.html", "tune.css", "tune.js"}) {
-        const std::string path = std::string(name) == "index.html" ? "/" : "/" + std::string(name);
+        std::string path(1, '/');
+        if (std::string_view(name) != "index.html") path += name;
         http.Get(path, [this, name](const httplib::Request&, httplib::Response& res) {
             std::string bytes(*tune_page_asset(name));
             // The page's own links carry the token (every request needs it).
@@ -324,20 +326,22 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
     if (cancelled) return send_json(res, {{"cancelled", true}}, 409);
 
     const auto te = Clock::now();
-    TuneImage img = session.view(view, *images, hard.get(), step);
-    auto body = std::make_shared<std::string>();
-    if (format == "png")
-        *body = encode_png(img.rgba.data(), img.width, img.height, 4, 1);
-    else
-        body->assign(img.rgba.begin(), img.rgba.end());
+    auto img = std::make_shared<TuneImage>(session.view(view, *images, hard.get(), step));
+    // Raw RGBA leaves as it is; PNG is encoded in its place.
+    std::string png;
+    if (format == "png") png = encode_png(img->rgba.data(), img->width, img->height, 4, 1);
+    auto body = std::make_shared<std::string>(std::move(png));
+    const char* bytes =
+        format == "png" ? body->data() : reinterpret_cast<const char*>(img->rgba.data());
+    const size_t size = format == "png" ? body->size() : img->rgba.size();
     const double encode_ms = ms_since(te);
     json warnings = images->result.warnings;
     const json meta{{"gen", gen},
                     {"view", to_string(view)},
                     {"format", format},
                     {"step", step},
-                    {"width", img.width},
-                    {"height", img.height},
+                    {"width", img->width},
+                    {"height", img->height},
                     {"frame_width", session.width()},
                     {"frame_height", session.height()},
                     {"composite_ms", composite_ms},
@@ -348,7 +352,7 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
                          std::lock_guard s(send_mutex);
                          return last_send;
                      }()},
-                    {"parallax_max", img.parallax_max},
+                    {"parallax_max", img->parallax_max},
                     {"warnings", warnings},
                     {"rays", images->result.stats.rays},
                     // The stereo QC figures of this composite go here (the QC issue).
@@ -356,10 +360,10 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
     res.set_header("X-Multirig-Meta", meta.dump());
     auto sent = std::make_shared<Clock::time_point>();
     res.set_content_provider(
-        body->size(), format == "png" ? "image/png" : "application/octet-stream",
-        [body, sent](size_t offset, size_t length, httplib::DataSink& sink) {
+        size, format == "png" ? "image/png" : "application/octet-stream",
+        [img, body, bytes, sent](size_t offset, size_t length, httplib::DataSink& sink) {
             if (offset == 0) *sent = Clock::now();
-            return sink.write(body->data() + offset, length);
+            return sink.write(bytes + offset, length);
         },
         [this, sent, gen, step](bool) {
             std::lock_guard s(send_mutex);

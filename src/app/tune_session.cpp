@@ -270,7 +270,7 @@ int TuneSession::width() const { return shot_camera(*file_shot_).width; }
 int TuneSession::height() const { return shot_camera(*file_shot_).height; }
 
 int TuneSession::preview_step() const {
-    return std::clamp(int(std::ceil(full_seconds_ / kPreviewSeconds)), 1, 16);
+    return std::clamp(int(std::ceil(full_seconds_ / kPreviewSeconds)), 1, kPreviewMaxStep);
 }
 
 json TuneSession::state() const {

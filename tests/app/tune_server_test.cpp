@@ -11,6 +11,7 @@
 #include <httplib.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -457,6 +458,23 @@ TEST_F(TuneServerTest, SaveAsTakesABareNewNameUnderTheOutputRules) {
     EXPECT_EQ(session_->shot().file, (dir_ / "shot_v2.json").string());
     r = post("/api/save-as", w);  // now it exists
     EXPECT_EQ(r->status, 400);
+}
+
+TEST_F(TuneServerTest, CompositeFrameRunsTheFrameJobWithItsStamp) {
+    auto r = post("/api/composite-frame", json::object());
+    ASSERT_EQ(r->status, 202) << r->body;
+    json job;
+    for (int polls = 0; polls < 6000; ++polls) {  // the job's end, not a time limit
+        job = json::parse(client_->Get("/api/job")->body);
+        if (job["state"] != "running") break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(job["state"], "done") << job.dump();
+    EXPECT_EQ(job["done"], session_->height());
+    EXPECT_TRUE(fs::exists(dir_ / "comp" / "left.exr"));
+    EXPECT_TRUE(fs::exists(dir_ / "comp" / "preview.anaglyph.png"));
+    EXPECT_TRUE(fs::exists(dir_ / "shot.stamps" / "0000.json"));
+    EXPECT_EQ(json::parse(client_->Get("/api/state")->body)["job"]["state"], "done");
 }
 
 TEST_F(TuneServerTest, FullImageIsTheCompositeOfTheSavedShotBitForBit) {

@@ -82,9 +82,10 @@ class TuneSession {
     const std::vector<BlendSettings>& saved() const { return saved_; }
     /// Seconds the last whole-frame composite took (what the preview's row step is made from).
     double full_seconds() const { return full_seconds_; }
-    /// The preview's row step: about kPreviewSeconds of compositing, at least 1.
+    /// The preview's row step: about kPreviewSeconds of compositing, in [1, kPreviewMaxStep].
     int preview_step() const;
     static constexpr double kPreviewSeconds = 0.04;
+    static constexpr int kPreviewMaxStep = 32;
 
     /// The page's description of the session: shot file, frame, size, the rigs (name,
     /// interaxial, convergence or HIT), the saved blends, the depth histogram of the first
