@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <deque>
 #include <string>
 
 #include "multirig/base/error.h"
@@ -50,22 +51,19 @@ void copy_rows(const FlatImage& block, FlatImage& frame) {
 
 using EyeBlock = std::array<Compositor::EyeRows, 2>;
 
-// The rows of `rows` in [y0, y1), each composited on its own (every row is its own slice), in
-// parallel, then handed to the sinks in row order.
-void composite_subset(const Compositor& compositor, const RigRows& block, int y0, int y1,
-                      const RowSubset& rows, int threads, const std::vector<BlockSink>& sinks,
-                      CompositeStats& stats) {
-    std::vector<int> ys;
-    for (int y = y0; y < y1; ++y)
-        if (rows.has(y)) ys.push_back(y);
-    std::vector<EyeBlock> out(ys.size());
-    std::vector<CompositeStats> row_stats(ys.size());
-    const auto inputs = block.pointers();
-    parallel_rows(0, int(ys.size()), threads, [&](int k) {
-        compositor.composite_rows(inputs, ys[size_t(k)], ys[size_t(k)] + 1, out[size_t(k)],
+// Rows of a subset, each composited on its own (every row is its own slice), in parallel, then
+// handed to the sinks in row order. `rows[k]` is (the block holding it, y).
+void composite_subset(const Compositor& compositor,
+                      const std::vector<std::pair<const RigRows*, int>>& rows, int threads,
+                      const std::vector<BlockSink>& sinks, CompositeStats& stats) {
+    std::vector<EyeBlock> out(rows.size());
+    std::vector<CompositeStats> row_stats(rows.size());
+    parallel_rows(0, int(rows.size()), threads, [&](int k) {
+        const auto& [block, y] = rows[size_t(k)];
+        compositor.composite_rows(block->pointers(), y, y + 1, out[size_t(k)],
                                   row_stats[size_t(k)]);
     });
-    for (size_t k = 0; k < ys.size(); ++k) {
+    for (size_t k = 0; k < rows.size(); ++k) {
         stats.add(row_stats[k]);
         for (const BlockSink& sink : sinks) sink(out[k]);
     }
@@ -149,22 +147,33 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
     rows.check("row subset");
     const int H = compositor.camera().height;
     const int block = std::max(1, options_.block_rows);
+    // A subset's rows are gathered over blocks until each thread has two (every 32nd row of a
+    // frame is one row a block: alone, it would run on one thread).
+    std::deque<RigRows> reads;
+    std::vector<std::pair<const RigRows*, int>> subset;
     for (int y0 = 0, b = 0; y0 < H; y0 += block, ++b) {
         check_cancel(options_.cancel);
         check_cancel(cancel);
         const int y1 = std::min(H, y0 + block);
-        const RigRows read =
-            keep_ ? RigRows{} : inputs_->read_block(y0, y1, options_.threads, result.read);
-        const RigRows& input = keep_ ? kept_[size_t(b)].rows : read;
-        CompositeStats stats;
+        if (!keep_) reads.push_back(inputs_->read_block(y0, y1, options_.threads, result.read));
+        const RigRows& input = keep_ ? kept_[size_t(b)].rows : reads.back();
         if (rows.all()) {
             EyeBlock out;
+            CompositeStats stats;
             compositor.composite_rows(input.pointers(), y0, y1, out, stats);
+            reads.clear();
             for (const BlockSink& sink : sinks) sink(out);
+            result.stats.add(stats);
         } else {
-            composite_subset(compositor, input, y0, y1, rows, options_.threads, sinks, stats);
+            for (int y = y0; y < y1; ++y)
+                if (rows.has(y)) subset.emplace_back(&input, y);
+            if (subset.size() < size_t(2 * options_.threads) && y1 < H) continue;
+            CompositeStats stats;
+            composite_subset(compositor, subset, options_.threads, sinks, stats);
+            subset.clear();
+            reads.clear();
+            result.stats.add(stats);
         }
-        result.stats.add(stats);
         if (options_.progress) options_.progress(y1, H);
     }
     warn_lost_behind_blend(compositor, result);
