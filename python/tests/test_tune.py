@@ -37,7 +37,7 @@ def test_serves_the_page_with_its_token_only(castle):
         assert status == 200 and state["width"] == 96 and state["rigs"][0]["name"] == "fg"
         assert state["qc"] is None  # the stereo QC figures' place
         values = json.dumps({"blends": state["saved"]["blends"]}).encode()
-        status, image = fetch(base + "/api/render?step=1&view=anaglyph", values,
+        status, image = fetch(base + "/api/render?step=1&view=anaglyph&format=rgba", values,
                               {"X-Multirig-Token": token, "Content-Type": "application/json"})
         assert status == 200 and len(image) == 96 * 40 * 4
 

@@ -279,7 +279,7 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
     const auto t0 = Clock::now();
     const TuneView view =
         parse_tune_view(req.has_param("view") ? req.get_param_value("view") : "anaglyph", "view");
-    const std::string format = req.has_param("format") ? req.get_param_value("format") : "rgba";
+    const std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
     if (format != "rgba" && format != "png") throw Error("format", "must be rgba or png");
     const json values = body_json(req);
     TuneCheck check;

@@ -55,7 +55,8 @@ double largest_monotone_tension(const Camera& camera, const Rig& near, const Rig
 }
 
 // Log-spaced histogram of the depth of the first visible sample (the Z channel where A > 0) of
-// both eyes: {"edges": [n + 1 depths], "counts": [n]}; empty lists when nothing is visible.
+// both eyes, to its 99.5th percentile: {"edges": [n + 1 depths], "counts": [n]}; empty lists
+// when nothing is visible.
 json depth_histogram(const FrameImages& images, int bins = 64) {
     std::vector<float> z;
     for (const FlatImage& eye : images.eyes) {
@@ -68,8 +69,12 @@ json depth_histogram(const FrameImages& images, int bins = 64) {
     }
     json out{{"edges", json::array()}, {"counts", json::array()}};
     if (z.empty()) return out;
-    const auto [lo_it, hi_it] = std::minmax_element(z.begin(), z.end());
-    const double lo = std::log(double(*lo_it)), hi = std::log(double(*hi_it) * 1.0001);
+    // Up to the 99.5th percentile (a far backdrop would squeeze the rest into a few bins); the
+    // depths beyond count in the last bin.
+    const auto top = z.begin() + ptrdiff_t(double(z.size() - 1) * 0.995);
+    std::nth_element(z.begin(), top, z.end());
+    const double lo = std::log(double(*std::min_element(z.begin(), z.end())));
+    const double hi = std::max(lo + 1e-6, std::log(double(*top) * 1.0001));
     std::vector<int> counts(size_t(bins), 0);
     for (const float v : z) {
         const int k = int((std::log(double(v)) - lo) / (hi - lo) * bins);

@@ -483,7 +483,7 @@ TEST_F(TuneServerTest, FullImageIsTheCompositeOfTheSavedShotBitForBit) {
     v["blends"][0]["shape"] = "linear";
     v["blends"][0]["weights"] = "smooth";
     v["blends"][0]["resample"] = "nearest";
-    const auto anaglyph = post("/api/render?step=1&view=anaglyph", v);
+    const auto anaglyph = post("/api/render?step=1&view=anaglyph&format=rgba", v);
     ASSERT_EQ(anaglyph->status, 200);
     v["confirm"] = true;
     ASSERT_EQ(post("/api/save", v)->status, 200);

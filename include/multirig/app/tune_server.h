@@ -21,8 +21,8 @@
 //   POST /api/check     {blends}    {"refusals": [{field, message}], "analysis": analyze's JSON}
 //   POST /api/render?view=V&step=S&format=F   {blends}
 //        the view (tune_session.h) of a composite of every S-th row (S: a number, or "auto",
-//        the session's preview step), each S columns averaged: bytes, F = rgba (raw 8-bit RGBA)
-//        or png; its X-Multirig-Meta header holds {gen, view, step, width, height, frame_width,
+//        the session's preview step), each S columns averaged: bytes, F = png (zlib level 1,
+//        the default) or rgba (raw 8-bit RGBA); its X-Multirig-Meta header holds {gen, view, step, width, height, frame_width,
 //        frame_height, composite_ms, encode_ms, last_send: {gen, step, ms} (the last image whose
 //        sending finished), parallax_max, warnings, qc}; 422 with the refusals for a refused value,
 //        409 when superseded or cancelled, 503 while the frame job runs
