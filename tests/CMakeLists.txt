@@ -9,8 +9,6 @@ file(GLOB MULTIRIG_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/su
 add_library(multirig_test_support STATIC ${MULTIRIG_TEST_SUPPORT})
 target_include_directories(multirig_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(multirig_test_support PUBLIC multirig GTest::gtest multirig_warnings)
-# The tune server's tests talk to it with cpp-httplib's client.
-target_link_libraries(multirig_test_support PUBLIC PkgConfig::HTTPLIB)
 target_compile_definitions(multirig_test_support PUBLIC
     MULTIRIG_TEST_DATA="${MULTIRIG_TEST_DATA}"
     MULTIRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -26,3 +24,7 @@ foreach(test_source ${MULTIRIG_TESTS})
     add_dependencies(${test_name} multirig_cli)
     gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The tune server's tests talk to it with cpp-httplib's client (with the definitions Debian's
+# library was built with).
+target_link_libraries(tune_server_test PRIVATE PkgConfig::HTTPLIB)
