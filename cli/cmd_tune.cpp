@@ -39,12 +39,13 @@ void run(const TuneArgs& a) {
     if (!loopback_address(a.server.bind))
         warn("tune: serving on " + a.server.bind +
              ", not loopback: whoever reaches it with the URL's token can drive it");
+    TuneServer server(a.server);  // a port in use is said before the frame is read
     const auto t0 = std::chrono::steady_clock::now();
     o.display = open_display(a.ocio, shot.output.ocio);
     TuneSession session(a.shot, frame, o);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    TuneServer server(session, a.server);
+    server.attach(session);
     std::fprintf(stderr,
                  "multirig: tune: frame %d read and composited in %.2f s (%dx%d, %d threads), "
                  "peak memory %.0f MiB\n",

@@ -83,3 +83,10 @@ def test_fifty_concurrent_clients_are_all_answered(castle):
         assert len(answers) == 50 and all(s == 200 and r in (200, 409) for s, r in answers)
         values = json.dumps({"blends": [blend]}).encode()
         assert fetch(base + "/api/render?step=1", values, headers)[0] == 200
+
+
+def test_a_port_in_use_is_one_line_before_the_frame_is_read(castle):
+    with tune_server(castle / "shot.json") as (url, _):
+        port = url.split(":")[2].split("/")[0]
+        message = cli_error("tune", castle / "shot.json", "--port", port)
+        assert message.startswith("--port: cannot listen on 127.0.0.1:" + port), message

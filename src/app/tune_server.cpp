@@ -1,6 +1,7 @@
 #include "multirig/app/tune_server.h"
 
 #include <arpa/inet.h>
+#include <sys/socket.h>
 #include <httplib.h>
 #include <unistd.h>
 
@@ -115,7 +116,7 @@ bool tune_host_allowed(std::string_view host, int port, bool any_name, std::stri
 }
 
 struct TuneServer::Impl {
-    TuneSession& session;
+    TuneSession* session = nullptr;  // attach(): before serve()
     TuneServerOptions options;
     std::string token, machine;
     bool any_name = false;
@@ -139,8 +140,7 @@ struct TuneServer::Impl {
     std::mutex job_mutex;
     json job_state{{"state", "idle"}};
 
-    Impl(TuneSession& s, const TuneServerOptions& o, std::string t)
-        : session(s), options(o), token(std::move(t)) {}
+    Impl(const TuneServerOptions& o, std::string t) : options(o), token(std::move(t)) {}
     ~Impl() {
         if (job.joinable()) job.join();
     }
@@ -191,6 +191,12 @@ void TuneServer::Impl::routes() {
     // The headers and the body leave in separate writes: without this, delayed ACKs hold the
     // body back ~40 ms (measured in the browser).
     http.set_tcp_nodelay(true);
+    // SO_REUSEADDR only: httplib's default adds SO_REUSEPORT, with which a second server (a
+    // second `multirig tune --port P`) binds the same port and takes part of its connections.
+    http.set_socket_options([](socket_t sock) {
+        int yes = 1;
+        setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    });
     http.set_default_headers({
         {"Cache-Control", "no-store"},
         {"X-Content-Type-Options", "nosniff"},
@@ -234,7 +240,7 @@ void TuneServer::Impl::routes() {
         json j;
         {
             std::lock_guard lock(state_mutex);
-            j = session.state();
+            j = session->state();
         }
         j["job"] = job_json();
         j["max_body"] = kTuneMaxBody;
@@ -243,7 +249,7 @@ void TuneServer::Impl::routes() {
     http.Post("/api/check", [this](const httplib::Request& req, httplib::Response& res) {
         const json values = body_json(req);
         std::lock_guard lock(state_mutex);
-        send_json(res, refusals_json(session.check(values)));
+        send_json(res, refusals_json(session->check(values)));
     });
     http.Post("/api/render",
               [this](const httplib::Request& req, httplib::Response& res) { render(req, res); });
@@ -286,8 +292,8 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
     int step = 1;
     {
         std::lock_guard lock(state_mutex);
-        check = session.check(values);
-        step = step_param(req, session.preview_step());
+        check = session->check(values);
+        step = step_param(req, session->preview_step());
     }
     if (!check.ok()) return send_json(res, refusals_json(check), 422);
     if (job_running) return send_error(res, 503, "busy: the frame job is compositing");
@@ -310,9 +316,9 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
     bool cancelled = false;
     const auto tc = Clock::now();
     try {
-        images = session.composite(check.blends, rows, &mine);
+        images = session->composite(check.blends, rows, &mine);
         if (view == TuneView::Difference)
-            hard = session.composite(TuneSession::hard_cut(check.blends), rows, &mine);
+            hard = session->composite(TuneSession::hard_cut(check.blends), rows, &mine);
         if (rows.all()) current = images;
     } catch (const Cancelled&) {
         cancelled = true;
@@ -326,7 +332,7 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
     if (cancelled) return send_json(res, {{"cancelled", true}}, 409);
 
     const auto te = Clock::now();
-    auto img = std::make_shared<TuneImage>(session.view(view, *images, hard.get(), step));
+    auto img = std::make_shared<TuneImage>(session->view(view, *images, hard.get(), step));
     // Raw RGBA leaves as it is; PNG is encoded in its place.
     std::string png;
     if (format == "png") png = encode_png(img->rgba.data(), img->width, img->height, 4, 1);
@@ -342,8 +348,8 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
                     {"step", step},
                     {"width", img->width},
                     {"height", img->height},
-                    {"frame_width", session.width()},
-                    {"frame_height", session.height()},
+                    {"frame_width", session->width()},
+                    {"frame_height", session->height()},
                     {"composite_ms", composite_ms},
                     {"encode_ms", encode_ms},
                     {"server_ms", ms_since(t0)},
@@ -374,7 +380,7 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
 void TuneServer::Impl::save(const httplib::Request& req, httplib::Response& res, bool as) {
     const json values = body_json(req);
     std::lock_guard lock(state_mutex);
-    const TuneCheck check = session.check(values);
+    const TuneCheck check = session->check(values);
     if (!check.ok()) return send_json(res, refusals_json(check), 422);
     std::string name;
     if (as) {
@@ -383,14 +389,14 @@ void TuneServer::Impl::save(const httplib::Request& req, httplib::Response& res,
             throw Error("save as", "give the new file's name");
         name = values["name"].get<std::string>();
     }
-    const TuneSession::SaveDraft d = session.draft_save(check.blends, name);
+    const TuneSession::SaveDraft d = session->draft_save(check.blends, name);
     const bool confirm = values.value("confirm", false);
-    if (confirm) session.save(d);
+    if (confirm) session->save(d);
     send_json(res, {{"file", d.file},
                     {"diff", d.diff},
                     {"changed", d.changed},
                     {"saved", confirm},
-                    {"state", session.state()}});
+                    {"state", session->state()}});
 }
 
 void TuneServer::Impl::start_frame_job(httplib::Response& res) {
@@ -399,24 +405,24 @@ void TuneServer::Impl::start_frame_job(httplib::Response& res) {
     std::string file;
     {
         std::lock_guard lock(state_mutex);
-        file = session.shot().file;
+        file = session->shot().file;
     }
     {
         std::lock_guard lock(job_mutex);
         job_state = {{"state", "running"}, {"shot", file}};
     }
     job_done = 0;
-    job_total = session.height();
+    job_total = session->height();
     job = std::thread([this, file] {
         json out;
         try {
             // The shot as saved: the stamp records its file (frame_stamp.h).
             std::lock_guard lock(composite_mutex);
-            const Shot shot = load_shot(file, session.frame());
-            FrameJobOptions o = session.options();
+            const Shot shot = load_shot(file, session->frame());
+            FrameJobOptions o = session->options();
             o.stamp = true;
             o.progress = [this](int done, int total) { job_done = done, job_total = total; };
-            const FrameResult r = run_frame(shot, session.frame(), o);
+            const FrameResult r = run_frame(shot, session->frame(), o);
             out = {{"state", "done"},
                    {"written", r.written},
                    {"warnings", r.warnings},
@@ -434,7 +440,14 @@ void TuneServer::Impl::start_frame_job(httplib::Response& res) {
 }
 
 TuneServer::TuneServer(TuneSession& session, const TuneServerOptions& options, std::string token)
-    : impl_(std::make_unique<Impl>(session, options, std::move(token))) {
+    : TuneServer(options, std::move(token)) {
+    attach(session);
+}
+
+void TuneServer::attach(TuneSession& session) { impl_->session = &session; }
+
+TuneServer::TuneServer(const TuneServerOptions& options, std::string token)
+    : impl_(std::make_unique<Impl>(options, std::move(token))) {
     Impl& m = *impl_;
     m.any_name = !loopback_address(options.bind);
     m.machine = machine_name();
@@ -467,6 +480,7 @@ std::string TuneServer::url() const {
 }
 
 void TuneServer::serve() {
+    if (!impl_->session) throw std::logic_error("TuneServer::serve before attach");
     impl_->serving = true;
     if (!impl_->stopping) impl_->http.listen_after_bind();
     impl_->serving = false;

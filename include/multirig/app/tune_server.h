@@ -22,10 +22,11 @@
 //   POST /api/render?view=V&step=S&format=F   {blends}
 //        the view (tune_session.h) of a composite of every S-th row (S: a number, or "auto",
 //        the session's preview step), each S columns averaged: bytes, F = png (zlib level 1,
-//        the default) or rgba (raw 8-bit RGBA); its X-Multirig-Meta header holds {gen, view, step, width, height, frame_width,
-//        frame_height, composite_ms, encode_ms, last_send: {gen, step, ms} (the last image whose
-//        sending finished), parallax_max, warnings, qc}; 422 with the refusals for a refused value,
-//        409 when superseded or cancelled, 503 while the frame job runs
+//        the default) or rgba (raw 8-bit RGBA); its X-Multirig-Meta header holds {gen, view, step,
+//        width, height, frame_width, frame_height, composite_ms, encode_ms, last_send: {gen, step,
+//        ms} (the last image whose sending finished), parallax_max, warnings, qc}; 422 with the
+//        refusals for a refused value, 409 when superseded or cancelled, 503 while the frame job
+//        runs
 //   GET  /api/raw?eye=left|right    the last whole-frame composite of the page's values: the
 //        flat channels as float32, one after another (X-Multirig-Channels names them)
 //   POST /api/save      {blends, confirm}          a draft {file, diff, changed}; confirmed,
@@ -63,9 +64,13 @@ bool loopback_address(const std::string& address);
 
 class TuneServer {
   public:
-    /// Binds (Error("--port" / "--bind", ...) when it cannot); does not serve yet.
+    /// Binds (Error("--port" / "--bind", ...) when it cannot); does not serve yet. The CLI
+    /// binds first, so that a port in use is said before the frame is read, then attaches the
+    /// session.
+    explicit TuneServer(const TuneServerOptions& options, std::string token = random_token());
     TuneServer(TuneSession& session, const TuneServerOptions& options,
                std::string token = random_token());
+    /// The session the API serves; before serve().
     ~TuneServer();
     TuneServer(const TuneServer&) = delete;
     TuneServer& operator=(const TuneServer&) = delete;
@@ -74,6 +79,7 @@ class TuneServer {
     const std::string& token() const;
     /// http://<host>:<port>/?token=<token> (host: 127.0.0.1 for a loopback bind).
     std::string url() const;
+    void attach(TuneSession& session);
     /// Serves until stop() (from another thread or a signal's watcher).
     void serve();
     void stop();
