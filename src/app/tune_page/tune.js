@@ -221,6 +221,7 @@ async function drawImage(r) {
            frameHeight: meta.frame_height};
   paint();
   showLegend(meta);
+  if (meta.qc) showQc(meta.qc);
   await new Promise((resolve) => requestAnimationFrame(resolve));
 }
 
@@ -326,6 +327,14 @@ function showFigures(f) {
   if (f.full_ms !== undefined) t += `\nfull frame ${fmt(f.full_ms, 0)} ms (${split(f.full)})`;
   $('figures').textContent = t;
   $('figures').style.whiteSpace = 'pre';
+}
+
+// The stereo QC figures (depth budget, window violations, parallax histogram) of the QC issue:
+// /api/state's and /api/render's "qc" once the composite computes them. Until a chart is made
+// for them, their JSON is shown as it comes.
+function showQc(qc) {
+  $('qcbody').classList.remove('placeholder');
+  $('qcbody').textContent = JSON.stringify(qc, null, 1);
 }
 
 // ---- p_c(z) of analyze, and the depth histogram ---------------------------------------------
@@ -531,7 +540,7 @@ async function main() {
   saved = clone(state.saved);
   values = clone(state.saved);
   $('shot').textContent = `${state.shot}, frame ${state.frame}, ${state.width}x${state.height}`;
-  if (state.qc) $('qcbody').textContent = JSON.stringify(state.qc, null, 1);
+  if (state.qc) showQc(state.qc);
   buildControls();
   setupViewport();
   setupHistogram();
