@@ -24,3 +24,7 @@ foreach(test_source ${MULTIRIG_TESTS})
     add_dependencies(${test_name} multirig_cli)
     gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The tune server's tests talk to it with cpp-httplib's client (with the definitions Debian's
+# library was built with).
+target_link_libraries(tune_server_test PRIVATE PkgConfig::HTTPLIB)

@@ -1,7 +1,7 @@
 // Every blend key reaches every place a blend is read or written (blend_keys(), issue 34): the
 // parser, the JSON writer, to_string, the outputs' multirig:blendM.* attributes, analyze's text
-// and JSON, and docs/shot-file.md. The values are the test's own, none a default, so that a key
-// a place drops or mixes up with another shows.
+// and JSON, the tune page's controls and docs/shot-file.md. The values are the test's own, none a
+// default, so that a key a place drops or mixes up with another shows.
 #include <OpenEXR/ImfDoubleAttribute.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
@@ -128,13 +128,27 @@ TEST(BlendKeys, OutputsCarryEveryKeyAsAnAttribute) {
     }
 }
 
-TEST(BlendKeys, TheShotFileDocumentsEveryKey) {
-    std::ifstream in(std::string(MULTIRIG_SOURCE_DIR) + "/docs/shot-file.md");
-    std::stringstream doc;
-    doc << in.rdbuf();
-    ASSERT_FALSE(doc.str().empty());
+// A file of the source tree, whole ("" when it cannot be read).
+std::string source_text(const std::string& path) {
+    std::ifstream in(std::string(MULTIRIG_SOURCE_DIR) + "/" + path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+// The tune page edits every key (src/app/tune_page/tune.js's KEYS: a control per key).
+TEST(BlendKeys, TheTunePageHasAControlForEveryKey) {
+    const std::string page = source_text("src/app/tune_page/tune.js");
+    ASSERT_FALSE(page.empty());
     for (const BlendKey& k : blend_keys())
-        EXPECT_NE(doc.str().find("`" + std::string(k.name) + "`"), std::string::npos) << k.name;
+        EXPECT_NE(page.find("{key: '" + std::string(k.name) + "'"), std::string::npos) << k.name;
+}
+
+TEST(BlendKeys, TheShotFileDocumentsEveryKey) {
+    const std::string doc = source_text("docs/shot-file.md");
+    ASSERT_FALSE(doc.empty());
+    for (const BlendKey& k : blend_keys())
+        EXPECT_NE(doc.find("`" + std::string(k.name) + "`"), std::string::npos) << k.name;
 }
 
 }  // namespace
