@@ -175,13 +175,20 @@ QcAccumulator::QcAccumulator(const Compositor& compositor, const QcLimits& limit
             source_names_.push_back("blend " + rigs[k].name + "-" + rigs[k + 1].name);
     }
     sources_.resize(source_names_.size());
+    // Rank floor(0.001 (N - 1)) of at most 2 W H values: the tails hold that many and one more.
+    const uint64_t most = 2 * uint64_t(width_) * uint64_t(height_);
+    tail_size_ = size_t(most ? (most - 1) / 1000 + 1 : 1);
+}
+
+// The per-edge marks and the tails' room, made with the first block rather than up front: a
+// frame refused at its first read (a hostile header's width) then never allocates them.
+void QcAccumulator::allocate() {
+    if (allocated_) return;
+    allocated_ = true;
     edges_[kLeft].rows.assign(size_t(height_), 0);
     edges_[kRight].rows.assign(size_t(height_), 0);
     edges_[kTop].rows.assign(size_t(width_), 0);
     edges_[kBottom].rows.assign(size_t(width_), 0);
-    // Rank floor(0.001 (N - 1)) of at most 2 W H values: the tails hold that many and one more.
-    const uint64_t most = 2 * uint64_t(width_) * uint64_t(height_);
-    tail_size_ = size_t(most ? (most - 1) / 1000 + 1 : 1);
     low_.reserve(2 * tail_size_);
     high_.reserve(2 * tail_size_);
 }
@@ -236,6 +243,7 @@ void QcAccumulator::tail(float p) {
 }
 
 void QcAccumulator::add(const std::array<Compositor::EyeRows, 2>& block) {
+    allocate();
     const int W = width_;
     for (int e = 0; e < 2; ++e) {
         const Compositor::EyeRows& rows = block[size_t(e)];

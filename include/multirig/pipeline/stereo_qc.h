@@ -128,6 +128,7 @@ class QcAccumulator {
         int window = 0;
         uint64_t pixels = 0;
     };
+    void allocate();
     void count(float p, float z, int source);
     void tail(float p);
 
@@ -136,14 +137,15 @@ class QcAccumulator {
     FloatingWidths window_;
     std::vector<std::string> source_names_;
     std::vector<Source> sources_;
-    std::array<Edge, 4> edges_;      // left, right, top, bottom
-    size_t tail_size_;               // values kept of each tail
+    std::array<Edge, 4> edges_;  // left, right, top, bottom
+    bool allocated_ = false;     // edges_' marks and the tails' room (allocate())
+    size_t tail_size_;           // values kept of each tail
     // The smallest and the largest values so far (at least tail_size_ each, once there are that
     // many; unordered), and the cuts a value must pass to join them.
     std::vector<float> low_, high_;
     float low_cut_ = std::numeric_limits<float>::infinity();
     float high_cut_ = -std::numeric_limits<float>::infinity();
-    std::vector<uint64_t> bins_;     // kFirstBin .. kLastBin
+    std::vector<uint64_t> bins_;  // kFirstBin .. kLastBin
     uint64_t pixels_ = 0, pixels_all_ = 0, below_ = 0, above_ = 0;
     double pct_per_px_;  // 100 / W
     float min_ = kInf, max_ = -kInf;
