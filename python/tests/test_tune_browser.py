@@ -34,7 +34,11 @@ def browser(profile):
                  "--disable-component-update", "--window-size=1500,1000",
                  f"--user-data-dir={profile}"):
         options.add_argument(flag)
-    return webdriver.Chrome(service=Service(DRIVER), options=options)
+    # The browser is not multirig: under the sanitizer suite it must not get the LD_PRELOAD of
+    # the ASan runtime that the Python module needs (chromedriver aborts with it).
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "ASAN_OPTIONS",
+                                                             "UBSAN_OPTIONS")}
+    return webdriver.Chrome(service=Service(DRIVER, env=env), options=options)
 
 
 def wait_ready(driver, figures=0):

@@ -208,7 +208,11 @@ std::string edit_blend_keys(const std::string& text,
         std::string with;
     };
     std::vector<Replace> out;
-    for (const auto& [m, key, value] : edits) {
+    for (const auto& edit : edits) {
+        // Not a structured binding: clang 14 (the fuzz build) cannot capture one in a lambda.
+        const size_t m = std::get<0>(edit);
+        const std::string& key = std::get<1>(edit);
+        const json& value = std::get<2>(edit);
         const auto members = spans.members(list.at(m));
         const auto hit = std::find_if(members.begin(), members.end(),
                                       [&](const auto& kv) { return kv.first == key; });

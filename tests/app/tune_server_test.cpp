@@ -406,8 +406,14 @@ TEST_F(TuneServerTest, ThousandHostileRequestsLeaveItServingInBoundedMemory) {
     EXPECT_EQ(test::file_bytes(shot_), kShot);
     EXPECT_FALSE(fs::exists(dir_ / "escape.json"));
     EXPECT_FALSE(fs::exists(dir_.path().parent_path() / "escape.json"));
-    // Memory: what 900 more requests add is bounded (no cache or queue grows with them).
-    EXPECT_LT(rss_bytes(), rss_after_warmup + (size_t(64) << 20));
+    // Memory: what 900 more requests add is bounded (no cache or queue grows with them). Under
+    // AddressSanitizer freed memory waits in its quarantine (256 MiB by default) before reuse.
+#if defined(__SANITIZE_ADDRESS__)
+    constexpr size_t kGrowth = size_t(64 + 256) << 20;
+#else
+    constexpr size_t kGrowth = size_t(64) << 20;
+#endif
+    EXPECT_LT(rss_bytes(), rss_after_warmup + kGrowth);
 }
 
 TEST_F(TuneServerTest, SaveWritesOnlyTheChangedKeysKeepingTheRest) {

@@ -31,7 +31,7 @@ std::string signal_name(int signal) {
     return signal == SIGINT ? "SIGINT" : signal == SIGHUP ? "SIGHUP" : "SIGTERM";
 }
 constexpr double kMaxSeconds = 10.0;
-constexpr double kMaxMiB = 100.0;
+constexpr double kMaxMiB = test::kRefusalMaxMiB;
 
 class HostileInput : public ::testing::Test {
 protected:

@@ -25,7 +25,7 @@ using test::run_measured;
 // Bounds for a refusal: generous, the machine is shared (a refusal takes milliseconds).
 constexpr int kTimeout = 20;
 constexpr double kMaxSeconds = 10.0;
-constexpr double kMaxMiB = 100.0;
+constexpr double kMaxMiB = test::kRefusalMaxMiB;
 
 void expect_refused(const std::vector<std::string>& args, const std::string& path) {
     std::string text;

@@ -8,13 +8,24 @@
 
 namespace multirig::test {
 
+/// The peak memory a refused bad input may cost a CLI process (the hostile-input tests): a
+/// refusal takes a few MiB beside the process's own. Under AddressSanitizer the process starts
+/// larger (its shadow memory and allocator, and it maps the libraries' too: cpp-httplib's OpenSSL
+/// and brotli since the CLI links `multirig tune`), 101-118 MiB measured, so it gets 160 MiB; a
+/// file that made the process allocate its declared size would still take gigabytes.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr double kRefusalMaxMiB = 160.0;
+#else
+inline constexpr double kRefusalMaxMiB = 100.0;
+#endif
+
 /// tests/data of the project: real files from outside the project (tests/data/README.md).
 /// A test that needs one of them fails, naming it, when it is missing: it never skips.
 std::filesystem::path data_dir();
 
 /// A fresh empty folder, removed when the object goes away.
 class TempDir {
-public:
+  public:
     TempDir();
     ~TempDir();
     TempDir(const TempDir&) = delete;
@@ -22,7 +33,7 @@ public:
     const std::filesystem::path& path() const { return path_; }
     std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
 
-private:
+  private:
     std::filesystem::path path_;
 };
 
