@@ -80,9 +80,9 @@ def test_change_start_see_it_and_save_it(castle, tmp_path):
             assert plot1 != plot0, "the p_c plot did not change"
             assert numbers1 != numbers0 and "p_c(mid)" in numbers1
             # The full frame's stereo QC is shown, with a verdict (docs/qc.md).
-            qc = driver.execute_script(
-                "const t = document.getElementById('qctable'); return t && t.textContent")
-            assert qc and "0.1 / 99.9 %" in qc and "verdict" in qc, qc
+            qc = WebDriverWait(driver, 60).until(lambda d: d.execute_script(
+                "const t = document.getElementById('qctable'); return t && t.textContent"))
+            assert "0.1 / 99.9 %" in qc and "verdict" in qc, qc
             # Nothing but the server itself was fetched.
             assert driver.execute_script(
                 "return performance.getEntriesByType('resource')"
