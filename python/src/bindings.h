@@ -83,4 +83,29 @@ void warn_all(const std::vector<std::string>& lines);
 /// long-running library callbacks (takes the GIL for the check).
 void check_signals();
 
+// ---- the GIL ----------------------------------------------------------------------------------
+
+/// Releases the GIL for one stretch of library work: every binding's long call holds one of
+/// these around its work. For the tests it carries a probe (bind_gil_probe): while armed, the end
+/// of each such stretch waits, up to the probe's timeout, until another Python thread has called
+/// `_gil_probe_tick()` since the stretch began. Only a thread that could take the GIL can call
+/// it, so a stretch that saw a tick proves the GIL was free inside it, whatever the machine's
+/// speed: the test needs no clock (a stretch that kept the GIL sees none, and times out).
+class WithoutGil {
+  public:
+    WithoutGil();
+    ~WithoutGil();
+    WithoutGil(const WithoutGil&) = delete;
+    WithoutGil& operator=(const WithoutGil&) = delete;
+
+  private:
+    uint64_t ticks_at_start_;
+    py::gil_scoped_release release_;  // last: the GIL is released after the count is read
+};
+
+/// multirig._multirig._gil_probe_arm(timeout_s), _gil_probe_tick(), _gil_probe_result() ->
+/// (stretches, stretches_without_a_tick) and _gil_probe_hold() (a stretch that keeps the GIL:
+/// the probe's own negative control).
+void bind_gil_probe(py::module_& m);
+
 }  // namespace multirig::python

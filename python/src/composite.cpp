@@ -106,7 +106,7 @@ py::object composite(py::object shot, py::object frames_obj, py::object threads,
     check_frame_range_files(a.shot->shot, frames);
     Shot s;
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         s = a.shot->with_camera(frames[0]);
     }
     int frame = frames[0];
@@ -123,7 +123,7 @@ py::object composite(py::object shot, py::object frames_obj, py::object threads,
     };
     nlohmann::json entries;
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         entries = composite_frames(s, frames, a.job, skip_done, events);
     }
     return from_json(entries);
@@ -139,7 +139,7 @@ py::object qc(py::object shot, py::object frames_obj, py::object threads, py::ob
     a.job.progress = block_callback(&no_progress, &frame);
     ShotQc result;
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         const Shot s = a.shot->with_camera(frames[0]);
         result = shot_qc(s, frames, a.job, [&](int f, size_t, size_t) { frame = f; });
     }
@@ -172,7 +172,7 @@ py::dict composite_frame_arrays(py::object shot, py::object frame_obj, py::objec
     a.job.progress = block_callback(&no_progress, &frame);
     FrameImages images;
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         const Shot s = a.shot->with_camera(frame);
         images = composite_frame(s, frame, a.job);
         for (FlatImage& eye : images.eyes) as_file_values(eye);

@@ -26,7 +26,7 @@ std::shared_ptr<DeepImage> read_deep(py::object path_obj, py::object view_obj, p
     o.max_memory = bytes_arg(max_memory, "read_deep: max_memory");
     o.require_z_alpha = false;  // any deep file may be read; flatten asks for Z and A
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         DeepExrReader reader(img->path, o);
         img->rows = reader.read_all(&img->report);
         img->display_window = reader.display_window();
@@ -159,7 +159,7 @@ std::shared_ptr<DeepImage> from_arrays(py::object counts, py::object channels, p
         if (img->display_window.empty())
             throw Error(where + ": display_window", "must be (x0, y0, x1, y1) with x0 < x1, y0 < y1");
     }
-    py::gil_scoped_release release;
+    WithoutGil release;
     if (img->rows.z_channel() >= 0) sort_samples(img->rows, 1);
     img->count_samples();
     return img;
@@ -205,7 +205,7 @@ py::array flatten(py::object images_obj, py::object threads_obj) {
     FlatImage flat;
     FlattenStats stats;
     try {
-        py::gil_scoped_release release;
+        WithoutGil release;
         flat = flatten_passes(rows_of(images), images[0]->display_window, &stats, threads);
     } catch (const Error& e) {
         // The merge names passes by index ("pass 1"); the user knows them by file name.
@@ -240,7 +240,7 @@ py::dict read_flat(py::object path_obj, py::object view_obj) {
     const std::string view = str_arg(view_obj, "read_flat: view", "");
     FlatImage flat;
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         flat = read_flat_exr(path, view);
     }
     py::dict d;
@@ -268,7 +268,7 @@ py::array pixel_array(const FlatImage& flat) {
     py::array_t<float> out({py::ssize_t(H), py::ssize_t(W), py::ssize_t(C)});
     float* dst = out.mutable_data();
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         for (size_t c = 0; c < C; ++c) {
             const float* src = flat.channels[c].values.data();
             for (size_t p = 0; p < H * W; ++p) dst[p * C + c] = src[p];

@@ -36,5 +36,6 @@ PYBIND11_MODULE(_multirig, m) {
     bind_composite(m);
     bind_threads(m);
     bind_render(m);
+    bind_gil_probe(m);
     remove_temporaries_on_termination();
 }

@@ -83,7 +83,7 @@ py::list render(py::object scene_obj, py::object rigs_obj, py::object size, py::
     const std::string dir = path_arg(out_dir, "render: out_dir");
     std::vector<RenderedFile> files;
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         files = render_deep_files(scene.scene, rigs, dir, o);
     }
     py::list out;

@@ -54,7 +54,7 @@ py::list validate(const PyShot& self, py::object frame, py::object allow_inconsi
     const bool allow = bool_arg(allow_inconsistent, where + ": allow_inconsistent");
     std::vector<std::string> warnings;
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         const Shot s = self.with_camera(f);
         // The compositor's own check, with its message ("<shot>: blends[0]: ...").
         warnings = validate_blends(*s.camera, s.rig_list(), s.blends,
@@ -72,7 +72,7 @@ py::object analyze(py::object shot_obj, py::object svg_obj) {
     nlohmann::json j;
     std::vector<std::string> warnings;
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         // As `multirig analyze`: frame 0's headers give a missing camera; inconsistent blends are
         // reported (warnings), not refused, since showing them is what analyze is for.
         const Shot s = self->with_camera(0);

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import multirig
+from multirig import _multirig
 from conftest import demo_shot_dict, run_cli
 
 OUTPUTS = ["left.exr", "right.exr", "preview.sbs.png", "preview.anaglyph.png"]
@@ -120,54 +121,50 @@ def test_two_threads_at_once(castle):
                 cli_files["preview.sbs.png"])
 
 
-
-def other_thread_ticks_during(call):
-    """Ticks of another Python thread (one per millisecond when it can run) strictly inside
-    `call`. With the GIL held through the call it gets none but near the call's ends (a switch
-    interval, 5 ms, or a few more when the OS is slow to run it: sorted() of 3M floats, a C call
-    that keeps the GIL, gives 0 to 2 here); with the GIL released it ticks throughout (tens over
-    a few tenths of a second on this loaded 2-core machine)."""
-    ticks, stop = [], threading.Event()
+def stretches_without_the_gil(call, timeout=60.0):
+    """(stretches, stretches that kept the GIL) of `call`. Each stretch of library work that
+    releases the GIL (WithoutGil, python/src/bindings.h) waits at its end until another Python
+    thread has ticked since it began; the ticker can only tick while the GIL is free, so a stretch
+    that kept it sees no tick and times out. The verdict needs no clock: the timeout is only for a
+    stretch that keeps the GIL, and generous."""
+    stop = threading.Event()
 
     def ticker():
         while not stop.is_set():
-            ticks.append(time.perf_counter())
+            _multirig._gil_probe_tick()
             time.sleep(0.001)
 
+    _multirig._gil_probe_arm(timeout)
     t = threading.Thread(target=ticker)
     t.start()
     try:
-        while not ticks:
-            time.sleep(0.001)
-        t0 = time.perf_counter()
         call()
-        t1 = time.perf_counter()
     finally:
         stop.set()
         t.join()
-    assert t1 - t0 > 0.1, "the call is too short to tell"
-    return sum(t0 + 0.025 < x < t1 - 0.025 for x in ticks)
+        result = _multirig._gil_probe_result()  # disarmed even when the call raised
+    return result
 
 
-@pytest.fixture(scope="module")
-def bigger_castle(tmp_path_factory):
-    # Large enough that one composite takes well over 0.1 s (a few tenths).
-    d = tmp_path_factory.mktemp("bigger")
-    run_cli("render", "--scene", "castle", "-o", d / "renders", "--size", "960x402", "--spp", "1")
-    (d / "shot.json").write_text(json.dumps(demo_shot_dict()))
-    return d
+def assert_released_the_gil(call):
+    stretches, kept = stretches_without_the_gil(call)
+    assert stretches >= 1 and kept == 0, (stretches, kept)
 
 
-def test_gil_released_while_compositing_reading_flattening(bigger_castle):
+def test_the_gil_probe_sees_a_call_that_keeps_the_gil():
+    # The probe's negative control: a stretch that holds the GIL throughout gets no tick.
+    assert stretches_without_the_gil(_multirig._gil_probe_hold, timeout=0.2) == (1, 1)
+
+
+def test_gil_released_while_compositing_reading_flattening(castle):
     from conftest import DEEP_FILES
 
-    shot = multirig.Shot.load(bigger_castle / "shot.json")
-    assert other_thread_ticks_during(lambda: multirig.composite(shot, threads=1)) >= 10
+    shot = multirig.Shot.load(castle / "shot.json")
+    assert_released_the_gil(lambda: multirig.composite(shot, threads=1))
     images = []
-    # One read of Leaves takes well under 0.1 s: read it five times in the call.
-    assert other_thread_ticks_during(
-        lambda: images.extend(multirig.read_deep(DEEP_FILES[1]) for _ in range(5))) >= 10
-    assert other_thread_ticks_during(lambda: multirig.flatten(images[:3], threads=1)) >= 10
+    assert_released_the_gil(lambda: images.extend(multirig.read_deep(DEEP_FILES[1])
+                                                  for _ in range(3)))
+    assert_released_the_gil(lambda: multirig.flatten(images, threads=1))
 
 
 def test_stamps_and_skip_done(castle):
@@ -218,10 +215,9 @@ def test_frame_arrays_bad_input(castle):
         multirig.composite_frame_arrays(multirig.Shot.from_dict(d, file=str(castle / "f.json")))
 
 
-def test_frame_arrays_release_the_gil(bigger_castle):
-    shot = multirig.Shot.load(bigger_castle / "shot.json")
-    assert other_thread_ticks_during(
-        lambda: multirig.composite_frame_arrays(shot, threads=1)) >= 10
+def test_frame_arrays_release_the_gil(castle):
+    shot = multirig.Shot.load(castle / "shot.json")
+    assert_released_the_gil(lambda: multirig.composite_frame_arrays(shot, threads=1))
 
 
 def test_ocio_previews_are_the_clis(castle):

@@ -25,7 +25,7 @@ def temporaries(folder):
 
 @pytest.fixture(scope="module")
 def long_shot(tmp_path_factory):
-    """Renders a frame of which takes well over 50 ms, composited over many frames."""
+    """Renders composited over many frames."""
     d = tmp_path_factory.mktemp("long")
     run_cli("render", "--scene", "castle", "-o", d / "renders", "--size", "960x402", "--spp", "1")
     shot = demo_shot_dict()
@@ -36,29 +36,39 @@ def long_shot(tmp_path_factory):
 
 
 def start_composite(folder):
+    """A composite of many frames in another Python, once it writes (a temporary exists): the
+    wait is for the work, not for a clock."""
     code = textwrap.dedent("""
         import sys, multirig
-        print("started", flush=True)
         multirig.composite(sys.argv[1], frames="1-100000", threads=1)
     """)
     p = subprocess.Popen([sys.executable, "-c", code, str(folder / "shot.json")],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=folder)
-    assert p.stdout.readline() == "started\n"
-    time.sleep(1.0)  # compositing now
+    deadline = time.monotonic() + 120  # against a hang only
+    while not temporaries(folder):
+        assert p.poll() is None, p.communicate()
+        assert time.monotonic() < deadline, "no temporary appeared"
+        time.sleep(0.002)
     return p
+
+
+def send_together(p, signals):
+    """All of `signals`, delivered before the process runs on: sent while it is stopped."""
+    os.kill(p.pid, signal.SIGSTOP)
+    os.waitid(os.P_PID, p.pid, os.WSTOPPED | os.WEXITED | os.WNOWAIT)
+    for s in signals:
+        p.send_signal(s)
+    os.kill(p.pid, signal.SIGCONT)
 
 
 @pytest.mark.parametrize("signals", [[signal.SIGTERM], [signal.SIGHUP],
                                      [signal.SIGINT, signal.SIGTERM]])
 def test_composite_leaves_no_temporary_on_signals(long_shot, signals):
     p = start_composite(long_shot)
-    for i, s in enumerate(signals):
-        if i:
-            time.sleep(0.05)
-        p.send_signal(s)
+    send_together(p, signals)
     p.communicate(timeout=60)
-    # KeyboardInterrupt ends Python by SIGINT itself (3.8+), unless SIGTERM came first.
-    assert p.returncode in (-signal.SIGTERM, -signal.SIGHUP, -signal.SIGINT), p.returncode
+    # SIGTERM and SIGHUP end Python by the signal itself, the temporaries removed first.
+    assert p.returncode == -signals[-1], p.returncode
     assert temporaries(long_shot) == []
 
 

@@ -2,6 +2,8 @@
 
 #include <arpa/inet.h>
 #include <httplib.h>
+#include <netdb.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -9,10 +11,12 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <mutex>
 #include <random>
 #include <thread>
 
+#include "multirig/app/http_gate.h"
 #include "multirig/app/tune_page.h"
 #include "multirig/base/error.h"
 #include "multirig/base/json.h"
@@ -99,6 +103,78 @@ int step_param(const httplib::Request& req, int automatic) {
     return n;
 }
 
+// A connection's stream for httplib's request code: first the bytes the gate has read (the
+// head), then the socket, each wait bounded by httplib's timeouts.
+class GateStream final : public httplib::Stream {
+  public:
+    GateStream(int sock, std::string received, time_t read_s, time_t write_s)
+        : sock_(sock), received_(std::move(received)), read_ms_(int(read_s * 1000)),
+          write_ms_(int(write_s * 1000)) {}
+
+    bool is_readable() const override { return offset_ < received_.size() || ready(POLLIN, read_ms_); }
+    bool is_writable() const override { return ready(POLLOUT, write_ms_); }
+    ssize_t read(char* ptr, size_t size) override {
+        if (offset_ < received_.size()) {
+            const size_t n = std::min(size, received_.size() - offset_);
+            std::memcpy(ptr, received_.data() + offset_, n);
+            offset_ += n;
+            return ssize_t(n);
+        }
+        if (!ready(POLLIN, read_ms_)) return -1;
+        return retried([&] { return recv(sock_, ptr, size, 0); });
+    }
+    ssize_t write(const char* ptr, size_t size) override {
+        if (!ready(POLLOUT, write_ms_)) return -1;
+        return retried([&] { return send(sock_, ptr, size, MSG_NOSIGNAL); });
+    }
+    void get_remote_ip_and_port(std::string& ip, int& port) const override {
+        address(getpeername, ip, port);
+    }
+    void get_local_ip_and_port(std::string& ip, int& port) const override {
+        address(getsockname, ip, port);
+    }
+    socket_t socket() const override { return sock_; }
+
+  private:
+    bool ready(short events, int ms) const {
+        pollfd p{sock_, events, 0};
+        int n;
+        while ((n = poll(&p, 1, ms)) < 0 && errno == EINTR) {
+        }
+        return n > 0 && (p.revents & events);
+    }
+    template <typename Call>
+    static ssize_t retried(Call call) {
+        ssize_t n;
+        while ((n = call()) < 0 && errno == EINTR) {
+        }
+        return n;
+    }
+    void address(int (*get)(int, sockaddr*, socklen_t*), std::string& ip, int& port) const {
+        sockaddr_storage a{};
+        socklen_t size = sizeof a;
+        char host[NI_MAXHOST] = "", serv[NI_MAXSERV] = "";
+        if (get(sock_, reinterpret_cast<sockaddr*>(&a), &size) == 0 &&
+            getnameinfo(reinterpret_cast<sockaddr*>(&a), size, host, sizeof host, serv,
+                        sizeof serv, NI_NUMERICHOST | NI_NUMERICSERV) == 0) {
+            ip = host;
+            port = std::atoi(serv);
+        }
+    }
+
+    int sock_;
+    std::string received_;
+    size_t offset_ = 0;
+    int read_ms_, write_ms_;
+};
+
+// httplib's accept loop hands each connection straight to the gate (no thread of its own).
+class RunAtOnce final : public httplib::TaskQueue {
+  public:
+    void enqueue(std::function<void()> fn) override { fn(); }
+    void shutdown() override {}
+};
+
 const char* content_type(std::string_view name) {
     if (name.ends_with(".css")) return "text/css; charset=utf-8";
     if (name.ends_with(".js")) return "text/javascript; charset=utf-8";
@@ -112,6 +188,40 @@ bool loopback_address(const std::string& address) {
     in_addr a{};
     return inet_pton(AF_INET, address.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
 }
+
+// httplib's server with its connections held by an HttpGate (http_gate.h): httplib accepts
+// (listen_after_bind, stop) and answers (process_request), but none of its threads waits on a
+// connection that has not sent a whole request, so idle connections cannot starve the page.
+class GatedHttpServer final : public httplib::Server {
+  public:
+    explicit GatedHttpServer(const HttpGateOptions& options)
+        : gate_(options, [this](int sock, std::string received, int served) {
+              return serve(sock, std::move(received), served);
+          }) {
+        new_task_queue = [] { return new RunAtOnce; };
+    }
+    void stop_gate() { gate_.stop(); }
+    // httplib listens with a backlog of 5: a burst of connections past that has its SYNs
+    // dropped, and a real request's connect waits a second for the retry. Listening again on
+    // the bound socket sets the kernel's own maximum.
+    void widen_backlog() { ::listen(svr_sock_, SOMAXCONN); }
+    size_t held() const { return gate_.held(); }
+
+  private:
+    bool process_and_close_socket(socket_t sock) override {
+        gate_.admit(sock);
+        return true;
+    }
+    bool serve(int sock, std::string received, int served_before) {
+        GateStream stream(sock, std::move(received), read_timeout_sec_, write_timeout_sec_);
+        const bool last = size_t(served_before) + 1 >= keep_alive_max_count_;
+        bool closed = false;
+        const bool ok = process_request(stream, last, closed, nullptr);
+        return ok && !closed && !last;
+    }
+
+    HttpGate gate_;
+};
 
 bool tune_host_allowed(std::string_view host, int port, bool any_name, std::string_view machine) {
     std::string suffix(1, ':');  // (not ":" + to_string: GCC 12's false -Wrestrict)
@@ -130,7 +240,7 @@ struct TuneServer::Impl {
     std::string token, machine;
     bool any_name = false;
     int port = 0;
-    httplib::Server http;
+    GatedHttpServer http;
     std::atomic<bool> serving{false}, stopping{false};
 
     std::mutex state_mutex;      // check, state, save: the session's quick calls
@@ -149,7 +259,8 @@ struct TuneServer::Impl {
     std::mutex job_mutex;
     json job_state{{"state", "idle"}};
 
-    Impl(const TuneServerOptions& o, std::string t) : options(o), token(std::move(t)) {}
+    Impl(const TuneServerOptions& o, std::string t)
+        : options(o), token(std::move(t)), http(o.connections) {}
     ~Impl() {
         if (job.joinable()) job.join();
     }
@@ -196,7 +307,9 @@ void TuneServer::Impl::routes() {
     http.set_payload_max_length(kTuneMaxBody);
     http.set_read_timeout(5);
     http.set_write_timeout(10);
-    http.set_keep_alive_timeout(5);
+    http.set_keep_alive_timeout(int(options.connections.keep_alive_seconds));
+    // The gate keeps an idle connection without a thread: the page's may serve many requests.
+    http.set_keep_alive_max_count(1000);
     // The headers and the body leave in separate writes: without this, delayed ACKs hold the
     // body back ~40 ms (measured in the browser).
     http.set_tcp_nodelay(true);
@@ -474,6 +587,7 @@ TuneServer::TuneServer(const TuneServerOptions& options, std::string token)
                                       std::to_string(options.port) + " (in use?)");
         m.port = options.port;
     }
+    m.http.widen_backlog();
 }
 
 TuneServer::~TuneServer() { stop(); }
@@ -501,6 +615,9 @@ void TuneServer::stop() {
     while (impl_->serving && !impl_->http.is_running())
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
     impl_->http.stop();
+    impl_->http.stop_gate();
 }
+
+size_t TuneServer::connections_held() const { return impl_->http.held(); }
 
 }  // namespace multirig

@@ -3,17 +3,24 @@
 // a loop of 1,000 random and hostile requests (it keeps serving, its
 // memory stays bounded), Save and Save as (other keys and their order kept, the output rules),
 // and the same pixels (50 concurrent clients: python/tests/test_tune.py): after values changed
-// through the API, its full image is `multirig composite`'s flat output of the saved shot.
+// through the API, its full image is `multirig composite`'s flat output of the saved shot. Idle
+// and half-open connections (http_gate.h): 100 of them do not keep a request waiting, they are
+// closed when they send no whole request, their number is bounded, keep-alive still serves.
 #include "multirig/app/tune_server.h"
 
 #include <Imath/half.h>
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <thread>
@@ -66,7 +73,7 @@ class TuneServerTest : public ::testing::Test {
         FrameJobOptions o;
         o.threads = 2;
         session_ = std::make_unique<TuneSession>(shot_, 0, o);
-        server_ = std::make_unique<TuneServer>(*session_, TuneServerOptions{});
+        server_ = std::make_unique<TuneServer>(*session_, options_);
         serving_ = std::thread([this] { server_->serve(); });
         client_ = client();
     }
@@ -97,6 +104,7 @@ class TuneServerTest : public ::testing::Test {
     }
 
     static TempDir* renders_;
+    TuneServerOptions options_;  // a derived fixture's own, before SetUp
     TempDir dir_;
     std::string shot_;
     std::unique_ptr<TuneSession> session_;
@@ -540,4 +548,174 @@ TEST_F(TuneServerTest, FullImageIsTheCompositeOfTheSavedShotBitForBit) {
 }
 
 }  // namespace
+}  // namespace multirig
+
+namespace multirig {
+namespace {
+
+// A loopback connection to `port`, or -1.
+int connect_to(int port) {
+    const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(uint16_t(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (fd >= 0 && connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) return fd;
+    if (fd >= 0) close(fd);
+    return -1;
+}
+
+bool send_all(int fd, const std::string& bytes) {
+    return send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL) == ssize_t(bytes.size());
+}
+
+// Whether the server has closed `fd` (EOF or a reset), waiting up to `ms` for it.
+bool closed_by_server(int fd, int ms) {
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, ms) <= 0) return false;
+    char byte;
+    return recv(fd, &byte, 1, MSG_PEEK | MSG_DONTWAIT) <= 0;
+}
+
+// Half of a request's head: the request line and one header, then nothing.
+std::string half_head(int port) {
+    return "GET /api/state HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\n";
+}
+
+// Waits (bounded: a hang fails) until `done()` holds; whether it did.
+template <typename Done>
+bool eventually(Done done) {
+    for (int k = 0; k < 30000; ++k) {
+        if (done()) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return done();
+}
+
+struct Sockets {
+    std::vector<int> fds;
+    ~Sockets() {
+        for (const int fd : fds) close(fd);
+    }
+};
+
+// One response on `fd`: its status, after reading its head and Content-Length bytes of body.
+int read_response(int fd) {
+    std::string got;
+    char buf[4096];
+    size_t head_end = std::string::npos;
+    size_t length = 0;
+    while (head_end == std::string::npos || got.size() < head_end + 4 + length) {
+        pollfd p{fd, POLLIN, 0};
+        if (poll(&p, 1, 30000) <= 0) return -1;
+        const ssize_t n = recv(fd, buf, sizeof buf, 0);
+        if (n <= 0) return -1;
+        got.append(buf, size_t(n));
+        if (head_end == std::string::npos && (head_end = got.find("\r\n\r\n")) != std::string::npos) {
+            const size_t k = got.find("Content-Length: ");
+            if (k != std::string::npos && k < head_end) length = std::stoul(got.substr(k + 16));
+        }
+    }
+    return std::stoi(got.substr(9, 3));
+}
+
+// Half-open connections that never time out in the test: they are all still open when the
+// request is answered, so it was not answered only after they were dropped.
+class TuneIdleConnectionsTest : public TuneServerTest {
+  protected:
+    TuneIdleConnectionsTest() { options_.connections.head_seconds = 600; }
+};
+
+}  // namespace
+
+TEST_F(TuneIdleConnectionsTest, HundredHalfOpenConnectionsDoNotKeepARequestWaiting) {
+    Sockets idle;
+    for (int k = 0; k < 100; ++k) {
+        const int fd = connect_to(server_->port());
+        ASSERT_GE(fd, 0);
+        idle.fds.push_back(fd);
+        ASSERT_TRUE(send_all(fd, half_head(server_->port())));
+    }
+    ASSERT_TRUE(eventually([&] { return server_->connections_held() >= 100; }))
+        << server_->connections_held();
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = client()->Get("/api/state");
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
+    EXPECT_TRUE(json::parse(r->body).contains("saved")) << r->body;
+    // Answered while every half-open connection was held, none closed to make room.
+    for (const int fd : idle.fds) EXPECT_FALSE(closed_by_server(fd, 0));
+    EXPECT_GE(server_->connections_held(), 100u);
+    // The figure of docs/tune.md ("Idle connections"); no bound on it here (tests do not time).
+    std::cout << "a request beside 100 half-open connections: " << ms << " ms\n";
+}
+
+TEST_F(TuneServerTest, ConnectionsWithoutAWholeRequestAreClosed) {
+    server_->stop();
+    serving_.join();
+    options_.connections.head_seconds = 0.5;
+    server_ = std::make_unique<TuneServer>(*session_, options_);
+    serving_ = std::thread([this] { server_->serve(); });
+    client_ = client();
+    Sockets idle;
+    for (int k = 0; k < 20; ++k) {
+        idle.fds.push_back(connect_to(server_->port()));
+        ASSERT_GE(idle.fds.back(), 0);
+        if (k % 2) {
+            ASSERT_TRUE(send_all(idle.fds.back(), half_head(server_->port())));
+        }
+    }
+    for (const int fd : idle.fds) EXPECT_TRUE(closed_by_server(fd, 30000));
+    EXPECT_TRUE(eventually([&] { return server_->connections_held() == 0; }));
+    EXPECT_EQ(client_->Get("/api/state")->status, 200);
+}
+
+TEST_F(TuneServerTest, HeldConnectionsAreBoundedInNumberAndMemory) {
+    server_->stop();
+    serving_.join();
+    options_.connections.max_connections = 32;
+    options_.connections.head_seconds = 600;  // only the bound closes them
+    server_ = std::make_unique<TuneServer>(*session_, options_);
+    serving_ = std::thread([this] { server_->serve(); });
+    const size_t rss_before = rss_bytes();
+    Sockets idle;
+    const std::string almost_a_head = half_head(server_->port()) + "X-Pad: " + std::string(12000, 'a');
+    for (int k = 0; k < 300; ++k) {
+        idle.fds.push_back(connect_to(server_->port()));
+        ASSERT_GE(idle.fds.back(), 0);
+        send_all(idle.fds.back(), almost_a_head);
+        EXPECT_LE(server_->connections_held(), 32u);
+    }
+    ASSERT_TRUE(eventually([&] { return server_->connections_held() == 32; }))
+        << server_->connections_held();
+    // The newest 32 are held, every older one was closed to make room.
+    auto closed = [&] {
+        size_t n = 0;
+        for (const int fd : idle.fds) n += closed_by_server(fd, 0) ? 1 : 0;
+        return n;
+    };
+    EXPECT_TRUE(eventually([&] { return closed() == 300u - 32u; })) << closed();
+    for (size_t k = 300 - 32; k < 300; ++k) EXPECT_FALSE(closed_by_server(idle.fds[k], 0)) << k;
+    // 300 connections of 12 KB each: the gate holds 32 of them (~0.4 MB), not 300.
+    EXPECT_LT(rss_bytes(), rss_before + (size_t(32) << 20));
+    // A whole request still comes through, the idle connections making room for it.
+    EXPECT_EQ(client()->Get("/api/state")->status, 200);
+}
+
+TEST_F(TuneServerTest, KeptAliveConnectionServesRequestAfterRequest) {
+    const int fd = connect_to(server_->port());
+    ASSERT_GE(fd, 0);
+    Sockets one{{fd}};
+    const std::string request = "GET /api/state HTTP/1.1\r\nHost: 127.0.0.1:" +
+                                std::to_string(server_->port()) +
+                                "\r\nX-Multirig-Token: " + server_->token() + "\r\n\r\n";
+    for (int k = 0; k < 20; ++k) {
+        ASSERT_TRUE(send_all(fd, request)) << k;
+        ASSERT_EQ(read_response(fd), 200) << k;
+        EXPECT_FALSE(closed_by_server(fd, 0)) << k;
+    }
+}
+
 }  // namespace multirig

@@ -3,8 +3,8 @@
 //   `exec`, so the pid is known) are left as they were; the victim behind the link is untouched
 //   and the run neither hangs nor fails (the temporaries are created exclusively, with a random
 //   part: io/output_file.h).
-// - SIGINT then SIGTERM 50 ms apart: the second ends the process at once, but after unlinking
-//   every temporary (composite, render, flatten, demo).
+// - SIGINT then SIGTERM, together once it writes: the second ends the process at once, with its
+//   own line, but after unlinking every temporary (composite, render, flatten, demo).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "support/child_run.h"
 #include "support/frame_sequence.h"
 #include "support/test_support.h"
 
@@ -36,7 +37,7 @@ std::vector<std::string> temporaries(const fs::path& dir) {
 
 class TempHardening : public ::testing::Test {
   protected:
-    // Renders big enough that a frame takes longer than the signals' 50 ms.
+    // Renders big enough that writing a frame's outputs takes more than a moment.
     static void SetUpTestSuite() {
         renders_ = new test::TempDir;
         const auto r = test::run_cli(
@@ -71,15 +72,24 @@ class TempHardening : public ::testing::Test {
         return p.string();
     }
 
-    // Runs `multirig <args>` in the background from dir_, sends SIGINT after `after` seconds and
-    // SIGTERM 50 ms later; returns its exit status.
-    int two_signals(const std::string& args, const std::string& after = "1") const {
-        const std::string script = "cd " + dir_.path().string() + " && " +
-                                   std::string(MULTIRIG_CLI) + " " + args +
-                                   " 2>/dev/null & p=$!; sleep " + after +
-                                   "; kill -INT $p; sleep 0.05; kill -TERM $p; wait $p; "
-                                   "exit $?";
-        return test::run_shell(script, kTimeout).exit_code;
+    // Runs `multirig <args>` from dir_ and, once it writes, sends SIGINT and SIGTERM together:
+    // the second signal is the one that ends it. Its exit and stderr.
+    test::ChildRun two_signals(const std::vector<std::string>& args) const {
+        test::ChildRun r =
+            test::run_signalled_while_writing(args, dir_.path(), {SIGINT, SIGTERM}, kTimeout);
+        EXPECT_TRUE(r.signalled) << r.err;
+        return r;
+    }
+
+    // The second signal's exit: 128 + the later of the two, and its one line (the first one
+    // asked for a stop at the next block, which never came).
+    static void expect_stopped_at_once(const test::ChildRun& r) {
+        EXPECT_TRUE(r.exit_code == 130 || r.exit_code == 143) << r.exit_code;
+        const std::string name = r.exit_code == 130 ? "SIGINT" : "SIGTERM";
+        EXPECT_NE(r.err.find("multirig: stopped at once by a second signal (" + name +
+                             "); the unfinished output's temporary files are removed\n"),
+                  std::string::npos)
+            << r.err;
     }
 
     test::TempDir dir_;
@@ -128,40 +138,41 @@ TEST_F(TempHardening, CompositeLeavesNoTemporaryOnASecondSignal) {
     const std::string shot = write_shot({{"left", "comp/left.####.exr"},
                                          {"right", "comp/right.####.exr"},
                                          {"preview", "comp/preview.####"}});
-    const int rc = two_signals("composite " + shot + " --frames 1-100000 --stats stats.json");
-    EXPECT_TRUE(rc == 130 || rc == 143) << rc;
+    expect_stopped_at_once(
+        two_signals({"composite", shot, "--frames", "1-100000", "--stats", "stats.json"}));
     EXPECT_EQ(temporaries(dir_.path()), std::vector<std::string>{});
 }
 
 TEST_F(TempHardening, RenderLeavesNoTemporaryOnASecondSignal) {
-    const int rc = two_signals("render --scene castle --size 4096x1716 --spp 2 -o out", "0.5");
-    EXPECT_TRUE(rc == 130 || rc == 143) << rc;
+    expect_stopped_at_once(
+        two_signals({"render", "--scene", "castle", "--size", "4096x1716", "--spp", "2", "-o", "out"}));
     EXPECT_EQ(temporaries(dir_.path()), std::vector<std::string>{});
 }
 
 TEST_F(TempHardening, FlattenLeavesNoTemporaryOnASecondSignal) {
     // Many inputs (the same passes again) make one flatten long enough.
-    std::string inputs;
-    for (int i = 0; i < 40; ++i)
-        inputs += render("fg.left.exr") + " " + render("bg.left.exr") + " ";
-    const int rc = two_signals("flatten " + inputs + "-o flat.exr --threads 1", "0.3");
-    EXPECT_TRUE(rc == 130 || rc == 143 || rc == 0) << rc;
+    std::vector<std::string> args{"flatten"};
+    for (int i = 0; i < 40; ++i) {
+        args.push_back(render("fg.left.exr"));
+        args.push_back(render("bg.left.exr"));
+    }
+    for (const char* a : {"-o", "flat.exr", "--threads", "1"}) args.push_back(a);
+    expect_stopped_at_once(two_signals(args));
     EXPECT_EQ(temporaries(dir_.path()), std::vector<std::string>{});
 }
 
 TEST_F(TempHardening, DemoStopsOnASignalAndLeavesNoTemporary) {
-    const int rc = two_signals("demo -o demo --size 1024x429 --spp 2", "0.5");
-    EXPECT_TRUE(rc == 130 || rc == 143) << rc;
+    expect_stopped_at_once(
+        two_signals({"demo", "-o", "demo", "--size", "1024x429", "--spp", "2"}));
     EXPECT_EQ(temporaries(dir_.path()), std::vector<std::string>{});
 }
 
 // One signal: the demo (which had no handling: SIGTERM left .linear.left.tmp-...exr) stops at
 // the next block of rows with the CLI's line.
 TEST_F(TempHardening, DemoStopsCleanlyOnSigterm) {
-    const std::string script = "cd " + dir_.path().string() + " && " + std::string(MULTIRIG_CLI) +
-                               " demo -o demo --size 1024x429 --spp 2 & p=$!; sleep 0.5; "
-                               "kill -TERM $p; wait $p";
-    const test::RunResult r = test::run_shell(script, kTimeout);
+    const test::ChildRun r = test::run_signalled_while_writing(
+        {"demo", "-o", "demo", "--size", "1024x429", "--spp", "2"}, dir_.path(), {SIGTERM}, kTimeout);
+    ASSERT_TRUE(r.signalled) << r.err;
     EXPECT_EQ(r.exit_code, 143) << r.err;
     EXPECT_NE(r.err.find("multirig: stopped by SIGTERM"), std::string::npos) << r.err;
     EXPECT_EQ(temporaries(dir_.path()), std::vector<std::string>{});

@@ -234,16 +234,17 @@ TEST_F(HostileInput, HugeDataWindowIsRefusedFastByFlattenAndComposite) {
 
 // Farm preemption and Ctrl-C: the job stops at the next block of rows, removes its temporary
 // files and exits 128 + the signal with one line. A shot whose inputs have no frame pattern
-// (the same renders every frame), run over many frames, keeps it busy for seconds; the signal
-// comes while it works.
+// (the same renders every frame), run over many frames, keeps it busy; the signal comes once it
+// writes (run_signalled_while_writing).
 TEST_F(HostileInput, SigtermAndSigintStopCleanly) {
     for (const int signal : {SIGTERM, SIGINT, SIGHUP}) {
         SCOPED_TRACE(signal);
         json j = shot();
         j["output"] = {{"left", "comp/left.####.exr"}, {"right", "comp/right.####.exr"}};
         const std::string path = write_shot(j);
-        const test::ChildRun r =
-            run_measured({"composite", path, "--frames", "1-100000"}, kTimeout, signal, 1.0);
+        const test::ChildRun r = test::run_signalled_while_writing(
+            {"composite", path, "--frames", "1-100000"}, dir_.path(), {signal}, kTimeout);
+        ASSERT_TRUE(r.signalled) << r.err;
         EXPECT_EQ(r.exit_code, 128 + signal) << r.err;
         const size_t last = r.err.rfind("multirig: ");
         ASSERT_NE(last, std::string::npos) << r.err;
@@ -256,14 +257,15 @@ TEST_F(HostileInput, SigtermAndSigintStopCleanly) {
     }
 }
 
-// render too: a 4096x1716 castle takes seconds; the signal comes while the first file is written.
+// render too: the signal comes while the first file is written.
 TEST_F(HostileInput, RenderStopsCleanlyOnASignal) {
     for (const int signal : {SIGTERM, SIGINT}) {
         SCOPED_TRACE(signal);
         const fs::path out = dir_ / ("render-" + std::to_string(signal));
-        const test::ChildRun r = run_measured(
+        const test::ChildRun r = test::run_signalled_while_writing(
             {"render", "--scene", "castle", "--size", "4096x1716", "--spp", "2", "-o", out.string()},
-            kTimeout, signal, 0.5);
+            dir_.path(), {signal}, kTimeout);
+        ASSERT_TRUE(r.signalled) << r.err;
         EXPECT_EQ(r.exit_code, 128 + signal) << r.err;
         EXPECT_NE(r.err.find("multirig: stopped by " + signal_name(signal) +
                              "; the unfinished output's temporary files are removed\n"),

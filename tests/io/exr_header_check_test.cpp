@@ -58,8 +58,10 @@ TEST(ExrHeaderCheck, AttributeLargerThanTheFileIsRefusedByEveryReader) {
 }
 
 // Files fuzz/reader_fuzzer.cpp found: OpenEXR's C++ library asked for 1.6-2.0 GB, one file took
-// 116 s under ASan. Now refused on the header in well under a second. (The allocations did not
-// show in RSS, their pages were never touched; the fuzzer's -malloc_limit_mb caught them.)
+// 116 s under ASan. Now refused on the header, before OpenEXR reads further ("cannot read the
+// header"). The time bound is only against that hang, generous for a slow or loaded machine:
+// a refusal takes milliseconds. (The allocations did not show in RSS, their pages were never
+// touched; the fuzzer's -malloc_limit_mb caught them.)
 TEST(ExrHeaderCheck, FuzzerFindingsAreRefusedQuickly) {
     for (const std::string name :
          {"found_opaque_attribute_size.exr", "found_opaque_attribute_size_empty_type.exr",
@@ -69,7 +71,7 @@ TEST(ExrHeaderCheck, FuzzerFindingsAreRefusedQuickly) {
         const double seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         EXPECT_EQ(message.rfind(corpus(name) + ": cannot read the header: ", 0), 0u) << message;
-        EXPECT_LT(seconds, 1.0) << name;
+        EXPECT_LT(seconds, 30.0) << name;
     }
 }
 

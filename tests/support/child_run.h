@@ -1,8 +1,9 @@
 // Running the CLI as a measured child process: exit code, stderr, wall time and the kernel's peak
 // resident set of that one child (wait4, as getrusage(RUSAGE_CHILDREN) gives), optionally sent a
-// signal part way (farm preemption, Ctrl-C).
+// signal once it writes (farm preemption, Ctrl-C).
 #pragma once
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -13,11 +14,22 @@ struct ChildRun {
     std::string err;     ///< stderr
     double seconds = 0;
     double peak_mib = 0;
+    bool signalled = false;  ///< run_signalled_while_writing: the signals were sent
 };
 
 /// Runs the built `multirig` with `args` (no shell in between; stdout to /dev/null). Killed with
-/// SIGKILL past `timeout` seconds. With `signal` > 0, sends it `signal_after` seconds after start.
-ChildRun run_measured(std::vector<std::string> args, int timeout, int signal = 0,
-                      double signal_after = 0);
+/// SIGKILL past `timeout` seconds.
+ChildRun run_measured(std::vector<std::string> args, int timeout);
+
+/// Whether `dir` (recursively) holds a temporary output file (".<stem>.tmp-...", io/output_file.h).
+bool holds_temporary(const std::filesystem::path& dir);
+
+/// Runs the built `multirig` with `args` in `cwd` and, once it is writing (holds_temporary(cwd)),
+/// sends it `signals` together: it is stopped (SIGSTOP) while they are sent and continued after,
+/// so that all of them arrive before it runs on. The wait is for the work, not for a clock: the
+/// signals come mid-write on any machine, however fast or loaded. `signalled` is false when the
+/// run ended, or `timeout` passed, before a temporary appeared.
+ChildRun run_signalled_while_writing(std::vector<std::string> args, const std::filesystem::path& cwd,
+                                     const std::vector<int>& signals, int timeout);
 
 }  // namespace multirig::test

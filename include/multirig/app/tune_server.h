@@ -13,7 +13,9 @@
 //   names a file path (Save as takes a bare name, checked by the output rules);
 // - at most one composite runs at a time; a newer render request cancels the one in flight
 //   (CancelFlag) and one that is no longer the newest when its turn comes is answered 409 at
-//   once, so dragging a slider never queues work; cached images are bounded (tune_session.h).
+//   once, so dragging a slider never queues work; cached images are bounded (tune_session.h);
+// - idle and half-open connections hold no thread and are closed when they send no whole
+//   request in time, at most 256 held (http_gate.h): they cannot starve the page.
 //
 // The API (JSON unless said; every error a JSON {"error": message} or {"refusals": [...]}):
 //   GET  /, /tune.css, /tune.js     the page
@@ -40,6 +42,7 @@
 #include <string>
 #include <string_view>
 
+#include "multirig/app/http_gate.h"
 #include "multirig/app/tune_session.h"
 
 namespace multirig {
@@ -50,6 +53,9 @@ inline constexpr size_t kTuneMaxBody = size_t(64) << 10;
 struct TuneServerOptions {
     std::string bind = "127.0.0.1";  ///< the address to listen on
     int port = 0;                    ///< 0: a free port
+    /// Idle and half-open connections: closed when they have sent no whole request in 2 s (5 s
+    /// between a connection's requests), at most 256 held (http_gate.h).
+    HttpGateOptions connections;
 };
 
 /// 128 random bits (std::random_device: the kernel's), as 32 hex digits.
@@ -83,6 +89,8 @@ class TuneServer {
     /// Serves until stop() (from another thread or a signal's watcher).
     void serve();
     void stop();
+    /// Connections held now, waiting for a request or being served (http_gate.h).
+    size_t connections_held() const;
 
   private:
     struct Impl;
