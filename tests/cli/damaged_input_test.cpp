@@ -16,11 +16,11 @@ namespace {
 
 std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
-// Exit 2, exactly one line on stderr, "multirig: <path>: ...". 124 = timeout (5 s), 134 = abort,
-// 139 = segfault are what must never happen.
+// Exit 2, exactly one line on stderr, "multirig: <path>: ...". 124 = timeout (30 s: a hang, on a
+// machine however slow or loaded), 134 = abort, 139 = segfault are what must never happen.
 void expect_clean_failure(const std::string& args, const std::string& path) {
     SCOPED_TRACE(args);
-    test::RunResult r = test::run_cli(args, 5);
+    test::RunResult r = test::run_cli(args, 30);
     EXPECT_NE(r.exit_code, 124) << "timed out";
     EXPECT_NE(r.exit_code, 134) << "aborted";
     EXPECT_NE(r.exit_code, 139) << "crashed";

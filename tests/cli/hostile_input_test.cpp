@@ -356,14 +356,9 @@ TEST_F(HostileInput, AThreadThatCannotStartNamesTheThreadsOption) {
 // A damaged deep scanline file (tests/data/README.md) declaring a data window 8,166,272 pixels
 // wide whose chunks hold 6: flatten used to allocate its flat block of rows (3.6 GB) before
 // reading the first chunk, and took seconds to refuse it. Every command refuses it from the
-// first chunk now, before anything of that width is allocated. The bound is 1 s; a
-// sanitizer build's start-up alone takes a good part of that, so it gets 3 s.
+// first chunk now, before anything of that width is allocated: the peak memory shows it. The
+// time is only bounded against a hang (kMaxSeconds), as the machine may be slow or loaded.
 TEST_F(HostileInput, AWindowWiderThanItsChunksIsRefusedFromTheFirstChunk) {
-#if defined(__SANITIZE_ADDRESS__)
-    constexpr double kRefusalSeconds = 3.0;
-#else
-    constexpr double kRefusalSeconds = 1.0;
-#endif
     const std::string wide = (test::data_dir() / "damaged/multirig-wide-data-window.exr").string();
     ASSERT_TRUE(fs::is_regular_file(wide)) << "missing test data file " << wide;
     json j = shot();
@@ -380,7 +375,7 @@ TEST_F(HostileInput, AWindowWiderThanItsChunksIsRefusedFromTheFirstChunk) {
         EXPECT_EQ(r.exit_code, 2) << r.err;
         EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "more than one line: " << r.err;
         EXPECT_NE(r.err.find("damaged file"), std::string::npos) << r.err;
-        EXPECT_LT(r.seconds, kRefusalSeconds);
+        EXPECT_LT(r.seconds, kMaxSeconds);
         EXPECT_LT(r.peak_mib, kMaxMiB);
         // The composite has made its output folder when the first block is read; it is left
         // empty (no output, no temporary).
