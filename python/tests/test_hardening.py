@@ -45,7 +45,7 @@ def start_composite(folder):
     p = subprocess.Popen([sys.executable, "-c", code, str(folder / "shot.json")],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=folder)
     deadline = time.monotonic() + 120  # against a hang only
-    while not temporaries(folder):
+    while not [t for t in temporaries(folder) if f"-{p.pid}-" in t.name]:
         assert p.poll() is None, p.communicate()
         assert time.monotonic() < deadline, "no temporary appeared"
         time.sleep(0.002)

@@ -166,16 +166,23 @@ OutputFile::OutputFile(fs::path final_path) : final_(std::move(final_path)) {
     static const std::string host = host_name();
     remove_stale_temps(final_, host);
     const std::string fixed = temp_prefix(final_) + host + "-" + std::to_string(::getpid()) + "-";
-    // A taken name (64 random bits: only a planted file) is never opened: another is drawn.
+    // The name is in the signal handler's table before the file exists, so that a signal at any
+    // moment removes it (registered after, a signal between the two left it behind). A taken
+    // name (64 random bits: only a planted file) is never opened: another is drawn.
     for (int attempt = 0; attempt < 16 && fd_ < 0; ++attempt) {
         temp_ = folder / (fixed + random_part() + final_.extension().string());
+        slot_ = register_temp(temp_);
         fd_ = create_exclusive(temp_);
-        if (fd_ < 0 && errno != EEXIST) break;
+        if (fd_ >= 0) break;
+        const int error = errno;
+        unregister_temp(slot_);
+        slot_ = -1;
+        errno = error;
+        if (error != EEXIST) break;
     }
     if (fd_ < 0)
         throw Error(final_.string(), "cannot create the temporary file " + temp_.string() + ": " +
                                          std::strerror(errno));
-    slot_ = register_temp(temp_);
 }
 
 void OutputFile::close_file() {

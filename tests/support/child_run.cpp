@@ -83,7 +83,7 @@ ChildRun run_child(std::vector<std::string> args, const char* cwd, const std::ve
             break;
         }
         open = read_err(err_pipe[0], watch && !run.signalled ? 2 : 100, run.err);
-        if (open && watch && !run.signalled && holds_temporary(cwd)) {
+        if (open && watch && !run.signalled && holds_temporary(cwd, pid)) {
             send_together(pid, *signals);
             run.signalled = true;
         }
@@ -94,12 +94,16 @@ ChildRun run_child(std::vector<std::string> args, const char* cwd, const std::ve
 }
 }  // namespace
 
-bool holds_temporary(const std::filesystem::path& dir) {
+bool holds_temporary(const std::filesystem::path& dir, int pid) {
+    const std::string of_pid = "-" + std::to_string(pid) + "-";
     std::error_code ec;  // files come and go while it looks
     for (auto it = std::filesystem::recursive_directory_iterator(dir, ec);
          !ec && it != std::filesystem::recursive_directory_iterator(); it.increment(ec)) {
         const std::string name = it->path().filename().string();
-        if (name.rfind(".", 0) == 0 && name.find(".tmp-") != std::string::npos) return true;
+        const size_t tmp = name.find(".tmp-");
+        if (name.rfind(".", 0) == 0 && tmp != std::string::npos &&
+            name.find(of_pid, tmp) != std::string::npos)
+            return true;
     }
     return false;
 }

@@ -21,10 +21,12 @@ struct ChildRun {
 /// SIGKILL past `timeout` seconds.
 ChildRun run_measured(std::vector<std::string> args, int timeout);
 
-/// Whether `dir` (recursively) holds a temporary output file (".<stem>.tmp-...", io/output_file.h).
-bool holds_temporary(const std::filesystem::path& dir);
+/// Whether `dir` (recursively) holds a temporary output file of process `pid`
+/// (".<stem>.tmp-<host>-<pid>-...", io/output_file.h).
+bool holds_temporary(const std::filesystem::path& dir, int pid);
 
-/// Runs the built `multirig` with `args` in `cwd` and, once it is writing (holds_temporary(cwd)),
+/// Runs the built `multirig` with `args` in `cwd` and, once it is writing (holds_temporary(cwd,
+/// its pid): a temporary of an earlier run does not count),
 /// sends it `signals` together: it is stopped (SIGSTOP) while they are sent and continued after,
 /// so that all of them arrive before it runs on. The wait is for the work, not for a clock: the
 /// signals come mid-write on any machine, however fast or loaded. `signalled` is false when the
