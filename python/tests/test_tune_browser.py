@@ -66,6 +66,15 @@ def test_change_start_see_it_and_save_it(castle, tmp_path):
             from selenium.webdriver.support.ui import WebDriverWait
             driver.get(url)
             wait_ready(driver, 1)
+            # A control for every key of the server's table, of the table's kind.
+            controls = driver.execute_script(
+                "return KEYS.map(k => [k.key, k.kind, (document.getElementById('b0-' + k.key)"
+                " || {}).tagName || null])")
+            written = driver.execute_script("return Object.keys(state.saved.blends[0])")
+            assert sorted(c[0] for c in controls) == sorted(written), (controls, written)
+            tags = {"choice": "SELECT", "bool": "INPUT", "depth": "INPUT", "log": "INPUT",
+                    "linear": "INPUT"}
+            assert all(tag == tags[kind] for _, kind, tag in controls), controls
             image0, plot0, numbers0 = snapshot(driver)
             field = driver.find_element(By.ID, "b0-start")
             field.clear()

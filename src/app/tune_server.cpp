@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -234,6 +235,23 @@ bool tune_host_allowed(std::string_view host, int port, bool any_name, std::stri
     return any_name && !machine.empty() && name == machine;
 }
 
+namespace {
+// What a render request asks for.
+struct RenderRequest {
+    TuneView view = TuneView::Anaglyph;
+    std::string format;  // png or rgba
+    int step = 1;
+    Clock::time_point t0;  // its arrival
+};
+
+// A composite for the page, with its generation and time.
+struct RenderedFrame {
+    uint64_t gen = 0;
+    std::shared_ptr<const FrameImages> images, hard;  // hard: Difference's hard cut
+    double composite_ms = 0;
+};
+}  // namespace
+
 struct TuneServer::Impl {
     TuneSession* session = nullptr;  // attach(): before serve()
     TuneServerOptions options;
@@ -266,10 +284,22 @@ struct TuneServer::Impl {
     }
 
     bool allowed(const httplib::Request& req, httplib::Response& res) const;
+    void configure_http();
     void routes();
-    void render(const httplib::Request& req, httplib::Response& res);
-    void save(const httplib::Request& req, httplib::Response& res, bool as);
-    void start_frame_job(httplib::Response& res);
+    // The endpoints.
+    void get_page_file(const char* name, httplib::Response& res) const;
+    void get_state(httplib::Response& res);
+    void post_check(const httplib::Request& req, httplib::Response& res);
+    void post_render(const httplib::Request& req, httplib::Response& res);
+    void get_raw(const httplib::Request& req, httplib::Response& res);
+    void post_save(const httplib::Request& req, httplib::Response& res, bool as);
+    void post_composite_frame(httplib::Response& res);
+    // post_render's steps.
+    std::optional<RenderedFrame> composite_newest(const std::vector<BlendSettings>& blends,
+                                                  TuneView view, int step,
+                                                  httplib::Response& res);
+    void send_image(const RenderRequest& request, const RenderedFrame& frame,
+                    httplib::Response& res);
     json job_json() {
         std::lock_guard lock(job_mutex);
         json j = job_state;
@@ -303,7 +333,8 @@ bool TuneServer::Impl::allowed(const httplib::Request& req, httplib::Response& r
     return true;
 }
 
-void TuneServer::Impl::routes() {
+// httplib's limits, the reply headers, the token check before routing, errors as JSON.
+void TuneServer::Impl::configure_http() {
     http.set_payload_max_length(kTuneMaxBody);
     http.set_read_timeout(5);
     http.set_write_timeout(10);
@@ -347,148 +378,172 @@ void TuneServer::Impl::routes() {
                 send_error(res, 500, e.what());
             }
         });
+}
+
+// One handler per endpoint (tune_server.h lists them).
+void TuneServer::Impl::routes() {
+    configure_http();
     for (const char* name : {"index.html", "tune.css", "tune.js"}) {
         std::string path(1, '/');
         if (std::string_view(name) != "index.html") path += name;
         http.Get(path, [this, name](const httplib::Request&, httplib::Response& res) {
-            std::string bytes(*tune_page_asset(name));
-            // The page's own links carry the token (every request needs it).
-            for (size_t k; (k = bytes.find("__MULTIRIG_TOKEN__")) != std::string::npos;)
-                bytes.replace(k, 18, token);
-            res.set_content(bytes, content_type(name));
+            get_page_file(name, res);
         });
     }
-    http.Get("/api/state", [this](const httplib::Request&, httplib::Response& res) {
-        json j;
-        {
-            std::lock_guard lock(state_mutex);
-            j = session->state();
-        }
-        j["job"] = job_json();
-        j["max_body"] = kTuneMaxBody;
-        send_json(res, j);
-    });
-    http.Post("/api/check", [this](const httplib::Request& req, httplib::Response& res) {
-        const json values = body_json(req);
-        std::lock_guard lock(state_mutex);
-        send_json(res, refusals_json(session->check(values)));
-    });
-    http.Post("/api/render",
-              [this](const httplib::Request& req, httplib::Response& res) { render(req, res); });
-    http.Get("/api/raw", [this](const httplib::Request& req, httplib::Response& res) {
-        const std::string eye = req.get_param_value("eye");
-        if (eye != "left" && eye != "right") throw Error("eye", "must be left or right");
-        std::lock_guard lock(composite_mutex);
-        if (!current) throw Error("raw", "no whole frame composited yet: render step 1 first");
-        const FlatImage& img = current->eyes[eye == "left" ? 0 : 1];
-        std::string bytes, names;
-        for (const FlatChannel& c : img.channels) {
-            names += (names.empty() ? "" : ",") + c.spec.name;
-            bytes.append(reinterpret_cast<const char*>(c.values.data()),
-                         c.values.size() * sizeof(float));
-        }
-        res.set_header("X-Multirig-Channels", names);
-        res.set_content(bytes, "application/octet-stream");
-    });
-    http.Post("/api/save", [this](const httplib::Request& req, httplib::Response& res) {
-        save(req, res, false);
-    });
-    http.Post("/api/save-as", [this](const httplib::Request& req, httplib::Response& res) {
-        save(req, res, true);
-    });
-    http.Post("/api/composite-frame",
-              [this](const httplib::Request&, httplib::Response& res) { start_frame_job(res); });
-    http.Get("/api/job", [this](const httplib::Request&, httplib::Response& res) {
-        send_json(res, job_json());
-    });
+    using Req = const httplib::Request&;
+    using Res = httplib::Response&;
+    http.Get("/api/state", [this](Req, Res res) { get_state(res); });
+    http.Post("/api/check", [this](Req req, Res res) { post_check(req, res); });
+    http.Post("/api/render", [this](Req req, Res res) { post_render(req, res); });
+    http.Get("/api/raw", [this](Req req, Res res) { get_raw(req, res); });
+    http.Post("/api/save", [this](Req req, Res res) { post_save(req, res, false); });
+    http.Post("/api/save-as", [this](Req req, Res res) { post_save(req, res, true); });
+    http.Post("/api/composite-frame", [this](Req, Res res) { post_composite_frame(res); });
+    http.Get("/api/job", [this](Req, Res res) { send_json(res, job_json()); });
 }
 
-void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& res) {
-    const auto t0 = Clock::now();
-    const TuneView view =
-        parse_tune_view(req.has_param("view") ? req.get_param_value("view") : "anaglyph", "view");
-    const std::string format = req.has_param("format") ? req.get_param_value("format") : "png";
-    if (format != "rgba" && format != "png") throw Error("format", "must be rgba or png");
+void TuneServer::Impl::get_page_file(const char* name, httplib::Response& res) const {
+    std::string bytes(*tune_page_asset(name));
+    // The page's own links carry the token (every request needs it).
+    for (size_t k; (k = bytes.find("__MULTIRIG_TOKEN__")) != std::string::npos;)
+        bytes.replace(k, 18, token);
+    res.set_content(bytes, content_type(name));
+}
+
+void TuneServer::Impl::get_state(httplib::Response& res) {
+    json j;
+    {
+        std::lock_guard lock(state_mutex);
+        j = session->state();
+    }
+    j["job"] = job_json();
+    j["max_body"] = kTuneMaxBody;
+    send_json(res, j);
+}
+
+void TuneServer::Impl::post_check(const httplib::Request& req, httplib::Response& res) {
+    const json values = body_json(req);
+    std::lock_guard lock(state_mutex);
+    send_json(res, refusals_json(session->check(values)));
+}
+
+void TuneServer::Impl::get_raw(const httplib::Request& req, httplib::Response& res) {
+    const std::string eye = req.get_param_value("eye");
+    if (eye != "left" && eye != "right") throw Error("eye", "must be left or right");
+    std::lock_guard lock(composite_mutex);
+    if (!current) throw Error("raw", "no whole frame composited yet: render step 1 first");
+    const FlatImage& img = current->eyes[eye == "left" ? 0 : 1];
+    std::string bytes, names;
+    for (const FlatChannel& c : img.channels) {
+        names += (names.empty() ? "" : ",") + c.spec.name;
+        bytes.append(reinterpret_cast<const char*>(c.values.data()),
+                     c.values.size() * sizeof(float));
+    }
+    res.set_header("X-Multirig-Channels", names);
+    res.set_content(bytes, "application/octet-stream");
+}
+
+void TuneServer::Impl::post_render(const httplib::Request& req, httplib::Response& res) {
+    RenderRequest r;
+    r.t0 = Clock::now();
+    r.view = parse_tune_view(req.has_param("view") ? req.get_param_value("view") : "anaglyph",
+                             "view");
+    r.format = req.has_param("format") ? req.get_param_value("format") : "png";
+    if (r.format != "rgba" && r.format != "png") throw Error("format", "must be rgba or png");
     const json values = body_json(req);
     TuneCheck check;
-    int step = 1;
     {
         std::lock_guard lock(state_mutex);
         check = session->check(values);
-        step = step_param(req, session->preview_step());
+        r.step = step_param(req, session->preview_step());
     }
     if (!check.ok()) return send_json(res, refusals_json(check), 422);
     if (job_running) return send_error(res, 503, "busy: the frame job is compositing");
+    if (const auto frame = composite_newest(check.blends, r.view, r.step, res))
+        send_image(r, *frame, res);
+}
 
-    // A newer change cancels the one in flight; one superseded while it waited is not run.
-    const uint64_t gen = ++generation;
+// The composite of the newest values: a newer change cancels the one in flight, and one
+// superseded while it waited is not run (409 for either).
+std::optional<RenderedFrame> TuneServer::Impl::composite_newest(
+    const std::vector<BlendSettings>& blends, TuneView view, int step, httplib::Response& res) {
+    RenderedFrame out;
+    out.gen = ++generation;
     {
         std::lock_guard lock(flight_mutex);
         if (in_flight) in_flight->store(1);
     }
     std::unique_lock lock(composite_mutex);
-    if (gen != generation) return send_json(res, {{"superseded", true}}, 409);
+    if (out.gen != generation) {
+        send_json(res, {{"superseded", true}}, 409);
+        return std::nullopt;
+    }
     CancelFlag mine{0};
     {
         std::lock_guard f(flight_mutex);
         in_flight = &mine;
     }
     const RowSubset rows{step, 0};
-    std::shared_ptr<const FrameImages> images, hard;
     bool cancelled = false;
     const auto tc = Clock::now();
     try {
-        images = session->composite(check.blends, rows, &mine);
+        out.images = session->composite(blends, rows, &mine);
         if (view == TuneView::Difference)
-            hard = session->composite(TuneSession::hard_cut(check.blends), rows, &mine);
-        if (rows.all()) current = images;
+            out.hard = session->composite(TuneSession::hard_cut(blends), rows, &mine);
+        if (rows.all()) current = out.images;
     } catch (const Cancelled&) {
         cancelled = true;
     }
-    const double composite_ms = ms_since(tc);
+    out.composite_ms = ms_since(tc);
     {
         std::lock_guard f(flight_mutex);
         in_flight = nullptr;
     }
-    lock.unlock();
-    if (cancelled) return send_json(res, {{"cancelled", true}}, 409);
+    if (!cancelled) return out;
+    send_json(res, {{"cancelled", true}}, 409);
+    return std::nullopt;
+}
 
+// The view, encoded (raw RGBA leaves as it is), with the server's split in X-Multirig-Meta.
+void TuneServer::Impl::send_image(const RenderRequest& r, const RenderedFrame& frame,
+                                  httplib::Response& res) {
     const auto te = Clock::now();
-    auto img = std::make_shared<TuneImage>(session->view(view, *images, hard.get(), step));
-    // Raw RGBA leaves as it is; PNG is encoded in its place.
-    std::string png;
-    if (format == "png") png = encode_png(img->rgba.data(), img->width, img->height, 4, 1);
-    auto body = std::make_shared<std::string>(std::move(png));
-    const char* bytes =
-        format == "png" ? body->data() : reinterpret_cast<const char*>(img->rgba.data());
-    const size_t size = format == "png" ? body->size() : img->rgba.size();
+    auto img =
+        std::make_shared<TuneImage>(session->view(r.view, *frame.images, frame.hard.get(), r.step));
+    const bool png = r.format == "png";
+    auto body = std::make_shared<std::string>(
+        png ? encode_png(img->rgba.data(), img->width, img->height, 4, 1) : std::string());
+    const char* bytes = png ? body->data() : reinterpret_cast<const char*>(img->rgba.data());
+    const size_t size = png ? body->size() : img->rgba.size();
     const double encode_ms = ms_since(te);
-    json warnings = images->result.warnings;
-    const json meta{{"gen", gen},
-                    {"view", to_string(view)},
-                    {"format", format},
-                    {"step", step},
+    const FrameResult& result = frame.images->result;
+    const json meta{{"gen", frame.gen},
+                    {"view", to_string(r.view)},
+                    {"format", r.format},
+                    {"step", r.step},
                     {"width", img->width},
                     {"height", img->height},
                     {"frame_width", session->width()},
                     {"frame_height", session->height()},
-                    {"composite_ms", composite_ms},
+                    {"composite_ms", frame.composite_ms},
                     {"encode_ms", encode_ms},
-                    {"server_ms", ms_since(t0)},
+                    {"server_ms", ms_since(r.t0)},
                     {"last_send",
                      [this] {
                          std::lock_guard s(send_mutex);
                          return last_send;
                      }()},
                     {"parallax_max", img->parallax_max},
-                    {"warnings", warnings},
-                    {"rays", images->result.stats.rays},
+                    {"warnings", result.warnings},
+                    {"rays", result.stats.rays},
                     // The stereo QC of the whole frame (docs/qc.md); a preview's rows are a part.
-                    {"qc", step == 1 ? qc_figures(images->result) : nullptr}};
+                    {"qc", r.step == 1 ? qc_figures(result) : nullptr}};
     res.set_header("X-Multirig-Meta", meta.dump());
     auto sent = std::make_shared<Clock::time_point>();
+    const uint64_t gen = frame.gen;
+    const int step = r.step;
     res.set_content_provider(
-        size, format == "png" ? "image/png" : "application/octet-stream",
+        size, png ? "image/png" : "application/octet-stream",
         [img, body, bytes, sent](size_t offset, size_t length, httplib::DataSink& sink) {
             if (offset == 0) *sent = Clock::now();
             return sink.write(bytes + offset, length);
@@ -499,7 +554,7 @@ void TuneServer::Impl::render(const httplib::Request& req, httplib::Response& re
         });
 }
 
-void TuneServer::Impl::save(const httplib::Request& req, httplib::Response& res, bool as) {
+void TuneServer::Impl::post_save(const httplib::Request& req, httplib::Response& res, bool as) {
     const json values = body_json(req);
     std::lock_guard lock(state_mutex);
     const TuneCheck check = session->check(values);
@@ -521,7 +576,7 @@ void TuneServer::Impl::save(const httplib::Request& req, httplib::Response& res,
                     {"state", session->state()}});
 }
 
-void TuneServer::Impl::start_frame_job(httplib::Response& res) {
+void TuneServer::Impl::post_composite_frame(httplib::Response& res) {
     if (job_running.exchange(true)) return send_error(res, 409, "the frame job is running");
     if (job.joinable()) job.join();
     std::string file;

@@ -62,48 +62,93 @@ constexpr BlendKey kBlendKeys[] = {
     {"start", true, false, [](const BlendSettings& b) -> json { return b.start; },
      [](const json& j, const std::string& w, BlendSettings& b) {
          b.start = json_number(j, "start", w);
-     }},
+     },
+     BlendKeyKind::Depth, "", 0, 0},
     {"end", true, false, [](const BlendSettings& b) -> json { return b.end; },
      [](const json& j, const std::string& w, BlendSettings& b) {
          b.end = json_number(j, "end", w);
-     }},
+     },
+     BlendKeyKind::Depth, "", 0, 0},
     {"shape", false, false, [](const BlendSettings& b) -> json { return to_string(b.shape); },
      [](const json& j, const std::string& w, BlendSettings& b) {
          b.shape = parse_ray_shape(json_string_or(j, "shape", to_string(b.shape), w),
                                    json_path(w, "shape"));
-     }},
+     },
+     BlendKeyKind::Choice, "bezier,linear,hard", 0, 0},
     {"ratio", false, true, [](const BlendSettings& b) -> json { return b.ratio; },
      [](const json& j, const std::string& w, BlendSettings& b) {
          b.ratio = json_number_or(j, "ratio", b.ratio, w);
-     }},
+     },
+     BlendKeyKind::Log, "", 0.05, 20},
     {"tension", false, true, [](const BlendSettings& b) -> json { return b.tension; },
      [](const json& j, const std::string& w, BlendSettings& b) {
          b.tension = json_number_or(j, "tension", b.tension, w);
-     }},
+     },
+     BlendKeyKind::Linear, "", 0.01, 1},
     {"weights", false, false, [](const BlendSettings& b) -> json { return to_string(b.weights); },
      [](const json& j, const std::string& w, BlendSettings& b) {
          b.weights = parse_weight_curve(json_string_or(j, "weights", to_string(b.weights), w),
                                         json_path(w, "weights"));
-     }},
+     },
+     BlendKeyKind::Choice, "linear,smooth", 0, 0},
     {"alpha", false, false, [](const BlendSettings& b) -> json { return to_string(b.alpha); },
      [](const json& j, const std::string& w, BlendSettings& b) {
          b.alpha = parse_alpha_mode(json_string_or(j, "alpha", to_string(b.alpha), w),
                                     json_path(w, "alpha"));
-     }},
+     },
+     BlendKeyKind::Choice, "mix,paper", 0, 0},
     {"resample", false, false, [](const BlendSettings& b) -> json { return to_string(b.resample); },
      [](const json& j, const std::string& w, BlendSettings& b) {
          b.resample = parse_resample(json_string_or(j, "resample", to_string(b.resample), w),
                                      json_path(w, "resample"));
-     }},
+     },
+     BlendKeyKind::Choice, "linear,nearest", 0, 0},
     {"visibility", false, false, [](const BlendSettings& b) -> json { return b.visibility; },
      [](const json& j, const std::string& w, BlendSettings& b) {
          b.visibility = json_bool_or(j, "visibility", b.visibility, w);
-     }},
+     },
+     BlendKeyKind::Bool, "", 0, 0},
 };
 
 }  // namespace
 
 std::span<const BlendKey> blend_keys() { return kBlendKeys; }
+
+const char* to_string(BlendKeyKind kind) {
+    switch (kind) {
+        case BlendKeyKind::Depth: return "depth";
+        case BlendKeyKind::Choice: return "choice";
+        case BlendKeyKind::Log: return "log";
+        case BlendKeyKind::Linear: return "linear";
+        case BlendKeyKind::Bool: return "bool";
+    }
+    return "?";
+}
+
+json blend_keys_json() {
+    json keys = json::array();
+    for (const BlendKey& k : blend_keys()) {
+        json j{{"key", k.name},
+               {"kind", to_string(k.kind)},
+               {"required", k.required},
+               {"bezier_only", k.bezier_only}};
+        if (k.kind == BlendKeyKind::Choice) {
+            json choices = json::array();
+            std::string_view rest = k.choices;
+            for (size_t comma; (comma = rest.find(',')) != std::string_view::npos;
+                 rest.remove_prefix(comma + 1))
+                choices.push_back(std::string(rest.substr(0, comma)));
+            choices.push_back(std::string(rest));
+            j["choices"] = choices;
+        }
+        if (k.kind == BlendKeyKind::Log || k.kind == BlendKeyKind::Linear) {
+            j["min"] = k.min;
+            j["max"] = k.max;
+        }
+        keys.push_back(j);
+    }
+    return keys;
+}
 
 std::string blend_value_text(const json& value) {
     if (value.is_string()) return value.get<std::string>();

@@ -8,6 +8,7 @@
 #include <OpenEXR/ImfStringAttribute.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -136,12 +137,46 @@ std::string source_text(const std::string& path) {
     return text.str();
 }
 
-// The tune page edits every key (src/app/tune_page/tune.js's KEYS: a control per key).
-TEST(BlendKeys, TheTunePageHasAControlForEveryKey) {
+// The tune page builds a control per key from the table (blend_keys_json, in /api/state; the
+// browser test finds a control for each), so the page holds no list of its own.
+TEST(BlendKeys, TheTunePageTakesItsControlsFromTheTable) {
     const std::string page = source_text("src/app/tune_page/tune.js");
     ASSERT_FALSE(page.empty());
+    EXPECT_NE(page.find("KEYS = state.blend_keys;"), std::string::npos);
     for (const BlendKey& k : blend_keys())
-        EXPECT_NE(page.find("{key: '" + std::string(k.name) + "'"), std::string::npos) << k.name;
+        EXPECT_EQ(page.find("key: '" + std::string(k.name) + "'"), std::string::npos) << k.name;
+    const json table = blend_keys_json();
+    ASSERT_EQ(table.size(), blend_keys().size());
+    for (size_t i = 0; i < table.size(); ++i) EXPECT_EQ(table[i]["key"], blend_keys()[i].name);
+}
+
+// Each control gives only values the shot file takes: every choice parses and is written back as
+// it was given, and every number range lies within what validate_blends accepts (tension in
+// (0, 1], ratio within [1/kBlendRatioMax, kBlendRatioMax]).
+TEST(BlendKeys, EveryControlGivesValuesTheParserTakes) {
+    for (const json& k : blend_keys_json()) {
+        const std::string name = k["key"];
+        SCOPED_TRACE(name);
+        const BlendKey& key = *std::find_if(blend_keys().begin(), blend_keys().end(),
+                                            [&](const BlendKey& b) { return b.name == name; });
+        if (k["kind"] == "choice") {
+            ASSERT_GE(k["choices"].size(), 2u);
+            for (const json& c : k["choices"]) {
+                json j = blend_object();
+                j[name] = c;
+                EXPECT_EQ(key.value(parse_blend_settings(j, "t")), c);
+            }
+        }
+        if (k["kind"] == "log" || k["kind"] == "linear") {
+            const double lo = k["min"], hi = k["max"];
+            EXPECT_LT(lo, hi);
+            if (name == "tension") EXPECT_TRUE(lo > 0 && hi <= 1);
+            if (name == "ratio") EXPECT_TRUE(lo >= 1 / kBlendRatioMax && hi <= kBlendRatioMax);
+            EXPECT_TRUE(name == "tension" || name == "ratio") << "a new number key: bound it here";
+        }
+        if (k["kind"] == "bool") EXPECT_TRUE(kValues.at(name).is_boolean());
+        if (k["kind"] == "depth") EXPECT_TRUE(key.required);
+    }
 }
 
 TEST(BlendKeys, TheShotFileDocumentsEveryKey) {

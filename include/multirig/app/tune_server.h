@@ -19,7 +19,8 @@
 //
 // The API (JSON unless said; every error a JSON {"error": message} or {"refusals": [...]}):
 //   GET  /, /tune.css, /tune.js     the page
-//   GET  /api/state                 TuneSession::state() and the frame job's state
+//   GET  /api/state                 TuneSession::state() (with the blend-key table the page
+//                                   builds its controls from) and the frame job's state
 //   POST /api/check     {blends}    {"refusals": [{field, message}], "analysis": analyze's JSON}
 //   POST /api/render?view=V&step=S&format=F   {blends}
 //        the view (tune_session.h) of a composite of every S-th row (S: a number, or "auto",

@@ -89,8 +89,9 @@ class TuneSession {
 
     /// The page's description of the session: shot file, frame, size, the rigs (name,
     /// interaxial, convergence or HIT), the saved blends, the depth histogram of the first
-    /// composite (log-spaced depths of the first visible sample, both eyes), and "qc": null
-    /// (the stereo QC figures, when they exist).
+    /// composite (log-spaced depths of the first visible sample, both eyes), the blend-key
+    /// table the page builds its controls from (blend_keys_json), and "qc": null (the stereo
+    /// QC figures, when they exist).
     nlohmann::json state() const;
 
     /// Checks the page's values, {"blends": [{start, end, shape, ...}, ...]}, as the shot file's

@@ -80,6 +80,16 @@ nlohmann::json blend_settings_json(const BlendSettings& b);
 /// parser, the JSON writer, BlendSettings::to_string, the outputs' multirig:blendM.* attributes
 /// and analyze's text and JSON all go through it, so that a new key cannot miss one of them
 /// (BlendKeys.EveryKeyReachesEveryPlace checks each).
+/// How a control edits a blend key (`multirig tune` builds its controls from the table).
+enum class BlendKeyKind {
+    Depth,   ///< a depth in scene units, on the shot's depth scale
+    Choice,  ///< one of `choices`
+    Log,     ///< a number on a log scale over [min, max]
+    Linear,  ///< a number over [min, max]
+    Bool,
+};
+const char* to_string(BlendKeyKind kind);
+
 struct BlendKey {
     const char* name;
     bool required;     ///< start and end; the others have BlendSettings' defaults
@@ -88,9 +98,17 @@ struct BlendKey {
     nlohmann::json (*value)(const BlendSettings& b);
     /// Reads the key of object `j` (absent: left as it is) into `b`; Error names where.key.
     void (*read)(const nlohmann::json& j, const std::string& where, BlendSettings& b);
+    BlendKeyKind kind;
+    const char* choices;  ///< Choice: the spellings, comma-separated; else ""
+    /// Log, Linear: a control's range, within what validate_blends accepts (a typed value may
+    /// go beyond it up to those bounds).
+    double min, max;
 };
 /// Every blend key, in the order docs/shot-file.md lists them.
 std::span<const BlendKey> blend_keys();
+/// The table as the tune page reads it: [{key, kind, required, bezier_only, choices?, min?,
+/// max?}, ...].
+nlohmann::json blend_keys_json();
 /// A key's value as text: numbers as a stream prints them, strings bare, bools true/false.
 std::string blend_value_text(const nlohmann::json& value);
 

@@ -5,18 +5,9 @@
 const token = new URLSearchParams(location.search).get('token') || '';
 const $ = (id) => document.getElementById(id);
 
-// Every blend key of the shot file (docs/shot-file.md), as the page edits it.
-const KEYS = [
-  {key: 'start', kind: 'depth'},
-  {key: 'end', kind: 'depth'},
-  {key: 'shape', kind: 'choice', choices: ['bezier', 'linear', 'hard']},
-  {key: 'ratio', kind: 'log', min: 0.05, max: 20},
-  {key: 'tension', kind: 'linear', min: 0.01, max: 1},
-  {key: 'weights', kind: 'choice', choices: ['linear', 'smooth']},
-  {key: 'alpha', kind: 'choice', choices: ['mix', 'paper']},
-  {key: 'resample', kind: 'choice', choices: ['linear', 'nearest']},
-  {key: 'visibility', kind: 'bool'},
-];
+// Every blend key of the shot file (docs/shot-file.md) with its control's kind and range: the
+// server's table (blend_keys_json), in /api/state.
+let KEYS = [];
 
 let state = null;        // /api/state
 let values = null;       // {blends: [...]}: what the controls say
@@ -562,6 +553,7 @@ async function compositeFrame() {
 
 async function main() {
   state = await (await api('/api/state')).json();
+  KEYS = state.blend_keys;
   saved = clone(state.saved);
   values = clone(state.saved);
   $('shot').textContent = `${state.shot}, frame ${state.frame}, ${state.width}x${state.height}`;
