@@ -438,13 +438,7 @@ void eye_codes(const FlatImage& eye, int r, int step, int n, const DisplayTransf
             lin[size_t(3 * ox + c)] = sum / float(x1 - x0);
         }
     }
-    if (display.builtin()) {
-        const Srgb8Table& table = srgb_table();
-        for (int i = 0; i < 3 * n; ++i) out[i] = table(lin[size_t(i)]);
-        return;
-    }
-    display.apply(lin.data(), size_t(n));
-    for (int i = 0; i < 3 * n; ++i) out[i] = quantise_8bit(lin[size_t(i)]);
+    display.encode_8bit(lin.data(), size_t(n), out);
 }
 
 }  // namespace

@@ -152,6 +152,16 @@ void DisplayTransform::apply(float* rgb, size_t n) const {
     }
 }
 
+void DisplayTransform::encode_8bit(float* rgb, size_t n, unsigned char* out) const {
+    if (builtin()) {
+        const Srgb8Table& table = srgb_table();
+        for (size_t i = 0; i < 3 * n; ++i) out[i] = table(rgb[i]);
+        return;
+    }
+    apply(rgb, n);
+    for (size_t i = 0; i < 3 * n; ++i) out[i] = quantise_8bit(rgb[i]);
+}
+
 const std::string& DisplayTransform::description() const { return impl_->description; }
 
 bool DisplayTransform::builtin() const { return impl_->kind == Impl::Kind::Srgb; }

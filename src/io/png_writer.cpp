@@ -219,6 +219,15 @@ void PngWriter::write_display_row(const float* rgb, const float* a) {
     ++m.rows;
 }
 
+void PngWriter::write_8bit_row(const unsigned char* rgb) {
+    Impl& m = *impl_;
+    if (m.alpha) throw Error(m.path, "an 8-bit RGB row for an RGBA PNG");
+    if (m.rows >= m.height) throw Error(m.path, "more rows than the PNG's height");
+    std::copy_n(rgb, m.row.size(), m.row.data());
+    if (!png_row(m.png, m.row.data())) throw m.failure("cannot write PNG");
+    ++m.rows;
+}
+
 void PngWriter::close() {
     Impl& m = *impl_;
     if (!m.fp) return;

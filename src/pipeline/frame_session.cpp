@@ -147,10 +147,18 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
                              FrameResult& result, const FloatingWidths& window) {
     rows.check("row subset");
     QcAccumulator qc(compositor, shot_->qc, window);
+    // The QC's pass over a block runs beside the sinks (the writers), not before them: both only
+    // read the block, and on the frame's one thread between blocks it held the other threads
+    // idle (a castle frame at 2 threads 6% slower, docs/benchmarks.md "Stereo QC").
     const auto hand = [&](EyeBlock& out) {
         if (window.any()) apply_floating_window(out, window);
-        qc.add(out);
-        for (const BlockSink& sink : sinks) sink(out);
+        const EyeBlock& block = out;
+        parallel_rows(0, 2, options_.threads, [&](int task) {
+            if (task == 0)
+                qc.add(block);
+            else
+                for (const BlockSink& sink : sinks) sink(block);
+        });
     };
     const int H = compositor.camera().height;
     const int block = std::max(1, options_.block_rows);

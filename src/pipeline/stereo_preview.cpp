@@ -30,10 +30,14 @@ void eye_row(const FlatImage& img, int y, int width, float* out) {
 }  // namespace
 
 void stereo_display_row(const FlatImage& left, const FlatImage& right, int y, int width,
-                        const DisplayTransform& display, float* sbs, float* anaglyph) {
-    eye_row(left, y, width, sbs);
-    eye_row(right, y, width, sbs + 3 * width);
-    display.apply(sbs, size_t(2 * width));
+                        const DisplayTransform& display, float* linear, unsigned char* sbs,
+                        unsigned char* anaglyph) {
+    eye_row(left, y, width, linear);
+    eye_row(right, y, width, linear + 3 * width);
+    // Codes, not display floats: each value is quantised on its own, so the anaglyph's copies
+    // of them are the codes its floats would have had (and quantising here runs on the block's
+    // threads, not on the writer's one).
+    display.encode_8bit(linear, size_t(2 * width), sbs);
     if (!anaglyph) return;
     // Red from the left eye as shown, green and blue from the right eye as shown.
     for (int x = 0; x < width; ++x) {
@@ -49,16 +53,18 @@ void StereoPreviewWriter::write_rows(const FlatImage& left, const FlatImage& rig
         throw Error("stereo preview", "eyes' rows " + d.to_string() + " and " +
                                           right.data_window.to_string() + " do not match");
     const size_t sbs_row = size_t(6 * width_), anaglyph_row = size_t(3 * width_);
+    linear_.resize(size_t(d.height()) * sbs_row);
     sbs_rows_.resize(size_t(d.height()) * sbs_row);
     anaglyph_rows_.resize(size_t(d.height()) * anaglyph_row);
     parallel_rows(d.y0, d.y1, threads_, [&](int y) {
-        stereo_display_row(left, right, y, width_, display_,
-                           sbs_rows_.data() + size_t(y - d.y0) * sbs_row,
-                           anaglyph_rows_.data() + size_t(y - d.y0) * anaglyph_row);
+        const size_t r = size_t(y - d.y0);
+        stereo_display_row(left, right, y, width_, display_, linear_.data() + r * sbs_row,
+                           sbs_rows_.data() + r * sbs_row,
+                           anaglyph_rows_.data() + r * anaglyph_row);
     });
     for (int y = 0; y < d.height(); ++y) {
-        sbs_->write_display_row(sbs_rows_.data() + size_t(y) * sbs_row, nullptr);
-        anaglyph_->write_display_row(anaglyph_rows_.data() + size_t(y) * anaglyph_row, nullptr);
+        sbs_->write_8bit_row(sbs_rows_.data() + size_t(y) * sbs_row);
+        anaglyph_->write_8bit_row(anaglyph_rows_.data() + size_t(y) * anaglyph_row);
     }
 }
 

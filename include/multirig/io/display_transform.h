@@ -43,6 +43,11 @@ class DisplayTransform {
 
     /// `n` interleaved RGB triples, in place. Thread-safe.
     void apply(float* rgb, size_t n) const;
+    /// `n` interleaved linear RGB triples as 8-bit display codes into `out` (3 n bytes): the
+    /// codes of apply() then quantise_8bit (png_writer.h), exactly. multirig's curve takes them
+    /// from srgb_table() (no std::pow per value); an OpenColorIO processor transforms `rgb` in
+    /// place first. Thread-safe.
+    void encode_8bit(float* rgb, size_t n, unsigned char* out) const;
     /// What the transform is, for the PNG's text and the report: "sRGB (multirig's curve)" or
     /// "OpenColorIO display 'monitor', view 'gamma22', from 'linear' (config ...)".
     const std::string& description() const;

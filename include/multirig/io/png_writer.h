@@ -50,6 +50,9 @@ public:
     /// One row of `width` display-referred RGB triples (the writer's transform already applied:
     /// quantised as they are); a may be null (opaque).
     void write_display_row(const float* rgb, const float* a);
+    /// One row of `width` RGB triples already as 8-bit display codes (DisplayTransform::
+    /// encode_8bit); only for a writer without alpha.
+    void write_8bit_row(const unsigned char* rgb);
     /// Completes the file under its temporary name; finish() closes (if needed) and renames.
     void close();
     void finish();

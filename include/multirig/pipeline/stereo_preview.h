@@ -43,15 +43,19 @@ private:
     int width_, threads_;
     DisplayTransform display_;
     std::unique_ptr<PngWriter> sbs_, anaglyph_;
-    std::vector<float> sbs_rows_, anaglyph_rows_;  // a block's display RGB, interleaved
+    std::vector<float> linear_;  // a block's linear RGB, left | right per row, interleaved
+    std::vector<unsigned char> sbs_rows_, anaglyph_rows_;  // a block's 8-bit codes, interleaved
 };
 
-/// Row y of a stereo pair as the previews show it (the one rule of both files and the tune page):
-/// `sbs` gets 2 * width display-referred RGB triples (left | right, each through `display`),
-/// `anaglyph` (may be null) width triples: red of the left eye as shown, green and blue of the
-/// right as shown. Both eyes' data windows hold row y and `width` columns from their x0.
+/// Row y of a stereo pair as the previews show it (the one rule of both files): `sbs` gets
+/// 2 * width RGB triples as 8-bit display codes (left | right, each through `display`,
+/// DisplayTransform::encode_8bit), `anaglyph` (may be null) width triples: red of the left eye
+/// as shown, green and blue of the right as shown. `linear` is room for 6 * width floats (the
+/// row's linear colour; overwritten). Both eyes' data windows hold row y and `width` columns
+/// from their x0.
 void stereo_display_row(const FlatImage& left, const FlatImage& right, int y, int width,
-                        const DisplayTransform& display, float* sbs, float* anaglyph);
+                        const DisplayTransform& display, float* linear, unsigned char* sbs,
+                        unsigned char* anaglyph);
 
 /// Both previews of a whole stereo pair (the data windows, which must be equal).
 void write_stereo_previews(const std::string& prefix, const FlatImage& left,
