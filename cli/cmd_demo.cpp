@@ -49,7 +49,7 @@ void setup(CLI::App& app) {
     CLI::App* cmd = app.add_subcommand(
         "demo",
         "Render castle with two rigs, composite it (bezier/mix, hard, linear, paper, "
-        "before: nearest without visibility), "
+        "before: nearest without visibility, unclipped, nowindow), "
         "compare with the curved-ray ground truth");
     cmd->add_option("-o,--output", args->out, "Output folder (default multirig-demo)");
     cmd->add_option("--size", args->size, "Image size WxH (default 1024x429)");

@@ -35,6 +35,39 @@ constexpr const char* kScene = "castle";
 constexpr const char* kHolesCrop = "holes.crop.png";
 constexpr int kHolesCropScale = 4;
 
+// The demo's rigs: the castle's (fg b 0.2 zc 10, bg b 1.0 zc 30: docs/scenes.md), set so that the
+// main shot is within the tv limits it is judged by (docs/qc.md: -1 % .. +2 % of the width). bg
+// keeps its interaxial (its cameras, and with them the holes the demo shows, stay where they
+// were) and converges at 45, not 30: infinity (the sky) comes to +1.95 % of the width, not
+// +2.93 %. Then bg's parallax at zb is 2.2 % lower (5 px at 1024 wide), and fg's at za must be
+// well below it for the blend's curve to rise (`multirig analyze`: monotone): fg's interaxial
+// halved to 0.1, converging at 18, puts it at 0.5 px and the nearest ground (z 6.3, the bottom
+// edge) at -0.91 %, not -1.03 %. A smaller change of either rig alone gives a depth reversal.
+struct DemoRig {
+    const char* name;
+    double interaxial, convergence;
+};
+constexpr DemoRig kDemoRigs[] = {{"fg", 0.1, 18.0}, {"bg", 1.0, 45.0}};
+
+RigSet demo_rigs(int width, int height) {
+    RigSet rs = scale_rig_set(builtin_clipped_rigs(kScene), width, height);
+    if (rs.rigs.size() != std::size(kDemoRigs)) throw Error(kScene, "expected two rigs");
+    for (size_t k = 0; k < rs.rigs.size(); ++k) {
+        Rig& r = rs.rigs[k];
+        if (r.name != kDemoRigs[k].name) throw Error(kScene, "expected rig " + r.name);
+        r.interaxial = kDemoRigs[k].interaxial;
+        r.hit_px = r.hit_for_convergence(rs.camera, kDemoRigs[k].convergence);
+    }
+    return rs;
+}
+
+json demo_rigs_json() {
+    json j = json::array();
+    for (const DemoRig& r : kDemoRigs)
+        j.push_back({{"name", r.name}, {"interaxial", r.interaxial}, {"convergence", r.convergence}});
+    return j;
+}
+
 std::string hash_text(std::string_view s) {
     uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a: stable across runs and builds
     for (unsigned char c : s) {
@@ -86,11 +119,16 @@ struct VariantDef {
     // Composited from the renders clipped by the shot's blends (design.md 2), or from the
     // whole-scene renders (renders-unclipped/: the renders of earlier versions).
     bool clipped = true;
+    // output.floating_window "auto" (docs/qc.md): the main shot's alone. The other variants
+    // compare blends against the truth, which has no masks.
+    bool floating_window = false;
 };
 
 const VariantDef kVariants[] = {
     {"bezier", "shot.json", RayShape::Bezier, AlphaMode::Mix, "",
-     "the main result: bezier rays (C1 at the blend ends), mix alpha (the ground stays opaque)"},
+     "the main result: bezier rays (C1 at the blend ends), mix alpha (the ground stays opaque), "
+     "a floating window (\"auto\") where the ground in front of the screen meets the side edges",
+     Resample::Linear, true, true, true},
     {"hard", "shot-hard.json", RayShape::Hard, AlphaMode::Mix, "hard.",
      "traditional multi-rigging: cut at mid-blend (z 40); the ground breaks there"},
     {"linear", "shot-linear.json", RayShape::Linear, AlphaMode::Mix, "linear.",
@@ -111,7 +149,12 @@ const VariantDef kVariants[] = {
      "gone, the black patches behind the blend beside the trunk and the rock stay (bg's camera "
      "saw the tree, not what lies behind it); the composite warns of it",
      Resample::Linear, true, false},
+    {"nowindow", "shot-nowindow.json", RayShape::Bezier, AlphaMode::Mix, "nowindow.",
+     "the main shot without its floating window: the stereo QC finds the window violations "
+     "that the main shot's masks fix (README.txt above)"},
 };
+// The variant without the main shot's floating window (its QC verdict is in README.txt).
+constexpr size_t kNoWindowVariant = 6;
 // The holes crop's panels, left to right: the paper's taking, the defaults on unclipped renders,
 // the defaults on clipped renders (the main shot).
 constexpr size_t kCropVariants[] = {4, 5, 0};
@@ -157,6 +200,7 @@ json shot_json(const RigSet& rs, const VariantDef& v) {
     j["output"] = {{"left", out_name(v, "left.exr")},
                    {"right", out_name(v, "right.exr")},
                    {"preview", preview}};
+    if (v.floating_window) j["output"]["floating_window"] = "auto";
     return j;
 }
 
@@ -169,11 +213,11 @@ std::vector<std::string> render_files(const RigSet& rs, bool clipped = true) {
     return f;
 }
 
-// The main shot's stereo QC verdict under its limits (tv), from its FrameQc::to_json.
-std::string qc_verdict_text(const json& qc) {
+// A shot's stereo QC verdict under its limits (tv), from its FrameQc::to_json.
+std::string qc_verdict_text(const std::string& shot, const json& qc) {
     if (!qc.is_object())
         return "Stereo QC: not measured (the composite was reused from a run before it)\n";
-    const FrameQc q = frame_qc_from_json(qc, "shot.json qc");
+    const FrameQc q = frame_qc_from_json(qc, shot + " qc");
     char budget[200];
     std::snprintf(budget, sizeof budget,
                   "parallax %+.2f %% .. %+.2f %% of the width (0.1 / 99.9 percentiles %+.2f %% .. "
@@ -186,7 +230,7 @@ std::string qc_verdict_text(const json& qc) {
                       ? " (a floating window of " + std::to_string(v.window_px) + " px fixes it)"
                       : std::string(" (low severity)"));
     std::ostringstream r;
-    r << "Stereo QC of shot.json (docs/qc.md, `multirig qc shot.json`) under "
+    r << "Stereo QC of " << shot << " (docs/qc.md, `multirig qc " << shot << "`) under "
       << q.limits.to_string() << ": "
       << (q.within_limits() ? "WITHIN the limits" : "OUTSIDE the limits") << ";"
       << "\n"
@@ -195,7 +239,8 @@ std::string qc_verdict_text(const json& qc) {
     return r.str();
 }
 
-std::string readme_text(const DemoOptions& o, const RigSet& rs, const json& main_qc) {
+std::string readme_text(const DemoOptions& o, const RigSet& rs,
+                        const std::vector<DemoVariant>& variants) {
     std::ostringstream r;
     const Rig &fg = rs.rigs[0], &bg = rs.rigs[1];
     r << "multirig demo: the built-in 'castle' scene (design.md 6) at " << o.width << "x"
@@ -205,8 +250,15 @@ std::string readme_text(const DemoOptions& o, const RigSet& rs, const json& main
       << "Rigs (near to far): " << fg.name << " (interaxial " << fg.interaxial << ", convergence "
       << fg.convergence(rs.camera) << ") for the sack and the tree, " << bg.name << " (interaxial "
       << bg.interaxial << ", convergence " << bg.convergence(rs.camera)
-      << ") for the house and the castle.\n"
-      << qc_verdict_text(main_qc)
+      << ") for the house and the castle\n"
+      << "(not the castle's fg 0.2 / 10 and bg 1.0 / 30: bg converging at 45 keeps the sky within "
+         "tv's +2 % of the width,\nfg's interaxial 0.1 and convergence 18 keep the nearest ground "
+         "within its -1 % and the blend's curve monotone).\n"
+      << qc_verdict_text(kVariants[0].shot, variants.front().qc)
+      << "The main shot masks the side edges with \"floating_window\": \"auto\" (docs/qc.md): "
+         "without the masks (" << kVariants[kNoWindowVariant].shot << ", the same shot\n"
+         "without them) the ground in front of the screen is cut by both side edges:\n"
+      << qc_verdict_text(kVariants[kNoWindowVariant].shot, variants[kNoWindowVariant].qc)
       << "Rerun the main composite with:  multirig composite shot.json   (paths are relative)\n"
       << "Rerunning `multirig demo` with the same options skips every stage whose files exist\n"
       << "and whose parameters (stamps.json) are unchanged.\n\n"
@@ -283,6 +335,7 @@ json render_stamp_of(const DemoOptions& o) {
             {"scene", kScene},
             {"scene_hash", hash_text(builtin->scene_json)},
             {"rigs_hash", hash_text(builtin->rigs_json)},
+            {"demo_rigs", demo_rigs_json()},
             {"width", o.width},
             {"height", o.height},
             {"spp", o.spp},
@@ -408,6 +461,25 @@ void stage_truth(DemoRun& run) {
     run.stamps["truth"] = {{"stamp", truth_stamp}, {"seconds", run.result.truth_seconds}};
 }
 
+// `truth` (eye e) with the masks of a variant's floating window (docs/qc.md: colour 0, A 1), so
+// that a masked variant is compared where it shows the scene and its masks count as no error.
+FlatImage masked_truth(FlatImage truth, int e, const json& qc) {
+    if (!qc.is_object()) return truth;
+    const FloatingWidths w = frame_qc_from_json(qc, "qc").window;
+    const Bounds& d = truth.data_window;
+    const int W = d.width();
+    const int lo = e == 0 ? 0 : W - std::clamp(w.right_px, 0, W);
+    const int hi = e == 0 ? std::clamp(w.left_px, 0, W) : W;
+    for (size_t c = 0; c < truth.channels.size(); ++c) {
+        const std::string& name = truth.channels[c].spec.name;
+        if (name != "R" && name != "G" && name != "B" && name != "A") continue;
+        for (int y = d.y0; y < d.y1; ++y)
+            for (int i = d.x0 + lo; i < d.x0 + hi; ++i)
+                truth.at(int(c), i, y) = name == "A" ? 1.0f : 0.0f;
+    }
+    return truth;
+}
+
 // 4. Errors against the truth (from the files: what a user would compare).
 void measure_errors(DemoRun& run) {
     const FlatImage truth[2] = {read_flat_exr((run.dir / "truth.left.exr").string()),
@@ -415,8 +487,11 @@ void measure_errors(DemoRun& run) {
     for (size_t k = 0; k < run.result.variants.size(); ++k)
         for (int e = 0; e < 2; ++e) {
             const char* which = e == 0 ? "left.exr" : "right.exr";
-            run.result.variants[k].error[e] = compare_rgba(
-                truth[e], read_flat_exr((run.dir / out_name(kVariants[k], which)).string()));
+            const FlatImage image = read_flat_exr((run.dir / out_name(kVariants[k], which)).string());
+            DemoVariant& v = run.result.variants[k];
+            v.error[e] = kVariants[k].floating_window
+                             ? compare_rgba(masked_truth(truth[e], e, v.qc), image)
+                             : compare_rgba(truth[e], image);
         }
 }
 
@@ -546,7 +621,7 @@ DemoResult run_demo(const DemoOptions& o) {
     make_output_folder(run.dir / "renders", o.dir);
     make_output_folder(run.dir / kUnclippedRenders, o.dir);
     run.scene = builtin_scene(kScene);
-    run.rs = scale_rig_set(builtin_clipped_rigs(kScene), o.width, o.height);
+    run.rs = demo_rigs(o.width, o.height);
     const fs::path stamps_path = run.dir / "stamps.json";
     run.stamps = load_stamps(stamps_path);
     run.unclipped_stamp = render_stamp_of(o);
@@ -562,7 +637,7 @@ DemoResult run_demo(const DemoOptions& o) {
 
     // Statistics, README, stamps (last: an interrupted run redoes what is not stamped).
     run.result.seconds = since(t_start);
-    const std::string readme = readme_text(o, run.rs, run.result.variants.front().qc);
+    const std::string readme = readme_text(o, run.rs, run.result.variants);
     write_text_file(run.dir / "stats.json", stats_json(run).dump(2) + "\n");
     write_text_file(run.dir / "README.txt", readme);
     write_text_file(stamps_path, run.stamps.dump(2) + "\n");

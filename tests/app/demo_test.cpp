@@ -118,21 +118,22 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     EXPECT_NE(r.out.find("bezier"), std::string::npos) << r.out;
 
     const auto files = readme_files(dir / "README.txt");
-    // 4 clipped and 4 unclipped renders, 6 variants x 5 files, the holes crop, 4 truth files,
+    // 4 clipped and 4 unclipped renders, 7 variants x 5 files, the holes crop, 4 truth files,
     // stats, analyze x2, stamps, README.
-    EXPECT_EQ(files.size(), 8u + 30u + 1u + 4u + 5u);
+    EXPECT_EQ(files.size(), 8u + 35u + 1u + 4u + 5u);
     for (const auto& f : files) EXPECT_TRUE(fs::is_regular_file(dir / f)) << f;
     for (const char* f :
          {"shot.json", "shot-hard.json", "shot-linear.json", "shot-paper.json", "shot-before.json",
           "before.left.exr", "holes.crop.png", "left.exr", "right.exr", "truth.left.exr",
           "analyze.svg", "renders/fg.left.exr", "renders/bg.right.exr", "shot-unclipped.json",
-          "unclipped.left.exr", "renders-unclipped/bg.left.exr"})
+          "unclipped.left.exr", "renders-unclipped/bg.left.exr", "shot-nowindow.json",
+          "nowindow.left.exr"})
         EXPECT_NE(std::find(files.begin(), files.end(), f), files.end()) << f;
 
     // Stats: every variant has an error against the truth, mix better than paper.
     std::ifstream sf(dir / "stats.json");
     const auto stats = nlohmann::json::parse(sf);
-    ASSERT_EQ(stats["variants"].size(), 6u);
+    ASSERT_EQ(stats["variants"].size(), 7u);
     std::map<std::string, double> err;
     for (const auto& v : stats["variants"])
         err[v["name"]] = v["error_vs_truth"]["left"]["mean_abs_rgba"].get<double>();
@@ -152,16 +153,41 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     check_holes_crop(dir, stats["holes_crop"]);
     check_unclipped_warning(stats);
 
-    // README.txt states the main shot's stereo QC verdict under tv, the one `multirig qc` gives.
+    // README.txt states the stereo QC verdicts under tv that `multirig qc` gives: the main shot
+    // within the limits (its floating window masks the side edges), the same shot without the
+    // window outside them, by window violations at both side edges alone.
     const std::string readme = test::file_bytes(dir / "README.txt");
-    EXPECT_NE(readme.find("Stereo QC of shot.json (docs/qc.md, `multirig qc shot.json`) under tv: "
-                          "-1 % .. +2 %"),
-              std::string::npos)
+    const std::string main_verdict =
+        "Stereo QC of shot.json (docs/qc.md, `multirig qc shot.json`) under tv: -1 % .. +2 % "
+        "(excursions -2.5 % .. +4 %): WITHIN the limits;";
+    EXPECT_NE(readme.find(main_verdict), std::string::npos) << readme;
+    const std::string nowindow_verdict =
+        "Stereo QC of shot-nowindow.json (docs/qc.md, `multirig qc shot-nowindow.json`) under tv: "
+        "-1 % .. +2 % (excursions -2.5 % .. +4 %): OUTSIDE the limits;";
+    EXPECT_NE(readme.find(nowindow_verdict), std::string::npos) << readme;
+    EXPECT_NE(readme.find("window violations left (a floating window of "), std::string::npos)
         << readme;
-    const bool within = readme.find("WITHIN the limits") != std::string::npos;
-    EXPECT_NE(within, readme.find("OUTSIDE the limits") != std::string::npos) << readme;
-    r = run_cli("qc '" + (dir / "shot.json").string() + "' --threads 2", 120);
-    EXPECT_EQ(r.exit_code, within ? 0 : 1) << r.out << r.err;
+    EXPECT_NE(readme.find("right (a floating window of "), std::string::npos) << readme;
+    {
+        std::ifstream a(dir / "shot.json"), b(dir / "shot-nowindow.json");
+        auto main_shot = nlohmann::json::parse(a);
+        auto nowindow = nlohmann::json::parse(b);
+        EXPECT_EQ(main_shot["output"]["floating_window"], "auto");
+        EXPECT_EQ(main_shot["rigs"], nowindow["rigs"]);
+        EXPECT_EQ(main_shot["blends"], nowindow["blends"]);
+        EXPECT_FALSE(nowindow["output"].contains("floating_window"));
+    }
+    r = run_cli("qc '" + (dir / "shot.json").string() + "' --threads 2 --json", 120);
+    EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+    r = run_cli("qc '" + (dir / "shot-nowindow.json").string() + "' --threads 2 --json", 120);
+    EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+    {
+        // Outside by its window alone: its budget is the main shot's (tv's), its side edges not.
+        const auto j = nlohmann::json::parse(r.out);
+        const auto& q = j.at("frames").at(0).at("qc");
+        EXPECT_TRUE(q["budget_ok"].get<bool>()) << q;
+        EXPECT_FALSE(q["window_ok"].get<bool>()) << q;
+    }
 
     // The shot reruns from anywhere and gives the same pixels.
     fs::copy_file(dir / "left.exr", tmp / "left.orig.exr");

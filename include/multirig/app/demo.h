@@ -1,9 +1,11 @@
 // `multirig demo`: the project's result in one folder, made with the library only.
 //
-// Renders the built-in `castle` scene (design.md 6) from its two rigs, composites it with the
-// default bezier shape and `mix` alpha (the main result, DIR/shot.json), and, for comparison,
-// with `hard` (traditional multi-rigging), `linear`, the `paper` alpha mode and `before` (the main
-// shot with resample nearest and visibility false: the paper's taking, design.md 3.6); renders
+// Renders the built-in `castle` scene (design.md 6) from two rigs (the castle's, set for the tv
+// limits: demo.cpp's kDemoRigs), composites it with the default bezier shape and `mix` alpha and
+// a floating window (the main result, DIR/shot.json, within its stereo QC limits), and, for
+// comparison, with `hard` (traditional multi-rigging), `linear`, the `paper` alpha mode, `before`
+// (the main shot with resample nearest and visibility false: the paper's taking, design.md 3.6),
+// `unclipped` and `nowindow` (the main shot without its window: QC's window violations); renders
 // the curved-ray ground truth of the main shot (curved_truth.h) and measures every variant's error
 // against it; writes previews, a crop beside the tree trunk showing the hole fix (before | after),
 // statistics, the `analyze` report and a README.txt that says what each file shows.
@@ -13,7 +15,7 @@
 //   renders/<rig>.<eye>.exr        deep renders (4 files)
 //   shot.json, left.exr, right.exr, preview.sbs.png, preview.anaglyph.png      bezier / mix
 //   shot-<v>.json, <v>.left.exr, <v>.right.exr, <v>.sbs.png, <v>.anaglyph.png
-//                                  v = hard, linear, paper, before
+//                                  v = hard, linear, paper, before, unclipped, nowindow
 //   holes.crop.png                 left eye beside the trunk: before.left.exr | left.exr, 4x
 //   truth.left.exr, truth.right.exr, truth.sbs.png, truth.anaglyph.png          ground truth
 //   stats.json, analyze.svg, analyze.txt, README.txt, stamps.json
@@ -58,7 +60,7 @@ struct DemoOptions {
 };
 
 struct DemoVariant {
-    std::string name;  ///< "bezier" (main), "hard", "linear", "paper", "before", "unclipped"
+    std::string name;  ///< "bezier" (main), "hard", "linear", "paper", "before", "unclipped", "nowindow"
     std::string shot;        ///< shot file name in DIR
     std::string shape, alpha;
     bool reused = false;     ///< skipped: stamp unchanged
