@@ -12,23 +12,44 @@ median wall seconds of each and the ratio composite / CompositeDeepScanLine per 
 With --against OLD_CLI, the yardstick is another multirig CLI instead (an older commit's
 `multirig` binary) running the same `composite SHOT.json --threads T`: A/B pairs, each pair in
 turn new then old, the ratio of the medians and the median of the pairs' ratios, and each one's
-median CPU time and peak RSS (RENDER_DIR is then not read).
+median CPU time and peak RSS (RENDER_DIR is then not read). --fifo (root) runs each measured
+process at real-time priority, so that a shared machine's other work waits while it runs: the
+figures are then those of a quiet machine (each process is stopped after 120 s).
 """
 
 import argparse
 import os
-import resource
+import signal
 import statistics
 import subprocess
 import tempfile
 import time
 
 
+FIFO = False  # --fifo: each measured process at SCHED_FIFO priority 1, this one at 2
+
+
+def as_fifo():
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+
+
+def on_alarm(signum, frame):
+    raise TimeoutError("a measured process ran over 120 s")
+
+
 def timed(cmd):
     """Wall seconds, peak RSS (MiB) and CPU seconds (user + system) of one whole process."""
     t0 = time.perf_counter()
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _, status, usage = os.wait4(p.pid, 0)
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                         preexec_fn=as_fifo if FIFO else None)
+    signal.alarm(120)  # a real-time process that never ends would hold its cores: this one,
+    try:               # at a higher priority, ends it
+        _, status, usage = os.wait4(p.pid, 0)
+    except TimeoutError:
+        p.kill()
+        raise
+    finally:
+        signal.alarm(0)
     seconds = time.perf_counter() - t0
     if status != 0:
         raise SystemExit(f"{' '.join(cmd)}: exit status {status}")
@@ -82,7 +103,15 @@ def main():
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--against", default="", help="another multirig CLI: A/B pairs against it")
+    ap.add_argument("--fifo", action="store_true",
+                    help="run each measured process at SCHED_FIFO priority 1 (root): on a shared "
+                         "machine the other processes then do not share its cores while it runs")
     a = ap.parse_args()
+    signal.signal(signal.SIGALRM, on_alarm)
+    if a.fifo:
+        global FIFO
+        FIFO = True
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(2))
     if not a.against and not a.renders:
         ap.error("RENDER_DIR is needed unless --against is given")
     with tempfile.TemporaryDirectory() as scratch:

@@ -146,16 +146,18 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
                              const std::vector<BlockSink>& sinks, const CancelFlag* cancel,
                              FrameResult& result, const FloatingWidths& window) {
     rows.check("row subset");
-    QcAccumulator qc(compositor, shot_->qc, window);
-    // The QC's pass over a block runs beside the sinks (the writers), not before them: both only
-    // read the block, and on the frame's one thread between blocks it held the other threads
-    // idle (a castle frame at 2 threads 6% slower, docs/benchmarks.md "Stereo QC").
+    // The QC's pass over a block runs beside the sinks (the writers), one task per eye, each
+    // eye into its own accumulator (merged at the end: the same figures, stereo_qc.h): all
+    // only read the block, and on the frame's one thread between blocks the pass held the other
+    // threads idle (docs/benchmarks.md, "The castle composite against the commit before QC").
+    std::array<QcAccumulator, 2> qc{QcAccumulator(compositor, shot_->qc, window),
+                                    QcAccumulator(compositor, shot_->qc, window)};
     const auto hand = [&](EyeBlock& out) {
         if (window.any()) apply_floating_window(out, window);
         const EyeBlock& block = out;
-        parallel_rows(0, 2, options_.threads, [&](int task) {
-            if (task == 0)
-                qc.add(block);
+        parallel_rows(0, 3, options_.threads, [&](int task) {
+            if (task < 2)
+                qc[size_t(task)].add_eye(block, task);
             else
                 for (const BlockSink& sink : sinks) sink(block);
         });
@@ -166,33 +168,56 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
     // frame is one row a block: alone, it would run on one thread).
     std::deque<RigRows> reads;
     std::vector<std::pair<const RigRows*, int>> subset;
+    // Every row: the block composited last is handed (QC, sinks) while the next one is read and
+    // composited, so that neither stage's uneven tasks (a writer's deflate, the QC's eyes) leave
+    // a thread idle. Blocks are still handed one at a time, in row order (with one thread: hand,
+    // then composite, in turn). Progress is reported as a block is handed.
+    EyeBlock handing;
+    int handing_end = -1;  // the end row of `handing`; -1: none
     for (int y0 = 0, b = 0; y0 < H; y0 += block, ++b) {
         check_cancel(options_.cancel);
         check_cancel(cancel);
         const int y1 = std::min(H, y0 + block);
-        if (!keep_) reads.push_back(inputs_->read_block(y0, y1, options_.threads, result.read));
-        const RigRows& input = keep_ ? kept_[size_t(b)].rows : reads.back();
         if (rows.all()) {
             EyeBlock out;
             CompositeStats stats;
-            compositor.composite_rows(input.pointers(), y0, y1, out, stats);
-            reads.clear();
-            hand(out);
+            const int handed = handing_end;
+            parallel_rows(0, 2, options_.threads, [&](int task) {
+                if (task == 0) {
+                    if (handed >= 0) hand(handing);
+                    return;
+                }
+                if (!keep_)
+                    reads.push_back(inputs_->read_block(y0, y1, options_.threads, result.read));
+                const RigRows& input = keep_ ? kept_[size_t(b)].rows : reads.back();
+                compositor.composite_rows(input.pointers(), y0, y1, out, stats);
+                reads.clear();
+            });
+            handing = std::move(out);
+            handing_end = y1;
             result.stats.add(stats);
-        } else {
-            for (int y = y0; y < y1; ++y)
-                if (rows.has(y)) subset.emplace_back(&input, y);
-            if (subset.size() < size_t(2 * options_.threads) && y1 < H) continue;
-            CompositeStats stats;
-            composite_subset(compositor, subset, options_.threads, hand, stats);
-            subset.clear();
-            reads.clear();
-            result.stats.add(stats);
+            if (handed >= 0 && options_.progress) options_.progress(handed, H);
+            continue;
         }
+        if (!keep_) reads.push_back(inputs_->read_block(y0, y1, options_.threads, result.read));
+        const RigRows& input = keep_ ? kept_[size_t(b)].rows : reads.back();
+        for (int y = y0; y < y1; ++y)
+            if (rows.has(y)) subset.emplace_back(&input, y);
+        if (subset.size() < size_t(2 * options_.threads) && y1 < H) continue;
+        CompositeStats stats;
+        composite_subset(compositor, subset, options_.threads, hand, stats);
+        subset.clear();
+        reads.clear();
+        result.stats.add(stats);
         if (options_.progress) options_.progress(y1, H);
     }
+    if (handing_end >= 0) {
+        hand(handing);
+        if (options_.progress) options_.progress(handing_end, H);
+    }
     warn_lost_behind_blend(compositor, result);
-    result.qc = qc.finish();
+    qc[0].merge(qc[1]);
+    result.qc = qc[0].finish();
 }
 
 FloatingWidths FrameSession::floating_window(const Compositor& compositor, FrameResult& result) {

@@ -198,6 +198,11 @@ void QcAccumulator::allocate() {
 // a heap was O(log n) for every value of a frame whose depth runs the heap's way (a ground seen
 // from far to near, top to bottom: 2.2x the whole QC's time).
 void QcAccumulator::tail(float p) {
+    tail_low(p);
+    tail_high(p);
+}
+
+inline void QcAccumulator::tail_low(float p) {
     if (p < low_cut_) {
         low_.push_back(p);
         if (low_.size() == 2 * tail_size_) {
@@ -206,6 +211,9 @@ void QcAccumulator::tail(float p) {
             low_cut_ = low_.back();
         }
     }
+}
+
+inline void QcAccumulator::tail_high(float p) {
     if (p > high_cut_) {
         high_.push_back(p);
         if (high_.size() == 2 * tail_size_) {
@@ -243,9 +251,14 @@ void QcAccumulator::tail(float p) {
 }
 
 void QcAccumulator::add(const std::array<Compositor::EyeRows, 2>& block) {
+    add_eye(block, 0);
+    add_eye(block, 1);
+}
+
+void QcAccumulator::add_eye(const std::array<Compositor::EyeRows, 2>& block, int e) {
     allocate();
     const int W = width_;
-    for (int e = 0; e < 2; ++e) {
+    {
         const Compositor::EyeRows& rows = block[size_t(e)];
         const Bounds& d = rows.flat.data_window;
         if (size_t(d.area()) != rows.visible_parallax.size())
@@ -282,7 +295,40 @@ void QcAccumulator::add(const std::array<Compositor::EyeRows, 2>& block) {
         }
         pixels_all_ += uint64_t(d.area());
     }
-    rows_ += block[0].flat.data_window.height();
+}
+
+void QcAccumulator::merge(const QcAccumulator& other) {
+    if (!other.allocated_) return;
+    allocate();
+    for (size_t edge = 0; edge < edges_.size(); ++edge) {
+        Edge& t = edges_[edge];
+        const Edge& o = other.edges_[edge];
+        if (o.pixels == 0) continue;
+        for (size_t k = 0; k < t.rows.size(); ++k) t.rows[k] |= o.rows[k];
+        t.worst = t.pixels ? std::min(t.worst, o.worst) : o.worst;
+        t.window = std::max(t.window, o.window);
+        t.pixels += o.pixels;
+    }
+    for (size_t s = 0; s < sources_.size(); ++s) {
+        Source& t = sources_[s];
+        const Source& o = other.sources_[s];
+        t.pixels += o.pixels;
+        t.pmin = std::min(t.pmin, o.pmin);
+        t.pmax = std::max(t.pmax, o.pmax);
+        t.zmin = std::min(t.zmin, o.zmin);
+        t.zmax = std::max(t.zmax, o.zmax);
+    }
+    // Each tail holds its input's tail_size_ most extreme values (or all of them): their union
+    // holds those of both inputs.
+    for (const float p : other.low_) tail_low(p);
+    for (const float p : other.high_) tail_high(p);
+    for (size_t k = 0; k < bins_.size(); ++k) bins_[k] += other.bins_[k];
+    pixels_ += other.pixels_;
+    pixels_all_ += other.pixels_all_;
+    below_ += other.below_;
+    above_ += other.above_;
+    min_ = std::min(min_, other.min_);
+    max_ = std::max(max_, other.max_);
 }
 
 FrameQc QcAccumulator::finish() const {

@@ -401,3 +401,57 @@ TEST(QcAccumulator, PercentilesAreNearestRank) {
 
 }  // namespace
 }  // namespace multirig
+
+namespace multirig {
+namespace {
+
+// The eyes fed to two accumulators and merged (FrameSession's QC runs one per eye, on two
+// threads) give the figures of one accumulator fed both, exactly: counts, extremes, percentiles
+// (the tails trimmed many times), the histogram, the edges' marks and the content per source.
+TEST(QcAccumulator, EyesMergedAreOneAccumulator) {
+    Camera cam;
+    cam.width = 100;
+    cam.height = 30;
+    cam.focal_px = 100;
+    cam.cx = 50;
+    cam.cy = 15;
+    BlendSettings blend;
+    blend.start = 10;
+    blend.end = 20;
+    const Compositor comp(cam, {{"a", 1.0, 0.0}, {"b", 2.0, 20.0}}, {blend}, CompositorOptions{});
+    const FloatingWidths window{3, 5};
+    QcAccumulator both(comp, QcLimits::tv(), window);
+    std::array<QcAccumulator, 2> eyes{QcAccumulator(comp, QcLimits::tv(), window),
+                                      QcAccumulator(comp, QcLimits::tv(), window)};
+    uint32_t seed = 12345;
+    const auto next = [&] { return seed = seed * 1664525u + 1013904223u; };
+    for (int y0 = 0; y0 < cam.height; y0 += 10) {
+        std::array<Compositor::EyeRows, 2> block;
+        for (auto& eye : block) {
+            eye.flat.data_window = {0, y0, cam.width, y0 + 10};
+            const size_t n = size_t(cam.width) * 10;
+            eye.visible_parallax.resize(n);
+            eye.visible_depth.resize(n);
+            eye.visible_source.resize(n);
+            for (size_t k = 0; k < n; ++k) {
+                const uint32_t r = next();
+                // Parallax -6 .. +6 px (both side edges violated), every 8th pixel not visible.
+                eye.visible_parallax[k] =
+                    r % 8 == 0 ? Compositor::kNotVisible : float(int(r >> 8) % 1201 - 600) / 100;
+                eye.visible_depth[k] = float((r >> 4) % 1000) / 10;
+                eye.visible_source[k] = int16_t((r >> 12) % 3);
+            }
+        }
+        both.add(block);
+        eyes[0].add_eye(block, 0);
+        eyes[1].add_eye(block, 1);
+    }
+    eyes[0].merge(eyes[1]);
+    const json expected = both.finish().to_json(), merged = eyes[0].finish().to_json();
+    EXPECT_EQ(merged, expected);
+    EXPECT_FALSE(expected["window_violations"].empty()) << expected;  // the edges were exercised
+    EXPECT_GT(expected["pixels"].get<uint64_t>(), 2000u) << expected;
+}
+
+}  // namespace
+}  // namespace multirig

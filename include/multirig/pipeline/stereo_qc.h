@@ -29,7 +29,9 @@
 //   within_limits when both.
 //
 // Thread safety: a QcAccumulator is fed by one thread (blocks in row order, as FrameSession
-// hands them); FrameQc is a plain value.
+// hands them); FrameQc is a plain value. The two eyes may go to two accumulators on two threads
+// (add_eye), merged before finish(): every figure is a count, an extreme, a union of marks or
+// the tails' union, so the merged figures are those of one accumulator, exactly.
 #pragma once
 
 #include <array>
@@ -114,6 +116,11 @@ class QcAccumulator {
     QcAccumulator(const Compositor& compositor, const QcLimits& limits, FloatingWidths window = {});
     /// One composited block of both eyes (out[eye_index(e)]), in row order.
     void add(const std::array<Compositor::EyeRows, 2>& block);
+    /// Eye e (eye_index) of the block alone: add() is add_eye(block, 0) and add_eye(block, 1).
+    void add_eye(const std::array<Compositor::EyeRows, 2>& block, int e);
+    /// Takes in `other`'s pixels (an accumulator of the same compositor, limits and window that
+    /// was fed other blocks or eyes): finish() then gives the figures of both inputs together.
+    void merge(const QcAccumulator& other);
     FrameQc finish() const;
 
   private:
@@ -131,6 +138,8 @@ class QcAccumulator {
     void allocate();
     void count(float p, float z, int source);
     void tail(float p);
+    void tail_low(float p);
+    void tail_high(float p);
 
     int width_, height_;
     QcLimits limits_;
@@ -149,7 +158,6 @@ class QcAccumulator {
     uint64_t pixels_ = 0, pixels_all_ = 0, below_ = 0, above_ = 0;
     double pct_per_px_;  // 100 / W
     float min_ = kInf, max_ = -kInf;
-    int rows_ = 0;
 };
 
 /// Masks `block` with `window`: the left eye's columns [0, left_px) and the right eye's
