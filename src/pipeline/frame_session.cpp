@@ -168,9 +168,9 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
     // frame is one row a block: alone, it would run on one thread).
     std::deque<RigRows> reads;
     std::vector<std::pair<const RigRows*, int>> subset;
-    // Every row: the block composited last is handed (QC, sinks) while the next one is read and
-    // composited, so that neither stage's uneven tasks (a writer's deflate, the QC's eyes) leave
-    // a thread idle. Blocks are still handed one at a time, in row order (with one thread: hand,
+    // A whole frame (every row): the block composited last is handed (QC, sinks) while the next
+    // one is read and composited, so that neither stage's uneven tasks (a writer's deflate, the
+    // QC's eyes) leave a thread idle; it costs one more block in memory. Blocks are still handed one at a time, in row order (with one thread: hand,
     // then composite, in turn). Progress is reported as a block is handed.
     EyeBlock handing;
     int handing_end = -1;  // the end row of `handing`; -1: none
