@@ -70,7 +70,7 @@ void print_table(const ShotQc& qc) {
     std::printf("shot: %zu frames, parallax %s %% .. %s %% of the width; %s\n", qc.frames.size(),
                 pct("min").c_str(), pct("max").c_str(),
                 outside.empty() ? "every frame within the limits"
-                                : ("outside the limits:" + outside).c_str());
+                                : ("frames outside the limits:" + outside).c_str());
 }
 
 void run(const QcArgs& a) {

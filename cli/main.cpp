@@ -36,18 +36,23 @@ namespace {
 CancelFlag stop_signal{0};
 
 // The second signal's line, written by the handler itself: write(2) is async-signal-safe, a
-// stream is not, so the line is a constant of its own for each signal.
-void say_stopped_at_once(int signal) {
-    static constexpr char kInt[] = "multirig: stopped at once by a second signal (SIGINT); the "
-                                   "unfinished output's temporary files are removed\n";
-    static constexpr char kTerm[] = "multirig: stopped at once by a second signal (SIGTERM); the "
-                                    "unfinished output's temporary files are removed\n";
-    static constexpr char kHup[] = "multirig: stopped at once by a second signal (SIGHUP); the "
-                                   "unfinished output's temporary files are removed\n";
-    const char* line = signal == SIGINT ? kInt : signal == SIGHUP ? kHup : kTerm;
-    const size_t size = signal == SIGINT ? sizeof kInt : signal == SIGHUP ? sizeof kHup : sizeof kTerm;
-    const ssize_t written = write(STDERR_FILENO, line, size - 1);
+// stream is not, so each signal's line is a constant of its own.
+template <size_t N>
+void say_in_handler(const char (&line)[N]) {
+    const ssize_t written = write(STDERR_FILENO, line, N - 1);
     (void)written;  // nothing more can be done from a handler
+}
+
+void say_stopped_at_once(int signal) {
+    if (signal == SIGINT)
+        say_in_handler("multirig: stopped at once by a second signal (SIGINT); the unfinished "
+                       "output's temporary files are removed\n");
+    else if (signal == SIGHUP)
+        say_in_handler("multirig: stopped at once by a second signal (SIGHUP); the unfinished "
+                       "output's temporary files are removed\n");
+    else
+        say_in_handler("multirig: stopped at once by a second signal (SIGTERM); the unfinished "
+                       "output's temporary files are removed\n");
 }
 
 extern "C" void on_stop_signal(int signal) {

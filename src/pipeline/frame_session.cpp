@@ -170,8 +170,9 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
     std::vector<std::pair<const RigRows*, int>> subset;
     // A whole frame (every row): the block composited last is handed (QC, sinks) while the next
     // one is read and composited, so that neither stage's uneven tasks (a writer's deflate, the
-    // QC's eyes) leave a thread idle; it costs one more block in memory. Blocks are still handed one at a time, in row order (with one thread: hand,
-    // then composite, in turn). Progress is reported as a block is handed.
+    // QC's eyes) leave a thread idle; it costs one more block in memory. Blocks are still handed
+    // one at a time, in row order (with one thread: hand, then composite, in turn). Progress is
+    // reported as a block is handed.
     EyeBlock handing;
     int handing_end = -1;  // the end row of `handing`; -1: none
     for (int y0 = 0, b = 0; y0 < H; y0 += block, ++b) {

@@ -60,7 +60,8 @@ struct DemoOptions {
 };
 
 struct DemoVariant {
-    std::string name;  ///< "bezier" (main), "hard", "linear", "paper", "before", "unclipped", "nowindow"
+    /// "bezier" (main), "hard", "linear", "paper", "before", "unclipped", "nowindow"
+    std::string name;
     std::string shot;        ///< shot file name in DIR
     std::string shape, alpha;
     bool reused = false;     ///< skipped: stamp unchanged
