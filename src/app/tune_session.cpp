@@ -377,7 +377,9 @@ std::shared_ptr<const FrameImages> TuneSession::composite(const std::vector<Blen
     // allocates nor clears a whole frame.
     auto images = std::make_shared<FrameImages>();
     images->result = session_->new_result();
+    FloatingWidths window;
     const auto t0 = std::chrono::steady_clock::now();
+    auto tc = t0;  // the start of the composite that gives the image
     in_thread_arena(options().threads, [&] {
         const Compositor c = session_->compositor(blends, false, images->result);
         const FrameChannels ch = session_->channels(c, images->result);
@@ -397,16 +399,33 @@ std::shared_ptr<const FrameImages> TuneSession::composite(const std::vector<Blen
                 }
             }
         };
-        session_->composite(c, rows, {copy}, cancel, images->result);
+        window = floating_window(c, key, rows, cancel, images->result);
+        tc = std::chrono::steady_clock::now();
+        session_->composite(c, rows, {copy}, cancel, images->result, window);
     });
-    images->result.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto t1 = std::chrono::steady_clock::now();
+    images->result.seconds = std::chrono::duration<double>(t1 - t0).count();
     if (rows.all()) {
-        full_seconds_ = images->result.seconds;
-        cache_.insert(cache_.begin(), {key, images});
+        // The preview's step is made from one pass over the frame (a preview never measures).
+        full_seconds_ = std::chrono::duration<double>(t1 - tc).count();
+        last_window_ = window;
+        cache_.insert(cache_.begin(), {key, images, window});
         if (cache_.size() > kTuneCachedImages) cache_.resize(kTuneCachedImages);
     }
     return images;
+}
+
+// A whole frame's masks are the frame job's own decision, measured for these values. A preview
+// cannot measure "auto" (that takes the whole frame), so it reuses the whole frame's masks.
+FloatingWidths TuneSession::floating_window(const Compositor& compositor, const std::string& key,
+                                            const RowSubset& rows, const CancelFlag* cancel,
+                                            FrameResult& result) {
+    const bool measures =
+        session_->shot().output.floating_window.mode == FloatingWindowSetting::Mode::Auto;
+    if (rows.all() || !measures) return session_->floating_window(compositor, result, cancel);
+    const auto hit =
+        std::find_if(cache_.begin(), cache_.end(), [&](const Cached& c) { return c.key == key; });
+    return hit != cache_.end() ? hit->window : last_window_;
 }
 
 std::vector<BlendSettings> TuneSession::hard_cut(std::vector<BlendSettings> blends) {

@@ -220,7 +220,8 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
     result.qc = qc[0].finish();
 }
 
-FloatingWidths FrameSession::floating_window(const Compositor& compositor, FrameResult& result) {
+FloatingWidths FrameSession::floating_window(const Compositor& compositor, FrameResult& result,
+                                             const CancelFlag* cancel) {
     const FloatingWindowSetting& setting = shot_->output.floating_window;
     switch (setting.mode) {
         case FloatingWindowSetting::Mode::None:
@@ -231,7 +232,7 @@ FloatingWidths FrameSession::floating_window(const Compositor& compositor, Frame
             break;
     }
     FrameResult measured = new_result();
-    composite(compositor, {}, {}, nullptr, measured);
+    composite(compositor, {}, {}, cancel, measured);
     FloatingWidths w = measured.qc->fix_widths();
     const int half = compositor.camera().width / 2;
     for (int* edge : {&w.left_px, &w.right_px})
@@ -256,7 +257,7 @@ FrameImages FrameSession::images(const std::vector<BlendSettings>& blends, const
         const BlockSink copy = [&](const EyeBlock& out) {
             for (size_t e = 0; e < 2; ++e) copy_rows(out[e].flat, images.eyes[e]);
         };
-        const FloatingWidths window = floating_window(c, result);
+        const FloatingWidths window = floating_window(c, result, cancel);
         composite(c, rows, {copy}, cancel, result, window);
     });
     return images;

@@ -3,7 +3,8 @@
 // a loop of 1,000 random and hostile requests (it keeps serving, its
 // memory stays bounded), Save and Save as (other keys and their order kept, the output rules),
 // and the same pixels (50 concurrent clients: python/tests/test_tune.py): after values changed
-// through the API, its full image is `multirig composite`'s flat output of the saved shot.
+// through the API, its full image is `multirig composite`'s flat output of the saved shot, with
+// and without output.floating_window (a width, "auto"), and a preview has the full frame's masks.
 #include "multirig/app/tune_server.h"
 
 #include <Imath/half.h>
@@ -63,6 +64,14 @@ class TuneServerTest : public ::testing::Test {
         fs::create_directory_symlink(renders_->path() / "r", dir_ / "r");
         shot_ = (dir_ / "shot.json").string();
         std::ofstream(shot_) << kShot;
+        open();
+    }
+    void TearDown() override {
+        server_->stop();
+        serving_.join();
+    }
+    // A session and a server of the shot file as it is.
+    void open() {
         FrameJobOptions o;
         o.threads = 2;
         session_ = std::make_unique<TuneSession>(shot_, 0, o);
@@ -70,9 +79,17 @@ class TuneServerTest : public ::testing::Test {
         serving_ = std::thread([this] { server_->serve(); });
         client_ = client();
     }
-    void TearDown() override {
-        server_->stop();
-        serving_.join();
+    // Saves `values` and runs `multirig composite` on the shot file: each eye's /api/raw (the
+    // last full frame) must be its flat EXR, channel for channel (the file's half channels
+    // narrowed).
+    void expect_raw_is_the_clis(json values);
+    // Serves the test's shot with output.floating_window `window` instead.
+    void reopen_with_window(const json& window) {
+        TearDown();
+        json shot = json::parse(kShot);
+        shot["output"]["floating_window"] = window;
+        std::ofstream(shot_) << shot.dump(2);
+        open();
     }
 
     std::unique_ptr<httplib::Client> client() const {
@@ -500,6 +517,62 @@ TEST_F(TuneServerTest, FullImageIsTheCompositeOfTheSavedShotBitForBit) {
     v["blends"][0]["resample"] = "nearest";
     const auto anaglyph = post("/api/render?step=1&view=anaglyph&format=rgba", v);
     ASSERT_EQ(anaglyph->status, 200);
+    expect_raw_is_the_clis(v);
+    // The page's anaglyph is the anaglyph preview composite writes.
+    const Rgba8Image png = read_png((dir_ / "comp" / "preview.anaglyph.png").string());
+    ASSERT_EQ(png.rgba.size(), anaglyph->body.size());
+    EXPECT_TRUE(std::equal(png.rgba.begin(), png.rgba.end(),
+                           reinterpret_cast<const unsigned char*>(anaglyph->body.data())));
+}
+
+// output.floating_window, a width or "auto" (measured for the values shown): the full image is
+// the CLI's masked one, and a preview of the same values has the same masked columns.
+TEST_F(TuneServerTest, FullImageHasTheCompositesFloatingWindowBitForBit) {
+    for (const json& window : {json(7), json("auto")}) {
+        SCOPED_TRACE(window.dump());
+        reopen_with_window(window);
+        json v = with("start", 24.0);
+        v["blends"][0]["end"] = 52.0;
+        v["blends"][0]["shape"] = "linear";
+        const auto r = post("/api/render?step=1&view=left&format=rgba", v);
+        ASSERT_EQ(r->status, 200) << r->body;
+        const json masks =
+            json::parse(r->get_header_value("X-Multirig-Meta"))["qc"]["floating_window"];
+        const int left = masks.at("left_px"), right = masks.at("right_px");
+        if (window.is_number()) {
+            EXPECT_EQ(left, 7);
+            EXPECT_EQ(right, 7);
+        }
+        EXPECT_GT(left + right, 0) << "the test needs a window to compare";
+        expect_raw_is_the_clis(v);
+        // A preview of these values: the full frame's rows, masks included.
+        const auto full = session_->composite(session_->saved(), {}, nullptr);
+        const auto part = session_->composite(session_->saved(), RowSubset{3, 1}, nullptr);
+        for (size_t e = 0; e < 2; ++e) {
+            const FlatImage &f = full->eyes[e], &p = part->eyes[e];
+            ASSERT_EQ(f.channels.size(), p.channels.size());
+            for (size_t c = 0; c < f.channels.size(); ++c)
+                for (int y = 1; y < session_->height(); y += 3)
+                    for (int x = 0; x < session_->width(); ++x)
+                        ASSERT_EQ(f.at(int(c), x, y), p.at(int(c), x, y / 3))
+                            << e << " " << f.channels[c].spec.name << " " << x << "," << y;
+        }
+        // A preview of values not composited in whole yet: the last full frame's masks (an
+        // opaque black left edge in the left eye).
+        std::vector<BlendSettings> moved = session_->saved();
+        moved[0].start = 26;
+        const auto preview = session_->composite(moved, RowSubset{3, 0}, nullptr);
+        const FlatImage& ahead = preview->eyes[0];
+        const int a = ahead.find("A"), red = ahead.find("R");
+        for (int y = 0; y < ahead.data_window.height(); ++y)
+            for (int x = 0; x < left; ++x) {
+                ASSERT_EQ(ahead.at(a, x, y), 1.0f) << x << "," << y;
+                ASSERT_EQ(ahead.at(red, x, y), 0.0f) << x << "," << y;
+            }
+    }
+}
+
+void TuneServerTest::expect_raw_is_the_clis(json v) {
     v["confirm"] = true;
     ASSERT_EQ(post("/api/save", v)->status, 200);
     const auto r = run_cli("composite " + shot_, 60);
@@ -532,11 +605,6 @@ TEST_F(TuneServerTest, FullImageIsTheCompositeOfTheSavedShotBitForBit) {
         }
         EXPECT_EQ(compared, int(file.channels.size())) << eye;
     }
-    // The page's anaglyph is the anaglyph preview composite writes.
-    const Rgba8Image png = read_png((dir_ / "comp" / "preview.anaglyph.png").string());
-    ASSERT_EQ(png.rgba.size(), anaglyph->body.size());
-    EXPECT_TRUE(std::equal(png.rgba.begin(), png.rgba.end(),
-                           reinterpret_cast<const unsigned char*>(anaglyph->body.data())));
 }
 
 }  // namespace

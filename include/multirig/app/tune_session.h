@@ -6,7 +6,8 @@
 //   values (JSON) -> check: each blend through the shot's own parser (parse_blend_settings,
 //   validate_blends) and analyze's p_c(z) (a tension that reverses depth is refused, with the
 //   range that does not) -> composite: every row, or every k-th (each row is its own slice, so
-//   a preview's rows are exact) -> view: the display-referred RGBA the page draws.
+//   a preview's rows are exact), masked with the shot's output.floating_window as the frame
+//   job masks it -> view: the display-referred RGBA the page draws.
 //
 // Save writes the changed blend keys back into the shot file (other keys and their order kept,
 // a temporary file renamed into place); Save as writes a new shot file beside it under the output
@@ -80,7 +81,8 @@ class TuneSession {
     const FrameJobOptions& options() const { return session_->options(); }
     /// The blends as saved last (the file's).
     const std::vector<BlendSettings>& saved() const { return saved_; }
-    /// Seconds the last whole-frame composite took (what the preview's row step is made from).
+    /// Seconds the last whole-frame composite took, without the pass that measures an "auto"
+    /// floating window (a preview never measures): what the preview's row step is made from.
     double full_seconds() const { return full_seconds_; }
     /// The preview's row step: about kPreviewSeconds of compositing, in [1, kPreviewMaxStep].
     int preview_step() const;
@@ -101,6 +103,10 @@ class TuneSession {
     /// were composited last in whole; `cancel` is checked before each block (Cancelled). Each
     /// eye holds the subset's rows only, one after another (row r is frame row first + r * step;
     /// its data window is [0, W) x [0, rows.count(H))): the whole frame for RowSubset{}.
+    /// Both are masked with the shot's output.floating_window: a whole frame exactly as the frame
+    /// job masks it (FrameSession::floating_window; "auto" measures these values by one more
+    /// whole composite first), a preview with the columns its values' whole frame got when it was
+    /// composited, else those of the last whole frame (measuring would cost a whole composite).
     std::shared_ptr<const FrameImages> composite(const std::vector<BlendSettings>& blends,
                                                  const RowSubset& rows, const CancelFlag* cancel);
     /// `blends` with every shape hard (the traditional cut at mid-blend, design.md 3.1).
@@ -136,7 +142,11 @@ class TuneSession {
     struct Cached {
         std::string key;
         std::shared_ptr<const FrameImages> images;
+        FloatingWidths window;  // the masks it got
     };
+    FloatingWidths floating_window(const Compositor& compositor, const std::string& key,
+                                   const RowSubset& rows, const CancelFlag* cancel,
+                                   FrameResult& result);
     std::unique_ptr<Shot> file_shot_;     // as the file says
     std::unique_ptr<Shot> session_shot_;  // the same with the parallax channel (heat map)
     std::unique_ptr<FrameSession> session_;
@@ -145,6 +155,7 @@ class TuneSession {
     std::vector<BlendSettings> saved_;
     std::vector<Cached> cache_;  // most recent first, at most kTuneCachedImages
     double full_seconds_ = 0;
+    FloatingWidths last_window_;  // the masks of the last whole frame
     nlohmann::json histogram_;
 };
 

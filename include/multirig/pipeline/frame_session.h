@@ -88,7 +88,9 @@ class FrameSession {
     /// The masks of the shot's output.floating_window for `compositor`'s frame: none, the
     /// width given, or "auto": each edge's FrameQc::fix_widths, measured by a composite of the
     /// whole frame (nothing written; at most half the width, with a warning in `result`).
-    FloatingWidths floating_window(const Compositor& compositor, FrameResult& result);
+    /// `cancel` (may be null) is checked before each block of that composite: Cancelled.
+    FloatingWidths floating_window(const Compositor& compositor, FrameResult& result,
+                                   const CancelFlag* cancel = nullptr);
 
     /// Both eyes' flat images with `blends` over the whole display window (rows outside `rows`
     /// are zero), no file written: the rows run_frame would write.
