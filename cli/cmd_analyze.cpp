@@ -1,12 +1,14 @@
 // multirig analyze SHOT.json [--json] [--svg FILE]
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "command.h"
 #include "multirig/app/analysis_report.h"
 #include "multirig/base/error.h"
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_outputs.h"
+#include "multirig/pipeline/frame_rigs.h"
 #include "multirig/pipeline/shot.h"
 
 namespace multirig::cli {
@@ -15,10 +17,17 @@ namespace {
 struct AnalyzeArgs {
     std::string shot, svg;
     bool json = false;
+    std::optional<int> frame;
 };
 
 void run(const AnalyzeArgs& a) {
-    const Shot shot = load_shot(a.shot, 0);  // frame 0 gives the camera when the shot has none
+    // --frame: that frame's camera and rigs, as its renders' headers give and check them
+    // (frame_rigs.h); without it, frame 0's where the shot types no values.
+    Shot shot = load_shot(a.shot);
+    if (a.frame)
+        shot = shot_at_frame(shot, resolve_frame_rigs(shot, *a.frame));
+    else
+        resolve_camera(shot, 0);
     if (!a.svg.empty()) check_side_output(shot, 0, a.svg, {".svg"}, "--svg");
     // Inconsistent blends are reported, not refused: showing them is what analyze is for.
     for (const auto& w : validate_shot(shot, true)) warn(w);
@@ -36,6 +45,9 @@ void setup(CLI::App& app) {
     cmd->add_option("shot", args->shot, "Shot file (JSON)")->required();
     cmd->add_flag("--json", args->json, "JSON instead of a table");
     cmd->add_option("--svg", args->svg, "Write an SVG plot and a top view of cast rays");
+    cmd->add_option("--frame", args->frame,
+                    "Analyze this frame's camera and rigs, read from (and checked against) its "
+                    "renders' headers");
     cmd->callback([args] { run(*args); });
 }
 

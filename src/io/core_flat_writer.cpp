@@ -215,7 +215,21 @@ void CoreFlatWriter::define_part(Bounds display, const ExrAttributes& attributes
         core_check(exr_attr_set_string(ctx_, p, k.c_str(), s.c_str()), path_, doing);
     for (const auto& [k, x] : attributes.numbers)
         core_check(exr_attr_set_double(ctx_, p, k.c_str(), x), path_, doing);
+    if (const ExrCamera* cam = attributes.camera_of("")) define_camera(p, *cam);
     core_check(exr_write_header(ctx_), path_, doing);
+}
+
+void CoreFlatWriter::define_camera(int p, const ExrCamera& cam) {
+    const std::string doing = "cannot write the camera attributes";
+    exr_attr_m44f_t m;
+    for (const auto& [name, value] :
+         {std::pair{"worldToCamera", &cam.world_to_camera}, {"worldToNDC", &cam.world_to_ndc}}) {
+        for (int k = 0; k < 16; ++k) m.m[k] = (*value)[k / 4][k % 4];
+        core_check(exr_attr_set_m44f(ctx_, p, name, &m), path_, doing);
+    }
+    core_check(exr_set_screen_window_width(ctx_, p, cam.screen_window_width), path_, doing);
+    const exr_attr_v2f_t centre{{{cam.screen_window_center.x, cam.screen_window_center.y}}};
+    core_check(exr_set_screen_window_center(ctx_, p, &centre), path_, doing);
 }
 
 void CoreFlatWriter::pack_row(const FlatImage& block, int y) {

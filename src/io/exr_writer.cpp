@@ -40,6 +40,11 @@ bool is_structural_attribute(const std::string& name) {
     return names.count(name) > 0;
 }
 
+const ExrCamera* ExrAttributes::camera_of(const std::string& view) const {
+    if (const auto it = view_cameras.find(view); it != view_cameras.end()) return &it->second;
+    return camera ? &*camera : nullptr;
+}
+
 namespace {
 
 char* slice_base(const void* data, int x0, int y0, size_t x_stride, size_t y_stride) {
@@ -127,6 +132,7 @@ public:
                     if (!is_structural_attribute(it.name())) h.insert(it.name(), it.attribute());
             for (const auto& [k, s] : attributes.strings) h.insert(k, Imf::StringAttribute(s));
             for (const auto& [k, x] : attributes.numbers) h.insert(k, Imf::DoubleAttribute(x));
+            if (const ExrCamera* cam = attributes.camera_of(v.name)) add_exr_camera(h, *cam);
             h.compression() = deep ? Imf::ZIPS_COMPRESSION : Imf::ZIP_COMPRESSION;
             h.lineOrder() = Imf::INCREASING_Y;
             for (const auto& c : channels_) h.channels().insert(c.name, Imf::Channel(pixel_type(c.type)));

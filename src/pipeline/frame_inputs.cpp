@@ -76,20 +76,26 @@ std::vector<std::array<const DeepRows*, 2>> RigRows::pointers() const {
 }
 
 FrameInputs::FrameInputs(const Shot& shot, int frame, size_t max_memory, int threads)
-    : sources_(shot.rigs.size()),
-      camera_(shot_camera(shot)),
-      depth_(shot.depth),
-      max_memory_(max_memory) {
+    : sources_(shot.rigs.size()), depth_(shot.depth), max_memory_(max_memory) {
+    RenderCameras cameras(shot.rigs.size());
     for (size_t k = 0; k < shot.rigs.size(); ++k)
         for (int e = 0; e < 2; ++e) {
             const EyeInputs& in = shot.rigs[k].eyes[e];
             for (size_t p = 0; p < in.passes.size(); ++p) {
                 auto reader = open_render(shot, in, p, eye_at(e), frame, max_memory, threads);
-                check_render_camera(*reader, camera_);
+                if (p == 0)
+                    cameras[k][size_t(e)] = read_header_camera(reader->header(), reader->path());
                 for (const auto& w : reader->warnings()) warnings_.push_back(w);
                 sources_[k][size_t(e)].passes.push_back(std::move(reader));
             }
         }
+    // The headers just read give the frame's camera and rigs: no file is opened twice.
+    rigs_ = resolve_frame_rigs(shot, frame, cameras);
+    for (const auto& w : rigs_.warnings) warnings_.push_back(w);
+    camera_ = rigs_.camera;
+    for (const auto& rig : sources_)
+        for (const auto& eye : rig)
+            for (const auto& reader : eye.passes) check_render_camera(*reader, camera_);
 }
 
 const Imf::Header& FrameInputs::header(int eye) const {

@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include <ImfHeader.h>
+
 #include "multirig/base/error.h"
 #include "multirig/base/json.h"
 #include "multirig/base/parallel_rows.h"
@@ -18,14 +20,45 @@ namespace multirig {
 
 namespace {
 
-ExrAttributes output_attributes(const Shot& shot, const Imf::Header* pass_on,
+// The camera of the composite's eye `e`: rig 0's (the composite follows its straight rays up to
+// the first blend), in the rig centre's frame (design.md 2), unless the render passed on
+// carries its own, which is copied as the renderer wrote it.
+ExrCamera eye_camera(const Shot& shot, Eye e) {
+    const Camera& cam = shot_camera(shot);
+    const Rig& rig = shot.rigs.at(0).rig;
+    return pinhole_exr_camera({rig.camera_x(e), 0, 0}, cam.focal_px,
+                              cam.cx + sign(e) * rig.hit_px / 2, cam.cy, cam.width, cam.height);
+}
+
+// A single eye's file passes on its render's header, camera included; one made here otherwise.
+// A stereo file's parts get each eye's.
+void add_cameras(const Shot& shot, const std::array<const Imf::Header*, 2>& pass_on,
+                 const std::string& eye, ExrAttributes& a) {
+    for (int e = 0; e < 2; ++e) {
+        const Eye which = eye_at(e);
+        if (!eye.empty() && eye != to_string(which)) continue;
+        const Imf::Header* h = pass_on[size_t(e)];
+        if (!eye.empty() && h && h->find("worldToCamera") != h->end()) return;
+        std::optional<ExrCamera> c = h ? exr_camera_of(*h) : std::nullopt;
+        if (!c) c = eye_camera(shot, which);
+        if (eye.empty())
+            a.view_cameras[to_string(which)] = *c;
+        else
+            a.camera = *c;
+    }
+}
+
+ExrAttributes output_attributes(const Shot& shot, const std::array<const Imf::Header*, 2>& headers,
                                 const std::string& eye, const FloatingWidths* window) {
     ExrAttributes a;
-    a.pass_on = pass_on;
+    a.pass_on = headers[eye == "right" ? 1 : 0];
     a.strings["multirig:version"] = MULTIRIG_VERSION;
     a.strings["multirig:shot"] = shot.file;
     if (!eye.empty()) a.strings["multirig:eye"] = eye;
     a.numbers["multirig:focal_px"] = shot_camera(shot).focal_px;
+    a.numbers["multirig:cx"] = shot_camera(shot).cx;
+    a.numbers["multirig:cy"] = shot_camera(shot).cy;
+    add_cameras(shot, headers, eye, a);
     for (size_t k = 0; k < shot.rigs.size(); ++k) {
         const Rig& rig = shot.rigs[k].rig;
         std::string p = "multirig:rig" + std::to_string(k) + ".";
@@ -67,16 +100,16 @@ FrameOutputs::FrameOutputs(const OutputPlan& plan, const Shot& shot, const Frame
         const std::string eye = to_string(eye_at(int(e)));
         flat_[e] = std::make_unique<FlatExrWriter>(
             plan.flat[e], display, display, channels.flat,
-            output_attributes(shot, pass_on[e], eye, &window), threads);
+            output_attributes(shot, pass_on, eye, &window), threads);
         if (!plan.deep[e].empty())
             deep_[e] = std::make_unique<DeepExrWriter>(
                 plan.deep[e], display, display, channels.deep,
-                output_attributes(shot, pass_on[e], eye, nullptr), true);
+                output_attributes(shot, pass_on, eye, nullptr), true);
     }
     if (!plan.stereo.empty())
         stereo_ =
             std::make_unique<MultiViewExrWriter>(plan.stereo, display, display, channels.flat,
-                                                 output_attributes(shot, pass_on[0], "", &window));
+                                                 output_attributes(shot, pass_on, "", &window));
     if (!plan.preview.empty())
         preview_ = std::make_unique<StereoPreviewWriter>(plan.preview, display.width(),
                                                          display.height(), transform, threads);

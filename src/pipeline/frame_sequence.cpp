@@ -23,6 +23,7 @@ nlohmann::json kept_entry(const Shot& shot, int frame, const FrameJobOptions& op
     entry["seconds"]["frame"] = done.stamp["seconds"];
     entry["blends"] = blends_json(shot);
     if (done.stamp.contains("qc")) entry["qc"] = done.stamp["qc"];
+    if (done.stamp.contains("rigs")) entry["rigs"] = done.stamp["rigs"];
     entry["skipped"] = true;
     return entry;
 }
@@ -35,6 +36,7 @@ nlohmann::json frame_stats_entry(const Shot& shot, const FrameResult& result) {
     entry["seconds"]["frame"] = result.seconds;  // beside the stages' times (CompositeStats)
     entry["blends"] = blends_json(shot);
     if (result.qc) entry["qc"] = result.qc->to_json();
+    entry["rigs"] = result.rigs.to_json();
     return entry;
 }
 

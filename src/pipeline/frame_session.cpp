@@ -85,13 +85,15 @@ void RowSubset::check(const std::string& where) const {
 
 FrameSession::FrameSession(const Shot& shot, int frame, const FrameJobOptions& options,
                            SessionRows rows)
-    : shot_(&shot), frame_(frame), options_(options), keep_(rows == SessionRows::Keep) {
+    : frame_(frame), options_(options), keep_(rows == SessionRows::Keep) {
     options_.threads = resolve_threads(options.threads);
     opened_ = timed([&](FrameResult& result) {
         inputs_ = std::make_unique<FrameInputs>(shot, frame, options_.max_memory, options_.threads);
+        shot_ = std::make_unique<Shot>(shot_at_frame(shot, inputs_->frame_rigs()));
+        result.rigs = inputs_->frame_rigs();
         for (const auto& w : inputs_->warnings()) result.warnings.push_back(w);
         if (!keep_) return;
-        const int H = shot_camera(shot).height;
+        const int H = shot_->camera->height;
         const int block = std::max(1, options_.block_rows);
         for (int y0 = 0; y0 < H; y0 += block) {
             check_cancel(options_.cancel);

@@ -128,6 +128,7 @@ void write_frame_stamp(const Shot& shot, const FrameResult& result, const json& 
     if (json s = slurm_task(); !s.empty()) stamp["slurm"] = s;
     if (result.read.any_fix()) stamp["read_fixes"] = result.read.to_string();
     if (result.qc) stamp["qc"] = result.qc->to_json();
+    stamp["rigs"] = result.rigs.to_json();
     const fs::path path = frame_stamp_path(shot.file, result.frame);
     make_output_folder(path.parent_path());
     write_text_file(path, stamp.dump(1) + "\n");

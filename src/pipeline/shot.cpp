@@ -12,6 +12,7 @@
 #include "multirig/base/error.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/io/output_file.h"
+#include "multirig/pipeline/frame_rigs.h"
 #include "multirig/pipeline/shot_files.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/stereo/rig_config.h"
@@ -113,7 +114,23 @@ std::vector<ShotRig> parse_rigs(const json& j, const Camera& camera, const fs::p
         json_check_keys(
             r, {"name", "interaxial", "convergence", "hit_px", "left", "right", "views"}, w);
         ShotRig sr;
-        sr.rig = parse_rig(r, camera, w);
+        const int typed = int(r.contains("interaxial")) + int(r.contains("convergence")) +
+                          int(r.contains("hit_px"));
+        if (typed == 0 && r.is_object()) {
+            // Every value from the renders' headers, frame by frame (frame_rigs.h).
+            sr.given = false;
+            Rig named = parse_rig(json{{"name", r.value("name", json())}, {"interaxial", 1},
+                                       {"hit_px", 0}},
+                                  camera, w);
+            sr.rig.name = named.name;
+            sr.rig.interaxial = sr.rig.hit_px = std::numeric_limits<double>::quiet_NaN();
+        } else {
+            if (!r.contains("interaxial") && r.is_object())
+                throw Error(json_path(w, "interaxial"),
+                            "missing: give interaxial with one of convergence or hit_px, or "
+                            "none of them (the renders' headers give them)");
+            sr.rig = parse_rig(r, camera, w);
+        }
         if (r.contains("convergence")) sr.convergence = json_number(r, "convergence", w);
         for (const ShotRig& q : out)
             if (q.rig.name == sr.rig.name)
@@ -268,23 +285,25 @@ ShotOutput parse_output(const json& j, const fs::path& base, const std::string& 
     return out;
 }
 
-// The camera of a shot without one (resolve_camera).
-Camera camera_from_first_render(const Shot& shot, int frame) {
-    const EyeInputs& in = shot.rigs.at(0).eyes[0];
-    const auto reader = open_render(shot, in, 0, Eye::Left, frame, size_t(1) << 20);
-    const std::optional<double> f = render_focal_px(reader->header());
-    if (!f)
-        throw Error(shot.file + ": camera",
-                    "missing, and " + reader->path() +
-                        " has no multirig:focal_px attribute to take it from");
-    Camera cam;
-    const Bounds dw = reader->display_window();
-    cam.width = dw.width();
-    cam.height = dw.height();
-    cam.focal_px = *f;
-    cam.cx = cam.width / 2.0;
-    cam.cy = cam.height / 2.0;
-    return cam;
+// "camera": width and height, and any of the lens keys and cx, cy (what is missing comes from
+// each frame's first render, frame_rigs.h). `camera` gets the centre for cx, cy not given.
+CameraSpec parse_camera_spec(const json& j, const std::string& where, std::optional<Camera>& camera) {
+    CameraSpec spec;
+    spec.block = true;
+    const bool lens = j.is_object() && (j.contains("focal_px") || j.contains("hfov_deg") ||
+                                        j.contains("focal_mm") || j.contains("aperture_mm"));
+    json full = j;
+    if (!lens && j.is_object()) full["focal_px"] = 1.0;  // a stand-in, validated then dropped
+    const Camera cam = parse_camera(full, where);
+    spec.width = cam.width;
+    spec.height = cam.height;
+    if (lens) {
+        spec.focal_px = cam.focal_px;
+        camera = cam;
+    }
+    if (j.contains("cx")) spec.cx = cam.cx;
+    if (j.contains("cy")) spec.cy = cam.cy;
+    return spec;
 }
 
 }  // namespace
@@ -307,6 +326,13 @@ std::string Shot::name_at(const std::string& name, int frame) const {
     return expand_frame(name, frame, literal_length(name));
 }
 
+bool Shot::needs_headers() const {
+    if (!camera) return true;
+    for (const ShotRig& r : rigs)
+        if (!r.given) return true;
+    return false;
+}
+
 std::vector<Rig> Shot::rig_list() const {
     std::vector<Rig> out;
     for (const ShotRig& r : rigs) out.push_back(r.rig);
@@ -315,12 +341,19 @@ std::vector<Rig> Shot::rig_list() const {
 
 Shot parse_shot(const json& j, const std::string& file, std::optional<int> camera_frame) {
     const std::string root = file + ":";
-    json_check_keys(j, {"camera", "depth", "rigs", "blends", "engine", "output", "qc"}, root);
+    json_check_keys(j,
+                    {"camera", "depth", "rigs", "blends", "engine", "output", "qc",
+                     "header_cameras"},
+                    root);
     const fs::path base = fs::path(file).parent_path();
     Shot shot;
     shot.file = file;
     shot.folder = literal_folder(base);
-    if (j.contains("camera")) shot.camera = parse_camera(j.at("camera"), json_path(root, "camera"));
+    if (j.contains("camera"))
+        shot.camera_spec = parse_camera_spec(j.at("camera"), json_path(root, "camera"), shot.camera);
+    shot.header_cameras =
+        one_of(j, "header_cameras", HeaderCameras::Check,
+               {{"check", HeaderCameras::Check}, {"override", HeaderCameras::Override}}, root);
     shot.depth = one_of(j, "depth", DepthKind::Planar,
                         {{"planar", DepthKind::Planar}, {"radial", DepthKind::Radial}}, root);
     // Without a camera the rigs are validated with a stand-in focal length and the HIT of those
@@ -350,10 +383,8 @@ Shot load_shot(const std::string& file, std::optional<int> camera_frame) {
 }
 
 void resolve_camera(Shot& shot, int frame) {
-    if (shot.camera) return;
-    shot.camera = camera_from_first_render(shot, frame);
-    for (ShotRig& r : shot.rigs)
-        if (r.convergence) r.rig.hit_px = r.rig.hit_for_convergence(*shot.camera, *r.convergence);
+    if (!shot.needs_headers()) return;
+    shot = shot_at_frame(shot, resolve_frame_rigs(shot, frame));
     check_floating_window(shot);
 }
 

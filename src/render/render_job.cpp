@@ -49,6 +49,16 @@ ExrAttributes deep_render_attributes(const DeepRenderFilesOptions& o, const Came
     const double zc = rig.convergence(cam);
     if (o.convergence_attribute && std::isfinite(zc)) a.numbers["multirig:convergence"] = zc;
     a.numbers["multirig:spp"] = o.render.spp;
+    // The standard attributes, per eye, so that any reader finds the camera (header_camera.h).
+    for (Eye e : {Eye::Left, Eye::Right}) {
+        const ExrCamera c = pinhole_exr_camera({rig.camera_x(e), 0, 0}, cam.focal_px,
+                                               cam.cx + sign(e) * rig.hit_px / 2, cam.cy,
+                                               cam.width, cam.height);
+        if (!eye)
+            a.view_cameras[to_string(e)] = c;
+        else if (std::string(eye) == to_string(e))
+            a.camera = c;
+    }
     // Only a clipped render records its planes: an unclipped one stays byte for byte what earlier
     // versions wrote.
     if (o.render.clip.clips()) {

@@ -47,6 +47,7 @@ class CoreFlatWriter {
 
   private:
     void define_part(Bounds display, const ExrAttributes& attributes);
+    void define_camera(int part, const ExrCamera& camera);
     void pack_row(const FlatImage& block, int y);
     void write_chunks(int first, int last);
 

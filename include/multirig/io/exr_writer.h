@@ -33,12 +33,14 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "multirig/base/bounds.h"
 #include "multirig/deep/deep_rows.h"
 #include "multirig/deep/flat_image.h"
+#include "multirig/io/header_camera.h"
 
 namespace multirig {
 
@@ -49,6 +51,12 @@ struct ExrAttributes {
     const Imf::Header* pass_on = nullptr;
     std::map<std::string, std::string> strings;  ///< string attributes, e.g. "multirig:version"
     std::map<std::string, double> numbers;       ///< double attributes
+    /// The standard camera attributes (header_camera.h), over any pass_on copied; for a
+    /// multi-part file, view_cameras[view name] of each part over `camera`.
+    std::optional<ExrCamera> camera;
+    std::map<std::string, ExrCamera> view_cameras;
+    /// The camera of the part named `view` ("" for a single part): null when none.
+    const ExrCamera* camera_of(const std::string& view) const;
 };
 
 /// Names of the header attributes that pass_on never copies (they describe the file's layout).

@@ -18,6 +18,7 @@
 
 #include "multirig/deep/deep_rows.h"
 #include "multirig/io/exr_reader.h"
+#include "multirig/pipeline/frame_rigs.h"
 #include "multirig/pipeline/shot.h"
 
 namespace multirig {
@@ -35,9 +36,14 @@ struct RigRows {
 
 class FrameInputs {
 public:
-    /// Opens and checks every pass of every rig eye of `shot` at `frame`; `threads` (resolved)
-    /// decode each reader's chunks. Error names the file.
+    /// Opens every pass of every rig eye of `shot` at `frame`, resolves the frame's camera and
+    /// rigs from the first passes' headers (frame_rigs.h) and checks every pass against that
+    /// camera; `threads` (resolved) decode each reader's chunks. Error names the file or the
+    /// JSON path.
     FrameInputs(const Shot& shot, int frame, size_t max_memory, int threads);
+
+    /// The frame's camera and rigs, resolved when the inputs were opened.
+    const FrameRigs& frame_rigs() const { return rigs_; }
 
     /// The readers' warnings, in input order (rig, eye, pass).
     const std::vector<std::string>& warnings() const { return warnings_; }
@@ -60,6 +66,7 @@ private:
     DeepRows read_eye(EyeSource& source, Bounds region, ReadReport& report) const;
 
     std::vector<std::array<EyeSource, 2>> sources_;  // [rig][eye_index]
+    FrameRigs rigs_;
     Camera camera_;
     DepthKind depth_;
     size_t max_memory_;

@@ -23,6 +23,7 @@
 #include "multirig/engines/engine.h"
 #include "multirig/io/exr_reader.h"
 #include "multirig/pipeline/composite_stats.h"
+#include "multirig/pipeline/frame_rigs.h"
 #include "multirig/pipeline/shot.h"
 #include "multirig/pipeline/stereo_qc.h"
 
@@ -54,6 +55,8 @@ struct FrameJobOptions {
 
 struct FrameResult {
     int frame = 0;
+    /// The frame's camera and rigs (frame_rigs.h): what it was composited with.
+    FrameRigs rigs;
     CompositeStats stats;
     ReadReport read;
     std::vector<std::string> warnings;
@@ -66,9 +69,9 @@ struct FrameResult {
 };
 
 /// Composites `frame` of `shot` to the files its output names (frame numbers expand #### / %04d
-/// patterns; ignored when the shot has none). The shot is used as loaded, never parsed again; it
-/// must have its camera (shot.h: load_shot with a frame, or resolve_camera), else Error
-/// "<file>: camera". Throws Error naming the file or JSON path on bad input; nothing is written
+/// patterns; ignored when the shot has none). The shot is used as loaded, never parsed again;
+/// the frame's camera and rigs are resolved from its renders' headers (frame_rigs.h) when the
+/// frame is opened. Throws Error naming the file or JSON path on bad input; nothing is written
 /// then.
 FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& options);
 

@@ -64,7 +64,9 @@ class FrameSession {
     ~FrameSession();
     FrameSession(FrameSession&&) noexcept;
 
+    /// The shot with this frame's camera and rigs (frame_rigs.h), resolved when it was opened.
     const Shot& shot() const { return *shot_; }
+    const FrameRigs& frame_rigs() const { return inputs_->frame_rigs(); }
     int frame() const { return frame_; }
     /// The options, threads resolved.
     const FrameJobOptions& options() const { return options_; }
@@ -109,7 +111,7 @@ class FrameSession {
     template <class Steps>
     FrameResult timed(Steps&& steps);
 
-    const Shot* shot_;
+    std::unique_ptr<Shot> shot_;  // the frame's (on the heap: a moved session keeps it)
     int frame_;
     FrameJobOptions options_;
     std::unique_ptr<FrameInputs> inputs_;

@@ -38,9 +38,27 @@ struct EyeInputs {
 };
 
 struct ShotRig {
-    Rig rig;  ///< hit_px given, or f*b/zc with the shot's camera (NaN while it has none)
+    /// hit_px given, or f*b/zc with the shot's camera (NaN while it has none). A rig that gives
+    /// none of interaxial, convergence and hit_px (`given` false) has NaN values until a frame's
+    /// renders give them (frame_rigs.h).
+    Rig rig;
     std::optional<double> convergence;  ///< zc (scene units) when the rig gives "convergence"
+    bool given = true;                  ///< the shot types the rig's values
     EyeInputs eyes[2];                  ///< [eye_index(e)]
+};
+
+/// What the shot's "camera" gives (the rest comes from each frame's first render,
+/// frame_rigs.h): nothing without a block; width and height with one.
+struct CameraSpec {
+    bool block = false;
+    int width = 0, height = 0;
+    std::optional<double> focal_px, cx, cy;  ///< pixels, as given (hfov_deg, mm converted)
+};
+
+/// "header_cameras": how the shot's typed values and the renders' headers meet.
+enum class HeaderCameras {
+    Check,     ///< default: both given, they must agree (frame_rigs.h)
+    Override,  ///< the shot's values win, with one warning a frame where the headers differ
 };
 
 struct ShotOutput {
@@ -60,7 +78,11 @@ struct Shot {
     /// The folder the relative names were joined to, when it holds a character of a frame
     /// token ('#', '%'; "" otherwise): that part of a name is never searched for the token.
     std::string folder;
-    std::optional<Camera> camera;  ///< the file's "camera", or the first render's (see above)
+    /// The file's "camera" (cx, cy the centre unless given), or, once resolved at a frame
+    /// (resolve_camera, frame_rigs.h), that frame's.
+    std::optional<Camera> camera;
+    CameraSpec camera_spec;  ///< what the file's "camera" gives
+    HeaderCameras header_cameras = HeaderCameras::Check;
     DepthKind depth = DepthKind::Planar;
     std::vector<ShotRig> rigs;          ///< near to far, at least two
     std::vector<BlendSettings> blends;  ///< rigs.size() - 1
@@ -76,6 +98,8 @@ struct Shot {
     std::string name_at(const std::string& name, int frame) const;
     /// The rigs near to far (what the compositor and the analysis take).
     std::vector<Rig> rig_list() const;
+    /// True when some value (the focal length, a rig's) is only in the renders' headers.
+    bool needs_headers() const;
 };
 
 /// Parses and validates a shot (the JSON of `file`; no file is opened). With `camera_frame`,
@@ -85,11 +109,11 @@ Shot parse_shot(const nlohmann::json& j, const std::string& file,
 /// parse_shot of the JSON file `file` (Error "<file>: cannot open file" / "invalid JSON ...").
 Shot load_shot(const std::string& file, std::optional<int> camera_frame = std::nullopt);
 
-/// Completes a shot that has no camera: the display window of its first render at `frame`
-/// (frame patterns expanded), principal point at its centre, focal length from the render's
-/// multirig:focal_px; then every rig given by convergence gets h = f*b/zc. No-op when the shot
-/// has a camera. Error names the render (missing, not deep) or "<file>: camera" (no
-/// multirig:focal_px).
+/// Completes a shot whose camera or rigs are not all typed with the values of `frame`'s renders
+/// (frame_rigs.h: resolve_frame_rigs, shot_at_frame); every rig given by convergence gets
+/// h = f*b/zc. No-op when the shot types everything (each frame is still checked against its
+/// headers when it is composited). Error names the render (missing, not deep) or the JSON path
+/// and the attribute.
 void resolve_camera(Shot& shot, int frame);
 
 /// The camera of a complete shot; Error("<file>: camera", ...) when it was loaded without one.
