@@ -161,6 +161,12 @@ class Shot:
         consistency (p_m(start) < p_{m+1}(end)), reading `frame`'s first input (default 0) when the
         shot has no camera. Raises multirig.Error with the CLI's message; with allow_inconsistent an
         inconsistent blend is a MultirigWarning instead. Returns the warnings."""
+    def at(self, frame: int) -> dict[str, Any]:
+        """The camera and rigs of `frame` as multirig composites it: the shot's typed values,
+        else its renders' headers (worldToCamera, worldToNDC, ...; docs/shot-file.md, "Cameras
+        from the renders"), checked against each other (multirig.Error as the CLI's). A dict:
+        {"frame", "camera": {width, height, focal_px, cx, cy, source}, "rigs": [{name,
+        interaxial, hit_px, convergence, source}]}, the --stats entry's "rigs"."""
     @property
     def file(self) -> str:
         """The shot's file name (or from_dict's `file`)."""

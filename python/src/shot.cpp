@@ -6,6 +6,7 @@
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_outputs.h"
+#include "multirig/pipeline/frame_rigs.h"
 #include "multirig/base/json.h"
 
 namespace multirig::python {
@@ -87,6 +88,19 @@ py::object analyze(py::object shot_obj, py::object svg_obj) {
     return from_json(j);
 }
 
+// The frame's camera and rigs (frame_rigs.h), as --stats and the stamp hold them.
+py::object at(const PyShot& self, py::object frame) {
+    const int f = frame_arg(frame, "Shot.at: frame");
+    nlohmann::json j;
+    {
+        py::gil_scoped_release release;
+        const FrameRigs fr = resolve_frame_rigs(self.shot, f);
+        j = fr.to_json();
+        for (const auto& w : fr.warnings) j["warnings"].push_back(w);
+    }
+    return from_json(j);
+}
+
 }  // namespace
 
 void bind_shot(py::module_& m) {
@@ -112,6 +126,12 @@ It is also recorded in the outputs' multirig:shot attribute.)");
 consistency (p_m(start) < p_{m+1}(end)), reading `frame`'s first input (default 0) when the
 shot has no camera. Raises multirig.Error with the CLI's message; with allow_inconsistent an
 inconsistent blend is a MultirigWarning instead. Returns the warnings.)");
+    cls.def("at", &at, py::arg("frame"),
+            R"(The camera and rigs of `frame` as multirig composites it: the shot's typed values,
+else its renders' headers (worldToCamera, worldToNDC, ...; docs/shot-file.md, "Cameras from the
+renders"), checked against each other (multirig.Error as the CLI's). A dict: {"frame",
+"camera": {width, height, focal_px, cx, cy, source}, "rigs": [{name, interaxial, hit_px,
+convergence, source}]}, the --stats entry's "rigs".)");
     cls.def_property_readonly("file", [](const PyShot& s) { return s.shot.file; },
                               "The shot's file name (or from_dict's `file`).");
     cls.def_property_readonly(

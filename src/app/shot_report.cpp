@@ -314,7 +314,33 @@ std::string qc_cell(const FrameStatus& f) {
     return s.str();
 }
 
-std::string rigs_section(const Shot& shot) {
+// Each frame's camera and rigs as it was composited (its stamp's "rigs", frame_rigs.h): renders
+// from a depth script change them over the shot.
+std::string frame_rigs_table(const ShotStatus& status) {
+    std::ostringstream s;
+    bool any = false;
+    for (const FrameStatus& f : status.frames) {
+        if (!f.stamp.is_object() || !f.stamp.contains("rigs") || !f.stamp["rigs"].is_object())
+            continue;
+        const json& r = f.stamp["rigs"];
+        if (!any)
+            s << "<table id='frame-rig-table'><tr><th>frame</th><th>focal (px)</th>"
+                 "<th>rigs: interaxial / HIT (px), from</th></tr>";
+        any = true;
+        s << "<tr><td class='num'>" << f.frame << "</td><td class='num'>"
+          << num(r.value(json::json_pointer("/camera/focal_px"), 0.0), "%.1f") << "</td><td class='small'>";
+        for (const json& rig : r.value("rigs", json::array()))
+            if (rig.is_object())
+                s << esc(rig.value("name", "?")) << ": " << num(rig.value("interaxial", 0.0), "%.4g")
+                  << " / " << num(rig.value("hit_px", 0.0), "%.3f") << " ("
+                  << esc(rig.value("source", "")) << ")<br>";
+        s << "</td></tr>";
+    }
+    if (any) s << "</table>";
+    return s.str();
+}
+
+std::string rigs_section(const Shot& shot, const ShotStatus& status) {
     const Camera& cam = *shot.camera;
     const fs::path base = fs::path(shot.file).parent_path();
     std::ostringstream s;
@@ -345,7 +371,7 @@ std::string rigs_section(const Shot& shot) {
         }
         s << "</tr>";
     }
-    s << "</table></section>\n";
+    s << "</table>" << frame_rigs_table(status) << "</section>\n";
     return s.str();
 }
 
@@ -544,7 +570,7 @@ fs::path write_shot_report(const Shot& shot, const ShotStatus& status, const fs:
       << status.frames.size() << " frames (" << esc(frame_list_text(frames)) << ") &middot; "
       << shot.rigs.size() << " rigs &middot; report written " << esc(utc_time_text())
       << " by multirig " << MULTIRIG_VERSION << "</div></header><main>\n"
-      << summary_section(shot, status) << qc_section(shot, status) << rigs_section(shot)
+      << summary_section(shot, status) << qc_section(shot, status) << rigs_section(shot, status)
       << blends_section(shot, analysis_json(analysis)) << "<section id='timing'><h2>Timing</h2>"
       << timing_svg(status) << "</section>\n"
       << frames_section(shot, status, dir) << "</main></body></html>\n";

@@ -275,8 +275,8 @@ TuneSession::TuneSession(const std::string& shot_file, int frame, const FrameJob
 
 TuneSession::~TuneSession() = default;
 
-int TuneSession::width() const { return shot_camera(*file_shot_).width; }
-int TuneSession::height() const { return shot_camera(*file_shot_).height; }
+int TuneSession::width() const { return shot_camera(session_->shot()).width; }
+int TuneSession::height() const { return shot_camera(session_->shot()).height; }
 
 int TuneSession::preview_step() const {
     return std::clamp(int(std::ceil(full_seconds_ / kPreviewSeconds)), 1, kPreviewMaxStep);
@@ -284,7 +284,8 @@ int TuneSession::preview_step() const {
 
 json TuneSession::state() const {
     json rigs = json::array();
-    for (const ShotRig& r : file_shot_->rigs)
+    // The frame's own values (frame_rigs.h): typed, or read from its renders' headers.
+    for (const ShotRig& r : session_->shot().rigs)
         rigs.push_back({{"name", r.rig.name},
                         {"interaxial", r.rig.interaxial},
                         {"convergence", r.convergence ? json(*r.convergence) : json(nullptr)},
@@ -330,8 +331,8 @@ TuneCheck TuneSession::check(const json& values) const {
             refuse(e);
         }
     }
-    const Camera& camera = shot_camera(*file_shot_);
-    const std::vector<Rig> rigs = file_shot_->rig_list();
+    const Camera& camera = shot_camera(session_->shot());
+    const std::vector<Rig> rigs = session_->shot().rig_list();
     try {
         if (out.ok()) validate_blends(camera, rigs, out.blends, options().allow_inconsistent, root);
     } catch (const Error& e) {

@@ -3,15 +3,20 @@
 #include <ImfDoubleAttribute.h>
 #include <ImfFloatAttribute.h>
 #include <ImfHeader.h>
+#include <ImfMultiPartInputFile.h>
 #include <ImfMatrixAttribute.h>
 #include <ImfStringAttribute.h>
 #include <ImfVecAttribute.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <cstdlib>
 #include <sstream>
 
 #include "multirig/base/error.h"
+#include "multirig/base/regular_file.h"
 
 namespace multirig {
 
@@ -249,6 +254,39 @@ HeaderCamera read_header_camera(const Imf::Header& h, const std::string& path) {
         lens_from_mm(h, c, "nuke/camera/focal", "nuke/camera/haperture", true);
     read_multirig(h, c);
     return c;
+}
+
+std::vector<HeaderCamera> read_file_cameras(const std::string& path) {
+    std::vector<HeaderCamera> out;
+    ::close(open_regular_file(path));  // a FIFO or a folder is refused before OpenEXR opens it
+    try {
+        Imf::MultiPartInputFile file(path.c_str());
+        for (int p = 0; p < file.parts(); ++p) out.push_back(read_header_camera(file.header(p), path));
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw Error(path, std::string("cannot read: ") + printable(e.what()));
+    }
+    return out;
+}
+
+nlohmann::json to_json(const HeaderCamera& c) {
+    nlohmann::json j = nlohmann::json::object();
+    if (c.world_to_camera) {
+        const Imath::V3d o = c.centre(), v = c.axis(2);
+        j["pose"] = c.pose_attribute;
+        j["centre"] = {o.x, o.y, o.z};
+        j["view"] = {v.x, v.y, v.z};
+    }
+    if (c.focal_px) {
+        j["lens"] = c.lens_attribute;
+        j["focal_px"] = *c.focal_px;
+    }
+    if (c.cx) j["cx"] = *c.cx;
+    if (c.cy) j["cy"] = *c.cy;
+    if (c.interaxial) j["interaxial"] = *c.interaxial;
+    if (c.hit_px) j["hit_px"] = *c.hit_px;
+    return j;
 }
 
 ExrCamera pinhole_exr_camera(const Imath::V3d& centre, double f, double cx, double cy, int W,

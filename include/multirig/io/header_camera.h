@@ -28,8 +28,10 @@
 #include <Imath/ImathVec.h>
 #include <OpenEXR/ImfForward.h>
 
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace multirig {
 
@@ -62,6 +64,14 @@ struct HeaderCamera {
 /// Reads the camera of `header` (the file `path`); see the banner. Never throws for a header
 /// without camera attributes (has_camera() is then false).
 HeaderCamera read_header_camera(const Imf::Header& header, const std::string& path);
+
+/// The camera of every part of the file `path` (`multirig inspect`). Error(path, ...) for a file
+/// OpenEXR cannot open.
+std::vector<HeaderCamera> read_file_cameras(const std::string& path);
+
+/// {"pose", "centre", "view", "focal_px", "cx", "cy", "lens", "interaxial", "hit_px"}, each
+/// present when known.
+nlohmann::json to_json(const HeaderCamera& camera);
 
 /// The standard attributes of one camera, as multirig writes them (render_job, the composite's
 /// outputs).
