@@ -115,7 +115,11 @@ Imath::M44d from_column_camera_to_world(const Imath::M44d& c2w) {
 }
 
 void check_rigid(const Imath::M44d& m, const char* name, const std::string& path) {
-    const double det = m.determinant();
+    // The rotation part's determinant: a far translation (1e30) must not make the whole
+    // matrix's cofactors overflow into "singular".
+    const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                       m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                       m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
     if (det == 0 || !std::isfinite(det)) throw Error(path, std::string(name) + ": is singular");
     double worst = std::abs(m[0][3]) + std::abs(m[1][3]) + std::abs(m[2][3]) +
                    std::abs(m[3][3] - 1);

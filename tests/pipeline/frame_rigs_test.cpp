@@ -117,7 +117,7 @@ std::string stamp_args(const Pose& pose, RigValues rig, CameraValues cam, int e)
 
 void oiiotool(const fs::path& in, const fs::path& out, const std::string& attributes) {
     const auto r = run_shell("oiiotool " + in.string() +
-                             " --eraseattrib 'multirig:.*|worldToCamera|worldToNDC' "
+                             " --eraseattrib 'multirig:.*' --eraseattrib worldToCamera --eraseattrib worldToNDC "
                              "--attrib:type=float screenWindowWidth 1 " +
                              attributes + " -o " + out.string());
     ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -185,19 +185,23 @@ constexpr RigValues kFg{0.2, 40}, kBg{1.0, 2000.0 / 30};
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
+// A float matrix rounds its entries to 6e-8: the principal points to about W * 6e-8 px, which a
+// HIT of half the image keeps within 1e-6 of itself.
 TEST_F(FrameRigsTest, RecoversRotatedRigsWithinOneMillionth) {
     const Pose pose = turned(20, -5, {0.25, 0.125, -0.5});
-    stamp_frame("", pose, kFg, kBg, kLens);
+    const CameraValues lens{64, 32, 14};
+    const RigValues fg{0.5, 24}, bg{1.0, 32};
+    stamp_frame("", pose, fg, bg, lens);
     const Shot s = load_shot(write_shot(shot(""), "shot.json").string());
     ASSERT_TRUE(s.needs_headers());
     const FrameRigs fr = resolve_frame_rigs(s, 0);
-    EXPECT_LT(rel(fr.camera.focal_px, kLens.focal_px), 1e-6) << fr.to_json().dump();
-    EXPECT_LT(std::abs(fr.camera.cx - kLens.cx), 1e-6 * kW);
-    EXPECT_LT(std::abs(fr.camera.cy - kLens.cy), 1e-6 * kH);
-    EXPECT_LT(rel(fr.rigs[0].interaxial, kFg.interaxial), 1e-6) << fr.to_json().dump();
-    EXPECT_LT(rel(fr.rigs[0].hit_px, kFg.hit_px), 1e-6);
-    EXPECT_LT(rel(fr.rigs[1].interaxial, kBg.interaxial), 1e-6);
-    EXPECT_LT(rel(fr.rigs[1].hit_px, kBg.hit_px), 1e-6);
+    EXPECT_LT(rel(fr.camera.focal_px, lens.focal_px), 1e-6) << fr.to_json().dump();
+    EXPECT_LT(rel(fr.camera.cx, lens.cx), 1e-6);
+    EXPECT_LT(rel(fr.camera.cy, lens.cy), 1e-6);
+    EXPECT_LT(rel(fr.rigs[0].interaxial, fg.interaxial), 1e-6) << fr.to_json().dump();
+    EXPECT_LT(rel(fr.rigs[0].hit_px, fg.hit_px), 1e-6);
+    EXPECT_LT(rel(fr.rigs[1].interaxial, bg.interaxial), 1e-6);
+    EXPECT_LT(rel(fr.rigs[1].hit_px, bg.hit_px), 1e-6);
     EXPECT_EQ(fr.rig_sources[0].rfind("worldToCamera of fg.left.exr, fg.right.exr", 0), 0u)
         << fr.rig_sources[0];
 }
@@ -233,7 +237,8 @@ TEST_F(FrameRigsTest, RefusesRigsTheMethodIsNotDefinedFor) {
     };
     const Pose straight{};
     const std::string left = stamp_args(straight, kFg, kLens, -1);
-    const Pose far_away{{}, {1e30, 0, 0}};
+    Pose far_away;
+    far_away.centre = {1e30, 0, 0};
     const std::vector<Case> cases = {
         {"toe-in", left, stamp_args(turned(0.05, 0, {0, 0, 0}), kFg, kLens, 1), "toe-in"},
         {"same point", stamp_args(straight, {0.0, 40}, kLens, -1),
@@ -244,8 +249,9 @@ TEST_F(FrameRigsTest, RefusesRigsTheMethodIsNotDefinedFor) {
          " --attrib:type=matrix worldToCamera 0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0", "singular"},
         {"translation 1e30", stamp_args(far_away, kFg, kLens, -1),
          stamp_args(far_away, kFg, kLens, 1), "frame 0"},
-        {"wrong type", left, " --attrib:type=float worldToCamera 3",
-         "worldToCamera: is of type float"},
+        // (OpenImageIO writes the standard names only with their own types.)
+        {"wrong type", left, " --attrib:type=float nuke/camera/matrix 3",
+         "nuke/camera/matrix: is of type float"},
     };
     for (const Case& c : cases) {
         SCOPED_TRACE(c.name);
