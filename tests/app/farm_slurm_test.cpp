@@ -167,4 +167,50 @@ TEST_F(FarmSlurm, CancelledChunkIsMissingAndResumedAlone) {
     expect_same_as_local_composite();
 }
 
+// Frames whose renders carry different cameras (a depth script's interaxial, rendered by
+// multirig with the standard header attributes) and a shot that types no rig values: the array
+// composites each frame with its own rigs, as a local composite does.
+TEST_F(FarmSlurm, FramesWithTheirOwnCamerasRunAsAnArray) {
+    seq_.dir = tmp_ / "own";
+    seq_.shot = seq_.dir / "shot.json";
+    seq_.first = 1;
+    seq_.last = 3;
+    folder_ = seq_.dir / "shot-farm";
+    const auto interaxial = [](int frame) { return 0.15 + 0.05 * frame; };
+    fs::create_directories(seq_.dir / "renders");
+    for (int f = seq_.first; f <= seq_.last; ++f) {
+        const fs::path rigs = seq_.dir / ("rigs." + std::to_string(f) + ".json");
+        std::ofstream(rigs) << json{{"camera", {{"width", 2048}, {"height", 858}, {"focal_px", 1800}}},
+                                    {"rigs",
+                                     {{{"name", "fg"}, {"interaxial", interaxial(f)}, {"convergence", 10}},
+                                      {{"name", "bg"}, {"interaxial", 1.0}, {"convergence", 30}}}}}
+                                   .dump();
+        const fs::path out = seq_.dir / "frames" / std::to_string(f);
+        auto r = run_cli("render --scene castle --rigs " + rigs.string() +
+                         " --size 64x28 --spp 1 --threads 1 -o " + out.string());
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        for (const char* n : {"fg.left", "fg.right", "bg.left", "bg.right"})
+            fs::create_symlink(out / (std::string(n) + ".exr"),
+                               seq_.dir / "renders" / (std::string(n) + ".000" + std::to_string(f) + ".exr"));
+    }
+    std::ofstream(seq_.shot) << R"({
+  "rigs": [{"name": "fg", "left": "renders/fg.left.####.exr", "right": "renders/fg.right.####.exr"},
+           {"name": "bg", "left": "renders/bg.left.####.exr", "right": "renders/bg.right.####.exr"}],
+  "blends": [{"start": 20.0, "end": 60.0}],
+  "output": {"left": "comp/left.####.exr", "right": "comp/right.####.exr",
+             "preview": "comp/preview.####"}
+})";
+    submit("--frames 1-3 --chunk 1 --cpus-per-task 1");
+    wait_for_jobs();
+    const json st = status();
+    ASSERT_EQ(st["counts"]["done"], 3) << st.dump(2);
+    for (int f = seq_.first; f <= seq_.last; ++f) {
+        std::ifstream in(seq_.dir / "shot.stamps" / ("000" + std::to_string(f) + ".json"));
+        const json stamp = json::parse(in);
+        const double b = stamp["rigs"]["rigs"][0]["interaxial"].get<double>();
+        EXPECT_NEAR(b, interaxial(f), 1e-6 * interaxial(f)) << "frame " << f;
+    }
+    expect_same_as_local_composite();
+}
+
 }  // namespace multirig
