@@ -203,7 +203,6 @@ TEST_F(CompositeCli, BadShotsFailWithOneLineNamingTheJsonPath) {
     expect_bad(j, f + ": outputs: unknown key");
     // Not disparity-consistent: both parallaxes in the message; --allow-inconsistent proceeds.
     j = shot();
-    j["rigs"][1]["convergence"] = 100.0;
     j["blends"][0]["end"] = 25.0;
     expect_bad(j, f + ": blends[0]");
     auto r = run_cli("composite " + write_shot(j));
@@ -238,7 +237,8 @@ TEST_F(CompositeCli, BadInputFilesFailAndKeepWhatTheUserHad) {
     std::string small = (renders_->path() / "small" / "bg.left.exr").string();
     j = shot();
     j["rigs"][1]["left"] = small;
-    expect_bad(j, small + ": display window");
+    // (The pair's headers are read first: its two eyes differ.)
+    expect_bad(j, write_shot(j) + ": rigs[1] (bg), frame 0: the eyes' images differ in size");
     // A missing render.
     j = shot();
     j["rigs"][0]["right"] = "nowhere/fg.right.exr";

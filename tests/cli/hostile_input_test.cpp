@@ -169,12 +169,15 @@ TEST_F(HostileInput, FlattenNeverReplacesItsInputAndMakesFoldersAsCompositeDoes)
 // Interaxials whose parallax leaves the frame by far ran for minutes with growing memory, on
 // every engine; they are refused on the shot, even with --allow-inconsistent.
 TEST_F(HostileInput, AbsurdInteraxialIsRefusedFast) {
+    // (The renders' headers say otherwise: "override" lets the shot's values reach the check.)
     for (const double b : {1e6, 1e9, 1e308}) {
         json j = shot();
+        j["header_cameras"] = "override";
         j["rigs"][1]["interaxial"] = b;
         expect_shot_refused(j, "blends[0]", "--allow-inconsistent");
     }
     json j = shot();
+    j["header_cameras"] = "override";
     j["rigs"][0].erase("convergence");
     j["rigs"][0]["hit_px"] = 1e308;
     expect_shot_refused(j, "blends[0]", "--allow-inconsistent");
@@ -365,6 +368,7 @@ TEST_F(HostileInput, AWindowWiderThanItsChunksIsRefusedFromTheFirstChunk) {
     const std::string wide = (test::data_dir() / "damaged/multirig-wide-data-window.exr").string();
     ASSERT_TRUE(fs::is_regular_file(wide)) << "missing test data file " << wide;
     json j = shot();
+    j["header_cameras"] = "override";  // one file for both eyes: its headers make no rig
     for (auto& rig : j["rigs"]) rig["left"] = rig["right"] = wide;
     const std::vector<std::vector<std::string>> commands{
         {"inspect", wide},
