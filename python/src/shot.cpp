@@ -128,10 +128,10 @@ shot has no camera. Raises multirig.Error with the CLI's message; with allow_inc
 inconsistent blend is a MultirigWarning instead. Returns the warnings.)");
     cls.def("at", &at, py::arg("frame"),
             R"(The camera and rigs of `frame` as multirig composites it: the shot's typed values,
-else its renders' headers (worldToCamera, worldToNDC, ...; docs/shot-file.md, "Cameras from the
-renders"), checked against each other (multirig.Error as the CLI's). A dict: {"frame",
-"camera": {width, height, focal_px, cx, cy, source}, "rigs": [{name, interaxial, hit_px,
-convergence, source}]}, the --stats entry's "rigs".)");
+else its renders' headers (worldToCamera, worldToNDC, ...; docs/shot-file.md, "Cameras
+from the renders"), checked against each other (multirig.Error as the CLI's). A dict:
+{"frame", "camera": {width, height, focal_px, cx, cy, source}, "rigs": [{name,
+interaxial, hit_px, convergence, source}]}, the --stats entry's "rigs".)");
     cls.def_property_readonly("file", [](const PyShot& s) { return s.shot.file; },
                               "The shot's file name (or from_dict's `file`).");
     cls.def_property_readonly(

@@ -323,12 +323,11 @@ TEST_F(FrameJob, CameraAndConvergenceHitComeFromTheFirstRender) {
     const Shot names_only = load_shot(p);
     EXPECT_FALSE(names_only.camera);
     EXPECT_TRUE(std::isnan(names_only.rigs[1].rig.hit_px));
-    try {
-        run_frame(names_only, 7, {});
-        ADD_FAILURE() << "a shot without camera was composited";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.where(), p + ": camera");
-    }
+    // The frame job resolves each frame's camera from that frame's renders (frame_rigs.h).
+    const FrameResult r7 = run_frame(names_only, 7, {});
+    EXPECT_FALSE(r7.written.empty());
+    EXPECT_EQ(r7.rigs.camera.focal_px, F);
+    EXPECT_DOUBLE_EQ(r7.rigs.rigs[1].hit_px, F * 0.2 / 8.0);
     EXPECT_EQ(load_shot(p, 7).camera->focal_px, F);
     EXPECT_THROW(load_shot(p, 8), Error);  // seq.0008.exr: missing input
 }
@@ -341,8 +340,12 @@ TEST_F(FrameJob, AFocalLengthMismatchIsRefused) {
         run(shot(good, good, bad, good));
         FAIL() << "no error";
     } catch (const Error& e) {
-        EXPECT_EQ(e.where(), bad);
-        EXPECT_NE(std::string(e.what()).find("focal length 40"), std::string::npos) << e.what();
+        // The pair's headers are read first: rig b's eyes differ (frame_rigs.h).
+        EXPECT_EQ(e.where(), (dir_ / "shot.json").string() + ": rigs[1] (b), frame 0");
+        EXPECT_NE(std::string(e.what()).find("focal lengths differ: 40 px and 20 px"),
+                  std::string::npos)
+            << e.what();
+        EXPECT_NE(std::string(e.what()).find("bad.exr"), std::string::npos) << e.what();
     }
     EXPECT_FALSE(std::filesystem::exists(dir_ / "out/left.exr"));
 }
