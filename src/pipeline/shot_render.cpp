@@ -35,6 +35,11 @@ ShotRenders shot_render_targets(const Shot& shot, const std::vector<int>& frames
     if (!shot.camera)
         throw Error(json_path(shot.file + ":", "camera"),
                     "missing: render --shot makes the renders, so the shot must give the camera");
+    for (size_t k = 0; k < shot.rigs.size(); ++k)
+        if (!shot.rigs[k].given)
+            throw Error(json_path(shot.file + ":", "rigs[" + std::to_string(k) + "]"),
+                        "gives no interaxial: render --shot makes the renders, so the shot must "
+                        "give every rig's values");
     ShotRenders out;
     out.rigs.camera = *shot.camera;
     out.rigs.rigs = shot.rig_list();

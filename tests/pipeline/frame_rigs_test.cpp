@@ -338,6 +338,20 @@ TEST_F(FrameRigsTest, FramesCompositeEachWithItsOwnCamera) {
     EXPECT_DOUBLE_EQ(stats[1]["rigs"]["rigs"][0]["interaxial"].get<double>(), 0.25);
 }
 
+// `inspect` shows a render's camera as multirig reads it, and a pair's rig given both eyes.
+TEST_F(FrameRigsTest, InspectShowsThePairsRig) {
+    const auto r = run_cli("inspect " + render("fg", "left").string() + " --right " +
+                           render("fg", "right").string() + " --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json cam = json::parse(r.out)["camera"];
+    EXPECT_EQ(cam["parts"][0]["pose"], "worldToCamera") << cam.dump();
+    // The castle's fg rig at 64 px wide: b 0.2, f 1800 * 64 / 2048, h = f b / 10.
+    const double f = 1800.0 * 64 / 2048;
+    EXPECT_LT(rel(cam["pair"]["interaxial"].get<double>(), 0.2), 1e-6) << cam.dump();
+    EXPECT_LT(rel(cam["pair"]["focal_px"].get<double>(), f), 1e-6) << cam.dump();
+    EXPECT_LT(rel(cam["pair"]["hit_px"].get<double>(), f * 0.2 / 10), 1e-6) << cam.dump();
+}
+
 // multirig's own renders: their headers give back the rigs they were rendered with.
 TEST(FrameRigsOwnRender, EveryBuiltinSceneGivesBackItsRigs) {
     for (const BuiltinScene& scene : builtin_scenes()) {
