@@ -327,6 +327,13 @@ TEST_F(FrameRigsTest, FramesCompositeEachWithItsOwnCamera) {
                 EXPECT_EQ(a.channels[c].values, b.channels[c].values) << frame << eye;
         }
     }
+    // analyze --frame N analyzes that frame's rigs: fg's parallax at the blend start differs.
+    r = run_cli("analyze " + seq.string() + " --frame 1 --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const std::string one = r.out;
+    r = run_cli("analyze " + seq.string() + " --frame 2 --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(one, r.out) << "frames 1 and 2 have different rigs";
     // Frame 2's renders get frame 1's camera: --skip-done keeps frame 1 and redoes frame 2.
     stamp_frame(".0002", Pose{}, fg1, {1.0, 80}, kLens);
     r = run_cli("composite " + seq.string() + " --frames 1-2 --skip-done --stats " +
