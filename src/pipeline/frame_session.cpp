@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <deque>
+#include <optional>
 #include <string>
 
 #include "multirig/base/error.h"
@@ -154,7 +155,7 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
     // threads idle (docs/benchmarks.md, "The castle composite against the commit before QC").
     std::array<QcAccumulator, 2> qc{QcAccumulator(compositor, shot_->qc, window),
                                     QcAccumulator(compositor, shot_->qc, window)};
-    const auto hand = [&](EyeBlock& out) {
+    const Hand hand = [&](EyeBlock& out) {
         if (window.any()) apply_floating_window(out, window);
         const EyeBlock& block = out;
         parallel_rows(0, 3, options_.threads, [&](int task) {
@@ -164,44 +165,66 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
                 for (const BlockSink& sink : sinks) sink(block);
         });
     };
+    if (rows.all())
+        composite_every_row(compositor, hand, cancel, result);
+    else
+        composite_row_subset(compositor, rows, hand, cancel, result);
+    warn_lost_behind_blend(compositor, result);
+    qc[0].merge(qc[1]);
+    result.qc = qc[0].finish();
+}
+
+// The block composited last is handed (QC, sinks) while the next one is read and composited, so
+// that neither stage's uneven tasks (a writer's deflate, the QC's eyes) leave a thread idle; it
+// costs one more block in memory. Blocks are still handed one at a time, in row order (with one
+// thread: hand, then composite, in turn). Progress is reported as a block is handed.
+void FrameSession::composite_every_row(const Compositor& compositor, const Hand& hand,
+                                       const CancelFlag* cancel, FrameResult& result) {
     const int H = compositor.camera().height;
     const int block = std::max(1, options_.block_rows);
-    // A subset's rows are gathered over blocks until each thread has two (every 32nd row of a
-    // frame is one row a block: alone, it would run on one thread).
-    std::deque<RigRows> reads;
-    std::vector<std::pair<const RigRows*, int>> subset;
-    // A whole frame (every row): the block composited last is handed (QC, sinks) while the next
-    // one is read and composited, so that neither stage's uneven tasks (a writer's deflate, the
-    // QC's eyes) leave a thread idle; it costs one more block in memory. Blocks are still handed
-    // one at a time, in row order (with one thread: hand, then composite, in turn). Progress is
-    // reported as a block is handed.
     EyeBlock handing;
     int handing_end = -1;  // the end row of `handing`; -1: none
     for (int y0 = 0, b = 0; y0 < H; y0 += block, ++b) {
         check_cancel(options_.cancel);
         check_cancel(cancel);
         const int y1 = std::min(H, y0 + block);
-        if (rows.all()) {
-            EyeBlock out;
-            CompositeStats stats;
-            const int handed = handing_end;
-            parallel_rows(0, 2, options_.threads, [&](int task) {
-                if (task == 0) {
-                    if (handed >= 0) hand(handing);
-                    return;
-                }
-                if (!keep_)
-                    reads.push_back(inputs_->read_block(y0, y1, options_.threads, result.read));
-                const RigRows& input = keep_ ? kept_[size_t(b)].rows : reads.back();
-                compositor.composite_rows(input.pointers(), y0, y1, out, stats);
-                reads.clear();
-            });
-            handing = std::move(out);
-            handing_end = y1;
-            result.stats.add(stats);
-            if (handed >= 0 && options_.progress) options_.progress(handed, H);
-            continue;
-        }
+        EyeBlock out;
+        CompositeStats stats;
+        const int handed = handing_end;
+        parallel_rows(0, 2, options_.threads, [&](int task) {
+            if (task == 0) {
+                if (handed >= 0) hand(handing);
+                return;
+            }
+            std::optional<RigRows> read;
+            if (!keep_) read = inputs_->read_block(y0, y1, options_.threads, result.read);
+            const RigRows& input = keep_ ? kept_[size_t(b)].rows : *read;
+            compositor.composite_rows(input.pointers(), y0, y1, out, stats);
+        });
+        handing = std::move(out);
+        handing_end = y1;
+        result.stats.add(stats);
+        if (handed >= 0 && options_.progress) options_.progress(handed, H);
+    }
+    if (handing_end >= 0) {
+        hand(handing);
+        if (options_.progress) options_.progress(handing_end, H);
+    }
+}
+
+// A subset's rows are gathered over blocks until each thread has two (every 32nd row of a frame
+// is one row a block: alone, it would run on one thread).
+void FrameSession::composite_row_subset(const Compositor& compositor, const RowSubset& rows,
+                                        const Hand& hand, const CancelFlag* cancel,
+                                        FrameResult& result) {
+    const int H = compositor.camera().height;
+    const int block = std::max(1, options_.block_rows);
+    std::deque<RigRows> reads;
+    std::vector<std::pair<const RigRows*, int>> subset;
+    for (int y0 = 0, b = 0; y0 < H; y0 += block, ++b) {
+        check_cancel(options_.cancel);
+        check_cancel(cancel);
+        const int y1 = std::min(H, y0 + block);
         if (!keep_) reads.push_back(inputs_->read_block(y0, y1, options_.threads, result.read));
         const RigRows& input = keep_ ? kept_[size_t(b)].rows : reads.back();
         for (int y = y0; y < y1; ++y)
@@ -214,13 +237,6 @@ void FrameSession::composite(const Compositor& compositor, const RowSubset& rows
         result.stats.add(stats);
         if (options_.progress) options_.progress(y1, H);
     }
-    if (handing_end >= 0) {
-        hand(handing);
-        if (options_.progress) options_.progress(handing_end, H);
-    }
-    warn_lost_behind_blend(compositor, result);
-    qc[0].merge(qc[1]);
-    result.qc = qc[0].finish();
 }
 
 FloatingWidths FrameSession::floating_window(const Compositor& compositor, FrameResult& result,

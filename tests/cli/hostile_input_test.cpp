@@ -383,7 +383,9 @@ TEST_F(HostileInput, AWindowWiderThanItsChunksIsRefusedFromTheFirstChunk) {
         EXPECT_LT(r.peak_mib, kMaxMiB);
         // The composite has made its output folder when the first block is read; it is left
         // empty (no output, no temporary).
-        if (fs::exists(dir_ / "comp")) EXPECT_TRUE(test::list_dir(dir_ / "comp").empty());
+        if (fs::exists(dir_ / "comp")) {
+            EXPECT_TRUE(test::list_dir(dir_ / "comp").empty());
+        }
         std::vector<std::string> now = test::list_dir(dir_.path());
         now.erase(std::remove(now.begin(), now.end(), "comp"), now.end());
         EXPECT_EQ(now, before);

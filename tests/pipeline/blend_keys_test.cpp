@@ -170,12 +170,20 @@ TEST(BlendKeys, EveryControlGivesValuesTheParserTakes) {
         if (k["kind"] == "log" || k["kind"] == "linear") {
             const double lo = k["min"], hi = k["max"];
             EXPECT_LT(lo, hi);
-            if (name == "tension") EXPECT_TRUE(lo > 0 && hi <= 1);
-            if (name == "ratio") EXPECT_TRUE(lo >= 1 / kBlendRatioMax && hi <= kBlendRatioMax);
+            if (name == "tension") {
+                EXPECT_TRUE(lo > 0 && hi <= 1);
+            }
+            if (name == "ratio") {
+                EXPECT_TRUE(lo >= 1 / kBlendRatioMax && hi <= kBlendRatioMax);
+            }
             EXPECT_TRUE(name == "tension" || name == "ratio") << "a new number key: bound it here";
         }
-        if (k["kind"] == "bool") EXPECT_TRUE(kValues.at(name).is_boolean());
-        if (k["kind"] == "depth") EXPECT_TRUE(key.required);
+        if (k["kind"] == "bool") {
+            EXPECT_TRUE(kValues.at(name).is_boolean());
+        }
+        if (k["kind"] == "depth") {
+            EXPECT_TRUE(key.required);
+        }
     }
 }
 

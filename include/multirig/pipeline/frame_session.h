@@ -112,6 +112,13 @@ class FrameSession {
     };
     template <class Steps>
     FrameResult timed(Steps&& steps);
+    // composite()'s two ways through the frame: every row (block by block, one handed while
+    // the next composites), or a subset (rows gathered over blocks).
+    using Hand = std::function<void(std::array<Compositor::EyeRows, 2>&)>;
+    void composite_every_row(const Compositor& compositor, const Hand& hand,
+                             const CancelFlag* cancel, FrameResult& result);
+    void composite_row_subset(const Compositor& compositor, const RowSubset& rows,
+                              const Hand& hand, const CancelFlag* cancel, FrameResult& result);
 
     std::unique_ptr<Shot> shot_;  // the frame's (on the heap: a moved session keeps it)
     int frame_;
