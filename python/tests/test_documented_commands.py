@@ -5,6 +5,7 @@ optional parts ([...]) are left out; shots/sh010.json is a two-frame sequence of
 renders. A command that needs what a test cannot have (2048x858 renders for a benchmark, a farm
 of another kind) is run with its arguments made small, never skipped: see `adapt`."""
 
+import json
 import os
 import pathlib
 import re
@@ -120,6 +121,14 @@ def workdir(tmp_path_factory):
     shots = w / "shots"
     (shots / "renders").mkdir(parents=True)
     d = demo_shot_dict()
+    # The demo's own rigs (demo.cpp's, not the castle's defaults): the renders' headers hold
+    # them, and a typed value that disagrees is refused (docs/shot-file.md).
+    demo = json.loads((w / "demo-out" / "shot.json").read_text())
+    for rig, own in zip(d["rigs"], demo["rigs"]):
+        for key in ("interaxial", "convergence", "hit_px"):
+            rig.pop(key, None)
+            if key in own:
+                rig[key] = own[key]
     for rig in d["rigs"]:
         for eye in ("left", "right"):
             name = pathlib.Path(rig[eye]).name.replace(".exr", "")
@@ -128,7 +137,6 @@ def workdir(tmp_path_factory):
             rig[eye] = f"renders/{name}.####.exr"
     d["output"] = {"left": "comp/left.####.exr", "right": "comp/right.####.exr",
                    "preview": "comp/preview.####"}
-    import json
     (shots / "sh010.json").write_text(json.dumps(d, indent=2))
     # The farm pages' status and report commands follow a run: its two frames are stamped.
     run_cli("composite", shots / "sh010.json", "--frames", "1001-1002")
