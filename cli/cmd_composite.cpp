@@ -16,6 +16,7 @@
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/frame_rigs.h"
 #include "multirig/pipeline/frame_sequence.h"
 #include "multirig/pipeline/frame_stamp.h"
 
@@ -72,6 +73,9 @@ Shot load_frames(const CompositeArgs& a, std::vector<int>& frames) {
         throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
     check_frame_range_files(shot, frames);
     resolve_camera(shot, frames[0]);
+    // Every frame's values (keys, headers) are checked before the first is written; each frame
+    // prints its own warnings as it runs.
+    validate_shot_frames(shot, frames, a.job.allow_inconsistent);
     return shot;
 }
 

@@ -14,6 +14,7 @@
 #include "multirig/base/error.h"
 #include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/frame_rigs.h"
 #include "multirig/pipeline/shot.h"
 
 namespace multirig::cli {
@@ -87,6 +88,9 @@ void submit(const FarmArgs& a) {
     std::vector<int> frames =
         spec.frames.empty() ? std::vector<int>{0} : parse_frame_range(spec.frames, "--frames");
     check_frame_range_files(shot, frames);
+    // What each task's `multirig composite` checks first, checked here for the whole range, so
+    // that a bad frame is refused before anything is queued.
+    validate_shot_frames(shot, frames, false);
     if (a.resume) {
         const ShotStatus status = shot_status(shot, frames, folder);
         const auto busy = status.frames_in({FrameState::Queued, FrameState::Running});

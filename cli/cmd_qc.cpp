@@ -12,6 +12,7 @@
 #include "multirig/base/error.h"
 #include "multirig/io/exr_inspect.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/frame_rigs.h"
 #include "multirig/pipeline/shot_qc.h"
 
 namespace multirig::cli {
@@ -84,6 +85,7 @@ void run(const QcArgs& a) {
     if (a.frames.empty() && shot.has_frame_patterns())
         throw Error(a.shot, "file names hold a frame pattern: give --frames A-B");
     resolve_camera(shot, frames[0]);
+    validate_shot_frames(shot, frames, true);
     const ShotQc qc = shot_qc(shot, frames, o);
     for (const FrameQcEntry& f : qc.frames)
         for (const std::string& w : f.warnings) warn("frame " + std::to_string(f.frame) + ": " + w);

@@ -18,7 +18,7 @@ FrameResult run_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
 
 FrameImages composite_frame(const Shot& shot, int frame, const FrameJobOptions& job) {
     FrameSession session(shot, frame, job, SessionRows::Stream);
-    return session.images(shot.blends);
+    return session.images(session.shot().blends);  // the frame's, its keys evaluated
 }
 
 }  // namespace multirig

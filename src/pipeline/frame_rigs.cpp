@@ -178,6 +178,8 @@ json FrameRigs::to_json() const {
                             {"convergence", std::isfinite(zc) ? json(zc) : json(nullptr)},
                             {"source", k < rig_sources.size() ? rig_sources[k] : ""}});
     }
+    json blend_list = json::array();
+    for (const BlendSettings& b : blends) blend_list.push_back(blend_settings_json(b));
     return {{"frame", frame},
             {"camera",
              {{"width", camera.width},
@@ -186,7 +188,8 @@ json FrameRigs::to_json() const {
               {"cx", camera.cx},
               {"cy", camera.cy},
               {"source", camera_source}}},
-            {"rigs", rig_list}};
+            {"rigs", rig_list},
+            {"blends", blend_list}};
 }
 
 RenderCameras read_render_cameras(const Shot& shot, int frame) {
@@ -200,8 +203,10 @@ RenderCameras read_render_cameras(const Shot& shot, int frame) {
     return out;
 }
 
-FrameRigs resolve_frame_rigs(const Shot& shot, int frame, const RenderCameras& cameras) {
+FrameRigs resolve_frame_rigs(const Shot& still, int frame, const RenderCameras& cameras) {
+    const Shot shot = shot_values_at(still, frame);
     FrameRigs out;
+    out.blends = shot.blends;
     out.frame = frame;
     std::vector<EyePair> pairs;
     for (size_t k = 0; k < shot.rigs.size(); ++k)
@@ -226,7 +231,29 @@ Shot shot_at_frame(const Shot& shot, const FrameRigs& rigs) {
     Shot s = shot;
     s.camera = rigs.camera;
     for (size_t k = 0; k < s.rigs.size(); ++k) s.rigs[k].rig = rigs.rigs.at(k);
+    s.blends = rigs.blends;
     return s;
+}
+
+std::vector<std::string> validate_shot_frames(const Shot& shot, const std::vector<int>& frames,
+                                              bool allow_inconsistent) {
+    std::vector<std::string> warnings;
+    const auto add = [&](const std::vector<std::string>& more) {
+        for (const std::string& w : more)
+            if (std::find(warnings.begin(), warnings.end(), w) == warnings.end())
+                warnings.push_back(w);
+    };
+    for (int frame : frames) {
+        const FrameRigs fr = resolve_frame_rigs(shot, frame);
+        add(fr.warnings);
+        try {
+            add(validate_blends(fr.camera, fr.rigs, fr.blends, allow_inconsistent,
+                                shot.file + ":"));
+        } catch (const Error& e) {
+            rethrow_at_frame(e, frame);
+        }
+    }
+    return warnings;
 }
 
 }  // namespace multirig

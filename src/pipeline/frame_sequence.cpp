@@ -6,9 +6,11 @@ namespace multirig {
 
 namespace {
 
-nlohmann::json blends_json(const Shot& shot) {
+// The blends of `frame`, its keys evaluated.
+nlohmann::json blends_json(const Shot& shot, int frame) {
     nlohmann::json blends = nlohmann::json::array();
-    for (const BlendSettings& b : shot.blends) blends.push_back(blend_settings_json(b));
+    for (const BlendSettings& b : shot_values_at(shot, frame).blends)
+        blends.push_back(blend_settings_json(b));
     return blends;
 }
 
@@ -21,7 +23,7 @@ nlohmann::json kept_entry(const Shot& shot, int frame, const FrameJobOptions& op
     nlohmann::json entry = done.stamp["stats"];
     entry["frame"] = frame;
     entry["seconds"]["frame"] = done.stamp["seconds"];
-    entry["blends"] = blends_json(shot);
+    entry["blends"] = blends_json(shot, frame);
     if (done.stamp.contains("qc")) entry["qc"] = done.stamp["qc"];
     if (done.stamp.contains("rigs")) entry["rigs"] = done.stamp["rigs"];
     entry["skipped"] = true;
@@ -34,7 +36,7 @@ nlohmann::json frame_stats_entry(const Shot& shot, const FrameResult& result) {
     nlohmann::json entry = result.stats.to_json();
     entry["frame"] = result.frame;
     entry["seconds"]["frame"] = result.seconds;  // beside the stages' times (CompositeStats)
-    entry["blends"] = blends_json(shot);
+    entry["blends"] = blends_json(shot, result.frame);
     if (result.qc) entry["qc"] = result.qc->to_json();
     entry["rigs"] = result.rigs.to_json();
     return entry;

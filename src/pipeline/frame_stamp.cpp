@@ -13,6 +13,7 @@
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_pattern.h"
+#include "multirig/pipeline/shot_keys.h"
 #include "multirig/base/json.h"
 
 namespace multirig {
@@ -98,7 +99,8 @@ json frame_stamp_key(const Shot& shot, int frame, const FrameJobOptions& options
             for (const auto& pattern : eye.passes)
                 inputs.push_back(file_info(shot.name_at(pattern, frame)));
     json key = {{"version", MULTIRIG_VERSION},
-                {"shot", load_json_file(shot.file)},
+                // Its keys at this frame: moving a key redoes only the frames it changes.
+                {"shot", shot_json_at(load_json_file(shot.file), frame)},
                 {"engine", to_string(options.engine.value_or(shot.engine))},
                 {"inputs", inputs}};
     // Another display transform (--ocio, $OCIO) makes other previews: the frame is redone.

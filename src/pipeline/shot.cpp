@@ -339,14 +339,16 @@ std::vector<Rig> Shot::rig_list() const {
     return out;
 }
 
-Shot parse_shot(const json& j, const std::string& file, std::optional<int> camera_frame) {
+Shot parse_shot(const json& file_json, const std::string& file, std::optional<int> camera_frame) {
     const std::string root = file + ":";
-    json_check_keys(j,
+    json_check_keys(file_json,
                     {"camera", "depth", "rigs", "blends", "engine", "output", "qc",
                      "header_cameras"},
                     root);
     const fs::path base = fs::path(file).parent_path();
     Shot shot;
+    // The keyed values come out first: the rest is parsed as the still shot at their first keys.
+    const json j = take_shot_keys(file_json, root, shot.keys);
     shot.file = file;
     shot.folder = literal_folder(base);
     if (j.contains("camera"))

@@ -39,13 +39,15 @@ struct FrameRigs {
     int frame = 0;
     Camera camera;
     std::vector<Rig> rigs;  ///< near to far, as the shot lists them
+    /// The blends at this frame (their keys evaluated, shot_keys.h).
+    std::vector<BlendSettings> blends;
     /// Where each value came from: "shot" or "<attribute> of <files>".
     std::string camera_source;
     std::vector<std::string> rig_sources;
     std::vector<std::string> warnings;  ///< header_cameras "override" disagreements
 
     /// {"frame", "camera": {width, height, focal_px, cx, cy, source},
-    ///  "rigs": [{name, interaxial, hit_px, convergence, source}]}
+    ///  "rigs": [{name, interaxial, hit_px, convergence, source}], "blends": [{...}, ...]}
     nlohmann::json to_json() const;
 };
 
@@ -61,8 +63,16 @@ FrameRigs resolve_frame_rigs(const Shot& shot, int frame, const RenderCameras& c
 /// read_render_cameras, then resolve_frame_rigs.
 FrameRigs resolve_frame_rigs(const Shot& shot, int frame);
 
-/// `shot` with the frame's camera and rigs (its typed values and flags kept, so that another
-/// frame can be resolved from it).
+/// `shot` with the frame's camera, rigs and blends (its typed values, flags and keys kept, so
+/// that another frame can be resolved from it).
 Shot shot_at_frame(const Shot& shot, const FrameRigs& rigs);
+
+/// Every frame of `frames` resolved (its keys evaluated, its renders' headers read and checked)
+/// and its blends validated, before any frame is composited: the first failing frame is an Error
+/// naming it ("shot.json: blends[0]: frame 1042: start (61.2) must be less than end (60)").
+/// Returns the warnings (each distinct one once): header_cameras "override" disagreements and,
+/// with allow_inconsistent, inconsistent blends.
+std::vector<std::string> validate_shot_frames(const Shot& shot, const std::vector<int>& frames,
+                                              bool allow_inconsistent);
 
 }  // namespace multirig

@@ -22,6 +22,7 @@
 #include "multirig/engines/engine.h"
 #include "multirig/io/display_transform.h"
 #include "multirig/pipeline/qc_settings.h"
+#include "multirig/pipeline/shot_keys.h"
 #include "multirig/stereo/camera.h"
 
 namespace multirig {
@@ -85,7 +86,10 @@ struct Shot {
     HeaderCameras header_cameras = HeaderCameras::Check;
     DepthKind depth = DepthKind::Planar;
     std::vector<ShotRig> rigs;          ///< near to far, at least two
-    std::vector<BlendSettings> blends;  ///< rigs.size() - 1
+    /// rigs.size() - 1; a keyed value holds its value at its first key until a frame's values
+    /// are put in (shot_values_at, shot_keys.h).
+    std::vector<BlendSettings> blends;
+    std::vector<ShotKey> keys;  ///< the keyed blend and rig values (shot_keys.h)
     EngineKind engine = EngineKind::Auto;
     ShotOutput output;
     QcLimits qc;  ///< "qc": the limits the stereo QC judges each frame by (default tv)
