@@ -8,6 +8,8 @@
 // shot's blends, to the file names the shot gives its inputs.
 // With --curved SHOT.json: the shot's curved-ray ground truth instead (never clipped),
 // DIR/truth.left.exr and DIR/truth.right.exr. The files and their attributes: render/render_job.h.
+// With --scene castle --frames A-B -o DIR: the castle's camera move, DIR/castle-move.shot.json
+// and its renders frame by frame (pipeline/camera_move.h).
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -15,6 +17,7 @@
 #include "command.h"
 #include "multirig/base/error.h"
 #include "multirig/io/output_file.h"
+#include "multirig/pipeline/camera_move.h"
 #include "multirig/pipeline/frame_job.h"
 #include "multirig/pipeline/frame_pattern.h"
 #include "multirig/pipeline/shot_render.h"
@@ -109,11 +112,39 @@ void run_shot(const Scene& scene, const std::string& scene_label, const RenderAr
         throw Error(args.shot, "file names hold a frame pattern: give --frames A-B");
     const std::vector<int> frames =
         args.frames.empty() ? std::vector<int>{0} : parse_frame_range(args.frames, "--frames");
-    const ShotRenders sr = shot_render_targets(shot, frames);
-    for (const DeepRenderTarget& t : sr.targets)
-        make_output_folder(std::filesystem::path(t.path).parent_path(), t.path);
-    render_deep_targets(scene, sr.rigs, sr.targets,
-                        deep_options(scene_label, args, sr.rigs.camera));
+    const std::vector<ShotRenders> renders = shot_render_targets(shot, frames);
+    for (const ShotRenders& sr : renders)
+        for (const DeepRenderTarget& t : sr.targets)
+            make_output_folder(std::filesystem::path(t.path).parent_path(), t.path);
+    for (const ShotRenders& sr : renders)
+        render_deep_targets(scene, sr.rigs, sr.targets,
+                            deep_options(scene_label, args, sr.rigs.camera));
+}
+
+// --scene castle --frames A-B -o DIR: the built-in camera move (pipeline/camera_move.h).
+void run_move(const BuiltinScene* builtin, const Scene& scene, const std::string& scene_label,
+              const RenderArgs& args) {
+    const CameraMove* move = builtin ? find_camera_move(builtin->name) : nullptr;
+    if (!move)
+        throw Error("--frames", "applies to --shot, or to a built-in scene with a camera move "
+                                "(castle)");
+    if (!args.rigs.empty())
+        throw Error("--rigs", "the camera move's shot gives the rigs of every frame");
+    if (args.no_clip || args.multiview)
+        throw Error(args.no_clip ? "--no-clip" : "--multiview",
+                    "does not apply to the camera move (each frame is clipped by its blend)");
+    if (args.out.empty()) throw Error("-o", "missing output folder");
+    Camera cam = builtin_rigs(builtin->name).camera;
+    if (!args.size.empty()) {
+        int w, h;
+        parse_image_size(args.size, w, h, "--size");
+        cam = scale_rig_set(builtin_rigs(builtin->name), w, h).camera;
+    }
+    const std::vector<int> frames = parse_frame_range(args.frames, "--frames");
+    const std::string shot = render_camera_move(*move, scene, cam, frames, args.out,
+                                                deep_options(scene_label, args, cam));
+    std::fprintf(stderr, "multirig: wrote %s (composite it: multirig composite %s --frames %s)\n",
+                 shot.c_str(), shot.c_str(), args.frames.c_str());
 }
 
 void run(const RenderArgs& args) {
@@ -131,7 +162,7 @@ void run(const RenderArgs& args) {
         throw Error("--shot", "--curved renders the truth of a shot, --shot its renders: give one");
     if (!args.curved.empty()) return run_curved(scene, scene_label, args);
     if (!args.shot.empty()) return run_shot(scene, scene_label, args);
-    if (!args.frames.empty()) throw Error("--frames", "applies to --shot only");
+    if (!args.frames.empty()) return run_move(builtin, scene, scene_label, args);
     RigSet rigs;
     if (!args.rigs.empty())
         rigs = load_rig_set(args.rigs);
@@ -181,7 +212,8 @@ void setup(CLI::App& app) {
                     "Instead of --rigs: the shot's renders, at its camera, each rig clipped by "
                     "the shot's blends, to the file names of the shot's inputs");
     cmd->add_option("--frames", args->frames,
-                    "With --shot: frames A-B, to expand the frame patterns of its file names");
+                    "With --shot: frames A-B, to expand the frame patterns of its file names; "
+                    "with --scene castle alone: the frames of its camera move");
     cmd->add_flag("--no-clip", args->no_clip,
                   "Render the whole scene for every rig (no clipping planes: design.md 2)");
     cmd->callback([args]() { run(*args); });

@@ -31,7 +31,7 @@ std::array<std::string, 2> eye_files(const Shot& shot, size_t k) {
 
 }  // namespace
 
-ShotRenders shot_render_targets(const Shot& shot, const std::vector<int>& frames) {
+std::vector<ShotRenders> shot_render_targets(const Shot& shot, const std::vector<int>& frames) {
     if (!shot.camera)
         throw Error(json_path(shot.file + ":", "camera"),
                     "missing: render --shot makes the renders, so the shot must give the camera");
@@ -40,12 +40,15 @@ ShotRenders shot_render_targets(const Shot& shot, const std::vector<int>& frames
             throw Error(json_path(shot.file + ":", "rigs[" + std::to_string(k) + "]"),
                         "gives no interaxial: render --shot makes the renders, so the shot must "
                         "give every rig's values");
-    ShotRenders out;
-    out.rigs.camera = *shot.camera;
-    out.rigs.rigs = shot.rig_list();
-    out.rigs.clips = clip_planes_of_blends(shot.blends);
+    std::vector<ShotRenders> out;
     std::set<std::string> named;  // absolute and normal, so that two spellings are one file
-    for (int frame : frames)
+    for (int frame : frames) {
+        const Shot at = shot_values_at(shot, frame);
+        ShotRenders& fr = out.emplace_back();
+        fr.frame = frame;
+        fr.rigs.camera = *shot.camera;
+        fr.rigs.rigs = at.rig_list();
+        fr.rigs.clips = clip_planes_of_blends(at.blends);
         for (size_t k = 0; k < shot.rigs.size(); ++k) {
             const auto files = eye_files(shot, k);
             const bool multiview = !shot.rigs[k].eyes[0].view.empty();
@@ -61,9 +64,10 @@ ShotRenders shot_render_targets(const Shot& shot, const std::vector<int>& frames
                     throw Error(path, "named twice among the renders of the shot (two rigs or "
                                       "eyes, or one name without a frame pattern over several "
                                       "frames)");
-                out.targets.push_back({k, eyes[f], path, path});
+                fr.targets.push_back({k, eyes[f], path, path});
             }
         }
+    }
     return out;
 }
 

@@ -51,7 +51,8 @@ ExrAttributes deep_render_attributes(const DeepRenderFilesOptions& o, const Came
     a.numbers["multirig:spp"] = o.render.spp;
     // The standard attributes, per eye, so that any reader finds the camera (header_camera.h).
     for (Eye e : {Eye::Left, Eye::Right}) {
-        const ExrCamera c = pinhole_exr_camera({rig.camera_x(e), 0, 0}, cam.focal_px,
+        const ExrCamera c = pinhole_exr_camera(o.rig_centre + Imath::V3d(rig.camera_x(e), 0, 0),
+                                               cam.focal_px,
                                                cam.cx + sign(e) * rig.hit_px / 2, cam.cy,
                                                cam.width, cam.height);
         if (!eye)

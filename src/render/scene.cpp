@@ -70,4 +70,15 @@ bool make_plane_axes(Imath::V3d& normal, const Imath::V3d& u_hint, Imath::V3d& u
     return true;
 }
 
+Scene translated(const Scene& scene, const Imath::V3d& offset) {
+    Scene out = scene;
+    for (SceneObject& o : out.objects) {
+        o.point += offset;
+        o.center += offset;
+        o.min += offset;  // an infinite bound (a z-slab's x, y) stays infinite
+        o.max += offset;
+    }
+    return out;
+}
+
 }  // namespace multirig

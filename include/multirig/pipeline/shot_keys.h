@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "multirig/base/error.h"
-#include "multirig/pipeline/key_curve.h"
+#include "multirig/base/key_curve.h"
 
 namespace multirig {
 

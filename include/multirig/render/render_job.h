@@ -61,6 +61,10 @@ struct DeepRenderFilesOptions {
     /// Write multirig:convergence (the demo's renders do not carry it: their headers stay those
     /// of earlier versions).
     bool convergence_attribute = true;
+    /// Where the rig centre stands in the world of the headers' poses (worldToCamera): a camera
+    /// move (camera_move.h) renders the scene translated into the camera's space and records
+    /// the pose here.
+    Imath::V3d rig_centre{0.0};
     /// Where the rigs came from, for errors on their names: a rigs file ("FILE:") or an option.
     std::string rigs_where = "--rigs";
     RenderProgress progress;

@@ -68,6 +68,10 @@ struct Scene {
     bool has_volumes() const;
 };
 
+/// `scene` moved by `offset` (every object; textures move with their planes): the scene in the
+/// camera space of a rig centre at -offset (a camera move).
+Scene translated(const Scene& scene, const Imath::V3d& offset);
+
 /// Plane axes from a normal and an optional u hint (zero vector: the default rule above).
 /// Normalizes `normal`; returns false if it is (nearly) zero or the hint is parallel to it.
 bool make_plane_axes(Imath::V3d& normal, const Imath::V3d& u_hint, Imath::V3d& u_axis,

@@ -1,4 +1,4 @@
-#include "multirig/pipeline/key_curve.h"
+#include "multirig/base/key_curve.h"
 
 #include <algorithm>
 #include <cassert>
