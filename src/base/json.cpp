@@ -6,6 +6,7 @@
 
 #include "multirig/base/echoed.h"
 #include "multirig/base/error.h"
+#include "multirig/base/key_curve.h"
 #include "multirig/base/regular_file.h"
 
 namespace multirig {
@@ -32,6 +33,9 @@ namespace {
 // The parser's events are followed with a stack of open objects and arrays, to name the key's
 // JSON path ("rigs[1].name").
 constexpr size_t kMaxJsonDepth = 64;
+// The longest list read: a value keyed on every frame of a very long shot has kKeysMax keys. A
+// hostile list of millions is refused as it is read, before it is held in memory.
+constexpr size_t kMaxJsonArray = 2 * kKeysMax;
 
 class DuplicateKeyCheck {
 public:
@@ -83,7 +87,11 @@ private:
         return item.append("[").append(std::to_string(o.index)).append("]");
     }
     void next_element() {
-        if (!open_.empty() && !open_.back().object) ++open_.back().index;
+        if (open_.empty() || open_.back().object) return;
+        if (++open_.back().index > kMaxJsonArray)
+            throw Error(open_.back().where, "lists more than " + std::to_string(kMaxJsonArray) +
+                                                " elements (no shot, scene or rigs file needs "
+                                                "that)");
     }
     std::string file_;
     std::vector<Open> open_;

@@ -41,12 +41,13 @@ std::vector<double> monotone_tangents(const std::vector<Key>& k) {
     return m;
 }
 
-// The cubic Hermite of span [k0, k1] with tangents m0, m1 at `frame`.
+// The cubic Hermite of span [k0, k1] with tangents m0, m1 at `frame`, written from y0 (h00 =
+// 1 - h01) so that a flat span is exactly flat.
 double hermite(const Key& k0, const Key& k1, double m0, double m1, int frame) {
     const double h = double(k1.frame - k0.frame), t = (frame - k0.frame) / h;
     const double t2 = t * t, t3 = t2 * t;
-    return (2 * t3 - 3 * t2 + 1) * k0.value + (t3 - 2 * t2 + t) * h * m0 +
-           (-2 * t3 + 3 * t2) * k1.value + (t3 - t2) * h * m1;
+    const double h01 = -2 * t3 + 3 * t2, h10 = t3 - 2 * t2 + t, h11 = t3 - t2;
+    return k0.value + (k1.value - k0.value) * h01 + h * (m0 * h10 + m1 * h11);
 }
 
 KeyInterp parse_interp(const json& j, const std::string& where) {
