@@ -5,17 +5,10 @@
 #include <cstdio>
 #include <sstream>
 
+#include "multirig/app/svg_plot.h"
 #include "multirig/base/error.h"
 
 namespace multirig {
-
-namespace {
-std::string fmt(const char* f, double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, f, v);
-    return buf;
-}
-}  // namespace
 
 namespace {
 // "[za, zb), bezier (ratio 1, tension 0.666667), weights linear, ...": every blend key, the
@@ -118,40 +111,6 @@ nlohmann::json analysis_json(const ShotAnalysis& a) {
 
 namespace {
 
-// Maps a data box onto a pixel box of the SVG.
-struct Plot {
-    double x0, y0, w, h;        // pixels
-    double dx0, dx1, dy0, dy1;  // data
-    double px(double x) const { return x0 + (x - dx0) / (dx1 - dx0) * w; }
-    double py(double y) const { return y0 + h - (y - dy0) / (dy1 - dy0) * h; }
-};
-
-void polyline(std::ostringstream& s, const Plot& p, const std::vector<double>& xs,
-              const std::vector<double>& ys, const char* colour, double width = 1.5) {
-    s << "<polyline fill='none' stroke='" << colour << "' stroke-width='" << width << "' points='";
-    for (size_t i = 0; i < xs.size(); ++i)
-        s << fmt("%.2f", p.px(xs[i])) << "," << fmt("%.2f", p.py(ys[i])) << " ";
-    s << "'/>\n";
-}
-
-void frame(std::ostringstream& s, const Plot& p, const std::string& title, const std::string& xl,
-           const std::string& yl) {
-    s << "<rect x='" << p.x0 << "' y='" << p.y0 << "' width='" << p.w << "' height='" << p.h
-      << "' fill='none' stroke='#888'/>\n";
-    s << "<text x='" << p.x0 << "' y='" << p.y0 - 8 << "' font-size='14'>" << title << "</text>\n";
-    s << "<text x='" << p.x0 + p.w / 2 << "' y='" << p.y0 + p.h + 30
-      << "' font-size='12' text-anchor='middle'>" << xl << "</text>\n";
-    s << "<text x='" << p.x0 - 45 << "' y='" << p.y0 + p.h / 2 << "' font-size='12'>" << yl
-      << "</text>\n";
-    for (int i = 0; i <= 4; ++i) {
-        double x = p.dx0 + (p.dx1 - p.dx0) * i / 4, y = p.dy0 + (p.dy1 - p.dy0) * i / 4;
-        s << "<text x='" << p.px(x) << "' y='" << p.y0 + p.h + 14
-          << "' font-size='10' text-anchor='middle'>" << fmt("%.4g", x) << "</text>\n";
-        s << "<text x='" << p.x0 - 4 << "' y='" << p.py(y) + 3
-          << "' font-size='10' text-anchor='end'>" << fmt("%.4g", y) << "</text>\n";
-    }
-}
-
 }  // namespace
 
 std::string analysis_svg(const ShotAnalysis& a) {
@@ -174,7 +133,7 @@ std::string analysis_svg(const ShotAnalysis& a) {
                               *std::max_element(c.p_composite.begin(), c.p_composite.end())});
         if (hi - lo < 1e-9) hi = lo + 1;
         Plot p{margin, top, panel_w, panel_h, g.za(), g.zb(), lo, hi};
-        frame(s, p,
+        plot_frame(s, p,
               "blend " + std::to_string(m) + ": parallax (px), " + to_string(g.spec().shape) +
                   (c.monotone ? ", monotone" : ", DEPTH REVERSAL"),
               "z (scene units)", "p");
@@ -214,7 +173,7 @@ std::string analysis_svg(const ShotAnalysis& a) {
             }
         }
         Plot q{2 * margin + panel_w, top, panel_w, panel_h, xmin, xmax, z_lo, z_hi};
-        frame(s, q, "cast rays in a slice (top view; red left eye, blue right)", "X (scene units)",
+        plot_frame(s, q, "cast rays in a slice (top view; red left eye, blue right)", "X (scene units)",
               "z");
         for (double z : {g.za(), g.zb()})
             s << "<line x1='" << q.x0 << "' x2='" << q.x0 + q.w << "' y1='" << q.py(z) << "' y2='"

@@ -7,9 +7,11 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include "multirig/base/json.h"
+#include "multirig/pipeline/shot_keys.h"
 #include "support/child_run.h"
 #include "support/test_support.h"
 
@@ -108,6 +110,41 @@ TEST_F(KeyedShotCli, ABadFrameIsRefusedBeforeAnythingIsWritten) {
         expect_refused(args, "multirig: " + shot + ": blends[0]: frame 33: start (");
         EXPECT_EQ(test::list_dir(dir_->path()), before) << cmd;
     }
+}
+
+// analyze --frames against the oracle of the still shot of each frame: its start, end and the
+// rigs' parallax at the blend's ends, as `analyze --frame N` of that still shot gives them.
+TEST_F(KeyedShotCli, AnalyzeFramesGivesEachFramesStillAnalysis) {
+    const fs::path svg = dir_->path() / "frames.svg";
+    auto r = run_cli("analyze " + move_file().string() + " --frames 1-49x16 --json --svg " +
+                     svg.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json frames = json::parse(r.out);
+    ASSERT_EQ(frames.size(), 4u);
+    std::set<double> starts;
+    for (const json& f : frames) {
+        const int frame = f["frame"];
+        SCOPED_TRACE(frame);
+        const std::string still = write_shot("still.json", [frame](json& s) {
+            s = shot_json_at(s, frame);
+        });
+        const auto one = run_cli("analyze " + still + " --frame " + std::to_string(frame) +
+                                 " --json");
+        ASSERT_EQ(one.exit_code, 0) << one.err;
+        const json b = json::parse(one.out)["blends"][0];
+        EXPECT_EQ(f["blends"][0]["start"], b["start"]);
+        EXPECT_EQ(f["blends"][0]["end"], b["end"]);
+        EXPECT_NEAR(f["blends"][0]["p_start"].get<double>(), b["p_near_start"].get<double>(), 1e-9);
+        EXPECT_NEAR(f["blends"][0]["p_end"].get<double>(), b["p_far_end"].get<double>(), 1e-9);
+        EXPECT_EQ(f["rigs"][0]["interaxial"], shot_json_at(load_json_file(move_file().string()),
+                                                            frame)["rigs"][0]["interaxial"]);
+        starts.insert(f["blends"][0]["start"].get<double>());
+    }
+    EXPECT_EQ(starts.size(), 4u);  // the keys move the blend
+    std::ifstream in(svg);
+    const std::string text{std::istreambuf_iterator<char>(in), {}};
+    for (const char* line : {"blend-start", "blend-end", "p-start", "p-end", "p-mid"})
+        EXPECT_NE(text.find(std::string("class='") + line + "'"), std::string::npos) << line;
 }
 
 TEST_F(KeyedShotCli, HostileKeysAreOneLineAndExitTwo) {
