@@ -8,6 +8,7 @@
 #include "multirig/pipeline/frame_outputs.h"
 #include "multirig/pipeline/frame_rigs.h"
 #include "multirig/base/json.h"
+#include "multirig/pipeline/shot_keys.h"
 
 namespace multirig::python {
 
@@ -93,12 +94,68 @@ py::object at(const PyShot& self, py::object frame) {
     const int f = frame_arg(frame, "Shot.at: frame");
     nlohmann::json j;
     {
-        py::gil_scoped_release release;
+        WithoutGil release;
         const FrameRigs fr = resolve_frame_rigs(self.shot, f);
         j = fr.to_json();
         for (const auto& w : fr.warnings) j["warnings"].push_back(w);
     }
     return from_json(j);
+}
+
+// "blends[M].NAME" or "rigs[K].NAME" of a keyable value: (list, index, name), else Error.
+std::tuple<std::string, size_t, std::string> value_path(const std::string& path,
+                                                        const PyShot& self,
+                                                        const std::string& where) {
+    for (const auto& [list, names] :
+         {std::pair{std::string("blends"), keyable_blend_values()},
+          std::pair{std::string("rigs"), keyable_rig_values()}}) {
+        const std::string head = list + "[";
+        if (path.rfind(head, 0) != 0) continue;
+        const size_t close = path.find("].", head.size());
+        const std::string digits = path.substr(head.size(), close - head.size());
+        if (close == std::string::npos || digits.empty() ||
+            digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 6)
+            break;
+        const size_t index = std::stoul(digits);
+        const std::string name = path.substr(close + 2);
+        const size_t count = self.source.at(list).size();
+        if (index >= count)
+            throw Error(where, "'" + path + "': the shot has " + std::to_string(count) + " " +
+                                   list);
+        for (const char* n : names)
+            if (name == n) return {list, index, name};
+        break;
+    }
+    throw Error(where, "'" + path + "' is not a keyable value (blends[M].start, end, ratio, "
+                       "tension; rigs[K].interaxial, convergence, hit_px)");
+}
+
+// The keyed values, {"blends[0].start": {"keys": [[frame, value], ...], "interp": ...}}.
+py::dict keys_of(const PyShot& self) {
+    py::dict out;
+    for (const ShotKey& k : self.shot.keys) out[py::str(k.path())] = from_json(key_curve_json(k.curve));
+    return out;
+}
+
+// Sets one value: a number (no keys) or keys [(frame, value), ...] with `interp`. The shot is
+// parsed again as a file would be (the same messages); on an error it is left as it was.
+void set_keys(PyShot& self, const std::string& path, py::object value, const std::string& interp) {
+    const std::string where = "Shot.set_keys";
+    const auto [list, index, name] = value_path(path, self, where + ": path");
+    nlohmann::json source = self.source;
+    nlohmann::json& v = source[list][index][name];
+    if (py::isinstance<py::float_>(value) || py::isinstance<py::int_>(value))
+        v = value.cast<double>();
+    else
+        v = {{"keys", to_json(value, where + ": keys")}, {"interp", interp}};
+    self.shot = parse_shot(source, self.shot.file);
+    self.source = std::move(source);
+}
+
+// The shot's typed values at `frame`, keys evaluated (no render opened): the shot file's JSON
+// as it stands at that frame.
+py::object values_at(const PyShot& self, py::object frame) {
+    return from_json(shot_json_at(self.source, frame_arg(frame, "Shot.values_at: frame")));
 }
 
 }  // namespace
@@ -131,7 +188,21 @@ inconsistent blend is a MultirigWarning instead. Returns the warnings.)");
 else its renders' headers (worldToCamera, worldToNDC, ...; docs/shot-file.md, "Cameras
 from the renders"), checked against each other (multirig.Error as the CLI's). A dict:
 {"frame", "camera": {width, height, focal_px, cx, cy, source}, "rigs": [{name,
-interaxial, hit_px, convergence, source}]}, the --stats entry's "rigs".)");
+interaxial, hit_px, convergence, source}], "blends": [{start, end, ...}]}: the frame's
+values, its keys evaluated; the --stats entry's "rigs".)");
+    cls.def("keys", &keys_of,
+            R"(The keyed values (docs/shot-file.md, "Keys"): {"blends[0].start": {"keys": [[frame,
+value], ...], "interp": "linear" | "step" | "smooth"}, ...}; {} for a still shot.)");
+    cls.def("set_keys", &set_keys, py::arg("path"), py::arg("keys"), py::arg("interp") = "linear",
+            R"(Sets a keyable value: path "blends[M].start" (end, ratio, tension) or
+"rigs[K].interaxial" (convergence, hit_px); keys a number (the value, no keys) or a list of
+[frame, value] pairs. The shot is checked again as a shot file is (multirig.Error with the
+CLI's message, naming the key); on an error it is left as it was. to_dict() then holds the
+keys, to save with json.dump.)");
+    cls.def("values_at", &values_at, py::arg("frame"),
+            R"(The shot's dict with every keyed value replaced by its value at `frame` (no render
+opened): what that frame's stamp records. at(frame) gives the resolved camera, rigs and
+blends, headers included.)");
     cls.def_property_readonly("file", [](const PyShot& s) { return s.shot.file; },
                               "The shot's file name (or from_dict's `file`).");
     cls.def_property_readonly(

@@ -385,8 +385,10 @@ Shot load_shot(const std::string& file, std::optional<int> camera_frame) {
 }
 
 void resolve_camera(Shot& shot, int frame) {
-    if (!shot.needs_headers()) return;
-    shot = shot_at_frame(shot, resolve_frame_rigs(shot, frame));
+    if (shot.needs_headers())
+        shot = shot_at_frame(shot, resolve_frame_rigs(shot, frame));
+    else if (!shot.keys.empty())
+        shot = shot_values_at(shot, frame);  // the frame's values without opening a render
     check_floating_window(shot);
 }
 

@@ -115,8 +115,8 @@ Shot load_shot(const std::string& file, std::optional<int> camera_frame = std::n
 
 /// Completes a shot whose camera or rigs are not all typed with the values of `frame`'s renders
 /// (frame_rigs.h: resolve_frame_rigs, shot_at_frame); every rig given by convergence gets
-/// h = f*b/zc. No-op when the shot types everything (each frame is still checked against its
-/// headers when it is composited). Error names the render (missing, not deep) or the JSON path
+/// h = f*b/zc. A shot that types everything gets its keyed values at `frame` (shot_values_at),
+/// no render opened (each frame is still checked against its headers when it is composited). Error names the render (missing, not deep) or the JSON path
 /// and the attribute.
 void resolve_camera(Shot& shot, int frame);
 
