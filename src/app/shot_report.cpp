@@ -12,6 +12,7 @@
 #include "multirig/app/analysis_report.h"
 #include "multirig/app/farm_job.h"
 #include "multirig/app/qc_chart.h"
+#include "multirig/app/svg_plot.h"
 #include "multirig/base/error.h"
 #include "multirig/base/utc_time.h"
 #include "multirig/io/flat_exr_reader.h"
@@ -265,6 +266,58 @@ std::string summary_section(const Shot& shot, const ShotStatus& st) {
 }
 
 // The depth chart over the frames and the frames outside the limits (docs/qc.md).
+// A value of a frame's stamp ("rigs" of frame_rigs.h), NaN when absent.
+double stamp_value(const FrameStatus& f, const std::string& pointer) {
+    if (!f.stamp.is_object()) return std::nan("");
+    const json v = f.stamp.value(json::json_pointer("/rigs" + pointer), json());
+    return v.is_number() ? v.get<double>() : std::nan("");
+}
+
+// A keyed shot's blend intervals and rigs over the frames, from the frames' stamps (their values
+// as composited), beside the QC chart: where the depth budget breaks, and what the keys did there.
+std::string keyed_chart(const Shot& shot, const ShotStatus& st) {
+    std::vector<double> xs;
+    std::vector<std::vector<double>> series(2 * shot.blends.size() + shot.rigs.size());
+    for (const FrameStatus& f : st.frames) {
+        if (std::isnan(stamp_value(f, "/blends/0/start"))) continue;
+        xs.push_back(f.frame);
+        for (size_t m = 0; m < shot.blends.size(); ++m) {
+            series[2 * m].push_back(stamp_value(f, "/blends/" + std::to_string(m) + "/start"));
+            series[2 * m + 1].push_back(stamp_value(f, "/blends/" + std::to_string(m) + "/end"));
+        }
+        for (size_t k = 0; k < shot.rigs.size(); ++k)
+            series[2 * shot.blends.size() + k].push_back(
+                stamp_value(f, "/rigs/" + std::to_string(k) + "/interaxial"));
+    }
+    if (xs.empty()) return "<p class='small'>No frame stamp holds its values yet.</p>";
+    const auto range = [](const std::vector<std::vector<double>>& list, size_t a, size_t b) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (size_t i = a; i < b; ++i)
+            for (double v : list[i]) lo = std::min(lo, v), hi = std::max(hi, v);
+        const double pad = std::max(1e-6, (hi - lo) * 0.1);
+        return std::pair{lo - pad, hi + pad};
+    };
+    const size_t nb = 2 * shot.blends.size();
+    const double x0 = xs.front(), x1 = std::max(xs.back(), x0 + 1);
+    const auto [z0, z1] = range(series, 0, nb);
+    const auto [b0, b1] = range(series, nb, series.size());
+    std::ostringstream s;
+    s << "<svg class='keyed-blend' xmlns='http://www.w3.org/2000/svg' width='760' height='560' "
+         "font-family='sans-serif'>\n";
+    const Plot z{70, 30, 620, 200, x0, x1, z0, z1}, b{70, 310, 620, 180, x0, x1, b0, b1};
+    plot_frame(s, z, "blend intervals over the frames (keyed)", "frame", "z");
+    for (size_t m = 0; m < shot.blends.size(); ++m) {
+        polyline(s, z, xs, series[2 * m], "#2a6", 2, "blend-start");
+        polyline(s, z, xs, series[2 * m + 1], "#26a", 2, "blend-end");
+    }
+    plot_frame(s, b, "rigs' interaxial over the frames", "frame", "b");
+    const char* colours[] = {"#a62", "#62a", "#2a6", "#26a"};
+    for (size_t k = 0; k < shot.rigs.size(); ++k)
+        polyline(s, b, xs, series[nb + k], colours[k % 4], 2, "rig-interaxial");
+    s << "</svg>\n";
+    return s.str();
+}
+
 std::string qc_section(const Shot& shot, const ShotStatus& st) {
     std::vector<std::pair<int, FrameQc>> frames;
     std::vector<int> outside, violations;
@@ -287,6 +340,7 @@ std::string qc_section(const Shot& shot, const ShotStatus& st) {
       << "</span>" << (outside.empty() ? "" : links(outside))
       << " &middot; window violations: " << links(violations) << "</p>"
       << qc_depth_chart_svg(frames, shot.qc)
+      << (shot.keys.empty() ? std::string() : keyed_chart(shot, st))
       << "<p class='small'>Parallax p = x<sub>R</sub> &minus; x<sub>L</sub> of what each pixel "
          "shows "
          "(its first sample reaching alpha 0.5), in % of the width: negative in front of the "

@@ -10,9 +10,12 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "multirig/io/flat_exr_reader.h"
+#include "multirig/pipeline/shot_keys.h"
 #include "support/frame_sequence.h"
 #include "support/test_support.h"
 
@@ -211,6 +214,48 @@ TEST_F(FarmSlurm, FramesWithTheirOwnCamerasRunAsAnArray) {
         EXPECT_NEAR(b, interaxial(f), 1e-6 * interaxial(f)) << "frame " << f;
     }
     expect_same_as_local_composite();
+}
+
+// The castle move (a keyed shot: blend, interaxial and convergence keys over a dolly) as an
+// array of chunks: each frame equals, pixel for pixel, the still shot of its own values
+// (shot_json_at) composited locally, and the collect job's report charts the keyed blend.
+TEST_F(FarmSlurm, TheCastleMovesKeysRunAsAnArray) {
+    const fs::path dir = tmp_ / "move";
+    auto r = run_cli("render --scene castle --frames 1-4 --size 64x28 --spp 1 --threads 1 -o " +
+                     dir.string());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    seq_.shot = dir / "castle-move.shot.json";
+    folder_ = dir / "castle-move.shot-farm";
+    submit("--frames 1-4 --chunk 2 --cpus-per-task 1");
+    wait_for_jobs();
+    const json st = status();
+    ASSERT_EQ(st["counts"]["done"], 4) << st.dump(2);
+    const json keyed = json::parse(test::file_bytes(seq_.shot));
+    std::set<double> starts;
+    for (int f = 1; f <= 4; ++f) {
+        SCOPED_TRACE("frame " + std::to_string(f));
+        json still = shot_json_at(keyed, f);
+        still["output"] = {{"left", "still/left.####.exr"}, {"right", "still/right.####.exr"},
+                           {"floating_window", keyed["output"]["floating_window"]}};
+        std::ofstream(dir / "still.json") << still.dump();
+        r = run_cli("composite " + (dir / "still.json").string() + " --frames " +
+                    std::to_string(f) + " --threads 1");
+        ASSERT_EQ(r.exit_code, 0) << r.err;
+        for (const char* eye : {"left", "right"}) {
+            const std::string n = "000" + std::to_string(f);
+            const FlatImage farm = read_flat_exr(
+                (dir / "out" / ("move." + std::string(eye) + "." + n + ".exr")).string());
+            const FlatImage local =
+                read_flat_exr((dir / "still" / (std::string(eye) + "." + n + ".exr")).string());
+            ASSERT_EQ(farm.channels.size(), local.channels.size());
+            for (size_t c = 0; c < farm.channels.size(); ++c)
+                EXPECT_EQ(farm.channels[c].values, local.channels[c].values) << eye << " " << c;
+        }
+        starts.insert(still["blends"][0]["start"].get<double>());
+    }
+    EXPECT_EQ(starts.size(), 4u);  // every frame has its own blend
+    const std::string html = test::file_bytes(folder_ / "report/index.html");
+    EXPECT_NE(html.find("class='keyed-blend'"), std::string::npos);
 }
 
 }  // namespace multirig
