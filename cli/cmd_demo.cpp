@@ -1,11 +1,15 @@
 // multirig demo [-o DIR] [--size WxH] [--spp N] [--seed S] [--threads N] [--ocio CONFIG]
+//               [--frames A-B [--truth-every N]]
 // The project's result in one folder (demo.h): castle rendered by two rigs, composited with
-// bezier/mix and, for comparison, hard, linear and paper; ground truth, errors, previews.
+// bezier/mix and, for comparison, hard, linear and paper; ground truth, errors, previews. With
+// --frames: the castle move instead, into DIR/move (move_demo.h).
 #include <cstdio>
 #include <memory>
 
 #include "command.h"
 #include "multirig/app/demo.h"
+#include "multirig/app/move_demo.h"
+#include "multirig/pipeline/frame_pattern.h"
 #include "multirig/base/error.h"
 
 namespace multirig::cli {
@@ -18,9 +22,34 @@ struct DemoArgs {
     long long seed = 0;  // checked by seed_range(): a negative one is refused
     int threads = 0;
     std::string ocio;
+    std::string frames;
+    int truth_every = 1;
 };
 
+// --frames: the castle move, its keyed shot composited and measured frame by frame.
+void run_move(const DemoArgs& a) {
+    MoveDemoOptions o;
+    o.dir = a.out;
+    o.frames = parse_frame_range(a.frames, "--frames");
+    parse_image_size(a.size, o.width, o.height, "--size");
+    o.spp = a.spp;
+    o.seed = a.seed;
+    o.threads = use_threads(a.threads);
+    o.truth_every = a.truth_every;
+    o.display = open_display(a.ocio, {});
+    o.cancel = stop_on_signals();
+    o.log = [](const std::string& line) { std::fprintf(stderr, "multirig: %s\n", line.c_str()); };
+    const MoveDemoResult r = run_move_demo(o);
+    std::printf("%s", move_errors_text(r.errors).c_str());
+    std::printf("(mean absolute RGBA error of each frame against its curved-ray truth)\n"
+                "stereo QC: %s; this run %.2f s; see %s/move/README.txt\n",
+                r.within_limits ? "every frame within the tv limits"
+                                : "some frames outside the tv limits",
+                r.seconds, a.out.c_str());
+}
+
 void run(const DemoArgs& a) {
+    if (!a.frames.empty()) return run_move(a);
     DemoOptions o;
     o.dir = a.out;
     parse_image_size(a.size, o.width, o.height, "--size");
@@ -61,6 +90,12 @@ void setup(CLI::App& app) {
         ->check(CLI::Range(0, 1024))
         ->check(not_empty());
     add_ocio_option(cmd, args->ocio);
+    cmd->add_option("--frames", args->frames,
+                    "Frames A-B of the castle move instead (a dolly and its keyed shot), into "
+                    "DIR/move");
+    cmd->add_option("--truth-every", args->truth_every,
+                    "With --frames: measure every N-th frame against the truth (and the last)")
+        ->check(CLI::Range(1, 1000000));
     cmd->callback([args] { run(*args); });
 }
 

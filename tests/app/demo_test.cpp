@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -245,6 +246,47 @@ TEST(Demo, WritesWhatItsReadmeListsAndTheShotReproducesIt) {
     r = run_cli("demo -o '" + dir.string() + "' --size 128x54 --spp 1 --threads 2", 120);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.err.find("rendering renders/fg.left.exr"), std::string::npos) << r.err;
+}
+
+// demo --frames: the castle move composited frame by frame, its previews, the QC depth chart with
+// one point per frame, and each frame measured against its curved-ray truth (truth.txt, the
+// figures the command prints). The error bound is the still demo's at this size: a keyed frame
+// is composited as well as a still one.
+TEST(Demo, FramesCompositesTheCastleMoveAndMeasuresEachFrame) {
+    test::TempDir tmp;
+    const fs::path dir = tmp / "d";
+    auto r = run_cli("demo -o '" + dir.string() + "' --frames 1-3 --size 128x54 --spp 2 --threads 2",
+                     120);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const fs::path move = dir / "move";
+    for (int f = 1; f <= 3; ++f)
+        for (const char* kind : {".sbs.png", ".anaglyph.png"})
+            EXPECT_TRUE(fs::exists(move / "out" / ("move.000" + std::to_string(f) + kind))) << f;
+    const std::string chart = test::file_bytes(move / "qc-depth.svg");
+    size_t points = 0;
+    for (size_t p = chart.find("class='qc-frame'"); p != std::string::npos;
+         p = chart.find("class='qc-frame'", p + 1))
+        ++points;
+    EXPECT_EQ(points, 3u);
+    EXPECT_NE(test::file_bytes(move / "frames.svg").find("class='blend-start'"), std::string::npos);
+    std::istringstream truth(test::file_bytes(move / "truth.txt"));
+    std::string header, line;
+    std::getline(truth, header);
+    int rows = 0;
+    while (std::getline(truth, line)) {
+        int frame;
+        double dolly, start, end, left, right;
+        ASSERT_EQ(std::sscanf(line.c_str(), "%d %lf [%lf, %lf) %lf %lf", &frame, &dolly, &start,
+                              &end, &left, &right),
+                  6)
+            << line;
+        EXPECT_EQ(frame, ++rows);
+        EXPECT_LT(left, 0.01) << line;
+        EXPECT_LT(right, 0.01) << line;
+        EXPECT_NE(r.out.find(line), std::string::npos) << "printed as written";
+    }
+    EXPECT_EQ(rows, 3);
+    EXPECT_NE(r.out.find("every frame within the tv limits"), std::string::npos) << r.out;
 }
 
 TEST(Demo, BadSizeIsAClearError) {
