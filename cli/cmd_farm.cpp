@@ -90,7 +90,8 @@ void submit(const FarmArgs& a) {
     check_frame_range_files(shot, frames);
     // What each task's `multirig composite` checks first, checked here for the whole range, so
     // that a bad frame is refused before anything is queued.
-    validate_shot_frames(shot, frames, false);
+    for (const std::string& w : validate_shot_frames(shot, frames, false, MissingRenders::Allowed))
+        warn(w);
     if (a.resume) {
         const ShotStatus status = shot_status(shot, frames, folder);
         const auto busy = status.frames_in({FrameState::Queued, FrameState::Running});

@@ -166,7 +166,22 @@ class Shot:
         else its renders' headers (worldToCamera, worldToNDC, ...; docs/shot-file.md, "Cameras
         from the renders"), checked against each other (multirig.Error as the CLI's). A dict:
         {"frame", "camera": {width, height, focal_px, cx, cy, source}, "rigs": [{name,
-        interaxial, hit_px, convergence, source}]}, the --stats entry's "rigs"."""
+        interaxial, hit_px, convergence, source}], "blends": [{start, end, ...}]}: the frame's
+        values, its keys evaluated; the --stats entry's "rigs"."""
+    def keys(self) -> dict[str, dict[str, Any]]:
+        """The keyed values (docs/shot-file.md, "Keys"): {"blends[0].start": {"keys": [[frame,
+        value], ...], "interp": "linear" | "step" | "smooth"}, ...}; {} for a still shot."""
+    def set_keys(self, path: str, keys: float | Sequence[Sequence[float]],
+                 interp: str = "linear") -> None:
+        """Sets a keyable value: path "blends[M].start" (end, ratio, tension) or
+        "rigs[K].interaxial" (convergence, hit_px); keys a number (the value, no keys) or a list of
+        [frame, value] pairs. The shot is checked again as a shot file is (multirig.Error with the
+        CLI's message, naming the key); on an error it is left as it was. to_dict() then holds the
+        keys, to save with json.dump."""
+    def values_at(self, frame: int) -> dict[str, Any]:
+        """The shot's dict with every keyed value replaced by its value at `frame` (no render
+        opened): what that frame's stamp records. at(frame) gives the resolved camera, rigs and
+        blends, headers included."""
     @property
     def file(self) -> str:
         """The shot's file name (or from_dict's `file`)."""

@@ -110,7 +110,9 @@ MoveDemoResult run_move_demo(const MoveDemoOptions& o) {
     const fs::path dir = fs::path(o.dir) / "move";
     DeepRenderFilesOptions ro;
     ro.scene_label = "castle";
-    ro.render = {.spp = o.spp, .seed = o.seed, .threads = o.threads};
+    ro.render.spp = o.spp;
+    ro.render.seed = o.seed;
+    ro.render.threads = o.threads;
     ro.cancel = o.cancel;
     say(o, "rendering the castle move, " + std::to_string(o.frames.size()) + " frames");
     MoveDemoResult r;

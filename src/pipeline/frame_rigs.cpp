@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include "multirig/base/error.h"
 #include "multirig/base/json.h"
@@ -136,6 +137,24 @@ Rig frame_rig(const Shot& shot, size_t k, int frame, const Camera& cam,
     return header;
 }
 
+// What decides a frame's values: its first renders' names and its keys' values. Frames alike in
+// both (a still shot over many frames) are checked once.
+std::string frame_signature(const Shot& shot, int frame) {
+    std::string sig;
+    for (const ShotRig& r : shot.rigs)
+        for (const EyeInputs& e : r.eyes) sig += shot.name_at(e.passes.at(0), frame) + '\n';
+    for (const ShotKey& k : shot.keys) sig += format_number(k.curve.at(frame)) + ' ';
+    return sig;
+}
+
+bool first_renders_exist(const Shot& shot, int frame) {
+    std::error_code ec;
+    for (const ShotRig& r : shot.rigs)
+        for (const EyeInputs& e : r.eyes)
+            if (!std::filesystem::exists(shot.name_at(e.passes.at(0), frame), ec)) return false;
+    return true;
+}
+
 // One camera, one rig centre (design.md 2): every pair against the camera and rig 0's pair.
 void check_shared_camera(const Shot& shot, size_t k, const Camera& cam, const EyePair& p,
                          const EyePair& p0, const std::string& where, FrameRigs& out) {
@@ -236,23 +255,48 @@ Shot shot_at_frame(const Shot& shot, const FrameRigs& rigs) {
 }
 
 std::vector<std::string> validate_shot_frames(const Shot& shot, const std::vector<int>& frames,
-                                              bool allow_inconsistent) {
+                                              bool allow_inconsistent, MissingRenders missing) {
     std::vector<std::string> warnings;
     const auto add = [&](const std::vector<std::string>& more) {
         for (const std::string& w : more)
             if (std::find(warnings.begin(), warnings.end(), w) == warnings.end())
                 warnings.push_back(w);
     };
-    for (int frame : frames) {
-        const FrameRigs fr = resolve_frame_rigs(shot, frame);
-        add(fr.warnings);
+    // A still shot's frames named only by its frame's number: a frame without a pattern or keys
+    // is the same frame, and its message does not name it.
+    const bool name_frames = shot.has_frame_patterns() || !shot.keys.empty();
+    // Errors of the frame's values (shot_values_at) and renders (resolve_frame_rigs) name it.
+    const auto check_blends = [&](const Camera& cam, const std::vector<Rig>& rigs,
+                                  const std::vector<BlendSettings>& blends, int frame) {
         try {
-            add(validate_blends(fr.camera, fr.rigs, fr.blends, allow_inconsistent,
-                                shot.file + ":"));
+            add(validate_blends(cam, rigs, blends, allow_inconsistent, shot.file + ":"));
         } catch (const Error& e) {
+            if (!name_frames) throw;
             rethrow_at_frame(e, frame);
         }
+    };
+    std::set<std::string> checked;
+    std::vector<int> unread;
+    for (int frame : frames) {
+        if (!checked.insert(frame_signature(shot, frame)).second) continue;
+        if (missing == MissingRenders::Allowed && !first_renders_exist(shot, frame)) {
+            if (shot.needs_headers()) {
+                unread.push_back(frame);
+                continue;
+            }
+            const Shot at = shot_values_at(shot, frame);
+            check_blends(*at.camera, at.rig_list(), at.blends, frame);
+            continue;
+        }
+        const FrameRigs fr = resolve_frame_rigs(shot, frame);
+        add(fr.warnings);
+        check_blends(fr.camera, fr.rigs, fr.blends, frame);
     }
+    if (!unread.empty())
+        warnings.push_back(shot.file + ": " + std::to_string(unread.size()) +
+                           " frames' renders are not there yet (the first: frame " +
+                           std::to_string(unread.front()) +
+                           "): their values are checked when they are composited");
     return warnings;
 }
 

@@ -229,7 +229,13 @@ TEST(RenderCli, BadInputExitsTwoWithJsonPathAndLeavesNoOutput) {
          (dir / "string.rigs.json").string() + ": rigs[0].far: must be a number"},
         {"render --scene castle --curved " + q(dir / "good.rigs.json") + " --no-clip" + o,
          "--no-clip: the truth (--curved) is never clipped"},
-        {"render --scene castle --frames 1-2" + o, "--frames: applies to --shot only"},
+        {"render --scene fog --frames 1-2" + o,
+         "--frames: applies to --shot, or to a built-in scene with a camera move (castle)"},
+        {"render --scene castle --frames 1-2 --rigs " + q(dir / "good.rigs.json") + o,
+         "--rigs: the camera move's shot gives the rigs of every frame"},
+        {"render --scene castle --frames 1-2 --no-clip" + o,
+         "--no-clip: does not apply to the camera move (each frame is clipped by its blend)"},
+        {"render --scene castle --frames 2-1" + o, "--frames"},
         {"render --scene castle --size 0x20" + o, "--size: must be WxH"},
     };
     for (const auto& c : cases) {

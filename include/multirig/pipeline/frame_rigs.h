@@ -67,12 +67,23 @@ FrameRigs resolve_frame_rigs(const Shot& shot, int frame);
 /// that another frame can be resolved from it).
 Shot shot_at_frame(const Shot& shot, const FrameRigs& rigs);
 
+/// What validate_shot_frames does with a frame whose renders are not there yet.
+enum class MissingRenders {
+    Refused,  ///< composite, qc: the missing render is the error (it would be at that frame)
+    /// farm submit, whose renders may still be rendering: the frame's typed values are checked
+    /// on the shot's camera when it types everything, else the frame is left to its task (one
+    /// warning for all such frames).
+    Allowed,
+};
+
 /// Every frame of `frames` resolved (its keys evaluated, its renders' headers read and checked)
 /// and its blends validated, before any frame is composited: the first failing frame is an Error
-/// naming it ("shot.json: blends[0]: frame 1042: start (61.2) must be less than end (60)").
-/// Returns the warnings (each distinct one once): header_cameras "override" disagreements and,
-/// with allow_inconsistent, inconsistent blends.
+/// naming it ("shot.json: blends[0]: frame 1042: start (61.2) must be less than end (60)"; a
+/// shot without frame patterns or keys is one frame, not named). Frames with the same renders and
+/// key values are checked once. Returns the warnings (each distinct one once): header_cameras
+/// "override" disagreements and, with allow_inconsistent, inconsistent blends.
 std::vector<std::string> validate_shot_frames(const Shot& shot, const std::vector<int>& frames,
-                                              bool allow_inconsistent);
+                                              bool allow_inconsistent,
+                                              MissingRenders missing = MissingRenders::Refused);
 
 }  // namespace multirig
