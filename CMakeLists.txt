@@ -53,12 +53,12 @@ endif()
 # One folder per layer, one file per concept; the list is globbed so that adding a concept is adding
 # its file.
 file(GLOB_RECURSE MULTIRIG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-# The tune page (src/app/tune_page/: HTML, CSS, JavaScript) built into the library as C++ bytes,
+# The tune page (src/app/tune/page/: HTML, CSS, JavaScript) built into the library as C++ bytes,
 # so that the page works offline and the binary needs no file beside it (app/tune_page.h).
-file(GLOB MULTIRIG_TUNE_PAGE CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/app/tune_page/*)
+file(GLOB MULTIRIG_TUNE_PAGE CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/app/tune/page/*)
 set(MULTIRIG_TUNE_PAGE_CPP ${CMAKE_BINARY_DIR}/generated/tune_page_assets.cpp)
 add_custom_command(OUTPUT ${MULTIRIG_TUNE_PAGE_CPP}
-    COMMAND ${CMAKE_COMMAND} -DOUT=${MULTIRIG_TUNE_PAGE_CPP} -DDIR=${PROJECT_SOURCE_DIR}/src/app/tune_page
+    COMMAND ${CMAKE_COMMAND} -DOUT=${MULTIRIG_TUNE_PAGE_CPP} -DDIR=${PROJECT_SOURCE_DIR}/src/app/tune/page
             -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
     DEPENDS ${MULTIRIG_TUNE_PAGE} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
     COMMENT "Embedding the tune page")
@@ -73,7 +73,7 @@ target_link_libraries(multirig
     PRIVATE PNG::PNG PkgConfig::OPENCOLORIO PkgConfig::LIBDEFLATE Threads::Threads
             multirig_warnings)
 # Only the server's file reads httplib.h (with the definitions Debian's library was built with).
-set_source_files_properties(${PROJECT_SOURCE_DIR}/src/app/tune_server.cpp PROPERTIES
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/app/tune/tune_server.cpp PROPERTIES
                             COMPILE_OPTIONS "${HTTPLIB_CFLAGS}")
 target_link_libraries(multirig PRIVATE ${HTTPLIB_LINK_LIBRARIES})
 

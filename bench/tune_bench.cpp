@@ -15,7 +15,7 @@
 #include <string>
 #include <tuple>
 
-#include "multirig/app/tune_session.h"
+#include "multirig/app/tune/tune_session.h"
 
 namespace {
 

@@ -7,7 +7,7 @@
 #include <thread>
 
 #include "command.h"
-#include "multirig/app/tune_server.h"
+#include "multirig/app/tune/tune_server.h"
 #include "multirig/base/error.h"
 #include "multirig/pipeline/shot.h"
 

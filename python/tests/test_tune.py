@@ -2,7 +2,7 @@
 and its API only with that token, refuses bad options in one line (exit 2), and stops cleanly
 on SIGTERM and SIGINT (exit 0); 50 clients at once are all answered. The server's other tests
 (token, Host, Origin, body cap, refusals, hostile requests, Save, same pixels) are
-tests/app/tune_server_test.cpp."""
+tests/app/tune/tune_server_test.cpp."""
 
 import json
 import signal

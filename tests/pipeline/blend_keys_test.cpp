@@ -140,7 +140,7 @@ std::string source_text(const std::string& path) {
 // The tune page builds a control per key from the table (blend_keys_json, in /api/state; the
 // browser test finds a control for each), so the page holds no list of its own.
 TEST(BlendKeys, TheTunePageTakesItsControlsFromTheTable) {
-    const std::string page = source_text("src/app/tune_page/tune.js");
+    const std::string page = source_text("src/app/tune/page/tune.js");
     ASSERT_FALSE(page.empty());
     EXPECT_NE(page.find("KEYS = state.blend_keys;"), std::string::npos);
     for (const BlendKey& k : blend_keys())

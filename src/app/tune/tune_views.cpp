@@ -1,5 +1,5 @@
 // TuneSession's views (tune_session.h): what the page draws of a composite.
-#include "multirig/app/tune_session.h"
+#include "multirig/app/tune/tune_session.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 // TuneSession (tune_session.h): the kept frame, its state, the check of the page's values and
 // the composites. Its views are tune_views.cpp, its Save tune_save.cpp.
-#include "multirig/app/tune_session.h"
+#include "multirig/app/tune/tune_session.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,4 +1,4 @@
-#include "multirig/app/tune_server.h"
+#include "multirig/app/tune/tune_server.h"
 
 #include <arpa/inet.h>
 #include <httplib.h>
@@ -18,7 +18,7 @@
 #include <thread>
 
 #include "multirig/app/http_gate.h"
-#include "multirig/app/tune_page.h"
+#include "multirig/app/tune/tune_page.h"
 #include "multirig/base/error.h"
 #include "multirig/base/json.h"
 #include "multirig/io/png_writer.h"

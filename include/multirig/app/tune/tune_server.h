@@ -44,7 +44,7 @@
 #include <string_view>
 
 #include "multirig/app/http_gate.h"
-#include "multirig/app/tune_session.h"
+#include "multirig/app/tune/tune_session.h"
 
 namespace multirig {
 

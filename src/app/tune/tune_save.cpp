@@ -1,6 +1,6 @@
 // TuneSession's Save and Save as (tune_session.h): the shot file's bytes with only the changed
 // blend values edited, checked by the shot's own parser.
-#include "multirig/app/tune_session.h"
+#include "multirig/app/tune/tune_session.h"
 
 #include <algorithm>
 #include <cctype>

@@ -7,7 +7,7 @@
 // and without output.floating_window (a width, "auto"), and a preview has the full frame's masks.
 // Idle and half-open connections (http_gate.h): 100 of them do not keep a request waiting, they
 // are closed when they send no whole request, their number is bounded, keep-alive still serves.
-#include "multirig/app/tune_server.h"
+#include "multirig/app/tune/tune_server.h"
 
 #include <Imath/half.h>
 #include <arpa/inet.h>

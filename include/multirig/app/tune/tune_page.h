@@ -1,4 +1,4 @@
-// The page of `multirig tune` (src/app/tune_page/: index.html, tune.css, tune.js), built into the
+// The page of `multirig tune` (src/app/tune/page/: index.html, tune.css, tune.js), built into the
 // binary at build time (cmake/embed_files.cmake), so that it works offline and fetches nothing:
 // the server (tune_server.h) serves these bytes and nothing else.
 #pragma once
