@@ -7,12 +7,18 @@ the first image drawn (the preview of every k-th row) and to the full frame draw
 server's split of each image (compositing, encoding; the sending of each image is reported by
 the next response). Prints the medians. Then a drag: `start` changed every 16 ms for a second
 (a slider dragged at 60 Hz), and the time from the last change to the full frame drawn.
+Then frame switches (docs/tune.md, "Frames"): from the first frame one frame on at a time, each
+after a pause (`--pause`, an artist looking: the server reads the neighbours meanwhile), then
+jumps to frames it does not keep; for each, the time from the switch to the first image and to
+the full frame drawn.
 
     /usr/bin/python3 bench/tune_latency.py build/multirig RENDERS|SHOT.json [--changes 10] [--threads 2]
-                                           [--screenshot FILE.png]
+                                           [--frames 1-9] [--pause 1.5] [--screenshot FILE.png]
 
 RENDERS is a folder of `multirig render` output (fg/bg x left/right): the script writes the
-demo's shot for it (rigs fg and bg, blend [20, 60) bezier/mix) into a scratch folder.
+demo's shot for it (rigs fg and bg, blend [20, 60) bezier/mix) into a scratch folder, its
+frames `--frames` being links to the same renders (renders/fg.left.0001.exr ...): each frame is
+read and composited as a frame of its own. A SHOT.json is given `--frames` as it is.
 """
 
 import argparse
@@ -42,6 +48,36 @@ def wait_for(driver, count):
         " window.tuneFigures.length >= arguments[0]", count))
 
 
+def switch(driver, frame):
+    """Switches the page to `frame` (as the arrow keys do); its figure once the full frame is
+    drawn."""
+    done = driver.execute_script("return window.tuneFigures.length") + 1
+    driver.execute_script("window.tuneSetFrame(arguments[0])", frame)
+    wait_for(driver, done)
+    f = driver.execute_script("return window.tuneFigures")[-1]
+    assert f["frame"] == frame and f["full"]["frame"] == frame, f
+    return f
+
+
+def frame_switches(driver, first, last, pause):
+    """One frame on at a time after a pause (the neighbour read meanwhile), then jumps to
+    frames not kept: the medians and each switch's figures."""
+    import time
+    mid = (first + last) // 2
+    steps, jumps = [], []
+    for frame in range(first + 1, mid + 1):
+        time.sleep(pause)
+        steps.append(switch(driver, frame))
+    for frame in (last, first, mid):
+        time.sleep(pause)
+        jumps.append(switch(driver, frame))
+    summary = lambda fs: {"first_ms": median([f["first_ms"] for f in fs]),
+                          "full_ms": median([f["full_ms"] for f in fs]),
+                          "each_full_ms": [round(f["full_ms"]) for f in fs]}
+    return {"to_the_next_frame": summary(steps), "jump_to_a_frame_not_kept": summary(jumps),
+            "pause_s": pause}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("cli")
@@ -50,20 +86,30 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--window", default="1600,1000")
     ap.add_argument("--screenshot", help="keep a screenshot of the page at the end (PNG)")
+    ap.add_argument("--frames", default="1-9", help="the frames tune is given (A-B)")
+    ap.add_argument("--pause", type=float, default=1.5,
+                    help="seconds between two switches to the next frame")
     a = ap.parse_args()
+    frame_first, frame_last = (int(x) for x in a.frames.split("-"))
     scratch = tempfile.TemporaryDirectory()
     if os.path.isdir(a.shot):
-        renders = os.path.abspath(a.shot)
+        renders = os.path.join(scratch.name, "renders")
+        os.mkdir(renders)
+        for n in ("fg.left", "fg.right", "bg.left", "bg.right"):
+            for f in range(frame_first, frame_last + 1):
+                os.symlink(os.path.abspath(os.path.join(a.shot, n + ".exr")),
+                           os.path.join(renders, f"{n}.{f:04d}.exr"))
         rigs = [{"name": n, "interaxial": b, "convergence": zc,
-                 "left": f"{renders}/{n}.left.exr", "right": f"{renders}/{n}.right.exr"}
+                 "left": f"{renders}/{n}.left.####.exr", "right": f"{renders}/{n}.right.####.exr"}
                 for n, b, zc in (("fg", 0.2, 10.0), ("bg", 1.0, 30.0))]
         shot = {"rigs": rigs, "blends": [{"start": 20.0, "end": 60.0}],
-                "output": {"left": "left.exr", "right": "right.exr"}}
+                "output": {"left": "left.####.exr", "right": "right.####.exr"}}
         a.shot = os.path.join(scratch.name, "shot.json")
         with open(a.shot, "w") as f:
             json.dump(shot, f, indent=2)
 
-    server = subprocess.Popen([a.cli, "tune", a.shot, "--threads", str(a.threads)],
+    server = subprocess.Popen([a.cli, "tune", a.shot, "--threads", str(a.threads),
+                               "--frames", a.frames, "--frame", str(frame_first)],
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line = server.stdout.readline().strip()
     m = re.fullmatch(r"multirig: tune: (http://\S+)", line)
@@ -158,6 +204,8 @@ def main():
               poll();
             }, 16);""", driver.find_element(By.ID, "b0-start"), start, end)
         results["drag_60hz_last_change_to_full_ms"] = drag_ms
+        results["frame_switch"] = frame_switches(driver, frame_first, frame_last,
+                                                  a.pause)
         if a.screenshot:
             driver.save_screenshot(a.screenshot)
         results["frame"] = f'{state["width"]}x{state["height"]}'

@@ -28,3 +28,4 @@ endforeach()
 # The tune server's tests talk to it with cpp-httplib's client (with the definitions Debian's
 # library was built with).
 target_link_libraries(tune_server_test PRIVATE PkgConfig::HTTPLIB)
+target_link_libraries(tune_frames_test PRIVATE PkgConfig::HTTPLIB)

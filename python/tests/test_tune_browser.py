@@ -118,3 +118,68 @@ def test_change_start_see_it_and_save_it(castle, tmp_path):
     for key, value in before["blends"][0].items():
         if key != "start":
             assert after["blends"][0][key] == value, key
+
+
+def castle_frames(folder, frames):
+    """Renders the castle once per frame (its own jitter seed, so that the frames differ) as
+    renders/<rig>.<eye>.####.exr and writes shot.json over them."""
+    from conftest import CASTLE_SIZE, CASTLE_SPP, demo_shot_dict, run_cli
+    for f in frames:
+        out = folder / "frames" / str(f)
+        run_cli("render", "--scene", "castle", "-o", out, "--size", CASTLE_SIZE, "--spp",
+                CASTLE_SPP, "--seed", f)
+        for name in ("fg.left", "fg.right", "bg.left", "bg.right"):
+            link = folder / "renders" / f"{name}.{f:04d}.exr"
+            link.parent.mkdir(exist_ok=True)
+            link.symlink_to(out / f"{name}.exr")
+    shot = demo_shot_dict()
+    for rig in shot["rigs"]:
+        for eye in ("left", "right"):
+            rig[eye] = rig[eye].replace(".exr", ".####.exr")
+    shot["output"] = {"left": "left.####.exr", "right": "right.####.exr"}
+    (folder / "shot.json").write_text(json.dumps(shot, indent=2))
+    return folder / "shot.json"
+
+
+def test_frames_slider_and_arrow_keys(tmp_path):
+    """The frame slider and the arrow keys move over --frames: each image drawn is the frame
+    asked for (its meta's frame), the image changes with the frame, and the keys stop at the
+    range's ends."""
+    shot = castle_frames(tmp_path, [1, 2, 3])
+    driver = browser(tmp_path / "profile")
+    try:
+        with tune_server(shot, "--frames", "1-3", "--frame", "2", "--threads", "2") as (url, _):
+            from selenium.webdriver.common.by import By
+            from selenium.webdriver.common.keys import Keys
+            from selenium.webdriver.support.ui import WebDriverWait
+            driver.get(url)
+            wait_ready(driver, 1)
+            assert driver.find_element(By.ID, "frametext").text.startswith("2 (2 of 3)")
+            body = driver.find_element(By.TAG_NAME, "body")
+
+            def press(key, frame):
+                done = driver.execute_script("return window.tuneFigures.length")
+                image = snapshot(driver)[0]
+                body.send_keys(key)
+                WebDriverWait(driver, 60).until(lambda d: d.execute_script(
+                    "const f = window.tuneFigures; return document.getElementById('status')"
+                    ".textContent === 'ready' && f.length > arguments[0] &&"
+                    " f[f.length - 1].frame === arguments[1]", done, frame))
+                assert driver.execute_script("return shown.meta.frame") == frame
+                assert snapshot(driver)[0] != image, f"frame {frame}: the image did not change"
+
+            press(Keys.ARROW_RIGHT, 3)
+            press(Keys.ARROW_LEFT, 2)
+            press(Keys.ARROW_LEFT, 1)
+            body.send_keys(Keys.ARROW_LEFT)  # the range's start: nothing to do
+            assert driver.execute_script("return values.frame") == 1
+            # The slider: its last position is the range's last frame.
+            done = driver.execute_script("return window.tuneFigures.length")
+            driver.execute_script(
+                "const s = document.getElementById('frameslider'); s.value = s.max;"
+                " s.dispatchEvent(new Event('input'))")
+            WebDriverWait(driver, 60).until(lambda d: d.execute_script(
+                "const f = window.tuneFigures; return f.length > arguments[0] &&"
+                " f[f.length - 1].frame === 3 && shown.meta.frame === 3", done))
+    finally:
+        driver.quit()

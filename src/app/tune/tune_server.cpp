@@ -87,7 +87,7 @@ json refusals_json(const TuneCheck& c) {
     json r = json::array();
     for (const TuneRefusal& f : c.refusals)
         r.push_back({{"field", f.field}, {"message", f.message}});
-    return {{"refusals", r}, {"analysis", c.analysis}};
+    return {{"refusals", r}, {"analysis", c.analysis}, {"frame", c.frame}, {"rigs", c.rigs}};
 }
 
 // The request's JSON body, or Error("request body", ...).
@@ -247,6 +247,7 @@ struct RenderRequest {
 // A composite for the page, with its generation and time.
 struct RenderedFrame {
     uint64_t gen = 0;
+    int frame = 0;
     std::shared_ptr<const FrameImages> images, hard;  // hard: Difference's hard cut
     double composite_ms = 0;
 };
@@ -295,9 +296,8 @@ struct TuneServer::Impl {
     void post_save(const httplib::Request& req, httplib::Response& res, bool as);
     void post_composite_frame(httplib::Response& res);
     // post_render's steps.
-    std::optional<RenderedFrame> composite_newest(const std::vector<BlendSettings>& blends,
-                                                  TuneView view, int step,
-                                                  httplib::Response& res);
+    std::optional<RenderedFrame> composite_newest(const TuneCheck& check, TuneView view,
+                                                  int step, httplib::Response& res);
     void send_image(const RenderRequest& request, const RenderedFrame& frame,
                     httplib::Response& res);
     json job_json() {
@@ -459,15 +459,20 @@ void TuneServer::Impl::post_render(const httplib::Request& req, httplib::Respons
     }
     if (!check.ok()) return send_json(res, refusals_json(check), 422);
     if (job_running) return send_error(res, 503, "busy: the frame job is compositing");
-    if (const auto frame = composite_newest(check.blends, r.view, r.step, res))
+    if (const auto frame = composite_newest(check, r.view, r.step, res))
         send_image(r, *frame, res);
 }
 
 // The composite of the newest values: a newer change cancels the one in flight, and one
 // superseded while it waited is not run (409 for either).
-std::optional<RenderedFrame> TuneServer::Impl::composite_newest(
-    const std::vector<BlendSettings>& blends, TuneView view, int step, httplib::Response& res) {
+// A frame not kept is read first (tune_frames.h), under the same flag: a newer change cancels
+// the wait as well.
+std::optional<RenderedFrame> TuneServer::Impl::composite_newest(const TuneCheck& check,
+                                                                TuneView view, int step,
+                                                                httplib::Response& res) {
+    const std::vector<BlendSettings>& blends = check.blends;
     RenderedFrame out;
+    out.frame = check.frame;
     out.gen = ++generation;
     {
         std::lock_guard lock(flight_mutex);
@@ -487,9 +492,9 @@ std::optional<RenderedFrame> TuneServer::Impl::composite_newest(
     bool cancelled = false;
     const auto tc = Clock::now();
     try {
-        out.images = session->composite(blends, rows, &mine);
+        out.images = session->composite(out.frame, blends, rows, &mine);
         if (view == TuneView::Difference)
-            out.hard = session->composite(TuneSession::hard_cut(blends), rows, &mine);
+            out.hard = session->composite(out.frame, TuneSession::hard_cut(blends), rows, &mine);
         if (rows.all()) current = out.images;
     } catch (const Cancelled&) {
         cancelled = true;
@@ -518,6 +523,9 @@ void TuneServer::Impl::send_image(const RenderRequest& r, const RenderedFrame& f
     const double encode_ms = ms_since(te);
     const FrameResult& result = frame.images->result;
     const json meta{{"gen", frame.gen},
+                    {"frame", frame.frame},
+                    // The frame's depth histogram comes with its whole frames.
+                    {"histogram", r.step == 1 ? session->histogram(frame.frame) : nullptr},
                     {"view", to_string(r.view)},
                     {"format", r.format},
                     {"step", r.step},
@@ -590,16 +598,17 @@ void TuneServer::Impl::post_composite_frame(httplib::Response& res) {
     }
     job_done = 0;
     job_total = session->height();
-    job = std::thread([this, file] {
+    const int frame = session->frame();  // the frame shown when it was asked for
+    job = std::thread([this, file, frame] {
         json out;
         try {
             // The shot as saved: the stamp records its file (frame_stamp.h).
             std::lock_guard lock(composite_mutex);
-            const Shot shot = load_shot(file, session->frame());
+            const Shot shot = load_shot(file, frame);
             FrameJobOptions o = session->options();
             o.stamp = true;
             o.progress = [this](int done, int total) { job_done = done, job_total = total; };
-            const FrameResult r = run_frame(shot, session->frame(), o);
+            const FrameResult r = run_frame(shot, frame, o);
             out = {{"state", "done"},
                    {"written", r.written},
                    {"warnings", r.warnings},

@@ -4,12 +4,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cmath>
+#include <optional>
 
 #include "multirig/app/analysis_report.h"
 #include "multirig/base/error.h"
 #include "multirig/base/json.h"
 #include "multirig/base/parallel_rows.h"
+#include "multirig/base/threads.h"
 
 namespace multirig {
 
@@ -24,11 +27,32 @@ std::string field_of(const std::string& where, const std::string& file) {
     return f;
 }
 
-// One key for a list of blends (every key given).
-std::string blends_key(const std::vector<BlendSettings>& blends) {
+// One key for a frame and a list of blends (every key given).
+std::string blends_key(int frame, const std::vector<BlendSettings>& blends) {
     json j = json::array();
     for (const BlendSettings& b : blends) j.push_back(blend_settings_json(b));
-    return j.dump();
+    return std::to_string(frame) + ":" + j.dump();
+}
+
+// A frame's rigs as the page's table shows them (typed, or read from its renders' headers).
+json rigs_json(const Shot& frame_shot) {
+    json rigs = json::array();
+    for (const ShotRig& r : frame_shot.rigs)
+        rigs.push_back({{"name", r.rig.name},
+                        {"interaxial", r.rig.interaxial},
+                        {"convergence", r.convergence ? json(*r.convergence) : json(nullptr)},
+                        {"hit_px", r.rig.hit_px}});
+    return rigs;
+}
+
+// The frame the page's values are for: "frame" when given, else the current one.
+std::optional<int> values_frame(const json& values, int current) {
+    if (!values.is_object() || !values.contains("frame")) return current;
+    const json& f = values.at("frame");
+    if (!f.is_number_integer()) return std::nullopt;
+    const auto v = f.get<long long>();
+    if (v < INT_MIN || v > INT_MAX) return std::nullopt;
+    return int(v);
 }
 
 // The largest tension in (0, b.tension) whose p_c(z) is monotone (bisection on analyze_blend),
@@ -76,46 +100,56 @@ json depth_histogram(const FrameImages& images, int bins = 64) {
 
 }  // namespace
 
-TuneSession::TuneSession(const std::string& shot_file, int frame, const FrameJobOptions& options)
-    : frame_(frame) {
+TuneSession::TuneSession(const std::string& shot_file, std::vector<int> frames, int frame,
+                         const FrameJobOptions& options, size_t kept_frames)
+    : options_(options), frame_(frame) {
+    options_.threads = resolve_threads(options.threads);
     file_shot_ = std::make_unique<Shot>(load_shot(shot_file, frame));
     // The heat map needs the parallax channel; it changes no other channel (compositor.h).
     session_shot_ = std::make_unique<Shot>(*file_shot_);
     session_shot_->output.parallax = true;
-    session_ = std::make_unique<FrameSession>(*session_shot_, frame, options, SessionRows::Keep);
+    if (!std::binary_search(frames.begin(), frames.end(), frame))
+        throw Error("--frame", std::to_string(frame) + " is not in --frames");
+    frames_ = std::make_unique<TuneFrames>(*session_shot_, std::move(frames), options_,
+                                           kept_frames);
+    const Camera& camera = shot_camera(*session_shot_);
+    width_ = camera.width;
+    height_ = camera.height;
     display_ = options.display ? *options.display : DisplayTransform::open(file_shot_->output.ocio);
     saved_ = file_shot_->blends;
-    histogram_ = depth_histogram(*composite(saved_, {}, options.cancel));
+    composite(frame, saved_, {}, options.cancel);
 }
 
 TuneSession::~TuneSession() = default;
 
-int TuneSession::width() const { return shot_camera(session_->shot()).width; }
-int TuneSession::height() const { return shot_camera(session_->shot()).height; }
+int TuneSession::width() const { return width_; }
+int TuneSession::height() const { return height_; }
+
+json TuneSession::histogram(int frame) const {
+    std::lock_guard lock(histogram_mutex_);
+    const auto h = histograms_.find(frame);
+    return h == histograms_.end() ? json(nullptr) : h->second;
+}
 
 int TuneSession::preview_step() const {
     return std::clamp(int(std::ceil(full_seconds_ / kPreviewSeconds)), 1, kPreviewMaxStep);
 }
 
 json TuneSession::state() const {
-    json rigs = json::array();
-    // The frame's own values (frame_rigs.h): typed, or read from its renders' headers.
-    for (const ShotRig& r : session_->shot().rigs)
-        rigs.push_back({{"name", r.rig.name},
-                        {"interaxial", r.rig.interaxial},
-                        {"convergence", r.convergence ? json(*r.convergence) : json(nullptr)},
-                        {"hit_px", r.rig.hit_px}});
     json saved = json::array();
     for (const BlendSettings& b : saved_) saved.push_back(blend_settings_json(b));
     return {{"shot", file_shot_->file},
-            {"frame", frame_},
+            {"frame", frame()},
+            {"frames", frames()},
+            {"kept_frames", kept_frames()},
             {"width", width()},
             {"height", height()},
             {"threads", options().threads},
             {"display", display_.description()},
-            {"rigs", rigs},
+            // The frame's own values (frame_rigs.h): typed, or read from its renders' headers.
+            {"rigs", rigs_json(*frames_->frame_shot(frame_))},
             {"saved", {{"blends", saved}}},
-            {"histogram", histogram_},
+            {"histogram", histogram(frame_)},
             {"full_ms", 1000 * full_seconds_},
             {"preview_step", preview_step()},
             {"blend_keys", blend_keys_json()},
@@ -131,6 +165,20 @@ TuneCheck TuneSession::check(const json& values) const {
     auto refuse = [&](const Error& e) {
         out.refusals.push_back({field_of(e.where(), file), e.what()});
     };
+    const std::optional<int> frame = values_frame(values, frame_);
+    if (!frame || !frames_->in_range(*frame)) {
+        refuse(Error(json_path(root, "frame"), "must be a frame of the range tune was given"));
+        return out;
+    }
+    out.frame = *frame;
+    std::shared_ptr<const Shot> at;
+    try {
+        at = frames_->frame_shot(*frame);
+    } catch (const Error& e) {
+        refuse(e);
+        return out;
+    }
+    out.rigs = rigs_json(*at);
     const size_t n = file_shot_->rigs.size() - 1;
     if (!values.is_object() || !values.contains("blends") || !values.at("blends").is_array() ||
         values.at("blends").size() != n) {
@@ -147,8 +195,8 @@ TuneCheck TuneSession::check(const json& values) const {
             refuse(e);
         }
     }
-    const Camera& camera = shot_camera(session_->shot());
-    const std::vector<Rig> rigs = session_->shot().rig_list();
+    const Camera& camera = shot_camera(*at);
+    const std::vector<Rig> rigs = at->rig_list();
     try {
         if (out.ok()) validate_blends(camera, rigs, out.blends, options().allow_inconsistent, root);
     } catch (const Error& e) {
@@ -178,35 +226,60 @@ TuneCheck TuneSession::check(const json& values) const {
     return out;
 }
 
-std::shared_ptr<const FrameImages> TuneSession::composite(const std::vector<BlendSettings>& blends,
+std::shared_ptr<const FrameImages> TuneSession::composite(int frame,
+                                                          const std::vector<BlendSettings>& blends,
                                                           const RowSubset& rows,
                                                           const CancelFlag* cancel) {
-    const std::string key = blends_key(blends);
+    const std::string key = blends_key(frame, blends);
     if (rows.all()) {
         const auto hit = std::find_if(cache_.begin(), cache_.end(),
                                       [&](const Cached& c) { return c.key == key; });
         if (hit != cache_.end()) {
+            frame_ = frame;
+            frames_->focus(frame);
             std::rotate(cache_.begin(), hit, hit + 1);
             return cache_.front().images;
         }
     }
-    // FrameSession::images' steps, each eye holding the subset's rows only: a preview neither
-    // allocates nor clears a whole frame.
-    auto images = std::make_shared<FrameImages>();
-    images->result = session_->new_result();
-    FloatingWidths window;
+    const std::shared_ptr<FrameSession> session = frames_->get(frame, cancel);
+    frame_ = frame;
+    // Prefetching waits while a composite runs (tune_frames.h): the two share the cores.
+    frames_->begin_composite();
+    Composited out;
+    try {
+        out = composite_rows(*session, blends, key, rows, cancel);
+    } catch (...) {
+        frames_->end_composite();
+        throw;
+    }
+    frames_->end_composite();
+    if (rows.all()) remember(frame, key, out);
+    return out.images;
+}
+
+// FrameSession::images' steps, each eye holding the subset's rows only: a preview neither
+// allocates nor clears a whole frame.
+TuneSession::Composited TuneSession::composite_rows(FrameSession& session,
+                                                    const std::vector<BlendSettings>& blends,
+                                                    const std::string& key, const RowSubset& rows,
+                                                    const CancelFlag* cancel) {
+    Composited out;
+    const auto made = std::make_shared<FrameImages>();
+    FrameImages& images = *made;
+    out.images = made;
+    images.result = session.new_result();
     const auto t0 = std::chrono::steady_clock::now();
     auto tc = t0;  // the start of the composite that gives the image
     in_thread_arena(options().threads, [&] {
-        const Compositor c = session_->compositor(blends, false, images->result);
-        const FrameChannels ch = session_->channels(c, images->result);
+        const Compositor c = session.compositor(blends, false, images.result);
+        const FrameChannels ch = session.channels(c, images.result);
         const int W = width(), H = height();
-        for (FlatImage& eye : images->eyes)
+        for (FlatImage& eye : images.eyes)
             eye = make_flat_image({0, 0, W, H}, {0, 0, W, rows.count(H)}, ch.flat);
         const BlockSink copy = [&](const std::array<Compositor::EyeRows, 2>& out) {
             for (size_t e = 0; e < 2; ++e) {
                 const FlatImage& block = out[e].flat;
-                FlatImage& eye = images->eyes[e];
+                FlatImage& eye = images.eyes[e];
                 for (int y = block.data_window.y0; y < block.data_window.y1; ++y) {
                     if (!rows.has(y)) continue;
                     const int r = (y - rows.first) / rows.step;
@@ -216,30 +289,41 @@ std::shared_ptr<const FrameImages> TuneSession::composite(const std::vector<Blen
                 }
             }
         };
-        window = floating_window(c, key, rows, cancel, images->result);
+        out.window = floating_window(session, c, key, rows, cancel, images.result);
         tc = std::chrono::steady_clock::now();
-        session_->composite(c, rows, {copy}, cancel, images->result, window);
+        session.composite(c, rows, {copy}, cancel, images.result, out.window);
     });
     const auto t1 = std::chrono::steady_clock::now();
-    images->result.seconds = std::chrono::duration<double>(t1 - t0).count();
-    if (rows.all()) {
-        // The preview's step is made from one pass over the frame (a preview never measures).
-        full_seconds_ = std::chrono::duration<double>(t1 - tc).count();
-        last_window_ = window;
-        cache_.insert(cache_.begin(), {key, images, window});
-        if (cache_.size() > kTuneCachedImages) cache_.resize(kTuneCachedImages);
+    images.result.seconds = std::chrono::duration<double>(t1 - t0).count();
+    out.seconds = std::chrono::duration<double>(t1 - tc).count();
+    return out;
+}
+
+// A whole frame is cached (the last kTuneCachedImages), gives the preview's step and, the first
+// time for its frame, the frame's depth histogram.
+void TuneSession::remember(int frame, const std::string& key, const Composited& c) {
+    // The preview's step is made from one pass over the frame (a preview never measures).
+    full_seconds_ = c.seconds;
+    last_window_ = c.window;
+    {
+        std::lock_guard lock(histogram_mutex_);
+        if (!histograms_.count(frame)) {
+            if (histograms_.size() >= 256) histograms_.clear();
+            histograms_[frame] = depth_histogram(*c.images);
+        }
     }
-    return images;
+    cache_.insert(cache_.begin(), {key, c.images, c.window});
+    if (cache_.size() > kTuneCachedImages) cache_.resize(kTuneCachedImages);
 }
 
 // A whole frame's masks are the frame job's own decision, measured for these values. A preview
 // cannot measure "auto" (that takes the whole frame), so it reuses the whole frame's masks.
-FloatingWidths TuneSession::floating_window(const Compositor& compositor, const std::string& key,
-                                            const RowSubset& rows, const CancelFlag* cancel,
-                                            FrameResult& result) {
+FloatingWidths TuneSession::floating_window(FrameSession& session, const Compositor& compositor,
+                                            const std::string& key, const RowSubset& rows,
+                                            const CancelFlag* cancel, FrameResult& result) {
     const bool measures =
-        session_->shot().output.floating_window.mode == FloatingWindowSetting::Mode::Auto;
-    if (rows.all() || !measures) return session_->floating_window(compositor, result, cancel);
+        session.shot().output.floating_window.mode == FloatingWindowSetting::Mode::Auto;
+    if (rows.all() || !measures) return session.floating_window(compositor, result, cancel);
     const auto hit =
         std::find_if(cache_.begin(), cache_.end(), [&](const Cached& c) { return c.key == key; });
     return hit != cache_.end() ? hit->window : last_window_;

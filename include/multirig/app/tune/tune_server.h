@@ -21,13 +21,16 @@
 //   GET  /, /tune.css, /tune.js     the page
 //   GET  /api/state                 TuneSession::state() (with the blend-key table the page
 //                                   builds its controls from) and the frame job's state
-//   POST /api/check     {blends}    {"refusals": [{field, message}], "analysis": analyze's JSON}
-//   POST /api/render?view=V&step=S&format=F   {blends}
+//   Values are {blends, frame}: the frame (of the range; default the current one) they are for.
+//   POST /api/check     {blends, frame}   {"refusals": [{field, message}], "analysis": analyze's
+//        JSON, "frame", "rigs": the frame's rigs}
+//   POST /api/render?view=V&step=S&format=F   {blends, frame}
 //        the view (tune_session.h) of a composite of every S-th row (S: a number, or "auto",
 //        the session's preview step), each S columns averaged: bytes, F = png (zlib level 1,
-//        the default) or rgba (raw 8-bit RGBA); its X-Multirig-Meta header holds {gen, view, step,
+//        the default) or rgba (raw 8-bit RGBA); its X-Multirig-Meta header holds {gen, frame, view, step,
 //        width, height, frame_width, frame_height, composite_ms, encode_ms, last_send: {gen, step,
-//        ms} (the last image whose sending finished), parallax_max, warnings, qc}; 422 with the
+//        ms} (the last image whose sending finished), parallax_max, warnings, qc, histogram (the
+//        frame's, with a full frame)}; a frame not kept is read first (tune_frames.h); 422 with the
 //        refusals for a refused value, 409 when superseded or cancelled, 503 while the frame job
 //        runs
 //   GET  /api/raw?eye=left|right    the last whole-frame composite of the page's values: the

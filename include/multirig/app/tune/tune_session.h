@@ -1,7 +1,8 @@
-// What `multirig tune` does for its page (docs/tune.md), without the HTTP (tune_server.h): one
-// frame's renders read once and kept (pipeline/frame_session.h, SessionRows::Keep), recomposited
-// with the blend values the page sends, through the same Compositor as `multirig composite`, so
-// that a full image is the CLI's bit for bit.
+// What `multirig tune` does for its page (docs/tune.md), without the HTTP (tune_server.h): the
+// renders of the frames around the current one read once and kept (tune_frames.h: a few frames,
+// read in the background), recomposited with the blend values the page sends, through the same
+// Compositor as `multirig composite`, so that a full image is the CLI's bit for bit. Each frame
+// composites with its own camera and rigs (pipeline/frame_rigs.h).
 //
 //   values (JSON) -> check: each blend through the shot's own parser (parse_blend_settings,
 //   validate_blends) and analyze's p_c(z) (a tension that reverses depth is refused, with the
@@ -15,14 +16,19 @@
 //
 // Thread safety: check(), draft_save() and the const accessors may run on any thread at once;
 // composite(), view() of a composite and save() one at a time (the server holds its lock).
-// Memory: the frame's samples, plus at most kTuneCachedImages whole-frame composites.
+// Memory: the kept frames' samples (at most kTuneKeptFrames frames), plus at most
+// kTuneCachedImages whole-frame composites.
 #pragma once
 
+#include <atomic>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "multirig/app/tune/tune_frames.h"
 #include "multirig/pipeline/frame_session.h"
 
 namespace multirig {
@@ -47,11 +53,15 @@ struct TuneRefusal {
 };
 
 struct TuneCheck {
+    int frame = 0;                      ///< the frame they are for (the values' "frame")
     std::vector<BlendSettings> blends;  ///< the values, when ok()
     std::vector<TuneRefusal> refusals;
     /// analysis_json of the values (p_c(z) of each blend, the rigs' clipping planes); null when
     /// they do not parse or validate.
     nlohmann::json analysis;
+    /// The frame's rigs (name, interaxial, convergence or null, hit_px); null when the frame's
+    /// renders cannot be read.
+    nlohmann::json rigs;
     bool ok() const { return refusals.empty(); }
 };
 
@@ -69,16 +79,26 @@ inline constexpr size_t kTuneCachedImages = 2;
 class TuneSession {
   public:
     /// Loads the shot (Error as load_shot), reads and keeps `frame`'s rows, and composites the
-    /// shot's own blends once (the depth histogram, the first full-frame time).
-    TuneSession(const std::string& shot_file, int frame, const FrameJobOptions& options);
+    /// shot's own blends once (the depth histogram, the first full-frame time). `frames` is the
+    /// range the page moves over (in order, holding `frame`); its other frames are read when
+    /// wanted (tune_frames.h), the neighbours of the current one in the background.
+    TuneSession(const std::string& shot_file, std::vector<int> frames, int frame,
+                const FrameJobOptions& options, size_t kept_frames = kTuneKeptFrames);
+    /// One frame.
+    TuneSession(const std::string& shot_file, int frame, const FrameJobOptions& options)
+        : TuneSession(shot_file, {frame}, frame, options) {}
     ~TuneSession();
 
     /// The shot as its file says (after Save as: the new file).
     const Shot& shot() const { return *file_shot_; }
+    /// The current frame: the one composited last.
     int frame() const { return frame_; }
+    const std::vector<int>& frames() const { return frames_->frames(); }
+    /// The frames read and kept now.
+    std::vector<int> kept_frames() const { return frames_->kept(); }
     int width() const;
     int height() const;
-    const FrameJobOptions& options() const { return session_->options(); }
+    const FrameJobOptions& options() const { return options_; }
     /// The blends as saved last (the file's).
     const std::vector<BlendSettings>& saved() const { return saved_; }
     /// Seconds the last whole-frame composite took, without the pass that measures an "auto"
@@ -89,15 +109,17 @@ class TuneSession {
     static constexpr double kPreviewSeconds = 0.04;
     static constexpr int kPreviewMaxStep = 32;
 
-    /// The page's description of the session: shot file, frame, size, the rigs (name,
+    /// The page's description of the session: shot file, frame, the frames of the range and
+    /// those kept, size, the rigs (name,
     /// interaxial, convergence or HIT), the saved blends, the depth histogram of the first
     /// composite (log-spaced depths of the first visible sample, both eyes), the blend-key
     /// table the page builds its controls from (blend_keys_json), and "qc": null (the stereo
     /// QC figures, when they exist).
     nlohmann::json state() const;
 
-    /// Checks the page's values, {"blends": [{start, end, shape, ...}, ...]}, as the shot file's
-    /// blends would be (never throws on a bad value: a refusal).
+    /// Checks the page's values, {"blends": [{start, end, shape, ...}, ...], "frame": F}, as the
+    /// shot file's blends would be at frame F (default: the current frame; its camera and rigs
+    /// from its renders' headers, no rows read). Never throws on a bad value: a refusal.
     TuneCheck check(const nlohmann::json& values) const;
 
     /// Both eyes composited with `blends` (checked) over `rows`, from the cache when these values
@@ -108,8 +130,19 @@ class TuneSession {
     /// job masks it (FrameSession::floating_window; "auto" measures these values by one more
     /// whole composite first), a preview with the columns its values' whole frame got when it was
     /// composited, else those of the last whole frame (measuring would cost a whole composite).
-    std::shared_ptr<const FrameImages> composite(const std::vector<BlendSettings>& blends,
+    /// `frame` becomes the current frame; its rows are read first when they are not kept (the
+    /// wait is cancelled by `cancel` too).
+    std::shared_ptr<const FrameImages> composite(int frame,
+                                                 const std::vector<BlendSettings>& blends,
                                                  const RowSubset& rows, const CancelFlag* cancel);
+    /// The same at the current frame.
+    std::shared_ptr<const FrameImages> composite(const std::vector<BlendSettings>& blends,
+                                                 const RowSubset& rows, const CancelFlag* cancel) {
+        return composite(frame_, blends, rows, cancel);
+    }
+    /// The depth histogram of `frame` (as state()'s), from its first whole composite; null
+    /// before it.
+    nlohmann::json histogram(int frame) const;
     /// `blends` with every shape hard (the traditional cut at mid-blend, design.md 3.1).
     static std::vector<BlendSettings> hard_cut(std::vector<BlendSettings> blends);
 
@@ -145,19 +178,33 @@ class TuneSession {
         std::shared_ptr<const FrameImages> images;
         FloatingWidths window;  // the masks it got
     };
-    FloatingWidths floating_window(const Compositor& compositor, const std::string& key,
-                                   const RowSubset& rows, const CancelFlag* cancel,
-                                   FrameResult& result);
+    FloatingWidths floating_window(FrameSession& session, const Compositor& compositor,
+                                   const std::string& key, const RowSubset& rows,
+                                   const CancelFlag* cancel, FrameResult& result);
+    // A composite's image, the masks it got and the seconds of the pass that gave it (without
+    // the pass that measures an "auto" floating window).
+    struct Composited {
+        std::shared_ptr<const FrameImages> images;
+        FloatingWidths window;
+        double seconds = 0;
+    };
+    Composited composite_rows(FrameSession& session, const std::vector<BlendSettings>& blends,
+                              const std::string& key, const RowSubset& rows,
+                              const CancelFlag* cancel);
+    void remember(int frame, const std::string& key, const Composited& c);
     std::unique_ptr<Shot> file_shot_;     // as the file says
     std::unique_ptr<Shot> session_shot_;  // the same with the parallax channel (heat map)
-    std::unique_ptr<FrameSession> session_;
+    FrameJobOptions options_;             // threads resolved
+    std::unique_ptr<TuneFrames> frames_;  // the kept frames of session_shot_
     DisplayTransform display_;  // the previews' (the run's, else the shot's output.ocio)
-    int frame_;
+    std::atomic<int> frame_;  // check() reads it beside a composite
+    int width_ = 0, height_ = 0;
     std::vector<BlendSettings> saved_;
     std::vector<Cached> cache_;  // most recent first, at most kTuneCachedImages
     double full_seconds_ = 0;
     FloatingWidths last_window_;  // the masks of the last whole frame
-    nlohmann::json histogram_;
+    mutable std::mutex histogram_mutex_;
+    std::map<int, nlohmann::json> histograms_;  // of each frame's first whole composite
 };
 
 /// The lines of `after` that differ from `before`, as a unified-style listing ("-" / "+" lines

@@ -10,7 +10,7 @@ const $ = (id) => document.getElementById(id);
 let KEYS = [];
 
 let state = null;        // /api/state
-let values = null;       // {blends: [...]}: what the controls say
+let values = null;       // {blends: [...], frame}: what the controls say, at the frame shown
 let saved = null;        // the values saved last
 let stash = null;        // A/B: the values put aside while B shows the saved ones
 let view = 'anaglyph';
@@ -140,13 +140,14 @@ function showRefusals(refusals) {
 // ---- one change: check, a preview of every k-th row, then the full frame -------------------
 async function update(t0 = performance.now()) {
   const my = ++seq;
-  const figure = {start: values.blends[0].start};
+  const figure = {start: values.blends[0].start, frame: values.frame};
   setStatus('checking', 'busy');
   let check;
   try {
     check = await (await post('/api/check', values)).json();
   } catch (e) { setStatus('server unreachable: ' + e.message, 'refused'); return; }
   if (my !== seq) return;
+  if (check.rigs) state.rigs = check.rigs;  // the frame's own (typed, or its renders')
   showRefusals(check.refusals);
   if (check.analysis) drawPlots(check.analysis);
   if (check.refusals.length) {
@@ -207,6 +208,8 @@ async function drawImage(r) {
   } else {
     ctx.putImageData(new ImageData(new Uint8ClampedArray(bytes), meta.width, meta.height), 0, 0);
   }
+  if (meta.histogram) { state.histogram = meta.histogram; drawHistogram(); }
+  showFrame(meta.frame);
   const sbs = meta.view === 'sbs';
   shown = {canvas: c, meta, frameWidth: meta.frame_width * (sbs && view !== 'wiggle' ? 2 : 1),
            frameHeight: meta.frame_height};
@@ -473,6 +476,37 @@ function setupHistogram() {
   window.addEventListener('mouseup', () => { drag = null; });
 }
 
+// ---- frames: the slider and the arrow keys over the shot's range -----------------------------
+// A frame switch is a change like any other: the values go with their frame, the server reads
+// a frame it does not keep in the background, and the image shown stays until the new one comes.
+function setupFrames() {
+  const slider = $('frameslider');
+  slider.max = state.frames.length - 1;
+  slider.value = state.frames.indexOf(values.frame);
+  $('framebar').hidden = state.frames.length < 2;
+  slider.addEventListener('input', (e) => setFrame(state.frames[Number(slider.value)], e.timeStamp));
+  showFrame();
+}
+function setFrame(frame, t0 = performance.now()) {
+  if (frame === values.frame || !state.frames.includes(frame)) return;
+  values.frame = frame;
+  $('frameslider').value = state.frames.indexOf(frame);
+  showFrame(shown && shown.meta.frame);
+  update(t0);
+}
+function stepFrame(by, t0) {
+  const k = state.frames.indexOf(values.frame) + by;
+  if (k >= 0 && k < state.frames.length) setFrame(state.frames[k], t0);
+}
+// `drawn`: the frame of the image on the page (it stays while another is read).
+function showFrame(drawn = values.frame) {
+  const n = state.frames.length, k = state.frames.indexOf(values.frame);
+  $('frametext').textContent = `${values.frame} (${k + 1} of ${n})` +
+      (drawn !== undefined && drawn !== values.frame ? `, showing ${drawn}` : '');
+  $('shot').textContent = `${state.shot}, frame ${values.frame}, ${state.width}x${state.height}`;
+}
+window.tuneSetFrame = setFrame;
+
 // ---- A/B, Save, Save as, Composite frame ----------------------------------------------------
 function showAB() {
   const ab = $('ab');
@@ -480,8 +514,8 @@ function showAB() {
   ab.className = stash ? 'ab b' : 'ab';
 }
 function toggleAB() {
-  if (stash) { values = stash; stash = null; }
-  else { stash = values; values = clone(saved); }
+  if (stash) { values = Object.assign(stash, {frame: values.frame}); stash = null; }
+  else { stash = values; values = Object.assign(clone(saved), {frame: values.frame}); }
   showAB();
   showValues();
   update();
@@ -521,7 +555,7 @@ async function saveFlow(as) {
     if (res.status !== 200) { setStatus(j.error || 'not saved', 'refused'); return; }
     state = Object.assign(state, j.state);
     saved = clone(state.saved);
-    $('shot').textContent = `${state.shot}, frame ${state.frame}, ${state.width}x${state.height}`;
+    showFrame();
     setStatus('saved ' + j.file, 'ready');
   };
 }
@@ -555,8 +589,8 @@ async function main() {
   state = await (await api('/api/state')).json();
   KEYS = state.blend_keys;
   saved = clone(state.saved);
-  values = clone(state.saved);
-  $('shot').textContent = `${state.shot}, frame ${state.frame}, ${state.width}x${state.height}`;
+  values = Object.assign(clone(state.saved), {frame: state.frame});
+  setupFrames();
   if (state.qc) showQc(state.qc);
   buildControls();
   setupViewport();
@@ -566,7 +600,12 @@ async function main() {
   $('abbutton').onclick = toggleAB;
   $('frame').onclick = compositeFrame;
   window.addEventListener('keydown', (e) => {
-    if ((e.key === 'b' || e.key === 'B') && !/INPUT|SELECT|TEXTAREA/.test(e.target.tagName)) toggleAB();
+    if (/INPUT|SELECT|TEXTAREA/.test(e.target.tagName)) return;
+    if (e.key === 'b' || e.key === 'B') toggleAB();
+    if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
+      e.preventDefault();
+      stepFrame(e.key === 'ArrowLeft' ? -1 : 1, e.timeStamp);
+    }
   });
   update();
 }
