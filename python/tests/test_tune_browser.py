@@ -49,6 +49,28 @@ def wait_ready(driver, figures=0):
         " window.tuneFigures.length >= arguments[0]", figures))
 
 
+def save_confirmed(driver, changed):
+    """Presses Save, checks that the change shown names `changed`, confirms, waits for it."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
+    driver.find_element(By.ID, "save").click()
+    confirm = driver.find_element(By.ID, "dconfirm")
+    WebDriverWait(driver, 30).until(lambda d: confirm.is_enabled())
+    assert changed in driver.find_element(By.ID, "ddiff").text
+    confirm.click()
+    WebDriverWait(driver, 30).until(lambda d: d.find_element(By.ID, "status")
+                                    .text.startswith("saved"))
+
+
+def wait_frame(driver, done, frame):
+    """Until the page is ready after more than `done` changes, the last at `frame`."""
+    from selenium.webdriver.support.ui import WebDriverWait
+    WebDriverWait(driver, 60).until(lambda d: d.execute_script(
+        "const f = window.tuneFigures; return document.getElementById('status')"
+        ".textContent === 'ready' && f.length > arguments[0] &&"
+        " f[f.length - 1].frame === arguments[1]", done, frame))
+
+
 def snapshot(driver):
     return driver.execute_script(
         "return [document.getElementById('image').toDataURL(),"
@@ -100,13 +122,7 @@ def test_change_start_see_it_and_save_it(castle, tmp_path):
             artifacts.mkdir(exist_ok=True)
             driver.save_screenshot(str(artifacts / "tune-screenshot.png"))
 
-            driver.find_element(By.ID, "save").click()
-            confirm = driver.find_element(By.ID, "dconfirm")
-            WebDriverWait(driver, 30).until(lambda d: confirm.is_enabled())
-            assert "start" in driver.find_element(By.ID, "ddiff").text
-            confirm.click()
-            WebDriverWait(driver, 30).until(lambda d: d.find_element(By.ID, "status")
-                                            .text.startswith("saved"))
+            save_confirmed(driver, "start")
     finally:
         driver.quit()
     after = json.loads(shot.read_text())
@@ -161,10 +177,7 @@ def test_frames_slider_and_arrow_keys(tmp_path):
                 done = driver.execute_script("return window.tuneFigures.length")
                 image = snapshot(driver)[0]
                 body.send_keys(key)
-                WebDriverWait(driver, 60).until(lambda d: d.execute_script(
-                    "const f = window.tuneFigures; return document.getElementById('status')"
-                    ".textContent === 'ready' && f.length > arguments[0] &&"
-                    " f[f.length - 1].frame === arguments[1]", done, frame))
+                wait_frame(driver, done, frame)
                 assert driver.execute_script("return shown.meta.frame") == frame
                 assert snapshot(driver)[0] != image, f"frame {frame}: the image did not change"
 
@@ -183,3 +196,62 @@ def test_frames_slider_and_arrow_keys(tmp_path):
                 " f[f.length - 1].frame === 3 && shown.meta.frame === 3", done))
     finally:
         driver.quit()
+
+
+def test_keys_moved_in_the_page_are_the_files_keys(tmp_path):
+    """A keyed start: its control says so with the keys around the frame; one key dragged on the
+    strip (a real mouse drag), a key set on tension at another frame with its Key button, then
+    Save: the file's keys are exactly the page's, and nothing else in it changed."""
+    shot = castle_frames(tmp_path, [1, 2, 3])
+    before = json.loads(shot.read_text())
+    before["blends"][0]["start"] = {"keys": [[1, 20.0], [3, 26.0]], "interp": "linear"}
+    shot.write_text(json.dumps(before, indent=2))
+    driver = browser(tmp_path / "profile")
+    try:
+        with tune_server(shot, "--frames", "1-3", "--threads", "2") as (url, _):
+            from selenium.webdriver.common.action_chains import ActionChains
+            from selenium.webdriver.common.by import By
+            from selenium.webdriver.common.keys import Keys
+            from selenium.webdriver.support.ui import WebDriverWait
+            driver.get(url)
+            wait_ready(driver, 1)
+            row = driver.find_element(By.ID, "b0-start-keys")
+            assert "keyed" in row.find_element(By.XPATH, "..").get_attribute("class")
+            assert "key here" in row.text and "3: 26" in row.text, row.text
+            # Drag the second key left and up on the strip.
+            strip = driver.find_element(By.ID, "strip")
+            dot = driver.execute_script("return tuneKeys.stripDot('blends[0].start', 1)")
+            size = strip.size
+            done = driver.execute_script("return window.tuneFigures.length")
+            ActionChains(driver).move_to_element_with_offset(
+                strip, dot["x"] - size["width"] / 2, dot["y"] - size["height"] / 2) \
+                .click_and_hold().move_by_offset(-100, -8).release().perform()
+            moved = driver.execute_script("return tuneKeys.keyEntry(0, 'start').keys")
+            assert moved[0] == [1, 20] and moved[1] != [3, 26], moved
+            assert 1 < moved[1][0] < 3 or moved[1][1] != 26, moved
+            WebDriverWait(driver, 60).until(lambda d: d.execute_script(
+                "return document.getElementById('status').textContent === 'ready' &&"
+                " window.tuneFigures.length > arguments[0]", done))
+            # At frame 3, a key on tension with its Key button.
+            done = driver.execute_script("return window.tuneFigures.length")
+            driver.find_element(By.TAG_NAME, "body").send_keys(Keys.ARROW_RIGHT, Keys.ARROW_RIGHT)
+            wait_frame(driver, done, 3)
+            driver.find_element(By.ID, "b0-tension-key").click()
+            assert "key here" in driver.find_element(By.ID, "b0-tension-keys").text
+            keys = driver.execute_script("return values.keys")
+            save_confirmed(driver, "tension")
+    finally:
+        driver.quit()
+    after = json.loads(shot.read_text())
+    page = {k["path"]: {"keys": k["keys"], "interp": k["interp"]} for k in keys}
+    assert set(page) == {"blends[0].start", "blends[0].tension"}, page
+    assert after["blends"][0]["start"] == page["blends[0].start"]
+    assert after["blends"][0]["tension"] == page["blends[0].tension"]
+    assert page["blends[0].tension"]["keys"][0][0] == 3
+    assert list(after) == list(before)
+    for key in before:
+        if key != "blends":
+            assert after[key] == before[key], key
+    for key, value in before["blends"][0].items():
+        if key not in ("start", "tension"):
+            assert after["blends"][0][key] == value, key

@@ -15,6 +15,7 @@
 #include "multirig/base/regular_file.h"
 #include "multirig/io/output_file.h"
 #include "multirig/pipeline/frame_outputs.h"
+#include "multirig/pipeline/frame_rigs.h"
 
 namespace multirig {
 
@@ -168,9 +169,11 @@ std::vector<std::string> split_lines(const std::string& text) {
 }  // namespace
 
 TuneSession::SaveDraft TuneSession::draft_save(const std::vector<BlendSettings>& blends,
+                                               const std::vector<ShotKey>& keys,
                                                const std::string& name) const {
     SaveDraft d;
     d.blends = blends;
+    d.keys = keys;
     d.file = file_shot_->file;
     if (!name.empty()) {
         // Save as: a bare name beside the shot file, under the output rules (docs/shot-file.md).
@@ -200,13 +203,14 @@ TuneSession::SaveDraft TuneSession::draft_save(const std::vector<BlendSettings>&
     for (size_t m = 0; m < blends.size(); ++m) {
         const json now = blend_settings_json(blends[m]), was = blend_settings_json(saved_[m]);
         for (const auto& [key, value] : now.items()) {
+            if (keyed_edit(m, key, blends[m], keys, edits, d.changed)) continue;
             if (value == was.at(key)) continue;
-            j["blends"][m][key] = value;
             edits.emplace_back(m, key, value);
             d.changed.push_back("blends[" + std::to_string(m) + "]." + key + ": " +
                                 was.at(key).dump() + " -> " + value.dump());
         }
     }
+    for (const auto& [m, key, value] : edits) j["blends"][m][key] = value;
     // The file's own bytes with only the changed values edited; should that not read back as
     // the intended JSON (it always should), the whole file laid out again instead.
     d.text = edit_blend_keys(before, edits);
@@ -218,6 +222,8 @@ TuneSession::SaveDraft TuneSession::draft_save(const std::vector<BlendSettings>&
     // The shot's own parser has the last word on what is written.
     const Shot check = parse_shot(json::parse(d.text), d.file, frame_);
     validate_shot(check, options().allow_inconsistent);
+    // Every frame of the range, its keys evaluated, as composite checks them before a run.
+    validate_shot_frames(check, frames(), options().allow_inconsistent);
     d.diff = line_diff(before, d.text);
     return d;
 }
@@ -227,6 +233,29 @@ void TuneSession::save(const SaveDraft& draft) {
     saved_ = draft.blends;
     file_shot_->file = draft.file;
     file_shot_->blends = draft.blends;
+    std::vector<ShotKey> keys = draft.keys;
+    for (const ShotKey& k : file_shot_->keys)
+        if (k.owner == KeyOwner::Rig) keys.push_back(k);
+    file_shot_->keys = keys;
+}
+
+// blends[m].key when it is keyed in the file or by the page: its edit when its keys changed
+// (the keys, or the number when the page no longer keys it); false when it is keyed by neither.
+bool TuneSession::keyed_edit(size_t m, const std::string& key, const BlendSettings& blend,
+                             const std::vector<ShotKey>& keys,
+                             std::vector<std::tuple<size_t, std::string, json>>& edits,
+                             std::vector<std::string>& changed) const {
+    const ShotKey* now = find_key(keys, KeyOwner::Blend, m, key);
+    const ShotKey* was = find_key(file_shot_->keys, KeyOwner::Blend, m, key);
+    if (!now && !was) return false;
+    if (now && was && now->curve == was->curve) return true;
+    const json value = now ? json(key_curve_json(now->curve)) : blend_settings_json(blend).at(key);
+    const json old = was ? json(key_curve_json(was->curve))
+                         : blend_settings_json(saved_.at(m)).at(key);
+    edits.emplace_back(m, key, value);
+    changed.push_back("blends[" + std::to_string(m) + "]." + key + ": " + old.dump() + " -> " +
+                      value.dump());
+    return true;
 }
 
 std::string line_diff(const std::string& before, const std::string& after) {

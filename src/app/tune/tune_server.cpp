@@ -87,7 +87,11 @@ json refusals_json(const TuneCheck& c) {
     json r = json::array();
     for (const TuneRefusal& f : c.refusals)
         r.push_back({{"field", f.field}, {"message", f.message}});
-    return {{"refusals", r}, {"analysis", c.analysis}, {"frame", c.frame}, {"rigs", c.rigs}};
+    json blends = json::array();
+    for (const BlendSettings& b : c.blends) blends.push_back(blend_settings_json(b));
+    // The values at the frame (keys evaluated) and the keys' curves for the page's strip.
+    return {{"refusals", r},   {"analysis", c.analysis}, {"frame", c.frame},
+            {"rigs", c.rigs},  {"blends", blends},       {"curves", c.curves}};
 }
 
 // The request's JSON body, or Error("request body", ...).
@@ -383,7 +387,7 @@ void TuneServer::Impl::configure_http() {
 // One handler per endpoint (tune_server.h lists them).
 void TuneServer::Impl::routes() {
     configure_http();
-    for (const char* name : {"index.html", "tune.css", "tune.js"}) {
+    for (const char* name : {"index.html", "tune.css", "tune.js", "tune_keys.js"}) {
         std::string path(1, '/');
         if (std::string_view(name) != "index.html") path += name;
         http.Get(path, [this, name](const httplib::Request&, httplib::Response& res) {
@@ -574,7 +578,7 @@ void TuneServer::Impl::post_save(const httplib::Request& req, httplib::Response&
             throw Error("save as", "give the new file's name");
         name = values["name"].get<std::string>();
     }
-    const TuneSession::SaveDraft d = session->draft_save(check.blends, name);
+    const TuneSession::SaveDraft d = session->draft_save(check.blends, check.keys, name);
     const bool confirm = values.value("confirm", false);
     if (confirm) session->save(d);
     send_json(res, {{"file", d.file},

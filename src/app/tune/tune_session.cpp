@@ -136,8 +136,13 @@ int TuneSession::preview_step() const {
 }
 
 json TuneSession::state() const {
+    // The values saved last at the current frame, and the blends' keys (the page's A/B).
+    Shot s = *file_shot_;
+    s.blends = saved_;
+    s.keys = blend_keys_of(file_shot_->keys);
     json saved = json::array();
-    for (const BlendSettings& b : saved_) saved.push_back(blend_settings_json(b));
+    for (const BlendSettings& b : shot_values_at(s, frame()).blends)
+        saved.push_back(blend_settings_json(b));
     return {{"shot", file_shot_->file},
             {"frame", frame()},
             {"frames", frames()},
@@ -148,7 +153,8 @@ json TuneSession::state() const {
             {"display", display_.description()},
             // The frame's own values (frame_rigs.h): typed, or read from its renders' headers.
             {"rigs", rigs_json(*frames_->frame_shot(frame_))},
-            {"saved", {{"blends", saved}}},
+            {"saved", {{"blends", saved}, {"keys", tune_keys_json(s.keys)}}},
+            {"keys", tune_keys_json(file_shot_->keys)},  // the rigs' too (shown, not edited)
             {"histogram", histogram(frame_)},
             {"full_ms", 1000 * full_seconds_},
             {"preview_step", preview_step()},
@@ -156,6 +162,28 @@ json TuneSession::state() const {
             // The stereo QC comes with each full-frame image (/api/render's "qc"), of the
             // values shown: none before the first.
             {"qc", nullptr}};
+}
+
+// The page's blend values at the check's frame: each keyed value from its keys (the page's, else
+// the file's), through the shot's own evaluation (shot_values_at). A bad key is a refusal.
+void TuneSession::at_frame(const json& values, const Shot& frame_shot, const std::string& root,
+                           TuneCheck& out) const {
+    try {
+        out.keys = values.contains("keys")
+                       ? parse_tune_keys(values.at("keys"), out.blends.size(), root)
+                       : blend_keys_of(file_shot_->keys);
+        Shot s = frame_shot;  // its rigs already at the frame: only the blends' keys are put in
+        s.blends = out.blends;
+        s.keys = out.keys;
+        out.blends = shot_values_at(s, out.frame).blends;
+    } catch (const Error& e) {
+        out.refusals.push_back({field_of(e.where(), file_shot_->file), e.what()});
+        return;
+    }
+    std::vector<ShotKey> all = out.keys;
+    for (const ShotKey& k : file_shot_->keys)
+        if (k.owner == KeyOwner::Rig) all.push_back(k);
+    out.curves = key_curves_json(all, frames());
 }
 
 TuneCheck TuneSession::check(const json& values) const {
@@ -195,6 +223,7 @@ TuneCheck TuneSession::check(const json& values) const {
             refuse(e);
         }
     }
+    if (out.ok()) at_frame(values, *at, root, out);
     const Camera& camera = shot_camera(*at);
     const std::vector<Rig> rigs = at->rig_list();
     try {

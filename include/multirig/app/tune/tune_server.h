@@ -18,7 +18,7 @@
 //   request in time, at most 256 held (http_gate.h): they cannot starve the page.
 //
 // The API (JSON unless said; every error a JSON {"error": message} or {"refusals": [...]}):
-//   GET  /, /tune.css, /tune.js     the page
+//   GET  /, /tune.css, /tune.js, /tune_keys.js     the page
 //   GET  /api/state                 TuneSession::state() (with the blend-key table the page
 //                                   builds its controls from) and the frame job's state
 //   Values are {blends, frame}: the frame (of the range; default the current one) they are for.

@@ -26,9 +26,11 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "multirig/app/tune/tune_frames.h"
+#include "multirig/app/tune/tune_keys.h"
 #include "multirig/pipeline/frame_session.h"
 
 namespace multirig {
@@ -54,7 +56,9 @@ struct TuneRefusal {
 
 struct TuneCheck {
     int frame = 0;                      ///< the frame they are for (the values' "frame")
-    std::vector<BlendSettings> blends;  ///< the values, when ok()
+    std::vector<BlendSettings> blends;  ///< the values at that frame (keys evaluated), when ok()
+    std::vector<ShotKey> keys;          ///< the blends' keys (the values' "keys", else the file's)
+    nlohmann::json curves;              ///< key_curves_json of every key, the rigs' included
     std::vector<TuneRefusal> refusals;
     /// analysis_json of the values (p_c(z) of each blend, the rigs' clipping planes); null when
     /// they do not parse or validate.
@@ -117,9 +121,11 @@ class TuneSession {
     /// QC figures, when they exist).
     nlohmann::json state() const;
 
-    /// Checks the page's values, {"blends": [{start, end, shape, ...}, ...], "frame": F}, as the
-    /// shot file's blends would be at frame F (default: the current frame; its camera and rigs
-    /// from its renders' headers, no rows read). Never throws on a bad value: a refusal.
+    /// Checks the page's values, {"blends": [{start, end, shape, ...}, ...], "frame": F, "keys":
+    /// [...]}, as the shot file's blends would be at frame F (default: the current frame; its
+    /// camera and rigs from its renders' headers, no rows read), each keyed value evaluated at F
+    /// from the page's keys (tune_keys.h; without "keys": the file's). Never throws on a bad
+    /// value: a refusal.
     TuneCheck check(const nlohmann::json& values) const;
 
     /// Both eyes composited with `blends` (checked) over `rows`, from the cache when these values
@@ -161,13 +167,22 @@ class TuneSession {
         std::string diff;                  ///< its lines that change ("-" old, "+" new)
         std::vector<std::string> changed;  ///< "blends[0].start: 20 -> 25"
         std::vector<BlendSettings> blends;
+        std::vector<ShotKey> keys;  ///< the blends' keys it writes
     };
     /// Save (name empty: the shot file) or Save as (a bare file name in the shot's folder,
     /// ".json", none of the shot's inputs or outputs, not an existing file): the shot file's
-    /// JSON with the blend keys that differ from saved() replaced, other keys and their order
-    /// kept, checked by parse_shot. Error(where, ...) for a refused name.
+    /// JSON with the blend keys that differ from saved() replaced, and each blend value whose
+    /// keys differ from the file's written as its keys (or as a number when no longer keyed),
+    /// other keys and their order kept, checked by parse_shot and at every frame of the range
+    /// (validate_shot_frames). Error(where, ...) for a refused name or a frame that fails.
+    /// `blends`: the values at the current frame (a keyed value's is not written as a number).
     SaveDraft draft_save(const std::vector<BlendSettings>& blends,
-                         const std::string& name = "") const;
+                         const std::vector<ShotKey>& keys, const std::string& name = "") const;
+    /// The same keeping the file's keys.
+    SaveDraft draft_save(const std::vector<BlendSettings>& blends,
+                         const std::string& name = "") const {
+        return draft_save(blends, blend_keys_of(shot().keys), name);
+    }
     /// Writes a draft (temporary file, renamed into place); its blends become saved(), and after
     /// Save as its file becomes the session's shot file.
     void save(const SaveDraft& draft);
@@ -181,6 +196,12 @@ class TuneSession {
     FloatingWidths floating_window(FrameSession& session, const Compositor& compositor,
                                    const std::string& key, const RowSubset& rows,
                                    const CancelFlag* cancel, FrameResult& result);
+    bool keyed_edit(size_t m, const std::string& key, const BlendSettings& blend,
+                    const std::vector<ShotKey>& keys,
+                    std::vector<std::tuple<size_t, std::string, nlohmann::json>>& edits,
+                    std::vector<std::string>& changed) const;
+    void at_frame(const nlohmann::json& values, const Shot& frame_shot, const std::string& root,
+                  TuneCheck& out) const;
     // A composite's image, the masks it got and the seconds of the pass that gave it (without
     // the pass that measures an "auto" floating window).
     struct Composited {

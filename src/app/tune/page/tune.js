@@ -72,12 +72,15 @@ function buildControls() {
       const id = `b${m}-${k.key}`;
       let html = `<label for="${id}">${k.key}</label>`;
       if (k.kind === 'choice') {
-        html += `<select id="${id}">${k.choices.map((c) => `<option>${c}</option>`).join('')}</select><span></span>`;
+        html += `<select id="${id}">${k.choices.map((c) => `<option>${c}</option>`).join('')}</select><span></span><span></span>`;
       } else if (k.kind === 'bool') {
-        html += `<input type="checkbox" id="${id}"><span></span>`;
+        html += `<input type="checkbox" id="${id}"><span></span><span></span>`;
       } else {
+        // A numeric value may be keyed (tune_keys.js): its Key button and its keys near here.
         html += `<input type="range" min="0" max="1000" step="1" id="${id}-slider">` +
-                `<input type="number" step="any" id="${id}">`;
+                `<input type="number" step="any" id="${id}">` +
+                `<button class="keybtn" id="${id}-key" title="Set or remove a key at this frame">&#9670;</button>` +
+                `<div class="keyinfo" id="${id}-keys"></div>`;
       }
       html += `<div class="msg" id="${id}-msg"></div>`;
       row.innerHTML = html;
@@ -102,6 +105,7 @@ function buildControls() {
           el.value = v;
           changed(e, m, k.key, v);
         });
+        $(id + '-key').addEventListener('click', () => toggleKey(m, k.key));
       }
     }
   });
@@ -123,6 +127,7 @@ function showValues() {
 
 function changed(event, m, key, value) {
   values.blends[m][key] = value;
+  if (setKeyHere(m, key, value)) { showKeys(); drawStrip(); }
   if (stash) { stash = null; showAB(); }
   update(event.timeStamp);
 }
@@ -148,6 +153,7 @@ async function update(t0 = performance.now()) {
   } catch (e) { setStatus('server unreachable: ' + e.message, 'refused'); return; }
   if (my !== seq) return;
   if (check.rigs) state.rigs = check.rigs;  // the frame's own (typed, or its renders')
+  takeKeyedValues(check);
   showRefusals(check.refusals);
   if (check.analysis) drawPlots(check.analysis);
   if (check.refusals.length) {
@@ -500,6 +506,7 @@ function stepFrame(by, t0) {
 }
 // `drawn`: the frame of the image on the page (it stays while another is read).
 function showFrame(drawn = values.frame) {
+  if (typeof drawStrip === 'function' && values.keys) { showKeys(); drawStrip(); }
   const n = state.frames.length, k = state.frames.indexOf(values.frame);
   $('frametext').textContent = `${values.frame} (${k + 1} of ${n})` +
       (drawn !== undefined && drawn !== values.frame ? `, showing ${drawn}` : '');
@@ -530,7 +537,7 @@ async function saveFlow(as) {
   $('dconfirm').disabled = true;
   let draft = null;
   const preview = async () => {
-    const body = {blends: values.blends, confirm: false};
+    const body = {blends: values.blends, keys: values.keys, frame: values.frame, confirm: false};
     if (as) body.name = $('name').value;
     const res = await post(as ? '/api/save-as' : '/api/save', body);
     const j = await res.json();
@@ -589,12 +596,15 @@ async function main() {
   state = await (await api('/api/state')).json();
   KEYS = state.blend_keys;
   saved = clone(state.saved);
-  values = Object.assign(clone(state.saved), {frame: state.frame});
+  values = Object.assign({keys: []}, clone(state.saved), {frame: state.frame});
   setupFrames();
   if (state.qc) showQc(state.qc);
   buildControls();
   setupViewport();
   setupHistogram();
+  setupStrip();
+  showKeys();
+  drawStrip();
   $('save').onclick = () => saveFlow(false);
   $('saveas').onclick = () => saveFlow(true);
   $('abbutton').onclick = toggleAB;
