@@ -160,7 +160,7 @@ def castle_frames(folder, frames):
 def test_frames_slider_and_arrow_keys(tmp_path):
     """The frame slider and the arrow keys move over --frames: each image drawn is the frame
     asked for (its meta's frame), the image changes with the frame, and the keys stop at the
-    range's ends."""
+    range's ends. The QC chart holds the frames composited, and Measure gives every frame's."""
     shot = castle_frames(tmp_path, [1, 2, 3])
     driver = browser(tmp_path / "profile")
     try:
@@ -194,6 +194,18 @@ def test_frames_slider_and_arrow_keys(tmp_path):
             WebDriverWait(driver, 60).until(lambda d: d.execute_script(
                 "const f = window.tuneFigures; return f.length > arguments[0] &&"
                 " f[f.length - 1].frame === 3 && shown.meta.frame === 3", done))
+            # The QC chart: the frames composited here have their QC; Measure gives every one.
+            WebDriverWait(driver, 60).until(lambda d: d.execute_script(
+                "const q = tuneQc.frames(); return q && q.frames.length === 3 &&"
+                " q.frames.filter(f => f.qc).length >= 2"))
+            driver.find_element(By.ID, "qcmeasure").click()
+            WebDriverWait(driver, 60).until(lambda d: d.execute_script(
+                "const q = tuneQc.frames(); return q && q.frames.every(f => f.qc &&"
+                " f.source === 'measured' && f.blends.length === 1)"))
+            assert "3 of 3 frames with QC" in driver.find_element(By.ID, "qcsource").text
+            artifacts = BUILD / "artifacts"
+            artifacts.mkdir(exist_ok=True)
+            driver.save_screenshot(str(artifacts / "tune-frames-screenshot.png"))
     finally:
         driver.quit()
 

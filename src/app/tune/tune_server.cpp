@@ -299,6 +299,8 @@ struct TuneServer::Impl {
     void get_raw(const httplib::Request& req, httplib::Response& res);
     void post_save(const httplib::Request& req, httplib::Response& res, bool as);
     void post_composite_frame(httplib::Response& res);
+    void post_qc(const httplib::Request& req, httplib::Response& res);
+    void post_qc_measure(const httplib::Request& req, httplib::Response& res);
     // post_render's steps.
     std::optional<RenderedFrame> composite_newest(const TuneCheck& check, TuneView view,
                                                   int step, httplib::Response& res);
@@ -387,7 +389,7 @@ void TuneServer::Impl::configure_http() {
 // One handler per endpoint (tune_server.h lists them).
 void TuneServer::Impl::routes() {
     configure_http();
-    for (const char* name : {"index.html", "tune.css", "tune.js", "tune_keys.js"}) {
+    for (const char* name : {"index.html", "tune.css", "tune.js", "tune_keys.js", "tune_qc.js"}) {
         std::string path(1, '/');
         if (std::string_view(name) != "index.html") path += name;
         http.Get(path, [this, name](const httplib::Request&, httplib::Response& res) {
@@ -404,6 +406,8 @@ void TuneServer::Impl::routes() {
     http.Post("/api/save-as", [this](Req req, Res res) { post_save(req, res, true); });
     http.Post("/api/composite-frame", [this](Req, Res res) { post_composite_frame(res); });
     http.Get("/api/job", [this](Req, Res res) { send_json(res, job_json()); });
+    http.Post("/api/qc", [this](Req req, Res res) { post_qc(req, res); });
+    http.Post("/api/qc-measure", [this](Req req, Res res) { post_qc_measure(req, res); });
 }
 
 void TuneServer::Impl::get_page_file(const char* name, httplib::Response& res) const {
@@ -586,6 +590,43 @@ void TuneServer::Impl::post_save(const httplib::Request& req, httplib::Response&
                     {"changed", d.changed},
                     {"saved", confirm},
                     {"state", session->state()}});
+}
+
+// The QC chart's points for the page's values (tune_qc.h): nothing composited.
+void TuneServer::Impl::post_qc(const httplib::Request& req, httplib::Response& res) {
+    const json values = body_json(req);
+    std::lock_guard lock(state_mutex);
+    const TuneCheck check = session->check(values);
+    if (!check.ok()) return send_json(res, refusals_json(check), 422);
+    send_json(res, tune_qc_json(session->qc_frames(check.blends, check.keys), session->shot().qc));
+}
+
+// Every frame of the chart composited in whole with the page's values (their QC measured), one
+// after another as renders are: a newer change cancels it (409). Then the frame shown is the
+// current one again (its neighbours are what the loader keeps).
+void TuneServer::Impl::post_qc_measure(const httplib::Request& req, httplib::Response& res) {
+    json values = body_json(req);
+    std::vector<int> frames;
+    TuneCheck shown;
+    {
+        std::lock_guard lock(state_mutex);
+        shown = session->check(values);
+        frames = session->qc_chart_frames();
+    }
+    if (!shown.ok()) return send_json(res, refusals_json(shown), 422);
+    if (job_running) return send_error(res, 503, "busy: the frame job is compositing");
+    for (const int frame : frames) {
+        values["frame"] = frame;
+        TuneCheck at;
+        {
+            std::lock_guard lock(state_mutex);
+            at = session->check(values);
+        }
+        if (at.ok() && !composite_newest(at, TuneView::Left, 1, res)) return;
+    }
+    std::lock_guard lock(state_mutex);
+    session->focus(shown.frame);
+    send_json(res, tune_qc_json(session->qc_frames(shown.blends, shown.keys), session->shot().qc));
 }
 
 void TuneServer::Impl::post_composite_frame(httplib::Response& res) {

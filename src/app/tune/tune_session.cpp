@@ -125,6 +125,12 @@ TuneSession::~TuneSession() = default;
 int TuneSession::width() const { return width_; }
 int TuneSession::height() const { return height_; }
 
+void TuneSession::focus(int frame) {
+    if (!frames_->in_range(frame)) return;
+    frame_ = frame;
+    frames_->focus(frame);
+}
+
 json TuneSession::histogram(int frame) const {
     std::lock_guard lock(histogram_mutex_);
     const auto h = histograms_.find(frame);
@@ -339,6 +345,11 @@ void TuneSession::remember(int frame, const std::string& key, const Composited& 
         if (!histograms_.count(frame)) {
             if (histograms_.size() >= 256) histograms_.clear();
             histograms_[frame] = depth_histogram(*c.images);
+        }
+        // The QC chart's (a few KiB a frame: bounded as the chart's frames are).
+        if (c.images->result.qc) {
+            if (measured_.size() >= 4096) measured_.clear();
+            measured_[frame] = *c.images->result.qc;
         }
     }
     cache_.insert(cache_.begin(), {key, c.images, c.window});

@@ -18,7 +18,7 @@
 //   request in time, at most 256 held (http_gate.h): they cannot starve the page.
 //
 // The API (JSON unless said; every error a JSON {"error": message} or {"refusals": [...]}):
-//   GET  /, /tune.css, /tune.js, /tune_keys.js     the page
+//   GET  /, /tune.css, /tune.js, /tune_keys.js, /tune_qc.js   the page
 //   GET  /api/state                 TuneSession::state() (with the blend-key table the page
 //                                   builds its controls from) and the frame job's state
 //   Values are {blends, frame}: the frame (of the range; default the current one) they are for.
@@ -40,6 +40,11 @@
 //   POST /api/save-as   {blends, name, confirm}    the same, to a new file beside the shot
 //   POST /api/composite-frame                      starts the frame job (frame_job.h, stamped)
 //   GET  /api/job                   {state: idle|running|done|failed, done, total, message}
+//   POST /api/qc        {blends, frame, keys}   the QC chart's points (tune_qc.h): each frame's
+//        QC (this session's composites, else its current stamp) and the blends at it
+//   POST /api/qc-measure {blends, frame, keys}  every frame of the chart composited in whole
+//        with these values first (their QC measured), then the same; 409 when a newer change
+//        cancels it
 #pragma once
 
 #include <memory>

@@ -31,6 +31,7 @@
 
 #include "multirig/app/tune/tune_frames.h"
 #include "multirig/app/tune/tune_keys.h"
+#include "multirig/app/tune/tune_qc.h"
 #include "multirig/pipeline/frame_session.h"
 
 namespace multirig {
@@ -110,7 +111,9 @@ class TuneSession {
     double full_seconds() const { return full_seconds_; }
     /// The preview's row step: about kPreviewSeconds of compositing, in [1, kPreviewMaxStep].
     int preview_step() const;
-    static constexpr double kPreviewSeconds = 0.04;
+    // 30 ms: with the preview's encoding, sending and drawing (about 15 ms at 2048x858) its
+    // first image is within 50 ms of the change (docs/benchmarks.md, "tune").
+    static constexpr double kPreviewSeconds = 0.03;
     static constexpr int kPreviewMaxStep = 32;
 
     /// The page's description of the session: shot file, frame, the frames of the range and
@@ -149,6 +152,15 @@ class TuneSession {
     /// The depth histogram of `frame` (as state()'s), from its first whole composite; null
     /// before it.
     nlohmann::json histogram(int frame) const;
+    /// Makes `frame` the current frame (what the loader keeps) without compositing it.
+    void focus(int frame);
+
+    /// The frames of the QC chart: the range, or 400 of it spread evenly.
+    std::vector<int> qc_chart_frames() const;
+    /// The chart's points (tune_qc.h): each frame's QC (this session's last whole frame there,
+    /// else its current stamp) and the blends at it from `blends` and their `keys` (a check's).
+    std::vector<TuneQcFrame> qc_frames(const std::vector<BlendSettings>& blends,
+                                       const std::vector<ShotKey>& keys) const;
     /// `blends` with every shape hard (the traditional cut at mid-blend, design.md 3.1).
     static std::vector<BlendSettings> hard_cut(std::vector<BlendSettings> blends);
 
@@ -200,6 +212,9 @@ class TuneSession {
                     const std::vector<ShotKey>& keys,
                     std::vector<std::tuple<size_t, std::string, nlohmann::json>>& edits,
                     std::vector<std::string>& changed) const;
+    void frame_qc(int frame, TuneQcFrame& out) const;
+    void frame_blends(int frame, const std::vector<BlendSettings>& blends,
+                      const std::vector<ShotKey>& keys, TuneQcFrame& out) const;
     void at_frame(const nlohmann::json& values, const Shot& frame_shot, const std::string& root,
                   TuneCheck& out) const;
     // A composite's image, the masks it got and the seconds of the pass that gave it (without
@@ -224,8 +239,9 @@ class TuneSession {
     std::vector<Cached> cache_;  // most recent first, at most kTuneCachedImages
     double full_seconds_ = 0;
     FloatingWidths last_window_;  // the masks of the last whole frame
-    mutable std::mutex histogram_mutex_;
+    mutable std::mutex histogram_mutex_;        // histograms_ and measured_
     std::map<int, nlohmann::json> histograms_;  // of each frame's first whole composite
+    std::map<int, FrameQc> measured_;           // the QC of each frame's last whole composite
 };
 
 /// The lines of `after` that differ from `before`, as a unified-style listing ("-" / "+" lines

@@ -179,6 +179,7 @@ async function update(t0 = performance.now()) {
   }
   window.tuneFigures.push(figure);
   setStatus('ready', 'ready');
+  refreshQcChart();  // this frame's QC is now the values shown
 }
 
 async function render(step, my) {
@@ -603,6 +604,7 @@ async function main() {
   setupViewport();
   setupHistogram();
   setupStrip();
+  setupQcChart();
   showKeys();
   drawStrip();
   $('save').onclick = () => saveFlow(false);
