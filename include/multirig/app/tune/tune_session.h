@@ -111,9 +111,10 @@ class TuneSession {
     double full_seconds() const { return full_seconds_; }
     /// The preview's row step: about kPreviewSeconds of compositing, in [1, kPreviewMaxStep].
     int preview_step() const;
-    // 30 ms: with the preview's encoding, sending and drawing (about 15 ms at 2048x858) its
-    // first image is within 50 ms of the change (docs/benchmarks.md, "tune").
-    static constexpr double kPreviewSeconds = 0.03;
+    // 25 ms: with the preview's sending, decoding and the browser's next paint (about 20 ms at
+    // 2048x858) its first image is within 50 ms of the change (docs/benchmarks.md, "Frames").
+    // The price is coarser rows (every 6th to 8th at 2048x858 on two cores).
+    static constexpr double kPreviewSeconds = 0.025;
     static constexpr int kPreviewMaxStep = 32;
 
     /// The page's description of the session: shot file, frame, the frames of the range and

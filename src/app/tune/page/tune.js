@@ -146,7 +146,12 @@ function showRefusals(refusals) {
 async function update(t0 = performance.now()) {
   const my = ++seq;
   const figure = {start: values.blends[0].start, frame: values.frame};
-  setStatus('checking', 'busy');
+  setStatus('preview', 'busy');
+  const steps = state.preview_step > 1 ? ['auto', 1] : [1];
+  // The first image is asked for beside the check, not after it: the server checks a render's
+  // values itself (a refused value is a 422 with the same refusals), so the preview does not
+  // wait for the check's round trip.
+  const first = render(steps[0], my).catch(() => null);
   let check;
   try {
     check = await (await post('/api/check', values)).json();
@@ -160,10 +165,9 @@ async function update(t0 = performance.now()) {
     setStatus('refused: the last good image stays', 'refused');
     return;
   }
-  const steps = state.preview_step > 1 ? ['auto', 1] : [1];
-  for (const step of steps) {
+  for (const [i, step] of steps.entries()) {
     setStatus(step === 1 ? 'compositing the full frame' : 'preview', 'busy');
-    const r = await render(step, my);
+    const r = await (i === 0 ? first : render(step, my));
     if (!r) return;  // superseded by a newer change, or refused
     const td = performance.now();
     await drawImage(r);
