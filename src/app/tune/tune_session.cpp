@@ -117,7 +117,7 @@ TuneSession::TuneSession(const std::string& shot_file, std::vector<int> frames, 
     height_ = camera.height;
     display_ = options.display ? *options.display : DisplayTransform::open(file_shot_->output.ocio);
     saved_ = file_shot_->blends;
-    composite(frame, saved_, {}, options.cancel);
+    composite(frame, saved_at(frame), {}, options.cancel);
 }
 
 TuneSession::~TuneSession() = default;
@@ -141,14 +141,17 @@ int TuneSession::preview_step() const {
     return std::clamp(int(std::ceil(full_seconds_ / kPreviewSeconds)), 1, kPreviewMaxStep);
 }
 
-json TuneSession::state() const {
-    // The values saved last at the current frame, and the blends' keys (the page's A/B).
+std::vector<BlendSettings> TuneSession::saved_at(int frame) const {
     Shot s = *file_shot_;
     s.blends = saved_;
     s.keys = blend_keys_of(file_shot_->keys);
+    return shot_values_at(s, frame).blends;
+}
+
+json TuneSession::state() const {
+    // The values saved last at the current frame, and the blends' keys (the page's A/B).
     json saved = json::array();
-    for (const BlendSettings& b : shot_values_at(s, frame()).blends)
-        saved.push_back(blend_settings_json(b));
+    for (const BlendSettings& b : saved_at(frame())) saved.push_back(blend_settings_json(b));
     return {{"shot", file_shot_->file},
             {"frame", frame()},
             {"frames", frames()},
@@ -159,7 +162,8 @@ json TuneSession::state() const {
             {"display", display_.description()},
             // The frame's own values (frame_rigs.h): typed, or read from its renders' headers.
             {"rigs", rigs_json(*frames_->frame_shot(frame_))},
-            {"saved", {{"blends", saved}, {"keys", tune_keys_json(s.keys)}}},
+            {"saved",
+             {{"blends", saved}, {"keys", tune_keys_json(blend_keys_of(file_shot_->keys))}}},
             {"keys", tune_keys_json(file_shot_->keys)},  // the rigs' too (shown, not edited)
             {"histogram", histogram(frame_)},
             {"full_ms", 1000 * full_seconds_},

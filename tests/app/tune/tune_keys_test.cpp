@@ -65,6 +65,8 @@ TEST_F(TuneKeysTest, TheFilesKeysAreEvaluatedAtTheFrame) {
     ASSERT_EQ(state["keys"].size(), 1u);
     EXPECT_EQ(state["keys"][0]["path"], "blends[0].start");
     EXPECT_EQ(state["saved"]["blends"][0]["start"], 23.0);  // halfway
+    EXPECT_EQ(session.saved_at(3)[0].start, 26.0);
+    EXPECT_EQ(session.saved()[0].start, 23.0);  // at the frame tune opened at
     for (const int frame : {1, 2, 3}) {
         const TuneCheck c = session.check(page_values(session, frame));
         ASSERT_TRUE(c.ok()) << frame;

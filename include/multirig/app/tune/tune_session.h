@@ -104,8 +104,10 @@ class TuneSession {
     int width() const;
     int height() const;
     const FrameJobOptions& options() const { return options_; }
-    /// The blends as saved last (the file's).
+    /// The blends as saved last (the file's; a keyed value at the frame tune opened at).
     const std::vector<BlendSettings>& saved() const { return saved_; }
+    /// The same at `frame`, its keys evaluated (what the page shows as saved there).
+    std::vector<BlendSettings> saved_at(int frame) const;
     /// Seconds the last whole-frame composite took, without the pass that measures an "auto"
     /// floating window (a preview never measures): what the preview's row step is made from.
     double full_seconds() const { return full_seconds_; }
