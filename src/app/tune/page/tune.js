@@ -10,7 +10,7 @@ const $ = (id) => document.getElementById(id);
 let KEYS = [];
 
 let state = null;        // /api/state
-let values = null;       // {blends: [...]}: what the controls say
+let values = null;       // {blends: [...], frame}: what the controls say, at the frame shown
 let saved = null;        // the values saved last
 let stash = null;        // A/B: the values put aside while B shows the saved ones
 let view = 'anaglyph';
@@ -72,12 +72,15 @@ function buildControls() {
       const id = `b${m}-${k.key}`;
       let html = `<label for="${id}">${k.key}</label>`;
       if (k.kind === 'choice') {
-        html += `<select id="${id}">${k.choices.map((c) => `<option>${c}</option>`).join('')}</select><span></span>`;
+        html += `<select id="${id}">${k.choices.map((c) => `<option>${c}</option>`).join('')}</select><span></span><span></span>`;
       } else if (k.kind === 'bool') {
-        html += `<input type="checkbox" id="${id}"><span></span>`;
+        html += `<input type="checkbox" id="${id}"><span></span><span></span>`;
       } else {
+        // A numeric value may be keyed (tune_keys.js): its Key button and its keys near here.
         html += `<input type="range" min="0" max="1000" step="1" id="${id}-slider">` +
-                `<input type="number" step="any" id="${id}">`;
+                `<input type="number" step="any" id="${id}">` +
+                `<button class="keybtn" id="${id}-key" title="Set or remove a key at this frame">&#9670;</button>` +
+                `<div class="keyinfo" id="${id}-keys"></div>`;
       }
       html += `<div class="msg" id="${id}-msg"></div>`;
       row.innerHTML = html;
@@ -102,6 +105,7 @@ function buildControls() {
           el.value = v;
           changed(e, m, k.key, v);
         });
+        $(id + '-key').addEventListener('click', () => toggleKey(m, k.key));
       }
     }
   });
@@ -123,6 +127,7 @@ function showValues() {
 
 function changed(event, m, key, value) {
   values.blends[m][key] = value;
+  if (setKeyHere(m, key, value)) { showKeys(); drawStrip(); }
   if (stash) { stash = null; showAB(); }
   update(event.timeStamp);
 }
@@ -140,23 +145,29 @@ function showRefusals(refusals) {
 // ---- one change: check, a preview of every k-th row, then the full frame -------------------
 async function update(t0 = performance.now()) {
   const my = ++seq;
-  const figure = {start: values.blends[0].start};
-  setStatus('checking', 'busy');
+  const figure = {start: values.blends[0].start, frame: values.frame};
+  setStatus('preview', 'busy');
+  const steps = state.preview_step > 1 ? ['auto', 1] : [1];
+  // The first image is asked for beside the check, not after it: the server checks a render's
+  // values itself (a refused value is a 422 with the same refusals), so the preview does not
+  // wait for the check's round trip.
+  const first = render(steps[0], my).catch(() => null);
   let check;
   try {
     check = await (await post('/api/check', values)).json();
   } catch (e) { setStatus('server unreachable: ' + e.message, 'refused'); return; }
   if (my !== seq) return;
+  if (check.rigs) state.rigs = check.rigs;  // the frame's own (typed, or its renders')
+  takeKeyedValues(check);
   showRefusals(check.refusals);
   if (check.analysis) drawPlots(check.analysis);
   if (check.refusals.length) {
     setStatus('refused: the last good image stays', 'refused');
     return;
   }
-  const steps = state.preview_step > 1 ? ['auto', 1] : [1];
-  for (const step of steps) {
+  for (const [i, step] of steps.entries()) {
     setStatus(step === 1 ? 'compositing the full frame' : 'preview', 'busy');
-    const r = await render(step, my);
+    const r = await (i === 0 ? first : render(step, my));
     if (!r) return;  // superseded by a newer change, or refused
     const td = performance.now();
     await drawImage(r);
@@ -172,6 +183,7 @@ async function update(t0 = performance.now()) {
   }
   window.tuneFigures.push(figure);
   setStatus('ready', 'ready');
+  refreshQcChart();  // this frame's QC is now the values shown
 }
 
 async function render(step, my) {
@@ -207,6 +219,8 @@ async function drawImage(r) {
   } else {
     ctx.putImageData(new ImageData(new Uint8ClampedArray(bytes), meta.width, meta.height), 0, 0);
   }
+  if (meta.histogram) { state.histogram = meta.histogram; drawHistogram(); }
+  showFrame(meta.frame);
   const sbs = meta.view === 'sbs';
   shown = {canvas: c, meta, frameWidth: meta.frame_width * (sbs && view !== 'wiggle' ? 2 : 1),
            frameHeight: meta.frame_height};
@@ -473,6 +487,38 @@ function setupHistogram() {
   window.addEventListener('mouseup', () => { drag = null; });
 }
 
+// ---- frames: the slider and the arrow keys over the shot's range -----------------------------
+// A frame switch is a change like any other: the values go with their frame, the server reads
+// a frame it does not keep in the background, and the image shown stays until the new one comes.
+function setupFrames() {
+  const slider = $('frameslider');
+  slider.max = state.frames.length - 1;
+  slider.value = state.frames.indexOf(values.frame);
+  $('framebar').hidden = state.frames.length < 2;
+  slider.addEventListener('input', (e) => setFrame(state.frames[Number(slider.value)], e.timeStamp));
+  showFrame();
+}
+function setFrame(frame, t0 = performance.now()) {
+  if (frame === values.frame || !state.frames.includes(frame)) return;
+  values.frame = frame;
+  $('frameslider').value = state.frames.indexOf(frame);
+  showFrame(shown && shown.meta.frame);
+  update(t0);
+}
+function stepFrame(by, t0) {
+  const k = state.frames.indexOf(values.frame) + by;
+  if (k >= 0 && k < state.frames.length) setFrame(state.frames[k], t0);
+}
+// `drawn`: the frame of the image on the page (it stays while another is read).
+function showFrame(drawn = values.frame) {
+  if (typeof drawStrip === 'function' && values.keys) { showKeys(); drawStrip(); }
+  const n = state.frames.length, k = state.frames.indexOf(values.frame);
+  $('frametext').textContent = `${values.frame} (${k + 1} of ${n})` +
+      (drawn !== undefined && drawn !== values.frame ? `, showing ${drawn}` : '');
+  $('shot').textContent = `${state.shot}, frame ${values.frame}, ${state.width}x${state.height}`;
+}
+window.tuneSetFrame = setFrame;
+
 // ---- A/B, Save, Save as, Composite frame ----------------------------------------------------
 function showAB() {
   const ab = $('ab');
@@ -480,8 +526,8 @@ function showAB() {
   ab.className = stash ? 'ab b' : 'ab';
 }
 function toggleAB() {
-  if (stash) { values = stash; stash = null; }
-  else { stash = values; values = clone(saved); }
+  if (stash) { values = Object.assign(stash, {frame: values.frame}); stash = null; }
+  else { stash = values; values = Object.assign(clone(saved), {frame: values.frame}); }
   showAB();
   showValues();
   update();
@@ -496,7 +542,7 @@ async function saveFlow(as) {
   $('dconfirm').disabled = true;
   let draft = null;
   const preview = async () => {
-    const body = {blends: values.blends, confirm: false};
+    const body = {blends: values.blends, keys: values.keys, frame: values.frame, confirm: false};
     if (as) body.name = $('name').value;
     const res = await post(as ? '/api/save-as' : '/api/save', body);
     const j = await res.json();
@@ -521,7 +567,7 @@ async function saveFlow(as) {
     if (res.status !== 200) { setStatus(j.error || 'not saved', 'refused'); return; }
     state = Object.assign(state, j.state);
     saved = clone(state.saved);
-    $('shot').textContent = `${state.shot}, frame ${state.frame}, ${state.width}x${state.height}`;
+    showFrame();
     setStatus('saved ' + j.file, 'ready');
   };
 }
@@ -555,18 +601,27 @@ async function main() {
   state = await (await api('/api/state')).json();
   KEYS = state.blend_keys;
   saved = clone(state.saved);
-  values = clone(state.saved);
-  $('shot').textContent = `${state.shot}, frame ${state.frame}, ${state.width}x${state.height}`;
+  values = Object.assign({keys: []}, clone(state.saved), {frame: state.frame});
+  setupFrames();
   if (state.qc) showQc(state.qc);
   buildControls();
   setupViewport();
   setupHistogram();
+  setupStrip();
+  setupQcChart();
+  showKeys();
+  drawStrip();
   $('save').onclick = () => saveFlow(false);
   $('saveas').onclick = () => saveFlow(true);
   $('abbutton').onclick = toggleAB;
   $('frame').onclick = compositeFrame;
   window.addEventListener('keydown', (e) => {
-    if ((e.key === 'b' || e.key === 'B') && !/INPUT|SELECT|TEXTAREA/.test(e.target.tagName)) toggleAB();
+    if (/INPUT|SELECT|TEXTAREA/.test(e.target.tagName)) return;
+    if (e.key === 'b' || e.key === 'B') toggleAB();
+    if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
+      e.preventDefault();
+      stepFrame(e.key === 'ArrowLeft' ? -1 : 1, e.timeStamp);
+    }
   });
   update();
 }

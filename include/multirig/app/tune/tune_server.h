@@ -18,16 +18,19 @@
 //   request in time, at most 256 held (http_gate.h): they cannot starve the page.
 //
 // The API (JSON unless said; every error a JSON {"error": message} or {"refusals": [...]}):
-//   GET  /, /tune.css, /tune.js     the page
+//   GET  /, /tune.css, /tune.js, /tune_keys.js, /tune_qc.js   the page
 //   GET  /api/state                 TuneSession::state() (with the blend-key table the page
 //                                   builds its controls from) and the frame job's state
-//   POST /api/check     {blends}    {"refusals": [{field, message}], "analysis": analyze's JSON}
-//   POST /api/render?view=V&step=S&format=F   {blends}
+//   Values are {blends, frame}: the frame (of the range; default the current one) they are for.
+//   POST /api/check     {blends, frame}   {"refusals": [{field, message}], "analysis": analyze's
+//        JSON, "frame", "rigs": the frame's rigs}
+//   POST /api/render?view=V&step=S&format=F   {blends, frame}
 //        the view (tune_session.h) of a composite of every S-th row (S: a number, or "auto",
 //        the session's preview step), each S columns averaged: bytes, F = png (zlib level 1,
-//        the default) or rgba (raw 8-bit RGBA); its X-Multirig-Meta header holds {gen, view, step,
+//        the default) or rgba (raw 8-bit RGBA); its X-Multirig-Meta header holds {gen, frame, view, step,
 //        width, height, frame_width, frame_height, composite_ms, encode_ms, last_send: {gen, step,
-//        ms} (the last image whose sending finished), parallax_max, warnings, qc}; 422 with the
+//        ms} (the last image whose sending finished), parallax_max, warnings, qc, histogram (the
+//        frame's, with a full frame)}; a frame not kept is read first (tune_frames.h); 422 with the
 //        refusals for a refused value, 409 when superseded or cancelled, 503 while the frame job
 //        runs
 //   GET  /api/raw?eye=left|right    the last whole-frame composite of the page's values: the
@@ -37,6 +40,11 @@
 //   POST /api/save-as   {blends, name, confirm}    the same, to a new file beside the shot
 //   POST /api/composite-frame                      starts the frame job (frame_job.h, stamped)
 //   GET  /api/job                   {state: idle|running|done|failed, done, total, message}
+//   POST /api/qc        {blends, frame, keys}   the QC chart's points (tune_qc.h): each frame's
+//        QC (this session's composites, else its current stamp) and the blends at it
+//   POST /api/qc-measure {blends, frame, keys}  every frame of the chart composited in whole
+//        with these values first (their QC measured), then the same; 409 when a newer change
+//        cancels it
 #pragma once
 
 #include <memory>
@@ -44,7 +52,7 @@
 #include <string_view>
 
 #include "multirig/app/http_gate.h"
-#include "multirig/app/tune_session.h"
+#include "multirig/app/tune/tune_session.h"
 
 namespace multirig {
 

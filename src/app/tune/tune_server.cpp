@@ -1,4 +1,4 @@
-#include "multirig/app/tune_server.h"
+#include "multirig/app/tune/tune_server.h"
 
 #include <arpa/inet.h>
 #include <httplib.h>
@@ -18,7 +18,7 @@
 #include <thread>
 
 #include "multirig/app/http_gate.h"
-#include "multirig/app/tune_page.h"
+#include "multirig/app/tune/tune_page.h"
 #include "multirig/base/error.h"
 #include "multirig/base/json.h"
 #include "multirig/io/png_writer.h"
@@ -87,7 +87,11 @@ json refusals_json(const TuneCheck& c) {
     json r = json::array();
     for (const TuneRefusal& f : c.refusals)
         r.push_back({{"field", f.field}, {"message", f.message}});
-    return {{"refusals", r}, {"analysis", c.analysis}};
+    json blends = json::array();
+    for (const BlendSettings& b : c.blends) blends.push_back(blend_settings_json(b));
+    // The values at the frame (keys evaluated) and the keys' curves for the page's strip.
+    return {{"refusals", r},   {"analysis", c.analysis}, {"frame", c.frame},
+            {"rigs", c.rigs},  {"blends", blends},       {"curves", c.curves}};
 }
 
 // The request's JSON body, or Error("request body", ...).
@@ -247,6 +251,7 @@ struct RenderRequest {
 // A composite for the page, with its generation and time.
 struct RenderedFrame {
     uint64_t gen = 0;
+    int frame = 0;
     std::shared_ptr<const FrameImages> images, hard;  // hard: Difference's hard cut
     double composite_ms = 0;
 };
@@ -294,10 +299,11 @@ struct TuneServer::Impl {
     void get_raw(const httplib::Request& req, httplib::Response& res);
     void post_save(const httplib::Request& req, httplib::Response& res, bool as);
     void post_composite_frame(httplib::Response& res);
+    void post_qc(const httplib::Request& req, httplib::Response& res);
+    void post_qc_measure(const httplib::Request& req, httplib::Response& res);
     // post_render's steps.
-    std::optional<RenderedFrame> composite_newest(const std::vector<BlendSettings>& blends,
-                                                  TuneView view, int step,
-                                                  httplib::Response& res);
+    std::optional<RenderedFrame> composite_newest(const TuneCheck& check, TuneView view,
+                                                  int step, httplib::Response& res);
     void send_image(const RenderRequest& request, const RenderedFrame& frame,
                     httplib::Response& res);
     json job_json() {
@@ -383,7 +389,7 @@ void TuneServer::Impl::configure_http() {
 // One handler per endpoint (tune_server.h lists them).
 void TuneServer::Impl::routes() {
     configure_http();
-    for (const char* name : {"index.html", "tune.css", "tune.js"}) {
+    for (const char* name : {"index.html", "tune.css", "tune.js", "tune_keys.js", "tune_qc.js"}) {
         std::string path(1, '/');
         if (std::string_view(name) != "index.html") path += name;
         http.Get(path, [this, name](const httplib::Request&, httplib::Response& res) {
@@ -400,6 +406,8 @@ void TuneServer::Impl::routes() {
     http.Post("/api/save-as", [this](Req req, Res res) { post_save(req, res, true); });
     http.Post("/api/composite-frame", [this](Req, Res res) { post_composite_frame(res); });
     http.Get("/api/job", [this](Req, Res res) { send_json(res, job_json()); });
+    http.Post("/api/qc", [this](Req req, Res res) { post_qc(req, res); });
+    http.Post("/api/qc-measure", [this](Req req, Res res) { post_qc_measure(req, res); });
 }
 
 void TuneServer::Impl::get_page_file(const char* name, httplib::Response& res) const {
@@ -459,15 +467,20 @@ void TuneServer::Impl::post_render(const httplib::Request& req, httplib::Respons
     }
     if (!check.ok()) return send_json(res, refusals_json(check), 422);
     if (job_running) return send_error(res, 503, "busy: the frame job is compositing");
-    if (const auto frame = composite_newest(check.blends, r.view, r.step, res))
+    if (const auto frame = composite_newest(check, r.view, r.step, res))
         send_image(r, *frame, res);
 }
 
 // The composite of the newest values: a newer change cancels the one in flight, and one
 // superseded while it waited is not run (409 for either).
-std::optional<RenderedFrame> TuneServer::Impl::composite_newest(
-    const std::vector<BlendSettings>& blends, TuneView view, int step, httplib::Response& res) {
+// A frame not kept is read first (tune_frames.h), under the same flag: a newer change cancels
+// the wait as well.
+std::optional<RenderedFrame> TuneServer::Impl::composite_newest(const TuneCheck& check,
+                                                                TuneView view, int step,
+                                                                httplib::Response& res) {
+    const std::vector<BlendSettings>& blends = check.blends;
     RenderedFrame out;
+    out.frame = check.frame;
     out.gen = ++generation;
     {
         std::lock_guard lock(flight_mutex);
@@ -487,9 +500,9 @@ std::optional<RenderedFrame> TuneServer::Impl::composite_newest(
     bool cancelled = false;
     const auto tc = Clock::now();
     try {
-        out.images = session->composite(blends, rows, &mine);
+        out.images = session->composite(out.frame, blends, rows, &mine);
         if (view == TuneView::Difference)
-            out.hard = session->composite(TuneSession::hard_cut(blends), rows, &mine);
+            out.hard = session->composite(out.frame, TuneSession::hard_cut(blends), rows, &mine);
         if (rows.all()) current = out.images;
     } catch (const Cancelled&) {
         cancelled = true;
@@ -518,6 +531,9 @@ void TuneServer::Impl::send_image(const RenderRequest& r, const RenderedFrame& f
     const double encode_ms = ms_since(te);
     const FrameResult& result = frame.images->result;
     const json meta{{"gen", frame.gen},
+                    {"frame", frame.frame},
+                    // The frame's depth histogram comes with its whole frames.
+                    {"histogram", r.step == 1 ? session->histogram(frame.frame) : nullptr},
                     {"view", to_string(r.view)},
                     {"format", r.format},
                     {"step", r.step},
@@ -566,7 +582,7 @@ void TuneServer::Impl::post_save(const httplib::Request& req, httplib::Response&
             throw Error("save as", "give the new file's name");
         name = values["name"].get<std::string>();
     }
-    const TuneSession::SaveDraft d = session->draft_save(check.blends, name);
+    const TuneSession::SaveDraft d = session->draft_save(check.blends, check.keys, name);
     const bool confirm = values.value("confirm", false);
     if (confirm) session->save(d);
     send_json(res, {{"file", d.file},
@@ -574,6 +590,43 @@ void TuneServer::Impl::post_save(const httplib::Request& req, httplib::Response&
                     {"changed", d.changed},
                     {"saved", confirm},
                     {"state", session->state()}});
+}
+
+// The QC chart's points for the page's values (tune_qc.h): nothing composited.
+void TuneServer::Impl::post_qc(const httplib::Request& req, httplib::Response& res) {
+    const json values = body_json(req);
+    std::lock_guard lock(state_mutex);
+    const TuneCheck check = session->check(values);
+    if (!check.ok()) return send_json(res, refusals_json(check), 422);
+    send_json(res, tune_qc_json(session->qc_frames(check.blends, check.keys), session->shot().qc));
+}
+
+// Every frame of the chart composited in whole with the page's values (their QC measured), one
+// after another as renders are: a newer change cancels it (409). Then the frame shown is the
+// current one again (its neighbours are what the loader keeps).
+void TuneServer::Impl::post_qc_measure(const httplib::Request& req, httplib::Response& res) {
+    json values = body_json(req);
+    std::vector<int> frames;
+    TuneCheck shown;
+    {
+        std::lock_guard lock(state_mutex);
+        shown = session->check(values);
+        frames = session->qc_chart_frames();
+    }
+    if (!shown.ok()) return send_json(res, refusals_json(shown), 422);
+    if (job_running) return send_error(res, 503, "busy: the frame job is compositing");
+    for (const int frame : frames) {
+        values["frame"] = frame;
+        TuneCheck at;
+        {
+            std::lock_guard lock(state_mutex);
+            at = session->check(values);
+        }
+        if (at.ok() && !composite_newest(at, TuneView::Left, 1, res)) return;
+    }
+    std::lock_guard lock(state_mutex);
+    session->focus(shown.frame);
+    send_json(res, tune_qc_json(session->qc_frames(shown.blends, shown.keys), session->shot().qc));
 }
 
 void TuneServer::Impl::post_composite_frame(httplib::Response& res) {
@@ -590,16 +643,17 @@ void TuneServer::Impl::post_composite_frame(httplib::Response& res) {
     }
     job_done = 0;
     job_total = session->height();
-    job = std::thread([this, file] {
+    const int frame = session->frame();  // the frame shown when it was asked for
+    job = std::thread([this, file, frame] {
         json out;
         try {
             // The shot as saved: the stamp records its file (frame_stamp.h).
             std::lock_guard lock(composite_mutex);
-            const Shot shot = load_shot(file, session->frame());
+            const Shot shot = load_shot(file, frame);
             FrameJobOptions o = session->options();
             o.stamp = true;
             o.progress = [this](int done, int total) { job_done = done, job_total = total; };
-            const FrameResult r = run_frame(shot, session->frame(), o);
+            const FrameResult r = run_frame(shot, frame, o);
             out = {{"state", "done"},
                    {"written", r.written},
                    {"warnings", r.warnings},
