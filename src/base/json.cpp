@@ -33,9 +33,10 @@ namespace {
 // The parser's events are followed with a stack of open objects and arrays, to name the key's
 // JSON path ("rigs[1].name").
 constexpr size_t kMaxJsonDepth = 64;
-// The longest list read: a value keyed on every frame of a very long shot has kKeysMax keys. A
-// hostile list of millions is refused as it is read, before it is held in memory.
-constexpr size_t kMaxJsonArray = 2 * kKeysMax;
+// The longest list read: five times a value keyed on every frame (kKeysMax), fifty times Slurm's
+// default largest job array. A hostile list of millions is refused as it is read, before it is
+// held in memory (a million keys would hold 500 MB).
+constexpr size_t kMaxJsonArray = 5 * kKeysMax;
 
 class DuplicateKeyCheck {
 public:

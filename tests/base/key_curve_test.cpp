@@ -147,7 +147,7 @@ TEST(KeyCurve, BadKeysAreOneLineNamingTheirPath) {
     EXPECT_EQ(refusal(json::parse(R"({"keys": [[1, 2]], "ease": 1})")), w + ".ease: unknown key");
     json many = {{"keys", json::array()}};
     for (int f = 0; f <= int(kKeysMax); ++f) many["keys"].push_back({f, 1.0});
-    EXPECT_EQ(refusal(many), w + ".keys: has 100001 keys, more than 100000");
+    EXPECT_EQ(refusal(many), w + ".keys: has 10001 keys, more than 10000");
 }
 
 }  // namespace multirig

@@ -166,7 +166,7 @@ TEST_F(KeyedShotCli, HostileKeysAreOneLineAndExitTwo) {
     for (int f = 0; f < 1000000; ++f) million += (f ? ",[" : "[") + std::to_string(f) + ",20]";
     million += "]}";
     refused("million.json", million,
-            ": blends[0].start.keys: lists more than 200000 elements");
+            ": blends[0].start.keys: lists more than 50000 elements");
     refused("nan.json", "{\"keys\": [[1, NaN]]}", ": invalid JSON");
     refused("huge-frame.json", "{\"keys\": [[1099511627776, 20]]}",
             ": blends[0].start.keys[0]: frame 1099511627776 is not a whole frame");

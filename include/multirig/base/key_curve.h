@@ -27,8 +27,8 @@ struct Key {
     bool operator==(const Key&) const = default;
 };
 
-/// At most this many keys on one value (a key on every frame of a very long shot).
-inline constexpr size_t kKeysMax = 100000;
+/// At most this many keys on one value (a key on every frame of a seven-minute shot).
+inline constexpr size_t kKeysMax = 10000;
 /// Key frames lie in [-kKeyFrameMax, kKeyFrameMax].
 inline constexpr int kKeyFrameMax = 100000000;
 /// A key's value is at most this in magnitude (far beyond any depth or interaxial; it keeps the
