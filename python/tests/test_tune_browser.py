@@ -202,7 +202,9 @@ def test_frames_slider_and_arrow_keys(tmp_path):
             WebDriverWait(driver, 60).until(lambda d: d.execute_script(
                 "const q = tuneQc.frames(); return q && q.frames.every(f => f.qc &&"
                 " f.source === 'measured' && f.blends.length === 1)"))
-            assert "3 of 3 frames with QC" in driver.find_element(By.ID, "qcsource").text
+            # The line under the chart is written once the figures are drawn: waited for too.
+            WebDriverWait(driver, 60).until(lambda d: "3 of 3 frames with QC" in d.find_element(
+                By.ID, "qcsource").text)
             artifacts = BUILD / "artifacts"
             artifacts.mkdir(exist_ok=True)
             driver.save_screenshot(str(artifacts / "tune-frames-screenshot.png"))

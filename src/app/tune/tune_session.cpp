@@ -6,6 +6,7 @@
 #include <chrono>
 #include <climits>
 #include <cmath>
+#include <functional>
 #include <optional>
 
 #include "multirig/app/analysis_report.h"
@@ -196,11 +197,55 @@ void TuneSession::at_frame(const json& values, const Shot& frame_shot, const std
     out.curves = key_curves_json(all, frames());
 }
 
+namespace {
+
+// The page's blends, one per pair of rigs, through the shot file's own parser.
+void parse_page_blends(const json& values, size_t n, const std::string& root, TuneCheck& out,
+                       const std::function<void(const Error&)>& refuse) {
+    if (!values.is_object() || !values.contains("blends") || !values.at("blends").is_array() ||
+        values.at("blends").size() != n) {
+        refuse(Error(json_path(root, "blends"), "must be an array with one blend per pair of "
+                                                "rigs (" + std::to_string(n) + ")"));
+        return;
+    }
+    for (size_t m = 0; m < n; ++m) {
+        try {
+            out.blends.push_back(parse_blend_settings(
+                values.at("blends")[m], json_path(root, "blends[" + std::to_string(m) + "]")));
+        } catch (const Error& e) {
+            refuse(e);
+        }
+    }
+}
+
+// A tension that reverses depth (analyze's verdict) is refused, with the largest that does not.
+void refuse_reversals(const Camera& camera, const std::vector<Rig>& rigs, const ShotAnalysis& a,
+                      const std::string& root, TuneCheck& out,
+                      const std::function<void(const Error&)>& refuse) {
+    for (size_t m = 0; m < out.blends.size(); ++m) {
+        const BlendSettings& b = out.blends[m];
+        const ParallaxCurve& c = a.curves[m];
+        if (b.shape != RayShape::Bezier || c.monotone) continue;
+        std::string where = json_path(root, "blends[" + std::to_string(m) + "].tension");
+        std::string what = format_number(b.tension) + " reverses depth: p_c falls over z";
+        for (const auto& [z0, z1] : c.reversals)
+            what += " [" + format_number(z0) + ", " + format_number(z1) + "]";
+        const double t = largest_monotone_tension(camera, rigs[m], rigs[m + 1], b);
+        what += t > 0 ? " (multirig analyze); at most " + format_number(t) + " keeps it monotone"
+                      : " (multirig analyze)";
+        refuse(Error(where, what));
+    }
+}
+
+}  // namespace
+
+// The frame, then the page's blends and keys at it, then the blend rules and analyze's verdict:
+// each step only when the one before passed.
 TuneCheck TuneSession::check(const json& values) const {
     TuneCheck out;
     const std::string& file = file_shot_->file;
     const std::string root = file + ":";
-    auto refuse = [&](const Error& e) {
+    const std::function<void(const Error&)> refuse = [&](const Error& e) {
         out.refusals.push_back({field_of(e.where(), file), e.what()});
     };
     const std::optional<int> frame = values_frame(values, frame_);
@@ -217,22 +262,7 @@ TuneCheck TuneSession::check(const json& values) const {
         return out;
     }
     out.rigs = rigs_json(*at);
-    const size_t n = file_shot_->rigs.size() - 1;
-    if (!values.is_object() || !values.contains("blends") || !values.at("blends").is_array() ||
-        values.at("blends").size() != n) {
-        refuse(
-            Error(json_path(root, "blends"),
-                  "must be an array with one blend per pair of rigs (" + std::to_string(n) + ")"));
-        return out;
-    }
-    for (size_t m = 0; m < n; ++m) {
-        try {
-            out.blends.push_back(parse_blend_settings(
-                values.at("blends")[m], json_path(root, "blends[" + std::to_string(m) + "]")));
-        } catch (const Error& e) {
-            refuse(e);
-        }
-    }
+    parse_page_blends(values, file_shot_->rigs.size() - 1, root, out, refuse);
     if (out.ok()) at_frame(values, *at, root, out);
     const Camera& camera = shot_camera(*at);
     const std::vector<Rig> rigs = at->rig_list();
@@ -241,25 +271,10 @@ TuneCheck TuneSession::check(const json& values) const {
     } catch (const Error& e) {
         refuse(e);
     }
-    if (!out.ok()) {
-        out.blends.clear();
-        return out;
-    }
-    const ShotAnalysis a = analyze_shot(camera, rigs, out.blends, 128);
-    out.analysis = analysis_json(a);
-    // A tension that reverses depth (analyze's verdict) is refused, with the range that is not.
-    for (size_t m = 0; m < n; ++m) {
-        const BlendSettings& b = out.blends[m];
-        const ParallaxCurve& c = a.curves[m];
-        if (b.shape != RayShape::Bezier || c.monotone) continue;
-        std::string where = json_path(root, "blends[" + std::to_string(m) + "].tension");
-        std::string what = format_number(b.tension) + " reverses depth: p_c falls over z";
-        for (const auto& [z0, z1] : c.reversals)
-            what += " [" + format_number(z0) + ", " + format_number(z1) + "]";
-        const double t = largest_monotone_tension(camera, rigs[m], rigs[m + 1], b);
-        what += t > 0 ? " (multirig analyze); at most " + format_number(t) + " keeps it monotone"
-                      : " (multirig analyze)";
-        refuse(Error(where, what));
+    if (out.ok()) {
+        const ShotAnalysis a = analyze_shot(camera, rigs, out.blends, 128);
+        out.analysis = analysis_json(a);
+        refuse_reversals(camera, rigs, a, root, out, refuse);
     }
     if (!out.ok()) out.blends.clear();
     return out;

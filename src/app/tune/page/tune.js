@@ -189,9 +189,16 @@ async function update(t0 = performance.now()) {
 async function render(step, my) {
   const format = $('format').value;
   const v = view === 'wiggle' ? 'sbs' : view;
-  const res = await post(`/api/render?view=${v}&step=${step}&format=${format}`, values);
-  if (my !== seq) return null;
-  if (res.status === 409) return null;
+  let res;
+  // A 409 while this change is still the newest: an older request of this page reached the
+  // server after it (requests on two connections may overtake each other) and superseded it.
+  // It is asked for again, a few times, so that the newest values are always composited.
+  for (let tries = 0; ; ++tries) {
+    res = await post(`/api/render?view=${v}&step=${step}&format=${format}`, values);
+    if (my !== seq) return null;
+    if (res.status !== 409) break;
+    if (tries === 4) return null;
+  }
   if (res.status !== 200) {
     const j = await res.json();
     if (j.refusals) showRefusals(j.refusals);
