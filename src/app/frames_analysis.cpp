@@ -27,13 +27,6 @@ FrameAnalysis analyze_frame(const Shot& shot, int frame) {
     return a;
 }
 
-// The range of `values` with a margin, never empty.
-std::pair<double, double> padded_range(const std::vector<double>& values) {
-    auto [lo, hi] = std::minmax_element(values.begin(), values.end());
-    double a = *lo, b = *hi, pad = std::max(1e-6, (b - a) * 0.08);
-    return {a - pad, b + pad};
-}
-
 }  // namespace
 
 std::vector<FrameAnalysis> analyze_frames(const Shot& shot, const std::vector<int>& frames) {
@@ -96,11 +89,8 @@ std::string frames_analysis_svg(const std::vector<FrameAnalysis>& frames) {
             ps.push_back(f.blends[m].p_start), pe.push_back(f.blends[m].p_end);
             pm.push_back(f.blends[m].p_mid);
         }
-        std::vector<double> depths = za, parallaxes = ps;
-        depths.insert(depths.end(), zb.begin(), zb.end());
-        parallaxes.insert(parallaxes.end(), pe.begin(), pe.end());
-        const auto [d0, d1] = padded_range(depths);
-        const auto [q0, q1] = padded_range(parallaxes);
+        const auto [d0, d1] = padded_range(std::vector{za, zb}, 0.08);
+        const auto [q0, q1] = padded_range(std::vector{ps, pe}, 0.08);
         const double top = margin + double(m) * 2 * (ph + 2 * margin);
         const Plot z{margin, top, pw, ph, x0, x1, d0, d1};
         const Plot p{margin, top + ph + 2 * margin, pw, ph, x0, x1, q0, q1};

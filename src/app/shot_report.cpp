@@ -290,17 +290,11 @@ std::string keyed_chart(const Shot& shot, const ShotStatus& st) {
                 stamp_value(f, "/rigs/" + std::to_string(k) + "/interaxial"));
     }
     if (xs.empty()) return "<p class='small'>No frame stamp holds its values yet.</p>";
-    const auto range = [](const std::vector<std::vector<double>>& list, size_t a, size_t b) {
-        double lo = INFINITY, hi = -INFINITY;
-        for (size_t i = a; i < b; ++i)
-            for (double v : list[i]) lo = std::min(lo, v), hi = std::max(hi, v);
-        const double pad = std::max(1e-6, (hi - lo) * 0.1);
-        return std::pair{lo - pad, hi + pad};
-    };
     const size_t nb = 2 * shot.blends.size();
     const double x0 = xs.front(), x1 = std::max(xs.back(), x0 + 1);
-    const auto [z0, z1] = range(series, 0, nb);
-    const auto [b0, b1] = range(series, nb, series.size());
+    const std::span<const std::vector<double>> all(series);
+    const auto [z0, z1] = padded_range(all.first(nb), 0.1);
+    const auto [b0, b1] = padded_range(all.subspan(nb), 0.1);
     std::ostringstream s;
     s << "<svg class='keyed-blend' xmlns='http://www.w3.org/2000/svg' width='760' height='560' "
          "font-family='sans-serif'>\n";

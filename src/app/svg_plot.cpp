@@ -1,5 +1,7 @@
 #include "multirig/app/svg_plot.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace multirig {
@@ -8,6 +10,15 @@ std::string fmt(const char* format, double v) {
     char buf[64];
     std::snprintf(buf, sizeof buf, format, v);
     return buf;
+}
+
+std::pair<double, double> padded_range(std::span<const std::vector<double>> series,
+                                       double margin) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const std::vector<double>& values : series)
+        for (double v : values) lo = std::min(lo, v), hi = std::max(hi, v);
+    const double pad = std::max(1e-6, (hi - lo) * margin);
+    return {lo - pad, hi + pad};
 }
 
 void polyline(std::ostringstream& s, const Plot& p, const std::vector<double>& xs,

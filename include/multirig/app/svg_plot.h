@@ -2,7 +2,9 @@
 // a data box mapped onto a pixel box, its frame with ticks, and polylines.
 #pragma once
 
+#include <span>
 #include <sstream>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -18,6 +20,11 @@ struct Plot {
     double px(double x) const { return x0 + (x - dx0) / (dx1 - dx0) * w; }
     double py(double y) const { return y0 + h - (y - dy0) / (dy1 - dy0) * h; }
 };
+
+/// The range of every value of `series`, widened by `margin` of its span on each side (and
+/// never empty): a plot's data box.
+std::pair<double, double> padded_range(std::span<const std::vector<double>> series,
+                                       double margin);
 
 /// A polyline through (xs[i], ys[i]); `css_class` ("" for none) names it for tests and styles.
 void polyline(std::ostringstream& s, const Plot& p, const std::vector<double>& xs,
