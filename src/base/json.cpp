@@ -52,7 +52,7 @@ public:
                 if (open_.size() >= kMaxJsonDepth)
                     throw Error(file_, "nested deeper than " + std::to_string(kMaxJsonDepth) +
                                            " levels (no shot, scene or rigs file needs that)");
-                open_.push_back({event == E::object_start, path(), 0, {}, {}});
+                open_.push_back({event == E::object_start, 0, {}, {}});
                 break;
             case E::object_end:
             case E::array_end:
@@ -71,28 +71,36 @@ public:
     }
 
 private:
+    // No path is kept per level: a list of 50,000 small arrays made 50,000 path strings, which
+    // took the refusal of a million keys past its memory bound under AddressSanitizer.
     struct Open {
         bool object;
-        std::string where;  // the JSON path of this object or array
-        size_t index;       // the current element of an array
+        size_t index;  // the current element of an array
         std::set<std::string> keys;
         std::string key;  // the current key of an object
     };
-    // The JSON path of the current element or key.
-    std::string path() const {
-        if (open_.empty()) return file_ + ":";
-        const Open& o = open_.back();
-        if (o.object) return json_path(o.where, printable(o.key));
-        std::string item = o.where;
-        if (item.back() == ':') item += ' ';
-        return item.append("[").append(std::to_string(o.index)).append("]");
+    // The JSON path of the current element or key of the first `levels` open levels.
+    std::string path(size_t levels) const {
+        std::string where = file_ + ":";
+        for (size_t i = 0; i < levels; ++i) {
+            const Open& o = open_[i];
+            if (o.object) {
+                where = json_path(where, printable(o.key));
+                continue;
+            }
+            if (where.back() == ':') where += ' ';
+            where.append("[").append(std::to_string(o.index)).append("]");
+        }
+        return where;
     }
+    std::string path() const { return path(open_.size()); }
     void next_element() {
         if (open_.empty() || open_.back().object) return;
         if (++open_.back().index > kMaxJsonArray)
-            throw Error(open_.back().where, "lists more than " + std::to_string(kMaxJsonArray) +
-                                                " elements (no shot, scene or rigs file needs "
-                                                "that)");
+            throw Error(path(open_.size() - 1), "lists more than " +
+                                                    std::to_string(kMaxJsonArray) +
+                                                    " elements (no shot, scene or rigs file "
+                                                    "needs that)");
     }
     std::string file_;
     std::vector<Open> open_;

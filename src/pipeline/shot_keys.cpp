@@ -101,14 +101,20 @@ std::span<const char* const> keyable_blend_values() {
 std::span<const char* const> keyable_rig_values() { return kRigValues; }
 
 json take_shot_keys(const json& j, const std::string& root, std::vector<ShotKey>& keys) {
-    json out = j;
-    for_each_keyed(out, root,
-                   [&](KeyOwner owner, size_t i, const std::string& name, json& v,
+    // The key lists are read and checked before the shot is copied: a hostile list of 50,000
+    // keys copied first took the refusal past its memory bound under AddressSanitizer.
+    std::vector<ShotKey> found;
+    for_each_keyed(j, root,
+                   [&](KeyOwner owner, size_t i, const std::string& name, const json& v,
                        const std::string& where) {
-                       ShotKey key{owner, i, name, parse_key_curve(v, where)};
-                       v = key.curve.keys().front().value;
-                       keys.push_back(std::move(key));
+                       found.push_back({owner, i, name, parse_key_curve(v, where)});
                    });
+    json out = j;
+    for (ShotKey& key : found) {
+        const char* list = key.owner == KeyOwner::Blend ? "blends" : "rigs";
+        out[list][key.index][key.name] = key.curve.keys().front().value;
+        keys.push_back(std::move(key));
+    }
     return out;
 }
 
