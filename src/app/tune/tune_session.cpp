@@ -139,7 +139,8 @@ json TuneSession::histogram(int frame) const {
 }
 
 int TuneSession::preview_step() const {
-    return std::clamp(int(std::ceil(full_seconds_ / kPreviewSeconds)), 1, kPreviewMaxStep);
+    const double frame_seconds = std::max(full_seconds_.load(), preview_frame_seconds_.load());
+    return std::clamp(int(std::ceil(frame_seconds / kPreviewSeconds)), 1, kPreviewMaxStep);
 }
 
 std::vector<BlendSettings> TuneSession::saved_at(int frame) const {
@@ -167,7 +168,7 @@ json TuneSession::state() const {
              {{"blends", saved}, {"keys", tune_keys_json(blend_keys_of(file_shot_->keys))}}},
             {"keys", tune_keys_json(file_shot_->keys)},  // the rigs' too (shown, not edited)
             {"histogram", histogram(frame_)},
-            {"full_ms", 1000 * full_seconds_},
+            {"full_ms", 1000 * full_seconds_.load()},
             {"preview_step", preview_step()},
             {"blend_keys", blend_keys_json()},
             // The stereo QC comes with each full-frame image (/api/render's "qc"), of the
@@ -307,7 +308,10 @@ std::shared_ptr<const FrameImages> TuneSession::composite(int frame,
         throw;
     }
     frames_->end_composite();
-    if (rows.all()) remember(frame, key, out);
+    if (rows.all())
+        remember(frame, key, out);
+    else
+        preview_frame_seconds_ = out.seconds * rows.step;
     return out.images;
 }
 

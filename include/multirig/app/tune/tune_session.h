@@ -109,13 +109,16 @@ class TuneSession {
     /// The same at `frame`, its keys evaluated (what the page shows as saved there).
     std::vector<BlendSettings> saved_at(int frame) const;
     /// Seconds the last whole-frame composite took, without the pass that measures an "auto"
-    /// floating window (a preview never measures): what the preview's row step is made from.
+    /// floating window (a preview never measures).
     double full_seconds() const { return full_seconds_; }
-    /// The preview's row step: about kPreviewSeconds of compositing, in [1, kPreviewMaxStep].
+    /// The preview's row step: about kPreviewSeconds of compositing, in [1, kPreviewMaxStep],
+    /// from the larger of the last whole frame's seconds and the last preview's times its step.
+    /// A preview's row costs more than a whole frame's (each row is its own slice, and the
+    /// page's check runs beside it), so the whole frame alone gave previews of 40-51 ms.
     int preview_step() const;
     // 25 ms: with the preview's sending, decoding and the browser's next paint (about 20 ms at
     // 2048x858) its first image is within 50 ms of the change (docs/benchmarks.md, "Frames").
-    // The price is coarser rows (every 6th to 8th at 2048x858 on two cores).
+    // The price is coarser rows (every 10th to 16th at 2048x858 on two cores).
     static constexpr double kPreviewSeconds = 0.025;
     static constexpr int kPreviewMaxStep = 32;
 
@@ -240,7 +243,9 @@ class TuneSession {
     int width_ = 0, height_ = 0;
     std::vector<BlendSettings> saved_;
     std::vector<Cached> cache_;  // most recent first, at most kTuneCachedImages
-    double full_seconds_ = 0;
+    // Written by a composite, read by the page's check beside it (preview_step).
+    std::atomic<double> full_seconds_{0};
+    std::atomic<double> preview_frame_seconds_{0};  // the last preview's seconds times its step
     FloatingWidths last_window_;  // the masks of the last whole frame
     mutable std::mutex histogram_mutex_;        // histograms_ and measured_
     std::map<int, nlohmann::json> histograms_;  // of each frame's first whole composite
