@@ -118,7 +118,7 @@ class TuneSession {
     int preview_step() const;
     // 25 ms: with the preview's sending, decoding and the browser's next paint (about 20 ms at
     // 2048x858) its first image is within 50 ms of the change (docs/benchmarks.md, "Frames").
-    // The price is coarser rows (every 10th to 16th at 2048x858 on two cores).
+    // The price is coarser rows (every 12th to 19th at 2048x858 on two cores).
     static constexpr double kPreviewSeconds = 0.025;
     static constexpr int kPreviewMaxStep = 32;
 
