@@ -357,9 +357,9 @@ TEST_F(StereoQc, StampFiguresReadBackOrAreRefused) {
         }
 }
 
-// The percentiles are the nearest-rank values (one pass, exact), whatever the order the pixels
-// come in.
-TEST(QcAccumulator, PercentilesAreNearestRank) {
+// The accumulator tests' frame: 100x30, rigs a and b, one blend [10, 20). Only its camera and
+// blend matter: the blocks are written by hand.
+Compositor small_compositor() {
     Camera cam;
     cam.width = 100;
     cam.height = 30;
@@ -369,7 +369,14 @@ TEST(QcAccumulator, PercentilesAreNearestRank) {
     BlendSettings blend;
     blend.start = 10;
     blend.end = 20;
-    const Compositor comp(cam, {{"a", 1.0, 0.0}, {"b", 2.0, 20.0}}, {blend}, CompositorOptions{});
+    return Compositor(cam, {{"a", 1.0, 0.0}, {"b", 2.0, 20.0}}, {blend}, CompositorOptions{});
+}
+
+// The percentiles are the nearest-rank values (one pass, exact), whatever the order the pixels
+// come in.
+TEST(QcAccumulator, PercentilesAreNearestRank) {
+    const Compositor comp = small_compositor();
+    const Camera& cam = comp.camera();
     for (const int visible : {1, 999, 1001, 6000}) {
         QcAccumulator acc(comp, QcLimits::tv());
         std::vector<float> values;
@@ -399,26 +406,12 @@ TEST(QcAccumulator, PercentilesAreNearestRank) {
     }
 }
 
-}  // namespace
-}  // namespace multirig
-
-namespace multirig {
-namespace {
-
 // The eyes fed to two accumulators and merged (FrameSession's QC runs one per eye, on two
 // threads) give the figures of one accumulator fed both, exactly: counts, extremes, percentiles
 // (the tails trimmed many times), the histogram, the edges' marks and the content per source.
 TEST(QcAccumulator, EyesMergedAreOneAccumulator) {
-    Camera cam;
-    cam.width = 100;
-    cam.height = 30;
-    cam.focal_px = 100;
-    cam.cx = 50;
-    cam.cy = 15;
-    BlendSettings blend;
-    blend.start = 10;
-    blend.end = 20;
-    const Compositor comp(cam, {{"a", 1.0, 0.0}, {"b", 2.0, 20.0}}, {blend}, CompositorOptions{});
+    const Compositor comp = small_compositor();
+    const Camera& cam = comp.camera();
     const FloatingWidths window{3, 5};
     QcAccumulator both(comp, QcLimits::tv(), window);
     std::array<QcAccumulator, 2> eyes{QcAccumulator(comp, QcLimits::tv(), window),
