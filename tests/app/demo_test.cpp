@@ -263,11 +263,7 @@ TEST(Demo, FramesCompositesTheCastleMoveAndMeasuresEachFrame) {
         for (const char* kind : {".sbs.png", ".anaglyph.png"})
             EXPECT_TRUE(fs::exists(move / "out" / ("move.000" + std::to_string(f) + kind))) << f;
     const std::string chart = test::file_bytes(move / "qc-depth.svg");
-    size_t points = 0;
-    for (size_t p = chart.find("class='qc-frame'"); p != std::string::npos;
-         p = chart.find("class='qc-frame'", p + 1))
-        ++points;
-    EXPECT_EQ(points, 3u);
+    EXPECT_EQ(test::count_of(chart, "class='qc-frame'"), 3u);
     EXPECT_NE(test::file_bytes(move / "frames.svg").find("class='blend-start'"), std::string::npos);
     std::istringstream truth(test::file_bytes(move / "truth.txt"));
     std::string header, line;

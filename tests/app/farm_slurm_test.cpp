@@ -117,11 +117,7 @@ TEST_F(FarmSlurm, JobArrayOfThreeChunksMatchesALocalComposite) {
                   "0\n");
     // The collect job wrote the report: one row per frame.
     const std::string html = test::file_bytes(folder_ / "report/index.html");
-    size_t rows = 0;
-    for (size_t p = html.find("<tr class='frame'"); p != std::string::npos;
-         p = html.find("<tr class='frame'", p + 1))
-        ++rows;
-    EXPECT_EQ(rows, 6u);
+    EXPECT_EQ(test::count_of(html, "<tr class='frame'"), 6u);
     expect_same_as_local_composite();
 }
 

@@ -61,4 +61,10 @@ std::string file_bytes(const fs::path& path) {
     return ss.str();
 }
 
+size_t count_of(const std::string& text, const std::string& needle) {
+    size_t n = 0;
+    for (size_t p = text.find(needle); p != std::string::npos; p = text.find(needle, p + 1)) ++n;
+    return n;
+}
+
 }  // namespace multirig::test

@@ -25,4 +25,7 @@ FrameSequence make_frame_sequence(const std::filesystem::path& dir, int first = 
 /// The bytes of a file ("" when it cannot be read).
 std::string file_bytes(const std::filesystem::path& path);
 
+/// How often `needle` occurs in `text` (e.g. the rows or points of a class in a report's page).
+size_t count_of(const std::string& text, const std::string& needle);
+
 }  // namespace multirig::test
